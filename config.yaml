@@ -158,7 +158,7 @@ protocols:
 
 # --- Uniaxial shape-memory simulations: numerics and metrics ----------------------------
 recovery:
-  step_control:               # all step sizes scale with step_factor (see smpvisco.uniaxial)
+  step_control:               # all step sizes scale with step_factor (see smpvisco.mechanics.uniaxial)
     step_factor: 1.0
     first_step_s: 0.05        # first step after every change of segment, then geometric growth
     growth: 1.25
@@ -208,7 +208,7 @@ membrane:
   mesh_key: mesh              # which of mesh / mesh_ci / mesh_fine the workflow runs
   in_plane: fixed             # fixed: u(X+L) = u(X) (laterally confined, hot press; paper)
                               # free: zero mean in-plane stress (holes only scale, no buckling)
-  protocol:                   # smpvisco.protocols segments; strain = thickness eng. strain
+  protocol:                   # smpvisco.mechanics.protocols segments; strain = thickness eng. strain
     initial_temperature_C: 160.0
     choices:
       - "release at 40 degC: top-face reactions ramped to zero in 60 s (duration not stated)"

@@ -18,10 +18,13 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import yaml  # noqa: E402
 
-from smpvisco import dma, spectrum  # noqa: E402
-from smpvisco.ingest import load_dataset, read_temperature_sweep  # noqa: E402
-from smpvisco.prony import equilibrium_modulus, prony_from_config  # noqa: E402
-from smpvisco.tts import shift_segments  # noqa: E402
+from smpvisco.identification import (
+    dma,
+    spectrum,  # noqa: E402
+)
+from smpvisco.identification.ingest import load_dataset, read_temperature_sweep  # noqa: E402
+from smpvisco.identification.prony import equilibrium_modulus, prony_from_config  # noqa: E402
+from smpvisco.identification.tts import shift_segments  # noqa: E402
 
 
 def run_once(cfg) -> dict[str, float]:

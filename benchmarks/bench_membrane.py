@@ -2,7 +2,7 @@
 
 For each mesh: DOFs, time steps, Newton iterations per step, seconds per Newton iteration
 split into constitutive update, assembly and linear solve, and the total time. The material
-is a Prony series built here from the virtual truth (``smpvisco.virtual.dense_prony`` with
+is a Prony series built here from the virtual truth (``smpvisco.synthetic.virtual.dense_prony`` with
 ``--terms`` log-uniform terms over the truth's spectral range, G_eq and kappa from the
 paper's values in config.yaml ``paper:``) and the truth's shift function (eq. 10); the
 pipeline later feeds the identified prony.json instead.
@@ -26,11 +26,11 @@ import numpy as np
 import scipy.sparse.linalg as spla
 import yaml
 
-from smpvisco import virtual
 from smpvisco.fe.driver import build_membrane, recovery_metrics
 from smpvisco.fe.newton import newton
 from smpvisco.fe.output import write_run
 from smpvisco.fe.stepping import FESolveError, run_protocol
+from smpvisco.synthetic import virtual
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -19,16 +19,16 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from smpvisco.material import ViscoelasticMaterial, evaluate, initial_state
-from smpvisco.protocols import (
+from smpvisco.analysis.recovery import (
     heating_curve,
     merge_temperature,
-    protocols_from_config,
     recovery_metrics,
     separation_temperature,
 )
-from smpvisco.shift import ShiftFunction
-from smpvisco.uniaxial import StepControl, branch_stress_distribution, run_protocol
+from smpvisco.identification.shift import ShiftFunction
+from smpvisco.mechanics.material import ViscoelasticMaterial, evaluate, initial_state
+from smpvisco.mechanics.protocols import protocols_from_config
+from smpvisco.mechanics.uniaxial import StepControl, branch_stress_distribution, run_protocol
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -5,9 +5,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from smpvisco.io_utils import atomic_write_json, atomic_write_text
-from smpvisco.provenance import pipeline_step, run_manifest
-from smpvisco.report import ReportInputs, build_report, modelling_choices
+from smpvisco.core.io import atomic_write_json, atomic_write_text
+from smpvisco.core.provenance import pipeline_step, run_manifest
+from smpvisco.reporting.report import ReportInputs, build_report, modelling_choices
 
 
 def read_json(path):

@@ -4,7 +4,7 @@ import sys
 
 import pandas as pd
 
-from smpvisco.tolerances import format_table
+from smpvisco.analysis.tolerances import format_table
 
 frame = pd.read_csv(snakemake.input.table)
 table = format_table(frame)

@@ -4,11 +4,12 @@ import json
 
 import pandas as pd
 
-from smpvisco import evaluation, virtual
-from smpvisco.io_utils import atomic_write_json
-from smpvisco.prony import PronySeries
-from smpvisco.provenance import pipeline_step
-from smpvisco.shift import ShiftFunction
+from smpvisco.analysis import evaluation
+from smpvisco.core.io import atomic_write_json
+from smpvisco.core.provenance import pipeline_step
+from smpvisco.identification.prony import PronySeries
+from smpvisco.identification.shift import ShiftFunction
+from smpvisco.synthetic import virtual
 
 with pipeline_step(snakemake) as log:
     spec = virtual.load_truth(snakemake.input.truth)

@@ -2,10 +2,10 @@
 
 import pandas as pd
 
-from smpvisco import spectrum as sp
-from smpvisco.io_utils import atomic_write_csv, atomic_write_json
-from smpvisco.prony import equilibrium_modulus
-from smpvisco.provenance import pipeline_step
+from smpvisco.core.io import atomic_write_csv, atomic_write_json
+from smpvisco.core.provenance import pipeline_step
+from smpvisco.identification import spectrum as sp
+from smpvisco.identification.prony import equilibrium_modulus
 
 with pipeline_step(snakemake) as log:
     cfg = snakemake.params.spectrum

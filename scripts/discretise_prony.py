@@ -1,8 +1,13 @@
 """Snakemake adapter: master curve + log-log polynomial -> Prony series (eqs. 7-9) and exports."""
 
-from smpvisco.io_utils import atomic_write_json, atomic_write_text
-from smpvisco.prony import abaqus_block, ansys_block, prony_from_config, read_identification
-from smpvisco.provenance import pipeline_step
+from smpvisco.core.io import atomic_write_json, atomic_write_text
+from smpvisco.core.provenance import pipeline_step
+from smpvisco.identification.prony import (
+    abaqus_block,
+    ansys_block,
+    prony_from_config,
+    read_identification,
+)
 
 with pipeline_step(snakemake) as log:
     log10_t, log10_E, shift, poly = read_identification(

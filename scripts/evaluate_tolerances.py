@@ -1,8 +1,8 @@
 """Snakemake adapter: evaluate tests/tolerances.yaml on the current artifacts."""
 
-from smpvisco.io_utils import atomic_write_csv
-from smpvisco.provenance import pipeline_step
-from smpvisco.tolerances import evaluate, format_table, load_checks
+from smpvisco.analysis.tolerances import evaluate, format_table, load_checks
+from smpvisco.core.io import atomic_write_csv
+from smpvisco.core.provenance import pipeline_step
 
 with pipeline_step(snakemake) as log:
     checks = load_checks(

@@ -1,8 +1,8 @@
 """Snakemake adapter: raw DMA relaxation files -> validated, trimmed, resampled segments."""
 
-from smpvisco.ingest import load_dataset
-from smpvisco.io_utils import atomic_write_csv, atomic_write_json
-from smpvisco.provenance import pipeline_step
+from smpvisco.core.io import atomic_write_csv, atomic_write_json
+from smpvisco.core.provenance import pipeline_step
+from smpvisco.identification.ingest import load_dataset
 
 with pipeline_step(snakemake) as log:
     dataset, ingest = snakemake.params.dataset, snakemake.params.ingest

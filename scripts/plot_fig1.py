@@ -3,9 +3,9 @@
 import matplotlib.pyplot as plt
 import pandas as pd
 
-from smpvisco.plotting import fig1_master_curve
-from smpvisco.prony import PronySeries
-from smpvisco.provenance import pipeline_step
+from smpvisco.core.provenance import pipeline_step
+from smpvisco.identification.prony import PronySeries
+from smpvisco.reporting.plotting import fig1_master_curve
 
 with pipeline_step(snakemake):
     master = pd.read_csv(snakemake.input.master_curve)

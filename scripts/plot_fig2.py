@@ -5,9 +5,9 @@ import json
 import matplotlib.pyplot as plt
 import pandas as pd
 
-from smpvisco.plotting import fig2_shift_factors
-from smpvisco.provenance import pipeline_step
-from smpvisco.shift import ShiftFunction
+from smpvisco.core.provenance import pipeline_step
+from smpvisco.identification.shift import ShiftFunction
+from smpvisco.reporting.plotting import fig2_shift_factors
 
 with pipeline_step(snakemake):
     factors = pd.read_csv(snakemake.input.shift_factors)

@@ -3,9 +3,9 @@
 import matplotlib.pyplot as plt
 import pandas as pd
 
-from smpvisco.ingest import read_temperature_sweep
-from smpvisco.plotting import fig3_dma_sweep
-from smpvisco.provenance import pipeline_step
+from smpvisco.core.provenance import pipeline_step
+from smpvisco.identification.ingest import read_temperature_sweep
+from smpvisco.reporting.plotting import fig3_dma_sweep
 
 with pipeline_step(snakemake):
     predicted = pd.read_csv(snakemake.input.sweep)

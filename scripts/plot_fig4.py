@@ -5,8 +5,8 @@ import json
 import matplotlib.pyplot as plt
 import pandas as pd
 
-from smpvisco.provenance import pipeline_step
-from smpvisco.recovery_plots import fig4_temperature_memory
+from smpvisco.core.provenance import pipeline_step
+from smpvisco.reporting.recovery_plots import fig4_temperature_memory
 
 
 def load(cases, histories, snapshots, segment):

@@ -3,8 +3,8 @@
 import matplotlib.pyplot as plt
 import pandas as pd
 
-from smpvisco.provenance import pipeline_step
-from smpvisco.recovery_plots import fig5_multi_stage
+from smpvisco.core.provenance import pipeline_step
+from smpvisco.reporting.recovery_plots import fig5_multi_stage
 
 with pipeline_step(snakemake):
     (history,) = snakemake.input.history

@@ -3,8 +3,8 @@
 import matplotlib.pyplot as plt
 import pandas as pd
 
-from smpvisco.provenance import pipeline_step
-from smpvisco.recovery_plots import fig6_dual_programming
+from smpvisco.core.provenance import pipeline_step
+from smpvisco.reporting.recovery_plots import fig6_dual_programming
 
 with pipeline_step(snakemake):
     cases = snakemake.params.cases

@@ -2,9 +2,9 @@
 
 import matplotlib.pyplot as plt
 
+from smpvisco.core.provenance import pipeline_step
 from smpvisco.fe.mesh import build_unit_cell, geometry_from_config
-from smpvisco.fe.plots import fig7_unit_cell
-from smpvisco.provenance import pipeline_step
+from smpvisco.reporting.membrane_plots import fig7_unit_cell
 
 with pipeline_step(snakemake):
     section = snakemake.params.membrane

@@ -6,10 +6,14 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import pandas as pd
 
+from smpvisco.core.provenance import pipeline_step
 from smpvisco.fe.driver import aspect_heating_curve
 from smpvisco.fe.mesh import build_unit_cell, geometry_from_config
-from smpvisco.fe.plots import fig8_pattern_transformation, read_snapshots, select_fig8_snapshots
-from smpvisco.provenance import pipeline_step
+from smpvisco.reporting.membrane_plots import (
+    fig8_pattern_transformation,
+    read_snapshots,
+    select_fig8_snapshots,
+)
 
 with pipeline_step(snakemake):
     section = snakemake.params.membrane

@@ -1,10 +1,10 @@
 """Snakemake adapter: Prony series -> E', E'', tan d at one frequency (eq. 11); transition."""
 
-from smpvisco import dma
-from smpvisco.ingest import read_temperature_sweep
-from smpvisco.io_utils import atomic_write_csv, atomic_write_json
-from smpvisco.prony import PronySeries
-from smpvisco.provenance import pipeline_step
+from smpvisco.core.io import atomic_write_csv, atomic_write_json
+from smpvisco.core.provenance import pipeline_step
+from smpvisco.identification import dma
+from smpvisco.identification.ingest import read_temperature_sweep
+from smpvisco.identification.prony import PronySeries
 
 with pipeline_step(snakemake) as log:
     cfg = snakemake.params.dma

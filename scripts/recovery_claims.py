@@ -5,10 +5,10 @@ import json
 
 import pandas as pd
 
-from smpvisco.io_utils import atomic_write_csv, atomic_write_json
-from smpvisco.provenance import pipeline_step
-from smpvisco.recovery_claims import evaluate_claims, flat_metrics, run_comparison
-from smpvisco.recovery_plots import MODEL_LABEL, VIRTUAL_LABEL
+from smpvisco.analysis.recovery_claims import evaluate_claims, flat_metrics, run_comparison
+from smpvisco.core.io import atomic_write_csv, atomic_write_json
+from smpvisco.core.labels import MODEL_LABEL, VIRTUAL_LABEL
+from smpvisco.core.provenance import pipeline_step
 
 
 def by_case(cases, paths, read):

@@ -2,9 +2,9 @@
 
 import pandas as pd
 
-from smpvisco.io_utils import atomic_write_csv, atomic_write_json
-from smpvisco.provenance import pipeline_step
-from smpvisco.tts import shift_segments
+from smpvisco.core.io import atomic_write_csv, atomic_write_json
+from smpvisco.core.provenance import pipeline_step
+from smpvisco.identification.tts import shift_segments
 
 with pipeline_step(snakemake) as log:
     segments = pd.read_csv(snakemake.input.segments)

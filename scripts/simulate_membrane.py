@@ -4,9 +4,9 @@ import json
 import shutil
 from pathlib import Path
 
+from smpvisco.core.provenance import pipeline_step
 from smpvisco.fe.driver import run_membrane
 from smpvisco.fe.stepping import FESolveError
-from smpvisco.provenance import pipeline_step
 
 with pipeline_step(snakemake) as log:
     section = snakemake.params.membrane

@@ -6,15 +6,15 @@ experiment (rule simulate_virtual_experiment), a dense Prony discretisation of t
 
 from dataclasses import replace
 
-from smpvisco import virtual
-from smpvisco.io_utils import atomic_write_csv, atomic_write_json
-from smpvisco.material import ViscoelasticMaterial
-from smpvisco.prony import PronySeries
-from smpvisco.protocols import protocols_from_config
-from smpvisco.provenance import pipeline_step
-from smpvisco.recovery_claims import run_metrics
-from smpvisco.recovery_plots import MODEL_LABEL, VIRTUAL_LABEL
-from smpvisco.uniaxial import StepControl, run_protocol
+from smpvisco.analysis.recovery_claims import run_metrics
+from smpvisco.core.io import atomic_write_csv, atomic_write_json
+from smpvisco.core.labels import MODEL_LABEL, VIRTUAL_LABEL
+from smpvisco.core.provenance import pipeline_step
+from smpvisco.identification.prony import PronySeries
+from smpvisco.mechanics.material import ViscoelasticMaterial
+from smpvisco.mechanics.protocols import protocols_from_config
+from smpvisco.mechanics.uniaxial import StepControl, run_protocol
+from smpvisco.synthetic import virtual
 
 with pipeline_step(snakemake) as log:
     if "truth" in snakemake.input.keys():

@@ -3,14 +3,15 @@ temperature-memory protocols and compared with the virtual experiment (or the fi
 
 import pandas as pd
 
-from smpvisco.io_utils import atomic_write_csv, atomic_write_json
-from smpvisco.material import ViscoelasticMaterial
-from smpvisco.prony import fit_error, prony_from_config, read_identification
-from smpvisco.protocols import protocols_from_config, recovery_metrics
-from smpvisco.provenance import pipeline_step
-from smpvisco.recovery_claims import n_study_summary, run_comparison
-from smpvisco.recovery_plots import VIRTUAL_LABEL
-from smpvisco.uniaxial import StepControl, run_protocol
+from smpvisco.analysis.recovery import recovery_metrics
+from smpvisco.analysis.recovery_claims import n_study_summary, run_comparison
+from smpvisco.core.io import atomic_write_csv, atomic_write_json
+from smpvisco.core.labels import VIRTUAL_LABEL
+from smpvisco.core.provenance import pipeline_step
+from smpvisco.identification.prony import fit_error, prony_from_config, read_identification
+from smpvisco.mechanics.material import ViscoelasticMaterial
+from smpvisco.mechanics.protocols import protocols_from_config
+from smpvisco.mechanics.uniaxial import StepControl, run_protocol
 
 with pipeline_step(snakemake) as log:
     log10_t, log10_E, shift, poly = read_identification(

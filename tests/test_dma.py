@@ -1,4 +1,5 @@
-"""Tests of smpvisco.dma: eq. 11 against independent routes, sweep metrics on known curves."""
+"""Tests of smpvisco.identification.dma: eq. 11 against independent routes, sweep metrics on
+known curves."""
 
 from __future__ import annotations
 
@@ -8,10 +9,10 @@ import pytest
 from scipy.integrate import quad
 from scipy.optimize import brentq, minimize_scalar
 
-from smpvisco import dma
-from smpvisco.errors import InputError
-from smpvisco.prony import PronySeries
-from smpvisco.shift import ShiftFunction
+from smpvisco.core.errors import InputError
+from smpvisco.identification import dma
+from smpvisco.identification.prony import PronySeries
+from smpvisco.identification.shift import ShiftFunction
 
 LINEAR_SHIFT = ShiftFunction.polynomial([-0.2, 32.0])  # log10 a = -0.2 (T - 160)
 
@@ -235,8 +236,8 @@ def test_chain_on_the_virtual_nafion_truth_curve():
     import yaml
     from scipy.special import ndtr
 
-    from smpvisco import prony as pr
-    from smpvisco import spectrum as sp
+    from smpvisco.identification import prony as pr
+    from smpvisco.identification import spectrum as sp
 
     path = Path(__file__).resolve().parents[1] / "data" / "reference" / "virtual_nafion.yaml"
     if not path.exists():

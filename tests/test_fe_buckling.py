@@ -10,8 +10,8 @@ from smpvisco.fe.mesh import CellGeometry, build_unit_cell
 from smpvisco.fe.newton import Factorization
 from smpvisco.fe.problem import Problem
 from smpvisco.fe.stepping import SteppingOptions, run_protocol
-from smpvisco.material import ViscoelasticMaterial
-from smpvisco.protocols import build_protocol
+from smpvisco.mechanics.material import ViscoelasticMaterial
+from smpvisco.mechanics.protocols import build_protocol
 
 # the N = 0 limit of the paper's model: neo-Hookean + U(J), kappa / G = 5000 (rubbery state)
 RUBBER = ViscoelasticMaterial(1.0, 5000.0, G=np.array([]), tau=np.array([]))

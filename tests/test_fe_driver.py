@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from smpvisco.errors import InputError
+from smpvisco.core.errors import InputError
 from smpvisco.fe.driver import build_membrane, run_membrane
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -11,7 +11,7 @@ from smpvisco.fe.mesh import CellGeometry, build_unit_cell
 from smpvisco.fe.newton import SolverOptions, newton
 from smpvisco.fe.periodic import dirichlet_dofmap
 from smpvisco.fe.problem import Problem
-from smpvisco.material import ViscoelasticMaterial, evaluate, initial_state
+from smpvisco.mechanics.material import ViscoelasticMaterial, evaluate, initial_state
 
 RUBBER = ViscoelasticMaterial(1.0, 5000.0, G=np.array([]), tau=np.array([]))
 VISCO = ViscoelasticMaterial(0.1, 700.0, G=np.array([5.0, 20.0]), tau=np.array([10.0, 0.5]))
@@ -138,7 +138,7 @@ def _cantilever_tip(nx, nz, constitutive, load=1e-4):
 
 def _plain_q1(mat):
     """Volumetric energy at every Gauss point (no mean dilatation): the locking element."""
-    from smpvisco import material as m
+    from smpvisco.mechanics import material as m
 
     def iso(F, state, dt, tangent):
         r = m.evaluate(mat, F, state, dt, volumetric=True, tangent=tangent)

@@ -4,7 +4,7 @@ import meshio
 import numpy as np
 import pytest
 
-from smpvisco.errors import InputError
+from smpvisco.core.errors import InputError
 from smpvisco.fe.assembly import discretise
 from smpvisco.fe.holes import aspect_and_orientation, hole_outlines, polygon_moments
 from smpvisco.fe.mesh import CellGeometry, build_unit_cell, geometry_from_config, write_mesh

@@ -10,7 +10,7 @@ from smpvisco.fe.holes import hole_shapes
 from smpvisco.fe.mesh import CellGeometry, build_block_cell, build_unit_cell
 from smpvisco.fe.newton import SolverOptions, newton
 from smpvisco.fe.problem import Problem
-from smpvisco.material import ViscoelasticMaterial, evaluate, initial_state
+from smpvisco.mechanics.material import ViscoelasticMaterial, evaluate, initial_state
 
 MAT = ViscoelasticMaterial(1.0, 2000.0, G=np.array([]), tau=np.array([]))
 TIGHT = SolverOptions(rtol=1e-12)

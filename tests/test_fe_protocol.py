@@ -14,9 +14,9 @@ import pandas as pd
 import pytest
 import yaml
 
-from smpvisco import virtual
 from smpvisco.fe.driver import run_membrane
 from smpvisco.fe.holes import alternating_pattern
+from smpvisco.synthetic import virtual
 
 ROOT = Path(__file__).resolve().parents[1]
 

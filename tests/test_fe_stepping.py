@@ -21,9 +21,9 @@ from smpvisco.fe.stepping import (
     reduced_time_increment,
     run_protocol,
 )
-from smpvisco.material import ViscoelasticMaterial, evaluate, initial_state
-from smpvisco.protocols import build_protocol
-from smpvisco.shift import ShiftFunction
+from smpvisco.identification.shift import ShiftFunction
+from smpvisco.mechanics.material import ViscoelasticMaterial, evaluate, initial_state
+from smpvisco.mechanics.protocols import build_protocol
 
 MAT = ViscoelasticMaterial(0.1, 300.0, G=np.array([2.0, 1.0]), tau=np.array([30.0, 3.0]))
 SHIFT = ShiftFunction.polynomial([-0.1, 10.0])  # log10 a = -0.1 (T - 100)

@@ -1,4 +1,5 @@
-"""Tests of smpvisco.ingest: readers, unit handling, rise correction, resampling, validation.
+"""Tests of smpvisco.identification.ingest: readers, unit handling, rise correction,
+resampling, validation.
 
 The files are written here by an independent writer of the documented formats; expected
 values come from closed-form relaxation functions, never from the reader itself.
@@ -10,8 +11,8 @@ import re
 import numpy as np
 import pytest
 
-from smpvisco.errors import InputError
-from smpvisco.ingest import (
+from smpvisco.core.errors import InputError
+from smpvisco.identification.ingest import (
     load_dataset,
     log_resample,
     prepare_segments,

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from smpvisco.material import (
+from smpvisco.mechanics.material import (
     ViscoelasticMaterial,
     dpressure_dJ,
     evaluate,

@@ -1,4 +1,5 @@
-"""Tests of smpvisco.prony: eqs. 8-9, the material card, exports, against independent forms."""
+"""Tests of smpvisco.identification.prony: eqs. 8-9, the material card, exports, against
+independent forms."""
 
 from __future__ import annotations
 
@@ -8,10 +9,10 @@ import numpy as np
 import pytest
 from scipy.special import gamma, ndtr
 
-from smpvisco import prony as pr
-from smpvisco import spectrum as sp
-from smpvisco.errors import InputError
-from smpvisco.shift import ShiftFunction
+from smpvisco.core.errors import InputError
+from smpvisco.identification import prony as pr
+from smpvisco.identification import spectrum as sp
+from smpvisco.identification.shift import ShiftFunction
 
 LN10 = np.log(10.0)
 SHIFT = ShiftFunction.polynomial([2.76e-6, -4.78e-4, -0.171, 28.2])

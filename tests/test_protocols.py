@@ -7,15 +7,14 @@ import pandas as pd
 import pytest
 import yaml
 
-from smpvisco.errors import InputError
-from smpvisco.protocols import (
-    build_protocol,
+from smpvisco.analysis.recovery import (
     heating_curve,
     merge_temperature,
-    protocols_from_config,
     recovery_metrics,
     separation_temperature,
 )
+from smpvisco.core.errors import InputError
+from smpvisco.mechanics.protocols import build_protocol, protocols_from_config
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -203,7 +202,7 @@ def test_heating_curve_measures_recovery_from_the_fixed_strain():
 def test_case_groups_of_the_shipped_config():
     import yaml
 
-    from smpvisco.protocols import case_groups
+    from smpvisco.analysis.cases import case_groups
 
     cfg = yaml.safe_load(open("config.yaml"))
     groups = case_groups(cfg["protocols"], cfg["recovery"])
@@ -217,8 +216,8 @@ def test_case_groups_name_the_bad_key():
 
     import yaml
 
-    from smpvisco.errors import InputError
-    from smpvisco.protocols import case_groups
+    from smpvisco.analysis.cases import case_groups
+    from smpvisco.core.errors import InputError
 
     cfg = yaml.safe_load(open("config.yaml"))
     recovery = copy.deepcopy(cfg["recovery"])

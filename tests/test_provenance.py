@@ -4,8 +4,8 @@ from types import SimpleNamespace
 
 import pytest
 
-from smpvisco.io_utils import atomic_path, atomic_write_json
-from smpvisco.provenance import pipeline_step, sha256_file
+from smpvisco.core.io import atomic_path, atomic_write_json
+from smpvisco.core.provenance import pipeline_step, sha256_file
 
 
 class _Named(list):
@@ -64,7 +64,7 @@ def test_atomic_write_leaves_nothing_on_failure(tmp_path):
 
 
 def test_manifest_separates_current_from_stale_records(tmp_path):
-    from smpvisco.provenance import run_manifest
+    from smpvisco.core.provenance import run_manifest
 
     (tmp_path / "a.txt").write_text("a")
     (tmp_path / "b.txt").write_text("b")
@@ -79,7 +79,7 @@ def test_manifest_separates_current_from_stale_records(tmp_path):
 
 
 def test_code_digest_follows_imports_transitively(tmp_path):
-    from smpvisco.provenance import code_digest
+    from smpvisco.core.provenance import code_digest
 
     pkg = tmp_path / "smpvisco"
     (pkg / "sub").mkdir(parents=True)

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from smpvisco.recovery_claims import (
+from smpvisco.analysis.recovery_claims import (
     activation_order,
     distribution_shape,
     dual_claim,
@@ -23,8 +23,8 @@ from smpvisco.recovery_claims import (
     strain_gap,
     stress_distribution_claim,
 )
-from smpvisco.tolerances import read_metric
-from smpvisco.uniaxial import UniaxialResult
+from smpvisco.analysis.tolerances import read_metric
+from smpvisco.mechanics.uniaxial import UniaxialResult
 
 # Piecewise-linear data reproduced by linear interpolation: only round-off remains.
 EXACT = 1e-9

@@ -7,8 +7,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pytest  # noqa: E402
 import yaml  # noqa: E402
 
-from smpvisco import claims  # noqa: E402
-from smpvisco.report import ReportInputs, build_report, modelling_choices  # noqa: E402
+from smpvisco.analysis import claims  # noqa: E402
+from smpvisco.reporting.report import ReportInputs, build_report, modelling_choices  # noqa: E402
 
 PAPER = {
     "G_eq": 0.087,

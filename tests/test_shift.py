@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from smpvisco.shift import ShiftFunction
+from smpvisco.identification.shift import ShiftFunction
 
 
 def test_polynomial_matches_direct_evaluation():

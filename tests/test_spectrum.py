@@ -1,4 +1,4 @@
-"""Tests of smpvisco.spectrum against closed forms and independent quadrature."""
+"""Tests of smpvisco.identification.spectrum against closed forms and independent quadrature."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import pytest
 from scipy.integrate import quad
 from scipy.special import gamma, ndtr
 
-from smpvisco import spectrum as sp
-from smpvisco.errors import InputError
+from smpvisco.core.errors import InputError
+from smpvisco.identification import spectrum as sp
 
 LN10 = np.log(10.0)
 C_MM, B_MM = sp.SS_METHODS["moment_matched"]

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from smpvisco.errors import InputError
-from smpvisco.ingest import read_temperature_sweep
+from smpvisco.core.errors import InputError
+from smpvisco.identification.ingest import read_temperature_sweep
 
 HEADER = "# format: smpvisco-dma-sweep/1\n# frequency [Hz]: 1\n"
 

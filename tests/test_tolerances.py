@@ -2,8 +2,8 @@ import json
 
 import pytest
 
-from smpvisco.errors import InputError
-from smpvisco.tolerances import evaluate, format_table, load_checks, read_metric
+from smpvisco.analysis.tolerances import evaluate, format_table, load_checks, read_metric
+from smpvisco.core.errors import InputError
 
 CHECKS = """
 checks:

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from smpvisco.material import ViscoelasticMaterial
-from smpvisco.protocols import build_protocol
-from smpvisco.shift import ShiftFunction
-from smpvisco.uniaxial import (
+from smpvisco.identification.shift import ShiftFunction
+from smpvisco.mechanics.material import ViscoelasticMaterial
+from smpvisco.mechanics.protocols import build_protocol
+from smpvisco.mechanics.uniaxial import (
     StepControl,
     branch_stress_distribution,
     reduced_time_increment,

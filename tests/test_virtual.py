@@ -17,8 +17,8 @@ import yaml
 from scipy import integrate, optimize
 from scipy.stats import norm
 
-from smpvisco import virtual
-from smpvisco.errors import InputError
+from smpvisco.core.errors import InputError
+from smpvisco.synthetic import virtual
 
 ROOT = Path(__file__).resolve().parents[1]
 TRUTH = {

@@ -15,7 +15,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from smpvisco.provenance import sha256_file
+from smpvisco.core.provenance import sha256_file
 
 REPO = Path(__file__).resolve().parents[1]
 SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
@@ -192,7 +192,7 @@ def test_long_table_input_gives_the_same_material_card(ci_run, tmp_path):
     input route to the identification. Without rise-time information the table is cut at
     10 s (= 10 rise times, the segment route's trim), and its times are not corrected for
     the finite rise, so the two cards agree to about the rise correction (~1 %)."""
-    from smpvisco.ingest import read_segment_csv
+    from smpvisco.identification.ingest import read_segment_csv
 
     rows = []
     for path in sorted((REPO / "data/raw/virtual_nafion/relaxation").glob("*.csv")):

@@ -1,6 +1,6 @@
 # TRUTH of the synthetic "virtual Nafion" specimen (spec: shared/notes/virtual-nafion.md).
 #
-# Read ONLY by smpvisco.virtual (the generator of data/raw/virtual_nafion/), by tests and by
+# Read ONLY by smpvisco.synthetic.virtual (the generator of data/raw/virtual_nafion/), by tests and by
 # the report's "recovered vs truth" tables. No analysis step may read this file.
 # Units: MPa, s, degC. The data in data/raw/virtual_nafion/ are SYNTHETIC, not measured.
 specimen: virtual_nafion

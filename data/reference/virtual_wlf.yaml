@@ -4,7 +4,7 @@
 # plateau), another rise/hold time, and CSV columns in min / fraction / Pa to exercise the
 # reader's unit handling.
 #
-# Read ONLY by smpvisco.virtual, tests and the report's truth tables. Units: MPa, s, degC.
+# Read ONLY by smpvisco.synthetic.virtual, tests and the report's truth tables. Units: MPa, s, degC.
 # The data in data/raw/virtual_wlf/ are SYNTHETIC, not measured.
 specimen: virtual_wlf
 description: >-

@@ -3,7 +3,7 @@
 
 from pathlib import Path
 
-from smpvisco.provenance import code_digest
+from smpvisco.core.provenance import code_digest
 
 
 def script_code(name):

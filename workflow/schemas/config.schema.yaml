@@ -122,10 +122,10 @@ properties:
 
   protocols:
     type: object
-    description: thermo-mechanical protocols of the strip experiments (validated by smpvisco.protocols)
+    description: thermo-mechanical protocols of the strip experiments (validated by smpvisco.mechanics.protocols)
   recovery:
     type: object
-    description: settings of the uniaxial shape-memory simulations (smpvisco.uniaxial, recovery.smk)
+    description: settings of the uniaxial shape-memory simulations (smpvisco.mechanics.uniaxial, recovery.smk)
     default: {}
     additionalProperties: false
     properties:
@@ -133,7 +133,7 @@ properties:
         type: object
         default: {}
         additionalProperties: false
-        description: smpvisco.uniaxial.StepControl; every step size scales with step_factor
+        description: smpvisco.mechanics.uniaxial.StepControl; every step size scales with step_factor
         properties:
           step_factor: {type: number, exclusiveMinimum: 0, default: 1.0}
           first_step_s: {type: number, exclusiveMinimum: 0, default: 0.05}

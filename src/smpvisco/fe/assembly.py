@@ -10,7 +10,7 @@ volume V_e,
     Pi = sum_e [ int_e W_iso(F) dV + V_e U(theta_e) ],   theta_e = (1 / V_e) int_e J dV,
 
 with U'(theta) = p(theta) = kappa (theta^2 - 1) / (2 theta) (eq. 1's volumetric term) and
-W_iso the isochoric (equilibrium + Maxwell branch) response of ``smpvisco.material`` with
+W_iso the isochoric (equilibrium + Maxwell branch) response of ``smpvisco.mechanics.material`` with
 ``volumetric=False``. The element-constant dilatation theta_e removes volumetric locking
 (kappa / G exceeds 1e3 in the rubbery state). Its first variation gives the effective
 first Piola-Kirchhoff stress  P = P_iso + p(theta_e) J F^-T  and its second variation the
@@ -62,7 +62,8 @@ class Constitutive:
 def constitutive_from_material(
     mat, prune: bool = True, k_frozen: float = 1e-9, k_relaxed: float = 1e9
 ) -> Constitutive:
-    """Wrap a ``smpvisco.material.ViscoelasticMaterial`` (isochoric part from the material).
+    """Wrap a ``smpvisco.mechanics.material.ViscoelasticMaterial`` (isochoric part from the
+    material).
 
     Branch pruning (``prune``), exact in the limits and done only through the material's
     public API: in a step with reduced-time increment dt_r, branch i has k_i = dt_r/(2 tau_i).
@@ -79,7 +80,7 @@ def constitutive_from_material(
     At 40 degC nearly all of the ~27 branches are frozen, at 160 degC a third are relaxed, so
     a step costs a fraction of the full evaluation (benchmarks/bench_membrane.py).
     """
-    from smpvisco import material as m
+    from smpvisco.mechanics import material as m
 
     G = np.atleast_1d(np.asarray(mat.G, dtype=float))
     tau = np.atleast_1d(np.asarray(mat.tau, dtype=float))

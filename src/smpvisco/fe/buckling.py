@@ -38,9 +38,9 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from smpvisco.core.options import options_from_mapping
 from smpvisco.fe.holes import hole_outlines, polygon_moments
 from smpvisco.fe.newton import Factorization, NewtonResult, SolverOptions, newton
-from smpvisco.options import options_from_mapping
 
 
 @dataclass(frozen=True)

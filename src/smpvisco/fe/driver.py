@@ -2,7 +2,7 @@
 
 ``run_membrane(section, card, out_dir)`` builds the unit cell (``mesh.geometry_from_config``),
 the material (``ViscoelasticMaterial.from_prony`` + the card's ``ShiftFunction``), the
-protocol (``smpvisco.protocols.build_protocol`` on ``section["protocol"]``), runs it
+protocol (``smpvisco.mechanics.protocols.build_protocol`` on ``section["protocol"]``), runs it
 (``stepping.run_protocol``), and writes the XDMF time series, steps.csv, holes.csv,
 branch_switches.json and metrics.json (``output``). The recovery metric of claim 8 is
 evaluated on the segment named ``section["recovery_segment"]`` from the mean hole aspect
@@ -16,7 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from smpvisco.errors import InputError
+from smpvisco.core.errors import InputError
+from smpvisco.core.io import atomic_write_json
 from smpvisco.fe.assembly import constitutive_from_material
 from smpvisco.fe.buckling import BucklingOptions
 from smpvisco.fe.holes import alternating_pattern, recovery_sequence
@@ -25,10 +26,9 @@ from smpvisco.fe.newton import SolverOptions
 from smpvisco.fe.output import holes_frame, steps_frame, write_run
 from smpvisco.fe.problem import Problem
 from smpvisco.fe.stepping import FESolveError, SteppingOptions, run_protocol
-from smpvisco.io_utils import atomic_write_json
-from smpvisco.material import ViscoelasticMaterial
-from smpvisco.protocols import build_protocol
-from smpvisco.shift import ShiftFunction
+from smpvisco.identification.shift import ShiftFunction
+from smpvisco.mechanics.material import ViscoelasticMaterial
+from smpvisco.mechanics.protocols import build_protocol
 
 SOURCE = "config.yaml:membrane"
 

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from skfem import MeshHex
 
-from smpvisco.errors import InputError
+from smpvisco.core.errors import InputError
 
 # skfem's MeshHex local node order from the VTK/meshio order (see skfem.io.meshio).
 VTK_TO_SKFEM_HEX = np.array([0, 4, 3, 1, 7, 5, 2, 6])
@@ -258,7 +258,7 @@ def to_meshio(cell: CellMesh, point_data=None, cell_data=None):
 
 def write_mesh(cell: CellMesh, path) -> None:
     """Write the undeformed mesh (any meshio format by suffix, e.g. .vtu or .xdmf)."""
-    from smpvisco.io_utils import atomic_path
+    from smpvisco.core.io import atomic_path
 
     with atomic_path(path) as tmp:
         to_meshio(cell).write(tmp, file_format=_meshio_format(path))

@@ -26,8 +26,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse.linalg as spla
 
+from smpvisco.core.options import options_from_mapping
 from smpvisco.fe.problem import Evaluation, Problem
-from smpvisco.options import options_from_mapping
 
 
 @dataclass(frozen=True)

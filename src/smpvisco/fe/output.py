@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from smpvisco.io_utils import atomic_write_csv
+from smpvisco.core.io import atomic_write_csv
 
 
 def steps_frame(run) -> pd.DataFrame:

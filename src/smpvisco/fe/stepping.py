@@ -1,6 +1,6 @@
 """Adaptive time stepping of the membrane through a thermo-mechanical protocol.
 
-The protocol is a ``smpvisco.protocols.Protocol`` (the segment kinds of the strip
+The protocol is a ``smpvisco.mechanics.protocols.Protocol`` (the segment kinds of the strip
 simulations, reused as they are), read for the membrane as follows:
 
 - ``strain_ramp``: the engineering strain of the thickness, eps = u_z(top) / t, goes
@@ -33,12 +33,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from smpvisco.core.options import options_from_mapping
 from smpvisco.fe.buckling import BucklingOptions, switch_branch, unstable_modes
 from smpvisco.fe.holes import hole_shapes
 from smpvisco.fe.newton import Factorization, SolverOptions, newton
 from smpvisco.fe.problem import Problem
-from smpvisco.options import options_from_mapping
-from smpvisco.shift import reduced_time_increment
+from smpvisco.identification.shift import reduced_time_increment
 
 log = logging.getLogger(__name__)
 
@@ -121,7 +121,7 @@ def run_protocol(
     snapshot_every: int = 0,
     progress=None,
 ) -> MembraneRun:
-    """Run ``protocol`` (a smpvisco.protocols.Protocol) on the membrane ``problem``.
+    """Run ``protocol`` (a smpvisco.mechanics.protocols.Protocol) on the membrane ``problem``.
 
     ``problem`` must be built with a prescribed top (strain control); force-controlled
     segments switch to the traction-free top automatically.

@@ -23,7 +23,7 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
-from smpvisco.errors import InputError
+from smpvisco.core.errors import InputError
 
 MODES = ("abs", "rel", "max", "min")
 KINDS = ("correctness", "stability")

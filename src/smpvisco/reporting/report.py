@@ -11,8 +11,8 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from smpvisco import claims as claims_module
-from smpvisco import html
+from smpvisco.analysis import claims as claims_module
+from smpvisco.reporting import html
 
 PAPER_FIGURES = {
     1: (

@@ -1,8 +1,8 @@
 """Numbers behind the paper's shape-memory claims 4-7, from in-memory simulation results.
 
-Pure functions of frames (one row per time step, columns of ``smpvisco.uniaxial``:
+Pure functions of frames (one row per time step, columns of ``smpvisco.mechanics.uniaxial``:
 ``time_s, temperature_C, strain, segment, segment_kind``), metrics dicts
-(``smpvisco.protocols.recovery_metrics``) and Fig. 4b snapshots. They return numbers and
+(``smpvisco.analysis.recovery.recovery_metrics``) and Fig. 4b snapshots. They return numbers and
 booleans; verdicts are the report's business.
 
 Gap between two runs of one protocol (identified model vs virtual experiment, coarse vs fine
@@ -31,7 +31,7 @@ mean rate dR/dt in the hold below that of the heating ramp before it.
 Claim 7 (Fig. 6): for two dual-programmed runs a, b compared on a measure y (strain,
 recovered strain eps_start - eps, or R) during the final heating, the separation temperature
 (first T with |y_a - y_b| > threshold) and the merge temperature (first T after which
-|y_a - y_b| stays within the threshold), ``smpvisco.protocols``.
+|y_a - y_b| stays within the threshold), ``smpvisco.analysis.recovery``.
 """
 
 from __future__ import annotations
@@ -39,14 +39,14 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from smpvisco.errors import InputError
-from smpvisco.protocols import (
+from smpvisco.analysis.recovery import (
     heating_curve,
     merge_temperature,
     recovery_metrics,
     recovery_phase,
     separation_temperature,
 )
+from smpvisco.core.errors import InputError
 
 LEVEL_KEY = "T_recovery_{pct}_C"
 

@@ -11,7 +11,7 @@ Two input formats are read:
 
 Everything is converted to the package units (s, degC, strain as a fraction, MPa) and
 validated before anything is returned; every problem raises
-:class:`smpvisco.errors.InputError` naming the file, the row (1-based line number in the
+:class:`smpvisco.core.errors.InputError` naming the file, the row (1-based line number in the
 file, header and comment lines counted, as a text editor shows it) or column, and the
 problem.
 
@@ -67,7 +67,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from smpvisco.errors import InputError
+from smpvisco.core.errors import InputError
 
 SEGMENT_FORMAT = "smpvisco-dma-segment/1"
 

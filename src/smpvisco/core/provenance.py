@@ -18,8 +18,7 @@ from datetime import UTC, datetime
 from importlib import metadata
 from pathlib import Path
 
-from smpvisco import __version__
-from smpvisco.io_utils import atomic_write_json
+from smpvisco.core.io import atomic_write_json
 
 SCIENTIFIC_PACKAGES = (
     "numpy",
@@ -51,6 +50,13 @@ def package_versions() -> dict[str, str]:
     return versions
 
 
+def _package_version() -> str:
+    try:
+        return metadata.version("smpvisco")
+    except metadata.PackageNotFoundError:
+        return "unknown"
+
+
 def project_version() -> str:
     """``git describe`` of the working tree (``-dirty`` when it has local changes)."""
     try:
@@ -61,9 +67,9 @@ def project_version() -> str:
             check=True,
             timeout=10,
         )
-        return f"{__version__}+g{out.stdout.strip()}"
+        return f"{_package_version()}+g{out.stdout.strip()}"
     except (OSError, subprocess.SubprocessError):
-        return __version__
+        return _package_version()
 
 
 def _now() -> str:
@@ -194,9 +200,9 @@ def code_digest(script, package_root=None) -> str:
                 seen[name] = path
                 pending.append(path)
                 files.append(path)
-    init = root / "__init__.py"
     digest = hashlib.sha256()
-    for path in sorted({*files, init}, key=str):
-        digest.update(path.name.encode())
+    for path in sorted(set(files), key=str):
+        name = path.relative_to(root) if path.is_relative_to(root) else Path(path.name)
+        digest.update(name.as_posix().encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:16]

@@ -20,11 +20,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from smpvisco.protocols import heating_curve, recovery_phase  # noqa: E402
-from smpvisco.recovery_claims import pair_comparison  # noqa: E402
-
-VIRTUAL_LABEL = "virtual experiment (truth material)"
-MODEL_LABEL = "identified model"
+from smpvisco.analysis.recovery import heating_curve, recovery_phase  # noqa: E402
+from smpvisco.analysis.recovery_claims import pair_comparison  # noqa: E402
+from smpvisco.core.labels import MODEL_LABEL, VIRTUAL_LABEL  # noqa: E402
 
 
 def _colours(n, cmap="viridis"):

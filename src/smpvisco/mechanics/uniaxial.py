@@ -40,11 +40,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from smpvisco.material import ViscoelasticMaterial, evaluate, initial_state
-from smpvisco.options import options_from_mapping
-from smpvisco.protocols import Protocol, Segment
-from smpvisco.shift import ShiftFunction
-from smpvisco.shift import reduced_time_increment as shift_reduced_time
+from smpvisco.core.options import options_from_mapping
+from smpvisco.identification.shift import ShiftFunction
+from smpvisco.identification.shift import reduced_time_increment as shift_reduced_time
+from smpvisco.mechanics.material import ViscoelasticMaterial, evaluate, initial_state
+from smpvisco.mechanics.protocols import Protocol, Segment
 
 # Newton on the stretches: the evaluation is accepted when the proposed correction is below
 # _STRETCH_TOL (relative stretch), so the force residual left is ~ stiffness x 1e-13 (1e-10 MPa
@@ -112,7 +112,8 @@ class UniaxialResult:
 
 
 def reduced_time_increment(shift: ShiftFunction, T0, T1, dt, control: StepControl = None):
-    """:func:`smpvisco.shift.reduced_time_increment` with the step control's quadrature."""
+    """:func:`smpvisco.identification.shift.reduced_time_increment` with the step control's
+    quadrature."""
     control = control or StepControl()
     return shift_reduced_time(
         shift, T0, T1, dt, int(control.gauss_points), control.max_log10a_per_subinterval

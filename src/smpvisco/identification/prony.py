@@ -58,9 +58,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from smpvisco.errors import InputError
-from smpvisco.io_utils import atomic_write_csv, atomic_write_json
-from smpvisco.shift import ShiftFunction
+from smpvisco.core.errors import InputError
+from smpvisco.core.io import atomic_write_csv, atomic_write_json
+from smpvisco.identification.shift import ShiftFunction
 
 SPECTRUM_ROUTES = ("schwarzl_staverman", "nnls")
 E_EQ_RULES = ("min_measured", "polynomial_at_tmax")
@@ -332,8 +332,9 @@ def build_series(
 ):
     """Eq. 9 on ``spectrum.H_at`` at the given tau, negative-modulus rule, moduli conversions.
 
-    ``spectrum`` is any object with ``H_at(tau)`` (``smpvisco.spectrum.Spectrum``) whose H
-    includes the same E_eq. Returns ``(PronySeries, [NegativeModulus])``.
+    ``spectrum`` is any object with ``H_at(tau)``
+    (``smpvisco.identification.spectrum.Spectrum``) whose H includes the same E_eq.
+    Returns ``(PronySeries, [NegativeModulus])``.
     """
     tau = np.asarray(tau, dtype=float)
     E_neq = E_glassy - E_eq
@@ -367,8 +368,8 @@ class PronyFit:
     """Everything the identification of Sec. 3.2 produced, for artifacts and metrics."""
 
     series: PronySeries
-    spectrum: object  # smpvisco.spectrum.Spectrum
-    poly: object  # smpvisco.spectrum.LogPolynomial
+    spectrum: object  # smpvisco.identification.spectrum.Spectrum
+    poly: object  # smpvisco.identification.spectrum.LogPolynomial
     negative_moduli: tuple  # NegativeModulus records
     n_terms_requested: int
 
@@ -427,11 +428,11 @@ def prony_from_master_curve(
 
     ``spectrum_route``: where the staircase takes H from: ``schwarzl_staverman`` (the
     paper: eq. 5 on the polynomial) or ``nnls`` (the regularised non-negative route of
-    :func:`smpvisco.spectrum.nnls_spectrum`). A single global polynomial cannot follow a
-    master curve with a sharp transition between two plateaus (it oscillates, h turns
+    :func:`smpvisco.identification.spectrum.nnls_spectrum`). A single global polynomial cannot
+    follow a master curve with a sharp transition between two plateaus (it oscillates, h turns
     negative and the staircase breaks down); the NNLS route has no such limit.
     """
-    from smpvisco import spectrum as sp
+    from smpvisco.identification import spectrum as sp
 
     log10_t = np.asarray(log10_t, dtype=float)
     log10_E = np.asarray(log10_E, dtype=float)
@@ -477,7 +478,7 @@ def read_identification(master_curve_csv, shift_fit_json, log_polynomial_json):
     """The identification artifacts the staircase starts from: ``(log10_t, log10_E, shift,
     poly)`` from ``master_curve.csv``, the selected function of ``shift_fit.json`` and
     ``log_polynomial.json``."""
-    from smpvisco.spectrum import LogPolynomial
+    from smpvisco.identification.spectrum import LogPolynomial
 
     master = pd.read_csv(master_curve_csv)
     with open(shift_fit_json) as handle:

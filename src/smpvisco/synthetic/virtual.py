@@ -64,9 +64,9 @@ import yaml
 from scipy.optimize import brentq
 from scipy.special import ndtr
 
-from smpvisco.errors import InputError
-from smpvisco.io_utils import atomic_write_text
-from smpvisco.shift import ShiftFunction
+from smpvisco.core.errors import InputError
+from smpvisco.core.io import atomic_write_text
+from smpvisco.identification.shift import ShiftFunction
 
 LN10 = math.log(10.0)
 
@@ -523,7 +523,7 @@ def _fmt(x: float) -> str:
 
 
 def _source_line(spec):
-    return f"# source: synthetic, smpvisco.virtual seed {spec.seed} (NOT measured data)\n"
+    return f"# source: synthetic, smpvisco.synthetic.virtual seed {spec.seed} (NOT measured data)\n"
 
 
 def _segment_text(spec, seg, T_read, stress_meas) -> str:
@@ -609,7 +609,7 @@ def generate(truth_yaml, out_dir) -> list[Path]:
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(
-        prog="python -m smpvisco.virtual",
+        prog="python -m smpvisco.synthetic.virtual",
         description="Write the synthetic DMA raw data of a virtual specimen.",
     )
     parser.add_argument("truth_yaml", help="e.g. data/reference/virtual_nafion.yaml")

@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from smpvisco import virtual
-from smpvisco.dma import tan_delta_peak
+from smpvisco.identification.dma import tan_delta_peak
+from smpvisco.synthetic import virtual
 
 
 def _rms(x) -> float:

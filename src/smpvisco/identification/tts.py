@@ -1,12 +1,13 @@
 """Time-temperature superposition: automatic horizontal shifting of isothermal segments.
 
-Convention (:mod:`smpvisco.shift`): reduced time t_r = t / a(T), so on the log-log plane a
-segment measured at T is moved left by log10 a(T): log10 t_r = log10 t - log10 aT.  The
-master curve at T_ref is E(t_r) (paper Sec. 2.1.1, Fig. 1a; shift function eq. 10, Fig. 2).
+Convention (:mod:`smpvisco.identification.shift`): reduced time t_r = t / a(T), so on the
+log-log plane a segment measured at T is moved left by log10 a(T):
+log10 t_r = log10 t - log10 aT. The master curve at T_ref is E(t_r) (paper Sec. 2.1.1,
+Fig. 1a; shift function eq. 10, Fig. 2).
 No shift factor is entered by hand; they follow from the data as below.
 
 Segment model.  Segment i has resampled points x = log10 t, y = log10 E (from
-:mod:`smpvisco.ingest`) and is represented between its first and last point by the
+:mod:`smpvisco.identification.ingest`) and is represented between its first and last point by the
 not-a-knot cubic spline f_i through them.  Interpolation keeps noiseless data exact (error
 O(h^4) for point spacing h); the noise was already reduced by the log-binning of ingest.
 A least-squares polynomial p_i of degree <= 5 in x is the segment's smooth model: its RMS
@@ -79,8 +80,8 @@ import pandas as pd
 from scipy.interpolate import CubicSpline
 from scipy.optimize import least_squares
 
-from smpvisco.errors import InputError
-from smpvisco.shift import ShiftFunction
+from smpvisco.core.errors import InputError
+from smpvisco.identification.shift import ShiftFunction
 
 REQUIRED_COLUMNS = ("segment", "temperature_C", "time_s", "modulus_MPa")
 SELECTIONS = ("polynomial", "wlf", "best")

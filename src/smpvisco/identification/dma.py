@@ -43,7 +43,7 @@ import numpy as np
 import pandas as pd
 from scipy.special import expit
 
-from smpvisco.errors import InputError
+from smpvisco.core.errors import InputError
 
 LN10 = np.log(10.0)
 
