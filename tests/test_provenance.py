@@ -1,5 +1,6 @@
 import hashlib
 import json
+from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
@@ -96,3 +97,28 @@ def test_code_digest_follows_imports_transitively(tmp_path):
     assert code_digest(script, pkg) == first  # not imported: no rerun
     (pkg / "c.py").write_text("X = 2\n")
     assert code_digest(script, pkg) != first  # imported through a -> sub.b -> c
+
+
+def _covered(script: str) -> set[str]:
+    from smpvisco.core.provenance import _package_root, code_files
+
+    root = _package_root()
+    repo = Path(__file__).resolve().parents[1]
+    files = code_files(repo / "scripts" / f"{script}.py")
+    return {p.relative_to(root).as_posix() for p in files if p.is_relative_to(root)}
+
+
+def test_installed_digest_covers_the_science_a_simulation_calls():
+    # Regression: after the move into layer folders the default package root pointed at
+    # core/, and every digest silently shrank to the core modules.
+    covered = _covered("simulate_protocol")
+    assert {"mechanics/material.py", "mechanics/uniaxial.py", "identification/prony.py"} <= covered
+
+
+def test_plotting_and_recovery_metrics_stay_out_of_the_simulations():
+    # The code digest decides what reruns: a plot label must not rerun the strip
+    # simulations, and a strip recovery metric must not rerun the FE membrane.
+    for script in ("simulate_protocol", "study_prony_terms", "simulate_membrane"):
+        assert not {p for p in _covered(script) if p.startswith("reporting/")}, script
+    assert not {p for p in _covered("simulate_membrane") if p.startswith("analysis/")}
+    assert "reporting/recovery_plots.py" in _covered("plot_fig4")

@@ -32,10 +32,13 @@ def make_workdir(path: Path) -> Path:
     return path
 
 
-def snakemake(workdir: Path, *args: str, check: bool = True) -> subprocess.CompletedProcess:
+def snakemake(
+    workdir: Path, *args: str, check: bool = True, env: dict | None = None
+) -> subprocess.CompletedProcess:
     result = subprocess.run(
         [SNAKEMAKE, "-j2", *args],
         cwd=workdir,
+        env=env,
         capture_output=True,
         text=True,
         timeout=1800,
@@ -45,9 +48,9 @@ def snakemake(workdir: Path, *args: str, check: bool = True) -> subprocess.Compl
     return result
 
 
-def dry_run_jobs(workdir: Path, *args: str) -> dict[str, int]:
+def dry_run_jobs(workdir: Path, *args: str, env: dict | None = None) -> dict[str, int]:
     """Job counts of a dry run (the 'Job stats' table Snakemake prints)."""
-    out = snakemake(workdir, *args, "-n", "--quiet", "rules")
+    out = snakemake(workdir, *args, "-n", "--quiet", "rules", env=env)
     text = out.stdout + out.stderr
     if "Nothing to be done" in text:
         return {}
@@ -232,3 +235,46 @@ def test_long_table_input_gives_the_same_material_card(ci_run, tmp_path):
 def test_snakemake_report_builds(ci_run):
     snakemake(ci_run, "--report", "reports/snakemake-report.html", "--configfile", CI_CONFIG)
     assert (ci_run / "reports/snakemake-report.html").stat().st_size > 100_000
+
+
+def _with_touched_module(tmp_path: Path, module: str) -> dict:
+    """Environment in which the package is a copy with one module edited (a comment)."""
+    import os
+
+    import smpvisco.core.provenance as provenance
+
+    copy = tmp_path / "src" / "smpvisco"
+    shutil.copytree(Path(provenance.__file__).resolve().parents[1], copy)
+    target = copy / module
+    target.write_text(target.read_text() + "\n# touched\n")
+    return {**os.environ, "PYTHONPATH": str(copy.parent)}
+
+
+@pytest.mark.parametrize(
+    ("module", "allowed"),
+    [
+        # a plot module: only its figures and the report (which embeds them) rerun
+        ("reporting/recovery_plots.py", {"plot_fig4", "plot_fig5", "plot_fig6", "build_report"}),
+        # a strip recovery metric: the strip jobs and their consumers, never the FE membrane
+        (
+            "analysis/recovery.py",
+            {
+                "simulate_protocol",
+                "simulate_virtual_experiment",
+                "study_prony_terms",
+                "recovery_claims",
+                "plot_fig4",
+                "plot_fig5",
+                "plot_fig6",
+                "evaluate_tolerances",
+                "build_report",
+            },
+        ),
+    ],
+)
+def test_touched_module_reruns_only_its_jobs(ci_run, tmp_path, module, allowed):
+    env = _with_touched_module(tmp_path, module)
+    jobs = set(dry_run_jobs(ci_run, "--configfile", CI_CONFIG, env=env)) - {"all"}
+    assert jobs, f"editing {module} reran nothing: the code digest does not cover it"
+    assert jobs <= allowed, f"editing {module} also reruns {sorted(jobs - allowed)}"
+    assert "simulate_membrane" not in jobs

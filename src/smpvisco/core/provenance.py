@@ -154,7 +154,8 @@ def run_manifest(records: list[dict], root=".") -> dict:
 
 
 def _package_root() -> Path:
-    return Path(__file__).resolve().parent
+    """The ``smpvisco`` folder (this module lives in its ``core/``)."""
+    return Path(__file__).resolve().parents[1]
 
 
 def _imported_modules(path: Path) -> set[str]:
@@ -182,12 +183,20 @@ def _module_file(name: str, root: Path) -> Path | None:
     return None
 
 
-def code_digest(script, package_root=None) -> str:
-    """sha256 over a workflow script and every ``smpvisco`` module it imports, transitively.
+def code_files(script, package_root=None) -> list[Path]:
+    """A workflow script and every ``smpvisco`` module it imports, transitively.
 
-    Snakemake reruns a job when its script changes but not when the package code it calls
-    changes; a rule that carries this digest as a parameter reruns in both cases, and the
-    digest lands in the provenance record with the other parameters.
+    Parameters
+    ----------
+    script : path-like
+        The Snakemake script.
+    package_root : path-like, optional
+        The ``smpvisco`` package folder; default: the installed one.
+
+    Returns
+    -------
+    list of Path
+        The script first, then the modules (``__init__`` files included where imported).
     """
     root = Path(package_root) if package_root is not None else _package_root()
     seen: dict[str, Path] = {}
@@ -200,8 +209,19 @@ def code_digest(script, package_root=None) -> str:
                 seen[name] = path
                 pending.append(path)
                 files.append(path)
+    return files
+
+
+def code_digest(script, package_root=None) -> str:
+    """sha256 over the files of :func:`code_files` (16 hex digits).
+
+    Snakemake reruns a job when its script changes but not when the package code it calls
+    changes; a rule that carries this digest as a parameter reruns in both cases, and the
+    digest lands in the provenance record with the other parameters.
+    """
+    root = Path(package_root) if package_root is not None else _package_root()
     digest = hashlib.sha256()
-    for path in sorted(set(files), key=str):
+    for path in sorted(set(code_files(script, root)), key=str):
         name = path.relative_to(root) if path.is_relative_to(root) else Path(path.name)
         digest.update(name.as_posix().encode())
         digest.update(path.read_bytes())
