@@ -42,6 +42,11 @@ if config["stages"]["membrane"]:
     include: "workflow/rules/membrane.smk"
 
 
+if config["stages"]["uncertainty"]:
+
+    include: "workflow/rules/uncertainty.smk"
+
+
 include: "workflow/rules/checks.smk"
 include: "workflow/rules/report.smk"
 

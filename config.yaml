@@ -25,6 +25,20 @@ dataset:
 stages:
   strips: true                # Figs. 4-6: temperature memory, multi-stage, dual programming
   membrane: true              # Figs. 7-8: FE membrane (about 4 minutes on the default mesh)
+  uncertainty: true           # bootstrap bands on the identification (results/uncertainty)
+
+# --- Uncertainty: parametric bootstrap from each file's measured noise -------------------
+uncertainty:
+  replicates: 50              # R: each replicate runs the whole identification chain
+  replicates_per_job: 10      # replicates per job (the unit a cluster run fans out)
+  seed: 20261215              # replicate r draws from default_rng([seed, r])
+  levels: [0.9, 0.95]         # central percentile bands
+  refined_terms_factor: 4     # discretisation error: card vs NNLS staircase with 4x the terms
+  coverage:                   # `snakemake coverage`: bands vs truth on new noise seeds
+    realisations: 20          # K independent noise realisations of the virtual specimen
+    replicates: 30            # R per realisation
+    seed: 1000                # realisation k draws its raw-data noise with seed + k
+    bootstrap_seed: 7
 
 # --- Ingest: validation, trimming, resampling --------------------------------------------
 ingest:

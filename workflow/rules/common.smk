@@ -95,7 +95,16 @@ def final_targets(wildcards):
         figures += [rules.plot_fig4, rules.plot_fig5, rules.plot_fig6]
     if config["stages"]["membrane"]:
         figures += [rules.plot_fig7, rules.plot_fig8]
+    if config["stages"]["uncertainty"]:
+        figures.append(rules.plot_uncertainty)
     return [rule.output.figure for rule in figures] + [
         rules.evaluate_tolerances.output.table,
         rules.build_report.output.report,
     ]
+
+
+def config_sections(*keys):
+    """The named config sections: params of rules that run the identification chain in
+    memory (bootstrap, coverage), so that they rerun exactly when those sections change.
+    """
+    return {key: config[key] for key in keys}

@@ -35,6 +35,33 @@ properties:
     properties:
       strips: {type: boolean, default: true}
       membrane: {type: boolean, default: true}
+      uncertainty: {type: boolean, default: true, description: bootstrap bands of the identification}
+
+  uncertainty:
+    type: object
+    default: {}
+    additionalProperties: false
+    description: parametric bootstrap of the identification (smpvisco.analysis.bootstrap)
+    properties:
+      replicates: {type: integer, minimum: 2, default: 50}
+      replicates_per_job: {type: integer, minimum: 1, default: 10}
+      refined_terms_factor: {type: integer, minimum: 2, default: 4, description: "terms of the refined card (discretisation error) per configured term"}
+      seed: {type: integer, minimum: 0, default: 20261215}
+      levels:
+        type: array
+        minItems: 1
+        items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+        default: [0.9, 0.95]
+      coverage:
+        type: object
+        default: {}
+        additionalProperties: false
+        description: coverage of the bands on the virtual specimen (target `coverage`)
+        properties:
+          realisations: {type: integer, minimum: 1, default: 20}
+          replicates: {type: integer, minimum: 2, default: 30}
+          seed: {type: integer, minimum: 0, default: 1000}
+          bootstrap_seed: {type: integer, minimum: 0, default: 7}
 
   ingest:
     type: object

@@ -680,6 +680,7 @@ def _prepare_one(seg: RawSegment, opts: IngestOptions):
         "modulus_min_MPa": float(np.min(modulus_r)),
         "modulus_max_MPa": float(np.max(modulus_r)),
     }
+    entry["_counts"] = counts
     return time_r, modulus_r, entry
 
 
@@ -733,7 +734,7 @@ def prepare_segments(
     """Validate, trim, correct for the finite rise and log-resample the segments.
 
     Returns ``(frame, report)``: the long table ``segment, temperature_C, time_s,
-    modulus_MPa`` (segments by ascending temperature, time ascending within each) and a
+    modulus_MPa, n_samples`` (segments by ascending temperature, time ascending within each) and a
     JSON-ready report with one entry per segment (same order).  All segments are checked
     before anything is returned; several problems are raised together.
     """
@@ -780,6 +781,9 @@ def prepare_segments(
                     "temperature_C": np.full(time_r.size, entry["temperature_mean_C"]),
                     "time_s": time_r,
                     "modulus_MPa": modulus_r,
+                    # raw samples behind each resampled point: its noise is the file's
+                    # per-sample noise / sqrt(n_samples) (the bootstrap draws from it)
+                    "n_samples": entry.pop("_counts").astype(np.int64),
                 }
             )
         )

@@ -56,7 +56,7 @@ from __future__ import annotations
 
 import argparse
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -573,10 +573,16 @@ def segment_filename(segment: int, T: float) -> str:
     return f"segment_{segment:02d}_{_fmt(T)}C.csv"
 
 
-def generate(truth_yaml, out_dir) -> list[Path]:
-    """Write ``relaxation/segment_XX_<T>C.csv`` and ``temperature_sweep.csv`` under out_dir."""
+def generate(truth_yaml, out_dir, seed: int | None = None) -> list[Path]:
+    """Write ``relaxation/segment_XX_<T>C.csv`` and ``temperature_sweep.csv`` under out_dir.
+
+    ``seed`` replaces the truth file's seed: another noise realisation of the same truth
+    (the coverage study draws many).
+    """
     spec = load_truth(truth_yaml)
     out_dir = Path(out_dir)
+    if seed is not None:
+        spec = replace(spec, seed=int(seed))
     rng = np.random.default_rng(spec.seed)
     nz = spec.noise
     force_stress_sd = nz.force_sd / spec.protocol.cross_section  # N/mm^2 = MPa

@@ -1,0 +1,182 @@
+"""Do the bootstrap bands mean what they say? Coverage on virtual specimens with known truth.
+
+One realisation: new raw data of the same truth with another noise seed, the identification
+chain on them, R bootstrap replicates, the bands, and for each predicted quantity whether
+the band contains the truth. Over K realisations, the fraction of realisations whose band
+contains the truth is the coverage; a 90 % band should cover about 90 % of the time.
+
+Truth conventions as in ``smpvisco.analysis.evaluation``: the recovered log10 a(T) estimates
+log10 a_truth(T) - log10 a_truth(T_ref); E(t) and E' are the truth at T_ref and at T.
+
+Two bands are judged (``smpvisco.analysis.bootstrap``): ``noise``, the percentile band of
+the replicates, and ``total``, the noise band widened by the card's discretisation error
+estimated against a refined card. A point whose band has zero width by construction (the
+reference segment's shift factor, 0 in every replicate) is left out of the coverage.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from smpvisco.analysis import bootstrap as bs
+from smpvisco.identification.chain import identify, master_curve_arrays
+from smpvisco.identification.ingest import load_dataset
+from smpvisco.synthetic import virtual
+
+
+def truth_values(spec, grid: bs.PredictionGrid, temperatures_segments, T_ref) -> dict:
+    """The truth of each banded quantity on the prediction grid."""
+    offset = float(spec.shift.log10a(T_ref))
+    omega = 2.0 * np.pi * grid.frequency_hz
+    storage, loss = virtual.dynamic_moduli(spec, omega, grid.temperatures_C)
+    t = 10.0**grid.log10_t
+    return {
+        "log10_aT": np.asarray(spec.shift.log10a(np.asarray(temperatures_segments))) - offset,
+        "log10_E": np.log10(virtual.relaxation_modulus(spec, t, T=T_ref)),
+        "storage_MPa": np.asarray(storage),
+        "tan_delta": np.asarray(loss) / np.asarray(storage),
+    }
+
+
+def _inside(lo, hi, truth) -> list[bool]:
+    lo, hi, truth = (np.asarray(v, dtype=float) for v in (lo, hi, truth))
+    return ((lo <= truth) & (truth <= hi)).tolist()
+
+
+def judge(band: dict, truth: dict, levels) -> dict:
+    """Per quantity, band kind and level: is the truth inside (per point; None if the band
+    has zero width by construction)?"""
+    out = {}
+    for key, values in truth.items():
+        values = np.asarray(values, dtype=float)
+        entry = {}
+        for level in levels:
+            pct = int(round(100 * level))
+            for kind, prefix in (("noise", ""), ("total", "total_")):
+                lo = np.asarray(band[key][f"{prefix}lo_{pct}"], dtype=float)
+                hi = np.asarray(band[key][f"{prefix}hi_{pct}"], dtype=float)
+                inside = (lo <= values) & (values <= hi)
+                entry[f"{kind}_{pct}"] = [
+                    None if width == 0 else bool(hit)
+                    for hit, width in zip(inside, hi - lo, strict=True)
+                ]
+        out[key] = entry
+    return out
+
+
+def realisation(
+    truth_yaml,
+    config: dict,
+    seed: int,
+    *,
+    replicates: int,
+    bootstrap_seed: int,
+    refined_terms_factor: int = 4,
+):
+    """One coverage realisation (module docstring); returns a JSON-ready dict.
+
+    Parameters
+    ----------
+    truth_yaml : path-like
+        The virtual specimen's truth file.
+    config : dict
+        The workflow config (dataset pattern, ingest, mastercurve, spectrum, prony, dma).
+    seed : int
+        Noise seed of the realisation's raw data.
+    replicates : int
+        Bootstrap replicates R.
+    bootstrap_seed : int
+        Seed of the bootstrap draws.
+    refined_terms_factor : int
+        Terms of the refined card per configured term (discretisation error).
+
+    Returns
+    -------
+    dict
+        ``covered`` (per quantity, band kind and level, per point), the grid and the bands.
+    """
+    spec = virtual.load_truth(truth_yaml)
+    with tempfile.TemporaryDirectory(prefix="smpvisco-coverage-") as tmp:
+        virtual.generate(truth_yaml, tmp, seed=seed)
+        options = {**config["dataset"], **config["ingest"]}
+        segments, report = load_dataset(Path(tmp) / "relaxation", "segments", options)
+    base = identify(segments, config, source=f"realisation {seed}")
+    log10_t_master, _ = master_curve_arrays(base)
+    grid = bs.PredictionGrid.from_config(
+        config, (log10_t_master.min(), log10_t_master.max()), points=21
+    )
+    point = bs.predictions(base, grid)
+    draws = bs.run_replicates(
+        segments, report, config, grid, range(replicates), seed=bootstrap_seed
+    )
+    levels = (0.9, 0.95)
+    log10_E_master = master_curve_arrays(base)[1]
+    refined = bs.refined_card(
+        log10_t_master,
+        log10_E_master,
+        base.shift.shift_function,
+        base.poly,
+        config,
+        refined_terms_factor,
+    )
+    band = bs.with_total_bands(
+        bs.bands(draws, levels), bs.discretisation_error(base.series, refined, grid)
+    )
+    truth = truth_values(spec, grid, point["temperature_C"], config["mastercurve"]["T_ref"])
+    return {
+        "seed": int(seed),
+        "replicates": int(replicates),
+        "grid": grid.to_dict(),
+        "temperature_C_segments": point["temperature_C"],
+        "covered": judge(band, truth, levels),
+        "point_error": {
+            key: (np.asarray(point[key], dtype=float) - np.asarray(value)).tolist()
+            for key, value in truth.items()
+        },
+        "band_halfwidth_90": {
+            key: ((np.asarray(band[key]["hi_90"]) - np.asarray(band[key]["lo_90"])) / 2).tolist()
+            for key in truth
+        },
+    }
+
+
+def coverage_table(realisations: list[dict]) -> list[dict]:
+    """Coverage per quantity, band kind and level: mean, min and max over the grid points
+    (points left out by :func:`judge` do not count)."""
+    rows = []
+    first = realisations[0]["covered"]
+    for key, kinds in first.items():
+        for kind in kinds:
+            hits = np.array(
+                [
+                    [np.nan if h is None else float(h) for h in r["covered"][key][kind]]
+                    for r in realisations
+                ]
+            )
+            judged = ~np.all(np.isnan(hits), axis=0)
+            per_point = np.nanmean(hits[:, judged], axis=0)
+            rows.append(
+                {
+                    "quantity": key,
+                    "band": kind,
+                    "K": len(realisations),
+                    "R": realisations[0]["replicates"],
+                    "coverage_mean": float(per_point.mean()),
+                    "coverage_min": float(per_point.min()),
+                    "coverage_max": float(per_point.max()),
+                    "points": int(per_point.size),
+                }
+            )
+    return rows
+
+
+def coverage_metrics(rows: list[dict]) -> dict:
+    """Flat metrics for the checks and the report: ``<quantity>_<band>`` -> mean coverage."""
+    out = {"K": rows[0]["K"], "R": rows[0]["R"]}
+    for row in rows:
+        out[f"{row['quantity']}_{row['band']}_mean"] = row["coverage_mean"]
+        out[f"{row['quantity']}_{row['band']}_min"] = row["coverage_min"]
+    return out

@@ -1,0 +1,162 @@
+"""Tests of smpvisco.analysis.bootstrap: the noise model, the seeds, the bands, and the
+discretisation error, against hand-built cases and the virtual specimen's truth."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from smpvisco.analysis import bootstrap as bs
+from smpvisco.core.errors import InputError
+from smpvisco.identification.chain import identify, master_curve_arrays
+from smpvisco.identification.ingest import load_dataset
+from smpvisco.synthetic import virtual
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def shipped():
+    config = yaml.safe_load((ROOT / "config.yaml").read_text())
+    options = {**config["dataset"], **config["ingest"]}
+    segments, report = load_dataset(
+        ROOT / "data/raw/virtual_nafion/relaxation", "segments", options
+    )
+    base = identify(segments, config)
+    log10_t, _ = master_curve_arrays(base)
+    grid = bs.PredictionGrid.from_config(config, (log10_t.min(), log10_t.max()), points=200)
+    return config, segments, report, base, grid
+
+
+def hand_built():
+    segments = pd.DataFrame(
+        {
+            "segment": [1, 1, 2, 2],
+            "temperature_C": [40.0, 40.0, 60.0, 60.0],
+            "time_s": [1.0, 10.0, 1.0, 10.0],
+            "modulus_MPa": [100.0, 90.0, 50.0, 40.0],
+            "n_samples": [1, 4, 9, 16],
+        }
+    )
+    report = {
+        "segments": [
+            {"segment": 1, "file": "a.csv", "noise_log10E_sample": 0.02},
+            {"segment": 2, "file": "b.csv", "noise_log10E_sample": 0.03},
+        ]
+    }
+    return segments, report
+
+
+def test_point_noise_is_the_file_noise_over_root_samples():
+    segments, report = hand_built()
+    assert bs.sample_noise(segments, report) == pytest.approx([0.02, 0.01, 0.01, 0.0075])
+
+
+def test_missing_noise_estimate_names_the_file():
+    segments, report = hand_built()
+    report["segments"][1]["noise_log10E_sample"] = None
+    with pytest.raises(InputError, match="b.csv"):
+        bs.sample_noise(segments, report)
+
+
+def test_replicate_noise_has_the_stated_distribution():
+    segments, report = hand_built()
+    sigma = bs.sample_noise(segments, report)
+    rng = np.random.default_rng(3)
+    n = 4000
+    z = np.array(
+        [
+            (
+                np.log10(bs.replicate_segments(segments, sigma, rng)["modulus_MPa"])
+                - np.log10(segments["modulus_MPa"])
+            )
+            / sigma
+            for _ in range(n)
+        ]
+    )
+    # standard normal per point: mean within 5 standard errors (5 / sqrt(n) = 0.08), and
+    # variance within 5 standard errors of a sample variance (5 sqrt(2 / n) = 0.11)
+    assert np.all(np.abs(z.mean(axis=0)) < 5 / np.sqrt(n))
+    assert np.all(np.abs(z.var(axis=0) - 1) < 5 * np.sqrt(2 / n))
+
+
+def test_replicates_do_not_depend_on_batching(shipped):
+    config, segments, report, _, grid = shipped
+    together = bs.run_replicates(segments, report, config, grid, range(3), seed=11)
+    split = bs.run_replicates(segments, report, config, grid, range(0, 1), seed=11)
+    split += bs.run_replicates(segments, report, config, grid, range(1, 3), seed=11)
+    assert together == split
+
+
+def test_percentile_bands_on_known_samples():
+    replicates = [
+        {key: [float(v)] for key in bs.ARRAY_KEYS} | {"scalars": {"x": float(v)}}
+        for v in range(101)
+    ]
+    band = bs.bands(replicates, levels=(0.9,))
+    # numpy's linear quantile of 0..100 is the percentile itself
+    assert band["log10_E"]["median"] == [50.0]
+    assert band["log10_E"]["lo_90"] == pytest.approx([5.0])
+    assert band["scalar:x"]["hi_90"] == pytest.approx([95.0])
+
+
+def test_bands_need_two_replicates():
+    with pytest.raises(InputError, match="at least 2"):
+        bs.bands([{"scalars": {}}])
+
+
+def test_bootstrap_spread_of_shift_factors_matches_the_linearised_uncertainty(shipped):
+    """Two routes to the noise-induced spread of log10 a(T): the shift step's own
+    linearised sigma (tts) and the bootstrap. With R = 40 the bootstrap standard deviation
+    has a relative standard error of 1/sqrt(2 R) = 11 %; the band 0.6..1.6 allows that four
+    times over plus the linearisation. Checked below T_ref: above it (the flow region) the
+    bootstrap spread is about twice the linearised sigma on the shipped data, a finding
+    reported with the coverage, not a tolerance to widen."""
+    config, segments, report, base, grid = shipped
+    draws = bs.run_replicates(segments, report, config, grid, range(40), seed=5)
+    spread = np.std([d["log10_aT"] for d in draws], axis=0, ddof=1)
+    factors = base.shift.factors
+    below = (factors["temperature_C"] < config["mastercurve"]["T_ref"] - 1).to_numpy()
+    ratio = spread[below] / factors["log10_aT_std"].to_numpy()[below]
+    assert np.all((ratio > 0.6) & (ratio < 1.6)), ratio
+
+
+def test_discretisation_error_estimate_matches_the_true_card_error(shipped):
+    """The refined card (NNLS staircase, 4x the terms) stands in for the truth: on the
+    virtual specimen the estimated error of E(t) must be of the size of |card - truth|
+    and above it almost everywhere (measured: RMS 0.0119 vs 0.0097 decades, above at 94 %
+    of the points). The RMS ratio band 0.8..1.6 catches an estimate off by a factor of
+    1.6 either way of the true size; 85 % catches an envelope that misses the ripple."""
+    config, _, _, base, grid = shipped
+    log10_t, log10_E = master_curve_arrays(base)
+    refined = bs.refined_card(log10_t, log10_E, base.shift.shift_function, base.poly, config, 4)
+    assert len(refined.tau) > 3 * len(base.series.tau)
+    estimate = np.asarray(bs.discretisation_error(base.series, refined, grid)["log10_E"])
+    spec = virtual.load_truth(ROOT / "data/reference/virtual_nafion.yaml")
+    t = 10.0**grid.log10_t
+    T_ref = config["mastercurve"]["T_ref"]
+    true_error = np.abs(
+        np.log10(base.series.relaxation_modulus(t))
+        - np.log10(virtual.relaxation_modulus(spec, t, T=T_ref))
+    )
+    ratio = np.sqrt(np.mean(estimate**2) / np.mean(true_error**2))
+    assert 0.8 < ratio < 1.6, ratio
+    assert np.mean(estimate >= true_error) > 0.85
+    same = bs.discretisation_error(base.series, base.series, grid)["log10_E"]
+    assert same == [0.0] * len(t)
+
+
+def test_total_band_contains_the_noise_band(shipped):
+    config, segments, report, base, grid = shipped
+    draws = bs.run_replicates(segments, report, config, grid, range(4), seed=2)
+    error = {"log10_E": np.full(grid.log10_t.size, 0.01).tolist()}
+    band = bs.with_total_bands(bs.bands(draws, levels=(0.9,)), error)
+    lo, hi = np.array(band["log10_E"]["lo_90"]), np.array(band["log10_E"]["hi_90"])
+    assert np.allclose(np.array(band["log10_E"]["total_lo_90"]), lo - 0.01)
+    assert np.allclose(np.array(band["log10_E"]["total_hi_90"]), hi + 0.01)
+    # no discretisation error on the shift factors: total band = noise band
+    assert band["log10_aT"]["total_lo_90"] == band["log10_aT"]["lo_90"]
