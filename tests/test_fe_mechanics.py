@@ -169,28 +169,62 @@ def test_mean_dilatation_removes_volumetric_locking():
     assert coarse_q1 < 0.05 * reference
 
 
-def test_newton_converges_quadratically():
+def _relative_residuals(strain=-0.01):
+    """Relative residuals of Newton from zero to ``strain`` of the thickness in one step."""
     cell = build_unit_cell(CellGeometry(n_theta=4, n_radial=2))
     problem = Problem.build(cell, constitutive_from_material(RUBBER))
     state = initial_state(RUBBER, (cell.n_elements, 8))
-    pv = problem.prescribed_values(-0.01 * cell.geometry.thickness)
-    res = newton(
-        problem,
-        np.zeros(problem.n),
-        pv,
-        state,
-        0.0,
-        None,
-        SolverOptions(rtol=1e-16, atol=1e-16, max_iterations=9),
-    )
-    r = np.array(res.residuals) / res.residuals[0]
-    # observed order p = log(r_k+1 / r_k) / log(r_k / r_k-1) on the last triple whose
-    # members all lie above the round-off floor (~1e-13 relative here)
-    above = np.flatnonzero(r > 1e-11)
-    k = above[-1]
-    assert k >= 2, r
-    p = np.log(r[k] / r[k - 1]) / np.log(r[k - 1] / r[k - 2])
-    assert p > 1.8, (p, r)  # 2 for a consistent tangent; a frozen tangent would give ~1
+    pv = problem.prescribed_values(strain * cell.geometry.thickness)
+    options = SolverOptions(rtol=1e-16, atol=1e-16, max_iterations=9)
+    res = newton(problem, np.zeros(problem.n), pv, state, 0.0, None, options)
+    return np.array(res.residuals) / res.residuals[0]
+
+
+# Round-off floor of the relative residual here: 2e-14..6e-14. Iterations landing below
+# 1e-12 (20x above it) are round-off, not convergence, and are not judged.
+FLOOR = 1e-12
+QUADRATIC_CONSTANT_BOUND = 1e3
+
+
+def _quadratic_constants(r):
+    """r_k+1 / r_k^2 over the iterations whose result lies above the round-off floor.
+
+    A consistent tangent gives r_k+1 ~ C r_k^2 with C set by the nonlinearity (~10-50 for
+    this cell at -1 %); a tangent with a relative error d gives r_k+1 ~ d r_k, so the ratio
+    grows like d / r_k and exceeds any fixed bound once r_k << d. Measured at -1 %: correct
+    tangent max C = 54; geometric term -P F^-T halved: C = 2.5e6 on 1.4e-9 -> 4.9e-12
+    (an error of ~3e-3 that the observed order of the last triple read as p = 2.3).
+    """
+    k = np.flatnonzero(r[1:] > FLOOR)
+    return r[1:][k] / r[:-1][k] ** 2, r[:-1][k]
+
+
+def test_newton_converges_quadratically():
+    # -1 %: the largest one-step load from zero that the undamped Newton of this test
+    # converges from (at -2 % it wanders); larger steps are taken by the stepping driver.
+    constants, start = _quadratic_constants(_relative_residuals(-0.01))
+    assert np.sum(start < 1e-3) >= 2, (constants, start)  # the asymptotic range is judged
+    assert constants.max() < QUADRATIC_CONSTANT_BOUND, constants
+
+
+def test_newton_rate_check_sees_a_halved_geometric_tangent(monkeypatch):
+    """The rate check above fails on a deliberately wrong tangent: the geometric term
+    -P_iL F^-1_Jk of the material tangent halved."""
+    import types
+
+    from smpvisco.mechanics import material
+
+    shim = types.ModuleType("numpy_with_halved_geometric_term")
+    shim.__dict__.update(np.__dict__)
+
+    def einsum(subscripts, *operands, **kwargs):
+        out = np.einsum(subscripts, *operands, **kwargs)
+        return 0.5 * out if subscripts == "...il,...jk->...ijkl" else out
+
+    shim.einsum = einsum
+    monkeypatch.setattr(material, "np", shim)
+    constants, _ = _quadratic_constants(_relative_residuals(-0.01))
+    assert constants.max() > QUADRATIC_CONSTANT_BOUND, constants
 
 
 def test_branch_pruning_matches_full_evaluation():

@@ -84,6 +84,17 @@ def _stress(l_t, l_z, state, dt):
     return evaluate(MAT, F, state, dt, volumetric=True, tangent=False)
 
 
+def _solved(equations, x0):
+    """fsolve with its convergence flag and residual checked. xtol 1e-10: at 1e-12 the
+    relative step test sits at round-off and fsolve stops with "not making good progress"
+    (flag 5) although the residual is ~1e-14 MPa; at 1e-10 every call converges (flag 1)
+    with residuals <= 9e-13 MPa on stresses of ~0.1-1 MPa."""
+    x, info, flag, message = fsolve(equations, x0, xtol=1e-10, full_output=True)
+    assert flag == 1, message
+    assert np.abs(info["fvec"]).max() < 1e-10, info["fvec"]
+    return x
+
+
 def _material_point(steps):
     """Uniaxial stress (strain control) / free (force control) material point, same steps."""
     state = initial_state(MAT, (1,))
@@ -96,10 +107,9 @@ def _material_point(steps):
         dt = row["dt_reduced"]
         if row["segment"] in ("compress", "cool"):
             lam = 1.0 + row["strain"]
-            lat = fsolve(
+            lat = _solved(
                 lambda x, lam=lam, state=state, dt=dt: [_stress(x[0], lam, state, dt).P[0, 0, 0]],
                 [lat],
-                xtol=1e-12,
             )[0]
             P0 = _stress(lat, lam, state, dt).P[2, 2, 0]
         else:
@@ -110,7 +120,7 @@ def _material_point(steps):
                 P = _stress(x[0], x[1], state, dt).P
                 return [P[0, 0, 0], P[2, 2, 0] - target]
 
-            lat, lam = fsolve(eqs, [lat, lam], xtol=1e-12)
+            lat, lam = _solved(eqs, [lat, lam])
         state = _stress(lat, lam, state, dt).state
         out.append(lam - 1.0)
     return np.array(out)
@@ -121,8 +131,9 @@ def test_protocol_matches_material_point_route(mini_run):
     steps = pd.DataFrame(run.steps)
     assert run.status == "completed"
     strain_mp = _material_point(steps)
-    # both routes solve their equations to ~1e-11; 1e-6 is the demanded agreement
-    np.testing.assert_allclose(steps["strain"].iloc[1:], strain_mp, atol=1e-6)
+    # both routes solve their equations to ~1e-11 (FE Newton rtol; the reference's flag and
+    # residual are checked in _solved); measured agreement 4.9e-12, demanded 1e-9
+    np.testing.assert_allclose(steps["strain"].iloc[1:], strain_mp, atol=1e-9)
     # something happened: the release keeps most of the strain (fixity), heating and the
     # hold at 110 degC recover it (recovery time ~ tau (G_eq + G_i) / G_eq ~ 60 s there)
     fixed = steps[steps["segment"] == "release"]["strain"].iloc[-1]

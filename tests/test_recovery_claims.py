@@ -5,6 +5,7 @@ interpolation reproduces them exactly and the expected temperatures follow by ha
 """
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -315,6 +316,44 @@ def test_evaluate_claims_wires_the_cases_and_flat_metrics_are_readable(tmp_path)
     assert read_metric(tmp_path, "metrics.json", "model_multi_stage_gain_hold_100") == (
         pytest.approx(0.02)
     )
+
+
+def test_a_failed_case_fails_the_gap_and_convergence_checks_naming_it(tmp_path):
+    """A case whose comparison is NaN (a failed run) makes the worst case NaN: the gated
+    metric fails and the check's reason names the case, instead of the case dropping out."""
+    from smpvisco.analysis.tolerances import FAIL, PASS, evaluate, load_checks
+
+    gaps = {
+        "tme_85": {"max_abs_strain_difference": float("nan")},
+        "tme_120": {"max_abs_strain_difference": 0.01},
+    }
+    conv = {
+        "model": {
+            "tme_85": {"max_abs_strain_difference": 7e-4},
+            "tme_155": {"max_abs_strain_difference": float("nan")},
+        }
+    }
+    flat = flat_metrics({}, gaps, conv)
+    assert np.isnan(flat["gap_max_abs_strain_difference"])
+    assert flat["gap_max_abs_strain_difference_non_finite_cases"] == ["tme_85"]
+    assert flat["model_convergence_max_abs_strain_difference_non_finite_cases"] == ["tme_155"]
+    (tmp_path / "results/recovery").mkdir(parents=True)
+    (tmp_path / "results/recovery/metrics.json").write_text(json.dumps(flat))
+    names = ("recovery_model_vs_truth_gap", "recovery_time_step_convergence")
+    checks = [
+        c for c in load_checks(Path(__file__).with_name("tolerances.yaml")) if c.name in names
+    ]
+    frame = evaluate(checks, root=tmp_path)
+    assert list(frame["status"]) == [FAIL, FAIL]
+    assert "tme_155" in frame["reason"].iloc[0] and "tme_85" in frame["reason"].iloc[1]
+    # all cases finite: the worst case, and no list of non-finite cases
+    gaps["tme_85"]["max_abs_strain_difference"] = 0.02
+    conv["model"]["tme_155"]["max_abs_strain_difference"] = 1e-3
+    flat = flat_metrics({}, gaps, conv)
+    assert flat["gap_max_abs_strain_difference"] == 0.02
+    assert not any(key.endswith("_non_finite_cases") for key in flat)
+    (tmp_path / "results/recovery/metrics.json").write_text(json.dumps(flat))
+    assert list(evaluate(checks, root=tmp_path)["status"]) == [PASS, PASS]
 
 
 def test_n_study_summary_takes_the_worst_case_per_n():

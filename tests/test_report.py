@@ -18,6 +18,7 @@ PAPER = {
     "dual_separation_C": 80.0,
     "dual_merge_C": 130.0,
     "membrane_sequence_C": [70.0, 85.0, 125.0, 170.0],
+    "shift_polynomial": [2.76e-6, -4.78e-4, -0.171, 28.2],
 }
 
 
@@ -89,3 +90,177 @@ def test_report_is_self_contained(tmp_path):
     assert not re.search(r"""(src|href)\s*=\s*["'](?!data:|#)""", text)
     assert "reproduced" in text and "not computed" in text
     assert "E_eq and E_glassy" in text
+
+
+# --- every claim with a value that must fail ---------------------------------------------
+# The shipped default run's numbers (metrics of results/prony, dma_sweep, recovery_claims,
+# membrane), rounded; each test then breaks one of them.
+PRONY = {
+    "G_eq": 0.08757,
+    "kappa": 734.9,
+    "E_neq": 661.42,
+    "G_instantaneous": 245.057,
+    "log10_G_range_decades": 2.784,
+    "tau_max": 1.934e5,
+    "tau_min": 5.78e-20,
+}
+
+
+def test_claim1_fails_on_a_wrong_kappa():
+    assert claims.claim1_moduli(PRONY, PAPER).verdict == claims.REPRODUCED
+    assert claims.claim1_moduli({**PRONY, "kappa": 400.0}, PAPER).verdict == claims.NOT
+
+
+def test_claim2_judges_the_magnitude_not_only_the_ratios():
+    shipped = claims.claim2_spectrum_span(PRONY, PAPER)
+    assert shipped.verdict == claims.REPRODUCED, shipped
+    assert "sum G_i = 245.0 MPa" in shipped.measured and "248.1 MPa" in shipped.paper
+    # every G_i (and so every E_i) times 10: same ratios, same spans, ten times the modulus
+    tenfold = {
+        **PRONY,
+        "G_instantaneous": PRONY["G_eq"] + 10 * (PRONY["G_instantaneous"] - PRONY["G_eq"]),
+        "E_neq": 10 * PRONY["E_neq"],
+    }
+    verdict = claims.claim2_spectrum_span(tenfold, PAPER)
+    assert verdict.verdict != claims.REPRODUCED and "+887" in verdict.gap, verdict
+    # ... and with a wrong tau span as well: not reproduced
+    both = {**tenfold, "tau_min": 1e-10}
+    assert claims.claim2_spectrum_span(both, PAPER).verdict == claims.NOT
+
+
+def test_claim2_with_a_zero_or_missing_tau_min_is_not_computed():
+    for bad in (0.0, -1.0, None, float("nan")):
+        assert claims.claim2_spectrum_span({**PRONY, "tau_min": bad}, PAPER).verdict == (
+            claims.MISSING
+        )
+
+
+def test_claim3_fails_on_a_wrong_span():
+    dma = {"transition": {"onset_C": 48.0, "end_C": 142.0, "end_rule": "fraction"}}
+    assert claims.claim3_transition_span(dma, PAPER).verdict == claims.REPRODUCED
+    dma["transition"]["end_C"] = 170.0
+    assert claims.claim3_transition_span(dma, PAPER).verdict == claims.NOT
+
+
+def _claim4(activation):
+    return {
+        "claim_4": {
+            "programming_C": [85.0, 120.0, 155.0],
+            "activation_C": activation,
+            "increases_with_programming": bool(
+                all(b > a for a, b in zip(activation, activation[1:], strict=False))
+            ),
+            "level": 0.1,
+        }
+    }
+
+
+@pytest.mark.parametrize(
+    ("activation", "verdict"),
+    [
+        ([56.5, 73.9, 115.6], claims.REPRODUCED),  # the shipped run
+        ([41.0, 41.1, 41.2], claims.NOT),  # ordered, but no spacing and far from 80 at 120
+        ([56.5, 75.0, 76.0], claims.PARTLY),  # 75 at Td 120, but a 1 degC step
+        ([60.0, 95.0, 130.0], claims.PARTLY),  # well spaced, but 95 at Td 120 (paper 80)
+        ([73.9, 56.5, 115.6], claims.NOT),  # order violated
+    ],
+)
+def test_claim4_judges_spacing_and_scale(activation, verdict):
+    got = claims.claim4_activation(_claim4(activation), PAPER)
+    assert got.verdict == verdict, got
+    assert "8.75 degC" in got.rule
+
+
+def _claim5(peaks_increase=True, narrower=True):
+    shape = {"peak_log10_tau": -3.0, "sd_decades": 1.5}
+    return {
+        "claim_5": {
+            "per_programming": {"85": shape, "120": shape, "155": shape},
+            "spectrum": {"sd_decades": 6.0},
+            "peak_log10_tau_increases_with_programming": peaks_increase,
+            "narrower_than_spectrum_sd_decades": narrower,
+        }
+    }
+
+
+def test_claim5_fails_when_neither_holds():
+    assert claims.claim5_stress_distribution(_claim5()).verdict == claims.REPRODUCED
+    assert claims.claim5_stress_distribution(_claim5(False, True)).verdict == claims.PARTLY
+    assert claims.claim5_stress_distribution(_claim5(False, False)).verdict == claims.NOT
+
+
+def _claim6(partial=True, gain=True, slower=True):
+    hold = {"temperature_C": 100.0, "recovery_end": 0.3, "recovery_during_hold": 0.02}
+    return {
+        "claim_6": {
+            "holds": [hold],
+            "partial_before_last": partial,
+            "all_holds_gain": gain,
+            "hold_rate_below_ramp_rate": slower,
+        }
+    }
+
+
+def test_claim6_fails_when_the_holds_do_not_recover():
+    assert claims.claim6_multi_stage(_claim6()).verdict == claims.REPRODUCED
+    assert claims.claim6_multi_stage(_claim6(gain=False)).verdict == claims.PARTLY
+    assert claims.claim6_multi_stage(_claim6(gain=False, slower=False)).verdict == claims.NOT
+
+
+def test_claim7_fails_far_from_the_paper():
+    block = {
+        "separation_C": 120.0,
+        "merge_C": 170.0,
+        "separation_pair_coincides_at_first": True,
+        "merge_pair_differs_then_merges": True,
+    }
+    assert claims.claim7_dual({"claim_7": {"strain": block}}, "strain", PAPER).verdict == (
+        claims.NOT
+    )
+    block["merge_C"] = float("nan")
+    assert claims.claim7_dual({"claim_7": {"strain": block}}, "strain", PAPER).verdict == (
+        claims.NOT
+    )
+
+
+def test_claim8_fails_far_from_the_paper_even_in_order():
+    seq = {"onset_C": 100, "most_open_C": 120, "most_closed_C": 150, "complete_C": 200}
+    assert claims.claim8_membrane({"recovery": seq}, PAPER).verdict == claims.NOT
+
+
+# --- circularity of claims 1-3 on a truth built from the paper's numbers ------------------
+NAFION_TRUTH = {
+    "modulus": {"truth_kappa": 744.4},
+    "shift": {"T_ref_C": 160.0, "truth_log10a_at_T_ref": -0.0918400},
+}
+
+
+def test_circularity_is_detected_from_the_truth_and_shown_on_claims_1_to_3():
+    note = claims.circularity_note(NAFION_TRUTH, PAPER)
+    assert note.startswith("circular:") and "kappa = 744.4" in note and "eq. 10" in note
+    verdicts = claims.with_circularity(
+        [
+            claims.claim1_moduli(PRONY, PAPER),
+            claims.claim2_spectrum_span(PRONY, PAPER),
+            claims.claim4_activation(_claim4([56.5, 73.9, 115.6]), PAPER),
+        ],
+        note,
+    )
+    assert [bool(v.note) for v in verdicts] == [True, True, False]
+
+
+def test_a_truth_not_built_from_the_paper_is_not_circular():
+    wlf = {
+        "modulus": {"truth_kappa": 2058.8},
+        "shift": {"T_ref_C": 117.5, "truth_log10a_at_T_ref": 0.0},
+    }
+    assert claims.circularity_note(wlf, PAPER) == ""
+    assert claims.circularity_note({}, PAPER) == ""  # real data: no truth
+
+
+def test_the_report_shows_the_circularity_on_the_claim_rows(tmp_path):
+    config = yaml.safe_load(open("config.yaml"))
+    inputs = ReportInputs(config=config, metrics={"prony": PRONY, "truth": NAFION_TRUTH})
+    text = build_report(inputs)
+    # Fig. 1's table (claims 1, 2), Fig. 3's (claim 3) and the table of all claims (1, 2, 3)
+    assert text.count("circular: the synthetic specimen") == 6

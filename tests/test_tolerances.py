@@ -21,7 +21,7 @@ def test_checks_pass_fail_and_missing(tmp_path):
     (tmp_path / "m.json").write_text(json.dumps({"x": {"y": 1.05}, "z": 2.1}))
     frame = evaluate(load_checks(tmp_path / "t.yaml"), root=tmp_path)
     assert list(frame["pass"]) == [True, False, False]  # b is 5 % off; c is missing
-    assert "1 passed, 2 failed" in format_table(frame)
+    assert "1 passed, 1 failed, 1 not applicable" in format_table(frame)  # c: n/a, not FAIL
 
 
 def test_configuration_filter(tmp_path):

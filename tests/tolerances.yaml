@@ -2,6 +2,8 @@
 #
 # kind: correctness  -> against an analytic answer or the virtual specimen's truth
 #       stability    -> against a value recorded from an earlier run (regression guard)
+#       target       -> a behaviour the project requires of its own numerics (a bound chosen
+#                       for a stated reason, not derived from an answer or a recording)
 # The paper's claims are NOT here: they get a verdict in the report, where an honest
 # "not reproduced" is a result and not a CI failure.
 # mode: abs |value - target| <= tolerance; rel |value - target| <= tolerance |target|;
@@ -12,17 +14,6 @@
 
 checks:
   # --- master curve and shift factors (truth: the specimen's shift function) -------------
-  - name: shift_max_abs_error_vs_truth
-    file: results/evaluation/identification_vs_truth.json
-    key: shift.max_abs_absolute
-    kind: correctness
-    source: truth (virtual specimen shift, e.g. eq. 10)
-    target: 0.3
-    tolerance: 0
-    mode: max
-    why: >-
-      Issue 2 acceptance: every recovered log10 a(T) within 0.3 decades of the truth, offset
-      at T_ref included (eq. 10 is -0.09 at 160 degC, the shifting puts 0 there).
   - name: shift_max_relative_error_vs_truth
     file: results/evaluation/identification_vs_truth.json
     key: shift.max_abs_relative
@@ -34,19 +25,23 @@ checks:
     why: >-
       With the T_ref offset removed only shifting error remains; the reported 1-sigma
       uncertainty is at most ~0.02 decades at the coldest segment, so 0.05 is 2.5 sigma there
-      and many sigma elsewhere.
+      and many sigma elsewhere. The error with the offset kept (shift.max_abs_absolute, 0.094
+      on the default data, 0.092 of it the truth's log10 a(T_ref) under eq. 10) is shown in
+      the report as information, not gated: a band wide enough for the offset (0.3) would let
+      0.2 decades of real shifting error pass.
   - name: shift_uncertainty_calibration
     file: results/evaluation/identification_vs_truth.json
     key: shift.z_rms
     kind: correctness
     source: truth
-    target: 1.0
-    tolerance: 1.0
+    target: 1.25
+    tolerance: 0.75
     mode: abs
     why: >-
       RMS of (error / reported sigma) should be ~1 if the uncertainty is honest; with ~25
-      segments the sampling spread of an RMS is ~15 %, so a factor-2 band (0..2) flags an
-      uncertainty that is off by more than a factor of two.
+      segments the sampling spread of an RMS is ~15 %, so the band 0.5..2 (target 1.25 +/-
+      0.75) flags a reported sigma that is off by more than a factor of two either way
+      (z_rms < 0.5: sigma overestimated, > 2: underestimated).
 
   # --- spectrum -----------------------------------------------------------------------------
   - name: spectrum_nnls_H_vs_truth
@@ -223,7 +218,7 @@ checks:
     file: results/membrane/metrics.json
     key: pattern.compress_160.alternating
     kind: correctness
-    source: mechanics (periodic cell beyond its bifurcation, fe-membrane.md)
+    source: mechanics (periodic cell beyond its bifurcation)
     target: 1
     tolerance: 0
     mode: min
@@ -258,21 +253,28 @@ checks:
     stage: membrane
     file: results/membrane/metrics.json
     key: mean_newton_iterations
-    kind: stability
-    source: issue 4 target
+    kind: target
+    source: project target (Newton with the consistent tangent)
     target: 5.0
     tolerance: 0
     mode: max
-    why: Newton with the consistent tangent must converge in a few iterations per step.
+    why: >-
+      With the consistent tangent Newton converges quadratically, so a step started from the
+      converged previous one needs 2-4 iterations to the residual tolerance; a mean above 5
+      per step means the tangent or the step control is wrong (an inconsistent tangent
+      converges linearly and needs tens).
   - name: membrane_recovers_to_round_holes
     stage: membrane
     file: results/membrane/metrics.json
     key: recovery.aspect_end
-    kind: stability
-    source: baseline run (CI mesh 1.079, default mesh recorded in the closing note)
+    kind: target
+    source: project target (full recovery at 170 degC, paper Fig. 8)
     target: 1.15
     tolerance: 0
     mode: max
     why: >-
-      At 170 degC the programmed strains have relaxed; the holes return to near circles
-      (the 0.14 % imperfection and the unrelaxed slowest branches leave a few percent).
+      At 170 degC the programmed strains have relaxed and the holes must be close to circles
+      again (aspect 1). The 0.14 % imperfection and the slowest branches, not fully relaxed
+      after the heating, leave a few percent (CI mesh: 1.079); 1.15 allows for those and
+      flags a hole that stays visibly elliptic (after the release the programmed ellipses
+      have aspect ~3).

@@ -1,4 +1,4 @@
-"""Verdicts on the paper's claims (reading-the-paper.md, claims 1-8).
+"""Verdicts on the paper's claims 1-8 (listed in the report's "Claims of the paper").
 
 Each function takes the workflow's metrics (plain dicts) and the paper's values (config
 ``paper``) and returns a :class:`Verdict`: the claim, the paper's number, ours, the gap and
@@ -11,7 +11,9 @@ and not adjusted to results.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
+
+import numpy as np
 
 REPRODUCED, PARTLY, NOT, MISSING = "reproduced", "partly", "not reproduced", "not computed"
 
@@ -26,6 +28,7 @@ class Verdict:
     verdict: str
     rule: str
     variant: str = ""  # which reading, when one claim is judged more than one way
+    note: str = ""  # shown beside the verdict wherever the row is shown (e.g. circularity)
 
     @property
     def label(self) -> str:
@@ -66,26 +69,43 @@ def claim1_moduli(prony: dict, paper: dict) -> Verdict:
     )
 
 
-def claim2_spectrum_span(prony: dict) -> Verdict:
+def _paper_sum_G(prony: dict, paper: dict):
+    """sum G_i implied by the paper's kappa, E_neq = 3 kappa (1 - 2 nu_g), G = E/(2(1 + nu_g)),
+    with the glassy Poisson's ratio of this card (nu_g = E_neq / (2 sum G_i) - 1)."""
+    sum_G = prony["G_instantaneous"] - prony["G_eq"]
+    nu_g = prony["E_neq"] / (2.0 * sum_G) - 1.0
+    return sum_G, 3.0 * paper["kappa"] * (1.0 - 2.0 * nu_g) / (2.0 * (1.0 + nu_g))
+
+
+def claim2_spectrum_span(prony: dict, paper: dict) -> Verdict:
     rule = (
-        "reproduced if the G_i span 3 +/- 0.5 decades and the tau_i 24 +/- 2 decades; "
-        "partly if one of the two holds"
+        "reproduced if the G_i span 3 +/- 0.5 decades, the card's relaxation times tau_1..tau_N "
+        "span 24 +/- 2 decades and sum G_i is within 15 % of the paper's 3 kappa (1 - 2 nu_g) / "
+        "(2 (1 + nu_g)); partly if two of the three hold. tau_1, tau_N are the card's first and "
+        "last relaxation times after merges; without merges they are t/2 at the ends of the "
+        "master curve (t = 2 tau), so the tau span says as much about the data span as about "
+        "the material"
     )
     claim = "the discrete G_i span only ~3 decades over a ~1e24 s range of tau"
     paper_text = "~3 decades of G_i over ~24 decades of tau"
-    if not prony or not _finite(prony.get("log10_G_range_decades"), prony.get("tau_max")):
+    keys = ("log10_G_range_decades", "tau_max", "tau_min", "G_instantaneous", "G_eq", "E_neq")
+    values = [(prony or {}).get(k) for k in keys]
+    if not _finite(*values) or not (values[1] > values[2] > 0) or not values[3] > values[4]:
         return _missing(2, claim, paper_text, rule)
     g = prony["log10_G_range_decades"]
     t = math.log10(prony["tau_max"] / prony["tau_min"])
-    hits = [abs(g - 3.0) <= 0.5, abs(t - 24.0) <= 2.0]
-    verdict = REPRODUCED if all(hits) else PARTLY if any(hits) else NOT
+    sum_G, paper_sum_G = _paper_sum_G(prony, paper)
+    magnitude = sum_G / paper_sum_G - 1.0
+    hits = [abs(g - 3.0) <= 0.5, abs(t - 24.0) <= 2.0, abs(magnitude) <= 0.15]
+    n = sum(hits)
     return Verdict(
         2,
         claim,
-        paper_text,
-        f"{g:.2f} decades of G_i over {t:.1f} decades of tau",
-        f"{g - 3.0:+.2f} decades (G), {t - 24.0:+.1f} decades (tau)",
-        verdict,
+        f"{paper_text}; sum G_i = {paper_sum_G:.1f} MPa (from kappa)",
+        f"{g:.2f} decades of G_i over {t:.1f} decades of tau; sum G_i = {sum_G:.1f} MPa",
+        f"{g - 3.0:+.2f} decades (G), {t - 24.0:+.1f} decades (tau), "
+        f"{100 * magnitude:+.1f} % (sum G)",
+        REPRODUCED if n == 3 else PARTLY if n == 2 else NOT,
         rule,
     )
 
@@ -152,26 +172,54 @@ def _of(block: dict, *keys):
     return block
 
 
+ACTIVATION_STEP_FRACTION = 0.25
+ACTIVATION_BAND_C = 10.0
+
+
 def claim4_activation(model: dict, paper: dict) -> Verdict:
-    rule = "reproduced if the activation temperature strictly increases with Td"
+    programming = [float(t) for t in paper.get("tme_programming_C", [])]
+    steps = sorted(np.diff(sorted(programming)).tolist())
+    min_step = ACTIVATION_STEP_FRACTION * (steps[0] if steps else float("nan"))
+    middle = sorted(programming)[len(programming) // 2] if programming else float("nan")
+    paper_T = paper.get("dual_separation_C")
+    rule = (
+        "reproduced if the activation temperature strictly increases with Td, every step "
+        f"between neighbouring Td is at least {ACTIVATION_STEP_FRACTION:g} of the Td step "
+        f"({min_step:g} degC for the paper's {steps[0] if steps else 0:g} degC steps) and the "
+        f"activation after programming at {middle:g} degC is within {ACTIVATION_BAND_C:g} degC "
+        f"of the paper's {paper_T} degC (Sec. 4: the dual-programming curves separate at the "
+        "activation temperature of that programming); partly if it increases and one of the "
+        "two holds; not reproduced otherwise"
+    )
     claim = "the recovery activation temperature rises with the programming temperature"
-    programming = paper.get("tme_programming_C", [])
-    paper_text = "order " + " < ".join(f"{t:g}" for t in programming) + " degC (programming)"
+    paper_text = (
+        "order "
+        + " < ".join(f"{t:g}" for t in programming)
+        + f" degC (programming); {paper_T} degC at Td = {middle:g}"
+    )
     c4 = _of(model, "claim_4")
     if not c4:
         return _missing(4, claim, paper_text, rule)
-    pairs = ", ".join(
-        f"Td {td:g}: {ta:.1f}"
-        for td, ta in zip(c4["programming_C"], c4["activation_C"], strict=True)
+    Td, T_act = c4["programming_C"], c4["activation_C"]
+    pairs = ", ".join(f"Td {td:g}: {ta:.1f}" for td, ta in zip(Td, T_act, strict=True))
+    ordered = bool(c4["increases_with_programming"])
+    rises = np.diff(T_act).tolist()
+    spaced = _finite(*rises, min_step) and bool(rises) and min(rises) >= min_step
+    at_middle = dict(zip(Td, T_act, strict=True)).get(middle)
+    near = _finite(at_middle, paper_T) and abs(at_middle - paper_T) <= ACTIVATION_BAND_C
+    hits = int(spaced) + int(near)
+    steps_text = ", ".join(f"{r:+.1f}" for r in rises) if _finite(*rises) else "–"
+    middle_text = (
+        f"{at_middle - paper_T:+.1f} degC at Td {middle:g}" if _finite(at_middle, paper_T) else "–"
     )
-    ok = bool(c4["increases_with_programming"])
     return Verdict(
         4,
         claim,
         paper_text,
         f"T at {100 * c4['level']:.0f} % recovery: {pairs} degC",
-        "ordered" if ok else "order violated",
-        REPRODUCED if ok else NOT,
+        f"{'ordered' if ordered else 'order violated'}; steps {steps_text} degC "
+        f"(need >= {min_step:g}); {middle_text}",
+        REPRODUCED if ordered and hits == 2 else PARTLY if ordered and hits == 1 else NOT,
         rule,
     )
 
@@ -295,3 +343,43 @@ def recovery_claims(recovery: dict, paper: dict, measure: str = "strain") -> lis
         claim6_multi_stage(model),
         *(claim7_dual(model, m, paper) for m in measures),
     ]
+
+
+CIRCULAR_CLAIMS = (1, 2, 3)
+
+
+def circularity_note(truth: dict, paper: dict) -> str:
+    """Why claims 1-3 are circular on this run, or "" when they are not.
+
+    A virtual specimen whose truth carries the paper's own numbers (its kappa equal to the
+    paper's within 0.1 %, or its shift at T_ref equal to the paper's eq. 10 there) was built
+    from the paper's identification results, so recovering them tests the identification
+    chain, not the paper's claims. ``truth``: the evaluation metrics
+    (``results/evaluation/identification_vs_truth.json``); empty for real data.
+    """
+    reasons = []
+    kappa = _of(truth, "modulus", "truth_kappa")
+    if _finite(kappa) and abs(kappa / paper["kappa"] - 1.0) <= 1e-3:
+        reasons.append(f"kappa = {kappa:g} MPa")
+    coefficients, T_ref = paper.get("shift_polynomial"), _of(truth, "shift", "T_ref_C")
+    offset = _of(truth, "shift", "truth_log10a_at_T_ref")
+    if coefficients and _finite(offset, T_ref):
+        eq10 = sum(c * T_ref ** (len(coefficients) - 1 - k) for k, c in enumerate(coefficients))
+        if abs(eq10 - offset) <= 1e-6:
+            reasons.append("the shift of eq. 10")
+    if not reasons:
+        return ""
+    return (
+        "circular: the synthetic specimen's truth was built from the paper's numbers ("
+        + ", ".join(reasons)
+        + "; its spectrum was chosen so that G_eq ~ 0.087 MPa, the G_i span and the tan d "
+        "transition appear), so this row shows that the chain recovers what was put in, "
+        "not that the paper's claim holds for measured data"
+    )
+
+
+def with_circularity(verdicts: list[Verdict], note: str) -> list[Verdict]:
+    """``verdicts`` with ``note`` on the claims in :data:`CIRCULAR_CLAIMS`."""
+    if not note:
+        return list(verdicts)
+    return [replace(v, note=note) if v.number in CIRCULAR_CLAIMS else v for v in verdicts]

@@ -37,6 +37,7 @@ def shift_vs_truth(spec, factors, shift_function, T_ref: float) -> dict:
     sigma = factors["log10_aT_std"].to_numpy()
     z = np.divide(relative, sigma, out=np.zeros_like(relative), where=sigma > 0)
     return {
+        "T_ref_C": float(T_ref),
         "truth_log10a_at_T_ref": offset,
         "rms_relative": _rms(relative),
         "max_abs_relative": float(np.max(np.abs(relative))),

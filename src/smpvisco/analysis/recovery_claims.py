@@ -418,8 +418,23 @@ def _finite_max(values) -> float:
     return max(values) if values else float("nan")
 
 
+def _worst_of_cases(values_by_case: dict) -> tuple[float, list[str]]:
+    """Largest |value| over the cases, NaN when any case is not finite (a failed case must
+    fail a gate that reads the worst case, not drop out of it), and the non-finite cases."""
+    bad = [
+        str(case) for case, v in values_by_case.items() if v is None or not np.isfinite(float(v))
+    ]
+    if bad or not values_by_case:
+        return float("nan"), bad
+    return max(abs(float(v)) for v in values_by_case.values()), []
+
+
 def flat_metrics(claims: dict, gaps: dict, convergence: dict) -> dict:
     """The numbers the tolerance checks read, one level deep (keys without dots).
+
+    A worst case over the cases (``gap_max_abs_strain_difference``, ``<label>_convergence_
+    max_abs_strain_difference``) is NaN when any case is NaN, and ``<key>_non_finite_cases``
+    then lists those cases.
 
     ``claims``: material label -> :func:`evaluate_claims` result (or None);
     ``gaps``: case -> :func:`run_comparison` of model against virtual experiment;
@@ -447,19 +462,25 @@ def flat_metrics(claims: dict, gaps: dict, convergence: dict) -> dict:
     for case, g in gaps.items():
         for key, value in g.items():
             out[f"gap_{case}_{key}"] = value
+    non_finite = {}
     if gaps:
-        out["gap_max_abs_strain_difference"] = _finite_max(
-            g["max_abs_strain_difference"] for g in gaps.values()
+        key = "gap_max_abs_strain_difference"
+        out[key], non_finite[key] = _worst_of_cases(
+            {case: g["max_abs_strain_difference"] for case, g in gaps.items()}
         )
     for label, per_case in convergence.items():
         for case, conv in per_case.items():
             out[f"{label}_convergence_{case}_max_abs_strain_difference"] = conv[
                 "max_abs_strain_difference"
             ]
-        out[f"{label}_convergence_max_abs_strain_difference"] = _finite_max(
-            conv["max_abs_strain_difference"] for conv in per_case.values()
+        key = f"{label}_convergence_max_abs_strain_difference"
+        out[key], non_finite[key] = _worst_of_cases(
+            {case: conv["max_abs_strain_difference"] for case, conv in per_case.items()}
         )
         out[f"{label}_convergence_max_abs_delta_T_C"] = _finite_max(
             v for conv in per_case.values() for k, v in conv.items() if k.startswith("delta_T")
         )
-    return {k: (bool(v) if isinstance(v, bool | np.bool_) else float(v)) for k, v in out.items()}
+    flat = {k: (bool(v) if isinstance(v, bool | np.bool_) else float(v)) for k, v in out.items()}
+    # read by the tolerance checks to name the cases behind a NaN worst case
+    flat.update({f"{k}_non_finite_cases": cases for k, cases in non_finite.items() if cases})
+    return flat

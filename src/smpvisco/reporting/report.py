@@ -202,13 +202,14 @@ def all_verdicts(inputs: ReportInputs) -> list[claims_module.Verdict]:
     m, paper = inputs.metrics, inputs.config["paper"]
     verdicts = [
         claims_module.claim1_moduli(m.get("prony", {}), paper),
-        claims_module.claim2_spectrum_span(m.get("prony", {})),
+        claims_module.claim2_spectrum_span(m.get("prony", {}), paper),
         claims_module.claim3_transition_span(m.get("dma", {}), paper),
     ]
     measure = inputs.config.get("recovery", {}).get("dual_measure", "strain")
     verdicts += claims_module.recovery_claims(m.get("recovery_claims", {}), paper, measure)
     verdicts.append(claims_module.claim8_membrane(m.get("membrane", {}), paper))
-    return sorted(verdicts, key=lambda v: v.number)
+    note = claims_module.circularity_note(m.get("truth") or {}, paper)
+    return sorted(claims_module.with_circularity(verdicts, note), key=lambda v: v.number)
 
 
 def _verdict_class(row) -> str:
@@ -236,7 +237,9 @@ def _figure_section(number: int, inputs: ReportInputs, numbers: list[dict], verd
     related = [v.as_row() for v in verdicts]
     if related:
         parts.append(
-            html.table(related, ["number", "claim", "measured", "gap", "verdict"], _verdict_class)
+            html.table(
+                related, ["number", "claim", "measured", "gap", "verdict", "note"], _verdict_class
+            )
         )
     return "".join(parts)
 
@@ -509,7 +512,7 @@ def _truth_table(inputs: ReportInputs) -> str:
 def _paper_table(verdicts) -> str:
     return html.table(
         [v.as_row() for v in verdicts],
-        ["number", "claim", "paper", "measured", "gap", "verdict", "rule"],
+        ["number", "claim", "paper", "measured", "gap", "verdict", "note", "rule"],
         _verdict_class,
     )
 
@@ -519,8 +522,8 @@ def _tolerance_table(rows: list[dict]) -> str:
         return html.note("Tolerance checks were not evaluated.")
     return html.table(
         rows,
-        ["metric", "kind", "source", "value", "target", "tolerance", "mode", "pass", "why"],
-        lambda r: "" if r.get("pass") in (True, "True") else "fail",
+        ["metric", "kind", "value", "target", "tolerance", "mode", "status", "reason", "why"],
+        lambda r: "fail" if r.get("status", "FAIL") == "FAIL" else "",
     )
 
 
