@@ -12,7 +12,10 @@ from smpvisco.core.provenance import pipeline_step
 with pipeline_step(snakemake) as log:
     checks = load_checks(snakemake.input.checks)
     not_applicable = not_applicable_reasons(
-        snakemake.input.checks, snakemake.params.configuration, snakemake.params.stages
+        snakemake.input.checks,
+        snakemake.params.configuration,
+        snakemake.params.stages,
+        root=".",
     )
     frame = evaluate(checks, root=".", not_applicable=not_applicable)
     log.info("\n%s", format_table(frame))

@@ -14,15 +14,15 @@ mastercurve:
 spectrum:
   polynomial_order: 7         # kept at the paper's value; its failure here is reported
 prony:
-  # The paper's route (7th-order polynomial + eq. 5) cannot follow this master curve, which
-  # has a sharp transition between two plateaus: the polynomial oscillates, h turns negative
-  # and the staircase is refused (RMS log10 E 0.15 at 15 terms). The NNLS spectrum does not
-  # have that limit. Its narrow slow process (0.7-decade width) at the low-modulus end needs
-  # about three terms per decade for RMS log10 E < 0.02 (0.036 at 28 terms, 0.020 at 42).
+  # Defaults (28 terms, the paper's eq. 5 route) refuse this specimen: one global 7th-order
+  # polynomial cannot follow its sharp transition between two plateaus, h turns negative and
+  # the staircase is refused ("3 negative Prony moduli ... total 176 MPa exceeds 0.05 of
+  # E_neq"; tests/test_workflow.py runs that too). The route for such a master curve is
+  # documented with `spectrum_route` (smpvisco.identification.prony.build_series: the NNLS
+  # route has no such limit); the number of terms stays the default.
   spectrum_route: nnls
-  n_terms: 42
-  nu_rubbery: 0.49
-  nu_glassy: 0.33
+  nu_rubbery: 0.49            # the specimen's Poisson's ratios (material data, like the
+  nu_glassy: 0.33             # paper's 0.5 / 0.35), not a tuning
 dma:
   T_min: 80.0                 # inside the measured relaxation range (75-170 degC)
   T_max: 170.0

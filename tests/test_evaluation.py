@@ -158,3 +158,12 @@ def test_sweep_errors_of_a_known_size():
     )
     assert exact["storage_max_rel_error"] < 1e-12
     assert exact["predicted_tan_delta_peak_C"] == exact["truth_tan_delta_peak_C"]
+
+
+def test_a_truth_tan_delta_without_an_interior_peak_is_flagged():
+    T_sweep = np.arange(40.0, 172.01, 0.5)
+    E1, E2 = virtual.dynamic_moduli(SPEC, 2 * np.pi, T_sweep)
+    frame = pd.DataFrame({"temperature_C": T_sweep, "storage_MPa": E1, "tan_delta": E2 / E1})
+    assert not evaluation.sweep_vs_truth(SPEC, frame, 1.0)["truth_tan_delta_peak_at_sweep_edge"]
+    rising = frame[frame["temperature_C"] <= 95.0]  # below the ~107 degC peak: tan d rises
+    assert evaluation.sweep_vs_truth(SPEC, rising, 1.0)["truth_tan_delta_peak_at_sweep_edge"]

@@ -135,3 +135,25 @@ def test_the_shipped_configurations_leave_no_check_out():
     """On default and CI every check applies (the CI run also asserts none is n/a)."""
     for configuration in ("default", "ci"):
         assert not not_applicable_reasons(TOLERANCES, configuration, ["strips", "membrane"])
+
+
+def _tan_delta_rows(tmp_path, truth_at_edge):
+    sweep = {"versus_measured": {"tan_delta_peak_difference_C": 22.5}}
+    (tmp_path / "results/dma_sweep").mkdir(parents=True, exist_ok=True)
+    (tmp_path / "results/dma_sweep/metrics.json").write_text(json.dumps(sweep))
+    if truth_at_edge is not None:
+        truth = {"sweep_cell_averaged": {"truth_tan_delta_peak_at_sweep_edge": truth_at_edge}}
+        (tmp_path / TRUTH).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / TRUTH).write_text(json.dumps(truth))
+    reasons = not_applicable_reasons(TOLERANCES, "virtual_wlf", [], root=tmp_path)
+    check = next(c for c in load_checks(TOLERANCES) if c.name == "tan_delta_peak_vs_measured_sweep")
+    return evaluate([check], tmp_path, reasons).iloc[0]
+
+
+def test_tan_delta_peak_check_is_not_applicable_only_without_a_true_peak(tmp_path):
+    """A truth tan d without an interior peak: n/a with that reason; a truth with a peak, or
+    real data (no truth file), and the same 22.5 degC gap fails."""
+    row = _tan_delta_rows(tmp_path / "monotone", truth_at_edge=True)
+    assert row["status"] == NOT_APPLICABLE and "no peak inside the sweep range" in row["reason"]
+    assert _tan_delta_rows(tmp_path / "peaked", truth_at_edge=False)["status"] == FAIL
+    assert _tan_delta_rows(tmp_path / "measured", truth_at_edge=None)["status"] == FAIL

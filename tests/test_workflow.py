@@ -70,10 +70,13 @@ def ci_run(tmp_path_factory):
 
 def test_full_ci_run_passes_its_tolerance_checks(ci_run):
     out = snakemake(ci_run, "check", "--configfile", CI_CONFIG)
-    assert "0 failed" in out.stdout
+    assert "0 failed, 0 not applicable" in out.stdout
     table = pd.read_csv(ci_run / "reports/tolerances.csv")
-    assert len(table) >= 20 and table["pass"].all()
+    # every check applies on CI (a renamed metric would show as not applicable here)
+    assert len(table) >= 20 and (table["status"] == "pass").all(), table[table["status"] != "pass"]
     report = (ci_run / "reports/report.html").read_text()
+    # the virtual Nafion truth carries the paper's kappa and eq. 10: claims 1-3 say so
+    assert "circular: the synthetic specimen" in report
     assert report.count("data:image/png;base64,") == 8
     for figure in ("fig1", "fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8"):
         assert (ci_run / f"reports/figures/{figure}.png").stat().st_size > 10_000
@@ -175,16 +178,89 @@ def test_bad_raw_file_stops_the_run_with_file_and_row(tmp_path):
     assert not (workdir / "results/segments/segments.csv").exists()
 
 
-def test_unseen_specimen_through_config_only(tmp_path):
-    """The WLF-shaped second specimen: other grid, off-grid T_ref, other units, other truth."""
-    workdir = make_workdir(tmp_path / "wlf")
-    out = snakemake(
-        workdir, "check", "--configfile", CI_CONFIG, "tests/config.virtual_wlf.yaml", check=False
+WLF_CONFIG = "tests/config.virtual_wlf.yaml"
+
+
+def test_unseen_specimen_with_every_default_is_refused(tmp_path):
+    """The second specimen with nothing but its data, units, T_ref and truth configured (what
+    a user writes first, README "Your own DMA data"): the paper's route (7th-order polynomial,
+    eq. 5, 28 terms) cannot follow its two plateaus and the staircase is refused, naming the
+    master curve and the negative moduli, with no material card written."""
+    workdir = make_workdir(tmp_path / "wlf_defaults")
+    user = tmp_path / "user.yaml"
+    user.write_text(
+        "stages: {strips: false, membrane: false}\n"
+        "dataset:\n  name: virtual_wlf\n  path: data/raw/virtual_wlf/relaxation\n"
+        "  temperature_sweep: data/raw/virtual_wlf/temperature_sweep.csv\n"
+        "mastercurve: {T_ref: 117.5, selected_fit: best}\n"
+        "prony: {nu_rubbery: 0.49, nu_glassy: 0.33}\n"
+        "dma: {T_min: 80.0, T_max: 170.0}\n"
+        "evaluation: {truth: data/reference/virtual_wlf.yaml}\n"
+        "paper: {shift_polynomial: null}\n"
+        "report: {configuration: virtual_wlf}\n"
     )
-    table = pd.read_csv(workdir / "reports/tolerances.csv")
-    assert out.returncode == 0, table[~table["pass"]].to_string()
+    out = snakemake(
+        workdir, "results/prony/prony.json", "--configfile", CI_CONFIG, str(user), check=False
+    )
+    assert out.returncode != 0
+    message = out.stdout + out.stderr
+    assert "results/mastercurve/master_curve.csv: 3 negative Prony moduli" in message
+    assert "exceeds 0.05 of E_neq = 2100 MPa" in message
+    assert not (workdir / "results/prony/prony.json").exists()
+
+
+# Figures of the unseen specimen with the NNLS route and the default 28 terms (run of
+# 2026-12-15). The chain is deterministic on committed data; 2 % relative (5e-4 absolute for
+# the two near-zero relative errors) allows BLAS/platform differences in the NNLS solve and
+# its GCV choice, and is far below the gaps that decide a check (0.036 vs 0.02, 0.33 vs 0.1).
+UNSEEN_FIGURES = {
+    "shift_max_relative_error_vs_truth": ("pass", 0.0378),
+    "shift_uncertainty_calibration": ("pass", 1.073),
+    "spectrum_nnls_H_vs_truth": ("pass", 0.01038),
+    # eq. 5 on one global polynomial cannot follow two plateaus (the paper's route)
+    "spectrum_schwarzl_staverman_H_vs_truth": ("FAIL", 0.332),
+    # one term per decade is too coarse for the narrow (0.7-decade) slow process
+    "prony_rms_log10E_vs_master_curve": ("FAIL", 0.0359),
+    "prony_rms_log10E_vs_truth": ("FAIL", 0.0260),
+    "kappa_vs_truth": ("pass", -7.2e-5),
+    "E_eq_vs_truth_at_longest_time": ("pass", 7.4e-4),
+    "storage_modulus_vs_measured_sweep": ("pass", 0.0468),
+}
+
+
+def test_unseen_specimen_through_config_only(tmp_path):
+    """The WLF-shaped second specimen: other grid, off-grid T_ref, other units, other truth,
+    run with the defaults except the documented spectrum route for a two-plateau master
+    curve. Three correctness checks fail, and that is the honest result (the paper's eq. 5
+    route and one Prony term per decade do not fit this specimen): this test pins the
+    figures and which checks fail; CI gates correctness on the default and CI configurations,
+    not on this run's exit code."""
+    workdir = make_workdir(tmp_path / "wlf")
+    out = snakemake(workdir, "check", "--configfile", CI_CONFIG, WLF_CONFIG, check=False)
+    table = pd.read_csv(workdir / "reports/tolerances.csv").set_index("metric")
+    assert out.returncode != 0
+    assert "6 passed, 3 failed, 12 not applicable" in out.stdout, out.stdout
+    for name, (status, value) in UNSEEN_FIGURES.items():
+        assert table.loc[name, "status"] == status, (name, table.loc[name].to_dict())
+        tolerance = 5e-4 if abs(value) < 1e-3 else 0.02 * abs(value)
+        assert table.loc[name, "value"] == pytest.approx(value, abs=tolerance), name
+    not_applicable = table[table["status"] == "not applicable"]
+    assert (
+        "no peak inside the sweep range"
+        in not_applicable.loc["tan_delta_peak_vs_measured_sweep", "reason"]
+    )
+    for name in ("stability_G_eq", "stability_kappa", "stability_tan_delta_peak"):
+        assert "this run is virtual_wlf" in not_applicable.loc[name, "reason"]
+    staged = [n for n in not_applicable.index if n.startswith(("recovery_", "membrane_"))]
+    assert len(staged) == 8
+    assert all("switched off" in not_applicable.loc[n, "reason"] for n in staged)
     shift_fit = json.loads((workdir / "results/mastercurve/shift_fit.json").read_text())
     assert shift_fit["selected"] == "wlf"
+    prony = json.loads((workdir / "results/prony/metrics.json").read_text())
+    assert prony["n_terms"] == 28
+    truth = json.loads((workdir / "results/evaluation/identification_vs_truth.json").read_text())
+    # the measured sweep's local maximum sits on the shoulder; the truth has no peak
+    assert truth["sweep_cell_averaged"]["truth_tan_delta_peak_at_sweep_edge"] is True
 
 
 def test_long_table_input_gives_the_same_material_card(ci_run, tmp_path):
@@ -232,3 +308,24 @@ def test_long_table_input_gives_the_same_material_card(ci_run, tmp_path):
 def test_snakemake_report_builds(ci_run):
     snakemake(ci_run, "--report", "reports/snakemake-report.html", "--configfile", CI_CONFIG)
     assert (ci_run / "reports/snakemake-report.html").stat().st_size > 100_000
+
+
+def test_check_fails_on_an_artifact_outside_its_band(ci_run):
+    """`snakemake check` exits non-zero and prints the failing row when a metric leaves its
+    band: here a reported shift sigma overestimated tenfold (z_rms 0.11, band 0.5..2). Runs
+    last on the module's CI workdir and restores the artifact (the check passes again)."""
+    path = ci_run / "results/evaluation/identification_vs_truth.json"
+    original = path.read_text()
+    metrics = json.loads(original)
+    metrics["shift"]["z_rms"] = 0.11
+    path.write_text(json.dumps(metrics))
+    try:
+        out = snakemake(ci_run, "check", "--configfile", CI_CONFIG, check=False)
+    finally:
+        path.write_text(original)
+    assert out.returncode != 0
+    row = next(line for line in out.stdout.splitlines() if line.startswith("shift_uncertainty"))
+    assert row.split()[1:3] == ["0.11", "1.25"] and "FAIL" in row, row
+    assert "1 tolerance check(s) failed (shift_uncertainty_calibration)" in out.stderr
+    restored = snakemake(ci_run, "check", "--configfile", CI_CONFIG)
+    assert "0 failed" in restored.stdout

@@ -11,6 +11,8 @@
 # configurations: which configurations (report.configuration) a check applies to
 #       (all when absent).
 # stage: strips | membrane for checks of a stage config.yaml can switch off (stages:).
+# not_applicable_when: {file, key, equals, reason}: the check is listed as not applicable,
+#       with the reason, when that artifact value equals `equals` (absent: it applies).
 
 checks:
   # --- master curve and shift factors (truth: the specimen's shift function) -------------
@@ -68,9 +70,8 @@ checks:
       Eq. 5 is a second-approximation inverse: it returns h smeared by a Gamma(2) kernel
       (0.117-decade shift of features). For the truth spectrum's widths this bias is a few
       hundredths of a decade in H; 0.1 allows for it plus the 7th-order polynomial's error.
-      Not gated on virtual_wlf: one global polynomial cannot follow its two plateaus
-      (the measured gap, 0.33 decades, is reported as a finding, not hidden in a wide band).
-    configurations: [default, ci]
+      On virtual_wlf one global polynomial cannot follow the two plateaus and this check
+      fails (0.33 decades): a finding about the paper's route, reported, not hidden.
 
   # --- Prony series -------------------------------------------------------------------------
   - name: prony_rms_log10E_vs_master_curve
@@ -135,9 +136,16 @@ checks:
     why: >-
       Issue 2 acceptance (5 degC), on the cell-averaged eq. 11 (dma.cell_average); the raw
       discrete sweep ripples with the tau spacing and its maximum is reported separately.
-      Only where the sweep has a distinct tan d peak inside its range (virtual_wlf's tan d
-      rises monotonically to 170 degC with a shoulder near 150, so a peak is undefined).
-    configurations: [default, ci]
+      Not applicable when the specimen's noise-free tan d has no peak inside the sweep range
+      (virtual_wlf: it rises monotonically to 170 degC, with a shoulder near 150 degC on
+      which the noisy measured sweep has a local maximum, 147.5 degC, that is no peak).
+    not_applicable_when:
+      file: results/evaluation/identification_vs_truth.json
+      key: sweep_cell_averaged.truth_tan_delta_peak_at_sweep_edge
+      equals: true
+      reason: >-
+        the truth's tan d has no peak inside the sweep range (its maximum is at an edge), so
+        there is no peak temperature to compare
 
   # --- stability: values recorded from the run of 2026-12-13 on the default configuration --
   - name: stability_G_eq

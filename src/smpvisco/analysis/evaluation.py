@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from smpvisco.identification.dma import tan_delta_peak
+from smpvisco.identification.dma import tan_delta_peak, transition_metrics
 from smpvisco.synthetic import virtual
 
 
@@ -103,5 +103,9 @@ def sweep_vs_truth(spec, sweep_frame, frequency_hz: float, column_suffix: str = 
         "storage_max_rel_error": float(np.max(np.abs(rel))),
         "storage_rms_rel_error": _rms(rel),
         "truth_tan_delta_peak_C": tan_delta_peak(truth_frame, source="truth")[0],
+        # no distinct peak in the range: the maximum is at an edge (a monotone tan d)
+        "truth_tan_delta_peak_at_sweep_edge": bool(
+            transition_metrics(truth_frame, source="truth")["peak_at_sweep_edge"]
+        ),
         "predicted_tan_delta_peak_C": tan_delta_peak(predicted, source="prediction")[0],
     }

@@ -14,7 +14,8 @@ A check passes when ``|value - target| <= tolerance`` (``mode: abs``), when
 
 Each evaluated check has a status: ``pass``, ``FAIL`` or ``not applicable`` (n/a), always
 with a reason. A check is not applicable when this run's configuration excludes it (its
-``configurations`` list, or a ``stage`` switched off in config.yaml) or when the run did not
+``configurations`` list, or a ``stage`` switched off in config.yaml), when its
+``not_applicable_when`` condition holds on the artifacts, or when the run did not
 produce its metric (the artifact or its key is absent: e.g. no truth configured, no measured
 sweep). An n/a check is listed with that reason, counted apart, and neither passes nor fails.
 A value that is present but not a finite number (NaN, inf, null, text) FAILS; when the artifact
@@ -103,21 +104,31 @@ PASS, FAIL, NOT_APPLICABLE = "pass", "FAIL", "not applicable"
 _ABSENT = object()
 
 
-def not_applicable_reasons(path, configuration: str | None = None, stages=None) -> dict:
-    """Check name -> why it does not apply, for the checks of ``path`` that
-    :func:`load_checks` leaves out for ``configuration`` and the enabled ``stages``."""
+def not_applicable_reasons(path, configuration: str | None = None, stages=None, root=None) -> dict:
+    """Check name -> why it does not apply: the checks of ``path`` that :func:`load_checks`
+    leaves out for ``configuration`` and the enabled ``stages`` and, with ``root`` (where the
+    artifacts are), those whose ``not_applicable_when`` condition holds on the artifacts:
+    ``{file, key, equals, reason}``, the check does not apply when the value at ``key`` of
+    ``file`` equals ``equals`` (an absent file or key: the check applies)."""
     entries = yaml.safe_load(Path(path).read_text()).get("checks") or []
     reasons = {}
     for entry in entries:
         applies = entry.get("configurations")
         stage = entry.get("stage", "identification")
+        condition = entry.get("not_applicable_when")
         if configuration is not None and applies is not None and configuration not in applies:
             reasons[entry["name"]] = (
                 f"applies to configurations {', '.join(applies)} only; this run is "
-                f"{configuration} ({entry.get('source', '')})"
+                f"{configuration}: {entry.get('source', '')}"
             )
         elif stages is not None and stage != "identification" and stage not in stages:
             reasons[entry["name"]] = f"stage '{stage}' is switched off (config stages.{stage})"
+        elif condition and root is not None:
+            value, _ = _lookup(root, condition["file"], condition["key"])
+            if value is not _ABSENT and value == condition["equals"]:
+                reasons[entry["name"]] = (
+                    f"{condition['reason']} ({condition['key']} = {json.dumps(value)})"
+                )
     return reasons
 
 
@@ -167,7 +178,7 @@ def outcome(check: Check, root=".", not_applicable: dict | None = None):
         return value, FAIL, f"{check.key} = {raw!r} is not a finite number{named}"
     if check.passes(value):
         return value, PASS, "within the band"
-    return value, FAIL, f"outside the band ({_band_text(check)})"
+    return value, FAIL, f"outside the band: {_band_text(check)}"
 
 
 def _band_text(check: Check) -> str:
