@@ -32,7 +32,7 @@ Whether either band covers the truth is measured by ``smpvisco.analysis.coverage
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
@@ -328,17 +328,17 @@ def discretisation_error(card, refined, grid: PredictionGrid) -> dict:
     dict
         ``log10_E``, ``storage_MPa``, ``tan_delta``: one non-negative error per grid point.
     """
-    ours, theirs = _card_predictions(card, grid), _card_predictions(refined, grid)
     half = 0.5 * float(np.median(-np.diff(np.log10(card.tau))))
-    position = {
-        "log10_E": np.asarray(grid.log10_t, dtype=float),
-        "storage_MPa": np.asarray(card.shift.log10a(grid.temperatures_C), dtype=float),
-        "tan_delta": np.asarray(card.shift.log10a(grid.temperatures_C), dtype=float),
-    }
-    return {
-        key: _envelope(np.abs(ours[key] - theirs[key]), position[key], half).tolist()
-        for key in ours
-    }
+    # the envelope needs the ripple resolved: evaluate on at least 20 points per decade of
+    # reduced time, then read it at the grid points
+    lo, hi = float(np.min(grid.log10_t)), float(np.max(grid.log10_t))
+    dense = replace(grid, log10_t=np.linspace(lo, hi, max(int(20 * (hi - lo)), 2) + 1))
+    ours, theirs = _card_predictions(card, dense), _card_predictions(refined, dense)
+    log10a = np.asarray(card.shift.log10a(grid.temperatures_C), dtype=float)
+    position = {"log10_E": dense.log10_t, "storage_MPa": log10a, "tan_delta": log10a}
+    out = {key: _envelope(np.abs(ours[key] - theirs[key]), position[key], half) for key in ours}
+    out["log10_E"] = np.interp(grid.log10_t, dense.log10_t, out["log10_E"])
+    return {key: value.tolist() for key, value in out.items()}
 
 
 def with_total_bands(result: dict, model_error: dict) -> dict:
