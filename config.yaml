@@ -1,6 +1,8 @@
 # Science parameters of the workflow. Paper values (Xiao, Guo & Nguyen 2015) as defaults.
 # Cores and executor settings live in workflow/profiles/, not here.
-# Validated against workflow/schemas/config.schema.yaml before any rule runs.
+# Validated against workflow/schemas/config.schema.yaml before any rule runs; defaults of the
+# sections the package reads itself (protocols, recovery.step_control, membrane) live in
+# src/smpvisco/core/schemas/ and are not repeated here.
 
 # --- Input data --------------------------------------------------------------------------
 # The shipped data are SYNTHETIC (a virtual Nafion specimen, see data/README.md).
@@ -87,7 +89,7 @@ paper:
   dual_merge_C: 130.0
   membrane_sequence_C: [70.0, 85.0, 125.0, 170.0]
 
-# --- Strip protocols (Sec. 2.2; reading-the-paper.md) -----------------------------------
+# --- Strip protocols (Sec. 2.2) ---------------------------------------------------------
 # A family with `cases` is a template: "{name}" strings take each case's value.
 # Segment kinds: hold | strain_ramp | temperature_ramp | release; control: strain | force
 # (force = zero axial force; release = force ramped linearly to zero). Strains are
@@ -158,13 +160,8 @@ protocols:
 
 # --- Uniaxial shape-memory simulations: numerics and metrics ----------------------------
 recovery:
-  step_control:               # all step sizes scale with step_factor (see smpvisco.mechanics.uniaxial)
-    step_factor: 1.0
-    first_step_s: 0.05        # first step after every change of segment, then geometric growth
-    growth: 1.25
-    max_time_step_s: 60.0
-    max_temperature_step_C: 0.5
-    max_strain_step: 0.005
+  # step_control: steps of the strip simulations (smpvisco.mechanics.uniaxial.StepControl).
+  #   Defaults: src/smpvisco/core/schemas/step_control.schema.yaml; override keys here.
   convergence_step_factor: 0.5   # each run is repeated with halved steps; max strain change reported
   metrics:
     unload_segment: unload
@@ -190,24 +187,14 @@ recovery:
     cases: null                  # null: every case of claims.temperature_memory_family
 
 # --- FE membrane with a periodic array of holes (Figs. 7, 8; smpvisco.fe) -----------------
+# Geometry (pitch 1, r/p = 0.4, t/p = 0.25, ellipticity 0.0014 of one hole), the default mesh
+# (16 x 8 x 4 = 512 hexahedra, one layer), in_plane: fixed, the material pruning, stepping,
+# solver, buckling and recovery-metric options have their defaults, with their meaning, in
+# src/smpvisco/core/schemas/membrane.schema.yaml (the package uses them without this file).
+# Override any key here, e.g. `stepping: {max_strain_increment: 0.005}`.
 membrane:
-  geometry:                   # the paper gives no dimensions (reading-the-paper.md)
-    pitch: 1.0                # mm; results are scale-free (no length scale in the model)
-    radius_over_pitch: 0.4    # porosity pi r^2 / p^2 = 0.50
-    porosity: null            # if set, overrides radius_over_pitch
-    thickness_over_pitch: 0.25
-    ellipticity: 0.0014       # bottom-left hole: major axis 0.14 % longer (paper Sec. 4)
-    ellipse_angle_deg: 0.0    # its major axis along x
-  mesh:                       # default: 16 x 8 x 4 = 512 hexahedra, one layer (paper)
-    n_theta: 8                # elements along a quarter of a hole (one O-grid sector)
-    n_radial: 4               # elements across the ligament
-    layers: 1
-    radial_growth: 1.0
-  mesh_ci: {n_theta: 4, n_radial: 2, layers: 1, radial_growth: 1.0}   # 128 hexahedra
-  mesh_fine: {n_theta: 16, n_radial: 8, layers: 1, radial_growth: 1.0} # 2048 hexahedra
-  mesh_key: mesh              # which of mesh / mesh_ci / mesh_fine the workflow runs
-  in_plane: fixed             # fixed: u(X+L) = u(X) (laterally confined, hot press; paper)
-                              # free: zero mean in-plane stress (holes only scale, no buckling)
+  mesh_ci: {n_theta: 4, n_radial: 2}       # 128 hexahedra (CI)
+  mesh_fine: {n_theta: 16, n_radial: 8}    # 2048 hexahedra
   protocol:                   # smpvisco.mechanics.protocols segments; strain = thickness eng. strain
     initial_temperature_C: 160.0
     choices:
@@ -223,38 +210,10 @@ membrane:
       - {name: cool_40, kind: temperature_ramp, temperature_target_C: 40.0, rate_C_per_min: 6.0, control: strain}
       - {name: release, kind: release, duration_s: 60.0}
       - {name: heat, kind: temperature_ramp, temperature_target_C: 170.0, rate_C_per_min: 1.0, control: force}
-  recovery_segment: heat
-  material:                   # branch pruning (smpvisco.fe.assembly.constitutive_from_material)
-    prune: true
-    k_frozen: 1.0e-9          # dt_r / (2 tau) below: branch elastic over the step
-    k_relaxed: 1.0e+9         # above: branch fully relaxed
-  stepping:
-    max_strain_increment: 0.01
-    max_temperature_increment_C: 2.0
-    max_release_fraction: 0.25
-    max_hold_fraction: 0.1
-    first_step_fraction: 0.5
-    grow: 1.5
-    cut: 0.5
-    max_cutbacks: 8
-    fast_iterations: 4
-  solver:
-    max_iterations: 12
-    rtol: 1.0e-8
-    permc_spec: MMD_AT_PLUS_A
-  buckling:
-    monitor: true
-    amplitude_over_pitch: 0.015
-    max_switches: 4
-    antisymmetry_max: 0.5
   output:
     recovery_snapshots_C: [70.0, 85.0, 100.0, 125.0, 150.0]   # Fig. 8 (plus 40 and 170)
     snapshot_every: 10
     tile: 3                   # Fig. 8: cells tiled 3 x 3
-  recovery_metric:
-    onset_fraction: 0.05
-    complete_fraction: 0.05
-    extremum_prominence: 0.02
 
 # --- Report and tolerance checks ----------------------------------------------------------
 report:

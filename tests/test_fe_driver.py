@@ -72,7 +72,7 @@ def test_short_protocol_writes_all_artifacts(section, tmp_path):
 
 
 def test_bad_options_name_the_config_key(section):
-    section["stepping"]["max_strain_step"] = 0.1  # misspelt key
+    section.setdefault("stepping", {})["max_strain_step"] = 0.1  # misspelt key
     with pytest.raises(InputError, match="stepping"):
         build_membrane(section, CARD, "mesh_ci")
     with pytest.raises(InputError, match="mesh_huge"):

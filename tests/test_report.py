@@ -6,6 +6,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pytest  # noqa: E402
 import yaml  # noqa: E402
+from snakemake.utils import validate  # noqa: E402
 
 from smpvisco.analysis import claims  # noqa: E402
 from smpvisco.reporting.report import ReportInputs, build_report, modelling_choices  # noqa: E402
@@ -72,6 +73,7 @@ def test_claim8_order_matters():
 
 def test_report_is_self_contained(tmp_path):
     config = yaml.safe_load(open("config.yaml"))
+    validate(config, schema="workflow/schemas/config.schema.yaml")  # the workflow's defaults
     fig, ax = plt.subplots()
     ax.plot([0, 1], [0, 1])
     png = tmp_path / "fig1.png"

@@ -1,5 +1,8 @@
 $schema: "https://json-schema.org/draft/2020-12/schema"
-description: Science parameters of the workflow (config.yaml).
+description: >-
+  Science parameters of the workflow (config.yaml). The sections the package reads itself
+  (protocols, recovery.step_control, membrane) refer to the package's schemas in
+  src/smpvisco/core/schemas/, which hold their defaults: one place for each default.
 type: object
 additionalProperties: false
 required: [dataset, ingest, mastercurve, spectrum, prony, dma, paper]
@@ -121,8 +124,8 @@ properties:
       membrane_sequence_C: {type: array, items: {type: number}, minItems: 4, maxItems: 4}
 
   protocols:
-    type: object
-    description: thermo-mechanical protocols of the strip experiments (validated by smpvisco.mechanics.protocols)
+    description: thermo-mechanical protocols of the strip experiments (smpvisco.mechanics.protocols)
+    $ref: "../../src/smpvisco/core/schemas/protocol.schema.yaml#/$defs/families"
   recovery:
     type: object
     description: settings of the uniaxial shape-memory simulations (smpvisco.mechanics.uniaxial, recovery.smk)
@@ -130,19 +133,9 @@ properties:
     additionalProperties: false
     properties:
       step_control:
-        type: object
-        default: {}
-        additionalProperties: false
         description: smpvisco.mechanics.uniaxial.StepControl; every step size scales with step_factor
-        properties:
-          step_factor: {type: number, exclusiveMinimum: 0, default: 1.0}
-          first_step_s: {type: number, exclusiveMinimum: 0, default: 0.05}
-          growth: {type: number, minimum: 1, default: 1.25}
-          max_time_step_s: {type: number, exclusiveMinimum: 0, default: 60.0}
-          max_temperature_step_C: {type: number, exclusiveMinimum: 0, default: 0.5}
-          max_strain_step: {type: number, exclusiveMinimum: 0, default: 0.005}
-          gauss_points: {type: integer, minimum: 1}
-          max_log10a_per_subinterval: {type: number, exclusiveMinimum: 0}
+        $ref: "../../src/smpvisco/core/schemas/step_control.schema.yaml#/$defs/step_control"
+        default: {}
       convergence_step_factor:
         type: number
         exclusiveMinimum: 0
@@ -215,13 +208,8 @@ properties:
             default: null
             description: protocol cases of the N study; null = the temperature-memory family
   membrane:
-    type: object
-    description: finite-element membrane (mesh, solver, protocol; validated by smpvisco.fe)
-    required: [geometry, mesh, protocol]
-    properties:
-      mesh_key: {type: string, enum: [mesh, mesh_ci, mesh_fine], default: mesh}
-      in_plane: {type: string, enum: [fixed, free], default: fixed}
-      recovery_segment: {type: string, default: heat}
+    description: finite-element membrane (smpvisco.fe); defaults in the package's schema
+    $ref: "../../src/smpvisco/core/schemas/membrane.schema.yaml#/$defs/membrane"
   report:
     type: object
     default: {}

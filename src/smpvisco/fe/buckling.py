@@ -39,17 +39,19 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from smpvisco.core.options import options_from_mapping
+from smpvisco.core.schema import schema_defaults
 from smpvisco.fe.holes import hole_outlines, polygon_moments
 from smpvisco.fe.newton import Factorization, NewtonResult, SolverOptions, newton
 
 
 @dataclass(frozen=True)
+@schema_defaults("membrane", "/$defs/membrane/properties/buckling")
 class BucklingOptions:
-    monitor: bool = True
-    amplitude_over_pitch: float = 0.015
-    max_switches: int = 4
-    antisymmetry_max: float = 0.5  # modes more antisymmetric through the thickness are spurious
-    n_modes: int = 3
+    monitor: bool
+    amplitude_over_pitch: float
+    max_switches: int
+    antisymmetry_max: float  # modes more antisymmetric through the thickness are spurious
+    n_modes: int
 
     @classmethod
     def from_dict(cls, d: dict | None) -> BucklingOptions:

@@ -28,6 +28,7 @@ import numpy as np
 from skfem import MeshHex
 
 from smpvisco.core.errors import InputError
+from smpvisco.core.schema import schema_defaults
 
 # skfem's MeshHex local node order from the VTK/meshio order (see skfem.io.meshio).
 VTK_TO_SKFEM_HEX = np.array([0, 4, 3, 1, 7, 5, 2, 6])
@@ -35,16 +36,17 @@ SKFEM_TO_VTK_HEX = np.argsort(VTK_TO_SKFEM_HEX)
 
 
 @dataclass(frozen=True)
+@schema_defaults("membrane", "/$defs/membrane/properties/geometry", "/$defs/mesh")
 class CellGeometry:
-    pitch: float = 1.0
-    radius_over_pitch: float = 0.4
-    thickness_over_pitch: float = 0.25
-    ellipticity: float = 0.0014  # major/minor - 1 of the bottom-left hole
-    ellipse_angle_deg: float = 0.0  # direction of that hole's major axis
-    n_theta: int = 8  # elements along a quarter of a hole (one O-grid sector)
-    n_radial: int = 4  # elements across the ligament
-    layers: int = 1  # elements through the thickness
-    radial_growth: float = 1.0  # size ratio of outermost to innermost radial element
+    pitch: float
+    radius_over_pitch: float
+    thickness_over_pitch: float
+    ellipticity: float  # major/minor - 1 of the bottom-left hole
+    ellipse_angle_deg: float  # direction of that hole's major axis
+    n_theta: int  # elements along a quarter of a hole (one O-grid sector)
+    n_radial: int  # elements across the ligament
+    layers: int  # elements through the thickness
+    radial_growth: float  # size ratio of outermost to innermost radial element
 
     @property
     def radius(self) -> float:

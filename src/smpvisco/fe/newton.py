@@ -27,19 +27,21 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from smpvisco.core.options import options_from_mapping
+from smpvisco.core.schema import schema_defaults
 from smpvisco.fe.problem import Evaluation, Problem
 
 
 @dataclass(frozen=True)
+@schema_defaults("membrane", "/$defs/membrane/properties/solver")
 class SolverOptions:
-    max_iterations: int = 12
-    rtol: float = 1e-8
-    atol: float = 1e-11  # x shear modulus x pitch^2
-    line_search: bool = False
-    max_halvings: int = 8
-    divergence: float = 1e4  # growth over the best residual (after 4 iterations): failure
-    permc_spec: str = "MMD_AT_PLUS_A"
-    symmetric_mode: bool = True
+    max_iterations: int
+    rtol: float
+    atol: float  # x shear modulus x pitch^2
+    line_search: bool
+    max_halvings: int
+    divergence: float  # growth over the best residual (after 4 iterations): failure
+    permc_spec: str
+    symmetric_mode: bool
 
     @classmethod
     def from_dict(cls, d: dict | None) -> SolverOptions:

@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from smpvisco.core.options import options_from_mapping
+from smpvisco.core.schema import schema_defaults
 from smpvisco.fe.buckling import BucklingOptions, switch_branch, unstable_modes
 from smpvisco.fe.holes import hole_shapes
 from smpvisco.fe.newton import Factorization, SolverOptions, newton
@@ -44,17 +45,18 @@ log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
+@schema_defaults("membrane", "/$defs/membrane/properties/stepping")
 class SteppingOptions:
-    max_strain_increment: float = 0.005
-    max_temperature_increment_C: float = 1.0
-    max_release_fraction: float = 0.1
-    max_hold_fraction: float = 0.1
-    first_step_fraction: float = 0.5
-    grow: float = 1.5
-    cut: float = 0.5
-    max_cutbacks: int = 8
-    fast_iterations: int = 4
-    predictor: str = "secant"
+    max_strain_increment: float
+    max_temperature_increment_C: float
+    max_release_fraction: float
+    max_hold_fraction: float
+    first_step_fraction: float
+    grow: float
+    cut: float
+    max_cutbacks: int
+    fast_iterations: int
+    predictor: str
 
     @classmethod
     def from_dict(cls, d: dict | None) -> SteppingOptions:

@@ -2,7 +2,7 @@
 results are in ``smpvisco.analysis.recovery``).
 
 A protocol is an initial temperature and a list of segments run one after the other on a
-homogeneous strip (paper Sec. 2.2, see also ``reading-the-paper.md``). Segment kinds:
+homogeneous strip (paper Sec. 2.2). Segment kinds:
 
 - ``hold``: time passes at constant temperature; ``control: strain`` holds the current
   axial strain, ``control: force`` holds zero axial force. Key: ``duration_s``.
@@ -19,6 +19,11 @@ template: every string value ``"{name}"`` is replaced by that case's parameter, 
 temperature-memory runs are one template and three one-line cases. A family without cases is
 one protocol named after the family. Each family may list ``choices``: modelling choices
 where the paper is silent (rates, holds), carried into the report.
+
+Keys, types and ranges are those of ``smpvisco/core/schemas/protocol.schema.yaml`` (one
+``oneOf`` branch per segment kind), which the workflow's config schema uses as well; this
+module adds what a schema cannot say: placeholder substitution, unique segment names, and
+the durations of temperature ramps.
 """
 
 from __future__ import annotations
@@ -27,24 +32,14 @@ import copy
 import re
 from dataclasses import dataclass, field
 
-import numpy as np
-
 from smpvisco.core.errors import InputError
+from smpvisco.core.schema import validate
 
 SEGMENT_KINDS = ("hold", "strain_ramp", "temperature_ramp", "release")
 CONTROLS = ("strain", "force")
-_KEYS = {
-    "hold": {"required": {"duration_s"}, "optional": {"control"}},
-    "strain_ramp": {
-        "required": set(),
-        "optional": {"strain_target", "duration_s", "strain_rate_per_s", "control"},
-    },
-    "temperature_ramp": {
-        "required": {"temperature_target_C", "rate_C_per_min"},
-        "optional": {"control"},
-    },
-    "release": {"required": {"duration_s"}, "optional": {"control"}},
-}
+SCHEMA = "protocol"  # smpvisco/core/schemas/protocol.schema.yaml: keys, types, ranges
+_NUMBER_KEYS = ("duration_s", "strain_target", "strain_rate_per_s", "temperature_target_C",
+                "rate_C_per_min")  # fmt: skip
 _PLACEHOLDER = re.compile(r"\{([A-Za-z_][A-Za-z0-9_]*)\}")
 
 
@@ -106,172 +101,113 @@ def _substitute(value, params, source, where):
     return _PLACEHOLDER.sub(lambda m: str(params[m.group(1)]), value)
 
 
-def _number(value, source, where, positive=False, nonneg=False):
-    if isinstance(value, bool) or not isinstance(value, int | float | str):
-        raise InputError(source, f"expected a number, got {value!r}", where)
-    try:
-        x = float(value)
-    except ValueError:
-        raise InputError(source, f"expected a number, got {value!r}", where) from None
-    if not np.isfinite(x):
-        raise InputError(source, f"expected a finite number, got {value!r}", where)
-    if positive and x <= 0:
-        raise InputError(source, f"must be > 0, got {x}", where)
-    if nonneg and x < 0:
-        raise InputError(source, f"must be >= 0, got {x}", where)
-    return x
+def _segment(d: dict, state: dict) -> Segment:
+    """A schema-valid segment dict -> Segment; ``state`` carries temperature and control.
 
-
-def _parse_segment(d, protocol, index, source, state):
-    """Validate one segment dict; ``state`` tracks temperature and control for checks."""
-    where = _where(protocol, index)
-    if not isinstance(d, dict):
-        raise InputError(source, f"segment must be a mapping, got {type(d).__name__}", where)
-    kind = d.get("kind")
-    if kind not in SEGMENT_KINDS:
-        raise InputError(
-            source,
-            f"unknown segment kind {kind!r}; expected one of {SEGMENT_KINDS}",
-            _where(protocol, index, "kind"),
-        )
-    name = d.get("name", f"{kind}_{index}")
-    if not isinstance(name, str) or not name:
-        raise InputError(
-            source, "segment name must be a non-empty string", _where(protocol, index, "name")
-        )
-    allowed = _KEYS[kind]["required"] | _KEYS[kind]["optional"] | {"kind", "name"}
-    for key in d:
-        if key not in allowed:
-            raise InputError(
-                source,
-                f"key not allowed for a {kind} segment (allowed: {sorted(allowed)})",
-                _where(protocol, index, key),
-            )
-    for key in _KEYS[kind]["required"]:
-        if key not in d:
-            raise InputError(source, f"{kind} segment needs this key", _where(protocol, index, key))
-
-    default_control = {
-        "hold": state["control"],
-        "strain_ramp": "strain",
-        "temperature_ramp": state["control"],
-        "release": "force",
-    }[kind]
-    control = d.get("control", default_control)
-    if control not in CONTROLS:
-        raise InputError(
-            source,
-            f"control must be one of {CONTROLS}, got {control!r}",
-            _where(protocol, index, "control"),
-        )
-    if kind == "strain_ramp" and control != "strain":
-        raise InputError(
-            source, "a strain_ramp is strain-controlled", _where(protocol, index, "control")
-        )
-    if kind == "release" and control != "force":
-        raise InputError(
-            source,
-            "a release ends at zero force (control: force)",
-            _where(protocol, index, "control"),
-        )
-
-    def num(key, **kw):
-        if key not in d or d[key] is None:
-            return None
-        return _number(d[key], source, _where(protocol, index, key), **kw)
-
-    seg = dict(name=name, kind=kind, control=control)
-    if kind in ("hold", "release"):
-        seg["duration_s"] = num("duration_s", nonneg=True)
-    elif kind == "strain_ramp":
-        if "strain_target" not in d:
-            raise InputError(
-                source, "strain_ramp needs this key", _where(protocol, index, "strain_target")
-            )
-        seg["strain_target"] = num("strain_target")
-        if seg["strain_target"] <= -1.0:
-            raise InputError(
-                source, "engineering strain must be > -1", _where(protocol, index, "strain_target")
-            )
-        has_duration = d.get("duration_s") is not None
-        has_rate = d.get("strain_rate_per_s") is not None
-        if has_duration == has_rate:
-            raise InputError(
-                source,
-                "strain_ramp needs exactly one of duration_s and strain_rate_per_s",
-                where,
-            )
-        seg["duration_s"] = num("duration_s", nonneg=True)
-        seg["strain_rate_per_s"] = num("strain_rate_per_s", positive=True)
-    else:
-        seg["temperature_target_C"] = num("temperature_target_C")
-        seg["rate_C_per_min"] = num("rate_C_per_min", positive=True)
-        seg["duration_s"] = (
-            abs(seg["temperature_target_C"] - state["T"]) / seg["rate_C_per_min"] * 60.0
-        )
+    An omitted ``control`` continues the previous segment's (a strain ramp is always
+    strain-controlled, a release always ends at zero force); a temperature ramp's duration
+    follows from the temperature it starts at.
+    """
+    kind = d["kind"]
+    default_control = {"strain_ramp": "strain", "release": "force"}.get(kind, state["control"])
+    seg = {
+        "name": d.get("name", f"{kind}_{state['index']}"),
+        "kind": kind,
+        "control": d.get("control", default_control),
+    }
+    for key in ("duration_s", "strain_target", "strain_rate_per_s"):
+        if key in d:
+            seg[key] = float(d[key])
+    if kind == "temperature_ramp":
+        seg["temperature_target_C"] = float(d["temperature_target_C"])
+        seg["rate_C_per_min"] = float(d["rate_C_per_min"])
+        seg["duration_s"] = abs(seg["temperature_target_C"] - state["T"]) / seg["rate_C_per_min"]
+        seg["duration_s"] *= 60.0
         state["T"] = seg["temperature_target_C"]
-    state["control"] = control
+    state["control"] = seg["control"]
+    state["index"] += 1
     return Segment(**seg)
 
 
+def _placeholders_left(spec: dict, source, name) -> None:
+    """A protocol is concrete: a "{parameter}" left in a number field has no case."""
+    values = [("initial_temperature_C", spec["initial_temperature_C"])]
+    values += [
+        (f"segments[{i}].{k}", v)
+        for i, d in enumerate(spec["segments"])
+        for k, v in d.items()
+        if k in _NUMBER_KEYS
+    ]
+    for where, value in values:
+        if isinstance(value, str):
+            raise InputError(source, "placeholders need a list of cases", _where(name, key=where))
+
+
 def build_protocol(name, spec, source="config.yaml:protocols", family=None, parameters=None):
-    """One protocol from a (placeholder-free) spec with initial_temperature_C and segments."""
-    family = family or name
-    if not isinstance(spec, dict):
-        raise InputError(source, "protocol must be a mapping", name)
-    for key in ("initial_temperature_C", "segments"):
-        if key not in spec:
-            raise InputError(source, "protocol needs this key", _where(name, key=key))
-    T0 = _number(spec["initial_temperature_C"], source, _where(name, key="initial_temperature_C"))
-    segments = spec["segments"]
-    if not isinstance(segments, list) or not segments:
-        raise InputError(source, "segments must be a non-empty list", _where(name, key="segments"))
-    state = {"T": T0, "control": "force"}
-    parsed = tuple(_parse_segment(d, name, i, source, state) for i, d in enumerate(segments))
+    """One protocol from a placeholder-free spec (``protocol`` in protocol.schema.yaml).
+
+    Parameters
+    ----------
+    name : str
+        Protocol name; the error messages start their key path with it.
+    spec : dict
+        ``initial_temperature_C``, ``segments`` and optionally ``choices``, ``description``.
+    source : str
+        The file (and section) the spec came from, for error messages.
+    family, parameters : optional
+        Family name (default ``name``) and the case parameters of a template.
+
+    Returns
+    -------
+    Protocol
+    """
+    spec = validate(spec, SCHEMA, "/$defs/protocol", source=source, prefix=[name])
+    _placeholders_left(spec, source, name)
+    state = {"T": float(spec["initial_temperature_C"]), "control": "force", "index": 0}
+    parsed = tuple(_segment(d, state) for d in spec["segments"])
     names = [s.name for s in parsed]
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
         raise InputError(
             source, f"segment names must be unique, repeated: {dup}", _where(name, key="segments")
         )
-    choices = spec.get("choices", [])
-    if not isinstance(choices, list) or not all(isinstance(c, str) for c in choices):
-        raise InputError(source, "choices must be a list of strings", _where(name, key="choices"))
     return Protocol(
         name=name,
-        family=family,
-        initial_temperature_C=T0,
+        family=family or name,
+        initial_temperature_C=float(spec["initial_temperature_C"]),
         segments=parsed,
         parameters=dict(parameters or {}),
-        choices=tuple(choices),
+        choices=tuple(spec.get("choices", [])),
         description=str(spec.get("description", "")),
     )
 
 
 def protocols_from_config(section: dict, source="config.yaml:protocols") -> dict[str, Protocol]:
-    """All protocols of the ``protocols:`` config section, keyed by protocol name."""
-    if not isinstance(section, dict) or not section:
-        raise InputError(source, "protocols section must be a non-empty mapping")
+    """All protocols of the ``protocols:`` config section, keyed by protocol name.
+
+    Parameters
+    ----------
+    section : dict
+        Protocol families (``families`` in protocol.schema.yaml).
+    source : str
+        The file and section, for error messages (key paths start at the family name).
+
+    Returns
+    -------
+    dict
+        Protocol name (the family's, or each case's) -> Protocol.
+    """
+    section = validate(section, SCHEMA, "/$defs/families", source=source)
     out = {}
     for family, spec in section.items():
-        if not isinstance(spec, dict):
-            raise InputError(source, "protocol family must be a mapping", family)
-        cases = spec.get("cases")
         template = {k: v for k, v in spec.items() if k != "cases"}
-        if cases is None:
+        if "cases" not in spec:
             if _PLACEHOLDER.search(repr(template)):
                 raise InputError(source, "placeholders need a list of cases", family)
             items = [(family, {}, template)]
         else:
-            if not isinstance(cases, list) or not cases:
-                raise InputError(
-                    source, "cases must be a non-empty list", _where(family, key="cases")
-                )
             items = []
-            for i, case in enumerate(cases):
-                where = f"{family}.cases[{i}]"
-                if not isinstance(case, dict) or not isinstance(case.get("name"), str):
-                    raise InputError(source, "each case is a mapping with a string name", where)
+            for case in spec["cases"]:
                 params = {k: v for k, v in case.items() if k != "name"}
                 spec_i = _substitute(copy.deepcopy(template), params, source, case["name"])
                 items.append((case["name"], params, spec_i))

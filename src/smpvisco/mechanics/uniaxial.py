@@ -41,6 +41,7 @@ import numpy as np
 import pandas as pd
 
 from smpvisco.core.options import options_from_mapping
+from smpvisco.core.schema import schema_defaults
 from smpvisco.identification.shift import ShiftFunction
 from smpvisco.identification.shift import reduced_time_increment as shift_reduced_time
 from smpvisco.mechanics.material import ViscoelasticMaterial, evaluate, initial_state
@@ -56,15 +57,16 @@ _MAX_NEWTON = 30
 
 
 @dataclass(frozen=True)
+@schema_defaults("step_control", "/$defs/step_control")
 class StepControl:
-    step_factor: float = 1.0
-    first_step_s: float = 0.05
-    growth: float = 1.25
-    max_time_step_s: float = 60.0
-    max_temperature_step_C: float = 0.5
-    max_strain_step: float = 0.005
-    gauss_points: int = 6
-    max_log10a_per_subinterval: float = 0.25
+    step_factor: float
+    first_step_s: float
+    growth: float
+    max_time_step_s: float
+    max_temperature_step_C: float
+    max_strain_step: float
+    gauss_points: int
+    max_log10a_per_subinterval: float
 
     def __post_init__(self):
         for name in (
