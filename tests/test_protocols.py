@@ -14,7 +14,12 @@ from smpvisco.analysis.recovery import (
     separation_temperature,
 )
 from smpvisco.core.errors import InputError
-from smpvisco.mechanics.protocols import build_protocol, protocols_from_config
+from smpvisco.mechanics.protocols import (
+    CONTROLS,
+    SEGMENT_KINDS,
+    build_protocol,
+    protocols_from_config,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -228,3 +233,52 @@ def test_case_groups_name_the_bad_key():
     recovery["claims"]["dual_family"] = "dual"
     with pytest.raises(InputError, match=r"recovery\.claims\.dual_family"):
         case_groups(cfg["protocols"], recovery)
+
+
+# --- the schema (smpvisco/core/schemas/protocol.schema.yaml) ----------------------------------
+
+
+def test_template_errors_name_the_family_key_path():
+    config = yaml.safe_load((ROOT / "config.yaml").read_text())
+    section = config["protocols"]
+    section["temperature_memory"]["segments"][3]["duration_s"] = -5
+    with pytest.raises(InputError) as info:
+        protocols_from_config(section)
+    assert str(info.value) == (
+        "config.yaml:protocols:temperature_memory.segments[3].duration_s: must be >= 0, got -5"
+    )
+    section["temperature_memory"]["segments"][3] = "hold"
+    with pytest.raises(InputError, match=r"temperature_memory\.segments\[3\]: a segment"):
+        protocols_from_config(section)
+
+
+def test_a_substituted_value_is_checked_like_a_written_one():
+    section = {
+        "fam": {
+            "cases": [{"name": "a", "rate": -1.0}],
+            "initial_temperature_C": 100,
+            "segments": [{"kind": "temperature_ramp", "temperature_target_C": 40,
+                          "rate_C_per_min": "{rate}"}],
+        }
+    }  # fmt: skip
+    with pytest.raises(
+        InputError, match=r"protocols:a\.segments\[0\]\.rate_C_per_min: must be > 0"
+    ):
+        protocols_from_config(section)
+
+
+def test_membrane_protocol_refuses_placeholders_and_unknown_keys():
+    spec = minimal(kind="hold", duration_s="{t}")
+    with pytest.raises(InputError, match=r"membrane\.segments\[0\]\.duration_s: placeholders"):
+        build_protocol("membrane", spec, source="config.yaml:membrane.protocol")
+    spec = {**minimal(kind="hold", duration_s=1), "cases": [{"name": "x"}]}
+    with pytest.raises(InputError, match=r"membrane\.cases: key not allowed for a protocol"):
+        build_protocol("membrane", spec, source="config.yaml:membrane.protocol")
+
+
+def test_schema_kinds_are_the_module_kinds():
+    from smpvisco.core.schema import load
+
+    branches = load("protocol")["$defs"]
+    assert tuple(branches[k]["properties"]["kind"]["const"] for k in SEGMENT_KINDS) == SEGMENT_KINDS
+    assert tuple(branches["control"]["enum"]) == CONTROLS

@@ -475,3 +475,37 @@ def test_bad_truth_files_are_rejected(tmp_path):
         with pytest.raises(InputError, match=message) as info:
             virtual.load_truth(path)
         assert str(path) in str(info.value)
+
+
+def test_truth_errors_name_file_and_key_path(tmp_path):
+    def missing(raw):
+        del raw["noise"]["force_sd_N"]
+
+    def negative(raw):
+        raw["processes"][1]["width_decades"] = -1.0
+
+    def shift_kind(raw):
+        raw["shift"]["kind"] = "arrhenius"
+
+    for edit, where, words in [
+        (missing, "noise.force_sd_N", "noise model needs this key"),
+        (negative, "processes[1].width_decades", "must be > 0"),
+        (shift_kind, "shift.kind", "unknown shift function kind 'arrhenius'"),
+    ]:
+        path = _write_variant(tmp_path, edit)
+        with pytest.raises(InputError) as info:
+            virtual.load_truth(path)
+        assert str(info.value).startswith(f"{path}:{where}: {words}")
+
+
+def test_truth_schema_units_are_the_generator_units():
+    from smpvisco.core.schema import load
+
+    units = load("truth")["properties"]["protocol"]["properties"]["relaxation"]["properties"]
+    units = {k: set(v["enum"]) for k, v in units["units"]["properties"].items()}
+    assert units == {
+        "time": set(virtual._TIME_FROM_S),
+        "temperature": set(virtual._TEMPERATURE_OFFSET_FROM_C),
+        "strain": set(virtual._STRAIN_FROM_FRACTION),
+        "stress": set(virtual._STRESS_FROM_MPA),
+    }

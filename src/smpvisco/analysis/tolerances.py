@@ -21,11 +21,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
-import yaml
 
-from smpvisco.core.errors import InputError
+from smpvisco.core.schema import load_yaml
 
-MODES = ("abs", "rel", "max", "min")
+MODES = ("abs", "rel", "max", "min")  # as in tolerances.schema.yaml
 KINDS = ("correctness", "stability")
 
 
@@ -55,34 +54,38 @@ class Check:
 
 def load_checks(path, configuration: str | None = None, stages=None) -> list[Check]:
     """Read the check list; keep only checks that apply to ``configuration`` and whose
-    ``stage`` (default: identification, always run) is among the enabled ``stages``."""
-    path = Path(path)
-    try:
-        entries = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise InputError(path, f"not valid YAML: {exc}") from exc
-    if not isinstance(entries, dict) or "checks" not in entries:
-        raise InputError(path, "expected a mapping with a 'checks' list")
+    ``stage`` (default: identification, always run) is among the enabled ``stages``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The check list (``smpvisco/core/schemas/tolerances.schema.yaml``); a bad entry raises
+        an ``InputError`` naming the file and its key path (``checks[3].mode``).
+    configuration : str, optional
+        ``report.configuration``; None keeps the checks of every configuration.
+    stages : collection of str, optional
+        Enabled optional stages (``strips``, ``membrane``); None keeps all.
+
+    Returns
+    -------
+    list of Check
+    """
+    entries = load_yaml(path, "tolerances", defaults=True)["checks"]
+    fields = [f for f in Check.__dataclass_fields__ if f not in ("target", "tolerance")]
     checks = []
-    required = ("name", "file", "key", "kind", "source", "target", "tolerance", "mode", "why")
-    for index, entry in enumerate(entries["checks"]):
-        where = f"checks[{index}]"
-        missing = [k for k in required if k not in entry]
-        if missing:
-            raise InputError(path, f"missing keys {missing}", where=where)
-        if entry["mode"] not in MODES:
-            raise InputError(path, f"mode must be one of {MODES}", where=f"{where}.mode")
-        if entry["kind"] not in KINDS:
-            raise InputError(path, f"kind must be one of {KINDS}", where=f"{where}.kind")
+    for entry in entries:
         applies = entry.get("configurations")
         if configuration is not None and applies is not None and configuration not in applies:
             continue
-        stage = entry.get("stage", "identification")
-        if stages is not None and stage != "identification" and stage not in stages:
+        if (
+            stages is not None
+            and entry["stage"] != "identification"
+            and entry["stage"] not in stages
+        ):
             continue
         checks.append(
             Check(
-                **{k: entry[k] for k in required if k not in ("target", "tolerance")},
+                **{k: entry[k] for k in fields},
                 target=float(entry["target"]),
                 tolerance=float(entry["tolerance"]),
             )

@@ -176,8 +176,11 @@ def _resolve(schema: dict, name: str) -> tuple[dict, str]:
 
 
 def _set_defaults(instance, schema: dict, name: str) -> None:
-    """Fill the defaults of ``properties``, recursively through objects and ``$ref``s."""
+    """Fill the defaults of ``properties``, recursively through objects, arrays and ``$ref``s."""
     schema, name = _resolve(schema, name)
+    if isinstance(instance, list) and isinstance(schema.get("items"), dict):
+        for item in instance:
+            _set_defaults(item, schema["items"], name)
     if not isinstance(instance, dict):
         return
     for key, sub in schema.get("properties", {}).items():

@@ -60,12 +60,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 from scipy.optimize import brentq
 from scipy.special import ndtr
 
 from smpvisco.core.errors import InputError
 from smpvisco.core.io import atomic_write_text
+from smpvisco.core.schema import load_yaml
 from smpvisco.identification.shift import ShiftFunction
 
 LN10 = math.log(10.0)
@@ -155,112 +155,91 @@ class VirtualSpecimen:
 # --------------------------------------------------------------------------- loading
 
 
-def _get(d, key, source, where, kind=float):
-    if not isinstance(d, dict) or key not in d:
-        raise InputError(source, f"missing key {key!r}", where=where)
-    try:
-        return kind(d[key])
-    except (TypeError, ValueError) as exc:
-        raise InputError(source, f"{key!r}: {exc}", where=where) from None
+def _instrument(raw: dict, path) -> tuple[RelaxationProtocol, SweepProtocol, NoiseModel]:
+    """The virtual instrument of a schema-valid truth file: protocols and noise."""
+    rel, sw, nz = raw["protocol"]["relaxation"], raw["protocol"]["temperature_sweep"], raw["noise"]
+    protocol = RelaxationProtocol(
+        temperatures=tuple(float(T) for T in rel["temperatures"]),
+        strain_step=rel["strain_step_percent"] / 100.0,
+        rise_time=float(rel["rise_time_s"]),
+        record_length=float(rel["record_length_s"]),
+        sampling=tuple((float(s["interval_s"]), float(s["until_s"])) for s in rel["sampling"]),
+        cross_section=float(rel["width_mm"] * rel["thickness_mm"]),
+        units={k: str(rel["units"][k]) for k in ("time", "temperature", "strain", "stress")},
+    )
+    if abs(protocol.sampling[-1][1] - protocol.record_length) > 1e-9:
+        raise InputError(
+            path, "last sampling stage must end at record_length_s", "protocol.relaxation.sampling"
+        )
+    sweep = SweepProtocol(
+        T_start=float(sw["T_start_C"]),
+        T_end=float(sw["T_end_C"]),
+        heating_rate=float(sw["heating_rate_C_per_min"]),
+        frequency=float(sw["frequency_Hz"]),
+        strain_amplitude=sw["strain_amplitude_percent"] / 100.0,
+        sample_interval=float(sw["sample_interval_s"]),
+    )
+    noise = NoiseModel(
+        force_sd=float(nz["force_sd_N"]),
+        stress_relative_sd=float(nz["stress_relative_sd"]),
+        temperature_sd=float(nz["temperature_sd_C"]),
+        sweep_modulus_relative_sd=float(nz["sweep_modulus_relative_sd"]),
+        sweep_temperature_sd=float(nz["sweep_temperature_sd_C"]),
+    )
+    return protocol, sweep, noise
 
 
 def load_truth(path) -> VirtualSpecimen:
-    """Read a truth YAML (see ``data/reference/virtual_nafion.yaml``) and validate it."""
-    path = Path(path)
-    try:
-        raw = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise InputError(path, f"cannot read truth file: {exc}") from None
-    if not isinstance(raw, dict):
-        raise InputError(path, "truth file must be a mapping")
-    try:
-        shift = ShiftFunction.from_dict(raw.get("shift") or {})
-    except (KeyError, ValueError, TypeError) as exc:
-        raise InputError(path, f"bad shift function: {exc}", where="shift") from None
+    """Read a truth YAML (see ``data/reference/virtual_nafion.yaml``) and validate it.
 
-    processes = []
-    for i, p in enumerate(raw.get("processes") or []):
-        where = f"processes[{i}]"
-        proc = LogNormalProcess(
-            name=str(p.get("name", f"process_{i}")) if isinstance(p, dict) else "",
-            center_log10_tau=_get(p, "center_log10_tau", path, where),
-            width_decades=_get(p, "width_decades", path, where),
-            weight=_get(p, "weight", path, where),
+    Keys, types and ranges are checked against ``smpvisco/core/schemas/truth.schema.yaml``;
+    here only what a schema cannot say: weights that add up to 1, a sampling that ends at
+    the record length, a shift function finite at every temperature the instrument visits.
+
+    Parameters
+    ----------
+    path : str or Path
+        The truth file.
+
+    Returns
+    -------
+    VirtualSpecimen
+        The specimen; an ``InputError`` names the file and key path of a bad entry.
+    """
+    path = Path(path)
+    raw = load_yaml(path, "truth")
+    try:
+        shift = ShiftFunction.from_dict(raw["shift"])
+    except ValueError as exc:
+        raise InputError(path, f"bad shift function: {exc}", where="shift") from None
+    processes = tuple(
+        LogNormalProcess(
+            name=str(p.get("name", f"process_{i}")),
+            center_log10_tau=float(p["center_log10_tau"]),
+            width_decades=float(p["width_decades"]),
+            weight=float(p["weight"]),
         )
-        if not proc.width_decades > 0 or not proc.weight > 0:
-            raise InputError(path, "width_decades and weight must be positive", where=where)
-        processes.append(proc)
-    if not processes:
-        raise InputError(path, "at least one process is needed", where="processes")
+        for i, p in enumerate(raw["processes"])
+    )
     total_weight = sum(p.weight for p in processes)
     # Weights are fractions of E_neq_total written with a few digits: demand they add up.
     if abs(total_weight - 1.0) > 1e-9:
         raise InputError(path, f"process weights sum to {total_weight!r}, not 1", "processes")
 
-    rel = raw.get("protocol", {}).get("relaxation")
-    w = "protocol.relaxation"
-    temps = rel.get("temperatures") if isinstance(rel, dict) else None
-    if not temps:
-        raise InputError(path, "missing list 'temperatures'", where=w)
-    sampling = tuple(
-        (_get(s, "interval_s", path, f"{w}.sampling"), _get(s, "until_s", path, f"{w}.sampling"))
-        for s in rel.get("sampling") or []
-    )
-    units = rel.get("units") or {}
-    allowed = {
-        "time": _TIME_FROM_S,
-        "temperature": _TEMPERATURE_OFFSET_FROM_C,
-        "strain": _STRAIN_FROM_FRACTION,
-        "stress": _STRESS_FROM_MPA,
-    }
-    for column, table in allowed.items():
-        if units.get(column) not in table:
-            raise InputError(
-                path, f"unit {units.get(column)!r} not one of {sorted(table)}", f"{w}.units"
-            )
-    protocol = RelaxationProtocol(
-        temperatures=tuple(float(T) for T in temps),
-        strain_step=_get(rel, "strain_step_percent", path, w) / 100.0,
-        rise_time=_get(rel, "rise_time_s", path, w),
-        record_length=_get(rel, "record_length_s", path, w),
-        sampling=sampling,
-        cross_section=_get(rel, "width_mm", path, w) * _get(rel, "thickness_mm", path, w),
-        units={k: str(units[k]) for k in allowed},
-    )
-    if not sampling or abs(sampling[-1][1] - protocol.record_length) > 1e-9:
-        raise InputError(path, "last sampling stage must end at record_length_s", w)
-
-    sw = raw.get("protocol", {}).get("temperature_sweep")
-    ws = "protocol.temperature_sweep"
-    sweep = SweepProtocol(
-        T_start=_get(sw, "T_start_C", path, ws),
-        T_end=_get(sw, "T_end_C", path, ws),
-        heating_rate=_get(sw, "heating_rate_C_per_min", path, ws),
-        frequency=_get(sw, "frequency_Hz", path, ws),
-        strain_amplitude=_get(sw, "strain_amplitude_percent", path, ws) / 100.0,
-        sample_interval=_get(sw, "sample_interval_s", path, ws),
-    )
-    nz = raw.get("noise")
-    noise = NoiseModel(
-        force_sd=_get(nz, "force_sd_N", path, "noise"),
-        stress_relative_sd=_get(nz, "stress_relative_sd", path, "noise"),
-        temperature_sd=_get(nz, "temperature_sd_C", path, "noise"),
-        sweep_modulus_relative_sd=_get(nz, "sweep_modulus_relative_sd", path, "noise"),
-        sweep_temperature_sd=_get(nz, "sweep_temperature_sd_C", path, "noise"),
-    )
+    protocol, sweep, noise = _instrument(raw, path)
     spec = VirtualSpecimen(
-        name=str(raw.get("specimen", path.stem)),
+        name=str(raw["specimen"]),
         shift=shift,
-        T_ref=_get(raw, "T_ref_C", path, None),
-        E_inf=_get(raw, "E_inf_MPa", path, None),
-        E_neq_total=_get(raw, "E_neq_total_MPa", path, None),
-        processes=tuple(processes),
-        nu_r=_get(raw, "nu_r", path, None),
-        nu_g=_get(raw, "nu_g", path, None),
+        T_ref=float(raw["T_ref_C"]),
+        E_inf=float(raw["E_inf_MPa"]),
+        E_neq_total=float(raw["E_neq_total_MPa"]),
+        processes=processes,
+        nu_r=float(raw["nu_r"]),
+        nu_g=float(raw["nu_g"]),
         protocol=protocol,
         sweep=sweep,
         noise=noise,
-        seed=_get(raw, "seed", path, None, kind=int),
+        seed=int(raw["seed"]),
     )
     # A WLF shift is singular below T_ref - C2: every temperature the virtual instrument
     # visits must lie above it (ShiftFunction raises there).

@@ -1,0 +1,33 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: tolerance checks
+description: >-
+  tests/tolerances.yaml, read by smpvisco.analysis.tolerances.load_checks: each checked
+  metric, where its value is read, what it is checked against and why that tolerance.
+type: object
+additionalProperties: false
+required: [checks]
+properties:
+  checks:
+    type: array
+    minItems: 1
+    items:
+      title: check
+      type: object
+      additionalProperties: false
+      required: [name, file, key, kind, source, target, tolerance, mode, why]
+      properties:
+        name: {type: string, minLength: 1}
+        file: {type: string, minLength: 1, description: a metrics.json file, relative to the workflow directory}
+        key: {type: string, minLength: 1, description: dotted key into that file}
+        kind:
+          enum: [correctness, stability]
+          description: "correctness: against an analytic answer or the truth; stability: against an earlier run"
+        source: {type: string, minLength: 1}
+        target: {type: number}
+        tolerance: {type: number, minimum: 0}
+        mode:
+          enum: [abs, rel, max, min]
+          description: "abs |v - t| <= tol; rel |v - t| <= tol |t|; max v <= t; min v >= t"
+        why: {type: string, minLength: 1}
+        stage: {enum: [identification, strips, membrane], default: identification}
+        configurations: {type: array, items: {type: string}, minItems: 1, description: the report.configuration values the check applies to (all when absent)}
