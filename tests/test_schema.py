@@ -218,3 +218,19 @@ def test_snakemake_reports_the_key_path_of_a_bad_membrane_option():
     with pytest.raises(Exception, match="max_strain_incremnt") as info:
         validate(copy.deepcopy(config), schema=str(CONFIG_SCHEMA))
     assert "membrane" in str(info.value) + str(info.value.__cause__ or "")
+
+
+def test_discriminated_one_of_reports_the_selected_branch():
+    def problem(segment):
+        spec = {"initial_temperature_C": 20, "segments": [segment]}
+        with pytest.raises(InputError) as info:
+            schema.validate(spec, "protocol", "/$defs/protocol", source="f", prefix=["p"])
+        return str(info.value)
+
+    assert problem({"duration_s": 1}) == "f:p.segments[0].kind: segment needs this key"
+    assert problem({"kind": "release", "duration_s": 1, "control": "strain"}).startswith(
+        "f:p.segments[0].control: a release ends at zero force"
+    )
+    assert problem({"kind": "temperature_ramp", "rate_C_per_min": 1}) == (
+        "f:p.segments[0].temperature_target_C: temperature_ramp segment needs this key"
+    )

@@ -75,6 +75,9 @@ def _discriminated(error: ValidationError) -> ValidationError | None:
     key = (schema.get("discriminator") or {}).get("propertyName")
     if key is None or not isinstance(error.instance, dict) or not error.context:
         return None
+    title = schema.get("title", "mapping")
+    if key not in error.instance:
+        return ValidationError(f"{title} needs this key", path=[*error.absolute_path, key])
     branches: dict[int, list[ValidationError]] = {}
     for sub in error.context:
         branches.setdefault(sub.relative_schema_path[0], []).append(sub)
@@ -85,14 +88,9 @@ def _discriminated(error: ValidationError) -> ValidationError | None:
     if len(chosen) == 1:
         return max(chosen[0], key=relevance)
     allowed = sorted({e.validator_value for e in wrong})
-    title = schema.get("title", "")
-    bad = ValidationError(
-        f"unknown {title} {key} {error.instance.get(key)!r}; expected one of {allowed}".replace(
-            "  ", " "
-        ),
-        path=[*error.absolute_path, key],
-    )
-    return bad
+    value = error.instance[key]
+    problem = f"unknown {title} {key} {value!r}; expected one of {allowed}"
+    return ValidationError(problem, path=[*error.absolute_path, key])
 
 
 # Validators whose failure is best explained by the failing subschema's description.

@@ -119,11 +119,10 @@ def _segment(d: dict, state: dict) -> Segment:
         if key in d:
             seg[key] = float(d[key])
     if kind == "temperature_ramp":
-        seg["temperature_target_C"] = float(d["temperature_target_C"])
-        seg["rate_C_per_min"] = float(d["rate_C_per_min"])
-        seg["duration_s"] = abs(seg["temperature_target_C"] - state["T"]) / seg["rate_C_per_min"]
-        seg["duration_s"] *= 60.0
-        state["T"] = seg["temperature_target_C"]
+        target, rate = float(d["temperature_target_C"]), float(d["rate_C_per_min"])
+        seg.update(temperature_target_C=target, rate_C_per_min=rate)
+        seg["duration_s"] = abs(target - state["T"]) / rate * 60.0
+        state["T"] = target
     state["control"] = seg["control"]
     state["index"] += 1
     return Segment(**seg)
