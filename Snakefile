@@ -5,6 +5,8 @@ import os
 
 from snakemake.utils import min_version, validate
 
+from smpvisco.mechanics.protocols import build_protocol, protocols_from_config
+
 # Two jobs share two cores: one BLAS thread per job avoids oversubscription, which made the
 # small dense solves of the identification chain 10-40 times slower.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
@@ -16,6 +18,12 @@ min_version("9.0")
 configfile: "config.yaml"
 
 
+# Protocols first: the package's schema check names the bad key and the problem, where
+# Snakemake's validate can only say which segment fails its oneOf (kind) branches.
+if "protocols" in config:
+    protocols_from_config(config["protocols"])
+if "protocol" in config.get("membrane", {}):
+    build_protocol("protocol", config["membrane"]["protocol"], "config.yaml:membrane")
 validate(config, schema="workflow/schemas/config.schema.yaml")
 
 

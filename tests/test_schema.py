@@ -3,6 +3,8 @@
 import copy
 import dataclasses
 import inspect
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -234,3 +236,23 @@ def test_discriminated_one_of_reports_the_selected_branch():
     assert problem({"kind": "temperature_ramp", "rate_C_per_min": 1}) == (
         "f:p.segments[0].temperature_target_C: temperature_ramp segment needs this key"
     )
+
+
+def test_the_workflow_stops_on_a_bad_protocol_with_key_and_problem(tmp_path):
+    """Snakemake's own validate says only that a segment fails its oneOf; the Snakefile runs
+    the package's check first."""
+    for name in ("Snakefile", "config.yaml", "workflow", "scripts", "data", "tests"):
+        (tmp_path / name).symlink_to(ROOT / name)
+    config = yaml.safe_load((ROOT / "config.yaml").read_text())
+    config["membrane"]["protocol"]["segments"][6]["duration_s"] = -60.0
+    (tmp_path / "bad.yaml").write_text(yaml.safe_dump({"membrane": config["membrane"]}))
+    out = subprocess.run(
+        [str(Path(sys.executable).with_name("snakemake")), "-n", "--configfile", "bad.yaml"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert out.returncode != 0
+    message = "config.yaml:membrane:protocol.segments[6].duration_s: must be >= 0, got -60.0"
+    assert message in out.stdout + out.stderr
