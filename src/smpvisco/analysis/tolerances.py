@@ -24,8 +24,8 @@ import pandas as pd
 
 from smpvisco.core.schema import load_yaml
 
-MODES = ("abs", "rel", "max", "min")  # as in tolerances.schema.yaml
-KINDS = ("correctness", "stability")
+MODES = ("abs", "rel", "max", "min")
+KINDS = ("correctness", "stability", "target")
 
 
 @dataclass(frozen=True)
