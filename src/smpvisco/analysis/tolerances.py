@@ -113,7 +113,7 @@ def not_applicable_reasons(path, configuration: str | None = None, stages=None, 
     artifacts are), those whose ``not_applicable_when`` condition holds on the artifacts:
     ``{file, key, equals, reason}``, the check does not apply when the value at ``key`` of
     ``file`` equals ``equals`` (an absent file or key: the check applies)."""
-    entries = yaml.safe_load(Path(path).read_text()).get("checks") or []
+    entries = load_yaml(path, "tolerances", defaults=True)["checks"]
     reasons = {}
     for entry in entries:
         applies = entry.get("configurations")
