@@ -36,7 +36,7 @@ def run_compression(geometry, strain, monitor=True):
         problem,
         compression(strain),
         None,
-        SteppingOptions(max_strain_increment=0.01),
+        stepping=SteppingOptions(max_strain_increment=0.01),
         buckling=BucklingOptions(monitor=monitor),
     )
     return cell, problem, run

@@ -72,8 +72,8 @@ def mini_run():
         problem,
         PROTOCOL,
         SHIFT,
-        SteppingOptions(max_strain_increment=0.02, max_temperature_increment_C=2.0),
-        SolverOptions(rtol=1e-11),
+        stepping=SteppingOptions(max_strain_increment=0.02, max_temperature_increment_C=2.0),
+        solver=SolverOptions(rtol=1e-11),
         breakpoints_C=[75.0, 90.0],
     )
     return problem, run
@@ -167,8 +167,10 @@ def test_failure_raises_with_last_converged_state(tmp_path):
             problem,
             crush,
             SHIFT,
-            SteppingOptions(max_strain_increment=0.5, first_step_fraction=1.0, max_cutbacks=1),
-            SolverOptions(max_iterations=2),
+            stepping=SteppingOptions(
+                max_strain_increment=0.5, first_step_fraction=1.0, max_cutbacks=1
+            ),
+            solver=SolverOptions(max_iterations=2),
         )
     run = info.value.run
     assert run.status == "failed" and len(run.steps) >= 1

@@ -141,18 +141,21 @@ def imperfection_sign(problem, a: np.ndarray, prescribed: np.ndarray, vector: np
     return 1.0 if elongation(base + eps * dphi) >= elongation(base - eps * dphi) else -1.0
 
 
+@dataclass(frozen=True)
+class BranchStart:
+    """The unstable equilibrium a branch switch starts from and the step it belongs to."""
+
+    a: np.ndarray  # reduced unknowns of the equilibrium
+    prescribed: np.ndarray  # prescribed nodal values of the step
+    state_n: object  # material state at the start of the step
+    dt_reduced: float
+    f_ext: np.ndarray | None = None
+
+
 def switch_branch(
-    problem,
-    a: np.ndarray,
-    prescribed: np.ndarray,
-    state_n,
-    dt_reduced,
-    f_ext,
-    mode: Mode,
-    options: BucklingOptions,
-    solver: SolverOptions,
+    problem, start: BranchStart, mode: Mode, options: BucklingOptions, solver: SolverOptions
 ) -> NewtonResult:
-    """Follow ``mode`` from the unstable equilibrium ``a`` to the buckled one.
+    """Follow ``mode`` from the unstable equilibrium ``start.a`` to the buckled one.
 
     Amplitude control (a bordered Newton system): with psi the mode scaled to unit largest
     in-plane nodal displacement, solve
@@ -166,56 +169,91 @@ def switch_branch(
     a fixed amplitude (1.5 % of the pitch) fails here: the nearly incompressible material
     turns the second-order volume change of the perturbation into huge pressures, and
     Newton does not recover from that start.
+
+    Parameters
+    ----------
+    problem
+        The membrane problem of the step.
+    start
+        The unstable equilibrium and its step (prescribed values, material state at the
+        start of the step, reduced-time increment, external load).
+    mode
+        The unstable mode to follow (``unstable_modes``).
+    options, solver
+        Buckling and Newton options.
+
+    Returns
+    -------
+    NewtonResult
+        Converged on the buckled equilibrium, or not converged with ``start.a``; its
+        iteration count includes the amplitude-control iterations.
     """
-    g = problem.cell.geometry
+    a, prescribed = start.a, start.prescribed
     dphi = problem.displacement(mode.vector, np.zeros_like(prescribed))
     psi = mode.vector / np.abs(dphi[:, :2]).max()
     psi = psi * imperfection_sign(problem, a, prescribed, mode.vector)
-    psi_sq = float(psi @ psi)
+    x, iterations, failure = _amplitude_control(problem, start, psi, options, solver)
+    if failure:
+        return NewtonResult(False, a, None, iterations, message=failure)
+    args = (prescribed, start.state_n, start.dt_reduced, start.f_ext)
+    res = newton(problem, x, *args, solver)
+    if not res.converged:
+        ls = SolverOptions(**{**solver.__dict__, "line_search": True, "max_iterations": 40})
+        res = newton(problem, x, *args, ls)
+    res.iterations += iterations
+    return res
+
+
+def _amplitude_control(problem, start: BranchStart, psi, options, solver):
+    """Grow the amplitude along ``psi`` until the holding force mu changes sign; returns
+    (x, iterations, failure message or "")."""
+    g = problem.cell.geometry
     eta_max = options.amplitude_over_pitch * g.pitch * 20.0
     d_eta = options.amplitude_over_pitch * g.pitch * 0.1
-    x, mu, eta = a.copy(), 0.0, 0.0
+    x, mu, eta = start.a.copy(), 0.0, 0.0
     mu_first = None
     iterations = 0
-    timers = problem.timers
     while eta < eta_max:
         eta_try = eta + d_eta
-        xt, mut = x + d_eta * psi, mu
-        ok = False
-        for _ in range(solver.max_iterations):
-            ev = problem.evaluate(xt, prescribed, state_n, dt_reduced, f_ext)
-            if not ev.ok:
-                break
-            R = ev.r + mut * psi
-            c = psi @ (xt - a) / psi_sq - eta_try
-            if np.linalg.norm(R) <= max(solver.rtol * ev.force_scale, 1e-14) and abs(c) < 1e-12:
-                ok = True
-                break
-            t0 = time.perf_counter()
-            lu = Factorization(ev.K, solver.permc_spec, solver.symmetric_mode)
-            x1 = lu.solve(-R)
-            x2 = lu.solve(psi)
-            timers.solve += time.perf_counter() - t0
-            iterations += 1
-            dmu = (psi @ x1 / psi_sq + c) / (psi @ x2 / psi_sq)
-            xt = xt + x1 - dmu * x2
-            mut += dmu
+        xt, mut, its, ok = _bordered_newton(
+            problem, start, psi, x + d_eta * psi, mu, eta=eta_try, solver=solver
+        )
+        iterations += its
         if not ok:
             d_eta *= 0.5
             if d_eta < 1e-6 * g.pitch:
-                return NewtonResult(False, a, None, iterations, message="amplitude control failed")
+                return start.a, iterations, "amplitude control failed"
             continue
         x, mu, eta = xt, mut, eta_try
         if mu_first is None:
             mu_first = mu
         if mu_first != 0.0 and mu * mu_first < 0.0:
-            break
+            return x, iterations, ""
         d_eta *= 1.5
-    else:
-        return NewtonResult(False, a, None, iterations, message="no buckled equilibrium found")
-    res = newton(problem, x, prescribed, state_n, dt_reduced, f_ext, solver)
-    if not res.converged:
-        ls = SolverOptions(**{**solver.__dict__, "line_search": True, "max_iterations": 40})
-        res = newton(problem, x, prescribed, state_n, dt_reduced, f_ext, ls)
-    res.iterations += iterations
-    return res
+    return start.a, iterations, "no buckled equilibrium found"
+
+
+def _bordered_newton(problem, start: BranchStart, psi, xt, mut, *, eta, solver):
+    """Newton on r(x) + mu psi = 0, psi . (x - a) / (psi . psi) = eta from (xt, mut);
+    returns (x, mu, iterations, converged)."""
+    psi_sq = float(psi @ psi)
+    timers = problem.timers
+    iterations = 0
+    for _ in range(solver.max_iterations):
+        ev = problem.evaluate(xt, start.prescribed, start.state_n, start.dt_reduced, start.f_ext)
+        if not ev.ok:
+            break
+        R = ev.r + mut * psi
+        c = psi @ (xt - start.a) / psi_sq - eta
+        if np.linalg.norm(R) <= max(solver.rtol * ev.force_scale, 1e-14) and abs(c) < 1e-12:
+            return xt, mut, iterations, True
+        t0 = time.perf_counter()
+        lu = Factorization(ev.K, solver.permc_spec, solver.symmetric_mode)
+        x1 = lu.solve(-R)
+        x2 = lu.solve(psi)
+        timers.solve += time.perf_counter() - t0
+        iterations += 1
+        dmu = (psi @ x1 / psi_sq + c) / (psi @ x2 / psi_sq)
+        xt = xt + x1 - dmu * x2
+        mut += dmu
+    return xt, mut, iterations, False

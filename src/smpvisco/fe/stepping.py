@@ -23,22 +23,30 @@ abort the run with ``FESolveError`` carrying the run up to the last converged st
 caller writes it). The Newton start is the secant extrapolation of the last two
 converged steps of the same segment. Optional breakpoint temperatures are hit exactly
 (Fig. 8's recovery snapshots). Stability monitoring and branch switching: ``buckling``.
+
+Structure: ``MembraneStepper.steps()`` is a generator of ``StepResult`` (one per accepted
+step: the converged ``Equilibrium``, Newton statistics, cut-backs, stability and
+branch-switch records); ``RunRecorder`` consumes them into a ``MembraneRun`` (steps.csv and
+holes.csv rows, snapshots); ``run_protocol`` connects the two. Segment durations and end
+values come from ``smpvisco.mechanics.segments`` (shared with the strip).
 """
 
 from __future__ import annotations
 
 import logging
 import time
-from dataclasses import dataclass, field
+from collections.abc import Iterator
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from smpvisco.core.options import options_from_mapping
-from smpvisco.fe.buckling import BucklingOptions, switch_branch, unstable_modes
+from smpvisco.fe.buckling import BranchStart, BucklingOptions, switch_branch, unstable_modes
 from smpvisco.fe.holes import hole_shapes
 from smpvisco.fe.newton import Factorization, SolverOptions, newton
 from smpvisco.fe.problem import Problem
 from smpvisco.identification.shift import reduced_time_increment
+from smpvisco.mechanics.segments import SegmentTargets
 
 log = logging.getLogger(__name__)
 
@@ -94,259 +102,362 @@ class FESolveError(RuntimeError):
         self.run = run
 
 
-@dataclass
-class _Current:
-    a: np.ndarray
-    state: object
-    t: float
-    T: float
-    strain: float
-    problem: Problem
-    f_ext: np.ndarray | None = None
-    a_prev: np.ndarray | None = None
-    dt_prev: float = 0.0
-    negative: int = 0
-    pressure: np.ndarray | None = None
-    theta: np.ndarray | None = None
+class SteppingError(RuntimeError):
+    """Raised by ``MembraneStepper.steps`` when the protocol cannot be continued.
 
-
-def run_protocol(
-    problem: Problem,
-    protocol,
-    shift=None,
-    stepping: SteppingOptions | None = None,
-    solver: SolverOptions | None = None,
-    buckling: BucklingOptions | None = None,
-    breakpoints_C=(),
-    snapshot_every: int = 0,
-    progress=None,
-) -> MembraneRun:
-    """Run ``protocol`` (a smpvisco.mechanics.protocols.Protocol) on the membrane ``problem``.
-
-    ``problem`` must be built with a prescribed top (strain control); force-controlled
-    segments switch to the traction-free top automatically.
+    ``newton_failed`` tells a run of failed step cuts (the last converged state is worth
+    saving) from a protocol the membrane cannot follow (nothing to save).
     """
-    stepping = stepping or SteppingOptions()
-    solver = solver or SolverOptions()
-    buckling = buckling or BucklingOptions()
-    wall0 = time.perf_counter()
-    cell = problem.cell
-    thickness = cell.geometry.thickness
-    n_q = problem.disc.n_quad
-    problems = {"prescribed": problem}
 
-    def get_problem(top):
-        if top not in problems:
-            problems[top] = problem.with_top(top)
-        return problems[top]
+    def __init__(self, message: str, *, newton_failed: bool):
+        super().__init__(message)
+        self.newton_failed = newton_failed
 
-    run = MembraneRun(problem=problem)
-    cur = _Current(
-        a=np.zeros(problem.n),
-        state=problem.constitutive.initial_state((cell.n_elements, n_q)),
-        t=0.0,
-        T=float(protocol.initial_temperature_C),
-        strain=0.0,
-        problem=problem,
-        pressure=np.zeros(cell.n_elements),
-        theta=np.ones(cell.n_elements),
-    )
-    _record(run, cur, 0, "initial", "strain", 0, [], 0, 0.0, 0.0, None, False)
-    run.snapshots.append(_snapshot(cur, 0, "initial"))
-    step = 0
-    for seg in protocol.segments:
-        duration = float(seg.duration_s or 0.0)
-        if seg.kind == "strain_ramp" and seg.strain_rate_per_s is not None:
-            duration = abs(seg.strain_target - cur.strain) / seg.strain_rate_per_s
-        T_start, eps_start = cur.T, cur.strain
-        T_end = seg.temperature_target_C if seg.kind == "temperature_ramp" else T_start
-        eps_end = seg.strain_target if seg.kind == "strain_ramp" else eps_start
+
+@dataclass(frozen=True)
+class Equilibrium:
+    """A converged state of the membrane."""
+
+    problem: Problem
+    a: np.ndarray  # reduced unknowns of ``problem``
+    internal: object  # material state at the quadrature points
+    time_s: float
+    temperature_C: float
+    strain: float  # prescribed thickness strain (the last one while the top is free)
+    pressure: np.ndarray
+    theta: np.ndarray
+
+    def displacement(self) -> np.ndarray:
+        pv = self.problem.prescribed_values(self.strain * self.problem.cell.geometry.thickness)
+        return self.problem.displacement(self.a, pv)
+
+
+@dataclass(frozen=True)
+class StepResult:
+    """One accepted step (step 0: the initial state) as ``MembraneStepper.steps`` yields it.
+
+    ``snapshot`` is the label of a state the protocol asks to keep (the initial state, a
+    segment end, a breakpoint temperature), else None; ``switch_attempts`` the
+    branch-switching records made at this step (``MembraneRun.branch_switches``).
+    """
+
+    step: int
+    segment: str
+    control: str
+    equilibrium: Equilibrium
+    dt_s: float = 0.0
+    dt_reduced: float = 0.0
+    newton_iterations: int = 0
+    residuals: tuple = ()
+    cutbacks: int = 0
+    negative_eigenvalues: int | None = None
+    branch_switch: bool = False
+    switch_attempts: tuple = ()
+    snapshot: str | None = None
+
+
+@dataclass(frozen=True)
+class _Trial:
+    """A step tried from the current equilibrium to segment fraction ``fraction``."""
+
+    fraction: float
+    time_s: float
+    temperature_C: float
+    strain: float
+    dt: float
+    dt_reduced: float
+    prescribed: np.ndarray
+    f_ext: np.ndarray | None
+
+
+class MembraneStepper:
+    """Adaptive stepping of ``problem`` through ``protocol``: ``steps()`` yields a
+    ``StepResult`` per accepted step and keeps ``current`` (the last converged state)
+    and ``step`` (its number) up to date, also when it raises ``SteppingError``.
+
+    Parameters
+    ----------
+    problem
+        The membrane built with a prescribed top (strain control); force-controlled
+        segments switch to the traction-free top automatically.
+    protocol
+        A ``smpvisco.mechanics.protocols.Protocol``.
+    shift
+        ``ShiftFunction`` of the reduced time (None: a(T) = 1).
+    stepping, solver, buckling
+        Step control, Newton and stability options (defaults when None).
+    breakpoints_C
+        Temperatures every temperature ramp hits exactly.
+    """
+
+    def __init__(
+        self,
+        problem: Problem,
+        protocol,
+        shift=None,
+        *,
+        stepping: SteppingOptions | None = None,
+        solver: SolverOptions | None = None,
+        buckling: BucklingOptions | None = None,
+        breakpoints_C=(),
+    ):
+        self.protocol = protocol
+        self.shift = shift
+        self.stepping = stepping or SteppingOptions()
+        self.solver = solver or SolverOptions()
+        self.buckling = buckling or BucklingOptions()
+        self.breakpoints_C = breakpoints_C
+        self.thickness = problem.cell.geometry.thickness
+        self._problems = {"prescribed": problem}
+        n_elements = problem.cell.n_elements
+        self.current = Equilibrium(
+            problem=problem,
+            a=np.zeros(problem.n),
+            internal=problem.constitutive.initial_state((n_elements, problem.disc.n_quad)),
+            time_s=0.0,
+            temperature_C=float(protocol.initial_temperature_C),
+            strain=0.0,
+            pressure=np.zeros(n_elements),
+            theta=np.ones(n_elements),
+        )
+        self.step = 0
+        self._f_ext = None  # reactions a release starts from
+        self._a_prev = None  # secant predictor: previous converged unknowns and step
+        self._dt_prev = 0.0
+        self._negative = 0  # negative tangent eigenvalues of the current equilibrium
+        self._switch_attempts = 0
+
+    def steps(self) -> Iterator[StepResult]:
+        """The initial state, then every accepted step of every segment."""
+        cur = self.current
+        yield StepResult(
+            step=0, segment="initial", control="strain", equilibrium=cur, snapshot="initial"
+        )
+        for seg in self.protocol.segments:
+            yield from self._segment_steps(seg)
+
+    def _segment_steps(self, seg) -> Iterator[StepResult]:
+        cur = self.current
+        targets = SegmentTargets.of(seg, temperature_C=cur.temperature_C, strain=cur.strain)
+        self._enter(seg)
+        load = self._f_ext
+        self._a_prev = None
+        if targets.duration_s > 0:
+            yield from self._advance(seg, targets, load)
+        if seg.kind == "release":
+            self._f_ext = None
+
+    def _enter(self, seg) -> None:
+        """Switch to the top-face condition of ``seg`` (and, for a release, take the top
+        reactions it ramps to zero)."""
+        cur = self.current
         top = "prescribed" if seg.control == "strain" else "free"
         if top == "prescribed" and not cur.problem.dofmap.top_controlled:
-            raise FESolveError(
+            raise SteppingError(
                 f"segment {seg.name!r}: strain control after the top face was released is "
                 "not supported (the free top face is not flat)",
-                run,
+                newton_failed=False,
             )
-        new_problem = get_problem(top)
-        if new_problem is not cur.problem:
-            pv_old = cur.problem.prescribed_values(cur.strain * thickness)
-            w, H = cur.problem.fields(cur.a, pv_old)
-            cur.a = new_problem.dofmap.restrict(w, H)
-            cur.problem = new_problem
-            cur.f_ext = None
-            if seg.kind == "release":
-                ev = new_problem.evaluate(
-                    cur.a, new_problem.prescribed_values(), cur.state, 0.0, tangent=False
-                )
-                R0 = np.zeros(new_problem.n)
-                top_z = new_problem.dofmap.free_index[cell.top_nodes(), 2]
-                top_z = np.unique(top_z[top_z >= 0])
-                R0[top_z] = ev.r[top_z]
-                cur.f_ext = R0
-        R0 = cur.f_ext
-        cur.a_prev = None
-        if duration <= 0:
-            if seg.kind == "release":
-                cur.f_ext = None
-            continue
-
-        # largest admissible fraction of the segment per step
-        limits = [1.0]
-        if eps_end != eps_start:
-            limits.append(stepping.max_strain_increment / abs(eps_end - eps_start))
-        if T_end != T_start:
-            limits.append(stepping.max_temperature_increment_C / abs(T_end - T_start))
+        if top not in self._problems:
+            self._problems[top] = self._problems["prescribed"].with_top(top)
+        new_problem = self._problems[top]
+        if new_problem is cur.problem:
+            return
+        w, H = cur.problem.fields(cur.a, cur.problem.prescribed_values(cur.strain * self.thickness))
+        self.current = cur = replace(cur, problem=new_problem, a=new_problem.dofmap.restrict(w, H))
+        self._f_ext = None
         if seg.kind == "release":
-            limits.append(stepping.max_release_fraction)
+            ev = new_problem.evaluate(
+                cur.a, new_problem.prescribed_values(), cur.internal, 0.0, tangent=False
+            )
+            R0 = np.zeros(new_problem.n)
+            top_z = new_problem.dofmap.free_index[new_problem.cell.top_nodes(), 2]
+            top_z = np.unique(top_z[top_z >= 0])
+            R0[top_z] = ev.r[top_z]
+            self._f_ext = R0
+
+    def _largest_fraction(self, seg, targets: SegmentTargets) -> float:
+        """Largest admissible fraction of the segment per step."""
+        opts = self.stepping
+        limits = [1.0]
+        if targets.strain_end != targets.strain_start:
+            limits.append(opts.max_strain_increment / abs(targets.strain_change))
+        if targets.temperature_end_C != targets.temperature_start_C:
+            limits.append(opts.max_temperature_increment_C / abs(targets.temperature_change_C))
+        if seg.kind == "release":
+            limits.append(opts.max_release_fraction)
         if seg.kind == "hold":
-            limits.append(stepping.max_hold_fraction)
-        ds_max = min(limits)
-        ds = ds_max * stepping.first_step_fraction
-        marks = _breakpoint_fractions(T_start, T_end, breakpoints_C)
-        s = 0.0
-        cutbacks = 0
-        t0_seg = cur.t
+            limits.append(opts.max_hold_fraction)
+        return min(limits)
+
+    def _advance(self, seg, targets: SegmentTargets, load) -> Iterator[StepResult]:
+        """Steps from fraction 0 to 1 of ``seg``: cut on failure, grow when fast."""
+        opts = self.stepping
+        ds_max = self._largest_fraction(seg, targets)
+        ds = ds_max * opts.first_step_fraction
+        marks = _breakpoint_fractions(
+            targets.temperature_start_C, targets.temperature_end_C, self.breakpoints_C
+        )
+        s, cutbacks, t0_seg = 0.0, 0, self.current.time_s
         while s < 1.0 - 1e-12:
             ds_try = min(ds, 1.0 - s)
             nxt = [m for m in marks if m > s + 1e-12]
             if nxt and s + ds_try > nxt[0] + 1e-12:
                 ds_try = nxt[0] - s
-            s_new = s + ds_try
-            t_new = t0_seg + s_new * duration
-            T_new = T_start + s_new * (T_end - T_start)
-            eps_new = eps_start + s_new * (eps_end - eps_start)
-            dt = t_new - cur.t
-            dt_r = reduced_time_increment(shift, cur.T, T_new, dt)
-            prob = cur.problem
-            pv = prob.prescribed_values(eps_new * thickness)
-            f_ext = None if R0 is None else (1.0 - s_new) * R0
-            a0 = cur.a
-            if stepping.predictor == "secant" and cur.a_prev is not None and cur.dt_prev > 0:
-                a0 = cur.a + (dt / cur.dt_prev) * (cur.a - cur.a_prev)
-            res = newton(prob, a0, pv, cur.state, dt_r, f_ext, solver)
-            if not res.converged and a0 is not cur.a:
-                res = newton(prob, cur.a, pv, cur.state, dt_r, f_ext, solver)
+            trial = self._trial(targets, t0_seg, s + ds_try, load)
+            res = self._solve(trial)
             if not res.converged:
                 cutbacks += 1
-                log.info("step cut: %s at s=%.4f (%s)", seg.name, s_new, res.message)
-                if cutbacks > stepping.max_cutbacks:
-                    run.status = "failed"
-                    run.message = (
-                        f"segment {seg.name!r}: Newton failed {cutbacks} times in a row at "
-                        f"t = {t_new:.6g} s, T = {T_new:.4g} degC, strain = {eps_new:.5g} "
-                        f"({res.message}); the last converged state (t = {cur.t:.6g} s) is saved"
-                    )
-                    _finish(run, cur, step, wall0)
-                    raise FESolveError(run.message, run)
-                ds = ds_try * stepping.cut
+                self._check_cutbacks(seg, trial, res, cutbacks)
+                ds = ds_try * opts.cut
                 continue
-
-            switched = False
-            negative = res.negative_pivots
-            if buckling.monitor:
-                if negative is None:
-                    negative = Factorization(
-                        res.evaluation.K, solver.permc_spec, True
-                    ).negative_pivots
-                if (
-                    negative is not None
-                    and negative > cur.negative
-                    and len(run.branch_switches) < buckling.max_switches
-                ):
-                    res, switched, negative = _try_switch(
-                        run,
-                        prob,
-                        res,
-                        pv,
-                        cur,
-                        dt_r,
-                        f_ext,
-                        buckling,
-                        solver,
-                        seg,
-                        T_new,
-                        eps_new,
-                        negative,
-                    )
-            step += 1
-            cur.a_prev, cur.dt_prev = (None, 0.0) if switched else (cur.a, dt)
-            cur.a = res.a
-            cur.state = res.evaluation.state
-            cur.t, cur.T, cur.strain = t_new, T_new, eps_new
-            cur.negative = negative if negative is not None else cur.negative
-            cur.pressure, cur.theta = res.evaluation.pressure, res.evaluation.theta
-            s = s_new
-            _record(
-                run,
-                cur,
-                step,
-                seg.name,
-                seg.control,
-                res.iterations,
-                res.residuals,
-                cutbacks,
-                dt,
-                dt_r,
-                negative,
-                switched,
-            )
+            s = trial.fraction
             at_mark = any(abs(s - m) < 1e-9 for m in marks)
-            if at_mark or s >= 1.0 - 1e-12 or (snapshot_every and step % snapshot_every == 0):
-                label = seg.name if s >= 1.0 - 1e-12 else f"{seg.name}@{T_new:.4g}C"
-                run.snapshots.append(_snapshot(cur, step, label))
-            if progress is not None:
-                progress(run.steps[-1])
+            result = self._accept(seg, trial, res, cutbacks)
+            if s >= 1.0 - 1e-12:
+                result = replace(result, snapshot=seg.name)
+            elif at_mark:
+                result = replace(result, snapshot=f"{seg.name}@{trial.temperature_C:.4g}C")
+            yield result
             cutbacks = 0
-            ds = (
-                min(ds_try * stepping.grow, ds_max)
-                if res.iterations <= stepping.fast_iterations
-                else ds_try
-            )
-        if seg.kind == "release":
-            cur.f_ext = None
-    run.status = "completed"
-    run.message = f"{step} steps"
-    _finish(run, cur, step, wall0)
-    return run
+            fast = res.iterations <= opts.fast_iterations
+            ds = min(ds_try * opts.grow, ds_max) if fast else ds_try
 
-
-def _try_switch(run, prob, res, pv, cur, dt_r, f_ext, buckling, solver, seg, T, eps, negative):
-    """Branch switching at a newly unstable equilibrium; returns (result, switched, negative)."""
-    modes = unstable_modes(prob, res.evaluation.K, max(buckling.n_modes, negative + 1))
-    in_plane = [m for m in modes if m.antisymmetry <= buckling.antisymmetry_max]
-    entry = {
-        "segment": seg.name,
-        "time_s": cur.t,
-        "temperature_C": T,
-        "strain": eps,
-        "negative_before": negative,
-        "eigenvalues": [m.eigenvalue for m in modes],
-        "antisymmetry": [m.antisymmetry for m in modes],
-        "accepted": False,
-    }
-    if not in_plane:
-        entry["note"] = "only through-thickness (spurious single-layer) modes: not followed"
-        run.branch_switches.append(entry)
-        return res, False, negative
-    mode = in_plane[0]
-    new = switch_branch(prob, res.a, pv, cur.state, dt_r, f_ext, mode, buckling, solver)
-    if not new.converged:
-        entry["note"] = f"re-convergence failed ({new.message}); stays on the symmetric branch"
-        run.branch_switches.append(entry)
-        return res, False, negative
-    neg_new = Factorization(new.evaluation.K, solver.permc_spec, True).negative_pivots
-    entry.update(negative_after=neg_new, iterations=new.iterations)
-    if neg_new is not None and neg_new < negative:
-        entry["accepted"] = True
-        run.branch_switches.append(entry)
-        log.info(
-            "branch switch at %s, strain %.4f: %d -> %d negative", seg.name, eps, negative, neg_new
+    def _trial(self, targets: SegmentTargets, t0_seg: float, s_new: float, load) -> _Trial:
+        cur = self.current
+        t_new = t0_seg + s_new * targets.duration_s
+        T_new = targets.temperature_at(s_new)
+        eps_new = targets.strain_at(s_new)
+        dt = t_new - cur.time_s
+        return _Trial(
+            fraction=s_new,
+            time_s=t_new,
+            temperature_C=T_new,
+            strain=eps_new,
+            dt=dt,
+            dt_reduced=reduced_time_increment(self.shift, cur.temperature_C, T_new, dt),
+            prescribed=cur.problem.prescribed_values(eps_new * self.thickness),
+            f_ext=None if load is None else targets.remaining_load_fraction(s_new) * load,
         )
-        return new, True, neg_new
-    entry["note"] = "perturbed solution is not more stable; stays on the symmetric branch"
-    run.branch_switches.append(entry)
-    return res, False, negative
+
+    def _solve(self, trial: _Trial):
+        """Newton from the secant predictor, retried from the last state if that fails."""
+        cur = self.current
+        a0 = cur.a
+        if self.stepping.predictor == "secant" and self._a_prev is not None and self._dt_prev > 0:
+            a0 = cur.a + (trial.dt / self._dt_prev) * (cur.a - self._a_prev)
+        args = (trial.prescribed, cur.internal, trial.dt_reduced, trial.f_ext, self.solver)
+        res = newton(cur.problem, a0, *args)
+        if not res.converged and a0 is not cur.a:
+            res = newton(cur.problem, cur.a, *args)
+        return res
+
+    def _check_cutbacks(self, seg, trial: _Trial, res, cutbacks: int) -> None:
+        log.info("step cut: %s at s=%.4f (%s)", seg.name, trial.fraction, res.message)
+        if cutbacks > self.stepping.max_cutbacks:
+            raise SteppingError(
+                f"segment {seg.name!r}: Newton failed {cutbacks} times in a row at "
+                f"t = {trial.time_s:.6g} s, T = {trial.temperature_C:.4g} degC, strain = "
+                f"{trial.strain:.5g} ({res.message}); the last converged state "
+                f"(t = {self.current.time_s:.6g} s) is saved",
+                newton_failed=True,
+            )
+
+    def _accept(self, seg, trial: _Trial, res, cutbacks: int) -> StepResult:
+        """Stability check (and branch switch) of a converged step, then make it current."""
+        res, switched, negative, attempts = self._stabilise(seg, trial, res)
+        cur = self.current
+        self.step += 1
+        self._a_prev, self._dt_prev = (None, 0.0) if switched else (cur.a, trial.dt)
+        ev = res.evaluation
+        self.current = replace(
+            cur,
+            a=res.a,
+            internal=ev.state,
+            time_s=trial.time_s,
+            temperature_C=trial.temperature_C,
+            strain=trial.strain,
+            pressure=ev.pressure,
+            theta=ev.theta,
+        )
+        self._negative = negative if negative is not None else self._negative
+        return StepResult(
+            step=self.step,
+            segment=seg.name,
+            control=seg.control,
+            equilibrium=self.current,
+            dt_s=trial.dt,
+            dt_reduced=trial.dt_reduced,
+            newton_iterations=res.iterations,
+            residuals=tuple(res.residuals),
+            cutbacks=cutbacks,
+            negative_eigenvalues=negative,
+            branch_switch=switched,
+            switch_attempts=attempts,
+        )
+
+    def _stabilise(self, seg, trial: _Trial, res):
+        """(result, switched, negative eigenvalues, switch records) of a converged step."""
+        negative = res.negative_pivots
+        if not self.buckling.monitor:
+            return res, False, negative, ()
+        if negative is None:
+            K = res.evaluation.K
+            negative = Factorization(K, self.solver.permc_spec, True).negative_pivots
+        if (
+            negative is None
+            or negative <= self._negative
+            or self._switch_attempts >= self.buckling.max_switches
+        ):
+            return res, False, negative, ()
+        self._switch_attempts += 1
+        res, switched, negative, entry = self._try_switch(seg, trial, res, negative)
+        return res, switched, negative, (entry,)
+
+    def _try_switch(self, seg, trial: _Trial, res, negative: int):
+        """Branch switching at a newly unstable equilibrium; returns (result, switched,
+        negative, record)."""
+        prob, opts = self.current.problem, self.buckling
+        modes = unstable_modes(prob, res.evaluation.K, max(opts.n_modes, negative + 1))
+        in_plane = [m for m in modes if m.antisymmetry <= opts.antisymmetry_max]
+        entry = {
+            "segment": seg.name,
+            "time_s": self.current.time_s,
+            "temperature_C": trial.temperature_C,
+            "strain": trial.strain,
+            "negative_before": negative,
+            "eigenvalues": [m.eigenvalue for m in modes],
+            "antisymmetry": [m.antisymmetry for m in modes],
+            "accepted": False,
+        }
+        if not in_plane:
+            entry["note"] = "only through-thickness (spurious single-layer) modes: not followed"
+            return res, False, negative, entry
+        start = BranchStart(
+            a=res.a,
+            prescribed=trial.prescribed,
+            state_n=self.current.internal,
+            dt_reduced=trial.dt_reduced,
+            f_ext=trial.f_ext,
+        )
+        new = switch_branch(prob, start, in_plane[0], opts, self.solver)
+        if not new.converged:
+            entry["note"] = f"re-convergence failed ({new.message}); stays on the symmetric branch"
+            return res, False, negative, entry
+        neg_new = Factorization(new.evaluation.K, self.solver.permc_spec, True).negative_pivots
+        entry.update(negative_after=neg_new, iterations=new.iterations)
+        if neg_new is not None and neg_new < negative:
+            entry["accepted"] = True
+            log.info(
+                "branch switch at %s, strain %.4f: %d -> %d negative",
+                seg.name,
+                trial.strain,
+                negative,
+                neg_new,
+            )
+            return new, True, neg_new, entry
+        entry["note"] = "perturbed solution is not more stable; stays on the symmetric branch"
+        return res, False, negative, entry
 
 
 def _breakpoint_fractions(T0, T1, breakpoints):
@@ -360,73 +471,165 @@ def _breakpoint_fractions(T0, T1, breakpoints):
     return sorted(out)
 
 
-def _snapshot(cur: _Current, step: int, label: str) -> Snapshot:
-    pv = cur.problem.prescribed_values(cur.strain * cur.problem.cell.geometry.thickness)
+class RunRecorder:
+    """Consumer of ``StepResult``: writes the per-step and per-hole rows, the snapshots and
+    the branch-switch records of a ``MembraneRun``.
+
+    Parameters
+    ----------
+    problem
+        The problem the run was started with (``MembraneRun.problem``).
+    snapshot_every
+        Also keep every n-th step (0: only the states the protocol asks for).
+    progress
+        Called with each step's row after it is recorded (not for the initial state).
+    """
+
+    def __init__(self, problem: Problem, *, snapshot_every: int = 0, progress=None):
+        self.run = MembraneRun(problem=problem)
+        self.snapshot_every = snapshot_every
+        self.progress = progress
+        self._wall0 = time.perf_counter()
+
+    def record(self, result: StepResult) -> None:
+        run = self.run
+        run.branch_switches.extend(result.switch_attempts)
+        u = result.equilibrium.displacement()
+        shapes = hole_shapes(result.equilibrium.problem.cell, u)
+        run.steps.append(step_row(result, u, shapes))
+        run.holes.extend(hole_rows(result, shapes))
+        label = result.snapshot
+        every = self.snapshot_every
+        if label is None and every and result.step % every == 0:
+            label = f"{result.segment}@{result.equilibrium.temperature_C:.4g}C"
+        if label is not None:
+            run.snapshots.append(_snapshot(result.equilibrium, result.step, label))
+        if self.progress is not None and result.step > 0:
+            self.progress(run.steps[-1])
+
+    def finish(self, current: Equilibrium, step: int, *, status: str, message: str) -> MembraneRun:
+        """Close the run at ``current`` (the last converged state, step ``step``)."""
+        run = self.run
+        run.status, run.message = status, message
+        run.wall_time_s = time.perf_counter() - self._wall0
+        run.final_displacement = current.displacement()
+        run.final_state = current.internal
+        run.final_a = current.a
+        run.final_problem = current.problem
+        if not run.snapshots or run.snapshots[-1].step != step:
+            run.snapshots.append(_snapshot(current, step, "last converged"))
+        return run
+
+
+def step_row(result: StepResult, u: np.ndarray, shapes: dict) -> dict:
+    """The ``steps.csv`` row of a step; ``u`` its total nodal displacement, ``shapes``
+    its ``hole_shapes``."""
+    eq = result.equilibrium
+    cell = eq.problem.cell
+    res = list(result.residuals)
+    if eq.problem.dofmap.top_controlled:
+        strain = eq.strain
+    else:
+        strain = float(u[cell.top_nodes(), 2].mean()) / cell.geometry.thickness
+    negative = result.negative_eigenvalues
+    return {
+        "step": result.step,
+        "segment": result.segment,
+        "control": result.control,
+        "time_s": eq.time_s,
+        "temperature_C": eq.temperature_C,
+        "strain": strain,
+        "dt_s": result.dt_s,
+        "dt_reduced": result.dt_reduced,
+        "newton_iterations": result.newton_iterations,
+        "residual_first": res[0] if res else float("nan"),
+        "residual_last": res[-1] if res else float("nan"),
+        "residuals": " ".join(f"{r:.3e}" for r in res),
+        "cutbacks": result.cutbacks,
+        "negative_eigenvalues": -1 if negative is None else int(negative),
+        "branch_switch": bool(result.branch_switch),
+        "mean_aspect_ratio": (
+            float(shapes["aspect_ratio"].mean()) if shapes["aspect_ratio"].size else np.nan
+        ),
+    }
+
+
+def hole_rows(result: StepResult, shapes: dict) -> list[dict]:
+    """The ``holes.csv`` rows of a step, one per hole (``shapes``: its ``hole_shapes``)."""
+    eq = result.equilibrium
+    return [
+        {
+            "step": result.step,
+            "segment": result.segment,
+            "time_s": eq.time_s,
+            "temperature_C": eq.temperature_C,
+            "hole": k,
+            "aspect_ratio": float(shapes["aspect_ratio"][k]),
+            "orientation_deg": float(shapes["orientation_deg"][k]),
+            "area_ratio": float(shapes["area_ratio"][k]),
+        }
+        for k in range(len(shapes["aspect_ratio"]))
+    ]
+
+
+def _snapshot(eq: Equilibrium, step: int, label: str) -> Snapshot:
     return Snapshot(
         step=step,
-        time_s=cur.t,
-        temperature_C=cur.T,
+        time_s=eq.time_s,
+        temperature_C=eq.temperature_C,
         label=label,
-        displacement=cur.problem.displacement(cur.a, pv),
-        pressure=np.array(cur.pressure, copy=True),
-        theta=np.array(cur.theta, copy=True),
+        displacement=eq.displacement(),
+        pressure=np.array(eq.pressure, copy=True),
+        theta=np.array(eq.theta, copy=True),
     )
 
 
-def _record(
-    run, cur, step, segment, control, iterations, residuals, cutbacks, dt, dt_r, negative, switched
-):
-    cell = cur.problem.cell
-    pv = cur.problem.prescribed_values(cur.strain * cell.geometry.thickness)
-    u = cur.problem.displacement(cur.a, pv)
-    top_uz = float(u[cell.top_nodes(), 2].mean())
-    shapes = hole_shapes(cell, u)
-    res = list(residuals)
-    run.steps.append(
-        {
-            "step": step,
-            "segment": segment,
-            "control": control,
-            "time_s": cur.t,
-            "temperature_C": cur.T,
-            "strain": cur.strain
-            if cur.problem.dofmap.top_controlled
-            else top_uz / cell.geometry.thickness,
-            "dt_s": dt,
-            "dt_reduced": dt_r,
-            "newton_iterations": iterations,
-            "residual_first": res[0] if res else float("nan"),
-            "residual_last": res[-1] if res else float("nan"),
-            "residuals": " ".join(f"{r:.3e}" for r in res),
-            "cutbacks": cutbacks,
-            "negative_eigenvalues": -1 if negative is None else int(negative),
-            "branch_switch": bool(switched),
-            "mean_aspect_ratio": (
-                float(shapes["aspect_ratio"].mean()) if shapes["aspect_ratio"].size else np.nan
-            ),
-        }
+def run_protocol(
+    problem: Problem,
+    protocol,
+    shift=None,
+    *,
+    stepping: SteppingOptions | None = None,
+    solver: SolverOptions | None = None,
+    buckling: BucklingOptions | None = None,
+    breakpoints_C=(),
+    snapshot_every: int = 0,
+    progress=None,
+) -> MembraneRun:
+    """Run ``protocol`` (a smpvisco.mechanics.protocols.Protocol) on the membrane ``problem``.
+
+    ``MembraneStepper`` produces the steps, ``RunRecorder`` writes them into the run.
+
+    Parameters
+    ----------
+    problem, protocol, shift, stepping, solver, buckling, breakpoints_C
+        As for ``MembraneStepper``.
+    snapshot_every, progress
+        As for ``RunRecorder``.
+
+    Returns
+    -------
+    MembraneRun
+        Status "completed". A run that cannot be continued raises ``FESolveError``
+        carrying the run (status "failed" and the last converged state when Newton failed).
+    """
+    recorder = RunRecorder(problem, snapshot_every=snapshot_every, progress=progress)
+    stepper = MembraneStepper(
+        problem,
+        protocol,
+        shift,
+        stepping=stepping,
+        solver=solver,
+        buckling=buckling,
+        breakpoints_C=breakpoints_C,
     )
-    for k in range(len(shapes["aspect_ratio"])):
-        run.holes.append(
-            {
-                "step": step,
-                "segment": segment,
-                "time_s": cur.t,
-                "temperature_C": cur.T,
-                "hole": k,
-                "aspect_ratio": float(shapes["aspect_ratio"][k]),
-                "orientation_deg": float(shapes["orientation_deg"][k]),
-                "area_ratio": float(shapes["area_ratio"][k]),
-            }
-        )
-
-
-def _finish(run, cur, step, wall0):
-    run.wall_time_s = time.perf_counter() - wall0
-    pv = cur.problem.prescribed_values(cur.strain * cur.problem.cell.geometry.thickness)
-    run.final_displacement = cur.problem.displacement(cur.a, pv)
-    run.final_state = cur.state
-    run.final_a = cur.a
-    run.final_problem = cur.problem
-    if not run.snapshots or run.snapshots[-1].step != step:
-        run.snapshots.append(_snapshot(cur, step, "last converged"))
+    try:
+        for result in stepper.steps():
+            recorder.record(result)
+    except SteppingError as exc:
+        if exc.newton_failed:
+            recorder.finish(stepper.current, stepper.step, status="failed", message=str(exc))
+        raise FESolveError(str(exc), recorder.run) from None
+    return recorder.finish(
+        stepper.current, stepper.step, status="completed", message=f"{stepper.step} steps"
+    )
