@@ -45,6 +45,7 @@ from smpvisco.identification.shift import ShiftFunction
 from smpvisco.identification.shift import reduced_time_increment as shift_reduced_time
 from smpvisco.mechanics.material import ViscoelasticMaterial, evaluate, initial_state
 from smpvisco.mechanics.protocols import Protocol, Segment
+from smpvisco.mechanics.segments import SegmentTargets
 
 # Newton on the stretches: the evaluation is accepted when the proposed correction is below
 # _STRETCH_TOL (relative stretch), so the force residual left is ~ stiffness x 1e-13 (1e-10 MPa
@@ -191,98 +192,138 @@ def _predict(history, t, lam, mu):
     return out[0], out[1]
 
 
-def _segment_duration(seg: Segment, st: StripState) -> float:
-    if seg.kind == "strain_ramp" and seg.duration_s is None:
-        return abs(seg.strain_target - (st.stretch - 1.0)) / seg.strain_rate_per_s
-    return float(seg.duration_s)
+@dataclass
+class _StripRun:
+    """What the segments of one strip run share."""
+
+    mat: ViscoelasticMaterial
+    shift: ShiftFunction
+    ctl: StepControl
+    rows: list
+    counters: dict
 
 
-def _run_segment(mat, shift, seg, st, ctl, rows, counters):
-    duration = _segment_duration(seg, st)
-    T_start, eps_start, P_start = st.temperature_C, st.stretch - 1.0, st.stress
-    T_end = seg.temperature_target_C if seg.kind == "temperature_ramp" else T_start
-    eps_end = seg.strain_target if seg.kind == "strain_ramp" else eps_start
-    t0 = st.time_s
-    f = ctl.step_factor
-    dT_dt = abs(T_end - T_start) / duration if duration > 0 else 0.0
-    deps_dt = abs(eps_end - eps_start) / duration if duration > 0 else 0.0
+@dataclass
+class _SegmentCursor:
+    """Step control within one segment."""
 
-    def temperature(s):
-        return T_start + (T_end - T_start) * s
-
-    elapsed = 0.0
-    geometric = ctl.first_step_s * f
-    prev = None  # (lam, mu) before the last step; None until the first step is taken
+    elapsed: float
+    geometric: float  # next step of the geometric sequence
     # (time in segment, lam, mu) of the segment start and its last accepted steps; the
     # previous segment is left out: its loading rate is not this one's
-    history = [(0.0, st.stretch, st.lateral)]
-    strain_rate = 0.0  # |d eps / dt| of the last accepted step (force control)
-    force_control = seg.control == "force"
+    history: list
+    strain_rate: float = 0.0  # |d eps / dt| of the last accepted step (force control)
+    stepped: bool = False
+
+
+@dataclass(frozen=True)
+class _Step:
+    """A converged step: material response, stretches, length and end temperature."""
+
+    response: object
+    lam: float
+    mu: float
+    dt: float
+    temperature_C: float
+
+
+def _run_segment(run: _StripRun, seg: Segment, st: StripState) -> None:
+    targets = SegmentTargets.of(seg, temperature_C=st.temperature_C, strain=st.stretch - 1.0)
+    duration, t0 = targets.duration_s, st.time_s
+    cursor = _SegmentCursor(
+        elapsed=0.0,
+        geometric=run.ctl.first_step_s * run.ctl.step_factor,
+        history=[(0.0, st.stretch, st.lateral)],
+    )
+    load = st.stress
     # A zero-length segment still gets one (elastic) step so that jumps are applied.
-    while elapsed < duration or (duration == 0 and prev is None):
-        bounds = [geometric, ctl.max_time_step_s * f]
-        if dT_dt > 0:
-            bounds.append(ctl.max_temperature_step_C * f / dT_dt)
-        if deps_dt > 0:
-            bounds.append(ctl.max_strain_step * f / deps_dt)
-        if strain_rate > 0:
-            # in force control the strain rate is only known from the last step; aim a little
-            # below the bound so that few steps are rejected
-            bounds.append(0.8 * ctl.max_strain_step * f / strain_rate)
-        dt = min(bounds)
-        remaining = duration - elapsed
-        # take the rest of the segment rather than leave a sliver behind
-        if dt >= remaining or remaining - dt < 0.25 * dt:
-            dt = remaining
-        while True:
-            s1 = (elapsed + dt) / duration if duration > 0 else 1.0
-            s0 = elapsed / duration if duration > 0 else 0.0
-            T0, T1 = temperature(s0), temperature(s1)
-            dt_r = reduced_time_increment(shift, T0, T1, dt, ctl)
-            lam_g, mu_g = _predict(history, elapsed + dt, st.stretch, st.lateral)
-            if force_control:
-                target = P_start * (1.0 - s1) if seg.kind == "release" else 0.0
-                try:
-                    r, lam, mu, it = _solve_force_control(mat, target, lam_g, mu_g, st.cv_inv, dt_r)
-                except (RuntimeError, np.linalg.LinAlgError, ValueError):
-                    if dt > 1e-8:
-                        dt *= 0.5
-                        continue
-                    raise
-                counters["evaluations"] += it
-                if abs(lam - st.stretch) > ctl.max_strain_step * f and dt > 1e-6:
-                    counters["rejected"] += 1
-                    dt *= 0.5
-                    geometric = dt
-                    continue
-                strain_rate = abs(lam - st.stretch) / dt if dt > 0 else 0.0
-            else:
-                lam = 1.0 + eps_start + (eps_end - eps_start) * s1
-                if prev is None:
-                    # lateral guess from incompressibility keeps the first Newton short
-                    mu_g = st.lateral * np.sqrt(st.stretch / lam)
-                r, mu, it = _solve_strain_control(mat, lam, mu_g, st.cv_inv, dt_r)
-                counters["evaluations"] += it
-            break
-        prev = (st.stretch, st.lateral)
-        history = (history + [(elapsed + dt, lam, mu)])[-3:]
-        elapsed = duration if dt == duration - elapsed else elapsed + dt
-        geometric = dt * (1.0 + (ctl.growth - 1.0) * f)
-        J = lam * mu * mu
-        st.time_s = t0 + elapsed
-        st.temperature_C = T1
-        st.stretch, st.lateral = lam, mu
-        st.cv_inv = r.state
-        st.stress = float(r.P[0, 0])
-        st.cauchy = float(r.kirchhoff[0, 0] / J)
-        st.branch_axial = (r.branch_kirchhoff[:, 0, 0] - r.branch_kirchhoff[:, 1, 1]) / J
-        counters["steps"] += 1
-        rows.append(
-            (st.time_s, st.temperature_C, lam - 1.0, st.stress, st.cauchy, mu, seg.name, seg.kind)
-        )
+    while cursor.elapsed < duration or (duration == 0 and not cursor.stepped):
+        dt = _step_size(run.ctl, targets, cursor)
+        step = _solve_step(run, seg, st, targets, cursor, dt=dt, load=load)
+        _accept(run, seg, st, cursor, step, duration=duration, t0=t0)
         if duration == 0:
             break
     st.time_s = t0 + duration
+
+
+def _step_size(ctl: StepControl, targets: SegmentTargets, cursor: _SegmentCursor) -> float:
+    """The next time step: the smallest bound, stretched to the segment end if only a sliver
+    would be left."""
+    f = ctl.step_factor
+    duration = targets.duration_s
+    dT_dt = abs(targets.temperature_change_C) / duration if duration > 0 else 0.0
+    deps_dt = abs(targets.strain_change) / duration if duration > 0 else 0.0
+    bounds = [cursor.geometric, ctl.max_time_step_s * f]
+    if dT_dt > 0:
+        bounds.append(ctl.max_temperature_step_C * f / dT_dt)
+    if deps_dt > 0:
+        bounds.append(ctl.max_strain_step * f / deps_dt)
+    if cursor.strain_rate > 0:
+        # in force control the strain rate is only known from the last step; aim a little
+        # below the bound so that few steps are rejected
+        bounds.append(0.8 * ctl.max_strain_step * f / cursor.strain_rate)
+    dt = min(bounds)
+    remaining = duration - cursor.elapsed
+    if dt >= remaining or remaining - dt < 0.25 * dt:
+        dt = remaining
+    return dt
+
+
+def _solve_step(run, seg, st, targets, cursor, *, dt: float, load: float) -> _Step:
+    """Equilibrium at the end of a step of length ``dt`` (or of a shorter one: force control
+    halves a step that fails or changes the strain by more than ``max_strain_step``)."""
+    ctl, duration = run.ctl, targets.duration_s
+    while True:
+        s1 = (cursor.elapsed + dt) / duration if duration > 0 else 1.0
+        s0 = cursor.elapsed / duration if duration > 0 else 0.0
+        T0, T1 = targets.temperature_at(s0), targets.temperature_at(s1)
+        dt_r = reduced_time_increment(run.shift, T0, T1, dt, ctl)
+        lam_g, mu_g = _predict(cursor.history, cursor.elapsed + dt, st.stretch, st.lateral)
+        if seg.control != "force":
+            lam = targets.stretch_at(s1)
+            if not cursor.stepped:
+                # lateral guess from incompressibility keeps the first Newton short
+                mu_g = st.lateral * np.sqrt(st.stretch / lam)
+            r, mu, it = _solve_strain_control(run.mat, lam, mu_g, st.cv_inv, dt_r)
+            run.counters["evaluations"] += it
+            return _Step(r, lam, mu, dt, T1)
+        target = load * targets.remaining_load_fraction(s1) if seg.kind == "release" else 0.0
+        try:
+            r, lam, mu, it = _solve_force_control(run.mat, target, lam_g, mu_g, st.cv_inv, dt_r)
+        except (RuntimeError, np.linalg.LinAlgError, ValueError):
+            if dt > 1e-8:
+                dt *= 0.5
+                continue
+            raise
+        run.counters["evaluations"] += it
+        if abs(lam - st.stretch) > ctl.max_strain_step * ctl.step_factor and dt > 1e-6:
+            run.counters["rejected"] += 1
+            dt *= 0.5
+            cursor.geometric = dt
+            continue
+        cursor.strain_rate = abs(lam - st.stretch) / dt if dt > 0 else 0.0
+        return _Step(r, lam, mu, dt, T1)
+
+
+def _accept(run, seg, st, cursor, step: _Step, *, duration: float, t0: float) -> None:
+    """Make ``step`` the strip's state and append its row."""
+    lam, mu, dt, r = step.lam, step.mu, step.dt, step.response
+    cursor.stepped = True
+    cursor.history = (cursor.history + [(cursor.elapsed + dt, lam, mu)])[-3:]
+    cursor.elapsed = duration if dt == duration - cursor.elapsed else cursor.elapsed + dt
+    cursor.geometric = dt * (1.0 + (run.ctl.growth - 1.0) * run.ctl.step_factor)
+    J = lam * mu * mu
+    st.time_s = t0 + cursor.elapsed
+    st.temperature_C = step.temperature_C
+    st.stretch, st.lateral = lam, mu
+    st.cv_inv = r.state
+    st.stress = float(r.P[0, 0])
+    st.cauchy = float(r.kirchhoff[0, 0] / J)
+    st.branch_axial = (r.branch_kirchhoff[:, 0, 0] - r.branch_kirchhoff[:, 1, 1]) / J
+    run.counters["steps"] += 1
+    run.rows.append(
+        (st.time_s, st.temperature_C, lam - 1.0, st.stress, st.cauchy, mu, seg.name, seg.kind)
+    )
 
 
 _COLUMNS = [
@@ -317,8 +358,9 @@ def run_protocol(
     rows = [(0.0, st.temperature_C, 0.0, 0.0, 0.0, 1.0, "initial", "initial")]
     counters = {"steps": 0, "evaluations": 0, "rejected": 0}
     snapshots = {}
+    strip = _StripRun(mat, shift, ctl, rows, counters)
     for seg in protocol.segments:
-        _run_segment(mat, shift, seg, st, ctl, rows, counters)
+        _run_segment(strip, seg, st)
         snapshots[seg.name] = {
             "time_s": st.time_s,
             "temperature_C": st.temperature_C,
