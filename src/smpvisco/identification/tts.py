@@ -189,6 +189,31 @@ class _Curve:
 
 
 def _curves_from_frame(df: pd.DataFrame, source: str, noise) -> list[_Curve]:
+    values = _checked_columns(df, source)
+    raw = _segment_points(df, values, source)
+    smooth = [_smooth_fit(x, y) for _, _, x, y in raw]
+    sig = _noise_levels(raw, smooth, noise, source)
+    curves, offset = [], 0
+    for (label, T, x, y), s, fit in zip(raw, sig, smooth, strict=True):
+        curves.append(
+            _Curve(
+                label,
+                T,
+                x,
+                y,
+                float(s),
+                offset,
+                CubicSpline(x, y),
+                CubicSpline(x, np.eye(x.size)),
+                fit.deriv(),
+            )
+        )
+        offset += x.size
+    return curves
+
+
+def _checked_columns(df: pd.DataFrame, source: str) -> dict:
+    """The numeric columns of ``df`` as float arrays, after checking they are valid."""
     if not isinstance(df, pd.DataFrame):
         raise InputError(source, "segments must be a pandas DataFrame")
     for name in REQUIRED_COLUMNS:
@@ -209,10 +234,14 @@ def _curves_from_frame(df: pd.DataFrame, source: str, noise) -> list[_Curve]:
                 where=f"row {bad[0] + 2}, column {name!r}",
             )
         values[name] = v
+    return values
+
+
+def _segment_points(df: pd.DataFrame, values: dict, source: str) -> list[tuple]:
+    """(label, mean temperature, log10 t, log10 E) per segment, sorted by temperature."""
     codes, labels = pd.factorize(df["segment"])
     if labels.size < 2:
         raise InputError(source, "at least two segments are needed for shifting")
-    curves, offset = [], 0
     raw = []
     for code, label in enumerate(labels):
         take = np.flatnonzero(codes == code)
@@ -236,39 +265,25 @@ def _curves_from_frame(df: pd.DataFrame, source: str, noise) -> list[_Curve]:
     if close.size:
         a, b = raw[close[0]], raw[close[0] + 1]
         raise InputError(source, f"segments {a[0]!r} and {b[0]!r} are both at {a[1]:.6g} degC")
-    smooth = [_smooth_fit(x, y) for _, _, x, y in raw]
+    return raw
+
+
+def _noise_levels(raw, smooth, noise, source: str) -> np.ndarray:
+    """Noise of log10 E per point and segment: given by ``noise`` or estimated (floored)."""
     if noise is None:
         sig = np.array(
             [_noise_estimate(x, y, fit) for (_, _, x, y), fit in zip(raw, smooth, strict=True)]
         )
         positive = sig[sig > 0]
         floor = _NOISE_FLOOR * np.median(positive) if positive.size else 1.0
-        sig = np.maximum(sig, max(floor, 1e-12))
-    else:
-        try:
-            sig = np.array([float(noise[label]) for label, *_ in raw])
-        except (KeyError, TypeError, ValueError) as exc:
-            raise InputError(
-                source, f"noise level missing or invalid for a segment: {exc}"
-            ) from None
-        if not np.all(np.isfinite(sig) & (sig > 0)):
-            raise InputError(source, "noise levels must be finite and positive")
-    for (label, T, x, y), s, fit in zip(raw, sig, smooth, strict=True):
-        curves.append(
-            _Curve(
-                label,
-                T,
-                x,
-                y,
-                float(s),
-                offset,
-                CubicSpline(x, y),
-                CubicSpline(x, np.eye(x.size)),
-                fit.deriv(),
-            )
-        )
-        offset += x.size
-    return curves
+        return np.maximum(sig, max(floor, 1e-12))
+    try:
+        sig = np.array([float(noise[label]) for label, *_ in raw])
+    except (KeyError, TypeError, ValueError) as exc:
+        raise InputError(source, f"noise level missing or invalid for a segment: {exc}") from None
+    if not np.all(np.isfinite(sig) & (sig > 0)):
+        raise InputError(source, "noise levels must be finite and positive")
+    return sig
 
 
 def _smooth_fit(x, y) -> np.polynomial.Polynomial:
@@ -504,7 +519,7 @@ def _fit_sigma(std: np.ndarray) -> np.ndarray:
     return np.sqrt(np.where(np.isfinite(std), std, 0.0) ** 2 + max(floor, 1e-12) ** 2)
 
 
-def _rereference(T, A, cov, T_ref, sigma, n_local=None, order=3):
+def _rereference(T, A, cov, *, T_ref, sigma, n_local=None, order=3):
     """Subtract a local cubic interpolation of log10 aT at T_ref.
 
     Only the ``n_local`` segments nearest to T_ref enter: a global low-order polynomial
@@ -625,9 +640,26 @@ def fit_wlf_shift(T, log10a, weights=None, T_ref: float = float("nan")) -> Shift
 # --------------------------------------------------------------------------- driver
 
 
+@dataclass
+class _Estimate:
+    """Shift factors relative to the reference segment (and, off the grid, re-referenced)."""
+
+    A: np.ndarray  # final log10 aT
+    cov: np.ndarray
+    A_chain: np.ndarray  # neighbour chain only
+    cov_chain: np.ndarray
+    sigma_fit: np.ndarray  # fit weights: std relative to the reference segment, floored
+    chain_chi2: float
+    pair_info: list
+    global_info: dict | None
+    offset: float = 0.0
+    chain_offset: float = 0.0
+
+
 def shift_segments(
     df: pd.DataFrame,
     T_ref: float,
+    *,
     refine: bool = True,
     polynomial_order: int = 3,
     selected_fit: str = "polynomial",
@@ -644,6 +676,55 @@ def shift_segments(
     ``noise``: optional mapping segment -> noise of log10 E per point (default: estimated,
     see module docstring).  ``source`` names the input in error messages.
     """
+    _check_options(T_ref, selected_fit, min_overlap_points, grid_step_decades)
+    T_ref = float(T_ref)
+    curves = _curves_from_frame(df, source, noise)
+    T = np.array([c.temperature for c in curves])
+    ref, on_grid = _reference_segment(
+        T, T_ref, order=polynomial_order, tolerance_C=reference_tolerance_C, source=source
+    )
+    est = _estimate_shifts(
+        curves,
+        ref,
+        refine=refine,
+        min_points=int(min_overlap_points),
+        step=float(grid_step_decades),
+        source=source,
+    )
+    if not on_grid:
+        _rereference_estimate(est, T, T_ref)
+    poly, wlf, wlf_problem = _fit_shift_functions(T, est, T_ref, polynomial_order)
+    choice = selected_fit
+    if selected_fit == "best":
+        choice = "wlf" if wlf is not None and wlf.aic < poly.aic else "polynomial"
+    if choice == "wlf" and wlf is None:
+        raise InputError(
+            source, f"the WLF shift function was selected but cannot be fitted: {wlf_problem}"
+        )
+    factors, factors_chain, master = _tables(curves, T, est)
+    if est.global_info is not None:
+        est.global_info["max_abs_minus_chain"] = float(np.max(np.abs(est.A - est.A_chain)))
+    reference = {
+        "T_ref": T_ref,
+        "reference_segment": curves[ref].label,
+        "reference_segment_temperature_C": float(T[ref]),
+        "on_grid": bool(on_grid),
+        "offset": est.offset,
+        "chain_offset": est.chain_offset,
+        "how": _reference_note(curves[ref], T_ref, on_grid=on_grid, offset=est.offset, n=T.size),
+    }
+    fits = {
+        "polynomial": poly.summary(),
+        "wlf": None if wlf is None else wlf.summary(),
+        "wlf_problem": wlf_problem,
+        "selected": choice,
+        "selection_rule": selected_fit,
+    }
+    diagnostics = _diagnostics(curves, est, reference, fits)
+    return ShiftResult(T_ref, factors, factors_chain, master, poly, wlf, choice, diagnostics)
+
+
+def _check_options(T_ref, selected_fit, min_overlap_points, grid_step_decades) -> None:
     if selected_fit not in SELECTIONS:
         raise InputError(
             "mastercurve options", f"unknown selection {selected_fit!r}", "selected_fit"
@@ -655,18 +736,18 @@ def shift_segments(
             "mastercurve options",
             "min_overlap_points >= 1 and a positive grid_step_decades are required",
         )
-    T_ref = float(T_ref)
-    curves = _curves_from_frame(df, source, noise)
-    T = np.array([c.temperature for c in curves])
+
+
+def _reference_segment(T, T_ref: float, *, order: int, tolerance_C: float, source: str):
+    """(index of the segment nearest T_ref, whether T_ref is on the segment grid)."""
     n = T.size
-    if n < polynomial_order + 1:
+    if n < order + 1:
         raise InputError(
             source,
-            f"{n} segments cannot determine a polynomial shift function of "
-            f"order {polynomial_order}",
+            f"{n} segments cannot determine a polynomial shift function of order {order}",
         )
     ref = int(np.argmin(np.abs(T - T_ref)))
-    on_grid = abs(T[ref] - T_ref) <= reference_tolerance_C
+    on_grid = abs(T[ref] - T_ref) <= tolerance_C
     if not on_grid and not (T.min() <= T_ref <= T.max()):
         raise InputError(
             "mastercurve options",
@@ -674,97 +755,111 @@ def shift_segments(
             f"segment temperatures {T.min():.2f}..{T.max():.2f} degC",
             "T_ref",
         )
+    return ref, on_grid
 
-    d, cov_d, chain_chi2, pair_info = _pairwise(
-        curves, int(min_overlap_points), float(grid_step_decades), source
-    )
+
+def _std(cov: np.ndarray) -> np.ndarray:
+    return np.sqrt(np.clip(np.diag(cov), 0.0, None))
+
+
+def _estimate_shifts(curves, ref: int, *, refine: bool, min_points: int, step: float, source):
+    """Neighbour chain, then (``refine``, more than two segments) the global solution."""
+    d, cov_d, chain_chi2, pair_info = _pairwise(curves, min_points, step, source)
     A_chain, cov_chain = _chain(d, cov_d, ref)
-    final_A, final_cov = A_chain, cov_chain
-    global_info = None
-    if refine and n > 2:
-        final_A, final_cov, global_info = _global(
-            curves, A_chain, ref, int(min_overlap_points), float(grid_step_decades)
+    A, cov, global_info = A_chain, cov_chain, None
+    if refine and len(curves) > 2:
+        A, cov, global_info = _global(curves, A_chain, ref, min_points, step)
+    return _Estimate(
+        A=A,
+        cov=cov,
+        A_chain=A_chain,
+        cov_chain=cov_chain,
+        # Fit weights from the std relative to the reference segment (module docstring).
+        sigma_fit=_fit_sigma(_std(cov)),
+        chain_chi2=chain_chi2,
+        pair_info=pair_info,
+        global_info=global_info,
+    )
+
+
+def _rereference_estimate(est: _Estimate, T, T_ref: float) -> None:
+    """Move the chain and the final shift factors to an off-grid T_ref."""
+    sigma_chain = _fit_sigma(_std(est.cov_chain))
+    est.A_chain, est.cov_chain, est.chain_offset = _rereference(
+        T, est.A_chain, est.cov_chain, T_ref=T_ref, sigma=sigma_chain
+    )
+    if est.global_info is None:
+        est.A, est.cov, est.offset = est.A_chain, est.cov_chain, est.chain_offset
+    else:
+        est.A, est.cov, est.offset = _rereference(
+            T, est.A, est.cov, T_ref=T_ref, sigma=est.sigma_fit
         )
 
-    # Fit weights from the std relative to the reference segment (see module docstring).
-    sigma_fit = _fit_sigma(np.sqrt(np.clip(np.diag(final_cov), 0.0, None)))
-    offset = chain_offset = 0.0
-    how = f"segment {curves[ref].label!r} at {T[ref]:.3f} degC is the reference (log10 aT = 0)"
-    if not on_grid:
-        sigma_chain = _fit_sigma(np.sqrt(np.clip(np.diag(cov_chain), 0.0, None)))
-        A_chain, cov_chain, chain_offset = _rereference(T, A_chain, cov_chain, T_ref, sigma_chain)
-        if global_info is None:
-            final_A, final_cov, offset = A_chain, cov_chain, chain_offset
-        else:
-            final_A, final_cov, offset = _rereference(T, final_A, final_cov, T_ref, sigma_fit)
-        how = (
-            f"referenced to the nearest segment {curves[ref].label!r} at {T[ref]:.3f} degC, "
-            f"then shifted by {-offset:+.6g} decades so that the cubic through the "
-            f"{min(REREFERENCE_POINTS, n)} segments nearest to T_ref = {T_ref} degC is 0 there"
-        )
-    std = np.sqrt(np.clip(np.diag(final_cov), 0.0, None))
-    std_chain = np.sqrt(np.clip(np.diag(cov_chain), 0.0, None))
 
-    poly = fit_polynomial_shift(T, final_A, 1.0 / sigma_fit, polynomial_order)
+def _reference_note(curve: _Curve, T_ref: float, *, on_grid: bool, offset: float, n: int):
+    if on_grid:
+        return (
+            f"segment {curve.label!r} at {curve.temperature:.3f} degC is the reference "
+            "(log10 aT = 0)"
+        )
+    return (
+        f"referenced to the nearest segment {curve.label!r} at {curve.temperature:.3f} degC, "
+        f"then shifted by {-offset:+.6g} decades so that the cubic through the "
+        f"{min(REREFERENCE_POINTS, n)} segments nearest to T_ref = {T_ref} degC is 0 there"
+    )
+
+
+def _fit_shift_functions(T, est: _Estimate, T_ref: float, order: int):
+    """(polynomial fit, WLF fit or None, why WLF failed or None) of the final factors."""
+    poly = fit_polynomial_shift(T, est.A, 1.0 / est.sigma_fit, order)
     wlf, wlf_problem = None, None
     try:
-        wlf = fit_wlf_shift(T, final_A, 1.0 / sigma_fit, T_ref)
+        wlf = fit_wlf_shift(T, est.A, 1.0 / est.sigma_fit, T_ref)
     except ValueError as exc:
         wlf_problem = str(exc)
-    choice = selected_fit
-    if selected_fit == "best":
-        choice = "wlf" if wlf is not None and wlf.aic < poly.aic else "polynomial"
-    if choice == "wlf" and wlf is None:
-        raise InputError(
-            source, f"the WLF shift function was selected but cannot be fitted: {wlf_problem}"
-        )
+    return poly, wlf, wlf_problem
 
+
+def _tables(curves, T, est: _Estimate):
+    """(final factors, chain factors, master curve) frames."""
     labels = [c.label for c in curves]
     factors = pd.DataFrame(
-        {"segment": labels, "temperature_C": T, "log10_aT": final_A, "log10_aT_std": std}
+        {"segment": labels, "temperature_C": T, "log10_aT": est.A, "log10_aT_std": _std(est.cov)}
     )
     factors_chain = pd.DataFrame(
-        {"segment": labels, "temperature_C": T, "log10_aT": A_chain, "log10_aT_std": std_chain}
+        {
+            "segment": labels,
+            "temperature_C": T,
+            "log10_aT": est.A_chain,
+            "log10_aT_std": _std(est.cov_chain),
+        }
     )
     master = pd.DataFrame(
         {
             "segment": np.concatenate([[c.label] * c.x.size for c in curves]),
             "temperature_C": np.concatenate([np.full(c.x.size, c.temperature) for c in curves]),
             "log10_t_reduced": np.concatenate(
-                [c.x - a for c, a in zip(curves, final_A, strict=True)]
+                [c.x - a for c, a in zip(curves, est.A, strict=True)]
             ),
             "log10_E": np.concatenate([c.y for c in curves]),
         }
     )
-    if global_info is not None:
-        global_info["max_abs_minus_chain"] = float(np.max(np.abs(final_A - A_chain)))
-    diagnostics = {
+    return factors, factors_chain, master
+
+
+def _diagnostics(curves, est: _Estimate, reference: dict, fits: dict) -> dict:
+    return {
         "method": {
             "pair_mismatch": "vertical log10 E distance of each segment's points from the "
             "other's cubic spline, weighted by 1/sqrt(sigma_i^2 + sigma_j^2)",
             "uncertainty": "linear propagation of the point noise through the least-squares "
             "estimate (sandwich), scaled by the reduced chi^2",
-            "refined": global_info is not None,
+            "refined": est.global_info is not None,
         },
-        "reference": {
-            "T_ref": T_ref,
-            "reference_segment": curves[ref].label,
-            "reference_segment_temperature_C": float(T[ref]),
-            "on_grid": bool(on_grid),
-            "offset": offset,
-            "chain_offset": chain_offset,
-            "how": how,
-        },
+        "reference": reference,
         "noise_log10E": {str(c.label): c.sigma for c in curves},
-        "pairwise": pair_info,
-        "chain": {"chi2_reduced": chain_chi2},
-        "global": global_info,
-        "fits": {
-            "polynomial": poly.summary(),
-            "wlf": None if wlf is None else wlf.summary(),
-            "wlf_problem": wlf_problem,
-            "selected": choice,
-            "selection_rule": selected_fit,
-        },
+        "pairwise": est.pair_info,
+        "chain": {"chi2_reduced": est.chain_chi2},
+        "global": est.global_info,
+        "fits": fits,
     }
-    return ShiftResult(T_ref, factors, factors_chain, master, poly, wlf, choice, diagnostics)
