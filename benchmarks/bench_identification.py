@@ -56,7 +56,7 @@ def run_once(cfg) -> dict[str, float]:
     spectrum.compare_routes(ss, nnls, lt, lE)
     lap("spectrum (eq. 5 + NNLS)")
     fit = prony_from_config(
-        lt, lE, shifted.shift_function, cfg["mastercurve"]["T_ref"], cfg["prony"], sp_cfg, poly
+        lt, lE, shifted.shift_function, cfg["mastercurve"]["T_ref"], cfg["prony"], sp_cfg, poly=poly
     )
     lap("prony")
     d = cfg["dma"]

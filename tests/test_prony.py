@@ -115,7 +115,9 @@ def test_interior_staircase_of_a_uniform_spectrum_is_h_times_the_log_spacing():
 def test_prony_series_of_a_known_smooth_spectrum_reproduces_E_of_t():
     spec = LogNormalH(A=1000.0, mu=-5.0, sigma=3.5, E_eq=1.0)  # Nafion-like alpha width
     tau = pr.relaxation_times(5e4, 5e-16, 21)  # one term per decade, span t = 1e-15..1e5
-    series, negatives = pr.build_series(spec, SHIFT, 160.0, tau, 1.0, 1001.0, 0.5, 0.35)
+    series, negatives = pr.build_series(
+        spec, SHIFT, 160.0, tau, E_eq=1.0, E_glassy=1001.0, nu_r=0.5, nu_g=0.35
+    )
     assert negatives == []
     t = np.logspace(-14, 4, 181)
     E = spec.E(t)

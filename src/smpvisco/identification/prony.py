@@ -322,6 +322,7 @@ def build_series(
     shift: ShiftFunction,
     T_ref: float,
     tau,
+    *,
     E_eq: float,
     E_glassy: float,
     nu_r: float,
@@ -405,6 +406,7 @@ def prony_from_master_curve(
     log10_E,
     shift: ShiftFunction,
     T_ref: float,
+    *,
     n_terms: int = 28,
     polynomial_order: int = 7,
     grid_points_per_decade: int = 50,
@@ -463,13 +465,13 @@ def prony_from_master_curve(
         shift,
         T_ref,
         tau,
-        E_eq,
-        E_glassy,
-        nu_rubbery,
-        nu_glassy,
-        on_negative,
-        negative_tolerance,
-        source,
+        E_eq=E_eq,
+        E_glassy=E_glassy,
+        nu_r=nu_rubbery,
+        nu_g=nu_glassy,
+        on_negative=on_negative,
+        negative_tolerance=negative_tolerance,
+        source=source,
     )
     return PronyFit(series, spec, poly, tuple(negatives), int(n_terms))
 
@@ -494,7 +496,7 @@ def read_identification(master_curve_csv, shift_fit_json, log_polynomial_json):
 
 
 def prony_from_config(
-    log10_t, log10_E, shift, T_ref, prony: dict, spectrum: dict, poly=None, source="master curve"
+    log10_t, log10_E, shift, T_ref, prony: dict, spectrum: dict, *, poly=None, source="master curve"
 ) -> PronyFit:
     """:func:`prony_from_master_curve` with the ``prony`` and ``spectrum`` config sections."""
     return prony_from_master_curve(

@@ -361,6 +361,7 @@ def nnls_spectrum(
     log10_t,
     log10_E,
     E_eq: float,
+    *,
     tau=None,
     points_per_decade=10.0,
     rule="gcv",
