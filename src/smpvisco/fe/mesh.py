@@ -154,17 +154,38 @@ def _hole_outline(g: CellGeometry, hole: int, centre: np.ndarray, theta: np.ndar
 
 
 def build_unit_cell(g: CellGeometry) -> CellMesh:
+    """The periodic unit cell of four holes (2 x 2 O-grids, one layer of hexahedra per
+    ``layers``), extruded through the thickness."""
     validate_geometry(g)
-    nt, nr, nl = int(g.n_theta), int(g.n_radial), int(g.layers)
+    nt, nl = int(g.n_theta), int(g.layers)
     h = g.pitch / nt  # lattice spacing of the quarter-cell boundaries
-    n_ang = 4 * nt
     period_index = 2 * nt  # L in lattice units
-    size = period_index * h
+    origins = np.array([[0, 0], [nt, 0], [0, nt], [nt, nt]])  # lattice origin per hole
+    centres = (origins + 0.5 * nt) * h
+    points2d, lattice_of, lattice_keys, ids = _plane_nodes(g, origins, centres)
+    n2d = len(points2d)
+    master2d = _periodic_master_2d(lattice_of, lattice_keys, period_index)
+    quads = _plane_quads(ids)
+    mesh = _extrude(points2d, quads, g.thickness, nl)
+    layer_of_node = np.repeat(np.arange(nl + 1), n2d)
+    periodic_master = (layer_of_node * n2d + np.tile(master2d, nl + 1)).astype(int)
+    hole_nodes = np.stack([ids[:, 0, :] + lay * n2d for lay in range(nl + 1)], axis=1)
+    return CellMesh(
+        geometry=g,
+        mesh=mesh,
+        hole_centres=centres,
+        hole_nodes=hole_nodes,
+        periodic_master=periodic_master,
+        layer_of_node=layer_of_node,
+        size=float(period_index * h),
+    )
 
-    # Lattice indices of the outer ring of a quarter-cell with lattice origin (0, 0),
-    # counter-clockwise from its bottom-right corner: right, top, left, bottom sides.
+
+def _quarter_ring(nt: int) -> np.ndarray:
+    """Lattice indices of the outer ring of a quarter-cell with lattice origin (0, 0),
+    counter-clockwise from its bottom-right corner: right, top, left, bottom sides."""
     k = np.arange(nt)
-    ring = np.concatenate(
+    return np.concatenate(
         [
             np.stack([np.full(nt, nt), k], axis=1),
             np.stack([nt - k, np.full(nt, nt)], axis=1),
@@ -172,16 +193,21 @@ def build_unit_cell(g: CellGeometry) -> CellMesh:
             np.stack([k, np.zeros(nt, dtype=int)], axis=1),
         ]
     )
+
+
+def _plane_nodes(g: CellGeometry, origins: np.ndarray, centres: np.ndarray):
+    """2D nodes of the four O-grids: (points, lattice index per node or (-1, -1) for inner
+    nodes, node id per lattice index, ids[hole, radial, angular])."""
+    nt, nr = int(g.n_theta), int(g.n_radial)
+    h = g.pitch / nt
+    n_ang = 4 * nt
+    ring = _quarter_ring(nt)
     theta = np.deg2rad(-45.0 + 90.0 * (np.arange(n_ang) / nt))
     s_r = _radial_parameters(nr, g.radial_growth)
-
-    origins = np.array([[0, 0], [nt, 0], [0, nt], [nt, nt]])  # lattice origin per hole
-    centres = (origins + 0.5 * nt) * h
-
     # Outer lattice nodes shared between quarter-cells: key by integer lattice index.
     lattice_keys = {}
     points2d = []
-    lattice_of = []  # (I, J) per 2D node, or (-1, -1) for inner nodes
+    lattice_of = []
     ids = np.empty((4, nr + 1, n_ang), dtype=int)
     for hole in range(4):
         lat = ring + origins[hole]
@@ -200,18 +226,23 @@ def build_unit_cell(g: CellGeometry) -> CellMesh:
                     ids[hole, i, j] = len(points2d)
                     points2d.append((1.0 - s_r[i]) * inner[j] + s_r[i] * outer[j])
                     lattice_of.append((-1, -1))
-    points2d = np.asarray(points2d)
-    lattice_of = np.asarray(lattice_of)
-    n2d = len(points2d)
+    return np.asarray(points2d), np.asarray(lattice_of), lattice_keys, ids
 
-    # Periodic master in 2D: lattice node (I mod 2nt, J mod 2nt); inner nodes are their own.
-    master2d = np.arange(n2d)
+
+def _periodic_master_2d(lattice_of, lattice_keys, period_index: int) -> np.ndarray:
+    """Periodic master in 2D: lattice node (I mod 2nt, J mod 2nt); inner nodes are their
+    own."""
+    master2d = np.arange(len(lattice_of))
     on_lattice = lattice_of[:, 0] >= 0
     reduced = lattice_of % period_index
     for node in np.flatnonzero(on_lattice):
         master2d[node] = lattice_keys[(int(reduced[node, 0]), int(reduced[node, 1]))]
+    return master2d
 
-    # 2D quads (counter-clockwise: radial out, then around the hole).
+
+def _plane_quads(ids: np.ndarray) -> np.ndarray:
+    """2D quads (counter-clockwise: radial out, then around the hole)."""
+    nr, n_ang = ids.shape[1] - 1, ids.shape[2]
     quads = []
     for hole in range(4):
         i = np.arange(nr)[:, None]
@@ -222,29 +253,22 @@ def build_unit_cell(g: CellGeometry) -> CellMesh:
             axis=-1,
         )
         quads.append(q.reshape(-1, 4))
-    quads = np.concatenate(quads)
+    return np.concatenate(quads)
 
-    # Extrude: node id = layer * n2d + id2d.
-    z = np.linspace(0.0, g.thickness, nl + 1)
+
+def _extrude(points2d: np.ndarray, quads: np.ndarray, thickness: float, layers: int) -> MeshHex:
+    """Hexahedra through the thickness: node id = layer * n2d + id2d."""
+    n2d = len(points2d)
+    z = np.linspace(0.0, thickness, layers + 1)
     p = np.concatenate([np.column_stack([points2d, np.full(n2d, zl)]) for zl in z])
     hexes_vtk = np.concatenate(
-        [np.concatenate([quads + lay * n2d, quads + (lay + 1) * n2d], axis=1) for lay in range(nl)]
+        [
+            np.concatenate([quads + lay * n2d, quads + (lay + 1) * n2d], axis=1)
+            for lay in range(layers)
+        ]
     )
     t = hexes_vtk[:, VTK_TO_SKFEM_HEX].T
-    mesh = MeshHex(np.ascontiguousarray(p.T), np.ascontiguousarray(t))
-
-    layer_of_node = np.repeat(np.arange(nl + 1), n2d)
-    periodic_master = (layer_of_node * n2d + np.tile(master2d, nl + 1)).astype(int)
-    hole_nodes = np.stack([ids[:, 0, :] + lay * n2d for lay in range(nl + 1)], axis=1)
-    return CellMesh(
-        geometry=g,
-        mesh=mesh,
-        hole_centres=centres,
-        hole_nodes=hole_nodes,
-        periodic_master=periodic_master,
-        layer_of_node=layer_of_node,
-        size=float(size),
-    )
+    return MeshHex(np.ascontiguousarray(p.T), np.ascontiguousarray(t))
 
 
 def to_meshio(cell: CellMesh, point_data=None, cell_data=None):
