@@ -55,6 +55,18 @@ def test_lowest_modes_agree_with_dense_eigenvalues():
     assert Factorization(ev.K).negative_pivots == int((dense < 0).sum())
 
 
+def test_lowest_modes_are_reproducible():
+    # a buckled run must not depend on ARPACK's random start vector: the same tangent gives
+    # the same modes bit for bit (this failed with ARPACK's own start vector)
+    cell = build_unit_cell(CellGeometry(n_theta=4, n_radial=2))
+    problem = Problem.build(cell, constitutive_from_material(RUBBER))
+    state = problem.constitutive.initial_state((cell.n_elements, 8))
+    ev = problem.evaluate(np.zeros(problem.n), problem.prescribed_values(0.0), state, 0.0)
+    first, second = lowest_modes(ev.K, 3), lowest_modes(ev.K, 3)
+    np.testing.assert_array_equal(first[0], second[0])
+    np.testing.assert_array_equal(first[1], second[1])
+
+
 def test_compression_forms_alternating_ellipses():
     cell, problem, run = run_compression(CellGeometry(n_theta=4, n_radial=2), -0.12)
     assert run.status == "completed"

@@ -72,6 +72,7 @@ def lowest_modes(K, n_modes: int = 3, shift_scale: float | None = None):
 
     The shift starts at -1e-3 x the median diagonal entry and is doubled in magnitude until
     K - sigma I has no negative pivot; staying just below the spectrum keeps Lanczos fast.
+    The Lanczos start vector is seeded, so the same K gives the same modes bit for bit.
     """
     Ks = (0.5 * (K + K.T)).tocsc()
     n = Ks.shape[0]
@@ -88,6 +89,11 @@ def lowest_modes(K, n_modes: int = 3, shift_scale: float | None = None):
         raise RuntimeError("could not find a shift below the lowest eigenvalue")
     op = spla.LinearOperator((n, n), matvec=f.solve, dtype=float)
     k = min(n_modes, n - 2)
+    # ARPACK's own start vector is random and changes from call to call, which makes a
+    # branch switch (and everything after it) differ between runs in the last digits; a
+    # seeded random start (not a constant vector, which can be orthogonal to the
+    # antisymmetric alternating mode) keeps runs reproducible.
+    v0 = np.random.default_rng(0).standard_normal(n)
     try:
         vals, vecs = spla.eigsh(
             Ks,
@@ -95,6 +101,7 @@ def lowest_modes(K, n_modes: int = 3, shift_scale: float | None = None):
             sigma=sigma,
             which="LM",
             OPinv=op,
+            v0=v0,
             tol=1e-10,
             ncv=min(n - 1, max(2 * k + 1, 20)),
             maxiter=2000,
