@@ -17,6 +17,8 @@ from smpvisco.fe.output import write_run
 from smpvisco.fe.problem import Problem
 from smpvisco.fe.stepping import (
     FESolveError,
+    MembraneStepper,
+    RunRecorder,
     SteppingOptions,
     reduced_time_increment,
     run_protocol,
@@ -64,19 +66,30 @@ def test_reduced_time_increment_exact_for_linear_log_shift():
     assert reduced_time_increment(None, 1.0, 2.0, 3.0) == 3.0
 
 
+MINI_OPTIONS = {
+    "stepping": SteppingOptions(max_strain_increment=0.02, max_temperature_increment_C=2.0),
+    "solver": SolverOptions(rtol=1e-11),
+    "breakpoints_C": [75.0, 90.0],
+}
+
+
+def mini_problem():
+    cell = build_block_cell(n=1, size=1.0, thickness=1.0, layers=1)
+    return Problem.build(cell, constitutive_from_material(MAT), in_plane="free")
+
+
 @pytest.fixture(scope="module")
 def mini_run():
-    cell = build_block_cell(n=1, size=1.0, thickness=1.0, layers=1)
-    problem = Problem.build(cell, constitutive_from_material(MAT), in_plane="free")
-    run = run_protocol(
-        problem,
-        PROTOCOL,
-        SHIFT,
-        stepping=SteppingOptions(max_strain_increment=0.02, max_temperature_increment_C=2.0),
-        solver=SolverOptions(rtol=1e-11),
-        breakpoints_C=[75.0, 90.0],
-    )
+    problem = mini_problem()
+    run = run_protocol(problem, PROTOCOL, SHIFT, **MINI_OPTIONS)
     return problem, run
+
+
+@pytest.fixture(scope="module")
+def mini_steps():
+    """The stepper's own sequence for the mini protocol, on a fresh problem."""
+    problem = mini_problem()
+    return problem, list(MembraneStepper(problem, PROTOCOL, SHIFT, **MINI_OPTIONS).steps())
 
 
 def _stress(l_t, l_z, state, dt):
@@ -199,3 +212,74 @@ def test_written_artifacts(mini_run, tmp_path):
         np.testing.assert_allclose(pdata["displacement"], run.snapshots[-1].displacement)
         assert "pressure" in cdata
     assert json.loads(json.dumps(run.branch_switches)) == run.branch_switches
+
+
+def test_stepper_yields_what_the_recorder_writes(mini_run, mini_steps):
+    _, run = mini_run
+    _, results = mini_steps
+    # one result per recorded row, same numbers (the recorder adds nothing to the stepping)
+    assert [r.step for r in results] == list(range(len(run.steps)))
+    for r, row in zip(results, run.steps, strict=True):
+        eq = r.equilibrium
+        assert (row["segment"], row["control"]) == (r.segment, r.control)
+        assert (row["time_s"], row["temperature_C"]) == (eq.time_s, eq.temperature_C)
+        assert (row["dt_s"], row["dt_reduced"]) == (r.dt_s, r.dt_reduced)
+        assert (row["newton_iterations"], row["cutbacks"]) == (r.newton_iterations, r.cutbacks)
+        assert len(row["residuals"].split()) == len(r.residuals)
+        if r.residuals:
+            assert row["residual_first"] == r.residuals[0]
+            assert row["residual_last"] == r.residuals[-1]
+    # the states the protocol asks for are exactly the snapshots of a run without snapshot_every
+    asked = [(r.step, r.snapshot) for r in results if r.snapshot is not None]
+    assert [(s.step, s.label) for s in run.snapshots] == asked
+    assert asked[0] == (0, "initial") and asked[-1] == (results[-1].step, "hold")
+    np.testing.assert_array_equal(results[-1].equilibrium.displacement(), run.final_displacement)
+
+
+def test_recorder_adds_every_nth_snapshot_and_reports_progress(mini_steps):
+    problem, results = mini_steps
+    seen = []
+    recorder = RunRecorder(problem, snapshot_every=5, progress=seen.append)
+    for r in results:
+        recorder.record(r)
+    last = results[-1]
+    run = recorder.finish(last.equilibrium, last.step, status="completed", message="done")
+    assert run.status == "completed" and run.final_problem is last.equilibrium.problem
+    assert seen == run.steps[1:]  # every step but the initial state, in order
+    labels = {s.step: s.label for s in run.snapshots}
+    for r in results:
+        if r.snapshot is not None:
+            assert labels[r.step] == r.snapshot
+        elif r.step % 5 == 0:
+            assert labels[r.step] == f"{r.segment}@{r.equilibrium.temperature_C:.4g}C"
+        else:
+            assert r.step not in labels
+    holes = {row["step"] for row in run.holes}
+    assert holes <= {r.step for r in results}
+
+
+def test_stepper_is_lazy_and_tracks_the_last_yielded_state():
+    stepper = MembraneStepper(mini_problem(), PROTOCOL, SHIFT, **MINI_OPTIONS)
+    steps = stepper.steps()
+    first = [next(steps) for _ in range(3)]
+    assert stepper.step == 2 and stepper.current is first[-1].equilibrium
+    assert first[-1].equilibrium.time_s > first[1].equilibrium.time_s > 0.0
+
+
+def test_strain_control_after_release_is_refused():
+    protocol = build_protocol(
+        "bad",
+        {
+            "initial_temperature_C": 100.0,
+            "segments": [
+                {"name": "press", "kind": "strain_ramp", "strain_target": -0.05, "duration_s": 5},
+                {"name": "release", "kind": "release", "duration_s": 2.0},
+                {"name": "again", "kind": "strain_ramp", "strain_target": -0.1, "duration_s": 5},
+            ],
+        },
+    )
+    with pytest.raises(FESolveError, match="'again': strain control after") as info:
+        run_protocol(mini_problem(), protocol, SHIFT, **MINI_OPTIONS)
+    run = info.value.run
+    assert run.status == "running"  # nothing failed to converge: no state is saved
+    assert {row["segment"] for row in run.steps} == {"initial", "press", "release"}
