@@ -27,6 +27,9 @@ prescribed-strain bound ``max_strain_step``. In force control the strain change 
 known after the step, so a step whose strain change exceeds ``max_strain_step`` is rejected
 and retried at half the size.
 
+Segment duration, end temperature and end strain come from
+``smpvisco.mechanics.segments`` (shared with the FE membrane).
+
 Snapshots at the end of each segment hold the branch non-equilibrium stresses
 (sigma_i,11 - sigma_i,22, the additive contribution of branch i to the axial Cauchy stress
 under uniaxial stress), for the paper's Fig. 4b.
