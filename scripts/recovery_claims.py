@@ -41,11 +41,11 @@ with pipeline_step(snakemake) as log:
             frames,
             metrics,
             {case: s["segments"] for case, s in snapshots.items()},
-            material["tau_s"],
-            material["G_MPa"],
-            programming,
-            rec["claims"]["multi_stage_case"],
-            dict(
+            spectrum_tau=material["tau_s"],
+            spectrum_G=material["G_MPa"],
+            programming=programming,
+            multi_stage_case=rec["claims"]["multi_stage_case"],
+            dual=dict(
                 separation_pair=rec["dual_separation"],
                 merge_pair=rec["dual_merge"],
                 threshold=rec["dual_threshold_strain"],

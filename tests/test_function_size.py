@@ -15,19 +15,15 @@ MAX_LINES = 80
 MAX_POSITIONAL = 6
 
 NOT_YET_SPLIT = {
-    ("analysis/recovery_claims.py", "dual_claim"),
-    ("analysis/recovery_claims.py", "evaluate_claims"),
     ("fe/assembly.py", "element_response"),
     ("fe/newton.py", "newton"),
     ("identification/ingest.py", "_prepare_one"),
     ("identification/ingest.py", "prepare_segments"),
     ("mechanics/material.py", "_tangent"),
-    ("mechanics/protocols.py", "_parse_segment"),
     ("reporting/recovery_plots.py", "fig4_temperature_memory"),
     ("reporting/recovery_plots.py", "fig6_dual_programming"),
     ("reporting/report.py", "_identification_numbers"),
     ("reporting/report.py", "modelling_choices"),
-    ("synthetic/virtual.py", "load_truth"),
 }
 
 
@@ -67,3 +63,9 @@ def test_no_new_long_functions_or_long_positional_lists():
     found = offenders()
     new = sorted(v for k, v in found.items() if k not in NOT_YET_SPLIT)
     assert not new, "split these or make their options keyword-only:\n" + "\n".join(new)
+
+
+def test_the_allowlist_only_holds_functions_that_still_break_the_rule():
+    # an entry whose function was split must go, so the list can only shrink
+    stale = sorted(NOT_YET_SPLIT - set(offenders()))
+    assert not stale, f"split already, remove from NOT_YET_SPLIT: {stale}"

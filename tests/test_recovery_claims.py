@@ -267,7 +267,13 @@ def test_dual_claim_with_both_measures():
 
 def test_dual_claim_sees_curves_that_do_not_coincide_at_first():
     frames = dual_frames()
-    out = dual_claim(frames, ["C", "A"], ["A", "B"], threshold=0.01, measures=("strain",))
+    out = dual_claim(
+        frames,
+        separation_pair=["C", "A"],
+        merge_pair=["A", "B"],
+        threshold=0.01,
+        measures=("strain",),
+    )
     assert not out["strain"]["separation_pair_coincides_at_first"]
     assert "recovered_strain" not in out
 
@@ -291,11 +297,11 @@ def test_evaluate_claims_wires_the_cases_and_flat_metrics_are_readable(tmp_path)
         frames,
         metrics,
         snapshots,
-        tau,
-        log_normal(x, -12.0, 4.0),
-        {"high": 155.0, "low": 85.0},
-        "multi",
-        dict(separation_pair=["A", "B"], merge_pair=["C", "A"], threshold=0.01),
+        spectrum_tau=tau,
+        spectrum_G=log_normal(x, -12.0, 4.0),
+        programming={"high": 155.0, "low": 85.0},
+        multi_stage_case="multi",
+        dual=dict(separation_pair=["A", "B"], merge_pair=["C", "A"], threshold=0.01),
         activation_level=0.1,
     )
     assert claims["claim_4"]["cases"] == ["low", "high"]

@@ -324,6 +324,7 @@ def _heating_only(curve: pd.DataFrame) -> pd.DataFrame:
 
 def dual_claim(
     frames: dict,
+    *,
     separation_pair,
     merge_pair,
     threshold: float,
@@ -380,6 +381,7 @@ def evaluate_claims(
     frames: dict,
     metrics: dict,
     snapshots: dict,
+    *,
     spectrum_tau,
     spectrum_G,
     programming: dict,
