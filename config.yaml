@@ -36,6 +36,14 @@ uncertainty:
   seed: 20261215              # replicate r draws from default_rng([seed, r])
   levels: [0.9, 0.95]         # central percentile bands
   refined_terms_factor: 4     # discretisation error: card vs NNLS staircase with 4x the terms
+  strips:                     # bands on Figs. 4-6 (the strip protocols on replicate cards)
+    replicates: 20
+    map:                      # `snakemake tm_map`: T at 10/50/90 % recovery over a grid
+      programming_C: {start: 60.0, stop: 170.0, step: 5.0}
+      heating_rates_C_per_min: [0.5, 1.0, 2.0, 5.0]
+      rate_segment: recover   # the heating segment of the temperature-memory template
+      replicates: 10          # replicate cards behind the map's bands
+      levels: [0.9]
   coverage:                   # `snakemake coverage`: bands vs truth on new noise seeds
     realisations: 20          # K independent noise realisations of the virtual specimen
     replicates: 30            # R per realisation

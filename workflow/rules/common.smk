@@ -97,6 +97,8 @@ def final_targets(wildcards):
         figures += [rules.plot_fig7, rules.plot_fig8]
     if config["stages"]["uncertainty"]:
         figures.append(rules.plot_uncertainty)
+        if config["stages"]["strips"]:
+            figures.append(rules.plot_strip_bands)
     return [rule.output.figure for rule in figures] + [
         rules.evaluate_tolerances.output.table,
         rules.build_report.output.report,
@@ -108,3 +110,18 @@ def config_sections(*keys):
     memory (bootstrap, coverage), so that they rerun exactly when those sections change.
     """
     return {key: config[key] for key in keys}
+
+
+def strip_band_settings():
+    """What the replicate strip runs need from the recovery section (bands, map)."""
+    recovery = config["recovery"]
+    return {
+        "step_control": recovery.get("step_control", {}),
+        "metrics": recovery["metrics"],
+        "dual_pairs": {
+            "separation": recovery["dual_separation"],
+            "merge": recovery["dual_merge"],
+        },
+        "dual_threshold_strain": recovery["dual_threshold_strain"],
+        "dual_measure": recovery["dual_measure"],
+    }

@@ -128,3 +128,125 @@ if config["evaluation"]["truth"]:
     rule coverage:
         input:
             rules.coverage_table.output.table,
+
+
+if config["stages"]["strips"]:
+    STRIP_BATCHES = BOOTSTRAP_BATCHES[
+        : -(-UNCERTAINTY["strips"]["replicates"] // UNCERTAINTY["replicates_per_job"])
+    ]
+    MAP = UNCERTAINTY["strips"]["map"]
+
+    rule simulate_replicate_strips:
+        input:
+            replicates=rules.bootstrap_identification.output.replicates,
+        output:
+            strips="results/uncertainty/strips/batch_{batch}.json",
+            provenance="results/provenance/simulate_replicate_strips_{batch}.json",
+        log:
+            "logs/simulate_replicate_strips_{batch}.log",
+        wildcard_constraints:
+            batch=r"\d+",
+        conda:
+            "../envs/smpvisco.yaml"
+        params:
+            code=script_code("simulate_replicate_strips"),
+            protocols=config["protocols"],
+            settings=strip_band_settings(),
+        script:
+            "../../scripts/simulate_replicate_strips.py"
+
+    rule strip_bands:
+        input:
+            batches=expand(
+                rules.simulate_replicate_strips.output.strips, batch=STRIP_BATCHES
+            ),
+        output:
+            bands="results/uncertainty/strip_bands.json",
+            metrics="results/uncertainty/strip_metrics.json",
+            provenance="results/provenance/strip_bands.json",
+        log:
+            "logs/strip_bands.log",
+        conda:
+            "../envs/smpvisco.yaml"
+        params:
+            code=script_code("strip_bands"),
+            levels=UNCERTAINTY["levels"],
+        script:
+            "../../scripts/strip_bands.py"
+
+    rule temperature_memory_map:
+        input:
+            prony=rules.discretise_prony.output.prony,
+            replicates=expand(
+                rules.bootstrap_identification.output.replicates,
+                batch=BOOTSTRAP_BATCHES[
+                    : -(-MAP["replicates"] // UNCERTAINTY["replicates_per_job"])
+                ],
+            ),
+        output:
+            table="results/uncertainty/tm_map_{rate}.csv",
+            provenance="results/provenance/temperature_memory_map_{rate}.json",
+        log:
+            "logs/temperature_memory_map_{rate}.log",
+        wildcard_constraints:
+            rate=r"[0-9.]+",
+        conda:
+            "../envs/smpvisco.yaml"
+        params:
+            code=script_code("temperature_memory_map"),
+            family=config["protocols"][
+                config["recovery"]["claims"]["temperature_memory_family"]
+            ],
+            family_name=config["recovery"]["claims"]["temperature_memory_family"],
+            parameter=config["recovery"]["claims"]["programming_parameter"],
+            map=MAP,
+            settings=strip_band_settings(),
+        script:
+            "../../scripts/temperature_memory_map.py"
+
+    rule plot_strip_bands:
+        input:
+            bands=rules.strip_bands.output.bands,
+        output:
+            figure=report(
+                "reports/figures/uncertainty_strips.png",
+                caption="../report/uncertainty_strips.rst",
+                category="Uncertainty",
+            ),
+            provenance="results/provenance/plot_strip_bands.json",
+        log:
+            "logs/plot_strip_bands.log",
+        conda:
+            "../envs/smpvisco.yaml"
+        params:
+            code=script_code("plot_strip_bands"),
+            name=config["dataset"]["name"],
+        script:
+            "../../scripts/plot_strip_bands.py"
+
+    rule plot_tm_map:
+        input:
+            tables=expand(
+                rules.temperature_memory_map.output.table,
+                rate=MAP["heating_rates_C_per_min"],
+            ),
+        output:
+            table="results/uncertainty/tm_map.csv",
+            figure=report(
+                "reports/figures/tm_map.png",
+                caption="../report/tm_map.rst",
+                category="Uncertainty",
+            ),
+            provenance="results/provenance/plot_tm_map.json",
+        log:
+            "logs/plot_tm_map.log",
+        conda:
+            "../envs/smpvisco.yaml"
+        params:
+            code=script_code("plot_tm_map"),
+        script:
+            "../../scripts/plot_tm_map.py"
+
+    rule tm_map:
+        input:
+            rules.plot_tm_map.output.figure,

@@ -55,6 +55,39 @@ properties:
         minItems: 1
         items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
         default: [0.9, 0.95]
+      strips:
+        type: object
+        default: {}
+        additionalProperties: false
+        description: bands on the strip predictions and the temperature-memory map
+        properties:
+          replicates: {type: integer, minimum: 2, default: 20}
+          map:
+            type: object
+            default: {}
+            additionalProperties: false
+            description: "T at 10/50/90 % recovery over programming temperatures and heating rates (target `tm_map`)"
+            properties:
+              programming_C:
+                type: object
+                default: {start: 60.0, stop: 170.0, step: 5.0}
+                additionalProperties: false
+                required: [start, stop, step]
+                properties:
+                  start: {type: number}
+                  stop: {type: number}
+                  step: {type: number, exclusiveMinimum: 0}
+              heating_rates_C_per_min:
+                type: array
+                minItems: 1
+                items: {type: number, exclusiveMinimum: 0}
+                default: [0.5, 1.0, 2.0, 5.0]
+              rate_segment: {type: string, default: recover}
+              replicates: {type: integer, minimum: 0, default: 10}
+              levels:
+                type: array
+                items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+                default: [0.9]
       coverage:
         type: object
         default: {}

@@ -131,7 +131,8 @@ def predictions(result: Identification, grid: PredictionGrid) -> dict:
     dict
         ``log10_aT`` (per segment, in the shift table's order), ``log10_aT_fit`` and
         ``storage_MPa`` / ``tan_delta`` on the grid temperatures, ``log10_E`` on the grid
-        times, the Prony card (``tau``, ``E``) and the scalar moduli and transition.
+        times, the Prony card (``card``: ``PronySeries.to_dict``; and its ``tau``, ``E``)
+        and the scalar moduli and transition.
     """
     series = result.series
     factors = result.shift.factors
@@ -152,6 +153,7 @@ def predictions(result: Identification, grid: PredictionGrid) -> dict:
         "log10_E": np.log10(series.relaxation_modulus(t)).tolist(),
         "storage_MPa": np.asarray(storage).tolist(),
         "tan_delta": np.asarray(tan).tolist(),
+        "card": series.to_dict(),
         "tau": list(map(float, series.tau)),
         "E": list(map(float, series.E)),
         "scalars": {

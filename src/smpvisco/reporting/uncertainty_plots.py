@@ -68,3 +68,81 @@ def fig_uncertainty(bands: dict, *, dataset_label: str = ""):
     title = f"Bootstrap bands about their median, {bands['n_replicates']} replicates"
     fig.suptitle(f"{title} {dataset_label}".strip())
     return fig
+
+
+def fig_strip_bands(bands: dict, *, dataset_label: str = ""):
+    """Recovery curves of every strip case with their bootstrap bands (Figs. 4-6).
+
+    Parameters
+    ----------
+    bands : dict
+        ``results/uncertainty/strip_bands.json``.
+    dataset_label : str
+        Shown in the title, as plain text.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    levels = sorted(int(round(100 * level)) for level in bands["levels"])
+    by_axis = {"temperature_C": [], "time_s": []}
+    for case, entry in bands["cases"].items():
+        by_axis[entry["curve_x_name"]].append(case)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.4), constrained_layout=True)
+    labels = {"temperature_C": "temperature [°C]", "time_s": "time after unloading [s]"}
+    for ax, (axis, cases) in zip(axes, by_axis.items(), strict=True):
+        for i, case in enumerate(cases):
+            entry = bands["cases"][case]
+            x = np.asarray(entry["curve_x"])
+            colour = f"C{i}"
+            for pct, alpha in zip(levels[::-1], (0.2, 0.4), strict=False):
+                ax.fill_between(
+                    x,
+                    entry["curve_strain"][f"lo_{pct}"],
+                    entry["curve_strain"][f"hi_{pct}"],
+                    color=colour,
+                    alpha=alpha,
+                    lw=0,
+                )
+            ax.plot(x, entry["curve_strain"]["median"], color=colour, lw=1.0, label=case)
+        ax.set_xlabel(labels[axis])
+        ax.set_ylabel("strain")
+        ax.legend(fontsize=8)
+    axes[0].set_title("(a) free recovery on heating")
+    axes[1].set_title("(b) multi-stage recovery")
+    title = f"Strip recovery with bootstrap bands ({', '.join(f'{p} %' for p in levels)}), "
+    fig.suptitle(f"{title}{bands['n_replicates']} replicates {dataset_label}".strip())
+    return fig
+
+
+def fig_tm_map(tables, *, level_keys=("T_recovery_10_C", "T_recovery_50_C", "T_recovery_90_C")):
+    """T at 10/50/90 % recovery against the programming temperature, one line per heating
+    rate, with the 90 % band where the table carries one.
+
+    Parameters
+    ----------
+    tables : list of DataFrame
+        The map tables, one per heating rate (``tm_map_<rate>.csv``).
+    level_keys : sequence of str
+        The recovery-temperature columns, one panel each.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig, axes = plt.subplots(1, len(level_keys), figsize=(13, 4.2), constrained_layout=True)
+    for ax, key in zip(np.atleast_1d(axes), level_keys, strict=True):
+        for i, table in enumerate(tables):
+            rate = float(table["heating_rate_C_per_min"].iloc[0])
+            x = table["programming_C"].to_numpy()
+            if f"{key}_lo_90" in table:
+                ax.fill_between(
+                    x, table[f"{key}_lo_90"], table[f"{key}_hi_90"], color=f"C{i}", alpha=0.3, lw=0
+                )
+            ax.plot(x, table[key], "o-", ms=3, color=f"C{i}", label=f"{rate:g} °C/min")
+        ax.plot(x, x, "k:", lw=0.8, label="T = programming temperature")
+        ax.set_xlabel("programming temperature [°C]")
+        ax.set_ylabel(f"T at {key.split('_')[2]} % recovery [°C]")
+        ax.legend(fontsize=7)
+    fig.suptitle("Temperature-memory map (bands: 90 % bootstrap interval)")
+    return fig

@@ -1,0 +1,36 @@
+"""Snakemake adapter: the temperature-memory map at one heating rate, with bands."""
+
+import json
+
+import numpy as np
+import pandas as pd
+
+from smpvisco.analysis.strip_bands import map_protocols, map_table, map_with_bands
+from smpvisco.core.io import atomic_write_csv
+from smpvisco.core.provenance import pipeline_step
+
+with pipeline_step(snakemake) as log:
+    m = snakemake.params.map
+    grid = m["programming_C"]
+    programming = np.arange(grid["start"], grid["stop"] + 0.5 * grid["step"], grid["step"])
+    protocols = map_protocols(
+        snakemake.params.family,
+        family=snakemake.params.family_name,
+        programming=programming,
+        heating_rates=[float(snakemake.wildcards.rate)],
+        parameter=snakemake.params.parameter,
+        rate_segment=m["rate_segment"],
+    )
+    settings, parameter = snakemake.params.settings, snakemake.params.parameter
+    with open(snakemake.input.prony) as handle:
+        point = map_table(json.load(handle), protocols, settings, parameter)
+    replicates = []
+    for path in snakemake.input.replicates:
+        with open(path) as handle:
+            replicates.extend(json.load(handle)["replicates"])
+    replicate_tables = [
+        map_table(r["card"], protocols, settings, parameter) for r in replicates[: m["replicates"]]
+    ]
+    table = map_with_bands(point, replicate_tables, levels=m["levels"])
+    log.info("map at %s degC/min:\n%s", snakemake.wildcards.rate, pd.DataFrame(table))
+    atomic_write_csv(snakemake.output.table, pd.DataFrame(table))

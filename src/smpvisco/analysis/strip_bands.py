@@ -1,0 +1,250 @@
+"""Bands on the strip predictions (Figs. 4-6) and the temperature-memory map.
+
+Each bootstrap replicate carries its own Prony card (``smpvisco.analysis.bootstrap``). The
+strip protocols run on every card give the spread of the recovery curves and of the
+temperatures read off them (T at 10/50/90 % recovery, the separation and merge temperatures
+of the dual-programming pairs) that the data's noise causes. Percentile bands as for the
+identification; the strip simulation's own time-step error is reported beside them by the
+half-step convergence of the point estimate, not added.
+
+The temperature-memory map runs the temperature-memory template over a grid of
+programming temperatures and heating rates: the paper's claim 4 (recovery starts higher for
+a higher programming temperature) as a continuous law rather than three points.
+"""
+
+from __future__ import annotations
+
+import copy
+import warnings
+
+import numpy as np
+
+from smpvisco.analysis.recovery import (
+    heating_curve,
+    merge_temperature,
+    recovery_metrics,
+    recovery_phase,
+    separation_temperature,
+)
+from smpvisco.identification.prony import PronySeries
+from smpvisco.mechanics.material import ViscoelasticMaterial
+from smpvisco.mechanics.protocols import protocols_from_config
+from smpvisco.mechanics.uniaxial import StepControl, run_protocol
+
+CURVE_POINTS = 141  # recovery curves resampled on this many temperatures for the bands
+
+
+def _material(card: dict):
+    series = PronySeries.from_dict(card, "replicate card")
+    return ViscoelasticMaterial.from_prony(series.to_dict()), series.shift
+
+
+def _level_temperatures(metrics: dict, levels) -> dict:
+    return {
+        f"T_recovery_{int(round(100 * level))}_C": metrics.get(
+            f"T_recovery_{int(round(100 * level))}_C", float("nan")
+        )
+        for level in levels
+    }
+
+
+def strip_predictions(card: dict, protocols: dict, settings: dict) -> dict:
+    """Every protocol of ``protocols`` on one card: recovery temperatures and curves.
+
+    Parameters
+    ----------
+    card : dict
+        A Prony card (``PronySeries.to_dict``).
+    protocols : dict
+        Case name -> ``Protocol``.
+    settings : dict
+        ``step_control`` (StepControl keys), ``metrics`` (the ``recovery.metrics`` section),
+        ``dual_pairs`` ({"separation": [a, b], "merge": [c, d]}), ``dual_threshold_strain``,
+        ``dual_measure``.
+
+    Returns
+    -------
+    dict
+        Per case the level temperatures, shape fixity and the strain of the recovery
+        segment on a uniform temperature grid; the dual separation and merge temperatures.
+    """
+    material, shift = _material(card)
+    control = StepControl.from_dict(settings["step_control"])
+    m = settings["metrics"]
+    out, curves = {"cases": {}}, {}
+    for case, protocol in protocols.items():
+        frame = run_protocol(material, shift, protocol, control).frame
+        metrics = recovery_metrics(
+            frame,
+            unload_segment=m["unload_segment"],
+            levels=m["levels"],
+            smoothing_C=m["rate_smoothing_C"],
+        )
+        if m["recovery_segment"] in set(frame["segment"]):
+            curve = heating_curve(frame, m["recovery_segment"])
+            curves[case] = curve
+            x_name, x = "temperature_C", curve["temperature_C"].to_numpy()
+        else:  # recovery through holds (multi-stage): against time after the unloading
+            curve = recovery_phase(frame, m["unload_segment"])
+            x_name, x = "time_s", curve["time_s"].to_numpy() - curve["time_s"].iloc[0]
+        grid = np.linspace(x[0], x[-1], CURVE_POINTS)
+        out["cases"][case] = {
+            **_level_temperatures(metrics, m["levels"]),
+            "shape_fixity": metrics["shape_fixity"],
+            "curve_x": grid.tolist(),
+            "curve_x_name": x_name,
+            "curve_strain": np.interp(grid, x, curve["strain"].to_numpy()).tolist(),
+        }
+    pairs = settings.get("dual_pairs", {})
+    measure = settings.get("dual_measure", "strain")
+    threshold = settings.get("dual_threshold_strain", 0.01)
+    if pairs.get("separation") and all(c in curves for c in pairs["separation"]):
+        a, b = pairs["separation"]
+        out["separation_C"] = separation_temperature(
+            curves[a], curves[b], threshold, column=measure
+        )
+    if pairs.get("merge") and all(c in curves for c in pairs["merge"]):
+        a, b = pairs["merge"]
+        out["merge_C"] = merge_temperature(curves[a], curves[b], threshold, column=measure)
+    return out
+
+
+def _percentiles(values, levels) -> dict:
+    values = np.asarray(values, dtype=float)
+    enough = np.sum(np.isfinite(values), axis=0) >= 0.5 * values.shape[0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns: masked
+        entry = {"median": np.where(enough, np.nanquantile(values, 0.5, axis=0), np.nan)}
+        for level in levels:
+            pct = int(round(100 * level))
+            for name, q in ((f"lo_{pct}", 0.5 - level / 2), (f"hi_{pct}", 0.5 + level / 2)):
+                entry[name] = np.where(enough, np.nanquantile(values, q, axis=0), np.nan)
+    return {k: v.tolist() for k, v in entry.items()}
+
+
+def strip_bands(replicates: list[dict], levels=(0.9, 0.95)) -> dict:
+    """Percentile bands over the replicates' :func:`strip_predictions`.
+
+    Returns
+    -------
+    dict
+        Per case: bands of each level temperature, of the shape fixity, and of the curve
+        (on the first replicate's grid, the same for every replicate of a case because the
+        recovery segment's temperatures and durations are set by the protocol); bands of
+        the separation and merge temperatures.
+    """
+    out = {"n_replicates": len(replicates), "levels": list(levels), "cases": {}}
+    for case, first in replicates[0]["cases"].items():
+        entry = {}
+        for key in first:
+            if key in ("curve_x", "curve_x_name"):
+                entry[key] = first[key]
+                continue
+            stacked = [r["cases"][case][key] for r in replicates]
+            values = np.asarray(stacked, dtype=float)
+            entry[key] = _percentiles(values if values.ndim > 1 else values[:, None], levels)
+        out["cases"][case] = entry
+    for key in ("separation_C", "merge_C"):
+        if key in replicates[0]:
+            values = np.asarray([[r.get(key, np.nan)] for r in replicates], dtype=float)
+            out[key] = _percentiles(values, levels)
+    return out
+
+
+def map_protocols(
+    family_spec: dict, *, family: str, programming, heating_rates, parameter, rate_segment
+) -> dict:
+    """The temperature-memory template on a grid of programming temperatures and rates.
+
+    Parameters
+    ----------
+    family_spec : dict
+        The protocol family (``protocols.<family>`` of the config: a template with cases).
+    family : str
+        Its name (error messages name it).
+    programming : sequence of float
+        Programming temperatures, substituted for the template's ``parameter``.
+    heating_rates : sequence of float
+        Rates (degC/min) of the segment ``rate_segment``.
+    parameter : str
+        The template's programming-temperature placeholder (``Td``).
+    rate_segment : str
+        The heating segment whose rate the map varies.
+
+    Returns
+    -------
+    dict
+        Case name ``map_<Td>_<rate>`` -> Protocol, with ``parameters`` {Td, rate}.
+    """
+    spec = copy.deepcopy(family_spec)
+    spec.pop("cases", None)
+    matched = [s for s in spec["segments"] if s.get("name") == rate_segment]
+    if len(matched) != 1:
+        raise ValueError(f"protocols.{family}: no single segment named {rate_segment!r}")
+    matched[0]["rate_C_per_min"] = "{heating_rate}"
+    spec["cases"] = [
+        {"name": f"map_{Td:g}_{rate:g}", parameter: float(Td), "heating_rate": float(rate)}
+        for Td in programming
+        for rate in heating_rates
+    ]
+    return protocols_from_config({family: spec})
+
+
+def map_table(card: dict, protocols: dict, settings: dict, parameter: str) -> list[dict]:
+    """One row per map protocol: programming temperature, rate, level temperatures."""
+    material, shift = _material(card)
+    control = StepControl.from_dict(settings["step_control"])
+    m = settings["metrics"]
+    rows = []
+    for case, protocol in protocols.items():
+        frame = run_protocol(material, shift, protocol, control).frame
+        metrics = recovery_metrics(
+            frame,
+            unload_segment=m["unload_segment"],
+            levels=m["levels"],
+            smoothing_C=m["rate_smoothing_C"],
+        )
+        rows.append(
+            {
+                "case": case,
+                "programming_C": protocol.parameters[parameter],
+                "heating_rate_C_per_min": protocol.parameters["heating_rate"],
+                "shape_fixity": metrics["shape_fixity"],
+                **_level_temperatures(metrics, m["levels"]),
+            }
+        )
+    return rows
+
+
+def map_with_bands(point: list[dict], replicates: list[list[dict]], levels=(0.9,)) -> list[dict]:
+    """The point map with percentile columns ``<T key>_lo_<pct>`` / ``_hi_<pct>`` per row."""
+    keys = [k for k in point[0] if k.startswith("T_recovery_") or k == "shape_fixity"]
+    rows = [dict(row) for row in point]
+    if len(replicates) < 2:
+        return rows
+    for key in keys:
+        values = np.array([[r[i][key] for i in range(len(point))] for r in replicates])
+        band = _percentiles(values, levels)
+        for pct_key, column in band.items():
+            if pct_key == "median":
+                continue
+            for row, value in zip(rows, column, strict=True):
+                row[f"{key}_{pct_key}"] = value
+    return rows
+
+
+def strip_band_metrics(bands: dict) -> dict:
+    """Flat metrics: per case and level temperature the median and 90 % interval."""
+    out = {"n_replicates": bands["n_replicates"]}
+    for case, entry in bands["cases"].items():
+        for key, band in entry.items():
+            if key.startswith("T_recovery_") or key == "shape_fixity":
+                out[f"{case}_{key}"] = {
+                    "median": band["median"][0],
+                    "lo_90": band["lo_90"][0],
+                    "hi_90": band["hi_90"][0],
+                }
+    for key in ("separation_C", "merge_C"):
+        if key in bands:
+            out[key] = {k: bands[key][k][0] for k in ("median", "lo_90", "hi_90")}
+    return out

@@ -1,0 +1,145 @@
+"""Tests of smpvisco.analysis.strip_bands: the map's protocols, the percentile bands of
+replicate strip results, and one strip run per replicate on small cards."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from smpvisco.analysis import strip_bands as sb
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIG = yaml.safe_load((ROOT / "config.yaml").read_text())
+
+
+def test_map_protocols_substitute_programming_temperature_and_rate():
+    family = CONFIG["protocols"]["temperature_memory"]
+    protocols = sb.map_protocols(
+        family,
+        family="temperature_memory",
+        programming=[60.0, 100.0],
+        heating_rates=[0.5, 5.0],
+        parameter="Td",
+        rate_segment="recover",
+    )
+    assert sorted(protocols) == ["map_100_0.5", "map_100_5", "map_60_0.5", "map_60_5"]
+    p = protocols["map_60_0.5"]
+    assert p.initial_temperature_C == 60.0
+    recover = next(s for s in p.segments if s.name == "recover")
+    assert recover.rate_C_per_min == 0.5
+    assert p.parameters == {"Td": 60.0, "heating_rate": 0.5}
+    # the template itself is left as it was
+    assert "cases" in family and family["segments"][-1]["rate_C_per_min"] == 1.0
+
+
+def test_map_needs_the_rate_segment():
+    with pytest.raises(ValueError, match="heat_up"):
+        sb.map_protocols(
+            CONFIG["protocols"]["temperature_memory"],
+            family="temperature_memory",
+            programming=[60.0],
+            heating_rates=[1.0],
+            parameter="Td",
+            rate_segment="heat_up",
+        )
+
+
+def replicate(shift: float) -> dict:
+    return {
+        "cases": {
+            "a": {
+                "T_recovery_10_C": 50.0 + shift,
+                "shape_fixity": 0.5,
+                "curve_x": [40.0, 50.0],
+                "curve_x_name": "temperature_C",
+                "curve_strain": [0.5 - shift / 100, 0.4],
+            }
+        },
+        "separation_C": 80.0 + shift,
+    }
+
+
+def test_strip_bands_are_percentiles_over_replicates():
+    bands = sb.strip_bands([replicate(float(s)) for s in range(101)], levels=(0.9,))
+    a = bands["cases"]["a"]
+    # numpy's linear quantile of 50 + 0..100 is 50 + the percentile
+    assert a["T_recovery_10_C"]["lo_90"] == pytest.approx([55.0])
+    assert a["T_recovery_10_C"]["hi_90"] == pytest.approx([145.0])
+    assert a["curve_strain"]["median"] == pytest.approx([0.0, 0.4])
+    assert a["curve_x"] == [40.0, 50.0]
+    assert bands["separation_C"]["median"] == pytest.approx([130.0])
+    metrics = sb.strip_band_metrics(bands)
+    assert metrics["a_T_recovery_10_C"]["median"] == pytest.approx(100.0)
+    assert metrics["separation_C"]["hi_90"] == pytest.approx(175.0)
+
+
+def test_map_with_bands_adds_interval_columns():
+    point = [{"programming_C": 60.0, "T_recovery_10_C": 45.0, "shape_fixity": 0.2}]
+    replicates = [[{**point[0], "T_recovery_10_C": 40.0 + k}] for k in range(11)]
+    (row,) = sb.map_with_bands(point, replicates, levels=(0.9,))
+    assert row["T_recovery_10_C"] == 45.0  # the point estimate stays the value
+    assert row["T_recovery_10_C_lo_90"] == pytest.approx(40.5)
+    assert row["T_recovery_10_C_hi_90"] == pytest.approx(49.5)
+
+
+def small_card(G: float) -> dict:
+    return {
+        "T_ref": 100.0,
+        "shift": {"kind": "wlf", "T_ref": 100.0, "C1": 10.0, "C2": 50.0},
+        "tau": [1e2, 1e-2],
+        "E": [3 * G, 3 * G],
+        "G": [G, G],
+        "E_eq": 3.0,
+        "G_eq": 1.0,
+        "E_glassy": 3.0 + 6 * G,
+        "E_neq": 6 * G,
+        "kappa": 1000.0,
+        "nu_r": 0.5,
+        "nu_g": 0.35,
+    }
+
+
+@pytest.mark.slow
+def test_identical_cards_give_a_zero_width_band():
+    protocol = {
+        "tme": {
+            "initial_temperature_C": 100.0,
+            "segments": [
+                {
+                    "name": "stretch",
+                    "kind": "strain_ramp",
+                    "strain_target": 0.1,
+                    "duration_s": 10.0,
+                },
+                {
+                    "name": "cool",
+                    "kind": "temperature_ramp",
+                    "control": "strain",
+                    "temperature_target_C": 60.0,
+                    "rate_C_per_min": 10.0,
+                },
+                {"name": "unload", "kind": "release", "duration_s": 10.0},
+                {
+                    "name": "recover",
+                    "kind": "temperature_ramp",
+                    "control": "force",
+                    "temperature_target_C": 130.0,
+                    "rate_C_per_min": 10.0,
+                },
+            ],
+        }
+    }
+    from smpvisco.mechanics.protocols import protocols_from_config
+
+    settings = {"step_control": {}, "metrics": CONFIG["recovery"]["metrics"]}
+    protocols = protocols_from_config(protocol)
+    runs = [sb.strip_predictions(small_card(10.0), protocols, settings) for _ in range(3)]
+    bands = sb.strip_bands(runs, levels=(0.9,))
+    curve = bands["cases"]["tme"]["curve_strain"]
+    assert np.array_equal(curve["lo_90"], curve["hi_90"])
+    # a stiffer viscous part fixes more strain: the curve of another card differs
+    other = sb.strip_predictions(small_card(40.0), protocols, settings)
+    assert other["cases"]["tme"]["shape_fixity"] > runs[0]["cases"]["tme"]["shape_fixity"]
