@@ -59,7 +59,7 @@ def test_reduced_time_increment_exact_for_linear_log_shift():
     T0, T1, dt = 40.0, 44.0, 240.0
     beta = -0.05 * (T1 - T0) / dt  # d log10 a / dt
     exact = (10.0 ** -(shift.log10a(T0))) * (1 - 10.0 ** (-beta * dt)) / (beta * np.log(10))
-    # 5-point Gauss on a smooth exponential over 0.2 decades: error ~1e-14 relative
+    # 6-point Gauss on a smooth exponential over 0.2 decades: error ~1e-14 relative
     assert abs(reduced_time_increment(shift, T0, T1, dt) - exact) < 1e-12 * exact
     assert reduced_time_increment(None, 1.0, 2.0, 3.0) == 3.0
 

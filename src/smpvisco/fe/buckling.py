@@ -63,10 +63,6 @@ class Mode:
     antisymmetry: float
 
 
-def negative_eigenvalue_count(K, options: SolverOptions) -> int | None:
-    return Factorization(K, options.permc_spec, True).negative_pivots
-
-
 def lowest_modes(K, n_modes: int = 3, shift_scale: float | None = None):
     """Lowest eigenpairs of sym(K) by shift-invert with a shift below the lowest eigenvalue.
 

@@ -54,10 +54,6 @@ class CellGeometry:
     def thickness(self) -> float:
         return self.thickness_over_pitch * self.pitch
 
-    @property
-    def cell_size(self) -> float:
-        return 2.0 * self.pitch
-
 
 @dataclass(frozen=True)
 class CellMesh:

@@ -12,8 +12,9 @@ simulations, reused as they are), read for the membrane as follows:
   previous segment) are ramped to zero, f_ext = (1 - s) R_0, s in [0, 1] over the segment.
 
 Temperature enters the material only through the reduced-time increment of every step,
-dt_r = int_{t_n}^{t_n+1} dt / a(T(t)) (``ShiftFunction``; T linear in t within a step,
-5-point Gauss-Legendre, which is exact to ~1e-9 for steps of a few degC).
+dt_r = int_{t_n}^{t_n+1} dt / a(T(t)) (T linear in t within a step), by the same quadrature
+as the strip driver: ``smpvisco.identification.shift.reduced_time_increment``, composite
+6-point Gauss-Legendre on sub-intervals over which log10 a changes by at most 0.25.
 
 Step control: each step's size is bounded by ``max_strain_increment``,
 ``max_temperature_increment_C``, ``max_release_fraction`` and ``max_hold_fraction``; it is

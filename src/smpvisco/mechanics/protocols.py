@@ -70,9 +70,6 @@ class Protocol:
     choices: tuple[str, ...] = ()
     description: str = ""
 
-    def segment_names(self) -> list[str]:
-        return [s.name for s in self.segments]
-
 
 def _where(protocol, index=None, key=None):
     out = protocol

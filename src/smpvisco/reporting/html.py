@@ -71,10 +71,6 @@ def table(rows: list[dict], columns: list[str] | None = None, row_class=None) ->
     return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
 
 
-def paragraph(text: str) -> str:
-    return f"<p>{escape(text)}</p>"
-
-
 def note(text: str) -> str:
     return f'<div class="note">{escape(text)}</div>'
 
