@@ -29,9 +29,7 @@ with pipeline_step(snakemake) as log:
         )
     }
     figures = {int(k[3:]): Path(v) for k, v in named.items() if k.startswith("fig")}
-    manifest = run_manifest(
-        [read_json(p) for p in sorted(Path("results/provenance").glob("*.json"))]
-    )
+    manifest = run_manifest([read_json(p) for p in snakemake.input.provenance_records])
     records = manifest["records"]
     config = snakemake.config
     inputs = ReportInputs(

@@ -8,8 +8,10 @@ import pandas as pd
 
 from smpvisco.core.provenance import pipeline_step
 from smpvisco.fe.driver import aspect_heating_curve
-from smpvisco.fe.mesh import build_unit_cell, geometry_from_config
+from smpvisco.fe.mesh import build_unit_cell, membrane_geometry
+from smpvisco.mechanics.protocols import build_protocol
 from smpvisco.reporting.membrane_plots import (
+    fig8_marks,
     fig8_pattern_transformation,
     read_snapshots,
     select_fig8_snapshots,
@@ -17,13 +19,11 @@ from smpvisco.reporting.membrane_plots import (
 
 with pipeline_step(snakemake):
     section = snakemake.params.membrane
-    geometry = geometry_from_config(
-        {"geometry": section["geometry"], "mesh": section[section["mesh_key"]]}, "config.yaml"
-    )
-    segments = section["protocol"]["segments"]
     recovery = section["recovery_segment"]
-    programming = [s["name"] for s in segments if s["kind"] == "strain_ramp"] + ["release"]
-    temperatures = [40.0, *section["output"]["recovery_snapshots_C"], 170.0]
+    protocol = build_protocol("membrane", section["protocol"], "config.yaml:membrane.protocol")
+    programming, temperatures = fig8_marks(
+        protocol, recovery, section["output"]["recovery_snapshots_C"]
+    )
     snapshots = select_fig8_snapshots(
         read_snapshots(snakemake.input.series, snakemake.input.snapshots),
         programming,
@@ -32,7 +32,7 @@ with pipeline_step(snakemake):
     )
     metrics = json.loads(Path(snakemake.input.metrics).read_text())
     fig = fig8_pattern_transformation(
-        build_unit_cell(geometry),
+        build_unit_cell(membrane_geometry(section)),
         snapshots,
         recovery_curve=aspect_heating_curve(pd.read_csv(snakemake.input.holes), recovery),
         metrics=metrics["recovery"],

@@ -21,7 +21,7 @@ from smpvisco.core.io import atomic_write_json
 from smpvisco.fe.assembly import constitutive_from_material
 from smpvisco.fe.buckling import BucklingOptions
 from smpvisco.fe.holes import alternating_pattern, recovery_sequence
-from smpvisco.fe.mesh import build_unit_cell, geometry_from_config, write_mesh
+from smpvisco.fe.mesh import build_unit_cell, membrane_geometry, write_mesh
 from smpvisco.fe.newton import SolverOptions
 from smpvisco.fe.output import holes_frame, steps_frame, write_run
 from smpvisco.fe.problem import Problem
@@ -42,12 +42,7 @@ def _options(cls, section, key):
 
 def build_membrane(section: dict, card: dict, mesh_key: str = "mesh"):
     """(problem, protocol, shift, options) from the config section and the material card."""
-    if mesh_key not in section:
-        raise InputError(SOURCE, f"no mesh settings {mesh_key!r}", mesh_key)
-    geometry = geometry_from_config(
-        {"geometry": section.get("geometry", {}), "mesh": section[mesh_key]}, SOURCE
-    )
-    cell = build_unit_cell(geometry)
+    cell = build_unit_cell(membrane_geometry(section, mesh_key, SOURCE))
     mat = ViscoelasticMaterial.from_prony(card)
     mat_opts = dict(section.get("material", {}) or {})
     constitutive = constitutive_from_material(mat, **mat_opts)

@@ -110,6 +110,34 @@ def geometry_from_config(section: dict, source="config.yaml") -> CellGeometry:
     return g
 
 
+def membrane_geometry(
+    section: dict, mesh_key: str | None = None, source="config.yaml:membrane"
+) -> CellGeometry:
+    """The unit cell of the ``membrane:`` config section: its geometry and one mesh entry.
+
+    Parameters
+    ----------
+    section : dict
+        The ``membrane:`` section of config.yaml.
+    mesh_key : str, optional
+        Which mesh entry to use (``mesh``, ``mesh_ci``, ...); default ``section["mesh_key"]``,
+        or ``"mesh"`` when the section names none.
+    source : str
+        Where the section came from, for error messages.
+
+    Returns
+    -------
+    CellGeometry
+        Validated geometry; ``InputError`` naming the key when the mesh entry is missing.
+    """
+    key = mesh_key if mesh_key is not None else section.get("mesh_key", "mesh")
+    if key not in section:
+        raise InputError(source, f"no mesh settings {key!r}", key)
+    return geometry_from_config(
+        {"geometry": section.get("geometry", {}), "mesh": section[key]}, source
+    )
+
+
 def validate_geometry(g: CellGeometry, source="config.yaml") -> None:
     where = "membrane.geometry"
     if not 0.0 < g.radius_over_pitch < 0.5:

@@ -15,6 +15,7 @@ import numpy as np  # noqa: E402
 from matplotlib.collections import PolyCollection  # noqa: E402
 
 from smpvisco.fe.holes import hole_outlines  # noqa: E402
+from smpvisco.mechanics.protocols import Protocol  # noqa: E402
 
 
 def read_snapshots(xdmf_path, snapshots_csv) -> list[dict]:
@@ -39,6 +40,38 @@ def read_snapshots(xdmf_path, snapshots_csv) -> list[dict]:
                 }
             )
     return out
+
+
+def fig8_marks(protocol: Protocol, recovery_segment: str, snapshots_C) -> tuple[list, list]:
+    """What Fig. 8 shows, read from the membrane protocol.
+
+    Parameters
+    ----------
+    protocol : Protocol
+        The membrane protocol (``membrane.protocol`` of config.yaml, built).
+    recovery_segment : str
+        Name of the heating segment on which the holes recover.
+    snapshots_C : sequence of float
+        Recovery temperatures requested between its start and end.
+
+    Returns
+    -------
+    programming : list of str
+        The strain ramps and releases before the recovery: one panel at the end of each.
+    temperatures_C : list of float
+        The recovery segment's start temperature, ``snapshots_C``, and its end temperature.
+    """
+    T = protocol.initial_temperature_C
+    programming = []
+    for segment in protocol.segments:
+        if segment.name == recovery_segment:
+            end = segment.temperature_target_C
+            return programming, [T, *map(float, snapshots_C), T if end is None else end]
+        if segment.kind in ("strain_ramp", "release"):
+            programming.append(segment.name)
+        if segment.temperature_target_C is not None:
+            T = segment.temperature_target_C
+    raise ValueError(f"protocol {protocol.name!r} has no segment {recovery_segment!r}")
 
 
 def select_fig8_snapshots(
