@@ -26,6 +26,25 @@ tangent.
 
 Global assembly scatters the element vectors/matrices straight into the reduced (periodic,
 Dirichlet-eliminated) numbering with a sparsity pattern and scatter map computed once.
+
+Why these kernels and not scikit-fem's ``BilinearForm``/``LinearForm`` + ``asm``: scikit-fem
+still supplies the mesh, the Q1 basis, the quadrature and the reference gradients
+(``discretise``); only the integration loop is written here. The same weak form written
+with scikit-fem's forms (the material tangent as a ``BilinearForm``, the condensed
+mean-dilatation term as a mixed Q1-P0 ``BilinearForm`` B with B diag(p'/V_e) B^T, the
+periodic reduction T^T K T) gives the same residual and tangent to round-off
+(tests/test_fe_skfem.py, relative 1e-13). Measured by benchmarks/bench_fe_assembly.py in
+one run (CPU s per residual + tangent, 2-core machine, 27-term card, compressed state):
+
+    mesh            material point   hand-written kernels   scikit-fem asm route   ratio
+    default (512)        0.196              0.024                  0.809            34x
+    ci (128)             0.074              0.006                  0.303            51x
+
+With the material point (shared) the whole evaluation is 4.6x faster (0.22 s against
+1.00 s on the default mesh). scikit-fem's ``asm`` loops over the 24 x 24 local basis pairs
+and evaluates the form once per pair; the kernels here contract the Gauss-point tangent
+with the gradients in two batched matrix products per element block. Scattering straight
+into the reduced CSC pattern also skips the full matrix and the T^T K T product.
 """
 
 from __future__ import annotations

@@ -16,6 +16,13 @@ atol_force a floor for the unloaded state.
 Globalisation: an invalid trial (an element with J <= 0 or a non-finite stress) is halved.
 With ``line_search`` (used for branch switching) a trial is also halved until
 ||r|| decreases (Armijo-type backtracking on the residual norm).
+
+Why not ``skfem.solve``: it wraps scipy's ``spsolve``, which factorises with the default
+COLAMD ordering, keeps no factorisation and reports no pivots, and scikit-fem has no
+nonlinear solver. On the tangent of the default mesh (2286 reduced DOFs, compressed
+state), ``skfem.solve`` took 0.043-0.064 s against 0.009-0.013 s for the SuperLU
+factorisation + solve here, 4.6-5.1x (two runs of benchmarks/bench_fe_assembly.py), and the
+factorisation gives the inertia count for free.
 """
 
 from __future__ import annotations

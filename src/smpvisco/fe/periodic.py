@@ -29,6 +29,15 @@ Two choices of the in-plane macroscopic gradient H (a 2 x 2 block):
 Eliminated DOFs: each slave node's w equals its periodic master's; Dirichlet DOFs carry
 prescribed values. The reduced unknowns are the masters' free components, numbered node
 by node through the thickness (a banded-friendly order), followed by the macro DOFs.
+
+Why not scikit-fem's own tools: ``skfem.condense`` eliminates Dirichlet DOFs only, and its
+periodic meshes (``MeshHex1DG.periodic``) identify matched faces, which gives H = 0 but has
+no place for the macro DOFs of ``in_plane: free``. The elimination here is one integer map
+(``element_map``) that the scatter of ``fe.assembly`` uses directly, so no full matrix and
+no product T^T K T is formed; done the scikit-fem way (full ``asm`` then T^T K T with a
+sparse T), the same reduced tangent (equal to round-off, tests/test_fe_skfem.py) costs
+0.81 s against 0.024 s per evaluation without the material on the default mesh
+(benchmarks/bench_fe_assembly.py, numbers in ``fe.assembly``).
 """
 
 from __future__ import annotations
