@@ -87,7 +87,7 @@ paper:
   dual_merge_C: 130.0
   membrane_sequence_C: [70.0, 85.0, 125.0, 170.0]
 
-# --- Strip protocols (Sec. 2.2; reading-the-paper.md) -----------------------------------
+# --- Strip protocols (Sec. 2.2; docs/protocols.md) ---------------------------------------
 # A family with `cases` is a template: "{name}" strings take each case's value.
 # Segment kinds: hold | strain_ramp | temperature_ramp | release; control: strain | force
 # (force = zero axial force; release = force ramped linearly to zero). Strains are
@@ -191,7 +191,7 @@ recovery:
 
 # --- FE membrane with a periodic array of holes (Figs. 7, 8; smpvisco.fe) -----------------
 membrane:
-  geometry:                   # the paper gives no dimensions (reading-the-paper.md)
+  geometry:                   # the paper gives no dimensions (docs/fe-membrane.md)
     pitch: 1.0                # mm; results are scale-free (no length scale in the model)
     radius_over_pitch: 0.4    # porosity pi r^2 / p^2 = 0.50
     porosity: null            # if set, overrides radius_over_pitch

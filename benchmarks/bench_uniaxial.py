@@ -1,6 +1,6 @@
 """Benchmark and convergence figures of the uniaxial shape-memory simulations.
 
-Builds a Prony series from the virtual-Nafion truth (shared/notes/virtual-nafion.md: two
+Builds a Prony series from the virtual-Nafion truth (docs/virtual-specimens.md: two
 log-normal processes in log10 tau, E_inf = 0.20 MPa, E_neq = 669.96 MPa, T_ref = 160 degC)
 discretised on 28 log-uniform relaxation times from 1e6 s down to 1e-21 s, uses the paper's
 eq. 10 shift, and runs every protocol of config.yaml. Prints run times, recovery metrics,

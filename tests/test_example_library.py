@@ -24,3 +24,15 @@ def test_example_runs_from_raw_segments_to_a_strip_simulation(capsys):
     assert card["G_eq"] == pytest.approx(paper["G_eq"], rel=0.03)
     assert metrics["T_recovery_10_C"] < metrics["T_recovery_50_C"] < 180.0
     assert metrics["recovery_final"] > 0.95  # free recovery to 180 degC is complete
+
+
+def test_readme_library_snippet_runs():
+    """The README's "Use as a library" block, executed as written."""
+    readme = (EXAMPLE.parents[1] / "README.md").read_text()
+    section = readme.split("## Use as a library", 1)[1]
+    code = section.split("```python\n", 1)[1].split("```", 1)[0]
+    namespace = {}
+    exec(compile(code, "README.md", "exec"), namespace)  # noqa: S102
+    frame = namespace["result"].frame
+    assert frame["segment"].iloc[-1] == "recover"
+    assert namespace["card"]["kappa"] > 0

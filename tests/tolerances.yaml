@@ -223,7 +223,7 @@ checks:
     file: results/membrane/metrics.json
     key: pattern.compress_160.alternating
     kind: correctness
-    source: mechanics (periodic cell beyond its bifurcation, fe-membrane.md)
+    source: mechanics (periodic cell beyond its bifurcation, docs/fe-membrane.md)
     target: 1
     tolerance: 0
     mode: min
@@ -269,7 +269,7 @@ checks:
     file: results/membrane/metrics.json
     key: recovery.aspect_end
     kind: stability
-    source: baseline run (CI mesh 1.079, default mesh recorded in the closing note)
+    source: baseline run (CI mesh 1.079; the default mesh writes its value to results/membrane/metrics.json)
     target: 1.15
     tolerance: 0
     mode: max

@@ -1,4 +1,4 @@
-# TRUTH of the synthetic "virtual Nafion" specimen (spec: shared/notes/virtual-nafion.md).
+# TRUTH of the synthetic "virtual Nafion" specimen (docs/virtual-specimens.md).
 #
 # Read ONLY by smpvisco.synthetic.virtual (the generator of data/raw/virtual_nafion/), by tests and by
 # the report's "recovered vs truth" tables. No analysis step may read this file.
@@ -62,5 +62,5 @@ noise:
   sweep_modulus_relative_sd: 0.005   # multiplicative, independently on E' and E''
   sweep_temperature_sd_C: 0.05
 
-# numpy.random.default_rng(seed); draw order documented in smpvisco/virtual.py
+# numpy.random.default_rng(seed); draw order documented in smpvisco/synthetic/virtual.py
 seed: 20150101

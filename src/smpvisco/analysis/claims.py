@@ -1,4 +1,4 @@
-"""Verdicts on the paper's claims (reading-the-paper.md, claims 1-8).
+"""Verdicts on the paper's claims (docs/method.md, "Claims and verdicts", claims 1-8).
 
 Each function takes the workflow's metrics (plain dicts) and the paper's values (config
 ``paper``) and returns a :class:`Verdict`: the claim, the paper's number, ours, the gap and

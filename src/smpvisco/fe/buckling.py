@@ -1,6 +1,6 @@
 """Stability monitoring and branch switching onto the buckled (alternating-ellipse) branch.
 
-Why this is needed (see shared notes fe-membrane.md, reproduced here): under thickness
+Why this is needed (docs/fe-membrane.md, "Reaching the buckled branch"): under thickness
 compression of the laterally confined cell the symmetric branch (round holes that shrink)
 loses stability at about 5 % strain; the smallest eigenvalue of the constrained tangent
 crosses zero and its eigenvector is the alternating-ellipse mode, uniform through the

@@ -42,7 +42,7 @@ f_a = F^-1 n_a and M_ab = n_a (x) f_b, the identity F^-1 b_e^tr n_a = x_a f_a gi
 
 and A_iJkL = that + kappa J^2 F^-1_Ji F^-1_Lk (volumetric) - P_iL F^-1_Jk.
 
-Array layout follows the contract in CONTRIBUTING.md: tensors (3, 3, *shape), branch tensors
+Array layout (CONTRIBUTING.md, "Array layout"): tensors (3, 3, *shape), branch tensors
 (N, 3, 3, *shape), tangent (3, 3, 3, 3, *shape) with A[i, J, k, L] = dP_iJ / dF_kL.
 """
 

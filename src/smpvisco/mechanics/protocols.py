@@ -2,7 +2,7 @@
 results are in ``smpvisco.analysis.recovery``).
 
 A protocol is an initial temperature and a list of segments run one after the other on a
-homogeneous strip (paper Sec. 2.2, see also ``reading-the-paper.md``). Segment kinds:
+homogeneous strip (paper Sec. 2.2, see also ``docs/protocols.md``). Segment kinds:
 
 - ``hold``: time passes at constant temperature; ``control: strain`` holds the current
   axial strain, ``control: force`` holds zero axial force. Key: ``duration_s``.

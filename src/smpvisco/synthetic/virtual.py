@@ -5,8 +5,8 @@ This module is deliberately kept apart from the analysis: it reads a truth file
 (``data/raw/<specimen>/``).  No analysis module may import it; tests and the report's
 "recovered vs truth" tables do.
 
-Truth (units MPa, s, degC; spec: ``shared/notes/virtual-nafion.md``)
----------------------------------------------------------------------
+Truth (units MPa, s, degC; described in ``docs/virtual-specimens.md``)
+-----------------------------------------------------------------------
 Relaxation modulus at the reference temperature, a continuous spectrum (paper eq. 3-4)::
 
     E(t) = E_inf + integral h10(s) exp(-t / 10^s) ds,        s = log10 tau
