@@ -120,8 +120,9 @@ def run_cases(card: dict, runs: StudyRuns) -> dict[str, tuple[UniaxialResult, di
     return out
 
 
-def _row(n, case, run, reference, n_branches, error, settings) -> dict:
-    (result, metrics), (ref_frame, ref_metrics) = run, reference
+def _row(key: tuple, entry: tuple, reference: tuple, settings: dict) -> dict:
+    (n, case), ((result, metrics), n_branches, error) = key, entry
+    ref_frame, ref_metrics = reference
     row = {"n_terms_requested": int(n), "n_terms": n_branches, "case": case}
     row["prony_rms_log10E"] = error["rms_log10E"]
     row.update(
@@ -197,8 +198,5 @@ def n_study(
         ref = {
             c: (done[n_values[-1], c][0][0].frame, done[n_values[-1], c][0][1]) for c in runs.cases
         }
-    rows = [
-        _row(n, case, run, ref[case], n_branches, error, runs.metrics)
-        for (n, case), (run, n_branches, error) in done.items()
-    ]
+    rows = [_row(key, entry, ref[key[1]], runs.metrics) for key, entry in done.items()]
     return pd.DataFrame(rows), label

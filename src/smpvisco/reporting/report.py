@@ -89,112 +89,127 @@ def _get(d: dict, dotted: str):
     return d
 
 
-def modelling_choices(config: dict) -> list[dict]:
-    """Every choice the paper left open, with the value this run used (from config)."""
-    ing, mc, sp, pr, dm = (config[k] for k in ("ingest", "mastercurve", "spectrum", "prony", "dma"))
-    rows = [
-        (
+def _row(topic: str, choice: str, where: str) -> dict:
+    return {"topic": topic, "choice": choice, "where": f"config.yaml: {where}"}
+
+
+def _identification_choices(config: dict) -> list[dict]:
+    ing, mc, sp, pr = (config[k] for k in ("ingest", "mastercurve", "spectrum", "prony"))
+    return [
+        _row(
             "strain-rise transient",
             f"samples before {ing['trim_rise_times']} rise times dropped; "
             "the rest read at t - t_rise/2 (second-order correction of the finite rise)",
             "ingest",
         ),
-        (
+        _row(
             "resampling",
             f"log-uniform, {ing['points_per_decade']} points per decade, geometric means",
             "ingest",
         ),
-        (
+        _row(
             "shifting method (paper: 'Ferry')",
             "automatic horizontal shifts minimising the log E "
             f"mismatch of overlapping neighbours, then a global refinement ({mc['refine']}); "
             "uncertainty by propagation of the point noise",
             "mastercurve",
         ),
-        (
+        _row(
             "shift function used by the simulations",
-            f"{mc['selected_fit']} (cubic of eq. 10 form "
+            f"{mc['selected_fit']} (polynomial of eq. 10 form "
             f"of order {mc['polynomial_order']}, or WLF)",
             "mastercurve.selected_fit",
         ),
-        (
+        _row(
             "eq. 5 variant",
             f"{sp['ss_method']} (as printed; a moment-matched variant exists)",
             "spectrum.ss_method",
         ),
-        (
+        _row(
             "span of tau_i (eq. 8)",
             "tau_max = t_max/2 and tau_min = t_min/2 of the master curve "
             f"(t = 2 tau in eq. 5), margin {pr['margin_decades']} decades",
             "prony",
         ),
-        ("number of terms N", f"{pr['n_terms']} (about one per decade)", "prony.n_terms"),
-        ("source of H for the staircase", pr["spectrum_route"], "prony.spectrum_route"),
-        ("E_eq and E_glassy", f"{pr['E_eq_rule']} and {pr['E_glassy_rule']}", "prony"),
-        (
+        _row("number of terms N", f"{pr['n_terms']} (about one per decade)", "prony.n_terms"),
+        _row("source of H for the staircase", pr["spectrum_route"], "prony.spectrum_route"),
+        _row("E_eq and E_glassy", f"{pr['E_eq_rule']} and {pr['E_glassy_rule']}", "prony"),
+        _row(
             "negative staircase terms",
             f"{pr['on_negative']} (refused above {100 * pr['negative_tolerance']:g} % of E_neq)",
             "prony.on_negative",
         ),
-        (
+    ]
+
+
+def _dma_choices(dm: dict) -> list[dict]:
+    return [
+        _row(
             "tan d transition onset/end",
             f"tan d crosses baseline + {dm['transition_fraction']} x "
             "(peak - baseline); the end is the valley after the peak when tan d does not fall that "
             "far",
             "dma.transition_fraction",
         ),
-        (
+        _row(
             "ripple of eq. 11 with one term per decade",
             f"metrics on the sweep averaged over one "
             f"tau spacing: {dm['cell_average']}; the raw sweep is plotted and reported too",
             "dma.cell_average",
         ),
     ]
-    out = [{"topic": t, "choice": c, "where": f"config.yaml: {w}"} for t, c, w in rows]
+
+
+def _membrane_choices(membrane: dict) -> list[dict]:
+    g = membrane["geometry"]
+    rows = [
+        _row(
+            "membrane geometry (paper: none given)",
+            f"hole radius {g['radius_over_pitch']} x "
+            f"pitch, thickness {g['thickness_over_pitch']} x pitch, 2 x 2 holes per cell, "
+            f"bottom-left hole {100 * g['ellipticity']:g} % elliptical",
+            "membrane.geometry",
+        ),
+        _row(
+            "membrane in-plane boundary condition",
+            f"{membrane.get('in_plane', 'fixed')}: "
+            "periodic with the in-plane average deformation fixed (hot press)",
+            "membrane.in_plane",
+        ),
+        _row("volumetric locking", "Q1/P0 mean dilatation (Simo-Taylor-Pister)", "smpvisco.fe"),
+        _row(
+            "reaching the buckled branch",
+            "stability monitored by negative pivots; branch "
+            "switching along the critical eigenvector when needed (the 0.14 % ellipse bends "
+            "the viscoelastic path into the pattern by itself)",
+            "membrane.buckling",
+        ),
+    ]
+    choices = (membrane.get("protocol") or {}).get("choices", [])
+    return rows + [_row("membrane protocol", c, "membrane.protocol") for c in choices]
+
+
+def modelling_choices(config: dict) -> list[dict]:
+    """Every choice the paper left open, with the value this run used.
+
+    Parameters
+    ----------
+    config : dict
+        The workflow configuration (config.yaml after schema validation).
+
+    Returns
+    -------
+    list of dict
+        One row per choice: ``topic``, ``choice`` (the value used, in words) and ``where``
+        (the config key that sets it).
+    """
+    out = _identification_choices(config) + _dma_choices(config["dma"])
     for name, protocol in (config.get("protocols") or {}).items():
-        for choice in protocol.get("choices", []):
-            out.append(
-                {
-                    "topic": f"protocol {name}",
-                    "choice": choice,
-                    "where": f"config.yaml: protocols.{name}",
-                }
-            )
-    membrane = config.get("membrane") or {}
-    if membrane:
-        g = membrane["geometry"]
-        rows = [
-            (
-                "membrane geometry (paper: none given)",
-                f"hole radius {g['radius_over_pitch']} x "
-                f"pitch, thickness {g['thickness_over_pitch']} x pitch, 2 x 2 holes per cell, "
-                f"bottom-left hole {100 * g['ellipticity']:g} % elliptical",
-                "membrane.geometry",
-            ),
-            (
-                "membrane in-plane boundary condition",
-                f"{membrane.get('in_plane', 'fixed')}: "
-                "periodic with the in-plane average deformation fixed (hot press)",
-                "membrane.in_plane",
-            ),
-            ("volumetric locking", "Q1/P0 mean dilatation (Simo-Taylor-Pister)", "smpvisco.fe"),
-            (
-                "reaching the buckled branch",
-                "stability monitored by negative pivots; branch "
-                "switching along the critical eigenvector when needed (the 0.14 % ellipse bends "
-                "the viscoelastic path into the pattern by itself)",
-                "membrane.buckling",
-            ),
+        out += [
+            _row(f"protocol {name}", c, f"protocols.{name}") for c in protocol.get("choices", [])
         ]
-        out += [{"topic": t, "choice": c, "where": f"config.yaml: {w}"} for t, c, w in rows]
-        for choice in (membrane.get("protocol") or {}).get("choices", []):
-            out.append(
-                {
-                    "topic": "membrane protocol",
-                    "choice": choice,
-                    "where": "config.yaml: membrane.protocol",
-                }
-            )
+    if config.get("membrane"):
+        out += _membrane_choices(config["membrane"])
     return out
 
 
@@ -241,22 +256,33 @@ def _figure_section(number: int, inputs: ReportInputs, numbers: list[dict], verd
     return "".join(parts)
 
 
-def _identification_numbers(inputs: ReportInputs) -> dict[int, list[dict]]:
-    m, paper = inputs.metrics, inputs.config["paper"]
-    prony, shift, dma = m.get("prony", {}), m.get("mastercurve", {}), m.get("dma", {})
-    truth = m.get("truth", {})
-    fig1 = [
+E_EQ_RULE_WORDS = {
+    "min_measured": "smallest measured modulus",
+    "polynomial_at_tmax": "log-log polynomial at the longest time",
+}
+E_GLASSY_RULE_WORDS = {
+    "max_measured": "largest measured modulus",
+    "polynomial_at_tmin": "log-log polynomial at the shortest time",
+}
+
+
+def _fig1_numbers(prony: dict, truth: dict, config: dict) -> list[dict]:
+    pr, paper = config["prony"], config["paper"]
+    E_eq_rule = E_EQ_RULE_WORDS.get(pr["E_eq_rule"], pr["E_eq_rule"])
+    E_glassy_rule = E_GLASSY_RULE_WORDS.get(pr["E_glassy_rule"], pr["E_glassy_rule"])
+    return [
         {
             "quantity": "G_eq [MPa]",
             "paper": paper.get("G_eq"),
             "ours": prony.get("G_eq"),
-            "note": "E_eq = smallest measured modulus, nu_r = 0.5",
+            "note": f"E_eq = {E_eq_rule}, nu_r = {pr['nu_rubbery']:g}",
         },
         {
             "quantity": "kappa [MPa]",
             "paper": paper.get("kappa"),
             "ours": prony.get("kappa"),
-            "note": "E_neq / 3(1 - 2 nu_g), E_glassy = largest measured modulus",
+            "note": f"E_neq / 3(1 - 2 nu_g), nu_g = {pr['nu_glassy']:g}, "
+            f"E_glassy = {E_glassy_rule}",
         },
         {
             "quantity": "N (terms)",
@@ -278,16 +304,24 @@ def _identification_numbers(inputs: ReportInputs) -> dict[int, list[dict]]:
             "note": "virtual specimen only",
         },
     ]
-    coeffs = paper.get("shift_polynomial") or [None] * 4
-    fig2 = [
+
+
+def _fig2_numbers(shift: dict, truth: dict, config: dict) -> list[dict]:
+    order = int(config["mastercurve"]["polynomial_order"])
+    paper = list(config["paper"].get("shift_polynomial") or [])  # highest power first
+    # the paper's coefficients are comparable only with a fit of the same order
+    same_order = len(paper) == order + 1
+    rows = [
         {
-            "quantity": f"c{3 - k} (T^{3 - k})",
-            "paper": coeffs[k] if k < len(coeffs) else None,
-            "ours": shift.get(f"polynomial_c{3 - k}"),
-            "note": "cubic fit of log10 a(T)",
+            "quantity": f"c{k} (T^{k})",
+            "paper": paper[order - k] if same_order else None,
+            "ours": shift.get(f"polynomial_c{k}"),
+            "note": f"order-{order} polynomial fit of log10 a(T)"
+            + ("" if same_order or not paper else f"; the paper's fit has order {len(paper) - 1}"),
         }
-        for k in range(4)
-    ] + [
+        for k in range(order, -1, -1)
+    ]
+    return rows + [
         {
             "quantity": "max |log10 a - truth| (offset at T_ref removed)",
             "paper": None,
@@ -302,15 +336,20 @@ def _identification_numbers(inputs: ReportInputs) -> dict[int, list[dict]]:
             f"{_fmt(shift.get('polynomial_rms_log10a'))} decades",
         },
     ]
+
+
+def _fig3_numbers(dma: dict, config: dict) -> list[dict]:
     transition = dma.get("transition", {})
     versus = dma.get("versus_measured", {})
-    span = paper.get("transition_span_C") or [None, None]
-    fig3 = [
+    span = config["paper"].get("transition_span_C") or [None, None]
+    dm = config["dma"]
+    fraction = 100 * float(dm["transition_fraction"])
+    return [
         {
             "quantity": "transition onset [degC]",
             "paper": span[0],
             "ours": transition.get("onset_C"),
-            "note": "tan d above baseline + 10 % of peak",
+            "note": f"tan d above baseline + {fraction:g} % of peak",
         },
         {
             "quantity": "transition end [degC]",
@@ -329,10 +368,20 @@ def _identification_numbers(inputs: ReportInputs) -> dict[int, list[dict]]:
             "quantity": "max |E' / E'_measured - 1|",
             "paper": None,
             "ours": versus.get("storage_max_rel_error"),
-            "note": "40-172 degC",
+            "note": f"{dm['T_min']:g}-{dm['T_max']:g} degC",
         },
     ]
-    return {1: fig1, 2: fig2, 3: fig3}
+
+
+def _identification_numbers(inputs: ReportInputs) -> dict[int, list[dict]]:
+    """Numbers of Figs. 1-3, with notes that follow the configured rules and orders."""
+    m, config = inputs.metrics, inputs.config
+    truth = m.get("truth", {})
+    return {
+        1: _fig1_numbers(m.get("prony", {}), truth, config),
+        2: _fig2_numbers(m.get("mastercurve", {}), truth, config),
+        3: _fig3_numbers(m.get("dma", {}), config),
+    }
 
 
 def _recovery_numbers(metrics: dict) -> dict[int, list[dict]]:
