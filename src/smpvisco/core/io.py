@@ -13,7 +13,19 @@ import numpy as np
 
 @contextmanager
 def atomic_path(path):
-    """Yield a temporary path next to ``path``; rename it onto ``path`` only on success."""
+    """Yield a temporary path next to ``path``; rename it onto ``path`` only on success.
+
+    Parameters
+    ----------
+    path : str or Path
+        The final file; its folder is created if missing.
+
+    Yields
+    ------
+    Path
+        A temporary file in the same folder (same file system, so the rename is atomic). On
+        an exception it is deleted and ``path`` is left as it was.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(
@@ -45,15 +57,57 @@ def _to_builtin(obj):
 
 
 def atomic_write_json(path, data) -> None:
+    """Write ``data`` as indented JSON, atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+        Target file.
+    data : object
+        JSON-able data; numpy arrays and scalars are converted to Python lists and numbers,
+        dict keys to strings, NaN written as ``NaN``.
+
+    Returns
+    -------
+    None
+    """
     with atomic_path(path) as tmp:
         tmp.write_text(json.dumps(_to_builtin(data), indent=2, allow_nan=True) + "\n")
 
 
 def atomic_write_text(path, text: str) -> None:
+    """Write ``text`` to ``path``, atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+        Target file.
+    text : str
+        The content.
+
+    Returns
+    -------
+    None
+    """
     with atomic_path(path) as tmp:
         tmp.write_text(text)
 
 
 def atomic_write_csv(path, frame, **kwargs) -> None:
+    """Write a DataFrame as CSV without its index, atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+        Target file.
+    frame : pandas.DataFrame
+        The table.
+    **kwargs
+        Passed to ``DataFrame.to_csv``.
+
+    Returns
+    -------
+    None
+    """
     with atomic_path(path) as tmp:
         frame.to_csv(tmp, index=False, **kwargs)

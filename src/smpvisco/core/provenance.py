@@ -33,6 +33,18 @@ SCIENTIFIC_PACKAGES = (
 
 
 def sha256_file(path) -> str:
+    """SHA-256 of a file's bytes, read in 1 MiB blocks.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    str
+        Hexadecimal digest.
+    """
     digest = hashlib.sha256()
     with open(path, "rb") as handle:
         for block in iter(lambda: handle.read(1 << 20), b""):
@@ -41,6 +53,13 @@ def sha256_file(path) -> str:
 
 
 def package_versions() -> dict[str, str]:
+    """Versions of Python and of the scientific packages a record depends on.
+
+    Returns
+    -------
+    dict
+        name -> version string, ``"not installed"`` for a missing package.
+    """
     versions = {"python": sys.version.split()[0]}
     for name in SCIENTIFIC_PACKAGES:
         try:
@@ -58,7 +77,13 @@ def _package_version() -> str:
 
 
 def project_version() -> str:
-    """``git describe`` of the working tree (``-dirty`` when it has local changes)."""
+    """``git describe`` of the working tree (``-dirty`` when it has local changes).
+
+    Returns
+    -------
+    str
+        ``<package version>+g<describe>``, or the package version alone outside a git tree.
+    """
     try:
         out = subprocess.run(
             ["git", "describe", "--always", "--dirty", "--tags"],
@@ -81,6 +106,24 @@ def _files(named) -> list[str]:
 
 
 def build_record(rule, inputs, outputs, params, started, finished) -> dict:
+    """The provenance record of one job.
+
+    Parameters
+    ----------
+    rule : str
+        Rule name (with the case for per-case rules).
+    inputs, outputs : list of str
+        Files read and written; each gets its SHA-256.
+    params : dict
+        The rule's parameters (config values and the code digest).
+    started, finished : str
+        ISO times.
+
+    Returns
+    -------
+    dict
+        ``rule, outputs, inputs, params, project_version, packages, started, finished``.
+    """
     return {
         "rule": rule,
         "outputs": {p: sha256_file(p) for p in outputs},
@@ -104,6 +147,16 @@ def pipeline_step(smk):
 
     The record goes to ``smk.output.provenance``; it is written last, after every other
     output exists, so a failed step leaves no record.
+
+    Parameters
+    ----------
+    smk : snakemake.script.Snakemake
+        The ``snakemake`` object of the script.
+
+    Yields
+    ------
+    logging.Logger
+        The step's logger (file: everything; console: warnings and errors).
     """
     log_path = smk.log[0] if len(smk.log) else None
     handlers = [logging.FileHandler(log_path, mode="w")] if log_path else []
@@ -136,7 +189,21 @@ def pipeline_step(smk):
 
 def run_manifest(records: list[dict], root=".") -> dict:
     """All provenance records of a run, each marked current (every output still has the
-    recorded sha256) or stale (an output changed or vanished since its record was written)."""
+    recorded sha256) or stale (an output changed or vanished since its record was written).
+
+    Parameters
+    ----------
+    records : list of dict
+        Records as :func:`build_record` writes them.
+    root : str or Path
+        Folder the recorded paths are relative to.
+
+    Returns
+    -------
+    dict
+        ``project_version``, ``packages``, ``n_records``, ``records`` (the current ones, sorted
+        by rule) and ``stale`` (rule names of the others).
+    """
     current, stale = [], []
     for record in records:
         ok = all(
@@ -188,6 +255,19 @@ def code_digest(script, package_root=None) -> str:
     Snakemake reruns a job when its script changes but not when the package code it calls
     changes; a rule that carries this digest as a parameter reruns in both cases, and the
     digest lands in the provenance record with the other parameters.
+
+    Parameters
+    ----------
+    script : str or Path
+        The script (or module) whose imports are followed.
+    package_root : str or Path, optional
+        The ``smpvisco`` package folder; default: the installed one.
+
+    Returns
+    -------
+    str
+        The first 16 hex digits of the digest over the files' package-relative paths and
+        contents.
     """
     root = Path(package_root) if package_root is not None else _package_root()
     seen: dict[str, Path] = {}

@@ -30,10 +30,35 @@ code { background: #f4f4f4; padding: 0 .2em; }
 
 
 def escape(text) -> str:
+    """HTML-escaped text of any value.
+
+    Parameters
+    ----------
+    text : object
+        Converted with ``str``.
+
+    Returns
+    -------
+    str
+    """
     return html.escape(str(text))
 
 
 def figure(path, caption: str) -> str:
+    """A PNG embedded as base64 in a ``<figure>`` with its caption.
+
+    Parameters
+    ----------
+    path : str or Path
+        The PNG file.
+    caption : str
+        Caption and alt text.
+
+    Returns
+    -------
+    str
+        HTML fragment.
+    """
     data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
     return (
         f'<figure><img alt="{escape(caption)}" src="data:image/png;base64,{data}">'
@@ -42,6 +67,17 @@ def figure(path, caption: str) -> str:
 
 
 def format_value(value) -> str:
+    """A table cell's text: 4 significant digits for floats, "–" for None and NaN,
+    yes/no for booleans, escaped text otherwise.
+
+    Parameters
+    ----------
+    value : object
+
+    Returns
+    -------
+    str
+    """
     if value is None:
         return "–"
     if isinstance(value, bool):
@@ -54,6 +90,22 @@ def format_value(value) -> str:
 
 
 def table(rows: list[dict], columns: list[str] | None = None, row_class=None) -> str:
+    """An HTML table of ``rows``; numbers right-aligned.
+
+    Parameters
+    ----------
+    rows : list of dict
+        One dict per row.
+    columns : list of str, optional
+        Columns and their order; default: the keys of the first row.
+    row_class : callable, optional
+        row -> CSS class of that row (the verdict colours).
+
+    Returns
+    -------
+    str
+        HTML fragment; a "(no rows)" paragraph for an empty list.
+    """
     if not rows:
         return "<p><em>(no rows)</em></p>"
     columns = columns or list(rows[0].keys())
@@ -72,10 +124,34 @@ def table(rows: list[dict], columns: list[str] | None = None, row_class=None) ->
 
 
 def note(text: str) -> str:
+    """A highlighted note box.
+
+    Parameters
+    ----------
+    text : str
+
+    Returns
+    -------
+    str
+        HTML fragment.
+    """
     return f'<div class="note">{escape(text)}</div>'
 
 
 def document(title: str, sections: list[tuple[str, str]]) -> str:
+    """The complete HTML document: title, table of contents, sections.
+
+    Parameters
+    ----------
+    title : str
+    sections : list of (str, str)
+        Heading and HTML content of each section.
+
+    Returns
+    -------
+    str
+        The document, self-contained (inline style, no external assets).
+    """
     toc = "".join(
         f'<li><a href="#s{i}">{escape(heading)}</a></li>' for i, (heading, _) in enumerate(sections)
     )

@@ -19,7 +19,20 @@ from smpvisco.mechanics.protocols import Protocol  # noqa: E402
 
 
 def read_snapshots(xdmf_path, snapshots_csv) -> list[dict]:
-    """[{time_s, temperature_C, label, displacement}] from the written artifacts."""
+    """The saved membrane states from the written artifacts.
+
+    Parameters
+    ----------
+    xdmf_path : str or Path
+        ``membrane.xdmf`` (with its .h5 next to it).
+    snapshots_csv : str or Path
+        ``snapshots.csv``: step, temperature and label of each saved state.
+
+    Returns
+    -------
+    list of dict
+        ``{time_s, temperature_C, label, step, displacement (n_nodes, 3)}`` per saved state.
+    """
     import meshio
     import pandas as pd
 
@@ -78,7 +91,24 @@ def select_fig8_snapshots(
     snapshots: list[dict], programming_segments, recovery_segment: str, temperatures_C
 ) -> list[dict]:
     """The ends of the programming segments, then the recovery snapshots nearest to each
-    requested temperature (the stepping hits them exactly when they were breakpoints)."""
+    requested temperature (the stepping hits them exactly when they were breakpoints).
+
+    Parameters
+    ----------
+    snapshots : list of dict
+        From :func:`read_snapshots`.
+    programming_segments : sequence of str
+        Segments whose end state is shown (see :func:`fig8_marks`).
+    recovery_segment : str
+        The heating segment.
+    temperatures_C : sequence of float
+        Recovery temperatures to show; one farther than 1 degC from every snapshot is skipped.
+
+    Returns
+    -------
+    list of dict
+        The chosen snapshots, in panel order.
+    """
     chosen = [s for name in programming_segments for s in snapshots if s["label"] == name]
     heating = [s for s in snapshots if s["label"].split("@")[0] == recovery_segment]
     heating = heating or []
@@ -126,7 +156,20 @@ def _draw_cell(ax, cell, displacement, tiles=3, colour="0.55"):
 
 
 def fig7_unit_cell(cell, tiles: int = 3):
-    """(a) membrane with a periodic array of holes and the unit cell; (b) the FE mesh."""
+    """Paper Fig. 7: (a) membrane with a periodic array of holes and the unit cell; (b) the
+    FE mesh.
+
+    Parameters
+    ----------
+    cell : CellMesh
+        The unit cell (``smpvisco.fe.mesh.build_unit_cell``).
+    tiles : int
+        Cells per side in panel (a).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(11, 5.2), constrained_layout=True)
     _draw_cell(ax_a, cell, np.zeros_like(cell.points), tiles=tiles)
     L = cell.size
@@ -169,10 +212,27 @@ def fig8_pattern_transformation(
     paper_sequence=None,
     tiles: int = 3,
 ):
-    """Deformed mid-thickness pattern (tiled) at each snapshot + aspect ratio vs temperature.
+    """Paper Fig. 8: deformed mid-thickness pattern (tiled) at each snapshot and the mean
+    hole aspect ratio against temperature on heating.
 
-    ``recovery_curve``: (T, mean aspect ratio) on heating; ``metrics``: recovery_sequence
-    output; ``paper_sequence``: the paper's (onset, open, closed, complete) temperatures.
+    Parameters
+    ----------
+    cell : CellMesh
+        The unit cell.
+    snapshots : list of dict
+        From :func:`select_fig8_snapshots`.
+    recovery_curve : tuple of arrays, optional
+        (T, mean aspect ratio) on heating (``smpvisco.fe.driver.aspect_heating_curve``).
+    metrics : dict, optional
+        The ``recovery`` block of the membrane metrics (``fe.holes.recovery_sequence``).
+    paper_sequence : sequence of float, optional
+        The paper's (onset, most open, most closed, complete) temperatures.
+    tiles : int
+        Cells per side in each panel.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     n = len(snapshots)
     cols = min(n, 6)

@@ -23,7 +23,23 @@ def _temperature_colours(temperatures):
 
 
 def fig1_master_curve(master_curve, series, *, dataset_label: str = ""):
-    """(a) shifted segments, the master curve and the discrete model; (b) G_i against tau_i."""
+    """Paper Fig. 1: (a) shifted segments, the master curve and the discrete model; (b) G_i
+    against tau_i.
+
+    Parameters
+    ----------
+    master_curve : pandas.DataFrame
+        ``results/mastercurve/master_curve.csv`` (segment, temperature_C, log10_t_reduced,
+        log10_E).
+    series : PronySeries
+        The material card.
+    dataset_label : str
+        Name of the data set in the legend.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(11, 4.4), constrained_layout=True)
     temps = master_curve.groupby("segment")["temperature_C"].first()
     colours = dict(zip(temps.index, _temperature_colours(temps.values), strict=True))
@@ -60,7 +76,24 @@ def fig1_master_curve(master_curve, series, *, dataset_label: str = ""):
 
 
 def fig2_shift_factors(shift_factors, fits: dict, paper_shift=None, *, T_ref: float):
-    """Shift factors with uncertainty, the fitted shift functions and the paper's eq. 10."""
+    """Paper Fig. 2: shift factors with uncertainty, the fitted shift functions and the
+    paper's eq. 10.
+
+    Parameters
+    ----------
+    shift_factors : pandas.DataFrame
+        ``shift_factors.csv`` (temperature_C, log10_aT, log10_aT_std).
+    fits : dict
+        Label -> ShiftFunction of each fitted shift function.
+    paper_shift : ShiftFunction, optional
+        The paper's eq. 10, drawn for comparison.
+    T_ref : float
+        Reference temperature, degC.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, ax = plt.subplots(figsize=(6.2, 4.4), constrained_layout=True)
     T = shift_factors["temperature_C"].to_numpy()
     ax.errorbar(
@@ -87,7 +120,23 @@ def fig2_shift_factors(shift_factors, fits: dict, paper_shift=None, *, T_ref: fl
 
 
 def fig3_dma_sweep(predicted, measured=None, *, frequency_hz: float, measured_label: str = ""):
-    """(a) storage modulus and (b) tan delta against temperature."""
+    """Paper Fig. 3: (a) storage modulus and (b) tan delta against temperature.
+
+    Parameters
+    ----------
+    predicted : pandas.DataFrame
+        ``sweep.csv`` (eq. 11, raw and averaged over one tau spacing).
+    measured : pandas.DataFrame, optional
+        A measured sweep (temperature_C, storage_MPa, tan_delta).
+    frequency_hz : float
+        Frequency of the sweep, for the title.
+    measured_label : str
+        Legend label of the measurement (e.g. "virtual measurement").
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
     ax_a.set_yscale("log")
     panels = ((ax_a, "storage_MPa"), (ax_b, "tan_delta"))

@@ -30,7 +30,20 @@ def _colours(n, cmap="viridis"):
 
 
 def per_decade(log10_tau, weights):
-    """Normalised weights divided by the local log10 spacing (a density per decade)."""
+    """Normalised weights divided by the local log10 spacing (a density per decade).
+
+    Parameters
+    ----------
+    log10_tau : array_like
+        Relaxation times, log10 s.
+    weights : array_like
+        One weight per time (branch stresses or moduli).
+
+    Returns
+    -------
+    numpy.ndarray
+        Density per decade: weight_i / sum(weights) / (local spacing of log10 tau_i).
+    """
     x = np.asarray(log10_tau, float)
     w = np.asarray(weights, float)
     w = w / w.sum()
@@ -60,11 +73,34 @@ def fig4_temperature_memory(
     recovery_segment: str = "recover",
     snapshot_label: str = "end of cooling",
 ):
-    """(a) strain against temperature in the final heating for each Td; (b) normalised
-    branch stresses over tau_i at the snapshot, with the normalised spectrum G_i.
+    """Paper Fig. 4: (a) strain against temperature in the final heating for each Td;
+    (b) normalised branch stresses over tau_i at the snapshot, with the normalised spectrum G_i.
 
-    ``model``/``virtual``: case -> frame; ``programming``: case -> Td; ``distributions``:
-    case -> (tau_i, stress_i); ``spectrum``: (tau_i, G_i) of the identified model."""
+    Parameters
+    ----------
+    model : dict
+        case -> history frame of the identified model.
+    virtual : dict or None
+        case -> history frame of the virtual experiment.
+    programming : dict
+        case -> programming temperature Td.
+    distributions : dict
+        case -> (tau_i, branch stress_i) at the snapshot, model.
+    virtual_distributions : dict or None
+        The same for the virtual experiment.
+    spectrum : tuple
+        (tau_i, G_i) of the identified model.
+    virtual_spectrum : tuple, optional
+        (tau_i, G_i) of the truth material.
+    recovery_segment : str
+        The heating segment of panel (a).
+    snapshot_label : str
+        When the distributions were taken, for the legend.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(12, 5.0), constrained_layout=True)
     cases = sorted(programming, key=programming.get, reverse=True)
     colours = dict(zip(cases, _colours(len(cases), "plasma"), strict=True))
@@ -122,7 +158,22 @@ def _hold_spans(frame, unload_segment):
 
 
 def fig5_multi_stage(model, virtual=None, *, unload_segment: str = "unload"):
-    """Strain (left axis) and temperature (right axis) against time, holds shaded."""
+    """Paper Fig. 5: strain (left axis) and temperature (right axis) against time, holds
+    shaded.
+
+    Parameters
+    ----------
+    model : pandas.DataFrame
+        History of the identified model.
+    virtual : pandas.DataFrame, optional
+        History of the virtual experiment.
+    unload_segment : str
+        The unloading segment; the holds after it are shaded.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, ax = plt.subplots(figsize=(8.5, 4.6), constrained_layout=True)
     minutes = 60.0
     for start, end in _hold_spans(model, unload_segment):
@@ -164,10 +215,33 @@ def fig6_dual_programming(
     paper_separation_C: float | None = None,
     paper_merge_C: float | None = None,
 ):
-    """(a) strain against temperature in the final heating for each (T1, T2) pair;
-    (b) |difference| of ``measure`` for the separation and the merge pair, with the threshold.
+    """Paper Fig. 6: (a) strain against temperature in the final heating for each (T1, T2)
+    pair; (b) |difference| of ``measure`` for the separation and the merge pair, with the
+    threshold.
 
-    ``pairs``: case -> (T1, T2)."""
+    Parameters
+    ----------
+    model : dict
+        case -> history frame of the identified model.
+    virtual : dict or None
+        case -> history frame of the virtual experiment.
+    pairs : dict
+        case -> (T1, T2).
+    separation_pair, merge_pair : sequence of str
+        The two cases compared for the separation and for the merge (claim 7).
+    threshold : float
+        |difference| that counts as separated.
+    measure : str
+        ``strain``, ``recovered_strain`` or ``recovery_ratio``.
+    recovery_segment : str
+        The heating segment.
+    paper_separation_C, paper_merge_C : float, optional
+        The paper's temperatures, marked in panel (b).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(12, 5.2), constrained_layout=True)
     cases = list(pairs)
     colours = dict(zip(cases, _colours(len(cases), "tab10"), strict=True))

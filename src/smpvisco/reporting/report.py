@@ -214,6 +214,17 @@ def modelling_choices(config: dict) -> list[dict]:
 
 
 def all_verdicts(inputs: ReportInputs) -> list[claims_module.Verdict]:
+    """The verdicts on claims 1-8 from the run's metrics, sorted by claim number.
+
+    Parameters
+    ----------
+    inputs : ReportInputs
+        Metrics by stage and the configuration (its ``paper:`` values).
+
+    Returns
+    -------
+    list of Verdict
+    """
     m, paper = inputs.metrics, inputs.config["paper"]
     verdicts = [
         claims_module.claim1_moduli(m.get("prony", {}), paper),
@@ -602,10 +613,36 @@ def _reproduce_section(config: dict) -> str:
 
 
 def paper_sequence(config: dict) -> list:
+    """The paper's membrane recovery temperatures (onset, open, closed, complete).
+
+    Parameters
+    ----------
+    config : dict
+        The workflow configuration.
+
+    Returns
+    -------
+    list
+        Four temperatures, or four None when the config has none.
+    """
     return list(config["paper"].get("membrane_sequence_C") or [None] * 4)
 
 
 def build_report(inputs: ReportInputs) -> str:
+    """The final report: every figure beside the paper's statement, numbers, verdicts,
+    truth comparison, modelling choices, tolerance checks and provenance.
+
+    Parameters
+    ----------
+    inputs : ReportInputs
+        Plain data already read from the workflow's artifacts; a stage that was not run shows
+        as "not computed".
+
+    Returns
+    -------
+    str
+        One self-contained HTML document (figures embedded as base64).
+    """
     verdicts = all_verdicts(inputs)
     by_figure = {1: [1, 2], 2: [], 3: [3], 4: [4, 5], 5: [6], 6: [7], 7: [], 8: [8]}
     numbers = _identification_numbers(inputs)
