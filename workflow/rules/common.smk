@@ -77,6 +77,27 @@ def report_inputs(wildcards):
     return named
 
 
+def provenance_of_run(wildcards):
+    """The provenance record of every job the report describes: each included rule with a
+    `provenance` output (per-case rules: every strip case)."""
+    files = []
+    for candidate in workflow.rules:
+        if (
+            candidate.name == "build_report"
+            or "provenance" not in candidate.output.keys()
+        ):
+            continue
+        if set(candidate.wildcard_names) - {"case"}:
+            raise ValueError(
+                f"provenance_of_run: unknown wildcards in {candidate.name}"
+            )
+        # the proxy gives the path without the wildcard constraints
+        path = getattr(rules, candidate.name).output.provenance
+        cases = RECOVERY_GROUPS["all"] if candidate.wildcard_names else [None]
+        files += [path.format(case=case) if case else path for case in cases]
+    return files
+
+
 def protocol_family_of_case(wildcards):
     """Only the protocol family of one case, so that editing one family reruns only its jobs."""
     family = RECOVERY_PROTOCOLS[wildcards.case].family
