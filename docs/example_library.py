@@ -9,7 +9,7 @@ to disk. Run from the repository root, with the package importable (``pip instal
 
     python docs/example_library.py
 
-It takes about 10 s on one core. The equations behind each call are in docs/method.md.
+It takes a few seconds of CPU time. The equations behind each call are in docs/method.md.
 """
 
 from __future__ import annotations
