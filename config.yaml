@@ -111,7 +111,7 @@ paper:
   dual_merge_C: 130.0
   membrane_sequence_C: [70.0, 85.0, 125.0, 170.0]
 
-# --- Strip protocols (Sec. 2.2) ---------------------------------------------------------
+# --- Strip protocols (Sec. 2.2; docs/protocols.md) ---------------------------------------
 # A family with `cases` is a template: "{name}" strings take each case's value.
 # Segment kinds: hold | strain_ramp | temperature_ramp | release; control: strain | force
 # (force = zero axial force; release = force ramped linearly to zero). Strains are

@@ -4,6 +4,7 @@
 rule build_report:
     input:
         unpack(report_inputs),
+        provenance_records=provenance_of_run,
     output:
         report="reports/report.html",
         manifest="results/manifest.json",

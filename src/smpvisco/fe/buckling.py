@@ -1,6 +1,6 @@
 """Stability monitoring and branch switching onto the buckled (alternating-ellipse) branch.
 
-Why this is needed (see shared notes fe-membrane.md, reproduced here): under thickness
+Why this is needed (docs/fe-membrane.md, "Reaching the buckled branch"): under thickness
 compression of the laterally confined cell the symmetric branch (round holes that shrink)
 loses stability at about 5 % strain; the smallest eigenvalue of the constrained tangent
 crosses zero and its eigenvector is the alternating-ellipse mode, uniform through the
@@ -63,10 +63,6 @@ class Mode:
     eigenvalue: float
     vector: np.ndarray  # reduced
     antisymmetry: float
-
-
-def negative_eigenvalue_count(K, options: SolverOptions) -> int | None:
-    return Factorization(K, options.permc_spec, True).negative_pivots
 
 
 def lowest_modes(K, n_modes: int = 3, shift_scale: float | None = None):

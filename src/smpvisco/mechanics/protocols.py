@@ -2,7 +2,7 @@
 results are in ``smpvisco.analysis.recovery``).
 
 A protocol is an initial temperature and a list of segments run one after the other on a
-homogeneous strip (paper Sec. 2.2). Segment kinds:
+homogeneous strip (paper Sec. 2.2, see also ``docs/protocols.md``). Segment kinds:
 
 - ``hold``: time passes at constant temperature; ``control: strain`` holds the current
   axial strain, ``control: force`` holds zero axial force. Key: ``duration_s``.
@@ -64,9 +64,6 @@ class Protocol:
     parameters: dict = field(default_factory=dict)
     choices: tuple[str, ...] = ()
     description: str = ""
-
-    def segment_names(self) -> list[str]:
-        return [s.name for s in self.segments]
 
 
 def _where(protocol, index=None, key=None):
