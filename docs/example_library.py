@@ -68,7 +68,7 @@ def main(case: str = "tme_120") -> dict:
 
     # 5. one strip protocol of config.yaml on that card (finite-strain model, eqs. 1-2)
     protocol = protocols_from_config(config["protocols"])[case]
-    control = StepControl.from_dict(config["recovery"]["step_control"])
+    control = StepControl.from_dict(config["recovery"].get("step_control"))
     material = ViscoelasticMaterial.from_prony(card)
     result = run_protocol(material, fit.series.shift, protocol, control)
     m = config["recovery"]["metrics"]

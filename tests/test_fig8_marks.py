@@ -2,6 +2,7 @@
 
 import pytest
 import yaml
+from snakemake.utils import validate
 
 from smpvisco.mechanics.protocols import build_protocol
 from smpvisco.reporting.membrane_plots import fig8_marks
@@ -30,7 +31,9 @@ def test_marks_follow_the_protocol_not_fixed_numbers():
 
 
 def test_default_config_gives_the_paper_marks():
-    section = yaml.safe_load(open("config.yaml"))["membrane"]
+    config = yaml.safe_load(open("config.yaml"))
+    validate(config, schema="workflow/schemas/config.schema.yaml")  # the workflow's defaults
+    section = config["membrane"]
     programming, marks = fig8_marks(
         build_protocol("membrane", section["protocol"]),
         section["recovery_segment"],

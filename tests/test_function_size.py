@@ -22,8 +22,6 @@ NOT_YET_SPLIT = {
     ("mechanics/material.py", "_tangent"),
     ("reporting/recovery_plots.py", "fig4_temperature_memory"),
     ("reporting/recovery_plots.py", "fig6_dual_programming"),
-    ("reporting/report.py", "_identification_numbers"),
-    ("reporting/report.py", "modelling_choices"),
 }
 
 

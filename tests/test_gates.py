@@ -64,14 +64,10 @@ def test_targets_are_labelled_targets_with_their_reason_here():
     checks = {c.name: c for c in load_checks(TOLERANCES)}
     for name in ("membrane_mean_newton_iterations", "membrane_recovers_to_round_holes"):
         assert checks[name].kind == "target"
-        assert "closing note" not in checks[name].source + checks[name].why
+        # the reason stands in the repository: no pointer to notes elsewhere
+        # (tests/test_docs.py refuses outside references in every tracked file)
         assert "issue" not in checks[name].source.lower()
-
-
-def test_no_check_points_outside_the_repository():
-    text = TOLERANCES.read_text()
-    for outside in ("closing note", ".md", "../shared"):
-        assert outside not in text, outside
+        assert ".md" not in checks[name].source + checks[name].why
 
 
 CHECKS = """

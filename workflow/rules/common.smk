@@ -77,9 +77,15 @@ def report_inputs(wildcards):
     return named
 
 
+# Wildcard values of the rules whose jobs the report describes, by rule name: a list of
+# wildcard dicts (an empty list leaves an opt-in rule out). Rules with only the `case`
+# wildcard get every strip case; rules files with other wildcards register theirs here.
+PROVENANCE_EXPANSIONS = {}
+
+
 def provenance_of_run(wildcards):
     """The provenance record of every job the report describes: each included rule with a
-    `provenance` output (per-case rules: every strip case)."""
+    `provenance` output, expanded over its wildcards (PROVENANCE_EXPANSIONS)."""
     files = []
     for candidate in workflow.rules:
         if (
@@ -87,14 +93,19 @@ def provenance_of_run(wildcards):
             or "provenance" not in candidate.output.keys()
         ):
             continue
-        if set(candidate.wildcard_names) - {"case"}:
+        # the proxy gives the path without the wildcard constraints
+        path = getattr(rules, candidate.name).output.provenance
+        if candidate.name in PROVENANCE_EXPANSIONS:
+            values = PROVENANCE_EXPANSIONS[candidate.name]
+        elif set(candidate.wildcard_names) - {"case"}:
             raise ValueError(
                 f"provenance_of_run: unknown wildcards in {candidate.name}"
             )
-        # the proxy gives the path without the wildcard constraints
-        path = getattr(rules, candidate.name).output.provenance
-        cases = RECOVERY_GROUPS["all"] if candidate.wildcard_names else [None]
-        files += [path.format(case=case) if case else path for case in cases]
+        elif candidate.wildcard_names:
+            values = [{"case": case} for case in RECOVERY_GROUPS["all"]]
+        else:
+            values = [{}]
+        files += [path.format(**value) for value in values]
     return files
 
 

@@ -8,6 +8,12 @@ BOOTSTRAP_BATCHES = list(
     range(-(-UNCERTAINTY["replicates"] // UNCERTAINTY["replicates_per_job"]))
 )
 COVERAGE_REALISATIONS = list(range(UNCERTAINTY["coverage"]["realisations"]))
+# the report describes the replicates of the default run, not the opt-in studies
+PROVENANCE_EXPANSIONS.update(
+    bootstrap_identification=[{"batch": b} for b in BOOTSTRAP_BATCHES],
+    coverage_realisation=[],
+    coverage_table=[],
+)
 
 
 rule bootstrap_identification:
@@ -135,6 +141,11 @@ if config["stages"]["strips"]:
         : -(-UNCERTAINTY["strips"]["replicates"] // UNCERTAINTY["replicates_per_job"])
     ]
     MAP = UNCERTAINTY["strips"]["map"]
+    PROVENANCE_EXPANSIONS.update(
+        simulate_replicate_strips=[{"batch": b} for b in STRIP_BATCHES],
+        temperature_memory_map=[],
+        plot_tm_map=[],
+    )
 
     rule simulate_replicate_strips:
         input:

@@ -1,7 +1,7 @@
 """The identification chain in memory: prepared segments -> shift -> spectrum -> Prony card.
 
 The workflow runs these steps as separate rules with an artifact after each; the bootstrap
-replicates (``smpvisco.analysis.uncertainty``) and library users need the same chain
+replicates (``smpvisco.analysis.bootstrap``) and library users need the same chain
 without files. Both call the same package functions with the same config sections, so a
 replicate is identified exactly as the data are.
 """
