@@ -26,9 +26,14 @@ with pipeline_step(snakemake) as log:
             "recovery_claims",
             "n_study",
             "membrane",
+            "uncertainty",
+            "strip_uncertainty",
         )
     }
     figures = {int(k[3:]): Path(v) for k, v in named.items() if k.startswith("fig")}
+    extra_figures = {
+        k.removeprefix("extra_"): Path(v) for k, v in named.items() if k.startswith("extra_")
+    }
     manifest = run_manifest([read_json(p) for p in snakemake.input.provenance_records])
     records = manifest["records"]
     config = snakemake.config
@@ -39,6 +44,7 @@ with pipeline_step(snakemake) as log:
         tolerances=pd.read_csv(snakemake.input.tolerances).to_dict("records"),
         provenance=records,
         choices=modelling_choices(config),
+        extra_figures=extra_figures,
     )
     atomic_write_json(snakemake.output.manifest, manifest)
     atomic_write_text(snakemake.output.report, build_report(inputs))

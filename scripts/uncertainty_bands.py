@@ -8,6 +8,7 @@ from smpvisco.analysis.bootstrap import (
     bands,
     discretisation_error,
     refined_card,
+    scalar_discretisation_error,
     with_total_bands,
 )
 from smpvisco.core.io import atomic_write_json
@@ -29,7 +30,14 @@ with pipeline_step(snakemake) as log:
     refined = refined_card(
         log10_t, log10_E, shift, poly, snakemake.params.identification, u["refined_terms_factor"]
     )
-    error = discretisation_error(card, refined, PredictionGrid.from_dict(grid))
+    prediction_grid = PredictionGrid.from_dict(grid)
+    error = discretisation_error(card, refined, prediction_grid)
+    error.update(
+        {
+            f"scalar:{name}": value
+            for name, value in scalar_discretisation_error(card, refined, prediction_grid).items()
+        }
+    )
     result = with_total_bands(bands(replicates, levels=u["levels"]), error)
     result.update(
         grid=grid,

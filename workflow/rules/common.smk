@@ -68,6 +68,16 @@ def report_inputs(wildcards):
             recovery_claims=rules.recovery_claims.output.claims,
             n_study=rules.study_prony_terms.output.metrics,
         )
+    if config["stages"]["uncertainty"]:
+        named.update(
+            uncertainty=rules.uncertainty_bands.output.metrics,
+            extra_uncertainty=rules.plot_uncertainty.output.figure,
+        )
+        if config["stages"]["strips"]:
+            named.update(
+                strip_uncertainty=rules.strip_bands.output.metrics,
+                extra_uncertainty_strips=rules.plot_strip_bands.output.figure,
+            )
     if config["stages"]["membrane"]:
         named.update(
             fig7=rules.plot_fig7.output.figure,

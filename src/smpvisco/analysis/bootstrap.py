@@ -246,8 +246,11 @@ def band_metrics(result: dict) -> dict:
             name = key.split(":", 1)[1]
             out[name] = {"median": entry["median"][0]}
             for pct in levels:
-                out[name][f"lo_{pct}"] = entry[f"lo_{pct}"][0]
-                out[name][f"hi_{pct}"] = entry[f"hi_{pct}"][0]
+                for prefix in ("", "total_"):
+                    for side in ("lo", "hi"):
+                        key_ = f"{prefix}{side}_{pct}"
+                        if key_ in entry:
+                            out[name][key_] = entry[key_][0]
         elif key in ARRAY_KEYS:
             half = (np.asarray(entry["hi_90"]) - np.asarray(entry["lo_90"])) / 2.0
             finite = half[np.isfinite(half)]
@@ -343,13 +346,47 @@ def discretisation_error(card, refined, grid: PredictionGrid) -> dict:
     return {key: value.tolist() for key, value in out.items()}
 
 
+SWEEP_SCALARS = {
+    "tan_delta_peak_C": "tan_delta_peak_C",
+    "transition_onset_C": "onset_C",
+    "transition_end_C": "end_C",
+}
+
+
+def scalar_discretisation_error(card, refined, grid: PredictionGrid) -> dict:
+    """|card - refined card| of the scalars read off the sweep (tan d peak, transition).
+
+    The moduli E_eq, E_glassy, G_eq and kappa follow from rules on the measured modulus
+    range, not from the discretisation, and get no such error.
+    """
+    out = {}
+    transitions = []
+    for series in (card, refined):
+        _, _, tan = dma.dynamic_moduli(
+            series, 2.0 * np.pi * grid.frequency_hz, grid.temperatures_C, grid.cell_average
+        )
+        frame = pd.DataFrame({"temperature_C": grid.temperatures_C, "tan_delta": tan})
+        try:
+            transitions.append(dma.transition_metrics(frame))
+        except InputError:
+            transitions.append({})
+    for name, key in SWEEP_SCALARS.items():
+        a, b = (tr.get(key, float("nan")) for tr in transitions)
+        out[name] = abs(float(a) - float(b))
+    return out
+
+
 def with_total_bands(result: dict, model_error: dict) -> dict:
     """Add ``total_lo_<pct>`` / ``total_hi_<pct>``: the noise band widened by the error
-    (quantities without a discretisation error, the shift factors, get the noise band)."""
+    (quantities without a discretisation error, the shift factors, get the noise band).
+
+    ``model_error``: array keys and ``scalar:<name>`` keys (scalars: one number each)."""
     levels = [int(round(100 * level)) for level in result["levels"]]
-    for key in ARRAY_KEYS:
+    keys = [*ARRAY_KEYS, *(k for k in result if k.startswith("scalar:"))]
+    for key in keys:
         entry = result[key]
         widen = np.asarray(model_error.get(key, np.zeros(len(entry["median"]))), dtype=float)
+        widen = np.broadcast_to(widen, (len(entry["median"]),))
         entry["discretisation_error"] = widen.tolist()
         for pct in levels:
             entry[f"total_lo_{pct}"] = (np.asarray(entry[f"lo_{pct}"]) - widen).tolist()

@@ -234,17 +234,17 @@ def map_with_bands(point: list[dict], replicates: list[list[dict]], levels=(0.9,
 
 
 def strip_band_metrics(bands: dict) -> dict:
-    """Flat metrics: per case and level temperature the median and 90 % interval."""
+    """Flat metrics: per case and level temperature the median and the intervals."""
     out = {"n_replicates": bands["n_replicates"]}
+
+    def first(band):
+        return {k: v[0] for k, v in band.items()}
+
     for case, entry in bands["cases"].items():
         for key, band in entry.items():
             if key.startswith("T_recovery_") or key == "shape_fixity":
-                out[f"{case}_{key}"] = {
-                    "median": band["median"][0],
-                    "lo_90": band["lo_90"][0],
-                    "hi_90": band["hi_90"][0],
-                }
+                out[f"{case}_{key}"] = first(band)
     for key in ("separation_C", "merge_C"):
         if key in bands:
-            out[key] = {k: bands[key][k][0] for k in ("median", "lo_90", "hi_90")}
+            out[key] = first(bands[key])
     return out

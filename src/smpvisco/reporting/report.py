@@ -13,6 +13,7 @@ from pathlib import Path
 
 from smpvisco.analysis import claims as claims_module
 from smpvisco.reporting import html
+from smpvisco.reporting.uncertainty_section import uncertainty_section
 
 PAPER_FIGURES = {
     1: (
@@ -71,6 +72,7 @@ class ReportInputs:
     tolerances: list[dict] = field(default_factory=list)
     provenance: list[dict] = field(default_factory=list)
     choices: list[dict] = field(default_factory=list)  # {"topic", "choice", "where"}
+    extra_figures: dict[str, Path] = field(default_factory=dict)  # unnumbered: name -> PNG
 
 
 def _fmt(value, digits=4) -> str:
@@ -679,8 +681,20 @@ def build_report(inputs: ReportInputs) -> str:
     for number, (title, _) in PAPER_FIGURES.items():
         related = [v for v in verdicts if v.number in by_figure[number]]
         sections.append((title, _figure_section(number, inputs, numbers.get(number, []), related)))
+    sections.append(("Claims of the paper, one by one", _paper_table(verdicts)))
+    if inputs.metrics.get("uncertainty"):
+        sections.append(
+            (
+                "Uncertainty: bootstrap bands",
+                uncertainty_section(
+                    inputs.metrics["uncertainty"],
+                    inputs.metrics.get("strip_uncertainty", {}),
+                    inputs.extra_figures,
+                    inputs.config.get("paper"),
+                ),
+            )
+        )
     sections += [
-        ("Claims of the paper, one by one", _paper_table(verdicts)),
         ("Virtual specimen: truth against recovered", _truth_table(inputs)),
         (
             "Modelling choices the paper left open",
