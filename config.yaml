@@ -61,6 +61,15 @@ prony:
   on_negative: merge          # negative staircase terms: merge into neighbour | raise | keep
   negative_tolerance: 0.05    # refuse when negative terms exceed this fraction of E_neq
 
+# --- Prony series by least squares (beside the staircase; smpvisco.identification.prony_fit)
+# Non-negative moduli fitted to log10 E of the master curve on the same tau grid; both
+# routes' RMS log10 E against N is written to results/prony/rms_vs_n.csv.
+prony_least_squares:
+  card: false                 # true: the material card comes from this route (paper: false)
+  n_terms: auto               # an integer, or auto: smallest N meeting the criterion below
+  refine_tau: true            # then free the relaxation times (bounded least squares)
+  auto: {criterion: target, target_rms_log10E: 0.004, n_min: 2, max_per_decade: 2.0}
+
 # --- DMA temperature sweep prediction (eq. 11) -----------------------------------------
 dma:
   frequency_hz: 1.0

@@ -1,32 +1,35 @@
-"""Snakemake adapter: master curve + log-log polynomial -> Prony series (eqs. 7-9) and exports."""
+"""Snakemake adapter: master curve + log-log polynomial -> Prony series (staircase eqs. 7-9,
+or least squares) with both routes' RMS against N, and the FE exports."""
 
-from smpvisco.core.io import atomic_write_json, atomic_write_text
+from smpvisco.core.io import atomic_write_csv, atomic_write_json, atomic_write_text
 from smpvisco.core.provenance import pipeline_step
-from smpvisco.identification.prony import (
-    abaqus_block,
-    ansys_block,
-    prony_from_config,
-    read_identification,
-)
+from smpvisco.identification.prony import abaqus_block, ansys_block, read_identification
+from smpvisco.identification.prony_fit import card_from_config
 
 with pipeline_step(snakemake) as log:
     log10_t, log10_E, shift, poly = read_identification(
         snakemake.input.master_curve, snakemake.input.shift_fit, snakemake.input.fit
     )
-    fit = prony_from_config(
+    choice = card_from_config(
         log10_t,
         log10_E,
         shift,
         snakemake.params.T_ref,
-        snakemake.params.prony,
-        snakemake.params.spectrum,
+        config={
+            "prony": snakemake.params.prony,
+            "spectrum": snakemake.params.spectrum,
+            "prony_least_squares": snakemake.params.least_squares,
+        },
         poly=poly,
         source=snakemake.input.master_curve,
     )
-    for record in fit.negative_moduli:
+    for record in choice.negative_moduli:
         log.warning("negative staircase modulus resolved: %s", record.to_dict())
-    fit.series.save_json(snakemake.output.prony)
-    fit.series.to_csv(snakemake.output.table)
-    atomic_write_text(snakemake.output.abaqus, abaqus_block(fit.series))
-    atomic_write_text(snakemake.output.ansys, ansys_block(fit.series))
-    atomic_write_json(snakemake.output.metrics, fit.metrics(log10_t, log10_E))
+    m = choice.metrics
+    log.info("card route %s, RMS log10 E %.4g", m["route"], m["prony_rms_log10E"])
+    choice.series.save_json(snakemake.output.prony)
+    choice.series.to_csv(snakemake.output.table)
+    atomic_write_text(snakemake.output.abaqus, abaqus_block(choice.series))
+    atomic_write_text(snakemake.output.ansys, ansys_block(choice.series))
+    atomic_write_csv(snakemake.output.rms_vs_n, choice.rms_curve)
+    atomic_write_json(snakemake.output.metrics, choice.metrics)

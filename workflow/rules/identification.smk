@@ -83,6 +83,7 @@ rule discretise_prony:
         ),
         abaqus="results/prony/abaqus_viscoelastic.inp",
         ansys="results/prony/ansys_prony.mac",
+        rms_vs_n="results/prony/rms_vs_n.csv",
         metrics="results/prony/metrics.json",
         provenance="results/provenance/discretise_prony.json",
     log:
@@ -92,6 +93,7 @@ rule discretise_prony:
     params:
         code=script_code("discretise_prony"),
         prony=config["prony"],
+        least_squares=config["prony_least_squares"],
         spectrum=config["spectrum"],
         T_ref=config["mastercurve"]["T_ref"],
         selected_fit=config["mastercurve"]["selected_fit"],

@@ -83,6 +83,28 @@ properties:
       on_negative: {type: string, enum: [merge, raise, keep], default: merge}
       negative_tolerance: {type: number, minimum: 0, maximum: 1, default: 0.05}
 
+  prony_least_squares:          # smpvisco.identification.prony_fit (beside the staircase)
+    type: object
+    default: {}
+    additionalProperties: false
+    properties:
+      card: {type: boolean, default: false, description: "true: prony.json from this route"}
+      n_terms:
+        oneOf:
+          - {type: integer, minimum: 2, maximum: 200}
+          - {type: string, enum: [auto]}
+        default: auto
+      refine_tau: {type: boolean, default: true}
+      auto:
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          criterion: {type: string, enum: [target, bic], default: target}
+          target_rms_log10E: {type: number, exclusiveMinimum: 0, default: 0.004}
+          n_min: {type: integer, minimum: 2, default: 2}
+          max_per_decade: {type: number, exclusiveMinimum: 0, maximum: 10, default: 2.0}
+
   dma:
     type: object
     default: {}
