@@ -1,30 +1,65 @@
-"""Benchmark: ingest -> master curve -> spectrum -> Prony -> DMA sweep on the shipped data.
+"""Benchmark: ingest -> master curve -> spectrum -> Prony -> DMA sweep on any config.
 
 Times the package calls the workflow's scripts make (no Snakemake start-up), best and
-median of several repeats, and prints one line per stage. Target: under 5 s in total on a
-2-core machine.
+median of several repeats, and prints one line per stage. ``--config`` takes a full config
+or an overlay (like the ``tests/config.*.yaml`` examples), merged on ``config.yaml`` as
+``snakemake --configfile`` does; every input format runs (segments, long, master_curve,
+frequency). Target: under 5 s in total on a 2-core machine for the shipped data.
 
-    .venv/bin/python benchmarks/bench_identification.py [--repeats 5] [--config config.yaml]
+    .venv/bin/python benchmarks/bench_identification.py [--repeats 5] [--config FILE]
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import os
 import statistics
 import time
+from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import yaml  # noqa: E402
 
-from smpvisco.identification import (
-    dma,
-    spectrum,  # noqa: E402
-)
+from smpvisco.identification import dma, spectrum  # noqa: E402
 from smpvisco.identification.ingest import load_dataset, read_temperature_sweep  # noqa: E402
-from smpvisco.identification.prony import equilibrium_modulus, prony_from_config  # noqa: E402
-from smpvisco.identification.tts import shift_segments  # noqa: E402
+from smpvisco.identification.master_input import ingest_by_format, shift_by_format  # noqa: E402
+from smpvisco.identification.prony import equilibrium_modulus  # noqa: E402
+from smpvisco.identification.prony_fit import card_from_config  # noqa: E402
+from smpvisco.identification.shift import ShiftFunction  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+LSQ_DEFAULTS = {"card": False, "n_terms": "auto", "refine_tau": True, "auto": {}}
+
+
+def merged(base: dict, overlay: dict) -> dict:
+    """``overlay`` merged into ``base`` key by key (nested mappings merged, others replaced)."""
+    out = copy.deepcopy(base)
+    for key, value in overlay.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = merged(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def load_config(path) -> dict:
+    cfg = yaml.safe_load(open(ROOT / "config.yaml"))
+    if Path(path).resolve() != (ROOT / "config.yaml").resolve():
+        cfg = merged(cfg, yaml.safe_load(open(path)) or {})
+    cfg["prony_least_squares"] = {**LSQ_DEFAULTS, **cfg.get("prony_least_squares", {})}
+    return cfg
+
+
+def _ingest(cfg):
+    data, ingest = cfg["dataset"], cfg["ingest"]
+    if data["format"] in ("segments", "long"):
+        frame, _ = load_dataset(data["path"], data["format"], {**data, **ingest})
+        return frame
+    source = Path(data["path"])
+    files = [source] if source.is_file() else sorted(source.glob(data.get("pattern", "*.csv")))
+    return ingest_by_format([str(f) for f in files], data, ingest)[0]
 
 
 def run_once(cfg) -> dict[str, float]:
@@ -37,12 +72,14 @@ def run_once(cfg) -> dict[str, float]:
         timings[name] = now - start
         start = now
 
-    data, ingest = cfg["dataset"], cfg["ingest"]
-    frame, _ = load_dataset(data["path"], data["format"], {**data, **ingest})
+    data = cfg["dataset"]
+    frame = _ingest(cfg)
     lap("ingest")
-    shifted = shift_segments(frame, **cfg["mastercurve"])
+    shifted = shift_by_format(
+        frame, data["format"], cfg["mastercurve"], shift_factors=data.get("shift_factors")
+    )
     lap("shift + fits")
-    master = shifted.master_curve
+    master = shifted["master_curve"]
     lt, lE = master["log10_t_reduced"].to_numpy(), master["log10_E"].to_numpy()
     sp_cfg = cfg["spectrum"]
     poly = spectrum.fit_log_polynomial(lt, lE, sp_cfg["polynomial_order"])
@@ -55,16 +92,17 @@ def run_once(cfg) -> dict[str, float]:
     )
     spectrum.compare_routes(ss, nnls, lt, lE)
     lap("spectrum (eq. 5 + NNLS)")
-    fit = prony_from_config(
-        lt, lE, shifted.shift_function, cfg["mastercurve"]["T_ref"], cfg["prony"], sp_cfg, poly
-    )
-    lap("prony")
+    fit = shifted["shift_fit"]
+    shift = ShiftFunction.from_dict(fit[fit["selected"]])
+    card = card_from_config(lt, lE, shift, cfg["mastercurve"]["T_ref"], config=cfg, poly=poly)
+    lap("prony (both routes, RMS vs N)")
     d = cfg["dma"]
     grid = (d["frequency_hz"], d["T_min"], d["T_max"], d["dT"])
-    discrete = dma.sweep(fit.series, *grid)
-    smoothed = dma.sweep(fit.series, *grid, cell_average=True)
+    discrete = dma.sweep(card.series, *grid)
+    smoothed = dma.sweep(card.series, *grid, cell_average=True)
     dma.transition_metrics(smoothed)
-    dma.compare_to_measured(smoothed, read_temperature_sweep(data["temperature_sweep"]))
+    if data.get("temperature_sweep"):
+        dma.compare_to_measured(smoothed, read_temperature_sweep(data["temperature_sweep"]))
     dma.transition_metrics(discrete)
     lap("dma sweep")
     return timings
@@ -73,17 +111,17 @@ def run_once(cfg) -> dict[str, float]:
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--config", default="config.yaml")
+    parser.add_argument("--config", default=str(ROOT / "config.yaml"))
     args = parser.parse_args(argv)
-    cfg = yaml.safe_load(open(args.config))
+    cfg = load_config(args.config)
     runs = [run_once(cfg) for _ in range(args.repeats)]
     print(f"identification chain on {cfg['dataset']['path']} ({args.repeats} repeats)")
-    print(f"{'stage':28s} {'best [s]':>9s} {'median [s]':>11s}")
+    print(f"{'stage':30s} {'best [s]':>9s} {'median [s]':>11s}")
     for stage in runs[0]:
         values = [r[stage] for r in runs]
-        print(f"{stage:28s} {min(values):9.3f} {statistics.median(values):11.3f}")
+        print(f"{stage:30s} {min(values):9.3f} {statistics.median(values):11.3f}")
     totals = [sum(r.values()) for r in runs]
-    print(f"{'total':28s} {min(totals):9.3f} {statistics.median(totals):11.3f}   (target < 5 s)")
+    print(f"{'total':30s} {min(totals):9.3f} {statistics.median(totals):11.3f}   (target < 5 s)")
 
 
 if __name__ == "__main__":

@@ -1,9 +1,31 @@
 # Identification chain: raw DMA segments -> master curve -> spectrum -> Prony -> DMA sweep.
 
+# Segment CSVs and long tables are read by smpvisco.identification.ingest; an already
+# shifted master curve and frequency sweeps (CSV / xlsx / xls) by ingest_tables.
+TABLE_FORMATS = ("master_curve", "frequency")
+INGEST_SCRIPT = (
+    "ingest_tables"
+    if config["dataset"]["format"] in TABLE_FORMATS
+    else "ingest_segments"
+)
+
+
+def raw_dataset_inputs(wildcards):
+    """The raw files of the dataset: raw_relaxation_inputs, or the table file(s)."""
+    if config["dataset"]["format"] not in TABLE_FORMATS:
+        return raw_relaxation_inputs(wildcards)
+    source = Path(config["dataset"]["path"])
+    if source.is_file():
+        return [str(source)]
+    files = sorted(source.glob(config["dataset"]["pattern"]))
+    if not files:
+        raise ValueError(f"config.yaml: dataset.path: no files matching in {source}")
+    return [str(f) for f in files]
+
 
 rule ingest_segments:
     input:
-        raw_relaxation_inputs,
+        raw_dataset_inputs,
     output:
         segments="results/segments/segments.csv",
         report="results/segments/ingest_report.json",
@@ -16,16 +38,17 @@ rule ingest_segments:
     conda:
         "../envs/smpvisco.yaml"
     params:
-        code=script_code("ingest_segments"),
+        code=script_code(INGEST_SCRIPT),
         dataset=config["dataset"],
         ingest=config["ingest"],
     script:
-        "../../scripts/ingest_segments.py"
+        f"../../scripts/{INGEST_SCRIPT}.py"
 
 
 rule shift_mastercurve:
     input:
         segments=rules.ingest_segments.output.segments,
+        shift_factors=config["dataset"].get("shift_factors") or [],
     output:
         shift_factors=report(
             "results/mastercurve/shift_factors.csv",
@@ -34,6 +57,7 @@ rule shift_mastercurve:
         ),
         shift_fit="results/mastercurve/shift_fit.json",
         master_curve="results/mastercurve/master_curve.csv",
+        master_frequency="results/mastercurve/master_curve_frequency.csv",
         metrics="results/mastercurve/metrics.json",
         provenance="results/provenance/shift_mastercurve.json",
     log:
@@ -45,6 +69,7 @@ rule shift_mastercurve:
     params:
         code=script_code("shift_mastercurve"),
         mastercurve=config["mastercurve"],
+        dataset_format=config["dataset"]["format"],
     script:
         "../../scripts/shift_mastercurve.py"
 

@@ -11,7 +11,7 @@ properties:
     required: [name, format, path]
     properties:
       name: {type: string, minLength: 1}
-      format: {type: string, enum: [segments, long]}
+      format: {type: string, enum: [segments, long, master_curve, frequency]}
       path: {type: string, minLength: 1, description: folder of segment CSVs or one long table}
       pattern: {type: string, default: "*.csv"}
       long_columns:
@@ -27,6 +27,25 @@ properties:
         type: [string, "null"]
         default: null
         description: measured DMA temperature sweep to compare with (Fig. 3), or null
+      # master_curve / frequency inputs (smpvisco.identification.tables, master_input, frequency)
+      shift_factors:
+        type: [string, "null"]
+        default: null
+        description: "master_curve only: shift factors the curve was built with (or null)"
+      columns:
+        type: object
+        default: {}
+        description: "master_curve / frequency: role -> column name (time, frequency, modulus, storage, loss, complex, tan_delta, temperature, segment)"
+        additionalProperties: {type: string}
+      units:
+        type: object
+        default: {}
+        description: "master_curve / frequency: role -> unit for headers without one"
+        additionalProperties: {type: string}
+      sheet:
+        type: [string, integer, "null"]
+        default: null
+        description: spreadsheet sheet (default the first)
 
   stages:
     type: object

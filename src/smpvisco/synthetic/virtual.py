@@ -621,3 +621,140 @@ def main(argv=None) -> None:
 
 if __name__ == "__main__":
     main()
+
+
+# --------------------------------------------------------------------------- frequency sweeps
+
+FREQUENCY_SWEEP_HZ = tuple(float(f) for f in np.round(10.0 ** np.linspace(-1.0, 2.0, 16), 6))
+
+
+def sweep_filename(segment: int, T: float) -> str:
+    return f"sweep_{segment:02d}_{_fmt(T)}C.csv"
+
+
+def _frequency_sweep_text(spec, segment, T_set, frequency, T_read, storage, loss) -> str:
+    header = (
+        "# format: smpvisco-dma-frequency-sweep/1\n"
+        f"# specimen: {spec.name}\n"
+        f"# segment: {segment}\n"
+        f"# temperature_setpoint [degC]: {_fmt(T_set)}\n"
+        f"# strain_amplitude [%]: {_fmt(100.0 * spec.sweep.strain_amplitude)}\n"
+        + _source_line(spec)
+        + "frequency [Hz],temperature [degC],storage_modulus [MPa],loss_modulus [MPa],"
+        "tan_delta [-]\n"
+    )
+    rows = [
+        f"{f:.6g},{T:.3f},{e1:.7g},{e2:.7g},{e2 / e1:.7g}\n"
+        for f, T, e1, e2 in zip(frequency, T_read, storage, loss, strict=True)
+    ]
+    return header + "".join(rows)
+
+
+def generate_frequency_sweeps(
+    truth_yaml, out_dir, *, frequencies_hz=FREQUENCY_SWEEP_HZ, temperatures=None
+) -> list[Path]:
+    """Write isothermal frequency sweeps ``sweep_XX_<T>C.csv`` of a virtual specimen.
+
+    E', E'' are the exact dynamic moduli (:func:`dynamic_moduli`) at each set point (default:
+    the relaxation protocol's temperatures) and frequency (default 0.1-100 Hz, 5 per decade,
+    as instruments programme a sweep), with the truth's sweep noise: multiplicative
+    ``sweep_modulus_relative_sd`` on E' and E'' independently and ``sweep_temperature_sd_C``
+    on the temperature read-out. The draws come from ``default_rng([seed, 1])`` (a stream
+    apart from the relaxation segments'), per sweep in order: temperature, E', E''.
+
+    Parameters
+    ----------
+    truth_yaml : str or Path
+        The specimen's truth file.
+    out_dir : str or Path
+        Folder for the sweep files.
+    frequencies_hz : sequence of float
+        Frequencies of each sweep (Hz).
+    temperatures : sequence of float, optional
+        Set points (degC).
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    spec = load_truth(truth_yaml)
+    temperatures = spec.protocol.temperatures if temperatures is None else temperatures
+    frequency = np.asarray(frequencies_hz, dtype=float)
+    rng = np.random.default_rng([spec.seed, 1])
+    nz = spec.noise
+    written = []
+    for k, T in enumerate(temperatures, 1):
+        storage, loss = dynamic_moduli(spec, 2.0 * math.pi * frequency, float(T))
+        T_read = T + nz.sweep_temperature_sd * rng.standard_normal(frequency.size)
+        storage = storage * (
+            1.0 + nz.sweep_modulus_relative_sd * rng.standard_normal(frequency.size)
+        )
+        loss = loss * (1.0 + nz.sweep_modulus_relative_sd * rng.standard_normal(frequency.size))
+        path = Path(out_dir) / sweep_filename(k, float(T))
+        text = _frequency_sweep_text(spec, k, float(T), frequency, T_read, storage, loss)
+        atomic_write_text(path, text)
+        written.append(path)
+    return written
+
+
+def generate_master_curve(
+    truth_yaml, out_dir, *, log10_t_range=(-7.0, 8.0), points_per_decade=10, T_ref=None
+) -> list[Path]:
+    """Write ``master_curve.csv`` (E(t) at T_ref) and ``shift_factors.csv`` of a specimen.
+
+    What other software exports after shifting: the relaxation modulus at T_ref on a log
+    grid of reduced time, in the protocol's time and stress units ("Time (min)",
+    "E(t) (Pa)"), with the segments' multiplicative stress noise; and the shift factors
+    log10 a(T) - log10 a(T_ref) at the relaxation set points, with noise of 0.01 decade
+    (standard deviation written beside each). Draws from ``default_rng([seed, 2])``: the
+    moduli, then the shift factors.
+
+    Parameters
+    ----------
+    truth_yaml : str or Path
+        The specimen's truth file.
+    out_dir : str or Path
+        Folder for the two files.
+    log10_t_range : (float, float)
+        Reduced-time span (s, log10).
+    points_per_decade : int
+        Grid density.
+    T_ref : float, optional
+        Reference temperature (default the truth's).
+
+    Returns
+    -------
+    list of Path
+    """
+    spec = load_truth(truth_yaml)
+    T_ref = spec.T_ref if T_ref is None else float(T_ref)
+    rng = np.random.default_rng([spec.seed, 2])
+    lo, hi = log10_t_range
+    log10_t = np.linspace(lo, hi, int(round((hi - lo) * points_per_decade)) + 1)
+    E = relaxation_modulus(spec, 10.0**log10_t, T_ref)
+    E = E * (1.0 + spec.noise.stress_relative_sd * rng.standard_normal(E.size))
+    u = spec.protocol.units
+    T = np.asarray(spec.protocol.temperatures, dtype=float)
+    log10a = spec.shift.log10a(T) - spec.shift.log10a(T_ref)
+    std = np.full(T.size, 0.01)
+    log10a_noisy = log10a + std * rng.standard_normal(T.size)
+    head = f"# specimen: {spec.name}\n# T_ref [degC]: {_fmt(T_ref)}\n" + _source_line(spec)
+    master = (
+        head
+        + f"Time ({u['time']}),E(t) ({u['stress']})\n"
+        + "".join(
+            f"{t * _TIME_FROM_S[u['time']]:.8g},{e * _STRESS_FROM_MPA[u['stress']]:.7g}\n"
+            for t, e in zip(10.0**log10_t, E, strict=True)
+        )
+    )
+    factors = (
+        head
+        + "temperature [degC],log10_aT,log10_aT_std\n"
+        + "".join(f"{a:g},{b:.6f},{c:g}\n" for a, b, c in zip(T, log10a_noisy, std, strict=True))
+    )
+    out_dir = Path(out_dir)
+    written = [out_dir / "master_curve.csv", out_dir / "shift_factors.csv"]
+    atomic_write_text(written[0], master)
+    atomic_write_text(written[1], factors)
+    return written
