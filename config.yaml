@@ -68,6 +68,7 @@ prony_least_squares:
   card: false                 # true: the material card comes from this route (paper: false)
   n_terms: auto               # an integer, or auto: smallest N meeting the criterion below
   refine_tau: true            # then free the relaxation times (bounded least squares)
+  E_eq: rule                  # rule: prony.E_eq_rule (as the staircase) | fitted
   auto: {criterion: target, target_rms_log10E: 0.004, n_min: 2, max_per_decade: 2.0}
 
 # --- DMA temperature sweep prediction (eq. 11) -----------------------------------------

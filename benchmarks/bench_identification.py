@@ -30,7 +30,7 @@ from smpvisco.identification.prony_fit import card_from_config  # noqa: E402
 from smpvisco.identification.shift import ShiftFunction  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-LSQ_DEFAULTS = {"card": False, "n_terms": "auto", "refine_tau": True, "auto": {}}
+LSQ_DEFAULTS = {"card": False, "n_terms": "auto", "refine_tau": True, "E_eq": "rule", "auto": {}}
 
 
 def merged(base: dict, overlay: dict) -> dict:

@@ -90,6 +90,8 @@ def test_card_is_consistent_and_bad_input_refused():
     assert s.G_eq == pytest.approx(s.E_eq / (2 * 1.49))
     assert np.all(s.E > 0)
     pr.PronySeries.from_dict(s.to_dict())  # a valid card
+    held = pf.least_squares_prony(log10_t, data, SHIFT, 20.0, n_terms=7, E_eq=0.9, refine_tau=True)
+    assert held.series.E_eq == 0.9  # the rule's value, not refitted
     with pytest.raises(InputError, match="n_terms"):
         pf.least_squares_prony(log10_t, data, SHIFT, 20.0, n_terms=1)
     with pytest.raises(InputError, match="criterion"):

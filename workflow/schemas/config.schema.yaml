@@ -114,6 +114,7 @@ properties:
           - {type: string, enum: [auto]}
         default: auto
       refine_tau: {type: boolean, default: true}
+      E_eq: {type: string, enum: [rule, fitted], default: rule, description: "rule: prony.E_eq_rule"}
       auto:
         type: object
         default: {}

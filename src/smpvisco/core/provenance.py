@@ -154,7 +154,7 @@ def run_manifest(records: list[dict], root=".") -> dict:
 
 
 def _package_root() -> Path:
-    return Path(__file__).resolve().parent
+    return Path(__file__).resolve().parents[1]  # src/smpvisco (this file is in core/)
 
 
 def _imported_modules(path: Path) -> set[str]:

@@ -26,6 +26,11 @@ the smallest BIC = n ln(RSS/n) + k ln n, k = N + 1 (criterion ``bic``; the maste
 points of overlapping segments are correlated, so BIC tends to larger N than needed). The
 whole curve RMS(N) is returned (:attr:`LeastSquaresProny.rms_curve`) for the report.
 
+E_eq: ``E_eq: rule`` (default) holds it at the staircase's value (``prony.E_eq_rule``, the
+paper's smallest measured modulus), so both cards share the equilibrium modulus the
+paper's G_eq is defined by; ``E_eq: fitted`` fits it (>= 0) as the long-time limit of the
+series, which lies below the last measured modulus when the data still relax there.
+
 Terms with E_i = 0 (NNLS solutions are sparse) are dropped from the card: they change
 nothing in E(t). E_glassy = E_eq + sum E_i is the fitted instantaneous modulus, E_neq =
 sum E_i, and the shear and bulk moduli follow the staircase's conversions
@@ -43,6 +48,7 @@ from scipy.optimize import least_squares, nnls
 from smpvisco.core.errors import InputError
 from smpvisco.identification.prony import (
     PronySeries,
+    equilibrium_modulus,
     fit_error,
     relaxation_times,
     tau_bounds,
@@ -142,7 +148,7 @@ def _rms(model, log10_E) -> float:
     return float(np.sqrt(np.mean(d**2)))
 
 
-def fit_on_grid(log10_t, log10_E, tau, source="master curve") -> GridFit:
+def fit_on_grid(log10_t, log10_E, tau, source="master curve", E_eq=None) -> GridFit:
     """Non-negative E_eq, E_i on the fixed grid ``tau`` minimising the log10 E residuals.
 
     Parameters
@@ -153,6 +159,8 @@ def fit_on_grid(log10_t, log10_E, tau, source="master curve") -> GridFit:
         Relaxation times (s), strictly descending.
     source : str
         Names the input in error messages.
+    E_eq : float, optional
+        Equilibrium modulus held fixed (None: fitted, >= 0).
 
     Returns
     -------
@@ -164,13 +172,17 @@ def fit_on_grid(log10_t, log10_E, tau, source="master curve") -> GridFit:
     if tau.ndim != 1 or tau.size < 1 or np.any(np.diff(tau) >= 0) or np.any(tau <= 0):
         raise ValueError("tau must be positive and strictly descending")
     t = 10.0**log10_t
-    A = np.column_stack([np.ones_like(t), np.exp(-t[:, None] / tau[None, :])])
+    A = np.exp(-t[:, None] / tau[None, :])
+    if E_eq is None:
+        A = np.column_stack([np.ones_like(t), A])
+    fixed = 0.0 if E_eq is None else float(E_eq)
     ln_E = log10_E * LN10
     model = 10.0**log10_E
     best_x, best_rms, iterations = None, math.inf, 0
     for iterations in range(1, _MAX_GAUSS_NEWTON + 1):  # noqa: B007 (count is reported)
-        x, _ = nnls(A / model[:, None], 1.0 + ln_E - np.log(model), maxiter=50 * A.shape[1])
-        candidate = A @ x
+        rhs = 1.0 + ln_E - np.log(model) - fixed / model
+        x, _ = nnls(A / model[:, None], rhs, maxiter=50 * A.shape[1])
+        candidate = fixed + A @ x
         rms = _rms(candidate, log10_E)
         if not rms < best_rms * (1.0 - 1e-6):
             if rms < best_rms:
@@ -178,10 +190,12 @@ def fit_on_grid(log10_t, log10_E, tau, source="master curve") -> GridFit:
             break
         best_x, best_rms = x, rms
         model = np.maximum(candidate, 1e-300)
+    if E_eq is not None:
+        best_x = np.concatenate([[fixed], best_x])
     return GridFit(tau, best_x[1:], float(best_x[0]), best_rms, iterations)
 
 
-def refine_times(log10_t, log10_E, grid: GridFit) -> GridFit:
+def refine_times(log10_t, log10_E, grid: GridFit, fixed_E_eq: bool = False) -> GridFit:
     """Free the relaxation times of the nonzero terms of ``grid`` (bounded least squares).
 
     Parameters
@@ -190,6 +204,8 @@ def refine_times(log10_t, log10_E, grid: GridFit) -> GridFit:
         The master curve.
     grid : GridFit
         The fixed-grid solution the refinement starts from; its span bounds the times.
+    fixed_E_eq : bool
+        Keep ``grid.E_eq`` (else it is refined with the moduli).
 
     Returns
     -------
@@ -203,25 +219,33 @@ def refine_times(log10_t, log10_E, grid: GridFit) -> GridFit:
     t = 10.0 ** np.asarray(log10_t, dtype=float)
     log10_E = np.asarray(log10_E, dtype=float)
 
+    def unpack(p):
+        s0 = math.sqrt(grid.E_eq) if fixed_E_eq else p[n]
+        return 10.0 ** p[:n], np.concatenate([[s0], p[n + (0 if fixed_E_eq else 1) :]])
+
     def model(p):
-        tau, amp = 10.0 ** p[:n], p[n:] ** 2
-        return np.exp(-t[:, None] / tau[None, :]) @ amp[1:] + amp[0]
+        tau, s = unpack(p)
+        return np.exp(-t[:, None] / tau[None, :]) @ s[1:] ** 2 + s[0] ** 2
 
     def residual(p):
         return np.log10(np.maximum(model(p), 1e-300)) - log10_E
 
     def jacobian(p):
-        tau, s = 10.0 ** p[:n], p[n:]
+        tau, s = unpack(p)
         decay = np.exp(-t[:, None] / tau[None, :])
         J = np.empty((t.size, 2 * n + 1))
         J[:, :n] = decay * (t[:, None] / tau[None, :]) * s[1:] ** 2 * LN10
         J[:, n] = 2.0 * s[0]
         J[:, n + 1 :] = decay * 2.0 * s[1:]
+        if fixed_E_eq:
+            J = np.delete(J, n, axis=1)
         return J / (np.maximum(model(p), 1e-300) * LN10)[:, None]
 
-    p0 = np.concatenate([log_tau0, np.sqrt([grid.E_eq]), np.sqrt(grid.E[keep])])
-    lower = np.concatenate([np.full(n, lo), np.full(n + 1, -np.inf)])
-    upper = np.concatenate([np.full(n, hi), np.full(n + 1, np.inf)])
+    start = [] if fixed_E_eq else [math.sqrt(grid.E_eq)]
+    p0 = np.concatenate([log_tau0, start, np.sqrt(grid.E[keep])])
+    m = p0.size - n
+    lower = np.concatenate([np.full(n, lo), np.full(m, -np.inf)])
+    upper = np.concatenate([np.full(n, hi), np.full(m, np.inf)])
     sol = least_squares(
         residual, np.clip(p0, lower, upper), jac=jacobian, bounds=(lower, upper), x_scale="jac"
     )
@@ -231,8 +255,9 @@ def refine_times(log10_t, log10_E, grid: GridFit) -> GridFit:
     order = np.argsort(-sol.x[:n])
     if np.any(np.diff(sol.x[:n][order]) >= 0):  # two times merged: keep the grid card
         return grid
-    amp = sol.x[n:] ** 2
-    return GridFit(10.0 ** sol.x[:n][order], amp[1:][order], float(amp[0]), rms, grid.iterations)
+    amp = unpack(sol.x)[1] ** 2
+    E_eq = grid.E_eq if fixed_E_eq else float(amp[0])
+    return GridFit(10.0 ** sol.x[:n][order], amp[1:][order], E_eq, rms, grid.iterations)
 
 
 def _grid(log10_t, n, margin_decades):
@@ -240,7 +265,9 @@ def _grid(log10_t, n, margin_decades):
     return relaxation_times(tau_max, tau_min, n)
 
 
-def choose_n_terms(log10_t, log10_E, auto: AutoTerms, margin_decades=0.0, source="master curve"):
+def choose_n_terms(
+    log10_t, log10_E, auto: AutoTerms, margin_decades=0.0, source="master curve", E_eq=None
+):
     """N by ``auto.criterion`` and the RMS(N) curve (fixed-grid fits for every N tried).
 
     Parameters
@@ -253,6 +280,8 @@ def choose_n_terms(log10_t, log10_E, auto: AutoTerms, margin_decades=0.0, source
         Widening of the tau span (as the staircase's ``margin_decades``).
     source : str
         Names the input in error messages.
+    E_eq : float, optional
+        Fixed equilibrium modulus (None: fitted).
 
     Returns
     -------
@@ -262,7 +291,7 @@ def choose_n_terms(log10_t, log10_E, auto: AutoTerms, margin_decades=0.0, source
     log10_t, log10_E = _validated(log10_t, log10_E, source)
     curve, bic = [], []
     for n in n_range(log10_t, auto.max_per_decade, auto.n_min):
-        fit = fit_on_grid(log10_t, log10_E, _grid(log10_t, n, margin_decades), source)
+        fit = fit_on_grid(log10_t, log10_E, _grid(log10_t, n, margin_decades), source, E_eq)
         curve.append((n, fit.rms_log10E))
         m = log10_E.size
         bic.append(m * math.log(max(fit.rms_log10E**2, 1e-300)) + (n + 1) * math.log(m))
@@ -284,6 +313,7 @@ def least_squares_prony(
     auto=None,
     refine_tau: bool = False,
     margin_decades: float = 0.0,
+    E_eq: float | None = None,
     nu_rubbery: float = 0.5,
     nu_glassy: float = 0.35,
     source="master curve",
@@ -306,6 +336,8 @@ def least_squares_prony(
         Free the relaxation times after the grid fit.
     margin_decades : float
         Widening of the tau span beyond t/2 of the data at each end.
+    E_eq : float, optional
+        Equilibrium modulus held fixed (e.g. by the staircase's ``E_eq_rule``); None: fitted.
     nu_rubbery, nu_glassy : float
         Poisson's ratios for G_eq and the G_i, kappa.
     source : str
@@ -319,15 +351,15 @@ def least_squares_prony(
     auto = auto if isinstance(auto, AutoTerms) else AutoTerms.from_mapping(auto)
     criterion = None
     if n_terms == "auto":
-        n, curve = choose_n_terms(log10_t, log10_E, auto, margin_decades, source)
+        n, curve = choose_n_terms(log10_t, log10_E, auto, margin_decades, source, E_eq)
         criterion = auto.criterion
     elif isinstance(n_terms, int) and not isinstance(n_terms, bool) and n_terms >= 2:
         n, curve = int(n_terms), None
     else:
         raise InputError("prony options", f"n_terms must be >= 2 or 'auto', got {n_terms!r}")
-    fit = fit_on_grid(log10_t, log10_E, _grid(log10_t, n, margin_decades), source)
+    fit = fit_on_grid(log10_t, log10_E, _grid(log10_t, n, margin_decades), source, E_eq)
     if refine_tau:
-        fit = refine_times(log10_t, log10_E, fit)
+        fit = refine_times(log10_t, log10_E, fit, fixed_E_eq=E_eq is not None)
     if curve is None:
         curve = [(n, fit.rms_log10E)]
     keep = fit.E > 0
@@ -360,7 +392,7 @@ def least_squares_prony(
 
 
 def least_squares_from_config(
-    log10_t, log10_E, shift, T_ref, section: dict, prony: dict, source="master curve"
+    log10_t, log10_E, shift, T_ref, section: dict, prony: dict, source="master curve", poly=None
 ) -> LeastSquaresProny:
     """:func:`least_squares_prony` with the ``prony_least_squares`` and ``prony`` sections.
 
@@ -378,11 +410,16 @@ def least_squares_from_config(
         ``prony`` (Poisson's ratios and ``margin_decades`` are shared with the staircase).
     source : str
         Names the input in error messages.
+    poly : LogPolynomial, optional
+        For the ``polynomial_at_tmax`` E_eq rule.
 
     Returns
     -------
     LeastSquaresProny
     """
+    E_eq = None
+    if section.get("E_eq", "rule") == "rule":
+        E_eq = equilibrium_modulus(prony["E_eq_rule"], np.asarray(log10_E, dtype=float), poly)
     return least_squares_prony(
         log10_t,
         log10_E,
@@ -392,13 +429,14 @@ def least_squares_from_config(
         auto=section.get("auto"),
         refine_tau=bool(section.get("refine_tau", False)),
         margin_decades=float(prony.get("margin_decades", 0.0)),
+        E_eq=E_eq,
         nu_rubbery=float(prony["nu_rubbery"]),
         nu_glassy=float(prony["nu_glassy"]),
         source=source,
     )
 
 
-def rms_versus_n(log10_t, log10_E, n_values, staircase=None, margin_decades=0.0):
+def rms_versus_n(log10_t, log10_E, n_values, staircase=None, margin_decades=0.0, E_eq=None):
     """RMS log10 E of the fixed-grid least-squares fit (and of the staircase) for each N.
 
     Parameters
@@ -411,6 +449,8 @@ def rms_versus_n(log10_t, log10_E, n_values, staircase=None, margin_decades=0.0)
         ``staircase(n) -> PronySeries`` (the paper's route); NaN where it is refused.
     margin_decades : float
         Widening of the tau span, as for the fits.
+    E_eq : float, optional
+        Fixed equilibrium modulus of the least-squares fits (None: fitted).
 
     Returns
     -------
@@ -422,7 +462,8 @@ def rms_versus_n(log10_t, log10_E, n_values, staircase=None, margin_decades=0.0)
     log10_t, log10_E = _validated(log10_t, log10_E, "master curve")
     rows = []
     for n in n_values:
-        fit = fit_on_grid(log10_t, log10_E, _grid(log10_t, int(n), margin_decades))
+        grid = _grid(log10_t, int(n), margin_decades)
+        fit = fit_on_grid(log10_t, log10_E, grid, E_eq=E_eq)
         stair = float("nan")
         if staircase is not None:
             try:
@@ -510,7 +551,9 @@ def card_from_config(
             source=source,
         )
 
-    lsq = least_squares_from_config(log10_t, log10_E, shift, T_ref, section, prony, source)
+    lsq = least_squares_from_config(
+        log10_t, log10_E, shift, T_ref, section, prony, source, poly=poly
+    )
     lsq_metrics = lsq.metrics(log10_t, log10_E)
     try:
         stair = staircase(prony["n_terms"])
@@ -525,6 +568,7 @@ def card_from_config(
         n_range(log10_t, auto.max_per_decade, auto.n_min),
         staircase=lambda n: staircase(n).series,
         margin_decades=float(prony.get("margin_decades", 0.0)),
+        E_eq=lsq.series.E_eq if section.get("E_eq", "rule") == "rule" else None,
     )
     if section["card"]:
         metrics = dict(lsq_metrics)
