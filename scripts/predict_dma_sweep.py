@@ -1,15 +1,21 @@
 """Snakemake adapter: Prony series -> E', E'', tan d at one frequency (eq. 11); transition."""
 
+import pandas as pd
+
 from smpvisco.core.io import atomic_write_csv, atomic_write_json
 from smpvisco.core.provenance import pipeline_step
 from smpvisco.identification import dma
 from smpvisco.identification.ingest import read_temperature_sweep
+from smpvisco.identification.master_input import temperature_range
 from smpvisco.identification.prony import PronySeries
 
 with pipeline_step(snakemake) as log:
     cfg = snakemake.params.dma
     series = PronySeries.load_json(snakemake.input.prony)
-    grid = (cfg["frequency_hz"], cfg["T_min"], cfg["T_max"], cfg["dT"])
+    factors = pd.read_csv(snakemake.input.shift_factors)
+    T_min, T_max = temperature_range(cfg, factors["temperature_C"])
+    log.info("DMA sweep %.4g..%.4g degC", T_min, T_max)
+    grid = (cfg["frequency_hz"], T_min, T_max, cfg["dT"])
     discrete = dma.sweep(series, *grid)
     smoothed = dma.sweep(series, *grid, cell_average=True)
     frame = discrete.join(smoothed.drop(columns="temperature_C").add_suffix("_cell_averaged"))
@@ -19,6 +25,8 @@ with pipeline_step(snakemake) as log:
         min_prominence=cfg["min_prominence"],
     )
     metrics = {
+        "T_min": T_min,
+        "T_max": T_max,
         "transition": transition,
         "transition_discrete": dma.transition_metrics(
             discrete, fraction=cfg["transition_fraction"], min_prominence=cfg["min_prominence"]

@@ -129,6 +129,7 @@ rule discretise_prony:
 rule predict_dma_sweep:
     input:
         prony=rules.discretise_prony.output.prony,
+        shift_factors=rules.shift_mastercurve.output.shift_factors,
         measured=config["dataset"]["temperature_sweep"] or [],
     output:
         sweep="results/dma_sweep/sweep.csv",

@@ -131,8 +131,8 @@ properties:
     additionalProperties: false
     properties:
       frequency_hz: {type: number, exclusiveMinimum: 0, default: 1.0}
-      T_min: {type: number, default: 40.0}
-      T_max: {type: number, default: 172.0}
+      T_min: {type: [number, "null"], default: 40.0, description: "null: the data's lowest temperature"}
+      T_max: {type: [number, "null"], default: 172.0, description: "null: the data's highest temperature"}
       dT: {type: number, exclusiveMinimum: 0, default: 0.5}
       cell_average: {type: boolean, default: true}
       transition_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.1}

@@ -415,3 +415,30 @@ def ingest_by_format(files, dataset: dict, ingest: dict) -> tuple[pd.DataFrame, 
 
 def _finite_or_none(x):
     return float(x) if np.isfinite(x) else None
+
+
+def temperature_range(dma: dict, temperatures) -> tuple[float, float]:
+    """(T_min, T_max) of the DMA sweep prediction: the config's, or the data's span.
+
+    Parameters
+    ----------
+    dma : dict
+        The ``dma`` config section; ``T_min`` / ``T_max`` null take the data's values.
+    temperatures : array_like
+        Temperatures of the shift factors (degC).
+
+    Returns
+    -------
+    (float, float)
+    """
+    T = np.asarray(temperatures, dtype=float)
+    lo = float(T.min()) if dma.get("T_min") is None else float(dma["T_min"])
+    hi = float(T.max()) if dma.get("T_max") is None else float(dma["T_max"])
+    if not hi > lo:
+        raise InputError(
+            "dma options",
+            f"no temperature range ({lo:g}..{hi:g} degC): a master curve without shift "
+            "factors holds at T_ref only; give dma.T_min and dma.T_max or the shift factors",
+            "T_min",
+        )
+    return lo, hi
