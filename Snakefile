@@ -13,7 +13,8 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 min_version("9.0")
 
 
-configfile: "config.yaml"
+# Relative to the project, so that `snakemake --directory DIR` works (see README).
+configfile: os.path.join(workflow.basedir, "config.yaml")
 
 
 validate(config, schema="workflow/schemas/config.schema.yaml")

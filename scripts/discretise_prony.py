@@ -1,6 +1,8 @@
 """Snakemake adapter: master curve + log-log polynomial -> Prony series (staircase eqs. 7-9,
 or least squares) with both routes' RMS against N, and the FE exports."""
 
+import pandas as pd
+
 from smpvisco.core.io import atomic_write_csv, atomic_write_json, atomic_write_text
 from smpvisco.core.provenance import pipeline_step
 from smpvisco.identification.prony import abaqus_block, ansys_block, read_identification
@@ -21,6 +23,7 @@ with pipeline_step(snakemake) as log:
             "prony_least_squares": snakemake.params.least_squares,
         },
         poly=poly,
+        master_frequency=pd.read_csv(snakemake.input.master_frequency),
         source=snakemake.input.master_curve,
     )
     for record in choice.negative_moduli:

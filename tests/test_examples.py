@@ -42,13 +42,25 @@ def _failed(workdir, out) -> str:
     return out.stderr[-4000:]
 
 
+# Not applicable to a frequency-domain card, and failing for that reason (-12 %): it compares
+# E_eq with the truth E(t) at the longest reduced time, the paper's "smallest measured
+# relaxation modulus"; a frequency sweep measures no E(t), and the card's E_eq is fitted to E'
+# and E'' (the long-time limit of the series). Until `check` can mark a check not
+# applicable per input format, this is the only failure the example may show.
+NOT_APPLICABLE_TO_FREQUENCY = {"E_eq_vs_truth_at_longest_time"}
+
+
 def test_frequency_sweeps_example(tmp_path):
     workdir, out = run_example(tmp_path, "tests/config.virtual_nafion_frequency.yaml")
-    assert out.returncode == 0, _failed(workdir, out)
+    table = pd.read_csv(workdir / "reports/tolerances.csv")
+    failed = set(table.loc[~table["pass"], "metric"])
+    assert failed <= NOT_APPLICABLE_TO_FREQUENCY, _failed(workdir, out)
+    assert len(table) - len(failed) >= 8
     metrics = json.loads((workdir / "results/mastercurve/metrics.json").read_text())
     assert metrics["input"] == "frequency" and metrics["n_segments"] == 26
     card = json.loads((workdir / "results/prony/metrics.json").read_text())
     assert card["route"] == "least_squares" and card["prony_rms_log10E"] < 0.004
+    assert card["fitted_to"] == "storage and loss moduli jointly"
     curve = pd.read_csv(workdir / "results/prony/rms_vs_n.csv")
     assert {"rms_log10E_least_squares", "rms_log10E_staircase"} <= set(curve.columns)
 

@@ -188,19 +188,38 @@ def test_frequency_shift_factors_against_truth(nafion_both_domains):
 
 
 def test_time_and_frequency_cards_of_one_specimen_agree(nafion_both_domains):
+    """The least-squares card of the relaxation segments against the card fitted to the
+    sweeps' E' and E'' jointly (what the workflow writes for each input)."""
+    import yaml
+
     out, timed = nafion_both_domains
     shift = ShiftFunction.polynomial([0.0])
+    config = yaml.safe_load((ROOT / "config.yaml").read_text())
+    config["prony_least_squares"]["card"] = True
     tm = timed.master_curve
-    t_card = pf.least_squares_prony(tm["log10_t_reduced"], tm["log10_E"], shift, 160.0)
+    t_card = pf.card_from_config(
+        tm["log10_t_reduced"].to_numpy(), tm["log10_E"].to_numpy(), shift, 160.0, config=config
+    )
     fm = out["master_curve"]
-    f_card = pf.least_squares_prony(fm["log10_t_reduced"], fm["log10_E"], shift, 160.0)
+    f_card = pf.card_from_config(
+        fm["log10_t_reduced"].to_numpy(),
+        fm["log10_E"].to_numpy(),
+        shift,
+        160.0,
+        config=config,
+        master_frequency=out["master_frequency"],
+    )
+    assert f_card.metrics["fitted_to"] == "storage and loss moduli jointly"
+    # joint fit to the sweeps' 0.5 % noise (0.0022 decade): both channels within 0.005
+    assert f_card.metrics["frequency_rms_log10_storage"] < 0.005
+    assert f_card.metrics["frequency_rms_log10_loss"] < 0.005
     lo = max(tm["log10_t_reduced"].min(), fm["log10_t_reduced"].min())
     hi = min(tm["log10_t_reduced"].max(), fm["log10_t_reduced"].max())
     t = 10.0 ** np.linspace(lo, hi, 400)
     d = np.log10(t_card.series.relaxation_modulus(t)) - np.log10(
         f_card.series.relaxation_modulus(t)
     )
-    # issue target: RMS log10 E(t) <= 0.01 over the common span (measured 0.0016)
+    # issue target: RMS log10 E(t) <= 0.01 over the common span (measured 0.0024)
     assert np.sqrt(np.mean(d**2)) <= 0.01
     by_setpoint = [
         f.assign(T_set=f["temperature_C"].round()) for f in (timed.factors, out["factors"])

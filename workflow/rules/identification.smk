@@ -1,5 +1,28 @@
 # Identification chain: raw DMA segments -> master curve -> spectrum -> Prony -> DMA sweep.
 
+
+def project_path(path):
+    """A relative path of the config that does not exist from the working directory is
+    taken relative to the project, so `snakemake --directory DIR` runs a specimen into DIR.
+    """
+    if not path or Path(path).is_absolute() or Path(path).exists():
+        return path
+    candidate = Path(workflow.basedir) / path
+    return str(candidate) if candidate.exists() else path
+
+
+CONFIG_PATHS = (
+    ("dataset", "path"),
+    ("dataset", "temperature_sweep"),
+    ("dataset", "shift_factors"),
+    ("evaluation", "truth"),
+    ("report", "tolerances"),
+)
+for section, key in CONFIG_PATHS:
+    if isinstance(config.get(section), dict) and config[section].get(key):
+        config[section][key] = project_path(config[section][key])
+
+
 # Segment CSVs and long tables are read by smpvisco.identification.ingest; an already
 # shifted master curve and frequency sweeps (CSV / xlsx / xls) by ingest_tables.
 TABLE_FORMATS = ("master_curve", "frequency")
@@ -98,6 +121,7 @@ rule discretise_prony:
     input:
         master_curve=rules.shift_mastercurve.output.master_curve,
         shift_fit=rules.shift_mastercurve.output.shift_fit,
+        master_frequency=rules.shift_mastercurve.output.master_frequency,
         fit=rules.compute_spectrum.output.fit,
     output:
         prony="results/prony/prony.json",

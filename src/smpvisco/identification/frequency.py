@@ -538,7 +538,7 @@ def _design(omega, tau):
     return storage, loss
 
 
-def fit_frequency_prony(log10_omega, log10_storage, log10_loss, tau) -> FrequencyFit:
+def fit_frequency_prony(log10_omega, log10_storage, log10_loss, tau, E_eq=None) -> FrequencyFit:
     """Joint least-squares fit of log10 E' and log10 E'' (Gauss-Newton NNLS steps).
 
     Parameters
@@ -549,6 +549,8 @@ def fit_frequency_prony(log10_omega, log10_storage, log10_loss, tau) -> Frequenc
         The shifted moduli (MPa).
     tau : array_like
         Relaxation times (s), descending.
+    E_eq : float, optional
+        Equilibrium modulus held fixed (None: fitted, >= 0).
 
     Returns
     -------
@@ -559,12 +561,17 @@ def fit_frequency_prony(log10_omega, log10_storage, log10_loss, tau) -> Frequenc
     ys = np.asarray(log10_storage, dtype=float), np.asarray(log10_loss, dtype=float)
     S, L = _design(omega, tau)
     A = np.vstack([S, L])
+    fixed = np.zeros(A.shape[0])
+    if E_eq is not None:  # E_eq enters E' only
+        fixed[: omega.size] = float(E_eq)
+        A = A[:, 1:]
     target = np.concatenate(ys) * LN10
     model = 10.0 ** np.concatenate(ys)
     best, best_rms = None, math.inf
     for _ in range(_MAX_GAUSS_NEWTON):
-        x, _ = nnls(A / model[:, None], 1.0 + target - np.log(model), maxiter=50 * A.shape[1])
-        candidate = np.maximum(A @ x, 1e-300)
+        rhs = 1.0 + target - np.log(model) - fixed / model
+        x, _ = nnls(A / model[:, None], rhs, maxiter=50 * A.shape[1])
+        candidate = np.maximum(fixed + A @ x, 1e-300)
         rms = float(np.sqrt(np.mean((np.log10(candidate) - target / LN10) ** 2)))
         if not rms < best_rms * (1.0 - 1e-6):
             if rms < best_rms:
@@ -572,7 +579,9 @@ def fit_frequency_prony(log10_omega, log10_storage, log10_loss, tau) -> Frequenc
             break
         best, best_rms, model = x, rms, candidate
     m = omega.size
-    fitted = np.log10(np.maximum(A @ best, 1e-300))
+    fitted = np.log10(np.maximum(fixed + A @ best, 1e-300))
+    if E_eq is not None:
+        best = np.concatenate([[float(E_eq)], best])
     return FrequencyFit(
         tau,
         best[1:],

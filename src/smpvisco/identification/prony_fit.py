@@ -106,6 +106,7 @@ class LeastSquaresProny:
     refined: bool
     rms_curve: tuple  # ((N, rms_log10E), ...) for the N tried (one entry if N was fixed)
     criterion: str | None  # "target" | "bic" when N was chosen, else None
+    E_eq_fixed: bool = False  # E_eq held at a given value (the E_eq rule), not fitted
 
     def metrics(self, log10_t, log10_E) -> dict:
         s = self.series
@@ -385,7 +386,9 @@ def least_squares_prony(
         nu_r=float(nu_rubbery),
         nu_g=float(nu_glassy),
     )
-    return LeastSquaresProny(series, n, bool(refine_tau), tuple(curve), criterion)
+    return LeastSquaresProny(
+        series, n, bool(refine_tau), tuple(curve), criterion, E_eq_fixed=E_eq is not None
+    )
 
 
 # --- config and the RMS(N) comparison -----------------------------------------------------
@@ -507,7 +510,15 @@ class CardChoice:
 
 
 def card_from_config(
-    log10_t, log10_E, shift, T_ref, *, config: dict, poly=None, source="master curve"
+    log10_t,
+    log10_E,
+    shift,
+    T_ref,
+    *,
+    config: dict,
+    poly=None,
+    master_frequency=None,
+    source="master curve",
 ) -> CardChoice:
     """The card of ``prony_least_squares.card`` (true: least squares, false: staircase).
 
@@ -527,6 +538,9 @@ def card_from_config(
         With the ``prony``, ``spectrum`` and ``prony_least_squares`` sections.
     poly : LogPolynomial, optional
         The spectrum's log-polynomial fit (refitted when None).
+    master_frequency : pandas.DataFrame, optional
+        Shifted frequency data (frequency inputs): the least-squares card is then fitted to
+        E' and E'' jointly (:func:`frequency_card`).
     source : str
         Names the input in error messages.
 
@@ -570,6 +584,19 @@ def card_from_config(
         margin_decades=float(prony.get("margin_decades", 0.0)),
         E_eq=lsq.series.E_eq if section.get("E_eq", "rule") == "rule" else None,
     )
+    if master_frequency is not None and len(master_frequency):
+        series, fit, joint = frequency_card(
+            lsq,
+            master_frequency,
+            log10_t,
+            section=section,
+            margin_decades=float(prony.get("margin_decades", 0.0)),
+        )
+        lsq = LeastSquaresProny(series, joint[-1][0], False, tuple(joint), lsq.criterion, False)
+        lsq_metrics = lsq.metrics(log10_t, log10_E)
+        lsq_metrics["fitted_to"] = "storage and loss moduli jointly"
+        lsq_metrics["frequency_rms_log10_storage"] = fit.rms_log10_storage
+        lsq_metrics["frequency_rms_log10_loss"] = fit.rms_log10_loss
     if section["card"]:
         metrics = dict(lsq_metrics)
         metrics["staircase_rms_log10E"] = (
@@ -583,3 +610,78 @@ def card_from_config(
     for key in ("prony_rms_log10E", "prony_max_log10E", "n_terms", "n_terms_requested"):
         metrics[f"least_squares_{key.removeprefix('prony_')}"] = lsq_metrics[key]
     return CardChoice(series, metrics, curve, tuple(negatives))
+
+
+def frequency_card(
+    lsq: LeastSquaresProny, master_frequency, log10_t, *, section: dict, margin_decades=0.0
+):
+    """The least-squares card fitted to E' and E'' jointly (frequency inputs).
+
+    On the tau grid of the time-domain route (same span rule), with N = ``n_terms`` or,
+    for ``auto``, the smallest N whose joint RMS over log10 E' and log10 E'' meets the
+    target (criterion ``target``; ``bic`` on the joint residuals). E_eq is always fitted
+    here: the smallest measured modulus of a frequency master curve is E' at the lowest
+    reduced frequency, which lies above the equilibrium modulus, so the time-domain rule
+    does not carry over. Relaxation times are not refined.
+
+    Parameters
+    ----------
+    lsq : LeastSquaresProny
+        The time-domain least-squares result (Poisson's ratios, shift, T_ref).
+    master_frequency : pandas.DataFrame
+        ``log10_omega_reduced, log10_storage, log10_loss``.
+    log10_t : array_like
+        Reduced times of the time-domain master curve (the tau span).
+    section : dict
+        ``prony_least_squares`` (``n_terms``, ``auto``).
+    margin_decades : float
+        As for the time-domain grid.
+
+    Returns
+    -------
+    (PronySeries, FrequencyFit, list of (int, float))
+        The card, its fit and the joint RMS against N.
+    """
+    from smpvisco.identification.frequency import fit_frequency_prony
+
+    s = lsq.series
+    log10_t = np.asarray(log10_t, dtype=float)
+    columns = [master_frequency[k] for k in ("log10_omega_reduced", "log10_storage", "log10_loss")]
+    auto = AutoTerms.from_mapping(section.get("auto"))
+    n_terms = section.get("n_terms", "auto")
+    candidates = (
+        n_range(log10_t, auto.max_per_decade, auto.n_min) if n_terms == "auto" else [int(n_terms)]
+    )
+    curve, fits, bic = [], [], []
+    m = 2 * len(master_frequency)
+    for n in candidates:
+        fit = fit_frequency_prony(*columns, _grid(log10_t, n, margin_decades))
+        rms = math.sqrt(0.5 * (fit.rms_log10_storage**2 + fit.rms_log10_loss**2))
+        curve.append((n, rms))
+        fits.append(fit)
+        bic.append(m * math.log(max(rms**2, 1e-300)) + (n + 1) * math.log(m))
+        if n_terms == "auto" and auto.criterion == "target" and rms <= auto.target_rms_log10E:
+            break
+    k = len(fits) - 1
+    if n_terms == "auto" and auto.criterion == "bic":
+        k = int(np.argmin(bic))
+    elif n_terms == "auto" and curve[-1][1] > auto.target_rms_log10E:
+        k = int(np.argmin([r for _, r in curve]))
+    fit = fits[k]
+    keep = fit.E > 0
+    E = fit.E[keep]
+    series = PronySeries(
+        T_ref=s.T_ref,
+        shift=s.shift,
+        tau=fit.tau[keep],
+        E=E,
+        G=E / (2.0 * (1.0 + s.nu_g)),
+        E_eq=fit.E_eq,
+        G_eq=fit.E_eq / (2.0 * (1.0 + s.nu_r)),
+        E_glassy=float(fit.E_eq + E.sum()),
+        E_neq=float(E.sum()),
+        kappa=float(E.sum() / (3.0 * (1.0 - 2.0 * s.nu_g))),
+        nu_r=s.nu_r,
+        nu_g=s.nu_g,
+    )
+    return series, fit, curve
