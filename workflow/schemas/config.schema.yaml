@@ -27,24 +27,21 @@ properties:
         type: [string, "null"]
         default: null
         description: measured DMA temperature sweep to compare with (Fig. 3), or null
-      # master_curve / frequency inputs (smpvisco.identification.tables, master_input, frequency)
+      # master_curve / frequency inputs (smpvisco.identification.tables, master_input,
+      # frequency). No defaults: absent keys stay absent, as the segment reader refuses them.
       shift_factors:
         type: [string, "null"]
-        default: null
         description: "master_curve only: shift factors the curve was built with (or null)"
       columns:
         type: object
-        default: {}
         description: "master_curve / frequency: role -> column name (time, frequency, modulus, storage, loss, complex, tan_delta, temperature, segment)"
         additionalProperties: {type: string}
       units:
         type: object
-        default: {}
         description: "master_curve / frequency: role -> unit for headers without one"
         additionalProperties: {type: string}
       sheet:
         type: [string, integer, "null"]
-        default: null
         description: spreadsheet sheet (default the first)
 
   stages:
