@@ -329,7 +329,7 @@ def _identification_numbers(inputs: ReportInputs) -> dict[int, list[dict]]:
             "quantity": "max |E' / E'_measured - 1|",
             "paper": None,
             "ours": versus.get("storage_max_rel_error"),
-            "note": "40-172 degC",
+            "note": f"{_fmt(dma.get('T_min'))}-{_fmt(dma.get('T_max'))} degC",
         },
     ]
     return {1: fig1, 2: fig2, 3: fig3}
