@@ -230,3 +230,30 @@ def test_time_and_frequency_cards_of_one_specimen_agree(nafion_both_domains):
     sigma = np.hypot(common["log10_aT_std_t"], common["log10_aT_std_f"])
     # shift factors of the two domains within their joint uncertainty (3 sigma)
     assert np.all(np.abs(diff) <= 3.0 * sigma + 1e-12)
+
+
+def test_frequency_master_curve_input_as_complex_modulus_and_tan_delta(tmp_path):
+    """A frequency-domain master curve written as |E*| and tan d (rad/s, GPa): read, carried
+    to the time domain by the dense joint fit, against the truth E(t)."""
+    spec = virtual.load_truth(WLF)
+    omega = 10.0 ** np.linspace(-6.0, 8.0, 141)
+    storage, loss = virtual.dynamic_moduli(spec, omega, 117.5)
+    path = tmp_path / "master.csv"
+    path.write_text(
+        "Angular frequency (rad/s),Complex modulus (GPa),Tan delta\n"
+        + "".join(
+            f"{w:.10g},{np.hypot(a, b) / 1e3:.10g},{b / a:.10g}\n"
+            for w, a, b in zip(omega, storage, loss, strict=True)
+        )
+    )
+    frame, report = mi.ingest_by_format([str(path)], {"format": "master_curve"}, {})
+    assert report["domain"] == "frequency"
+    np.testing.assert_allclose(frame["storage_MPa"], storage, rtol=1e-8)
+    out = mi.shift_by_format(frame, "master_curve", {"T_ref": 117.5})
+    curve = out["master_curve"]
+    inner = curve["log10_t_reduced"].between(-7.0, 5.0)  # a decade in from the data's ends
+    t = 10.0 ** curve.loc[inner, "log10_t_reduced"].to_numpy()
+    truth = np.log10(virtual.relaxation_modulus(spec, t, 117.5))
+    # exact E*, 3 terms per decade: E(t) within 0.01 decade of the truth inside the span
+    assert np.max(np.abs(curve.loc[inner, "log10_E"] - truth)) < 0.01
+    assert out["metrics"]["shift_known"] is False
