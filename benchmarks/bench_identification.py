@@ -94,7 +94,15 @@ def run_once(cfg) -> dict[str, float]:
     lap("spectrum (eq. 5 + NNLS)")
     fit = shifted["shift_fit"]
     shift = ShiftFunction.from_dict(fit[fit["selected"]])
-    card = card_from_config(lt, lE, shift, cfg["mastercurve"]["T_ref"], config=cfg, poly=poly)
+    card = card_from_config(
+        lt,
+        lE,
+        shift,
+        cfg["mastercurve"]["T_ref"],
+        config=cfg,
+        poly=poly,
+        master_frequency=shifted["master_frequency"],
+    )
     lap("prony (both routes, RMS vs N)")
     d = cfg["dma"]
     grid = (d["frequency_hz"], d["T_min"], d["T_max"], d["dT"])

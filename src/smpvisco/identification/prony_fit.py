@@ -523,7 +523,8 @@ def card_from_config(
     """The card of ``prony_least_squares.card`` (true: least squares, false: staircase).
 
     Both routes run; the metrics are those of the card's route, plus the other's RMS
-    (``staircase_rms_log10E`` / ``least_squares_*``) and the route name. A staircase that is
+    (``staircase_rms_log10E`` / ``least_squares_*``) and the route name. Beside a
+    staircase card the least-squares route runs without tau refinement (a comparison). A staircase that is
     refused (InputError) only stops the run when it is the card.
 
     Parameters
@@ -565,8 +566,11 @@ def card_from_config(
             source=source,
         )
 
+    # Beside a staircase card the least-squares route is a comparison only: its grid fit
+    # (ms) is reported, not the tau refinement (about 1.5 s on the shipped master curve).
+    compare_only = {**section, "refine_tau": False} if not section["card"] else section
     lsq = least_squares_from_config(
-        log10_t, log10_E, shift, T_ref, section, prony, source, poly=poly
+        log10_t, log10_E, shift, T_ref, compare_only, prony, source, poly=poly
     )
     lsq_metrics = lsq.metrics(log10_t, log10_E)
     try:
