@@ -63,6 +63,8 @@ def test_frequency_sweeps_example(tmp_path):
     assert card["fitted_to"] == "storage and loss moduli jointly"
     curve = pd.read_csv(workdir / "results/prony/rms_vs_n.csv")
     assert {"rms_log10E_least_squares", "rms_log10E_staircase"} <= set(curve.columns)
+    joint = curve["rms_log10_joint_storage_loss"].dropna()
+    assert joint.iloc[-1] <= 0.004 < joint.iloc[-2]  # N: the first to meet the target
 
 
 def test_master_curve_example(tmp_path):

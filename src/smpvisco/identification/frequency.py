@@ -47,7 +47,7 @@ from scipy.optimize import nnls
 
 from smpvisco.core.errors import InputError
 from smpvisco.identification import tables
-from smpvisco.identification.tts import SELECTIONS, fit_polynomial_shift, fit_wlf_shift
+from smpvisco.identification.tts import SELECTIONS
 
 LN10 = math.log(10.0)
 SWEEP_COLUMNS = ("segment", "temperature_C", "omega_rad_s", "storage_MPa", "loss_MPa")
@@ -176,7 +176,8 @@ def read_frequency_sweeps(files, options: Mapping | None = None) -> pd.DataFrame
             storage, loss = storage_and_loss(table, columns, units)
             T = _temperatures(table, columns, units)
             labels = _group(table, T, columns, tolerance)
-            parts.append(_sweeps_of_file(path, labels, T, omega, storage, loss, tolerance))
+            columns_read = {"T": T, "omega": omega, "storage": storage, "loss": loss}
+            parts.append(_sweeps_of_file(path, labels, columns_read, tolerance))
         except InputError as exc:
             errors.append(exc)
     if errors:
@@ -189,7 +190,8 @@ def read_frequency_sweeps(files, options: Mapping | None = None) -> pd.DataFrame
     return frame.sort_values(["temperature_C", "omega_rad_s"], ignore_index=True)
 
 
-def _sweeps_of_file(path, labels, T, omega, storage, loss, tolerance) -> pd.DataFrame:
+def _sweeps_of_file(path, labels, values: dict, tolerance) -> pd.DataFrame:
+    T, omega, storage, loss = (values[k] for k in ("T", "omega", "storage", "loss"))
     out = []
     for label in pd.unique(labels):
         take = np.flatnonzero(labels == label)
@@ -427,6 +429,8 @@ def shift_sweeps(
         ``master_frequency`` (segment, temperature_C, log10_omega_reduced, log10_storage,
         log10_loss) and ``metrics``.
     """
+    from smpvisco.identification.master_input import fit_given_factors
+
     if selected_fit not in SELECTIONS:
         raise InputError("mastercurve options", f"unknown selection {selected_fit!r}")
     sweeps = _sweeps(frame, source)
@@ -447,17 +451,6 @@ def shift_sweeps(
     if not on_grid:
         A, cov = _rereference(T, A, cov, T_ref, _fit_sigma(np.sqrt(np.clip(np.diag(cov), 0, None))))
     std = np.sqrt(np.clip(np.diag(cov), 0.0, None))
-    w = 1.0 / _fit_sigma(std)
-    poly = fit_polynomial_shift(T, A, w, min(int(polynomial_order), T.size - 1))
-    try:
-        wlf = fit_wlf_shift(T, A, w, float(T_ref))
-    except ValueError:
-        wlf = None
-    choice = selected_fit
-    if selected_fit == "best":
-        choice = "wlf" if wlf is not None and wlf.aic < poly.aic else "polynomial"
-    if choice == "wlf" and wlf is None:
-        raise InputError(source, "WLF selected but it cannot be fitted to the shift factors")
     factors = pd.DataFrame(
         {
             "segment": [s.label for s in sweeps],
@@ -466,6 +459,37 @@ def shift_sweeps(
             "log10_aT_std": std,
         }
     )
+    shift_fit = fit_given_factors(factors, T_ref, polynomial_order, selected_fit)
+    shift_fit["source"] = "frequency sweeps, E' and E'' shifted jointly"
+    metrics, master = _sweep_outputs(sweeps, A, shift_fit, T_ref=T_ref)
+    metrics.update(
+        log10_aT_std_max=float(std.max()),
+        chain_chi2_reduced=chi2_red,
+        reference_on_grid=bool(on_grid),
+    )
+    return {
+        "factors": factors,
+        "shift_fit": shift_fit,
+        "master_frequency": master,
+        "metrics": metrics,
+    }
+
+
+def _sweep_outputs(sweeps, A, shift_fit, *, T_ref):
+    """Metrics of the shift fits and the shifted sweeps frame of :func:`shift_sweeps`."""
+    fits = shift_fit["fits"]
+    metrics = {
+        "input": "frequency",
+        "n_segments": len(sweeps),
+        "T_ref": float(T_ref),
+        "selected": shift_fit["selected"],
+        "polynomial_rms_log10a": fits["polynomial"]["rms_log10a"],
+        "polynomial_aic": fits["polynomial"]["aic"],
+        "wlf_rms_log10a": fits["wlf"]["rms_log10a"] if fits["wlf"] else None,
+        "wlf_aic": fits["wlf"]["aic"] if fits["wlf"] else None,
+        "wlf_C1": shift_fit["wlf"]["C1"] if shift_fit["wlf"] else None,
+        "wlf_C2": shift_fit["wlf"]["C2"] if shift_fit["wlf"] else None,
+    }
     master = pd.concat(
         [
             pd.DataFrame(
@@ -481,36 +505,7 @@ def shift_sweeps(
         ],
         ignore_index=True,
     )
-    shift_fit = {
-        "polynomial": poly.function.to_dict(),
-        "wlf": None if wlf is None else wlf.function.to_dict(),
-        "selected": choice,
-        "T_ref": float(T_ref),
-        "fits": {"polynomial": poly.summary(), "wlf": None if wlf is None else wlf.summary()},
-        "shift_known": True,
-        "source": "frequency sweeps, E' and E'' shifted jointly",
-    }
-    metrics = {
-        "input": "frequency",
-        "n_segments": len(sweeps),
-        "T_ref": float(T_ref),
-        "selected": choice,
-        "polynomial_rms_log10a": poly.rms_log10a,
-        "polynomial_aic": poly.aic,
-        "wlf_rms_log10a": None if wlf is None else wlf.rms_log10a,
-        "wlf_aic": None if wlf is None else wlf.aic,
-        "wlf_C1": None if wlf is None else wlf.function.C1,
-        "wlf_C2": None if wlf is None else wlf.function.C2,
-        "log10_aT_std_max": float(std.max()),
-        "chain_chi2_reduced": chi2_red,
-        "reference_on_grid": bool(on_grid),
-    }
-    return {
-        "factors": factors,
-        "shift_fit": shift_fit,
-        "master_frequency": master,
-        "metrics": metrics,
-    }
+    return metrics, master
 
 
 # --------------------------------------------------------------------------- Prony fit

@@ -304,6 +304,42 @@ def choose_n_terms(
     return best[0], curve
 
 
+def material_card(fit, *, shift, T_ref, nu_rubbery, nu_glassy) -> PronySeries:
+    """The card of a least-squares fit: nonzero terms, shear and bulk moduli.
+
+    Parameters
+    ----------
+    fit : GridFit or FrequencyFit
+        ``tau`` (descending), ``E``, ``E_eq``.
+    shift : ShiftFunction
+        The shift function the card carries.
+    T_ref : float
+        Reference temperature (degC).
+    nu_rubbery, nu_glassy : float
+        Poisson's ratios for G_eq and the G_i, kappa.
+
+    Returns
+    -------
+    PronySeries
+    """
+    keep = np.asarray(fit.E) > 0
+    tau, E = np.asarray(fit.tau)[keep], np.asarray(fit.E)[keep]
+    return PronySeries(
+        T_ref=float(T_ref),
+        shift=shift,
+        tau=tau,
+        E=E,
+        G=E / (2.0 * (1.0 + nu_glassy)),
+        E_eq=float(fit.E_eq),
+        G_eq=float(fit.E_eq / (2.0 * (1.0 + nu_rubbery))),
+        E_glassy=float(fit.E_eq + E.sum()),
+        E_neq=float(E.sum()),
+        kappa=float(E.sum() / (3.0 * (1.0 - 2.0 * nu_glassy))),
+        nu_r=float(nu_rubbery),
+        nu_g=float(nu_glassy),
+    )
+
+
 def least_squares_prony(
     log10_t,
     log10_E,
@@ -364,27 +400,15 @@ def least_squares_prony(
     if curve is None:
         curve = [(n, fit.rms_log10E)]
     keep = fit.E > 0
-    tau, E = fit.tau[keep], fit.E[keep]
-    if not (fit.E_eq > 0 and tau.size >= 1):
+    if not (fit.E_eq > 0 and np.any(keep)):
         raise InputError(
             source,
-            f"least-squares Prony fit gave E_eq = {fit.E_eq:.3g} MPa and {tau.size} nonzero "
-            "terms: the master curve does not relax to a positive equilibrium modulus in the "
-            "window (check the data's domain and units)",
+            f"least-squares Prony fit gave E_eq = {fit.E_eq:.3g} MPa and "
+            f"{np.count_nonzero(keep)} nonzero terms: the master curve does not relax to a "
+            "positive equilibrium modulus in the window (check the data's domain and units)",
         )
-    series = PronySeries(
-        T_ref=float(T_ref),
-        shift=shift,
-        tau=tau,
-        E=E,
-        G=E / (2.0 * (1.0 + nu_glassy)),
-        E_eq=fit.E_eq,
-        G_eq=fit.E_eq / (2.0 * (1.0 + nu_rubbery)),
-        E_glassy=float(fit.E_eq + E.sum()),
-        E_neq=float(E.sum()),
-        kappa=float(E.sum() / (3.0 * (1.0 - 2.0 * nu_glassy))),
-        nu_r=float(nu_rubbery),
-        nu_g=float(nu_glassy),
+    series = material_card(
+        fit, shift=shift, T_ref=T_ref, nu_rubbery=nu_rubbery, nu_glassy=nu_glassy
     )
     return LeastSquaresProny(
         series, n, bool(refine_tau), tuple(curve), criterion, E_eq_fixed=E_eq is not None
@@ -395,7 +419,7 @@ def least_squares_prony(
 
 
 def least_squares_from_config(
-    log10_t, log10_E, shift, T_ref, section: dict, prony: dict, source="master curve", poly=None
+    log10_t, log10_E, shift, T_ref, *, section: dict, prony: dict, source="master curve", poly=None
 ) -> LeastSquaresProny:
     """:func:`least_squares_prony` with the ``prony_least_squares`` and ``prony`` sections.
 
@@ -524,8 +548,8 @@ def card_from_config(
 
     Both routes run; the metrics are those of the card's route, plus the other's RMS
     (``staircase_rms_log10E`` / ``least_squares_*``) and the route name. Beside a
-    staircase card the least-squares route runs without tau refinement (a comparison). A staircase that is
-    refused (InputError) only stops the run when it is the card.
+    staircase card the least-squares route runs without tau refinement (a comparison). A
+    staircase that is refused (InputError) only stops the run when it is the card.
 
     Parameters
     ----------
@@ -570,7 +594,7 @@ def card_from_config(
     # (ms) is reported, not the tau refinement (about 1.5 s on the shipped master curve).
     compare_only = {**section, "refine_tau": False} if not section["card"] else section
     lsq = least_squares_from_config(
-        log10_t, log10_E, shift, T_ref, compare_only, prony, source, poly=poly
+        log10_t, log10_E, shift, T_ref, section=compare_only, prony=prony, source=source, poly=poly
     )
     lsq_metrics = lsq.metrics(log10_t, log10_E)
     try:
@@ -589,31 +613,48 @@ def card_from_config(
         E_eq=lsq.series.E_eq if section.get("E_eq", "rule") == "rule" else None,
     )
     if master_frequency is not None and len(master_frequency):
-        series, fit, joint = frequency_card(
-            lsq,
-            master_frequency,
-            log10_t,
-            section=section,
-            margin_decades=float(prony.get("margin_decades", 0.0)),
+        lsq, lsq_metrics = _joint_route(
+            lsq, master_frequency, (log10_t, log10_E), curve, section, prony
         )
-        lsq = LeastSquaresProny(series, joint[-1][0], False, tuple(joint), lsq.criterion, False)
-        lsq_metrics = lsq.metrics(log10_t, log10_E)
-        lsq_metrics["fitted_to"] = "storage and loss moduli jointly"
-        lsq_metrics["frequency_rms_log10_storage"] = fit.rms_log10_storage
-        lsq_metrics["frequency_rms_log10_loss"] = fit.rms_log10_loss
-    if section["card"]:
+    return _chosen(section["card"], lsq, lsq_metrics, stair, (log10_t, log10_E), curve)
+
+
+def _chosen(least_squares_card, lsq, lsq_metrics, stair, master, curve) -> CardChoice:
+    """The card of the configured route with both routes' numbers in its metrics."""
+    if least_squares_card:
         metrics = dict(lsq_metrics)
         metrics["staircase_rms_log10E"] = (
-            None if stair is None else stair.metrics(log10_t, log10_E)["prony_rms_log10E"]
+            None if stair is None else stair.metrics(*master)["prony_rms_log10E"]
         )
         series, negatives = lsq.series, ()
     else:
-        metrics = stair.metrics(log10_t, log10_E)
+        metrics = stair.metrics(*master)
         metrics["route"] = "staircase"
         series, negatives = stair.series, stair.negative_moduli
     for key in ("prony_rms_log10E", "prony_max_log10E", "n_terms", "n_terms_requested"):
         metrics[f"least_squares_{key.removeprefix('prony_')}"] = lsq_metrics[key]
     return CardChoice(series, metrics, curve, tuple(negatives))
+
+
+def _joint_route(lsq, master_frequency, master, curve, section, prony):
+    """The least-squares result replaced by the joint E'/E'' fit (frequency inputs); its
+    RMS(N) goes into ``curve``."""
+    log10_t, log10_E = master
+    series, fit, joint, n_joint = frequency_card(
+        lsq,
+        master_frequency,
+        log10_t,
+        section=section,
+        margin_decades=float(prony.get("margin_decades", 0.0)),
+    )
+    lsq = LeastSquaresProny(series, n_joint, False, tuple(joint), lsq.criterion, False)
+    joint_rms = dict(joint)
+    curve["rms_log10_joint_storage_loss"] = [joint_rms.get(n, np.nan) for n in curve.n_terms]
+    metrics = lsq.metrics(log10_t, log10_E)
+    metrics["fitted_to"] = "storage and loss moduli jointly"
+    metrics["frequency_rms_log10_storage"] = fit.rms_log10_storage
+    metrics["frequency_rms_log10_loss"] = fit.rms_log10_loss
+    return lsq, metrics
 
 
 def frequency_card(
@@ -643,8 +684,8 @@ def frequency_card(
 
     Returns
     -------
-    (PronySeries, FrequencyFit, list of (int, float))
-        The card, its fit and the joint RMS against N.
+    (PronySeries, FrequencyFit, list of (int, float), int)
+        The card, its fit, the joint RMS against N and the N chosen.
     """
     from smpvisco.identification.frequency import fit_frequency_prony
 
@@ -672,20 +713,5 @@ def frequency_card(
     elif n_terms == "auto" and curve[-1][1] > auto.target_rms_log10E:
         k = int(np.argmin([r for _, r in curve]))
     fit = fits[k]
-    keep = fit.E > 0
-    E = fit.E[keep]
-    series = PronySeries(
-        T_ref=s.T_ref,
-        shift=s.shift,
-        tau=fit.tau[keep],
-        E=E,
-        G=E / (2.0 * (1.0 + s.nu_g)),
-        E_eq=fit.E_eq,
-        G_eq=fit.E_eq / (2.0 * (1.0 + s.nu_r)),
-        E_glassy=float(fit.E_eq + E.sum()),
-        E_neq=float(E.sum()),
-        kappa=float(E.sum() / (3.0 * (1.0 - 2.0 * s.nu_g))),
-        nu_r=s.nu_r,
-        nu_g=s.nu_g,
-    )
-    return series, fit, curve
+    series = material_card(fit, shift=s.shift, T_ref=s.T_ref, nu_rubbery=s.nu_r, nu_glassy=s.nu_g)
+    return series, fit, curve, curve[k][0]
