@@ -15,7 +15,8 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 min_version("9.0")
 
 
-configfile: "config.yaml"
+# Relative to the project, so that `snakemake --directory DIR` works (see README).
+configfile: os.path.join(workflow.basedir, "config.yaml")
 
 
 # Protocols first: the package's schema check names the bad key and the problem, where
@@ -31,6 +32,7 @@ report: "workflow/report/workflow.rst"
 
 
 include: "workflow/rules/common.smk"
+include: "workflow/rules/inputs.smk"
 include: "workflow/rules/identification.smk"
 include: "workflow/rules/figures.smk"
 
@@ -50,7 +52,9 @@ if config["stages"]["membrane"]:
     include: "workflow/rules/membrane.smk"
 
 
-if config["stages"]["uncertainty"]:
+# The bootstrap draws from the noise of raw time-domain segments (docs/uncertainty.md):
+# frequency sweeps and given master curves have no such noise model yet (common.smk).
+if UNCERTAINTY_RUNS:
 
     include: "workflow/rules/uncertainty.smk"
 

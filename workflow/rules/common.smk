@@ -68,7 +68,7 @@ def report_inputs(wildcards):
             recovery_claims=rules.recovery_claims.output.claims,
             n_study=rules.study_prony_terms.output.metrics,
         )
-    if config["stages"]["uncertainty"]:
+    if UNCERTAINTY_RUNS:
         named.update(
             uncertainty=rules.uncertainty_bands.output.metrics,
             extra_uncertainty=rules.plot_uncertainty.output.figure,
@@ -87,10 +87,15 @@ def report_inputs(wildcards):
     return named
 
 
-# Wildcard values of the rules whose jobs the report describes, by rule name: a list of
-# wildcard dicts (an empty list leaves an opt-in rule out). Rules with only the `case`
-# wildcard get every strip case; rules files with other wildcards register theirs here.
+# Wildcard values of the jobs the report describes, keyed by the name of each of their
+# rules: a list of wildcard dicts (an empty list leaves an opt-in study out). Rules with
+# only the `case` wildcard get every strip case; rules files register the others here.
 PROVENANCE_EXPANSIONS = {}
+# the bootstrap needs the noise model of raw time-domain segments (Snakefile)
+UNCERTAINTY_RUNS = config["stages"]["uncertainty"] and config["dataset"]["format"] in (
+    "segments",
+    "long",
+)
 
 
 def provenance_of_run(wildcards):
@@ -137,7 +142,7 @@ def final_targets(wildcards):
         figures += [rules.plot_fig4, rules.plot_fig5, rules.plot_fig6]
     if config["stages"]["membrane"]:
         figures += [rules.plot_fig7, rules.plot_fig8]
-    if config["stages"]["uncertainty"]:
+    if UNCERTAINTY_RUNS:
         figures.append(rules.plot_uncertainty)
         if config["stages"]["strips"]:
             figures.append(rules.plot_strip_bands)

@@ -3,7 +3,7 @@
 
 rule ingest_segments:
     input:
-        raw_relaxation_inputs,
+        raw_dataset_inputs,
     output:
         segments="results/segments/segments.csv",
         report="results/segments/ingest_report.json",
@@ -16,16 +16,17 @@ rule ingest_segments:
     conda:
         "../envs/smpvisco.yaml"
     params:
-        code=script_code("ingest_segments"),
+        code=script_code(INGEST_SCRIPT),
         dataset=config["dataset"],
         ingest=config["ingest"],
     script:
-        "../../scripts/ingest_segments.py"
+        f"../../scripts/{INGEST_SCRIPT}.py"
 
 
 rule shift_mastercurve:
     input:
         segments=rules.ingest_segments.output.segments,
+        shift_factors=config["dataset"].get("shift_factors") or [],
     output:
         shift_factors=report(
             "results/mastercurve/shift_factors.csv",
@@ -34,6 +35,7 @@ rule shift_mastercurve:
         ),
         shift_fit="results/mastercurve/shift_fit.json",
         master_curve="results/mastercurve/master_curve.csv",
+        master_frequency="results/mastercurve/master_curve_frequency.csv",
         metrics="results/mastercurve/metrics.json",
         provenance="results/provenance/shift_mastercurve.json",
     log:
@@ -45,6 +47,7 @@ rule shift_mastercurve:
     params:
         code=script_code("shift_mastercurve"),
         mastercurve=config["mastercurve"],
+        dataset_format=config["dataset"]["format"],
     script:
         "../../scripts/shift_mastercurve.py"
 
@@ -73,6 +76,7 @@ rule discretise_prony:
     input:
         master_curve=rules.shift_mastercurve.output.master_curve,
         shift_fit=rules.shift_mastercurve.output.shift_fit,
+        master_frequency=rules.shift_mastercurve.output.master_frequency,
         fit=rules.compute_spectrum.output.fit,
     output:
         prony="results/prony/prony.json",
@@ -83,6 +87,7 @@ rule discretise_prony:
         ),
         abaqus="results/prony/abaqus_viscoelastic.inp",
         ansys="results/prony/ansys_prony.mac",
+        rms_vs_n="results/prony/rms_vs_n.csv",
         metrics="results/prony/metrics.json",
         provenance="results/provenance/discretise_prony.json",
     log:
@@ -92,6 +97,7 @@ rule discretise_prony:
     params:
         code=script_code("discretise_prony"),
         prony=config["prony"],
+        least_squares=config["prony_least_squares"],
         spectrum=config["spectrum"],
         T_ref=config["mastercurve"]["T_ref"],
         selected_fit=config["mastercurve"]["selected_fit"],
@@ -102,6 +108,7 @@ rule discretise_prony:
 rule predict_dma_sweep:
     input:
         prony=rules.discretise_prony.output.prony,
+        shift_factors=rules.shift_mastercurve.output.shift_factors,
         measured=config["dataset"]["temperature_sweep"] or [],
     output:
         sweep="results/dma_sweep/sweep.csv",

@@ -14,7 +14,7 @@ properties:
     required: [name, format, path]
     properties:
       name: {type: string, minLength: 1}
-      format: {type: string, enum: [segments, long]}
+      format: {type: string, enum: [segments, long, master_curve, frequency]}
       path: {type: string, minLength: 1, description: folder of segment CSVs or one long table}
       pattern: {type: string, default: "*.csv"}
       long_columns:
@@ -30,6 +30,22 @@ properties:
         type: [string, "null"]
         default: null
         description: measured DMA temperature sweep to compare with (Fig. 3), or null
+      # master_curve / frequency inputs (smpvisco.identification.tables, master_input,
+      # frequency). No defaults: absent keys stay absent, as the segment reader refuses them.
+      shift_factors:
+        type: [string, "null"]
+        description: "master_curve only: shift factors the curve was built with (or null)"
+      columns:
+        type: object
+        description: "master_curve / frequency: role -> column name (time, frequency, modulus, storage, loss, complex, tan_delta, temperature, segment)"
+        additionalProperties: {type: string}
+      units:
+        type: object
+        description: "master_curve / frequency: role -> unit for headers without one"
+        additionalProperties: {type: string}
+      sheet:
+        type: [string, integer, "null"]
+        description: spreadsheet sheet (default the first)
 
   stages:
     type: object
@@ -146,14 +162,37 @@ properties:
       on_negative: {type: string, enum: [merge, raise, keep], default: merge}
       negative_tolerance: {type: number, minimum: 0, maximum: 1, default: 0.05}
 
+  prony_least_squares:          # smpvisco.identification.prony_fit (beside the staircase)
+    type: object
+    default: {}
+    additionalProperties: false
+    properties:
+      card: {type: boolean, default: false, description: "true: prony.json from this route"}
+      n_terms:
+        oneOf:
+          - {type: integer, minimum: 2, maximum: 200}
+          - {type: string, enum: [auto]}
+        default: auto
+      refine_tau: {type: boolean, default: true}
+      E_eq: {type: string, enum: [rule, fitted], default: rule, description: "rule: prony.E_eq_rule"}
+      auto:
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          criterion: {type: string, enum: [target, bic], default: target}
+          target_rms_log10E: {type: number, exclusiveMinimum: 0, default: 0.004}
+          n_min: {type: integer, minimum: 2, default: 2}
+          max_per_decade: {type: number, exclusiveMinimum: 0, maximum: 10, default: 2.0}
+
   dma:
     type: object
     default: {}
     additionalProperties: false
     properties:
       frequency_hz: {type: number, exclusiveMinimum: 0, default: 1.0}
-      T_min: {type: number, default: 40.0}
-      T_max: {type: number, default: 172.0}
+      T_min: {type: [number, "null"], default: 40.0, description: "null: the data's lowest temperature"}
+      T_max: {type: [number, "null"], default: 172.0, description: "null: the data's highest temperature"}
       dT: {type: number, exclusiveMinimum: 0, default: 0.5}
       cell_average: {type: boolean, default: true}
       transition_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.1}

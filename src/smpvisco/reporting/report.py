@@ -384,7 +384,7 @@ def _fig3_numbers(dma: dict, config: dict) -> list[dict]:
             "quantity": "max |E' / E'_measured - 1|",
             "paper": None,
             "ours": versus.get("storage_max_rel_error"),
-            "note": f"{dm['T_min']:g}-{dm['T_max']:g} degC",
+            "note": f"{_fmt(dma.get('T_min'))}-{_fmt(dma.get('T_max'))} degC",
         },
     ]
 

@@ -125,9 +125,9 @@ def uncertainty_section(metrics: dict, strip_metrics: dict, figures: dict, paper
         f"{metrics.get('n_replicates', '?')} bootstrap replicates perturbs every resampled "
         "point by the noise its raw file shows and runs the whole chain again "
         "(docs/uncertainty.md). The noise band carries that noise; the total band adds the "
-        "card's discretisation error, estimated against a refined card. On the virtual "
-        "specimen the 90 % total bands cover the truth 84-95 % of the time (coverage study, "
-        "`snakemake coverage`); the noise bands alone almost never.</p>"
+        "card's discretisation error, estimated against a refined card. Whether the bands "
+        "contain the truth is measured on the virtual specimen by the coverage study "
+        "(`snakemake coverage`, docs/uncertainty.md).</p>"
     ]
     if "uncertainty" in figures:
         parts.append(html.figure(figures["uncertainty"], "Bootstrap bands of the identification"))
