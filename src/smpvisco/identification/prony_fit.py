@@ -553,12 +553,8 @@ def card_from_config(
 
     Parameters
     ----------
-    log10_t, log10_E : array_like
-        The master curve.
-    shift : ShiftFunction
-        The selected shift function.
-    T_ref : float
-        Reference temperature (degC).
+    log10_t, log10_E, shift, T_ref
+        The master curve, the selected shift function, the reference temperature (degC).
     config : dict
         With the ``prony``, ``spectrum`` and ``prony_least_squares`` sections.
     poly : LogPolynomial, optional

@@ -617,7 +617,7 @@ def sweep_filename(segment: int, T: float) -> str:
     return f"sweep_{segment:02d}_{_fmt(T)}C.csv"
 
 
-def _frequency_sweep_text(spec, segment, T_set, frequency, T_read, storage, loss) -> str:
+def _frequency_sweep_text(spec, segment, T_set, *, frequency, T_read, storage, loss) -> str:
     header = (
         "# format: smpvisco-dma-frequency-sweep/1\n"
         f"# specimen: {spec.name}\n"
@@ -677,7 +677,9 @@ def generate_frequency_sweeps(
         )
         loss = loss * (1.0 + nz.sweep_modulus_relative_sd * rng.standard_normal(frequency.size))
         path = Path(out_dir) / sweep_filename(k, float(T))
-        text = _frequency_sweep_text(spec, k, float(T), frequency, T_read, storage, loss)
+        text = _frequency_sweep_text(
+            spec, k, float(T), frequency=frequency, T_read=T_read, storage=storage, loss=loss
+        )
         atomic_write_text(path, text)
         written.append(path)
     return written
