@@ -49,6 +49,7 @@ uncertainty:
     replicates: 30            # R per realisation
     seed: 1000                # realisation k draws its raw-data noise with seed + k
     bootstrap_seed: 7
+    strip_replicates: 10      # of them, run through the temperature-memory protocols (T10)
 
 # --- Ingest: validation, trimming, resampling --------------------------------------------
 ingest:

@@ -172,3 +172,19 @@ def strip_band_settings():
         "dual_threshold_strain": recovery["dual_threshold_strain"],
         "dual_measure": recovery["dual_measure"],
     }
+
+
+def coverage_strip_settings():
+    """The temperature-memory runs of the coverage study (None: not judged)."""
+    replicates = config["uncertainty"]["coverage"]["strip_replicates"]
+    if not (config["stages"]["strips"] and replicates):
+        return None
+    family = config["recovery"]["claims"]["temperature_memory_family"]
+    level = min(config["recovery"]["metrics"]["levels"])
+    return {
+        "family": {family: config["protocols"][family]},
+        "settings": strip_band_settings(),
+        "replicates": replicates,
+        "n_branches": config["recovery"]["virtual"]["n_branches"],
+        "key": f"T_recovery_{int(round(100 * level))}_C",
+    }

@@ -105,6 +105,7 @@ if config["evaluation"]["truth"]:
             ),
             coverage=UNCERTAINTY["coverage"],
             refined_terms_factor=UNCERTAINTY["refined_terms_factor"],
+            strips=coverage_strip_settings(),
         script:
             "../../scripts/coverage_realisation.py"
 

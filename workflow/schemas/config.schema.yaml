@@ -114,6 +114,7 @@ properties:
           replicates: {type: integer, minimum: 2, default: 30}
           seed: {type: integer, minimum: 0, default: 1000}
           bootstrap_seed: {type: integer, minimum: 0, default: 7}
+          strip_replicates: {type: integer, minimum: 0, default: 10, description: "replicates whose temperature-memory runs judge the activation temperature (0: not judged)"}
 
   ingest:
     type: object

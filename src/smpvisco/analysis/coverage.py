@@ -75,6 +75,7 @@ def realisation(
     replicates: int,
     bootstrap_seed: int,
     refined_terms_factor: int = 4,
+    strips: dict | None = None,
 ):
     """One coverage realisation (module docstring); returns a JSON-ready dict.
 
@@ -92,6 +93,9 @@ def realisation(
         Seed of the bootstrap draws.
     refined_terms_factor : int
         Terms of the refined card per configured term (discretisation error).
+    strips : dict, optional
+        When given, also the activation temperatures of the temperature-memory cases
+        (:func:`strip_coverage`).
 
     Returns
     -------
@@ -126,12 +130,15 @@ def realisation(
         bs.bands(draws, levels), bs.discretisation_error(base.series, refined, grid)
     )
     truth = truth_values(spec, grid, point["temperature_C"], config["mastercurve"]["T_ref"])
+    covered = judge(band, truth, levels)
+    if strips:
+        covered.update(strip_coverage(spec, base, refined, draws, {**strips, "levels": levels}))
     return {
         "seed": int(seed),
         "replicates": int(replicates),
         "grid": grid.to_dict(),
         "temperature_C_segments": point["temperature_C"],
-        "covered": judge(band, truth, levels),
+        "covered": covered,
         "point_error": {
             key: (np.asarray(point[key], dtype=float) - np.asarray(value)).tolist()
             for key, value in truth.items()
@@ -141,6 +148,39 @@ def realisation(
             for key in truth
         },
     }
+
+
+def strip_coverage(spec, base, refined, draws, strips: dict) -> dict:
+    """T at the activation level of the temperature-memory cases: bands against the truth.
+
+    ``strips``: ``protocols`` (case -> Protocol), ``settings`` (as for
+    :func:`smpvisco.analysis.strip_bands.strip_predictions`), ``replicates`` (how many of
+    ``draws`` to run), ``n_branches`` (the dense truth card), ``levels``. The noise band is
+    the replicates' percentile band; the total band widens it by |T(card) - T(refined card)|,
+    the card's discretisation error on that temperature.
+    """
+    from smpvisco.analysis.strip_bands import strip_predictions
+
+    def temperatures(card: dict) -> dict:
+        cases = strip_predictions(card, strips["protocols"], strips["settings"])["cases"]
+        return {case: cases[case][strips["key"]] for case in strips["protocols"]}
+
+    point = temperatures(base.series.to_dict())
+    fine = temperatures(refined.to_dict())
+    truth = temperatures(virtual.dense_prony(spec, strips["n_branches"]))
+    runs = [temperatures(d["card"]) for d in draws[: strips["replicates"]]]
+    out = {}
+    for case in strips["protocols"]:
+        values = np.array([r[case] for r in runs], dtype=float)
+        entry = {}
+        widen = abs(point[case] - fine[case])
+        for level in strips["levels"]:
+            pct = int(round(100 * level))
+            lo, hi = np.quantile(values, [0.5 - level / 2, 0.5 + level / 2])
+            entry[f"noise_{pct}"] = [bool(lo <= truth[case] <= hi)]
+            entry[f"total_{pct}"] = [bool(lo - widen <= truth[case] <= hi + widen)]
+        out[f"{strips['key']}:{case}"] = entry
+    return out
 
 
 def coverage_table(realisations: list[dict]) -> list[dict]:
