@@ -94,7 +94,7 @@ def _lateral_stretch_free(mat, lam, state, dt):
 @pytest.mark.parametrize("mat", [RUBBER, VISCO], ids=["neo-Hookean", "two-branch visco"])
 def test_single_element_uniaxial_matches_material_point(mat):
     problem, top = _uniaxial_problem(mat)
-    state_fe = initial_state(mat, (1, 8))
+    state_fe = problem.constitutive.initial_state((1, 8))
     state_mp = initial_state(mat, (1,))
     a = np.zeros(problem.n)
     history = [(0.95, 0.3), (0.85, 0.3), (0.80, 2.0), (0.80, 20.0), (1.1, 0.1)]
@@ -112,8 +112,9 @@ def test_single_element_uniaxial_matches_material_point(mat):
         # the top reaction is the nominal stress P_zz (unit cross-section)
         assert abs(f[top, 2].sum() - p_zz) < 1e-6 * abs(p_zz)
         # homogeneous: every Gauss point carries the material-point state
-        if mat.n_branches:
-            assert np.abs(state_fe - state_mp[..., None]).max() < 1e-6
+        if mat.n_branches:  # the FE stores the state point-first: (1, 8, N, 3, 3)
+            fe_layout = np.moveaxis(state_fe, (2, 3, 4), (0, 1, 2))
+            assert np.abs(fe_layout - state_mp[..., None]).max() < 1e-6
 
 
 def _cantilever_tip(nx, nz, constitutive, load=1e-4):

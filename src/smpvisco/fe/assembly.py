@@ -47,7 +47,8 @@ class Constitutive:
     ``isochoric(F, state, dt_reduced, tangent) -> (P, A, new_state)`` with F (3, 3, *shape),
     P (3, 3, *shape), A (3, 3, 3, 3, *shape) or None; ``pressure(J)``, ``dpressure(J)``;
     ``initial_state(shape)``; ``shear_modulus`` (instantaneous, for force scales) and
-    ``bulk_modulus``.
+    ``bulk_modulus``. The state is opaque to the FE: only ``initial_state`` and
+    ``isochoric`` know its layout.
     """
 
     isochoric: Callable
@@ -60,33 +61,123 @@ class Constitutive:
 
 
 def constitutive_from_material(
-    mat, prune: bool = True, k_frozen: float = 1e-9, k_relaxed: float = 1e9
+    mat,
+    prune: bool = True,
+    k_frozen: float = 1e-9,
+    k_relaxed: float = 1e9,
+    backend: str | None = None,
 ) -> Constitutive:
     """Wrap a ``smpvisco.mechanics.material.ViscoelasticMaterial`` (isochoric part from the
     material).
 
-    Branch pruning (``prune``), exact in the limits and done only through the material's
-    public API: in a step with reduced-time increment dt_r, branch i has k_i = dt_r/(2 tau_i).
+    Parameters
+    ----------
+    mat : ViscoelasticMaterial
+    prune : bool
+        Branch pruning, exact in the limits: in a step with reduced-time increment dt_r,
+        branch i has k_i = dt_r/(2 tau_i). k_i < ``k_frozen``: the branch is elastic over
+        the step (the material's own k = 0 limit: b_e = F C_v^-1 F^T, C_v^-1 unchanged,
+        error O(k_i)), and all such branches are one elastic sum G_i C_v,i^-1. k_i >
+        ``k_relaxed``: fully relaxed (the k = inf limit: no stress, error O(1/k_i)),
+        C_v^-1 = J^(2/3) C^-1. The others take the full update. At 40 degC nearly all of
+        the ~27 branches are frozen, at 160 degC a third are relaxed, so a step costs a
+        fraction of the full evaluation (benchmarks/bench_membrane.py).
+    k_frozen, k_relaxed : float
+        The pruning limits.
+    backend : {"compiled", "numpy"} or None
+        "compiled" (default, see ``material.default_backend``): the numba kernel of
+        ``smpvisco.mechanics.kernel`` called on the FE's point-first arrays; the material
+        state is then stored point-first, (n_el, n_q, N, 3, 3), so that no array is
+        transposed. "numpy": the reference route through ``material.evaluate`` (state in the
+        material's layout (N, 3, 3, n_el, n_q); frozen branches lumped into one).
 
-    - k_i < ``k_frozen``: the branch is elastic over the step (the material's own k = 0
-      limit: b_e = F C_v^-1 F^T, C_v^-1 unchanged, error O(k_i)). Its isochoric Kirchhoff
-      stress G_i dev(J^-2/3 F C_v,i^-1 F^T) is linear in G_i C_v,i^-1, so all frozen branches
-      are evaluated as ONE branch of modulus s G_f, G_f = sum G_i, with the unimodular state
-      C_f / s, C_f = sum G_i C_v,i^-1 / G_f, s = det(C_f)^(1/3).
-    - k_i > ``k_relaxed``: the branch is fully relaxed (the k = inf limit: no stress, error
-      O(1/k_i)), C_v^-1 = J^(2/3) C^-1.
-    - the others go through ``material.evaluate`` as they are.
-
-    At 40 degC nearly all of the ~27 branches are frozen, at 160 degC a third are relaxed, so
-    a step costs a fraction of the full evaluation (benchmarks/bench_membrane.py).
+    Returns
+    -------
+    Constitutive
     """
+    from smpvisco.mechanics import material as m
+
+    backend = m.default_backend() if backend is None else backend
+    if backend not in m.BACKENDS:
+        raise ValueError(f"backend must be one of {m.BACKENDS}, got {backend!r}")
+    if backend == "numpy":
+        return _numpy_constitutive(mat, prune, k_frozen, k_relaxed)
+    limits = (k_frozen, k_relaxed) if prune else (0.0, np.inf)
+    kernel = _CompiledIsochoric(mat, limits)
+    G = np.atleast_1d(np.asarray(mat.G, dtype=float))
+    return Constitutive(
+        isochoric=kernel,
+        pressure=lambda J: m.pressure(mat, J),
+        dpressure=lambda J: m.dpressure_dJ(mat, J),
+        initial_state=kernel.initial_state,
+        shear_modulus=float(mat.G_eq + G.sum()),
+        bulk_modulus=float(mat.kappa),
+        n_branches=int(G.size),
+    )
+
+
+class _CompiledIsochoric:
+    """``Constitutive.isochoric`` on the numba kernel with point-first state storage.
+
+    F, P and A keep the contract layout (3, 3, *shape) as views of point-first arrays, so
+    ``element_response`` (which works point-first) copies nothing.
+    """
+
+    def __init__(self, mat, limits):
+        from smpvisco.mechanics import material as m
+
+        self.mat = m.ViscoelasticMaterial(mat.G_eq, 0.0, mat.G, mat.tau)
+        self.limits = limits
+        self.evaluate = m.evaluate_point_first
+
+    def initial_state(self, shape):
+        shape = (int(shape),) if np.isscalar(shape) else tuple(int(s) for s in shape)
+        return np.broadcast_to(np.eye(3), shape + (self.mat.n_branches, 3, 3)).copy()
+
+    def __call__(self, F, state, dt_reduced, tangent):
+        shape = F.shape[2:]
+        n, N = int(np.prod(shape, dtype=int)), self.mat.n_branches
+        state = np.asarray(state, dtype=float)
+        if N == 0:  # nothing to store: accept any empty state (e.g. the material's layout)
+            state = np.empty(shape + (0, 3, 3))
+        if state.shape != shape + (N, 3, 3):
+            raise ValueError(
+                f"state must have the point-first shape {shape + (N, 3, 3)} of "
+                f"Constitutive.initial_state, got {state.shape}"
+            )
+        dt = np.broadcast_to(np.asarray(dt_reduced, dtype=float), shape).reshape(n)
+        if np.any(np.isnan(dt)) or np.any(dt < 0):
+            raise ValueError("dt_reduced must be >= 0 (inf allowed for fully relaxed branches)")
+        P, A, _, new_state, _, _ = self.evaluate(
+            self.mat,
+            np.moveaxis(F, (0, 1), (-2, -1)).reshape(n, 3, 3),
+            state.reshape(n, N, 3, 3),
+            dt,
+            volumetric=False,
+            tangent=tangent,
+            branch_stress=False,
+            limits=self.limits,
+        )
+        P = np.moveaxis(P.reshape(shape + (3, 3)), (-2, -1), (0, 1))
+        if tangent:
+            A = np.moveaxis(A.reshape(shape + (3, 3, 3, 3)), (-4, -3, -2, -1), (0, 1, 2, 3))
+        return P, A, new_state.reshape(shape + (N, 3, 3))
+
+
+def _numpy_constitutive(mat, prune, k_frozen, k_relaxed) -> Constitutive:
+    """The reference route: ``material.evaluate`` with backend "numpy" (see above)."""
     from smpvisco.mechanics import material as m
 
     G = np.atleast_1d(np.asarray(mat.G, dtype=float))
     tau = np.atleast_1d(np.asarray(mat.tau, dtype=float))
 
+    def run(sub, F, state, dt_reduced, tangent):
+        return m.evaluate(
+            sub, F, state, dt_reduced, volumetric=False, tangent=tangent, backend="numpy"
+        )
+
     def full(F, state, dt_reduced, tangent):
-        r = m.evaluate(mat, F, state, dt_reduced, volumetric=False, tangent=tangent)
+        r = run(mat, F, state, dt_reduced, tangent)
         return r.P, (r.A if tangent else None), r.state
 
     def pruned(F, state, dt_reduced, tangent):
@@ -98,7 +189,7 @@ def constitutive_from_material(
         relaxed = k > k_relaxed
         active = ~(frozen | relaxed)
         sub = m.ViscoelasticMaterial(mat.G_eq, 0.0, G[active], tau[active])
-        r = m.evaluate(sub, F, state[active], dt_reduced, volumetric=False, tangent=tangent)
+        r = run(sub, F, state[active], dt_reduced, tangent)
         P, A = r.P, r.A
         new_state = state.copy()
         new_state[active] = r.state
@@ -107,7 +198,7 @@ def constitutive_from_material(
             Cf = np.einsum("n,n...->...", G[frozen] / Gf, state[frozen])
             scale = np.cbrt(np.linalg.det(np.moveaxis(Cf, (0, 1), (-2, -1))))
             lump = m.ViscoelasticMaterial(0.0, 0.0, np.array([Gf]), np.array([1.0]))
-            rf = m.evaluate(lump, F, (Cf / scale)[None], 0.0, volumetric=False, tangent=tangent)
+            rf = run(lump, F, (Cf / scale)[None], 0.0, tangent)
             P = P + scale * rf.P
             if tangent:
                 A = A + scale * rf.A

@@ -48,6 +48,7 @@ Array layout follows the contract in CONTRIBUTING.md: tensors (3, 3, *shape), br
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -247,13 +248,32 @@ def evaluate(
     dt_reduced,
     volumetric: bool = True,
     tangent: bool = True,
+    *,
+    backend: str | None = None,
 ) -> MaterialResponse:
     """Stress, updated internal state and consistent tangent for one time step.
 
-    F: (3, 3, *shape) deformation gradient at the end of the step; state: C_v^-1 at the start
-    of the step, (N, 3, 3, *shape); dt_reduced: reduced-time increment, scalar or
-    broadcastable to shape (0 = elastic/frozen response, inf = fully relaxed branches).
-    Returned arrays are C-contiguous in the contract layout.
+    Parameters
+    ----------
+    mat : ViscoelasticMaterial
+    F : array (3, 3, *shape)
+        Deformation gradient at the end of the step.
+    state : array (N, 3, 3, *shape)
+        C_v^-1 of every branch at the start of the step.
+    dt_reduced : float or array broadcastable to shape
+        Reduced-time increment (0 = elastic/frozen response, inf = fully relaxed branches).
+    volumetric : bool
+        Include the volumetric part of eq. 1 in the stress and tangent.
+    tangent : bool
+        Compute the consistent tangent (``A`` is None otherwise).
+    backend : {"compiled", "numpy"} or None
+        "compiled": the numba kernel of :mod:`smpvisco.mechanics.kernel`; "numpy": the
+        vectorised reference route of this module; None: :func:`default_backend`.
+
+    Returns
+    -------
+    MaterialResponse
+        C-contiguous arrays in the contract layout.
     """
     F = np.asarray(F, dtype=float)
     if F.ndim < 2 or F.shape[:2] != (3, 3):
@@ -267,8 +287,13 @@ def evaluate(
     if np.any(np.isnan(dt)) or np.any(dt < 0):
         raise ValueError("dt_reduced must be >= 0 (inf allowed for fully relaxed branches)")
 
+    backend = default_backend() if backend is None else backend
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+    points = _evaluate_compiled if backend == "compiled" else _evaluate_points
+
     if shape == ():  # single material point (the uniaxial driver): no layout changes
-        P, A, tau_total, Cv_new, tau_br, J = _evaluate_points(
+        P, A, tau_total, Cv_new, tau_br, J = points(
             mat, F[None], state[None], dt.reshape(1), volumetric, tangent
         )
         return MaterialResponse(
@@ -285,7 +310,9 @@ def evaluate(
     Fp = _to_points_last(F, 2).reshape(n_pts, 3, 3)
     Cv = _to_points_last(state, 3).reshape(n_pts, N, 3, 3)
     dtp = dt.reshape(n_pts)
-    if n_pts <= _CHUNK:
+    if backend == "compiled":
+        parts = _evaluate_compiled(mat, Fp, Cv, dtp, volumetric, tangent)
+    elif n_pts <= _CHUNK:
         parts = _evaluate_points(mat, Fp, Cv, dtp, volumetric, tangent)
     else:
         chunks = [
@@ -317,6 +344,103 @@ def evaluate(
         state=back(Cv_new, 3),
         branch_kirchhoff=back(tau_br, 3),
         J=J.reshape(shape),
+    )
+
+
+BACKENDS = ("compiled", "numpy")
+_BACKEND_ENV = "SMPVISCO_MATERIAL_BACKEND"
+
+
+def default_backend() -> str:
+    """The backend used when :func:`evaluate` is called without one: "compiled", unless the
+    environment variable ``SMPVISCO_MATERIAL_BACKEND`` says "numpy" (used by the benchmarks
+    to time the reference route through unchanged callers)."""
+    return os.environ.get(_BACKEND_ENV, "compiled")
+
+
+def _evaluate_compiled(mat, Fp, Cv, dt, volumetric, tangent):
+    """The numba kernel on point-first arrays; same outputs and errors as _evaluate_points."""
+    return evaluate_point_first(mat, Fp, Cv, dt, volumetric=volumetric, tangent=tangent)
+
+
+def evaluate_point_first(
+    mat: ViscoelasticMaterial,
+    F,
+    state,
+    dt_reduced,
+    *,
+    volumetric: bool = True,
+    tangent: bool = True,
+    branch_stress: bool = True,
+    limits: tuple = (0.0, np.inf),
+):
+    """The compiled route on point-first arrays (the FE's storage), without layout changes.
+
+    Parameters
+    ----------
+    mat : ViscoelasticMaterial
+    F : array (n, 3, 3)
+    state : array (n, N, 3, 3)
+        C_v^-1 of every branch at the start of the step, point-first.
+    dt_reduced : array (n,)
+    volumetric, tangent : bool
+        As in :func:`evaluate`.
+    branch_stress : bool
+        Also return the branch Kirchhoff stresses (else None).
+    limits : (k_frozen, k_relaxed)
+        Branches with k = dt / (2 tau) <= k_frozen are treated as elastic over the step, with
+        k > k_relaxed as fully relaxed (the limits of the exact update; (0, inf) is exact).
+
+    Returns
+    -------
+    tuple
+        (P (n, 3, 3), A (n, 3, 3, 3, 3) or None, Kirchhoff (n, 3, 3), new state
+        (n, N, 3, 3), branch Kirchhoff (n, N, 3, 3) or None, J (n,)).
+    """
+    from smpvisco.mechanics import kernel
+
+    n_pts, N = F.shape[0], mat.n_branches
+    outputs = (
+        np.empty((n_pts, 3, 3)),
+        np.empty((n_pts if tangent else 1, 3, 3, 3, 3)),
+        np.empty((n_pts, 3, 3)),
+        np.empty((n_pts, N, 3, 3)),
+        np.empty((n_pts, N, 3, 3) if branch_stress else (1, 1, 3, 3)),
+        np.empty(n_pts),
+    )
+    inputs = (
+        np.ascontiguousarray(F, dtype=float),
+        np.ascontiguousarray(state, dtype=float),
+        np.ascontiguousarray(dt_reduced, dtype=float),
+    )
+    params = (
+        np.concatenate([[mat.G_eq], mat.G]),
+        np.ascontiguousarray(mat.tau),
+        mat.kappa,
+        (_STEP_TOL, _MAX_STEP, _MAX_ITER),
+        (_EQUAL_EIG_RTOL, float(limits[0]), float(limits[1])),
+    )
+    flags = (bool(volumetric), bool(tangent), bool(branch_stress))
+    status, point, value = kernel.evaluate_points(inputs, params, flags, outputs)
+    if status == kernel.NON_POSITIVE_J:
+        J = np.linalg.det(inputs[0])
+        raise ValueError(f"det F must be positive; smallest value {np.min(J):.3e}")
+    if status == kernel.NOT_POSITIVE_DEFINITE:
+        raise ValueError("trial elastic left Cauchy-Green tensor is not positive definite")
+    if status == kernel.NOT_CONVERGED:
+        raise RuntimeError(
+            f"material return map did not converge in {_MAX_ITER} Newton iterations "
+            f"(largest remaining log-strain update {value:.3e} at point {point}); "
+            "check F and dt_reduced"
+        )
+    P, A, tau_total, Cv_new, tau_br, J = outputs
+    return (
+        P,
+        A if tangent else None,
+        tau_total,
+        Cv_new,
+        tau_br if branch_stress else None,
+        J,
     )
 
 
@@ -366,7 +490,13 @@ def _evaluate_points(mat, Fp, Cv, dt, volumetric, tangent):
 
     A = None
     if tangent:
-        A = _tangent(mat, G_all, x, n, e, jac_inv, w, tau_p, Finv, J, P, volumetric)
+        A = _tangent(
+            mat,
+            G_all,
+            spectral=(x, n, e, jac_inv, w, tau_p),
+            kinematics=(Finv, J, P),
+            volumetric=volumetric,
+        )
     return P, A, tau_total, Cv_new, tau_br[:, 1:], J
 
 
@@ -375,8 +505,13 @@ _PAIRS_A = np.array([0, 0, 1])
 _PAIRS_B = np.array([1, 2, 2])
 
 
-def _tangent(mat, G_all, x, n, e, jac_inv, w, tau_p, Finv, J, P, volumetric):
-    """Consistent tangent dP/dF, layout (*shape, 3, 3, 3, 3); see the module docstring."""
+def _tangent(mat, G_all, *, spectral, kinematics, volumetric):
+    """Consistent tangent dP/dF, layout (*shape, 3, 3, 3, 3); see the module docstring.
+
+    spectral = (x, n, e, jac_inv, w, tau_p) of all branches, kinematics = (F^-1, J, P).
+    """
+    x, n, e, jac_inv, w, tau_p = spectral
+    Finv, J, P = kinematics
     z = np.exp(2.0 * e)
     # c = dtau/deps_tr = G * 2 Pdev Z Q * (w Kn^-1) Q^T
     dbeta = 2.0 * _PDEV * z[..., None, :]  # (..., 3, 3): Pdev @ diag(z)

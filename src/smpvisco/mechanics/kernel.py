@@ -1,0 +1,550 @@
+"""Compiled (numba) point loop of the viscoelastic material: update, stress and tangent.
+
+The same model and integrator as :mod:`smpvisco.mechanics.material` (whose NumPy route
+stays the reference), written as one serial loop over points x branches, so that nothing
+is done for a point that does not need it:
+
+- each branch's trial tensor b_e^tr = F C_v^-1 F^T is diagonalised by cyclic Jacobi
+  rotations (eigenvalues to high relative accuracy, no LAPACK call per 3 x 3 matrix);
+- the local Newton of the return map runs per point and branch until *that* update is
+  below the step tolerance (the vectorised route iterates every point of a chunk until
+  the slowest one has converged);
+- a branch with k = 0 (the equilibrium branch, and every branch in a step with
+  dt_reduced = 0) is elastic: its stress G dev(b_bar) and its tangent are linear in
+  G b_bar, so all of them are summed into one tensor and closed formulas are used, with no
+  eigen-decomposition and no state change (the spectral route returns C_v^-1 with
+  round-off only);
+- the tangent is accumulated in spatial form, a_imkn with A_iJkL = a_imkn F^-1_Jm F^-1_Ln,
+  over the branches (symmetric in (i, m): 6 x 9 entries per branch), and pulled back once
+  per point; it is not computed at all when it is not asked for.
+
+Spatial tangent of an elastic sum B = sum_i G_i b_bar_i (derived from b = F C_v^-1 F^T,
+b_bar = b / det(b)^(1/3), tau = dev(B)):
+
+    a_imkn = d_ik B_mn + d_mk B_ni - 2/3 (B_im d_kn + d_im B_nk) + 2/9 tr(B) d_im d_kn.
+
+Spectral branches contribute sum_ab c_ab N_aa (x) N_bb + sum_(a<b) theta_ab
+(N_ab + N_ba) (x) (x_b N_ab + x_a N_ba) with N_ab = n_a (x) n_b (the module docstring of
+``material`` with F^-1 pulled out), and the volumetric part and the geometric term add
+kappa J^2 d_im d_kn - tau_in d_mk.
+
+Compilation happens once per machine and is cached on disk (``cache=True``: next to this
+file in ``__pycache__``, or, in a read-only checkout, in numba's per-user cache or
+``NUMBA_CACHE_DIR``). :func:`warm_up` compiles or loads it and returns the seconds spent.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from numba import njit
+
+_S2 = 1.0 / np.sqrt(2.0)
+_S6 = 1.0 / np.sqrt(6.0)
+# Orthonormal basis of the deviatoric plane (the same as material._Q).
+_Q = np.array([[_S2, _S6], [-_S2, _S6], [0.0, -2.0 * _S6]])
+# (i, m) index pairs of the symmetric first slot of the spatial tangent.
+_SYM_I = np.array([0, 1, 2, 0, 0, 1])
+_SYM_M = np.array([0, 1, 2, 1, 2, 2])
+_PAIRS = np.array([[0, 1], [0, 2], [1, 2]])
+
+# Status codes of the kernel (turned into the reference's exceptions by the caller).
+OK = 0
+NON_POSITIVE_J = 1
+NOT_POSITIVE_DEFINITE = 2
+NOT_CONVERGED = 3
+
+_JACOBI_SWEEPS = 50
+
+
+@njit(cache=True)
+def _jacobi(a, x, v):
+    """Eigenvalues x and eigenvectors v[:, j] of the symmetric 3 x 3 a (a is destroyed).
+
+    Cyclic Jacobi rotations; an off-diagonal entry is set to zero once it is below
+    round-off / 100 of both diagonal entries (then a rotation would not change them), so
+    the loop ends with the diagonal exact to round-off.
+    """
+    for i in range(3):
+        for j in range(3):
+            v[i, j] = 1.0 if i == j else 0.0
+    for _ in range(_JACOBI_SWEEPS):
+        if a[0, 1] == 0.0 and a[0, 2] == 0.0 and a[1, 2] == 0.0:
+            break
+        for pq in range(3):
+            p = _PAIRS[pq, 0]
+            q = _PAIRS[pq, 1]
+            apq = a[p, q]
+            if apq == 0.0:
+                continue
+            g = 100.0 * abs(apq)
+            if abs(a[p, p]) + g == abs(a[p, p]) and abs(a[q, q]) + g == abs(a[q, q]):
+                a[p, q] = 0.0
+                a[q, p] = 0.0
+                continue
+            h = a[q, q] - a[p, p]
+            if abs(h) + g == abs(h):
+                t = apq / h
+            else:
+                theta = 0.5 * h / apq
+                t = 1.0 / (abs(theta) + np.sqrt(1.0 + theta * theta))
+                if theta < 0.0:
+                    t = -t
+            c = 1.0 / np.sqrt(1.0 + t * t)
+            s = t * c
+            tau = s / (1.0 + c)
+            h = t * apq
+            a[p, p] -= h
+            a[q, q] += h
+            a[p, q] = 0.0
+            a[q, p] = 0.0
+            r = 3 - p - q
+            g = a[r, p]
+            h = a[r, q]
+            a[r, p] = g - s * (h + g * tau)
+            a[p, r] = a[r, p]
+            a[r, q] = h + s * (g - h * tau)
+            a[q, r] = a[r, q]
+            for j in range(3):
+                g = v[j, p]
+                h = v[j, q]
+                v[j, p] = g - s * (h + g * tau)
+                v[j, q] = h + s * (g - h * tau)
+    for i in range(3):
+        x[i] = a[i, i]
+
+
+@njit(cache=True)
+def _weights(k):
+    """w = 1/(1+k), kw = k/(1+k), exact in both limits (material._weights)."""
+    if k == np.inf:
+        return 0.0, 1.0
+    w = 1.0 / (1.0 + k)
+    kw = k * w if k < 1.0 else 1.0 / (1.0 + 1.0 / k)
+    return w, kw
+
+
+@njit(cache=True)
+def _jac_inv(z, w, kw, inv):
+    """Inverse of w I + 2 kw Q^T diag(z) Q into inv (2 x 2)."""
+    s00 = z[0] * _Q[0, 0] * _Q[0, 0] + z[1] * _Q[1, 0] * _Q[1, 0] + z[2] * _Q[2, 0] * _Q[2, 0]
+    s01 = z[0] * _Q[0, 0] * _Q[0, 1] + z[1] * _Q[1, 0] * _Q[1, 1] + z[2] * _Q[2, 0] * _Q[2, 1]
+    s11 = z[0] * _Q[0, 1] * _Q[0, 1] + z[1] * _Q[1, 1] * _Q[1, 1] + z[2] * _Q[2, 1] * _Q[2, 1]
+    a = w + 2.0 * kw * s00
+    b = 2.0 * kw * s01
+    d = w + 2.0 * kw * s11
+    det = a * d - b * b
+    inv[0, 0] = d / det
+    inv[0, 1] = -b / det
+    inv[1, 0] = -b / det
+    inv[1, 1] = a / det
+
+
+@njit(cache=True)
+def _return_map(e_tr, k, tol, out, scratch):
+    """Solve w (e - e_tr) + kw dev(exp(2e)) = 0 (material._return_map) for one branch.
+
+    tol = (step tolerance, step limit, iteration limit). Writes e, em = expm1(2e) and the
+    inverse Jacobian at the solution into out = (e, em, inv); returns (w, converged, last
+    update size). The last update (<= step tolerance) is carried into exp(2e) to first
+    order, which is exact to round-off (the neglected term is ~ tolerance^2).
+    """
+    step_tol, max_step, max_iter = tol
+    e, em, inv = out
+    z, dq = scratch[0], scratch[1]
+    w, kw = _weights(k)
+    d0 = e_tr[0] * _Q[0, 0] + e_tr[1] * _Q[1, 0] + e_tr[2] * _Q[2, 0]
+    d1 = e_tr[0] * _Q[0, 1] + e_tr[1] * _Q[1, 1] + e_tr[2] * _Q[2, 1]
+    den = 1.0 + 2.0 * k
+    d0 = d0 / den
+    d1 = d1 / den
+    if not np.isfinite(d0) or not np.isfinite(d1):
+        d0 = 0.0
+        d1 = 0.0
+    biggest = np.inf
+    for _ in range(max_iter):
+        for a in range(3):
+            e[a] = d0 * _Q[a, 0] + d1 * _Q[a, 1]
+            em[a] = np.expm1(2.0 * e[a])
+            z[a] = 1.0 + em[a]
+        mean = (em[0] + em[1] + em[2]) / 3.0
+        r0 = 0.0
+        r1 = 0.0
+        for a in range(3):
+            ra = w * (e[a] - e_tr[a]) + kw * (em[a] - mean)
+            r0 += ra * _Q[a, 0]
+            r1 += ra * _Q[a, 1]
+        _jac_inv(z, w, kw, inv)
+        delta0 = -(inv[0, 0] * r0 + inv[0, 1] * r1)
+        delta1 = -(inv[1, 0] * r0 + inv[1, 1] * r1)
+        biggest = max(abs(delta0), abs(delta1))
+        if biggest > max_step:
+            delta0 *= max_step / biggest
+            delta1 *= max_step / biggest
+        d0 += delta0
+        d1 += delta1
+        if biggest <= step_tol:
+            for a in range(3):
+                dq[a] = delta0 * _Q[a, 0] + delta1 * _Q[a, 1]
+                e[a] = d0 * _Q[a, 0] + d1 * _Q[a, 1]
+                em[a] += 2.0 * z[a] * dq[a]
+                z[a] = 1.0 + em[a]
+            _jac_inv(z, w, kw, inv)
+            return w, True, biggest
+    return w, False, biggest
+
+
+@njit(cache=True)
+def _push(Fp, cv, scale, b, fc):
+    """b = scale * F cv F^T, symmetrised (fc: 3 x 3 scratch)."""
+    for i in range(3):
+        for j in range(3):
+            fc[i, j] = Fp[i, 0] * cv[0, j] + Fp[i, 1] * cv[1, j] + Fp[i, 2] * cv[2, j]
+    for i in range(3):
+        for j in range(i, 3):
+            v = (
+                0.5
+                * scale
+                * (
+                    fc[i, 0] * Fp[j, 0]
+                    + fc[i, 1] * Fp[j, 1]
+                    + fc[i, 2] * Fp[j, 2]
+                    + fc[j, 0] * Fp[i, 0]
+                    + fc[j, 1] * Fp[i, 1]
+                    + fc[j, 2] * Fp[i, 2]
+                )
+            )
+            b[i, j] = v
+            b[j, i] = v
+
+
+@njit(cache=True)
+def _positive_definite(b):
+    """Sylvester's criterion for a symmetric 3 x 3 matrix."""
+    minor2 = b[0, 0] * b[1, 1] - b[0, 1] * b[1, 0]
+    det = (
+        b[0, 0] * (b[1, 1] * b[2, 2] - b[1, 2] * b[2, 1])
+        - b[0, 1] * (b[1, 0] * b[2, 2] - b[1, 2] * b[2, 0])
+        + b[0, 2] * (b[1, 0] * b[2, 1] - b[1, 1] * b[2, 0])
+    )
+    return b[0, 0] > 0.0 and minor2 > 0.0 and det > 0.0
+
+
+@njit(cache=True)
+def _add_dev(b, out, accumulate):
+    """out (+)= dev(b)."""
+    third = (b[0, 0] + b[1, 1] + b[2, 2]) / 3.0
+    for i in range(3):
+        for j in range(3):
+            v = b[i, j] - third if i == j else b[i, j]
+            if accumulate:
+                out[i, j] += v
+            else:
+                out[i, j] = v
+
+
+@njit(cache=True)
+def _spectral_tangent(x, n, spec, coef, a6, scratch):
+    """Add one spectral branch's spatial tangent to a6 (6 x 9).
+
+    spec = (em = expm1(2e), tau_p, inverse Jacobian); coef = (G, w, equal-eigenvalue
+    tolerance). c_ab = dtau_a/deps_tr,b and theta_ab as in the material module docstring.
+    """
+    em, tau_p, inv = spec
+    G, w, eq_rtol = coef
+    vkn, left, right = scratch[3], scratch[6], scratch[7]
+    mq, c, nn = scratch[4], scratch[5], scratch[8]
+    for a in range(3):
+        for b in range(3):
+            mq[a, b] = _Q[a, 0] * (inv[0, 0] * _Q[b, 0] + inv[0, 1] * _Q[b, 1]) + _Q[a, 1] * (
+                inv[1, 0] * _Q[b, 0] + inv[1, 1] * _Q[b, 1]
+            )
+    for b in range(3):
+        zm = ((1.0 + em[0]) * mq[0, b] + (1.0 + em[1]) * mq[1, b] + (1.0 + em[2]) * mq[2, b]) / 3.0
+        for a in range(3):
+            c[a, b] = 2.0 * G * w * ((1.0 + em[a]) * mq[a, b] - zm)
+    for b in range(3):  # nn[b] = n_b (x) n_b as a 9-vector
+        for kk in range(3):
+            for m in range(3):
+                nn[b, 3 * kk + m] = n[kk, b] * n[m, b]
+    # diagonal terms: sum_a N_aa[im] (sum_b c_ab N_bb[kn])
+    for a in range(3):
+        for t in range(9):
+            vkn[t] = c[a, 0] * nn[0, t] + c[a, 1] * nn[1, t] + c[a, 2] * nn[2, t]
+        for s in range(6):
+            la = nn[a, 3 * _SYM_I[s] + _SYM_M[s]]
+            for t in range(9):
+                a6[s, t] += la * vkn[t]
+    for pq in range(3):
+        a = _PAIRS[pq, 0]
+        b = _PAIRS[pq, 1]
+        xa = x[a]
+        xb = x[b]
+        gap = xa - xb
+        if abs(gap) <= eq_rtol * max(xa, xb):
+            theta = 0.5 * (
+                c[a, a] / (2.0 * xa)
+                + c[b, b] / (2.0 * xb)
+                - c[a, b] / (2.0 * xb)
+                - c[b, a] / (2.0 * xa)
+            )
+        else:
+            theta = (tau_p[a] - tau_p[b]) / gap
+        for s in range(6):
+            i = _SYM_I[s]
+            m = _SYM_M[s]
+            left[s] = theta * (n[i, a] * n[m, b] + n[i, b] * n[m, a])
+        for kk in range(3):
+            for m in range(3):
+                right[3 * kk + m] = xb * n[kk, a] * n[m, b] + xa * n[kk, b] * n[m, a]
+        for s in range(6):
+            for t in range(9):
+                a6[s, t] += left[s] * right[t]
+
+
+@njit(cache=True)
+def _pull_back(a6, bsum, tau, Finv, kappa_J2, out):
+    """A_iJkL = a_imkn F^-1_Jm F^-1_Ln with the elastic sum, volumetric and geometric terms.
+
+    out = (A of the point, two 3 x 3 x 3 x 3 scratch arrays).
+    """
+    A, full, half = out
+    for s in range(6):
+        i = _SYM_I[s]
+        m = _SYM_M[s]
+        for kk in range(3):
+            for nn in range(3):
+                full[i, m, kk, nn] = a6[s, 3 * kk + nn]
+                full[m, i, kk, nn] = a6[s, 3 * kk + nn]
+    trb = bsum[0, 0] + bsum[1, 1] + bsum[2, 2]
+    for i in range(3):
+        for m in range(3):
+            dim = 1.0 if i == m else 0.0
+            for kk in range(3):
+                for nn in range(3):
+                    dkn = 1.0 if kk == nn else 0.0
+                    v = full[i, m, kk, nn]
+                    if i == kk:
+                        v += bsum[m, nn]
+                    if m == kk:
+                        v += bsum[nn, i] - tau[i, nn]
+                    v -= 2.0 / 3.0 * (bsum[i, m] * dkn + dim * bsum[nn, kk])
+                    v += (2.0 / 9.0 * trb + kappa_J2) * dim * dkn
+                    full[i, m, kk, nn] = v
+    half[:, :, :, :] = 0.0  # half[i, J, k, n] = sum_m full[i, m, k, n] F^-1_Jm
+    for i in range(3):
+        for jj in range(3):
+            for m in range(3):
+                f = Finv[jj, m]
+                for kk in range(3):
+                    for nn in range(3):
+                        half[i, jj, kk, nn] += full[i, m, kk, nn] * f
+    for i in range(3):
+        for jj in range(3):
+            for kk in range(3):
+                for ll in range(3):
+                    A[i, jj, kk, ll] = (
+                        half[i, jj, kk, 0] * Finv[ll, 0]
+                        + half[i, jj, kk, 1] * Finv[ll, 1]
+                        + half[i, jj, kk, 2] * Finv[ll, 2]
+                    )
+
+
+@njit(cache=True)
+def _inverse(Fp, Finv):
+    """Finv = F^-1 by cofactors; returns det F."""
+    c00 = Fp[1, 1] * Fp[2, 2] - Fp[1, 2] * Fp[2, 1]
+    c01 = Fp[1, 2] * Fp[2, 0] - Fp[1, 0] * Fp[2, 2]
+    c02 = Fp[1, 0] * Fp[2, 1] - Fp[1, 1] * Fp[2, 0]
+    det = Fp[0, 0] * c00 + Fp[0, 1] * c01 + Fp[0, 2] * c02
+    Finv[0, 0] = c00 / det
+    Finv[1, 0] = c01 / det
+    Finv[2, 0] = c02 / det
+    Finv[0, 1] = (Fp[0, 2] * Fp[2, 1] - Fp[0, 1] * Fp[2, 2]) / det
+    Finv[1, 1] = (Fp[0, 0] * Fp[2, 2] - Fp[0, 2] * Fp[2, 0]) / det
+    Finv[2, 1] = (Fp[0, 1] * Fp[2, 0] - Fp[0, 0] * Fp[2, 1]) / det
+    Finv[0, 2] = (Fp[0, 1] * Fp[1, 2] - Fp[0, 2] * Fp[1, 1]) / det
+    Finv[1, 2] = (Fp[0, 2] * Fp[1, 0] - Fp[0, 0] * Fp[1, 2]) / det
+    Finv[2, 2] = (Fp[0, 0] * Fp[1, 1] - Fp[0, 1] * Fp[1, 0]) / det
+    return det
+
+
+@njit(cache=True)
+def _viscous_branch(Fp, Finv, cv, k, tol, work):
+    """Update of one branch by the spectral route: stress, new state, local Newton.
+
+    work = (kinematic buffers (b, x, n, f, e_tr), spectral results (e, em, inv, tau_p),
+    scratch). Writes the branch Kirchhoff stress into b (the trial tensor is consumed by
+    the eigen-solver) and the new C_v^-1 into f. Returns (status, w, last update).
+    """
+    kin, spec, scratch = work
+    b, x, n, f, e_tr = kin
+    e, em, inv, tau_p = spec
+    _push(Fp, cv, 1.0, b, scratch[4])
+    _jacobi(b, x, n)
+    if not (x[0] > 0.0 and x[1] > 0.0 and x[2] > 0.0):
+        return NOT_POSITIVE_DEFINITE, 0.0, 0.0
+    for a in range(3):
+        e_tr[a] = 0.5 * np.log(x[a])
+    mean = (e_tr[0] + e_tr[1] + e_tr[2]) / 3.0
+    for a in range(3):
+        e_tr[a] -= mean
+    w, converged, last = _return_map(e_tr, k, tol, (e, em, inv), scratch)
+    if not converged:
+        return NOT_CONVERGED, w, last
+    emean = (em[0] + em[1] + em[2]) / 3.0
+    for a in range(3):  # principal Kirchhoff stresses per unit modulus
+        tau_p[a] = em[a] - emean
+    # new state: F^-1 (sum_a exp(2 eps_a) n_a n_a^T) F^-T, exp(2 eps_a) = exp(2e_a) exp(2 mean)
+    vol = np.exp(2.0 * mean)
+    fa = scratch[5]
+    for a in range(3):
+        for r in range(3):
+            fa[r, a] = Finv[r, 0] * n[0, a] + Finv[r, 1] * n[1, a] + Finv[r, 2] * n[2, a]
+    for r in range(3):
+        for s in range(r, 3):
+            v = 0.0
+            for a in range(3):
+                v += (1.0 + em[a]) * vol * fa[r, a] * fa[s, a]
+            f[r, s] = v
+            f[s, r] = v
+    return OK, w, last
+
+
+@njit(cache=True)
+def evaluate_points(inputs, params, flags, outputs):
+    """Material response at n points (point-first arrays), the compiled route.
+
+    inputs = (F (n, 3, 3), Cv (n, N, 3, 3), dt (n,)); params = (G_all (N+1,) with G_eq
+    first, tau (N,), kappa, (step tolerance, step limit, iteration limit), (equal-eigenvalue
+    tolerance, k_frozen, k_relaxed)); flags = (volumetric, tangent, branch stresses);
+    outputs = (P (n, 3, 3), A (n, 3, 3, 3, 3) or unused when no tangent, Kirchhoff
+    (n, 3, 3), new state (n, N, 3, 3), branch Kirchhoff (n, N, 3, 3) or unused, J (n,)).
+
+    A branch with k = dt / (2 tau) <= k_frozen is elastic over the step (state unchanged,
+    stress of b_e = b_e^tr); k > k_relaxed fully relaxed (no stress, C_v^-1 = J^(2/3) C^-1).
+    k_frozen = 0 and k_relaxed = inf give the exact update; the FE's branch pruning passes
+    its own limits. The elastic branches are summed as G_i J^(-2/3) F C_v,i^-1 F^T.
+
+    Returns (status, point, value): status OK or one of the error codes, the first failing
+    point and, for NOT_CONVERGED, the last local-Newton update there.
+    """
+    F, Cv, dt = inputs
+    G_all, tau_r, kappa, tol, limits = params
+    eq_rtol, k_frozen, k_relaxed = limits
+    volumetric, tangent, branch_stress = flags
+    P, A, tau_tot, Cv_new, tau_br, J = outputs
+    n_pts = F.shape[0]
+    N = tau_r.shape[0]
+    Finv = np.empty((3, 3))
+    csum = np.empty((3, 3))
+    bsum = np.empty((3, 3))
+    a6 = np.empty((6, 9))
+    kin = (np.empty((3, 3)), np.empty(3), np.empty((3, 3)), np.empty((3, 3)), np.empty(3))
+    spec = (np.empty(3), np.empty(3), np.empty((2, 2)), np.empty(3))
+    # scratch arrays of the helpers, allocated once (a heap allocation per call costs more
+    # than the arithmetic of a branch)
+    scratch = (
+        np.empty(3),
+        np.empty(3),
+        np.empty(3),
+        np.empty(9),
+        np.empty((3, 3)),
+        np.empty((3, 3)),
+        np.empty(6),
+        np.empty(9),
+        np.empty((3, 9)),
+    )
+    work = (kin, spec, scratch)
+    pull = (np.empty((3, 3, 3, 3)), np.empty((3, 3, 3, 3)))
+    b, x, n, f, _ = kin
+    e, em, inv, tau_p = spec
+    for p in range(n_pts):
+        Fp = F[p]
+        Jp = _inverse(Fp, Finv)
+        J[p] = Jp
+        if not (Jp > 0.0):
+            return NON_POSITIVE_J, p, Jp
+        iso = 1.0 / np.cbrt(Jp * Jp)
+        tau = tau_tot[p]
+        tau[:, :] = 0.0
+        a6[:, :] = 0.0
+        for r in range(3):
+            for s in range(3):
+                csum[r, s] = G_all[0] if r == s else 0.0
+        for i in range(N):
+            k = dt[p] / (2.0 * tau_r[i])
+            G = G_all[i + 1]
+            if k <= k_frozen:
+                for r in range(3):
+                    for s in range(3):
+                        csum[r, s] += G * Cv[p, i, r, s]
+                Cv_new[p, i] = Cv[p, i]
+                if branch_stress:
+                    _push(Fp, Cv[p, i], G * iso, b, scratch[4])
+                    _add_dev(b, tau_br[p, i], False)
+                continue
+            if k > k_relaxed:
+                for r in range(3):
+                    for s in range(3):
+                        Cv_new[p, i, r, s] = (
+                            Finv[r, 0] * Finv[s, 0]
+                            + Finv[r, 1] * Finv[s, 1]
+                            + Finv[r, 2] * Finv[s, 2]
+                        ) / iso
+                if branch_stress:
+                    tau_br[p, i] = 0.0
+                continue
+            status, w, last = _viscous_branch(Fp, Finv, Cv[p, i], k, tol, work)
+            if status != OK:
+                return status, p, last
+            for a in range(3):
+                tau_p[a] *= G
+            Cv_new[p, i] = f
+            for r in range(3):
+                for s in range(3):
+                    v = n[r, 0] * tau_p[0] * n[s, 0]
+                    v += n[r, 1] * tau_p[1] * n[s, 1]
+                    v += n[r, 2] * tau_p[2] * n[s, 2]
+                    tau[r, s] += v
+                    if branch_stress:
+                        tau_br[p, i, r, s] = v
+            if tangent:
+                _spectral_tangent(x, n, (em, tau_p, inv), (G, w, eq_rtol), a6, scratch)
+        _push(Fp, csum, iso, bsum, scratch[4])
+        if not _positive_definite(bsum) and (bsum[0, 0] != 0.0 or bsum[1, 1] != 0.0):
+            return NOT_POSITIVE_DEFINITE, p, 0.0
+        _add_dev(bsum, tau, True)
+        if volumetric:
+            pv = 0.5 * kappa * (Jp * Jp - 1.0)
+            for r in range(3):
+                tau[r, r] += pv
+        for r in range(3):
+            for s in range(3):
+                P[p, r, s] = (
+                    tau[r, 0] * Finv[s, 0] + tau[r, 1] * Finv[s, 1] + tau[r, 2] * Finv[s, 2]
+                )
+        if tangent:
+            kj2 = kappa * Jp * Jp if volumetric else 0.0
+            _pull_back(a6, bsum, tau, Finv, kj2, (A[p], pull[0], pull[1]))
+    return OK, -1, 0.0
+
+
+def warm_up() -> float:
+    """Compile (or load from the cache) the kernel; returns the seconds it took."""
+    t0 = time.perf_counter()
+    F = np.eye(3)[None].copy()
+    Cv = np.eye(3)[None, None].copy()
+    dt = np.ones(1)
+    params = (np.array([1.0, 1.0]), np.array([1.0]), 1.0, (1e-10, 0.5, 60), (1e-8, 0.0, np.inf))
+    outputs = (
+        np.empty((1, 3, 3)),
+        np.empty((1, 3, 3, 3, 3)),
+        np.empty((1, 3, 3)),
+        np.empty((1, 1, 3, 3)),
+        np.empty((1, 1, 3, 3)),
+        np.empty(1),
+    )
+    evaluate_points((F, Cv, dt), params, (True, True, True), outputs)
+    return time.perf_counter() - t0
