@@ -39,8 +39,14 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_identification.py
 	$(BIN)/python benchmarks/bench_uniaxial.py
 
-bench-membrane: $(STAMP)
+# benchmark-only packages (FElupe), installed like the venv: once, when the pins change
+$(VENV)/.bench-installed: requirements-bench.txt $(STAMP)
+	$(BIN)/python -m pip install -q -r requirements-bench.txt
+	touch $@
+
+bench-membrane: $(VENV)/.bench-installed
 	$(BIN)/python benchmarks/bench_membrane.py
+	$(BIN)/python benchmarks/bench_membrane.py --protocol --meshes mesh
 
 clean:
 	rm -rf results logs reports/*.html reports/figures .snakemake

@@ -1,24 +1,40 @@
-"""Benchmark of the FE membrane: cost per Newton iteration and of the whole protocol.
+"""Benchmark of the FE membrane: cost per Newton iteration beside FElupe, and whole protocols.
 
-For each mesh: DOFs, time steps, Newton iterations per step, seconds per Newton iteration
-split into constitutive update, assembly and linear solve, and the total time. The material
-is a Prony series built here from the virtual truth (``smpvisco.synthetic.virtual.dense_prony`` with
-``--terms`` log-uniform terms over the truth's spectral range, G_eq and kappa from the
-paper's values in config.yaml ``paper:``) and the truth's shift function (eq. 10); the
-pipeline later feeds the identified prony.json instead.
+Default (``make bench-membrane``): on each mesh (``--meshes``, default the 512- and
+2,048-hexahedra cells) and for N = 0 and N = 27 Maxwell branches, one Newton iteration of
+ours (material update + tangent, assembly, factorisation and solve of the reduced periodic
+system) and of FElupe's Q1/P0 nearly incompressible neo-Hooke body on the same mesh and the
+same deformed state (``SolidBodyNearlyIncompressible``; Dirichlet top/bottom faces,
+FElupe has no periodic constraints; vector + matrix assembly, partition, scipy solve).
+CPU time of one thread, median of ``--repeats``; the printed ratio is ours / FElupe.
+The deformed state is a 2 % thickness compression at T_ref with a reduced-time increment
+of ``--dt`` s (the compression increments of the protocol), where about half of the 27
+branches are neither frozen nor relaxed. FElupe is a benchmark-only requirement
+(requirements-bench.txt); without it only our figures are printed.
 
-Also measures the SuperLU column orderings on the tangent of the buckled state.
+``--protocol``: the whole protocol per mesh (the previous benchmark): DOFs, time steps,
+Newton iterations per step, seconds per Newton iteration split into constitutive update,
+assembly and linear solve (protocol averages), the total time and the claim-8 temperatures.
 
-    .venv/bin/python benchmarks/bench_membrane.py                      # ci + default full,
-    .venv/bin/python benchmarks/bench_membrane.py --meshes mesh_ci --segments 1
+The material is a Prony series built here from the virtual truth
+(``smpvisco.synthetic.virtual.dense_prony`` with ``--terms`` log-uniform terms over the
+truth's spectral range, G_eq and kappa from the paper's values in config.yaml ``paper:``)
+and the truth's shift function (eq. 10); the pipeline later feeds the identified prony.json.
 
-Prints a table; writes nothing unless ``--out DIR`` is given (then each run's artifacts).
+    .venv/bin/python benchmarks/bench_membrane.py                       # iteration ratios
+    .venv/bin/python benchmarks/bench_membrane.py --protocol --meshes mesh
+    .venv/bin/python benchmarks/bench_membrane.py --protocol --meshes mesh_ci --segments 1
+
+Prints tables; writes nothing unless ``--out DIR`` is given (then each run's artifacts).
+The material backend is the compiled kernel; ``SMPVISCO_MATERIAL_BACKEND=numpy`` times the
+NumPy reference route instead.
 """
 
 from __future__ import annotations
 
 import argparse
 import copy
+import statistics
 import time
 from pathlib import Path
 
@@ -27,9 +43,10 @@ import scipy.sparse.linalg as spla
 import yaml
 
 from smpvisco.fe.driver import build_membrane, recovery_metrics
-from smpvisco.fe.newton import newton
+from smpvisco.fe.newton import SolverOptions, factorize, newton
 from smpvisco.fe.output import write_run
 from smpvisco.fe.stepping import FESolveError, run_protocol
+from smpvisco.mechanics import kernel
 from smpvisco.synthetic import virtual
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -107,10 +124,139 @@ def run_one(section, card, mesh_key, segments, out_dir=None):
     }
 
 
+def _cpu_median(fn, repeats):
+    """Median CPU time of fn() over ``repeats`` calls (after one untimed call)."""
+    fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.process_time()
+        fn()
+        times.append(time.process_time() - t0)
+    return statistics.median(times)
+
+
+def compressed_state(problem, strain, dt):
+    """Reduced unknowns, prescribed values and history after a thickness compression."""
+    cell = problem.cell
+    state = problem.constitutive.initial_state((cell.n_elements, problem.disc.n_quad))
+    a = np.zeros(problem.n)
+    for fraction in np.linspace(0.25, 1.0, 4):  # four increments, as the protocol would
+        pv = problem.prescribed_values(fraction * strain * cell.geometry.thickness)
+        res = newton(problem, a, pv, state, dt)
+        if not res.converged:
+            raise RuntimeError(f"benchmark state did not converge: {res.message}")
+        a, state = res.a, res.evaluation.state
+    return a, pv, state
+
+
+def ours_iteration(problem, point, dt, repeats):
+    """CPU seconds of one Newton iteration of ours: (material, evaluate total, solve)."""
+    a, pv, state = point
+    options = SolverOptions()
+    problem.timers.constitutive = 0.0
+    n0 = problem.timers.evaluations
+
+    def evaluate():
+        return problem.evaluate(a, pv, state, dt)
+
+    t_eval = _cpu_median(evaluate, repeats)
+    material = problem.timers.constitutive / max(problem.timers.evaluations - n0, 1)
+    ev = evaluate()
+
+    def solve():
+        return factorize(ev.K, options).solve(ev.r)
+
+    t_solve = _cpu_median(solve, repeats)
+    return material, t_eval, t_solve
+
+
+def felupe_iteration(problem, displacement, shear, bulk, repeats):
+    """CPU seconds of one FElupe Newton iteration (assembly, solve) on the same mesh/state,
+    or None when FElupe is not installed."""
+    try:
+        import felupe as fem
+    except ImportError:
+        return None
+    from skfem.io.meshio import HEX_MAPPING
+
+    cell = problem.cell
+    cells = cell.mesh.t[np.array(HEX_MAPPING[:8])].T
+    mesh = fem.Mesh(cell.mesh.p.T.copy(), np.ascontiguousarray(cells), "hexahedron")
+    region = fem.RegionHexahedron(mesh)
+    field = fem.FieldContainer([fem.Field(region, dim=3)])
+    field[0].values[:] = displacement
+    body = fem.SolidBodyNearlyIncompressible(fem.NeoHooke(mu=shear), field, bulk=bulk)
+    z = mesh.points[:, 2]
+    bottom, top = np.isclose(z, z.min()), np.isclose(z, z.max())
+    boundaries = {
+        "bottom": fem.Boundary(field[0], mask=bottom),
+        "top": fem.Boundary(field[0], mask=top, skip=(1, 1, 0)),
+    }
+    dof1, dof0 = fem.dof.partition(field, boundaries)
+
+    def assemble():
+        r = body.assemble.vector(field)
+        K = body.assemble.matrix(field)
+        return r, K
+
+    def iteration():
+        r, K = assemble()
+        system = fem.solve.partition(field, K, dof1, dof0, r)
+        return fem.solve.solve(*system)
+
+    t_total = _cpu_median(iteration, repeats)
+    t_assembly = _cpu_median(assemble, repeats)
+    return t_assembly, t_total, int(dof1.size)
+
+
+def bench_iterations(section, paper, args):
+    """Print seconds per Newton iteration of ours and FElupe's, and their ratios."""
+    print(f"kernel load/compile: {kernel.warm_up():.2f} s (paid once, cached on disk)")
+    print(
+        "per Newton iteration, CPU s, median of "
+        f"{args.repeats} (ours: material + assembly + solve; FElupe: assembly + solve)"
+    )
+    for mesh_key in args.meshes:
+        for terms in (0, args.terms):
+            card = material_card(terms, paper) if terms else _elastic_card(paper)
+            problem, _, _, _ = build_membrane(section, card, mesh_key)
+            point = compressed_state(problem, -0.02, args.dt)
+            material, t_eval, t_solve = ours_iteration(problem, point, args.dt, args.repeats)
+            ours = t_eval + t_solve
+            mu = problem.constitutive.shear_modulus
+            fe = felupe_iteration(
+                problem,
+                problem.displacement(*point[:2]),
+                mu,
+                problem.constitutive.bulk_modulus,
+                args.repeats,
+            )
+            line = (
+                f"{mesh_key:>10} hex {problem.cell.n_elements:5d} N = {terms:2d}: ours "
+                f"{ours:.4f} s (material {material:.4f}, assembly {t_eval - material:.4f}, "
+                f"solve {t_solve:.4f}; {problem.n} DOFs)"
+            )
+            if fe is not None:
+                fe_assembly, fe_total, fe_dofs = fe
+                line += (
+                    f"  FElupe {fe_total:.4f} s (assembly {fe_assembly:.4f}; {fe_dofs} DOFs)"
+                    f"  ratio {ours / fe_total:.2f}"
+                )
+            print(line, flush=True)
+
+
+def _elastic_card(paper):
+    """N = 0: the equilibrium neo-Hookean solid of the card (shift irrelevant)."""
+    card = material_card(2, paper)
+    card["G"], card["tau"] = [], []
+    return card
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--config", default=str(ROOT / "config.yaml"))
-    parser.add_argument("--meshes", nargs="+", default=["mesh_ci", "mesh", "mesh_fine"])
+    parser.add_argument("--protocol", action="store_true", help="run whole protocols")
+    parser.add_argument("--meshes", nargs="+", default=None)
     parser.add_argument(
         "--segments",
         nargs="+",
@@ -119,11 +265,19 @@ def main(argv=None):
         help="protocol segments per mesh (0 = all); default: the fine mesh only compresses",
     )
     parser.add_argument("--terms", type=int, default=27)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--dt", type=float, default=5.0, help="reduced-time increment, s")
     parser.add_argument("--out", default=None)
     parser.add_argument("--orderings", action="store_true", help="also time splu orderings")
     args = parser.parse_args(argv)
     config = yaml.safe_load(Path(args.config).read_text())
     section = config["membrane"]
+    if not args.protocol:
+        args.meshes = args.meshes or ["mesh", "mesh_fine"]
+        bench_iterations(section, config["paper"], args)
+        return
+    args.meshes = args.meshes or ["mesh_ci", "mesh", "mesh_fine"]
+    print(f"kernel load/compile: {kernel.warm_up():.2f} s (paid once, cached on disk)")
     card = material_card(args.terms, config["paper"])
     segs = args.segments + [args.segments[-1]] * (len(args.meshes) - len(args.segments))
     rows = []
@@ -144,7 +298,9 @@ def main(argv=None):
             print(
                 "            recovery: onset {onset_C:.1f}, most open {most_open_C:.1f}, "
                 "most closed {most_closed_C:.1f}, complete {complete_C:.1f} degC "
-                "(paper {paper})".format(**rec, paper=config["paper"]["membrane_sequence_C"])
+                "(paper {paper}); hole aspect ratio start {aspect_start:.3f}, "
+                "most open {aspect_open:.3f}, most closed {aspect_closed:.3f}, "
+                "end {aspect_end:.3f}".format(**rec, paper=config["paper"]["membrane_sequence_C"])
             )
         for b in row["switches"]:
             print(f"            branch switch at strain {b['strain']:.4f} ({b['segment']})")

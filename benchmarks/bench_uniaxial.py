@@ -7,12 +7,18 @@ eq. 10 shift, and runs every protocol of config.yaml. Prints run times, recovery
 the dual-programming separation/merge temperatures, and the time-step convergence
 (step_factor 1, 1/2, 1/4: the largest change of the strain history).
 
+Each protocol runs twice in this process, with the NumPy reference route of
+``material.evaluate`` ("before") and with the compiled kernel ("after"); the table prints CPU
+seconds per protocol of both and their ratio. The kernel's compile (or cache load) time is
+printed separately, before anything else is timed.
+
 Run:  .venv/bin/python benchmarks/bench_uniaxial.py [--quick]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from pathlib import Path
 
@@ -26,6 +32,7 @@ from smpvisco.analysis.recovery import (
     separation_temperature,
 )
 from smpvisco.identification.shift import ShiftFunction
+from smpvisco.mechanics import kernel
 from smpvisco.mechanics.material import ViscoelasticMaterial, evaluate, initial_state
 from smpvisco.mechanics.protocols import protocols_from_config
 from smpvisco.mechanics.uniaxial import StepControl, branch_stress_distribution, run_protocol
@@ -64,14 +71,31 @@ def strain_difference(frame_a, frame_b):
     )
 
 
-def time_evaluate(mat, n_points):
+def time_evaluate(mat, n_points, backend):
     rng = np.random.default_rng(0)
     F = np.eye(3)[:, :, None] + 0.05 * rng.standard_normal((3, 3, n_points))
     state = initial_state(mat, (n_points,))
-    evaluate(mat, F, state, 1.0)
-    t = time.perf_counter()
-    evaluate(mat, F, state, 1.0)
-    return time.perf_counter() - t
+    evaluate(mat, F, state, 1.0, backend=backend)
+    repeats = max(1, 2000 // n_points)
+    t = time.process_time()
+    for _ in range(repeats):
+        evaluate(mat, F, state, 1.0, backend=backend)
+    return (time.process_time() - t) / repeats
+
+
+def run_timed(mat, protocol, control, backend):
+    """run_protocol with the given material backend; (result, CPU seconds)."""
+    previous = os.environ.get("SMPVISCO_MATERIAL_BACKEND")
+    os.environ["SMPVISCO_MATERIAL_BACKEND"] = backend
+    try:
+        t = time.process_time()
+        res = run_protocol(mat, SHIFT, protocol, control)
+        return res, time.process_time() - t
+    finally:
+        if previous is None:
+            del os.environ["SMPVISCO_MATERIAL_BACKEND"]
+        else:
+            os.environ["SMPVISCO_MATERIAL_BACKEND"] = previous
 
 
 def main():
@@ -88,15 +112,25 @@ def main():
         f"Prony series: N = {mat.n_branches}, G_eq = {mat.G_eq:.4f} MPa, "
         f"kappa = {mat.kappa:.1f} MPa, sum G_i = {mat.G.sum():.1f} MPa"
     )
-    print("material.evaluate with tangent, N = 28 branches:")
+    print(f"compiled kernel: load or compile {kernel.warm_up():.2f} s (paid once, cached)")
+    print("material.evaluate with tangent, N = 28 branches, CPU time (numpy -> compiled):")
     for n in (1, 1000, 8000):
-        dt = time_evaluate(mat, n)
-        print(f"  {n:5d} points: {dt * 1e3:8.2f} ms  ({dt / n * 1e6:7.1f} us per point)")
+        before, after = (time_evaluate(mat, n, b) for b in ("numpy", "compiled"))
+        print(
+            f"  {n:5d} points: {before * 1e3:8.3f} -> {after * 1e3:8.3f} ms "
+            f"({before / n * 1e6:7.2f} -> {after / n * 1e6:6.2f} us per point, "
+            f"x{before / after:.1f})"
+        )
 
     results = {}
-    print("\nprotocol        steps  evals  wall_s  fixity  T10    T50    T90    T_peak  R_final")
+    print(
+        "\nprotocol        steps  evals  cpu_s numpy -> compiled (ratio)  "
+        "fixity  T10    T50    T90    T_peak  R_final"
+    )
     for name, protocol in protocols.items():
-        res = run_protocol(mat, SHIFT, protocol, control)
+        ref, before = run_timed(mat, protocol, control, "numpy")
+        res, after = run_timed(mat, protocol, control, "compiled")
+        drift = strain_difference(ref.frame, res.frame)
         results[name] = res
         m = recovery_metrics(
             res.frame,
@@ -104,7 +138,8 @@ def main():
             smoothing_C=metrics_cfg.get("rate_smoothing_C", 3.0),
         )
         print(
-            f"{name:15s} {res.n_steps:5d} {res.n_evaluations:6d} {res.wall_time_s:7.2f} "
+            f"{name:15s} {res.n_steps:5d} {res.n_evaluations:6d} {before:7.3f} -> {after:6.3f}"
+            f" (x{before / after:4.1f}, max |strain difference| {drift:.1e}) "
             f"{m['shape_fixity']:7.4f} {m['T_recovery_10_C']:6.1f} {m['T_recovery_50_C']:6.1f} "
             f"{m['T_recovery_90_C']:6.1f} {m['T_peak_rate_C']:7.1f} {m['recovery_final']:7.4f}"
         )

@@ -115,14 +115,14 @@ def newton(
             it > 4 and rnorm > options.divergence * max(min(residuals), atol)
         ):
             return NewtonResult(False, a, ev, it - 1, residuals, negative, "diverged", halvings)
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         try:
             lu = factorize(ev.K, options)
             du = -lu.solve(ev.r)
         except RuntimeError as exc:  # singular factorisation
-            timers.solve += time.perf_counter() - t0
+            timers.solve += time.process_time() - t0
             return NewtonResult(False, a, ev, it - 1, residuals, negative, f"solver: {exc}")
-        timers.solve += time.perf_counter() - t0
+        timers.solve += time.process_time() - t0
         negative = lu.negative_pivots
         timers.newton_iterations += 1
 

@@ -4,7 +4,8 @@ r(a) = T^T f_int(u(a)) - f_ext,  K(a) = dr/da,  where a are the reduced unknowns
 ``periodic.DofMap`` and u(a) = H X + w. Prescribed values (u_z on the top face under strain
 control) enter through ``prescribed_values``. The time spent in the constitutive update,
 in the element kernels plus scatter, and in the linear solver is accumulated in
-``Timers`` for the benchmark.
+``Timers`` for the benchmark (CPU time of the process, so that other jobs on the machine
+do not count).
 """
 
 from __future__ import annotations
@@ -60,9 +61,9 @@ class _TimedConstitutive:
         self.dpressure = constitutive.dpressure
 
     def isochoric(self, F, state, dt, tangent):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         out = self.c.isochoric(F, state, dt, tangent)
-        self.timers.constitutive += time.perf_counter() - t0
+        self.timers.constitutive += time.process_time() - t0
         return out
 
 
@@ -134,7 +135,7 @@ class Problem:
         f_ext: np.ndarray | None = None,
         tangent: bool = True,
     ) -> Evaluation:
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         t_mat0 = self.timers.constitutive
         w, H = self.fields(a, prescribed)
         er = element_response(
@@ -180,5 +181,5 @@ class Problem:
         return out
 
     def _book(self, t0: float, t_mat0: float) -> None:
-        elapsed = time.perf_counter() - t0
+        elapsed = time.process_time() - t0
         self.timers.assembly += elapsed - (self.timers.constitutive - t_mat0)

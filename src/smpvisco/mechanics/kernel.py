@@ -537,7 +537,10 @@ def warm_up() -> float:
     F = np.eye(3)[None].copy()
     Cv = np.eye(3)[None, None].copy()
     dt = np.ones(1)
-    params = (np.array([1.0, 1.0]), np.array([1.0]), 1.0, (1e-10, 0.5, 60), (1e-8, 0.0, np.inf))
+    moduli, tau = np.array([1.0, 1.0]), np.array([1.0])
+    moduli.setflags(write=False)  # the material's arrays are read-only: same signature
+    tau.setflags(write=False)
+    params = (moduli, tau, 1.0, (1e-10, 0.5, 60), (1e-8, 0.0, np.inf))
     outputs = (
         np.empty((1, 3, 3)),
         np.empty((1, 3, 3, 3, 3)),

@@ -105,6 +105,10 @@ class ViscoelasticMaterial:
         object.__setattr__(self, "tau", tau)
         object.__setattr__(self, "G_eq", float(self.G_eq))
         object.__setattr__(self, "kappa", float(self.kappa))
+        # (G_eq, G_1, ..., G_N) for the compiled kernel, built once (not a dataclass field)
+        moduli = np.concatenate([[self.G_eq], G])
+        moduli.setflags(write=False)
+        object.__setattr__(self, "_moduli", moduli)
 
     @property
     def n_branches(self) -> int:
@@ -283,9 +287,14 @@ def evaluate(
     state = np.asarray(state, dtype=float)
     if state.shape != (N, 3, 3) + shape:
         raise ValueError(f"state must have shape {(N, 3, 3) + shape}, got {state.shape}")
-    dt = np.broadcast_to(np.asarray(dt_reduced, dtype=float), shape)
-    if np.any(np.isnan(dt)) or np.any(dt < 0):
-        raise ValueError("dt_reduced must be >= 0 (inf allowed for fully relaxed branches)")
+    if np.ndim(dt_reduced) == 0:  # the common case: one step for all points, cheap checks
+        if not float(dt_reduced) >= 0.0:
+            raise ValueError("dt_reduced must be >= 0 (inf allowed for fully relaxed branches)")
+        dt = np.full(shape, float(dt_reduced))
+    else:
+        dt = np.broadcast_to(np.asarray(dt_reduced, dtype=float), shape)
+        if np.any(np.isnan(dt)) or np.any(dt < 0):
+            raise ValueError("dt_reduced must be >= 0 (inf allowed for fully relaxed branches)")
 
     backend = default_backend() if backend is None else backend
     if backend not in BACKENDS:
@@ -414,8 +423,8 @@ def evaluate_point_first(
         np.ascontiguousarray(dt_reduced, dtype=float),
     )
     params = (
-        np.concatenate([[mat.G_eq], mat.G]),
-        np.ascontiguousarray(mat.tau),
+        mat._moduli,
+        mat.tau,
         mat.kappa,
         (_STEP_TOL, _MAX_STEP, _MAX_ITER),
         (_EQUAL_EIG_RTOL, float(limits[0]), float(limits[1])),
