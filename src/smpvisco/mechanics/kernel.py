@@ -28,9 +28,10 @@ Spectral branches contribute sum_ab c_ab N_aa (x) N_bb + sum_(a<b) theta_ab
 ``material`` with F^-1 pulled out), and the volumetric part and the geometric term add
 kappa J^2 d_im d_kn - tau_in d_mk.
 
-Compilation happens once per machine and is cached on disk (``cache=True``: next to this
-file in ``__pycache__``, or, in a read-only checkout, in numba's per-user cache or
-``NUMBA_CACHE_DIR``). :func:`warm_up` compiles or loads it and returns the seconds spent.
+Compilation happens once per machine and is cached on disk (``cache=True``: in
+``NUMBA_CACHE_DIR`` if set, else next to this file in ``__pycache__``, or, in a read-only
+checkout, in numba's per-user cache directory; with none writable, once per process).
+:func:`warm_up` compiles or loads it and returns the seconds spent.
 """
 
 from __future__ import annotations
@@ -58,7 +59,17 @@ NOT_CONVERGED = 3
 _JACOBI_SWEEPS = 50
 
 
-@njit(cache=True)
+def _jit(fn):
+    """njit with the on-disk cache; without any writable cache location (numba tries
+    NUMBA_CACHE_DIR, the source tree's __pycache__, then the user's cache directory) the
+    kernel is compiled once per process instead of failing at import."""
+    try:
+        return njit(cache=True)(fn)
+    except RuntimeError:
+        return njit(fn)
+
+
+@_jit
 def _jacobi(a, x, v):
     """Eigenvalues x and eigenvectors v[:, j] of the symmetric 3 x 3 a (a is destroyed).
 
@@ -115,7 +126,7 @@ def _jacobi(a, x, v):
         x[i] = a[i, i]
 
 
-@njit(cache=True)
+@_jit
 def _weights(k):
     """w = 1/(1+k), kw = k/(1+k), exact in both limits (material._weights)."""
     if k == np.inf:
@@ -125,7 +136,7 @@ def _weights(k):
     return w, kw
 
 
-@njit(cache=True)
+@_jit
 def _jac_inv(z, w, kw, inv):
     """Inverse of w I + 2 kw Q^T diag(z) Q into inv (2 x 2)."""
     s00 = z[0] * _Q[0, 0] * _Q[0, 0] + z[1] * _Q[1, 0] * _Q[1, 0] + z[2] * _Q[2, 0] * _Q[2, 0]
@@ -141,7 +152,7 @@ def _jac_inv(z, w, kw, inv):
     inv[1, 1] = a / det
 
 
-@njit(cache=True)
+@_jit
 def _return_map(e_tr, k, tol, out, scratch):
     """Solve w (e - e_tr) + kw dev(exp(2e)) = 0 (material._return_map) for one branch.
 
@@ -195,7 +206,7 @@ def _return_map(e_tr, k, tol, out, scratch):
     return w, False, biggest
 
 
-@njit(cache=True)
+@_jit
 def _push(Fp, cv, scale, b, fc):
     """b = scale * F cv F^T, symmetrised (fc: 3 x 3 scratch)."""
     for i in range(3):
@@ -219,7 +230,7 @@ def _push(Fp, cv, scale, b, fc):
             b[j, i] = v
 
 
-@njit(cache=True)
+@_jit
 def _positive_definite(b):
     """Sylvester's criterion for a symmetric 3 x 3 matrix."""
     minor2 = b[0, 0] * b[1, 1] - b[0, 1] * b[1, 0]
@@ -231,7 +242,7 @@ def _positive_definite(b):
     return b[0, 0] > 0.0 and minor2 > 0.0 and det > 0.0
 
 
-@njit(cache=True)
+@_jit
 def _add_dev(b, out, accumulate):
     """out (+)= dev(b)."""
     third = (b[0, 0] + b[1, 1] + b[2, 2]) / 3.0
@@ -244,7 +255,7 @@ def _add_dev(b, out, accumulate):
                 out[i, j] = v
 
 
-@njit(cache=True)
+@_jit
 def _spectral_tangent(x, n, spec, coef, a6, scratch):
     """Add one spectral branch's spatial tangent to a6 (6 x 9).
 
@@ -303,7 +314,7 @@ def _spectral_tangent(x, n, spec, coef, a6, scratch):
                 a6[s, t] += left[s] * right[t]
 
 
-@njit(cache=True)
+@_jit
 def _pull_back(a6, bsum, tau, Finv, kappa_J2, out):
     """A_iJkL = a_imkn F^-1_Jm F^-1_Ln with the elastic sum, volumetric and geometric terms.
 
@@ -351,7 +362,7 @@ def _pull_back(a6, bsum, tau, Finv, kappa_J2, out):
                     )
 
 
-@njit(cache=True)
+@_jit
 def _inverse(Fp, Finv):
     """Finv = F^-1 by cofactors; returns det F."""
     c00 = Fp[1, 1] * Fp[2, 2] - Fp[1, 2] * Fp[2, 1]
@@ -370,7 +381,7 @@ def _inverse(Fp, Finv):
     return det
 
 
-@njit(cache=True)
+@_jit
 def _viscous_branch(Fp, Finv, cv, k, tol, work):
     """Update of one branch by the spectral route: stress, new state, local Newton.
 
@@ -412,7 +423,7 @@ def _viscous_branch(Fp, Finv, cv, k, tol, work):
     return OK, w, last
 
 
-@njit(cache=True)
+@_jit
 def evaluate_points(inputs, params, flags, outputs):
     """Material response at n points (point-first arrays), the compiled route.
 
