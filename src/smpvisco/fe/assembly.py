@@ -327,10 +327,12 @@ def element_response(
     dp = np.asarray(constitutive.dpressure(theta), dtype=float)
     A = np.ascontiguousarray(np.moveaxis(A_iso, (0, 1, 2, 3), (2, 3, 4, 5)))
     # d(J F^-T)/dF = J (F^-T_iJ F^-T_kL - F^-T_iL F^-T_kJ), scaled by the element pressure
-    pJ = (p[:, None] * J)[..., None, None, None, None]
-    A += pJ * (
-        np.einsum("eqiJ,eqkL->eqiJkL", FinvT, FinvT) - np.einsum("eqiL,eqkJ->eqiJkL", FinvT, FinvT)
-    )
+    # (one outer product; the second term is its (J, L) transpose: the same products, no
+    # second einsum and one temporary less)
+    geometric = np.einsum("eqiJ,eqkL->eqiJkL", FinvT, FinvT)
+    geometric -= geometric.transpose(0, 1, 2, 5, 4, 3)  # numpy buffers the overlapping view
+    geometric *= (p[:, None] * J)[..., None, None, None, None]
+    A += geometric
     A *= disc.dx[..., None, None, None, None]
     K_nodal = _nodal_stiffness(A, disc.grads)
     g_nodal = np.einsum("eqiJ,eqaJ->eai", cof * dxw, disc.grads).reshape(e, 24)
