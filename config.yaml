@@ -205,9 +205,6 @@ membrane:
     radial_growth: 1.0
   mesh_ci: {n_theta: 4, n_radial: 2, layers: 1, radial_growth: 1.0}   # 128 hexahedra
   mesh_fine: {n_theta: 16, n_radial: 8, layers: 1, radial_growth: 1.0} # 2048 hexahedra
-  # mesh-convergence study of claim 8 only (benchmarks/bench_membrane.py --protocol):
-  mesh_fine_2layers: {n_theta: 16, n_radial: 8, layers: 2, radial_growth: 1.0}  # 4096 hexahedra
-  mesh_finest: {n_theta: 32, n_radial: 16, layers: 1, radial_growth: 1.0}       # 8192 hexahedra
   mesh_key: mesh              # which of mesh / mesh_ci / mesh_fine the workflow runs
   in_plane: fixed             # fixed: u(X+L) = u(X) (laterally confined, hot press; paper)
                               # free: zero mean in-plane stress (holes only scale, no buckling)

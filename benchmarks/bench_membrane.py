@@ -51,6 +51,14 @@ from smpvisco.synthetic import virtual
 
 ROOT = Path(__file__).resolve().parents[1]
 
+# Meshes of the claim-8 convergence study beside config.yaml's mesh (512 hexahedra) and
+# mesh_fine (2,048): the fine mesh with two layers, and the fine mesh refined once more.
+# Used when the config does not define them (``--meshes mesh_finest`` etc.).
+STUDY_MESHES = {
+    "mesh_fine_2layers": {"n_theta": 16, "n_radial": 8, "layers": 2},  # 4,096 hexahedra
+    "mesh_finest": {"n_theta": 32, "n_radial": 16, "layers": 1},  # 8,192 hexahedra
+}
+
 
 def material_card(terms: int, paper: dict) -> dict:
     spec = virtual.load_truth(ROOT / "data/reference/virtual_nafion.yaml")
@@ -271,7 +279,7 @@ def main(argv=None):
     parser.add_argument("--orderings", action="store_true", help="also time splu orderings")
     args = parser.parse_args(argv)
     config = yaml.safe_load(Path(args.config).read_text())
-    section = config["membrane"]
+    section = {**STUDY_MESHES, **config["membrane"]}
     if not args.protocol:
         args.meshes = args.meshes or ["mesh", "mesh_fine"]
         bench_iterations(section, config["paper"], args)
