@@ -424,6 +424,112 @@ def _viscous_branch(Fp, Finv, cv, k, tol, work):
 
 
 @_jit
+def _buffers():
+    """Work arrays of one point, allocated once per call (a heap allocation per branch would
+    cost more than its arithmetic): (point, branch work, pull-back scratch)."""
+    point = (np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty((6, 9)))
+    kin = (np.empty((3, 3)), np.empty(3), np.empty((3, 3)), np.empty((3, 3)), np.empty(3))
+    spec = (np.empty(3), np.empty(3), np.empty((2, 2)), np.empty(3))
+    scratch = (
+        np.empty(3),
+        np.empty(3),
+        np.empty(3),
+        np.empty(9),
+        np.empty((3, 3)),
+        np.empty((3, 3)),
+        np.empty(6),
+        np.empty(9),
+        np.empty((3, 9)),
+    )
+    pull = (np.empty((3, 3, 3, 3)), np.empty((3, 3, 3, 3)))
+    return point, (kin, spec, scratch), pull
+
+
+@_jit
+def _branch(p, i, data, bufs):
+    """Branch i at point p: frozen (into the elastic sum), relaxed, or the spectral update
+    with its stress, state and tangent. Returns (status, last local-Newton update)."""
+    inputs, params, flags, outputs = data
+    F, Cv, dt = inputs
+    G_all, tau_r, _, tol, limits = params
+    eq_rtol, k_frozen, k_relaxed = limits
+    _, tangent, branch_stress = flags
+    _, _, tau_tot, Cv_new, tau_br, J = outputs
+    point, work, _ = bufs
+    Finv, csum, _, a6 = point
+    kin, spec, scratch = work
+    b, x, n, f, _ = kin
+    e, em, inv, tau_p = spec
+    Fp = F[p]
+    iso = 1.0 / np.cbrt(J[p] * J[p])
+    k = dt[p] / (2.0 * tau_r[i])
+    G = G_all[i + 1]
+    if k <= k_frozen:
+        for r in range(3):
+            for s in range(3):
+                csum[r, s] += G * Cv[p, i, r, s]
+        Cv_new[p, i] = Cv[p, i]
+        if branch_stress:
+            _push(Fp, Cv[p, i], G * iso, b, scratch[4])
+            _add_dev(b, tau_br[p, i], False)
+        return OK, 0.0
+    if k > k_relaxed:
+        for r in range(3):
+            for s in range(3):
+                c_rs = Finv[r, 0] * Finv[s, 0] + Finv[r, 1] * Finv[s, 1] + Finv[r, 2] * Finv[s, 2]
+                Cv_new[p, i, r, s] = c_rs / iso
+        if branch_stress:
+            tau_br[p, i] = 0.0
+        return OK, 0.0
+    status, w, last = _viscous_branch(Fp, Finv, Cv[p, i], k, tol, work)
+    if status != OK:
+        return status, last
+    for a in range(3):
+        tau_p[a] *= G
+    Cv_new[p, i] = f
+    for r in range(3):
+        for s in range(3):
+            v = n[r, 0] * tau_p[0] * n[s, 0]
+            v += n[r, 1] * tau_p[1] * n[s, 1]
+            v += n[r, 2] * tau_p[2] * n[s, 2]
+            tau_tot[p, r, s] += v
+            if branch_stress:
+                tau_br[p, i, r, s] = v
+    if tangent:
+        _spectral_tangent(x, n, (em, tau_p, inv), (G, w, eq_rtol), a6, scratch)
+    return OK, last
+
+
+@_jit
+def _close_point(p, data, bufs):
+    """Elastic sum, volumetric part, P and the pulled-back tangent of point p; False if the
+    elastic sum is not positive definite."""
+    inputs, params, flags, outputs = data
+    kappa = params[2]
+    volumetric, tangent, _ = flags
+    P, A, tau_tot, _, _, J = outputs
+    point, work, pull = bufs
+    Finv, csum, bsum, a6 = point
+    Jp = J[p]
+    tau = tau_tot[p]
+    _push(inputs[0][p], csum, 1.0 / np.cbrt(Jp * Jp), bsum, work[2][4])
+    if not _positive_definite(bsum) and (bsum[0, 0] != 0.0 or bsum[1, 1] != 0.0):
+        return False
+    _add_dev(bsum, tau, True)
+    if volumetric:
+        pv = 0.5 * kappa * (Jp * Jp - 1.0)
+        for r in range(3):
+            tau[r, r] += pv
+    for r in range(3):
+        for s in range(3):
+            P[p, r, s] = tau[r, 0] * Finv[s, 0] + tau[r, 1] * Finv[s, 1] + tau[r, 2] * Finv[s, 2]
+    if tangent:
+        kj2 = kappa * Jp * Jp if volumetric else 0.0
+        _pull_back(a6, bsum, tau, Finv, kj2, (A[p], pull[0], pull[1]))
+    return True
+
+
+@_jit
 def evaluate_points(inputs, params, flags, outputs):
     """Material response at n points (point-first arrays), the compiled route.
 
@@ -441,104 +547,28 @@ def evaluate_points(inputs, params, flags, outputs):
     Returns (status, point, value): status OK or one of the error codes, the first failing
     point and, for NOT_CONVERGED, the last local-Newton update there.
     """
-    F, Cv, dt = inputs
-    G_all, tau_r, kappa, tol, limits = params
-    eq_rtol, k_frozen, k_relaxed = limits
-    volumetric, tangent, branch_stress = flags
-    P, A, tau_tot, Cv_new, tau_br, J = outputs
-    n_pts = F.shape[0]
-    N = tau_r.shape[0]
-    Finv = np.empty((3, 3))
-    csum = np.empty((3, 3))
-    bsum = np.empty((3, 3))
-    a6 = np.empty((6, 9))
-    kin = (np.empty((3, 3)), np.empty(3), np.empty((3, 3)), np.empty((3, 3)), np.empty(3))
-    spec = (np.empty(3), np.empty(3), np.empty((2, 2)), np.empty(3))
-    # scratch arrays of the helpers, allocated once (a heap allocation per call costs more
-    # than the arithmetic of a branch)
-    scratch = (
-        np.empty(3),
-        np.empty(3),
-        np.empty(3),
-        np.empty(9),
-        np.empty((3, 3)),
-        np.empty((3, 3)),
-        np.empty(6),
-        np.empty(9),
-        np.empty((3, 9)),
-    )
-    work = (kin, spec, scratch)
-    pull = (np.empty((3, 3, 3, 3)), np.empty((3, 3, 3, 3)))
-    b, x, n, f, _ = kin
-    e, em, inv, tau_p = spec
-    for p in range(n_pts):
-        Fp = F[p]
-        Jp = _inverse(Fp, Finv)
+    data = (inputs, params, flags, outputs)
+    bufs = _buffers()
+    Finv, csum, _, a6 = bufs[0]
+    F = inputs[0]
+    G_all = params[0]
+    tau_tot, J = outputs[2], outputs[5]
+    for p in range(F.shape[0]):
+        Jp = _inverse(F[p], Finv)
         J[p] = Jp
         if not (Jp > 0.0):
             return NON_POSITIVE_J, p, Jp
-        iso = 1.0 / np.cbrt(Jp * Jp)
-        tau = tau_tot[p]
-        tau[:, :] = 0.0
+        tau_tot[p] = 0.0
         a6[:, :] = 0.0
         for r in range(3):
             for s in range(3):
                 csum[r, s] = G_all[0] if r == s else 0.0
-        for i in range(N):
-            k = dt[p] / (2.0 * tau_r[i])
-            G = G_all[i + 1]
-            if k <= k_frozen:
-                for r in range(3):
-                    for s in range(3):
-                        csum[r, s] += G * Cv[p, i, r, s]
-                Cv_new[p, i] = Cv[p, i]
-                if branch_stress:
-                    _push(Fp, Cv[p, i], G * iso, b, scratch[4])
-                    _add_dev(b, tau_br[p, i], False)
-                continue
-            if k > k_relaxed:
-                for r in range(3):
-                    for s in range(3):
-                        Cv_new[p, i, r, s] = (
-                            Finv[r, 0] * Finv[s, 0]
-                            + Finv[r, 1] * Finv[s, 1]
-                            + Finv[r, 2] * Finv[s, 2]
-                        ) / iso
-                if branch_stress:
-                    tau_br[p, i] = 0.0
-                continue
-            status, w, last = _viscous_branch(Fp, Finv, Cv[p, i], k, tol, work)
+        for i in range(params[1].shape[0]):
+            status, value = _branch(p, i, data, bufs)
             if status != OK:
-                return status, p, last
-            for a in range(3):
-                tau_p[a] *= G
-            Cv_new[p, i] = f
-            for r in range(3):
-                for s in range(3):
-                    v = n[r, 0] * tau_p[0] * n[s, 0]
-                    v += n[r, 1] * tau_p[1] * n[s, 1]
-                    v += n[r, 2] * tau_p[2] * n[s, 2]
-                    tau[r, s] += v
-                    if branch_stress:
-                        tau_br[p, i, r, s] = v
-            if tangent:
-                _spectral_tangent(x, n, (em, tau_p, inv), (G, w, eq_rtol), a6, scratch)
-        _push(Fp, csum, iso, bsum, scratch[4])
-        if not _positive_definite(bsum) and (bsum[0, 0] != 0.0 or bsum[1, 1] != 0.0):
+                return status, p, value
+        if not _close_point(p, data, bufs):
             return NOT_POSITIVE_DEFINITE, p, 0.0
-        _add_dev(bsum, tau, True)
-        if volumetric:
-            pv = 0.5 * kappa * (Jp * Jp - 1.0)
-            for r in range(3):
-                tau[r, r] += pv
-        for r in range(3):
-            for s in range(3):
-                P[p, r, s] = (
-                    tau[r, 0] * Finv[s, 0] + tau[r, 1] * Finv[s, 1] + tau[r, 2] * Finv[s, 2]
-                )
-        if tangent:
-            kj2 = kappa * Jp * Jp if volumetric else 0.0
-            _pull_back(a6, bsum, tau, Finv, kj2, (A[p], pull[0], pull[1]))
     return OK, -1, 0.0
 
 

@@ -287,24 +287,31 @@ def evaluate(
     state = np.asarray(state, dtype=float)
     if state.shape != (N, 3, 3) + shape:
         raise ValueError(f"state must have shape {(N, 3, 3) + shape}, got {state.shape}")
-    if np.ndim(dt_reduced) == 0:  # the common case: one step for all points, cheap checks
-        if not float(dt_reduced) >= 0.0:
-            raise ValueError("dt_reduced must be >= 0 (inf allowed for fully relaxed branches)")
-        dt = np.full(shape, float(dt_reduced))
-    else:
-        dt = np.broadcast_to(np.asarray(dt_reduced, dtype=float), shape)
-        if np.any(np.isnan(dt)) or np.any(dt < 0):
-            raise ValueError("dt_reduced must be >= 0 (inf allowed for fully relaxed branches)")
-
+    dt = _time_steps(dt_reduced, shape)
     backend = default_backend() if backend is None else backend
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
     points = _evaluate_compiled if backend == "compiled" else _evaluate_points
 
     if shape == ():  # single material point (the uniaxial driver): no layout changes
-        P, A, tau_total, Cv_new, tau_br, J = points(
-            mat, F[None], state[None], dt.reshape(1), volumetric, tangent
-        )
+        parts = points(mat, F[None], state[None], dt.reshape(1), volumetric, tangent)
+        return _response(parts, ())
+
+    n_pts = int(np.prod(shape, dtype=int))
+    Fp = _to_points_last(F, 2).reshape(n_pts, 3, 3)
+    Cv = _to_points_last(state, 3).reshape(n_pts, N, 3, 3)
+    dtp = dt.reshape(n_pts)
+    if backend == "compiled":
+        parts = _evaluate_compiled(mat, Fp, Cv, dtp, volumetric, tangent)
+    else:
+        parts = _evaluate_chunked(mat, (Fp, Cv, dtp), volumetric, tangent)
+    return _response(parts, shape)
+
+
+def _response(parts, shape):
+    """MaterialResponse in the contract layout from point-first kernel outputs."""
+    P, A, tau_total, Cv_new, tau_br, J = parts
+    if shape == ():
         return MaterialResponse(
             P=P[0],
             A=None if A is None else A[0],
@@ -314,32 +321,6 @@ def evaluate(
             branch_kirchhoff=tau_br[0],
             J=J.reshape(()),
         )
-
-    n_pts = int(np.prod(shape, dtype=int))
-    Fp = _to_points_last(F, 2).reshape(n_pts, 3, 3)
-    Cv = _to_points_last(state, 3).reshape(n_pts, N, 3, 3)
-    dtp = dt.reshape(n_pts)
-    if backend == "compiled":
-        parts = _evaluate_compiled(mat, Fp, Cv, dtp, volumetric, tangent)
-    elif n_pts <= _CHUNK:
-        parts = _evaluate_points(mat, Fp, Cv, dtp, volumetric, tangent)
-    else:
-        chunks = [
-            _evaluate_points(
-                mat,
-                Fp[i : i + _CHUNK],
-                Cv[i : i + _CHUNK],
-                dtp[i : i + _CHUNK],
-                volumetric,
-                tangent,
-            )
-            for i in range(0, n_pts, _CHUNK)
-        ]
-        parts = [
-            None if chunks[0][j] is None else np.concatenate([c[j] for c in chunks])
-            for j in range(len(chunks[0]))
-        ]
-    P, A, tau_total, Cv_new, tau_br, J = parts
 
     def back(a, n_lead):
         a = a.reshape(shape + a.shape[1:])
@@ -354,6 +335,40 @@ def evaluate(
         branch_kirchhoff=back(tau_br, 3),
         J=J.reshape(shape),
     )
+
+
+def _time_steps(dt_reduced, shape):
+    """dt_reduced broadcast to the point shape, after the check that it is >= 0."""
+    if np.ndim(dt_reduced) == 0:  # the common case: one step for all points, cheap checks
+        if not float(dt_reduced) >= 0.0:
+            raise ValueError("dt_reduced must be >= 0 (inf allowed for fully relaxed branches)")
+        return np.full(shape, float(dt_reduced))
+    dt = np.broadcast_to(np.asarray(dt_reduced, dtype=float), shape)
+    if np.any(np.isnan(dt)) or np.any(dt < 0):
+        raise ValueError("dt_reduced must be >= 0 (inf allowed for fully relaxed branches)")
+    return dt
+
+
+def _evaluate_chunked(mat, points, volumetric, tangent):
+    """The NumPy route over chunks of _CHUNK points; points = (F, C_v^-1, dt) point-first."""
+    Fp, Cv, dtp = points
+    if Fp.shape[0] <= _CHUNK:
+        return _evaluate_points(mat, Fp, Cv, dtp, volumetric, tangent)
+    chunks = [
+        _evaluate_points(
+            mat,
+            Fp[i : i + _CHUNK],
+            Cv[i : i + _CHUNK],
+            dtp[i : i + _CHUNK],
+            volumetric,
+            tangent,
+        )
+        for i in range(0, Fp.shape[0], _CHUNK)
+    ]
+    return [
+        None if chunks[0][j] is None else np.concatenate([c[j] for c in chunks])
+        for j in range(len(chunks[0]))
+    ]
 
 
 BACKENDS = ("compiled", "numpy")
