@@ -59,14 +59,16 @@ NOT_CONVERGED = 3
 _JACOBI_SWEEPS = 50
 
 
-def _jit(fn):
+def _jit(fn=None, **options):
     """njit with the on-disk cache; without any writable cache location (numba tries
     NUMBA_CACHE_DIR, the source tree's __pycache__, then the user's cache directory) the
     kernel is compiled once per process instead of failing at import."""
+    if fn is None:
+        return lambda f: _jit(f, **options)
     try:
-        return njit(cache=True)(fn)
+        return njit(cache=True, **options)(fn)
     except RuntimeError:
-        return njit(fn)
+        return njit(**options)(fn)
 
 
 @_jit
@@ -446,73 +448,48 @@ def _buffers():
 
 
 @_jit
-def _branch(p, i, data, bufs):
-    """Branch i at point p: frozen (into the elastic sum), relaxed, or the spectral update
-    with its stress, state and tangent. Returns (status, last local-Newton update)."""
-    inputs, params, flags, outputs = data
-    F, Cv, dt = inputs
-    G_all, tau_r, _, tol, limits = params
-    eq_rtol, k_frozen, k_relaxed = limits
-    _, tangent, branch_stress = flags
-    _, _, tau_tot, Cv_new, tau_br, J = outputs
-    point, work, _ = bufs
-    Finv, csum, _, a6 = point
-    kin, spec, scratch = work
-    b, x, n, f, _ = kin
-    e, em, inv, tau_p = spec
-    Fp = F[p]
-    iso = 1.0 / np.cbrt(J[p] * J[p])
-    k = dt[p] / (2.0 * tau_r[i])
-    G = G_all[i + 1]
-    if k <= k_frozen:
-        for r in range(3):
-            for s in range(3):
-                csum[r, s] += G * Cv[p, i, r, s]
-        Cv_new[p, i] = Cv[p, i]
-        if branch_stress:
-            _push(Fp, Cv[p, i], G * iso, b, scratch[4])
-            _add_dev(b, tau_br[p, i], False)
-        return OK, 0.0
-    if k > k_relaxed:
-        for r in range(3):
-            for s in range(3):
-                c_rs = Finv[r, 0] * Finv[s, 0] + Finv[r, 1] * Finv[s, 1] + Finv[r, 2] * Finv[s, 2]
-                Cv_new[p, i, r, s] = c_rs / iso
-        if branch_stress:
-            tau_br[p, i] = 0.0
-        return OK, 0.0
-    status, w, last = _viscous_branch(Fp, Finv, Cv[p, i], k, tol, work)
-    if status != OK:
-        return status, last
+def _spectral(Fp, Finv, cv, k, tol, work):
+    """The spectral update of one active branch (_viscous_branch), its stress scaled by the
+    branch modulus k[1] (k = (k, G)). Returns (status, w, last local-Newton update)."""
+    status, w, last = _viscous_branch(Fp, Finv, cv, k[0], tol, work)
+    tau_p = work[1][3]
     for a in range(3):
-        tau_p[a] *= G
-    Cv_new[p, i] = f
+        tau_p[a] *= k[1]
+    return status, w, last
+
+
+@_jit
+def _add_principal(n, tau_p, tau, tau_br_row, branch_stress):
+    """tau += sum_a tau_p,a n_a n_a^T (and the branch's own stress if asked for)."""
     for r in range(3):
         for s in range(3):
             v = n[r, 0] * tau_p[0] * n[s, 0]
             v += n[r, 1] * tau_p[1] * n[s, 1]
             v += n[r, 2] * tau_p[2] * n[s, 2]
-            tau_tot[p, r, s] += v
+            tau[r, s] += v
             if branch_stress:
-                tau_br[p, i, r, s] = v
-    if tangent:
-        _spectral_tangent(x, n, (em, tau_p, inv), (G, w, eq_rtol), a6, scratch)
-    return OK, last
+                tau_br_row[r, s] = v
 
 
 @_jit
-def _close_point(p, data, bufs):
-    """Elastic sum, volumetric part, P and the pulled-back tangent of point p; False if the
-    elastic sum is not positive definite."""
-    inputs, params, flags, outputs = data
-    kappa = params[2]
-    volumetric, tangent, _ = flags
-    P, A, tau_tot, _, _, J = outputs
-    point, work, pull = bufs
+def _relaxed_state(Finv, iso, out):
+    """C_v^-1 of a fully relaxed branch: J^(2/3) C^-1 = F^-1 F^-T / iso."""
+    for r in range(3):
+        for s in range(3):
+            c_rs = Finv[r, 0] * Finv[s, 0] + Finv[r, 1] * Finv[s, 1] + Finv[r, 2] * Finv[s, 2]
+            out[r, s] = c_rs / iso
+
+
+@_jit
+def _close_point(Fp, tau, coef, point, outputs, scratch):
+    """Elastic sum, volumetric part, P and the pulled-back tangent of one point; False if
+    the elastic sum is not positive definite. coef = (J, kappa, volumetric, tangent),
+    point = (F^-1, elastic sum C, its push-forward B, a6), outputs = (P row, A row,
+    pull-back scratch)."""
+    Jp, kappa, volumetric, tangent = coef
     Finv, csum, bsum, a6 = point
-    Jp = J[p]
-    tau = tau_tot[p]
-    _push(inputs[0][p], csum, 1.0 / np.cbrt(Jp * Jp), bsum, work[2][4])
+    P, A, pull = outputs
+    _push(Fp, csum, 1.0 / np.cbrt(Jp * Jp), bsum, scratch)
     if not _positive_definite(bsum) and (bsum[0, 0] != 0.0 or bsum[1, 1] != 0.0):
         return False
     _add_dev(bsum, tau, True)
@@ -522,10 +499,10 @@ def _close_point(p, data, bufs):
             tau[r, r] += pv
     for r in range(3):
         for s in range(3):
-            P[p, r, s] = tau[r, 0] * Finv[s, 0] + tau[r, 1] * Finv[s, 1] + tau[r, 2] * Finv[s, 2]
+            P[r, s] = tau[r, 0] * Finv[s, 0] + tau[r, 1] * Finv[s, 1] + tau[r, 2] * Finv[s, 2]
     if tangent:
         kj2 = kappa * Jp * Jp if volumetric else 0.0
-        _pull_back(a6, bsum, tau, Finv, kj2, (A[p], pull[0], pull[1]))
+        _pull_back(a6, bsum, tau, Finv, kj2, (A, pull[0], pull[1]))
     return True
 
 
@@ -547,27 +524,52 @@ def evaluate_points(inputs, params, flags, outputs):
     Returns (status, point, value): status OK or one of the error codes, the first failing
     point and, for NOT_CONVERGED, the last local-Newton update there.
     """
-    data = (inputs, params, flags, outputs)
-    bufs = _buffers()
-    Finv, csum, _, a6 = bufs[0]
-    F = inputs[0]
-    G_all = params[0]
-    tau_tot, J = outputs[2], outputs[5]
+    F, Cv, dt = inputs
+    G_all, tau_r, kappa, tol, limits = params
+    eq_rtol, k_frozen, k_relaxed = limits
+    volumetric, tangent, branch_stress = flags
+    P, A, tau_tot, Cv_new, tau_br, J = outputs
+    point, work, pull = _buffers()
+    Finv, csum, _, a6 = point
+    scratch = work[2]
+    b, x, n, f, _ = work[0]
+    e, em, inv, tau_p = work[1]
     for p in range(F.shape[0]):
         Jp = _inverse(F[p], Finv)
         J[p] = Jp
         if not (Jp > 0.0):
             return NON_POSITIVE_J, p, Jp
+        iso = 1.0 / np.cbrt(Jp * Jp)
         tau_tot[p] = 0.0
         a6[:, :] = 0.0
         for r in range(3):
             for s in range(3):
                 csum[r, s] = G_all[0] if r == s else 0.0
-        for i in range(params[1].shape[0]):
-            status, value = _branch(p, i, data, bufs)
-            if status != OK:
-                return status, p, value
-        if not _close_point(p, data, bufs):
+        for i in range(tau_r.shape[0]):
+            k = dt[p] / (2.0 * tau_r[i])
+            G = G_all[i + 1]
+            if k <= k_frozen:  # elastic over the step: into the elastic sum
+                for r in range(3):
+                    for s in range(3):
+                        csum[r, s] += G * Cv[p, i, r, s]
+                Cv_new[p, i] = Cv[p, i]
+                if branch_stress:
+                    _push(F[p], Cv[p, i], G * iso, b, scratch[4])
+                    _add_dev(b, tau_br[p, i], False)
+            elif k > k_relaxed:  # fully relaxed: no stress
+                _relaxed_state(Finv, iso, Cv_new[p, i])
+                if branch_stress:
+                    tau_br[p, i] = 0.0
+            else:
+                status, w, last = _spectral(F[p], Finv, Cv[p, i], (k, G), tol, work)
+                if status != OK:
+                    return status, p, last
+                Cv_new[p, i] = f
+                _add_principal(n, tau_p, tau_tot[p], tau_br[p, i], branch_stress)
+                if tangent:
+                    _spectral_tangent(x, n, (em, tau_p, inv), (G, w, eq_rtol), a6, scratch)
+        coef = (Jp, kappa, volumetric, tangent)
+        if not _close_point(F[p], tau_tot[p], coef, point, (P[p], A[p], pull), scratch[4]):
             return NOT_POSITIVE_DEFINITE, p, 0.0
     return OK, -1, 0.0
 
