@@ -95,7 +95,7 @@ def run_one(section, card, mesh_key, segments, out_dir=None):
     if segments:
         sec["protocol"]["segments"] = sec["protocol"]["segments"][:segments]
     problem, protocol, shift, options = build_membrane(sec, card, mesh_key)
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     status = "completed"
     try:
         run = run_protocol(
@@ -107,7 +107,7 @@ def run_one(section, card, mesh_key, segments, out_dir=None):
         )
     except FESolveError as exc:
         run, status = exc.run, f"failed: {exc}"
-    total = time.perf_counter() - t0
+    total, cpu = time.perf_counter() - t0, time.process_time() - cpu0
     if out_dir is not None:
         write_run(run, Path(out_dir) / mesh_key)
     t = problem.timers
@@ -125,6 +125,7 @@ def run_one(section, card, mesh_key, segments, out_dir=None):
         "solve": t.solve / iters,
         "eigen_total": t.eigen,
         "total_s": total,
+        "cpu_s": cpu,
         "status": status,
         "recovery": recovery_metrics(run, sec),
         "switches": [b for b in run.branch_switches if b["accepted"]],
@@ -297,7 +298,8 @@ def main(argv=None):
             f"steps {row['steps']:4d} newton/step {row['newton_per_step']:4.2f} "
             f"s/iter {row['s_per_iteration']:.4f} (material {row['constitutive']:.4f}, "
             f"assembly {row['assembly']:.4f}, solve {row['solve']:.4f}) "
-            f"eigen {row['eigen_total']:.1f} s total {row['total_s']:.1f} s  "
+            f"eigen {row['eigen_total']:.1f} s total {row['total_s']:.1f} s "
+            f"(CPU {row['cpu_s']:.1f} s)  "
             f"segments {n_seg or 'all'}  {row['status']}",
             flush=True,
         )
