@@ -19,7 +19,6 @@ NOT_YET_SPLIT = {
     ("fe/newton.py", "newton"),
     ("identification/ingest.py", "_prepare_one"),
     ("identification/ingest.py", "prepare_segments"),
-    ("mechanics/material.py", "_tangent"),
     ("reporting/recovery_plots.py", "fig4_temperature_memory"),
     ("reporting/recovery_plots.py", "fig6_dual_programming"),
 }
