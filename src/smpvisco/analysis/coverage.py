@@ -81,16 +81,11 @@ def realisation(
 
     Parameters
     ----------
-    truth_yaml : path-like
-        The virtual specimen's truth file.
-    config : dict
-        The workflow config (dataset pattern, ingest, mastercurve, spectrum, prony, dma).
-    seed : int
-        Noise seed of the realisation's raw data.
-    replicates : int
-        Bootstrap replicates R.
-    bootstrap_seed : int
-        Seed of the bootstrap draws.
+    truth_yaml, config
+        The virtual specimen's truth file; the workflow config (dataset, ingest,
+        mastercurve, spectrum, prony, dma).
+    seed, replicates, bootstrap_seed : int
+        Noise seed of the realisation's raw data; bootstrap replicates R; their seed.
     refined_terms_factor : int
         Terms of the refined card per configured term (discretisation error).
     strips : dict, optional
