@@ -274,9 +274,9 @@ def test_long_table_bad_inputs(tmp_path):
     nounit = write_long(tmp_path / "n.csv", rows, header="set,Time,E [Pa],Temp [K]")
     with pytest.raises(InputError, match="no unit given"):
         read_long_table(nounit, columns=columns)
-    back = write_long(tmp_path / "b.csv", rows + [("a", 1.5, 3e8, 300.0)])
-    with pytest.raises(InputError, match="not strictly increasing") as err:
-        read_long_table(back, columns=columns)
+    again = write_long(tmp_path / "b.csv", rows + [("a", 1.0, 3e8, 300.0)])
+    with pytest.raises(InputError, match="appears twice") as err:
+        read_long_table(again, columns=columns)
     assert err.value.where == "row 4"
 
 
@@ -323,11 +323,6 @@ def _mut_header(new_header):
     return mutate
 
 
-def _mut_time_back(lines):
-    prev = float(lines[ROW - 2].split(",")[0])
-    _replace_cell(lines, ROW, 0, repr(prev - 0.5))
-
-
 def _mut_extra_field(lines):
     lines[ROW - 1] += ",3"
 
@@ -345,10 +340,10 @@ BAD_CASES = {
         "column 'stress'",
         "missing column",
     ),
-    "unknown column": (
-        _mut_header("time [s],temperature [degC],strain [%],force [N]"),
-        "column 'force'",
-        "unknown column",
+    "unknown unit case": (
+        _mut_header("time [s],temperature [degC],strain [%],stress [mpa]"),
+        "column 'stress'",
+        "ambiguous unit 'mpa'",
     ),
     "unknown unit": (
         _mut_header("time [h],temperature [degC],strain [%],stress [MPa]"),
@@ -364,12 +359,13 @@ BAD_CASES = {
     "empty cell": (_mut_cell(ROW, 1, ""), f"row {ROW}", "non-numeric or missing"),
     "nan cell": (_mut_cell(ROW, 2, "nan"), f"row {ROW}", "non-numeric or missing"),
     "extra field": (_mut_extra_field, f"row {ROW}", "5 fields"),
-    "time backwards": (_mut_time_back, f"row {ROW}", "not strictly increasing"),
     "repeated time": (
         lambda ls: _replace_cell(ls, ROW, 0, ls[ROW - 2].split(",")[0]),
         f"row {ROW}",
-        "not strictly increasing",
+        f"appears twice \\(rows {ROW - 1} and {ROW}\\)",
     ),
+    "negative time": (_mut_cell(FIRST_DATA_LINE, 0, "-0.05"), f"row {FIRST_DATA_LINE}", "negative"),
+    "overflow": (_mut_cell(ROW, 3, "1e308"), f"row {ROW}", "not finite"),
     "negative stress": (_mut_cell(ROW, 3, "-0.001"), f"row {ROW}", "non-positive modulus"),
     "zero stress": (_mut_cell(ROW, 3, "0"), f"row {ROW}", "non-positive modulus"),
     "second temperature": (_mut_cell(ROW, 1, "103.5"), f"row {ROW}", "more than one temperature"),
@@ -501,3 +497,154 @@ def test_unknown_option_is_rejected(tmp_path):
         load_dataset(tmp_path, "segments", {"points_per_decad": 10})
     with pytest.raises(InputError, match="trim_rise_times = 0.5 < 1"):
         load_dataset(tmp_path, "segments", {"trim_rise_times": 0.5})
+
+
+# --------------------------------------------------------------------------- repairs and variants
+
+
+def _two_segments(tmp_path, **kwargs):
+    tmp_path.mkdir(exist_ok=True)
+    good_segment(tmp_path / "a.csv", T=100.0, segment=1, **kwargs)
+    good_segment(tmp_path / "b.csv", T=110.0, segment=2, tau=3.0, **kwargs)
+    return tmp_path
+
+
+def _rewrite(path, mutate):
+    lines = path.read_text().splitlines()
+    mutate(lines)
+    path.write_text("\n".join(lines) + "\n")
+
+
+def test_unsorted_time_is_sorted_and_noted(tmp_path):
+    reference = load_dataset(_two_segments(tmp_path / "ref"), "segments")[0]
+    folder = _two_segments(tmp_path / "rev")
+    head = FIRST_DATA_LINE - 1
+    _rewrite(folder / "a.csv", lambda ls: ls.__setitem__(slice(head, None), ls[head:][::-1]))
+    frame, report = load_dataset(folder, "segments")
+    # Same numbers as the sorted file: the order of the rows carries no information.
+    pd_equal = frame.reset_index(drop=True).equals(reference.reset_index(drop=True))
+    assert pd_equal
+    entry = next(e for e in report["segments"] if e["file"].endswith("a.csv"))
+    assert entry["time_sorted"] is True
+    assert any("not ascending; sorted" in w for w in report["warnings"])
+
+
+def test_extra_columns_are_ignored_and_listed(tmp_path):
+    reference = load_dataset(_two_segments(tmp_path / "ref"), "segments")[0]
+    folder = _two_segments(tmp_path / "extra")
+
+    def add_column(lines):
+        lines[FIRST_DATA_LINE - 2] += ",force [N],note"
+        for k in range(FIRST_DATA_LINE - 1, len(lines)):
+            lines[k] += ",1.5,ok"
+
+    _rewrite(folder / "a.csv", add_column)
+    frame, report = load_dataset(folder, "segments")
+    assert frame.equals(reference)
+    assert any("extra columns ignored: 'force', 'note'" in w for w in report["warnings"])
+
+
+@pytest.mark.parametrize(
+    "header",
+    [
+        "time [S],temperature [degc],strain [%],stress [MPA]",
+        "Time [sec],Temperature [°C],Strain [-],Stress [KPA]",
+    ],
+)
+def test_unit_spellings_that_are_unambiguous_are_accepted(tmp_path, header):
+    t = instrument_times(1.0)
+    stress = exp_ramp_stress(t, 0.004, 1.0, 2.0, 50.0, 30.0)
+    strain = ramp_strain(t, 0.004, 1.0)
+    ref = read_segment_csv(
+        write_segment(tmp_path / "r.csv", t, np.full(t.size, 90.0), strain, stress)
+    )
+    strain_scale = 1.0 if "[-]" in header else 100.0
+    stress_scale = 1e3 if "KPA" in header else 1.0
+    lines = [header] + [
+        f"{float(a)!r},90.0,{float(b * strain_scale)!r},{float(c * stress_scale)!r}"
+        for a, b, c in zip(t, strain, stress, strict=True)
+    ]
+    (tmp_path / "v.csv").write_text("\n".join(lines) + "\n")
+    seg = read_segment_csv(tmp_path / "v.csv")
+    np.testing.assert_allclose(seg.stress_MPa, ref.stress_MPa, rtol=1e-14)
+    np.testing.assert_allclose(seg.strain, ref.strain, rtol=1e-14)
+
+
+def test_millipascal_spelling_is_refused_as_ambiguous(tmp_path):
+    path = good_segment(tmp_path / "s.csv")
+    _rewrite(path, _mut_header("time [s],temperature [degC],strain [%],stress [mPa]"))
+    with pytest.raises(InputError, match="ambiguous unit 'mPa': milli- or megapascal"):
+        read_segment_csv(path)
+
+
+def test_column_and_unit_mapping_from_config_for_segment_files(tmp_path):
+    folder = _two_segments(tmp_path / "ref")
+    reference = load_dataset(folder, "segments")[0]
+    mapped = tmp_path / "mapped"
+    mapped.mkdir()
+    for name in ("a.csv", "b.csv"):
+        lines = (folder / name).read_text().splitlines()
+        lines[FIRST_DATA_LINE - 2] = "t,Temp [degC],eps,sig [MPa]"
+        (mapped / name).write_text("\n".join(lines) + "\n")
+    options = {
+        "columns": {"time": "t", "temperature": "Temp", "strain": "eps", "stress": "sig"},
+        "units": {"time": "s", "strain": "%"},
+    }
+    frame, _ = load_dataset(mapped, "segments", options)
+    assert frame.equals(reference)
+    with pytest.raises(InputError, match="no unit given") as err:
+        load_dataset(mapped, "segments", {"columns": options["columns"]})
+    assert err.value.where == "column 't'"
+    with pytest.raises(InputError, match="unknown column role 'modulus'"):
+        load_dataset(mapped, "segments", {"columns": {"modulus": "sig"}})
+
+
+def test_set_point_far_from_the_measured_temperature_is_refused(tmp_path):
+    folder = _two_segments(tmp_path, meta={"temperature_setpoint [degC]": 120})
+    with pytest.raises(
+        InputError, match="set point 120.000 degC but the temperature column"
+    ) as err:
+        load_dataset(folder, "segments")
+    assert "a.csv" in err.value.source and "100.000 degC" in str(err.value)
+    assert err.value.where == "metadata 'temperature_setpoint'"
+    # Within the stated tolerance (5 degC by default, a thermocouple offset) it passes.
+    load_dataset(folder, "segments", {"setpoint_tolerance_C": 25.0})
+
+
+def test_a_single_segment_is_refused_at_ingest(tmp_path):
+    good_segment(tmp_path / "only.csv")
+    with pytest.raises(InputError, match="only one segment") as err:
+        load_dataset(tmp_path, "segments")
+    assert err.value.source.endswith("only.csv")
+
+
+@pytest.mark.parametrize("label", ["=HYPERLINK(1)", "+1+2", "-x", "@SUM(A1)"])
+def test_formula_like_labels_are_quoted(tmp_path, label):
+    good_segment(tmp_path / "a.csv", T=100.0, segment=label)
+    good_segment(tmp_path / "b.csv", T=110.0, segment=2, tau=3.0)
+    frame, report = load_dataset(tmp_path, "segments")
+    labels = set(frame["segment"].astype(str))
+    assert f"'{label}" in labels and not any(x.startswith(("=", "+", "-", "@")) for x in labels)
+    assert any("quoted" in w for w in report["warnings"])
+
+
+def test_huge_cell_is_cut_in_the_message(tmp_path):
+    path = good_segment(tmp_path / "s.csv")
+    _rewrite(path, _mut_cell(ROW, 3, "x" * 5_000_000))
+    with pytest.raises(InputError) as err:
+        read_segment_csv(path)
+    message = str(err.value)
+    assert err.value.where == f"row {ROW}" and "(5000000 characters)" in message
+    assert len(message) < 300 and "\n" not in message
+
+
+def test_fast_and_line_by_line_readers_agree(tmp_path):
+    # A blank line and a comment among the data send the file to the line-by-line reader;
+    # the values and the row numbers must be those of the regular file read in C.
+    path = good_segment(tmp_path / "s.csv")
+    fast = read_segment_csv(path)
+    _rewrite(path, lambda ls: ls.insert(len(ls), "# end of record"))
+    slow = read_segment_csv(path)
+    np.testing.assert_array_equal(fast.stress_MPa, slow.stress_MPa)
+    np.testing.assert_array_equal(fast.rows, slow.rows)
+    assert fast.rows[0] == FIRST_DATA_LINE

@@ -57,10 +57,11 @@ horizontal shifting between them is impossible).
 
 from __future__ import annotations
 
+import codecs
 import io
 import math
 import re
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -128,6 +129,8 @@ class RawSegment:
     time_origin_s: float = 0.0  # file time at the start of the rise
     time_origin_method: str = "file"
     metadata: dict = field(default_factory=dict)
+    ignored_columns: tuple = ()  # columns of the file that no role maps to
+    time_sorted: bool = False  # the file's rows were not in ascending time
 
 
 @dataclass(frozen=True)
@@ -139,7 +142,12 @@ class IngestOptions:
     points_per_decade: int = 20
     min_points: int = 10
     temperature_tolerance_C: float = 1.0
+    # A furnace set point and the specimen thermocouple differ by a degree or two in a
+    # normal test; 5 degC apart means a mislabelled set point or the wrong file.
+    setpoint_tolerance_C: float = 5.0
     pattern: str = "*.csv"
+    columns: Mapping | None = None  # role -> header name, both formats
+    units: Mapping | None = None  # role -> unit where the header has none, both formats
     long_columns: Mapping | None = None
     long_units: Mapping | None = None
     delimiter: str = ","
@@ -169,104 +177,142 @@ class IngestOptions:
 
 # --------------------------------------------------------------------------- file parsing
 
+# A cell quoted in a message is cut to this many characters: a corrupt export can hold
+# megabyte-long cells, and the message must stay one readable line.
+_MAX_ECHO = 40
 
-def _read_lines(path: Path) -> list[str]:
+
+def excerpt(text, limit: int = _MAX_ECHO) -> str:
+    """``repr`` of ``text`` cut to ``limit`` characters (with the full length noted)."""
+    text = str(text)
+    if len(text) <= limit:
+        return repr(text)
+    return f"{text[:limit]!r}... ({len(text)} characters)"
+
+
+@dataclass
+class _Head:
+    """The part of a file before the data: metadata comments and the header line."""
+
+    comments: list  # (1-based line number, stripped text)
+    header_row: int
+    header: str
+    body_offset: int  # byte offset of the first line after the header
+
+
+def _read_bytes(path: Path) -> bytes:
     try:
-        text = path.read_text(encoding="utf-8-sig")
+        return path.read_bytes()
     except FileNotFoundError:
         raise InputError(path, "no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
+    except OSError as exc:
         raise InputError(path, f"cannot read file: {exc}") from None
-    return text.splitlines()
 
 
-def _split_file(path: Path, lines: list[str]):
-    """Leading '#' lines -> metadata lines; first other non-blank line -> header.
+def _decode(path: Path, data: bytes, lineno: int) -> str:
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(path, f"not UTF-8 text: {exc.reason}", where=f"row {lineno}") from None
 
-    Returns (metadata lines as (line number, text), header line number, header text,
-    data line numbers, data texts).  Blank lines and later '#' lines are skipped but keep
-    their place in the numbering.
-    """
-    header_at = None
-    comments = []
-    for i, line in enumerate(lines):
-        stripped = line.strip()
-        if not stripped:
+
+def _read_head(path: Path, raw: bytes) -> _Head:
+    """Leading '#' lines -> metadata; the first other non-blank line -> header."""
+    pos = 3 if raw.startswith(codecs.BOM_UTF8) else 0
+    lineno, comments = 0, []
+    while pos < len(raw):
+        end = raw.find(b"\n", pos)
+        end = len(raw) if end < 0 else end
+        lineno += 1
+        line = _decode(path, raw[pos:end], lineno).strip()
+        pos = end + 1
+        if not line:
             continue
-        if stripped.startswith("#"):
-            comments.append((i + 1, stripped))
+        if line.startswith("#"):
+            comments.append((lineno, line))
             continue
-        header_at = i
-        break
-    if header_at is None:
-        raise InputError(path, "empty file: no header line and no data")
-    data = [
-        (i, line)
-        for i, line in enumerate(lines[header_at + 1 :], start=header_at + 2)
-        if line.strip() and not line.lstrip().startswith("#")
-    ]
-    numbers = np.array([i for i, _ in data], dtype=np.int64)
-    texts = [line for _, line in data]
-    if not texts:
-        raise InputError(path, "no data rows after the header", where=f"row {header_at + 1}")
-    return comments, header_at + 1, lines[header_at], numbers, texts
+        return _Head(comments, lineno, line, min(pos, len(raw)))
+    raise InputError(path, "empty file: no header line and no data")
 
 
-def _parse_header(path: Path, header: str, delimiter: str, header_row: int):
-    names, units = [], []
-    for k, cell in enumerate(header.split(delimiter)):
-        cell = cell.strip().strip('"').strip("'")
-        match = _HEADER_CELL.match(cell)
-        if match is None or not match["name"]:
-            raise InputError(
-                path,
-                f"cannot read header cell {cell!r} (expected 'name [unit]')",
-                where=f"row {header_row}, column {k + 1}",
+# A data block the fast reader can take as is: no blank line and no comment line inside.
+_IRREGULAR_LINE = re.compile(rb"(?:^|\n)[ \t\r]*(?:#|\n)")
+
+
+def _regular_row_count(raw: bytes, head: _Head, n_fields: int, delimiter: str) -> int | None:
+    """Number of data rows when every line after the header is a data row with exactly
+    ``n_fields`` fields (then row k is line header_row + 1 + k); None otherwise."""
+    end = len(raw.rstrip(b"\r\n \t"))
+    start = head.body_offset
+    if end <= start or _IRREGULAR_LINE.search(raw, start - 1, end) is not None:
+        return None
+    n_rows = raw.count(b"\n", start, end) + 1
+    if raw.count(delimiter.encode(), start, end) != n_rows * (n_fields - 1):
+        return None
+    return n_rows
+
+
+def _fast_cells(path, head, n_rows, names, delimiter, numeric, text):
+    """Cells of a regular data block parsed in C, or None when any cell is not clean."""
+    usecols = sorted(names.index(n) for n in (*numeric, *text))
+    dtype = {names.index(n): float for n in numeric} | {names.index(n): str for n in text}
+    try:
+        with open(path, "rb") as handle:
+            handle.seek(head.body_offset)
+            table = pd.read_csv(
+                handle,
+                header=None,
+                names=list(range(len(names))),
+                usecols=usecols,
+                dtype=dtype,
+                sep=delimiter,
+                engine="c",
+                nrows=n_rows,
+                skip_blank_lines=False,
+                keep_default_na=False,
+                na_values=[""],
+                encoding="utf-8",
             )
-        names.append(match["name"].strip().lower())
-        units.append(match["unit"].strip() if match["unit"] is not None else None)
-    seen = set()
-    for name in names:
-        if name in seen:
-            raise InputError(path, "duplicate column", where=f"column {name!r}")
-        seen.add(name)
-    return names, units
+    except (ValueError, pd.errors.ParserError, UnicodeDecodeError):
+        return None
+    if len(table) != n_rows:
+        return None
+    out = {}
+    for name in numeric:
+        values = table[names.index(name)].to_numpy(dtype=float)
+        if not np.all(np.isfinite(values)):
+            return None
+        out[name] = values
+    for name in text:
+        column = table[names.index(name)].fillna("").str.strip().str.strip('"')
+        out[name] = column.to_numpy(dtype=object)
+    return out
 
 
-def _parse_numbers(
-    path: Path, numbers: np.ndarray, texts: list[str], names, delimiter, wanted: Iterable[str]
-) -> dict[str, np.ndarray]:
-    """Cells of the wanted columns as floats; the first bad cell raises with its row."""
+def _data_lines(path: Path, raw: bytes, head: _Head):
+    """Line numbers and texts of the data rows (blank and '#' lines skipped, counted)."""
+    text = _decode(path, raw[head.body_offset :], head.header_row + 1)
+    numbers, texts = [], []
+    for i, line in enumerate(text.splitlines(), start=head.header_row + 1):
+        if line.strip() and not line.lstrip().startswith("#"):
+            numbers.append(i)
+            texts.append(line)
+    if not texts:
+        raise InputError(path, "no data rows after the header", where=f"row {head.header_row}")
+    return np.array(numbers, dtype=np.int64), texts
+
+
+def _slow_cells(path, numbers, texts, names, delimiter, numeric, text):
+    """Cells of an irregular block; the first bad row or cell raises with its line."""
     n_fields = len(names)
-    text = "\n".join(texts)
-    try:  # fast path: a clean numeric table parses in C
-        fast = pd.read_csv(
-            io.StringIO(text),
-            header=None,
-            names=list(range(n_fields)),
-            sep=delimiter,
-            dtype=float,
-            engine="c",
-            usecols=[names.index(n) for n in wanted],
-        )
-        if len(fast) == len(texts) and np.all(np.isfinite(fast.to_numpy())):
-            counts = np.char.count(np.array(texts), delimiter) + 1
-            if np.all(counts == n_fields):
-                return {n: fast[names.index(n)].to_numpy(dtype=float) for n in wanted}
-    except (ValueError, pd.errors.ParserError):
-        pass
-    # Slow path: locate the first bad row and cell for the message.
-    counts = np.char.count(np.array(texts), delimiter) + 1
-    wrong = np.flatnonzero(counts != n_fields)
-    if wrong.size:
-        k = wrong[0]
-        raise InputError(
-            path,
-            f"{counts[k]} fields where the header has {n_fields}",
-            where=f"row {numbers[k]}",
-        )
+    for k, line in enumerate(texts):
+        count = line.count(delimiter) + 1
+        if count != n_fields:
+            raise InputError(
+                path, f"{count} fields where the header has {n_fields}", where=f"row {numbers[k]}"
+            )
     table = pd.read_csv(
-        io.StringIO(text),
+        io.StringIO("\n".join(texts)),
         header=None,
         names=list(range(n_fields)),
         sep=delimiter,
@@ -276,7 +322,7 @@ def _parse_numbers(
         quoting=3,
     )
     out, first_bad = {}, None
-    for name in wanted:
+    for name in numeric:
         raw = table[names.index(name)].str.strip().str.strip('"')
         values = pd.to_numeric(raw, errors="coerce").to_numpy(dtype=float)
         bad = np.flatnonzero(~np.isfinite(values))
@@ -287,32 +333,148 @@ def _parse_numbers(
         k, name, cell = first_bad
         raise InputError(
             path,
-            f"non-numeric or missing value {cell!r} in column {name!r}",
+            f"non-numeric or missing value {excerpt(cell)} in column {name!r}",
             where=f"row {numbers[k]}",
         )
+    for name in text:
+        out[name] = table[names.index(name)].str.strip().str.strip('"').to_numpy(dtype=object)
     return out
 
 
-def _convert(path, kind: str, unit: str | None, values, where: str):
+@dataclass
+class _Table:
+    """One CSV file split into metadata, header and the wanted columns' cells."""
+
+    comments: list
+    header_row: int
+    names: list
+    units: list
+    rows: np.ndarray  # 1-based line number of each data row
+    cells: dict = field(default_factory=dict)
+
+
+def _read_table(path: Path, delimiter: str, choose) -> _Table:
+    """Read ``path``; ``choose(names, units, comments)`` returns the numeric and the text
+    columns to parse (and may raise on a bad header) before any cell is read.
+
+    A regular file (no blank or comment lines among the data, every row complete) is parsed
+    straight from disk in C, so memory stays near the size of the file plus the parsed
+    columns; anything else goes through a line-by-line reader that names the bad row.
+    """
+    raw = _read_bytes(path)
+    head = _read_head(path, raw)
+    names, units = _parse_header(path, head.header, delimiter, head.header_row)
+    numeric, text = choose(names, units, head.comments)
+    n_rows = _regular_row_count(raw, head, len(names), delimiter)
+    cells = None
+    if n_rows is not None:
+        del raw  # the fast reader streams the file from disk
+        cells = _fast_cells(path, head, n_rows, names, delimiter, numeric, text)
+        rows = head.header_row + 1 + np.arange(n_rows, dtype=np.int64)
+    if cells is None:
+        raw = _read_bytes(path) if n_rows is not None else raw
+        rows, texts = _data_lines(path, raw, head)
+        del raw
+        cells = _slow_cells(path, rows, texts, names, delimiter, numeric, text)
+    return _Table(head.comments, head.header_row, names, units, rows, cells)
+
+
+def _parse_header(path: Path, header: str, delimiter: str, header_row: int):
+    names, units = [], []
+    for k, cell in enumerate(header.split(delimiter)):
+        cell = cell.strip().strip('"').strip("'")
+        match = _HEADER_CELL.match(cell)
+        if match is None or not match["name"]:
+            raise InputError(
+                path,
+                f"cannot read header cell {excerpt(cell)} (expected 'name [unit]')",
+                where=f"row {header_row}, column {k + 1}",
+            )
+        names.append(match["name"].strip().lower())
+        units.append(match["unit"].strip() if match["unit"] is not None else None)
+    seen = set()
+    for name in names:
+        if name in seen:
+            raise InputError(path, "duplicate column", where=f"column {excerpt(name)}")
+        seen.add(name)
+    return names, units
+
+
+# Spellings accepted besides the canonical unit names (compared in lower case).
+_UNIT_ALIASES = {
+    "time": {"sec": "s"},
+    "temperature": {"°c": "degC", "deg c": "degC", "celsius": "degC", "kelvin": "K"},
+}
+
+
+def canonical_unit(path, kind: str, unit: str | None, where: str) -> str:
+    """The canonical spelling of ``unit`` for a quantity ``kind``.
+
+    Exact names first; otherwise a case-insensitive match where it is unambiguous (``S``,
+    ``degc``, ``MPA``, ``KPA``).  A stress unit written with a lower-case ``m`` (``mpa``,
+    ``mPa``) is refused: it reads as millipascal as well as megapascal.
+    """
     table = UNITS[kind]
     if unit is None:
         raise InputError(
             path, f"no unit given (write it in brackets, one of {list(table)})", where=where
         )
-    if unit not in table:
-        raise InputError(path, f"unknown unit {unit!r}, expected one of {list(table)}", where)
-    scale, offset = table[unit]
-    return np.asarray(values, dtype=float) * scale + offset
-
-
-def _check_increasing(path, time, rows, what="time", unit="s"):
-    step = np.diff(time)
-    bad = np.flatnonzero(step <= 0)
-    if bad.size:
-        k = bad[0] + 1
+    if unit in table:
+        return unit
+    if kind in ("stress", "modulus") and unit[:1] == "m":
         raise InputError(
             path,
-            f"{what} not strictly increasing ({time[k - 1]:.6g} {unit}, then {time[k]:.6g} {unit})",
+            f"ambiguous unit {excerpt(unit)}: milli- or megapascal? Write 'MPa' for "
+            "megapascal (or Pa, kPa, GPa)",
+            where,
+        )
+    folded = {name.lower(): name for name in table} | _UNIT_ALIASES.get(kind, {})
+    if unit.lower() in folded:
+        return folded[unit.lower()]
+    raise InputError(path, f"unknown unit {excerpt(unit)}, expected one of {list(table)}", where)
+
+
+def _convert(path, kind: str, unit: str | None, values, where: str, rows=None):
+    """Values in package units; a value that overflows on conversion raises with its row."""
+    scale, offset = UNITS[kind][canonical_unit(path, kind, unit, where)]
+    with np.errstate(over="ignore", invalid="ignore"):
+        out = np.asarray(values, dtype=float) * scale + offset
+    bad = np.flatnonzero(~np.isfinite(out))
+    if bad.size:
+        row = f"row {rows[bad[0]]}" if rows is not None else where
+        raise InputError(path, f"value {np.asarray(values)[bad[0]]!r} overflows", where=row)
+    return out
+
+
+def _sort_by_time(path, time, rows, what="time", unit="s"):
+    """Order of the samples by time (stable); repeated times raise with the second row.
+
+    Descending or unsorted records (some instruments log in reverse) are accepted; the
+    caller notes that they were sorted.
+    """
+    if time.size < 2 or np.all(np.diff(time) > 0):
+        return None
+    order = np.argsort(time, kind="stable")
+    sorted_time = time[order]
+    repeated = np.flatnonzero(np.diff(sorted_time) <= 0)
+    if repeated.size:
+        k = repeated[0] + 1
+        first, second = sorted((int(rows[order[k - 1]]), int(rows[order[k]])))
+        raise InputError(
+            path,
+            f"{what} {sorted_time[k]:.6g} {unit} appears twice (rows {first} and {second})",
+            where=f"row {second}",
+        )
+    return order
+
+
+def _check_not_negative(path, time, rows):
+    bad = np.flatnonzero(time < 0)
+    if bad.size:
+        k = bad[0]
+        raise InputError(
+            path,
+            f"negative time {time[k]:.6g} s: time counts from the start of the record",
             where=f"row {rows[k]}",
         )
 
@@ -332,7 +494,9 @@ def _parse_metadata(path: Path, comments) -> dict:
                 number = float(value)
             except ValueError:
                 raise InputError(
-                    path, f"metadata {key!r}: {value!r} is not a number", where=f"row {lineno}"
+                    path,
+                    f"metadata {key!r}: {excerpt(value)} is not a number",
+                    where=f"row {lineno}",
                 ) from None
             meta[name] = float(_convert(path, kind, unit, number, f"row {lineno}"))
         else:
@@ -340,15 +504,21 @@ def _parse_metadata(path: Path, comments) -> dict:
     return meta
 
 
+# Leading characters that make a spreadsheet read a cell as a formula.
+_FORMULA_START = ("=", "+", "-", "@", "\t", "\r")
+
+
 def _segment_label(value):
-    """Integer labels stay integers (segment 1, 2, ...); anything else is a string."""
+    """Integer labels stay integers (segment 1, 2, ...); anything else is a string, with a
+    leading quote when it would start a spreadsheet formula (``=``, ``+``, ``-``, ``@``)."""
     try:
         as_float = float(value)
     except (TypeError, ValueError):
-        return str(value)
-    if math.isfinite(as_float) and as_float == int(as_float):
+        as_float = None
+    if as_float is not None and math.isfinite(as_float) and as_float == int(as_float):
         return int(as_float)
-    return str(value)
+    label = str(value)
+    return "'" + label if label.startswith(_FORMULA_START) else label
 
 
 # --------------------------------------------------------------------------- readers
@@ -399,44 +569,104 @@ def _detect_rise(path, time, strain, rows, metadata_rise):
     return float(t0), float(detected), "strain", detected, method
 
 
-def read_segment_csv(path) -> RawSegment:
-    """Read one segment CSV (format ``smpvisco-dma-segment/1``) into package units."""
-    path = Path(path)
-    lines = _read_lines(path)
-    comments, header_row, header, numbers, texts = _split_file(path, lines)
-    metadata = _parse_metadata(path, comments)
-    fmt = metadata.get("format")
-    if fmt is not None and fmt != SEGMENT_FORMAT:
-        raise InputError(path, f"format {fmt!r} is not {SEGMENT_FORMAT!r}", where="metadata")
-    names, units = _parse_header(path, header, ",", header_row)
-    for name in names:
-        if name not in SEGMENT_COLUMNS:
-            raise InputError(
-                path, f"unknown column (expected {list(SEGMENT_COLUMNS)})", where=f"column {name!r}"
-            )
-    for name in SEGMENT_COLUMNS:
+def _map_columns(path, names, header_units, roles, options):
+    """Header name of each role and the canonical unit of each role that has one.
+
+    ``options.columns`` maps roles to header names (case-insensitive, default: the role);
+    ``options.units`` gives a role's unit when the header has none; a unit in both places
+    must agree.  Returns ``(wanted, unit_for, ignored)`` with ``ignored`` the other columns.
+    """
+    columns, units = dict(options.columns or {}), dict(options.units or {})
+    for role in list(columns) + list(units):
+        if role not in roles:
+            raise InputError(path, f"unknown column role {role!r}, expected {list(roles)}")
+    wanted = {role: str(columns.get(role, role)).strip().lower() for role in roles}
+    for role, name in wanted.items():
         if name not in names:
-            raise InputError(path, "missing column", where=f"column {name!r}")
-    # Units are checked before the cells, so a wrong header is reported as such.
-    unit_of = dict(zip(names, units, strict=True))
-    for name in SEGMENT_COLUMNS:
-        _convert(path, name, unit_of[name], 0.0, f"column {name!r}")
-    cells = _parse_numbers(path, numbers, texts, names, ",", SEGMENT_COLUMNS)
-    values = {n: _convert(path, n, unit_of[n], cells[n], f"column {n!r}") for n in cells}
+            what = "missing column" if name == role else f"missing column (the {role} column)"
+            raise InputError(path, what, where=f"column {excerpt(name)}")
+    unit_for = {}
+    for role, kind in roles.items():
+        if kind is None:
+            continue
+        where = f"column {wanted[role]!r}"
+        in_header, given = header_units[names.index(wanted[role])], units.get(role)
+        if in_header is not None and given is not None:
+            if canonical_unit(path, kind, in_header, where) != canonical_unit(
+                path, kind, given, where
+            ):
+                raise InputError(
+                    path, f"unit {in_header!r} in the header but {given!r} given", where
+                )
+        unit_for[role] = canonical_unit(path, kind, in_header or given, where)
+    ignored = [name for name in names if name not in wanted.values()]
+    return wanted, unit_for, ignored
+
+
+@dataclass(frozen=True)
+class ColumnOptions:
+    """Column names (role -> header name) and units (role -> unit) given in config."""
+
+    columns: Mapping | None = None
+    units: Mapping | None = None
+
+
+_SEGMENT_ROLES = {name: name for name in SEGMENT_COLUMNS}
+
+
+def read_segment_csv(path, columns: Mapping | None = None, units: Mapping | None = None):
+    """Read one segment CSV (format ``smpvisco-dma-segment/1``) into package units.
+
+    ``columns`` maps ``time``, ``temperature``, ``strain``, ``stress`` to header names;
+    ``units`` gives their units when the header has none.  Other columns are ignored and
+    listed in ``RawSegment.ignored_columns``; a record with unsorted time is sorted
+    (``RawSegment.time_sorted``); negative and repeated times are refused.
+    """
+    path = Path(path)
+    mapping = {}
+
+    def choose(names, header_units, comments):
+        metadata = _parse_metadata(path, comments)
+        fmt = metadata.get("format")
+        if fmt is not None and fmt != SEGMENT_FORMAT:
+            raise InputError(
+                path, f"format {excerpt(fmt)} is not {SEGMENT_FORMAT!r}", where="metadata"
+            )
+        # Units are checked before the cells, so a wrong header is reported as such.
+        wanted, unit_for, ignored = _map_columns(
+            path, names, header_units, _SEGMENT_ROLES, ColumnOptions(columns, units)
+        )
+        mapping.update(metadata=metadata, wanted=wanted, units=unit_for, ignored=ignored)
+        return list(wanted.values()), []
+
+    table = _read_table(path, ",", choose)
+    wanted, rows = mapping["wanted"], table.rows
+    values = {
+        role: _convert(path, role, mapping["units"][role], table.cells[wanted[role]], "", rows=rows)
+        for role in SEGMENT_COLUMNS
+    }
+    _check_not_negative(path, values["time"], rows)
+    order = _sort_by_time(path, values["time"], rows)
+    if order is not None:
+        values = {role: v[order] for role, v in values.items()}
+        rows = rows[order]
+    return _raw_segment(path, values, rows, mapping, time_sorted=order is not None)
+
+
+def _raw_segment(path, values, rows, mapping, time_sorted) -> RawSegment:
+    metadata = mapping["metadata"]
     time = values["time"]
-    _check_increasing(path, time, numbers)
     t0, t_rise, rise_source, detected, method = _detect_rise(
-        path, time, values["strain"], numbers, metadata.get("rise_time_s")
+        path, time, values["strain"], rows, metadata.get("rise_time_s")
     )
     if not t_rise >= 0:
         raise InputError(path, f"rise time {t_rise!r} s is negative", where="metadata")
-    segment = _segment_label(metadata["segment"]) if "segment" in metadata else path.stem
     return RawSegment(
         source=str(path),
-        segment=segment,
+        segment=_segment_label(metadata.get("segment", path.stem)),
         time_s=time - t0,
         temperature_C=values["temperature"],
-        rows=numbers,
+        rows=rows,
         stress_MPa=values["stress"],
         strain=values["strain"],
         rise_time_s=t_rise,
@@ -445,6 +675,8 @@ def read_segment_csv(path) -> RawSegment:
         time_origin_s=t0,
         time_origin_method=method,
         metadata=metadata,
+        ignored_columns=tuple(mapping["ignored"]),
+        time_sorted=time_sorted,
     )
 
 
@@ -463,29 +695,40 @@ def read_temperature_sweep(path) -> pd.DataFrame:
     Columns ``temperature [degC|K]``, ``storage_modulus [Pa|kPa|MPa|GPa]``,
     ``loss_modulus [...]`` and ``tan_delta [-]``; returns a frame ``temperature_C,
     storage_MPa, loss_MPa, tan_delta`` sorted by temperature.  The heating must be
-    monotonic and the storage modulus positive (rows named otherwise).
+    monotonic and the storage modulus positive (rows named otherwise).  Other columns are
+    ignored.
     """
     path = Path(path)
-    comments, header_row, header, numbers, texts = _split_file(path, _read_lines(path))
-    fmt = _parse_metadata(path, comments).get("format")
-    if fmt is not None and fmt != SWEEP_FORMAT:
-        raise InputError(path, f"format {fmt!r} is not {SWEEP_FORMAT!r}", where="metadata")
-    names, units = _parse_header(path, header, ",", header_row)
-    for name in SWEEP_COLUMNS:
-        if name not in names:
-            raise InputError(path, "missing column", where=f"column {name!r}")
-    unit_of = dict(zip(names, units, strict=True))
-    cells = _parse_numbers(path, numbers, texts, names, ",", SWEEP_COLUMNS)
+    units = {}
+
+    def choose(names, header_units, comments):
+        fmt = _parse_metadata(path, comments).get("format")
+        if fmt is not None and fmt != SWEEP_FORMAT:
+            raise InputError(
+                path, f"format {excerpt(fmt)} is not {SWEEP_FORMAT!r}", where="metadata"
+            )
+        for name in SWEEP_COLUMNS:
+            if name not in names:
+                raise InputError(path, "missing column", where=f"column {name!r}")
+        for name, kind in SWEEP_COLUMNS.items():
+            if kind is not None:
+                where = f"column {name!r}"
+                units[name] = canonical_unit(path, kind, header_units[names.index(name)], where)
+        return list(SWEEP_COLUMNS), []
+
+    table = _read_table(path, ",", choose)
     values = {
-        name: cells[name]
+        name: table.cells[name]
         if kind is None
-        else _convert(path, kind, unit_of[name], cells[name], f"column {name!r}")
+        else _convert(path, kind, units[name], table.cells[name], "", rows=table.rows)
         for name, kind in SWEEP_COLUMNS.items()
     }
-    _check_increasing(path, values["temperature"], numbers, what="temperature", unit="degC")
+    _check_increasing(path, values["temperature"], table.rows, what="temperature", unit="degC")
     bad = np.flatnonzero(values["storage_modulus"] <= 0)
     if bad.size:
-        raise InputError(path, "storage modulus must be positive", where=f"row {numbers[bad[0]]}")
+        raise InputError(
+            path, "storage modulus must be positive", where=f"row {table.rows[bad[0]]}"
+        )
     return pd.DataFrame(
         {
             "temperature_C": values["temperature"],
@@ -496,6 +739,26 @@ def read_temperature_sweep(path) -> pd.DataFrame:
     )
 
 
+def _check_increasing(path, values, rows, what, unit):
+    bad = np.flatnonzero(np.diff(values) <= 0)
+    if bad.size:
+        k = bad[0] + 1
+        raise InputError(
+            path,
+            f"{what} not strictly increasing ({values[k - 1]:.6g} {unit}, then "
+            f"{values[k]:.6g} {unit})",
+            where=f"row {rows[k]}",
+        )
+
+
+_LONG_ROLE_UNITS = {
+    "time": "time",
+    "modulus": "modulus",
+    "temperature": "temperature",
+    "segment": None,
+}
+
+
 def read_long_table(
     path, columns: Mapping | None = None, units: Mapping | None = None, delimiter: str = ","
 ) -> list[RawSegment]:
@@ -504,69 +767,51 @@ def read_long_table(
     ``columns`` maps the roles ``time``, ``modulus``, ``temperature``, ``segment`` to the
     header names (case-insensitive, without the bracketed unit); defaults are the role
     names.  ``units`` gives a unit per role when the header has none; a unit in both
-    places must agree.  Extra columns are ignored (other tools export many).  Rows of a
-    segment need not be contiguous; within a segment time must increase strictly.
+    places must agree.  Extra columns are ignored (other tools export many) and listed.
+    Rows of a segment need not be contiguous nor sorted by time; repeated times within a
+    segment are refused.
     """
     path = Path(path)
-    columns = {role: role for role in LONG_ROLES} | {k: str(v) for k, v in (columns or {}).items()}
-    units = dict(units or {})
-    for role in list(columns) + list(units):
-        if role not in LONG_ROLES:
-            raise InputError(path, f"unknown column role {role!r}, expected {list(LONG_ROLES)}")
-    lines = _read_lines(path)
-    comments, header_row, header, numbers, texts = _split_file(path, lines)
-    names, header_units = _parse_header(path, header, delimiter, header_row)
-    wanted = {role: columns[role].strip().lower() for role in LONG_ROLES}
-    for role, name in wanted.items():
-        if name not in names:
-            raise InputError(path, f"missing column (the {role} column)", where=f"column {name!r}")
-    unit_for = {}
-    for role in ("time", "modulus", "temperature"):
-        name = wanted[role]
-        in_header, given = header_units[names.index(name)], units.get(role)
-        if in_header is not None and given is not None and in_header != given:
-            raise InputError(
-                path, f"unit {in_header!r} in the header but {given!r} given", f"column {name!r}"
-            )
-        unit_for[role] = in_header if in_header is not None else given
-        _convert(
-            path, "modulus" if role == "modulus" else role, unit_for[role], 0.0, f"column {name!r}"
+    mapping = {}
+
+    def choose(names, header_units, comments):
+        wanted, unit_for, ignored = _map_columns(
+            path, names, header_units, _LONG_ROLE_UNITS, ColumnOptions(columns, units)
         )
-    numeric = [wanted["time"], wanted["modulus"], wanted["temperature"]]
-    cells = _parse_numbers(path, numbers, texts, names, delimiter, numeric)
-    time = _convert(path, "time", unit_for["time"], cells[wanted["time"]], "")
-    modulus = _convert(path, "modulus", unit_for["modulus"], cells[wanted["modulus"]], "")
-    temperature = _convert(
-        path, "temperature", unit_for["temperature"], cells[wanted["temperature"]], ""
-    )
-    table = pd.read_csv(
-        io.StringIO("\n".join(texts)),
-        header=None,
-        names=list(range(len(names))),
-        sep=delimiter,
-        dtype=str,
-        na_filter=False,
-        engine="c",
-        quoting=3,
-    )
-    ids = table[names.index(wanted["segment"])].str.strip().str.strip('"').to_numpy()
+        mapping.update(wanted=wanted, units=unit_for, ignored=ignored)
+        return [wanted[r] for r in ("time", "modulus", "temperature")], [wanted["segment"]]
+
+    table = _read_table(path, delimiter, choose)
+    wanted, rows = mapping["wanted"], table.rows
+    values = {
+        role: _convert(path, role, mapping["units"][role], table.cells[wanted[role]], "", rows)
+        for role in ("time", "modulus", "temperature")
+    }
+    _check_not_negative(path, values["time"], rows)
+    ids = table.cells[wanted["segment"]]
     empty = np.flatnonzero(ids == "")
     if empty.size:
-        raise InputError(path, "missing segment id", where=f"row {numbers[empty[0]]}")
+        raise InputError(path, "missing segment id", where=f"row {rows[empty[0]]}")
     codes, labels = pd.factorize(ids)
     segments = []
     for code, label in enumerate(labels):
         take = np.flatnonzero(codes == code)
-        _check_increasing(path, time[take], numbers[take], what=f"time of segment {label!r}")
+        order = _sort_by_time(
+            path, values["time"][take], rows[take], what=f"time of segment {excerpt(label)}"
+        )
+        if order is not None:
+            take = take[order]
         segments.append(
             RawSegment(
                 source=str(path),
                 segment=_segment_label(label),
-                time_s=time[take],
-                temperature_C=temperature[take],
-                rows=numbers[take],
-                modulus_MPa=modulus[take],
+                time_s=values["time"][take],
+                temperature_C=values["temperature"][take],
+                rows=rows[take],
+                modulus_MPa=values["modulus"][take],
                 metadata={"segment_id": str(label)},
+                ignored_columns=tuple(mapping["ignored"]),
+                time_sorted=order is not None,
             )
         )
     return segments
@@ -600,46 +845,76 @@ def log_resample(time_s, modulus_MPa, points_per_decade: int):
     return 10.0**x_mean, 10.0**y_mean, counts, noise
 
 
-def _prepare_one(seg: RawSegment, opts: IngestOptions):
-    """Trim, correct, resample one segment; returns (time, modulus, report entry)."""
-    src = seg.source
+def _check_single_temperature(seg: RawSegment, opts: IngestOptions) -> float:
+    """The segment's median temperature; raises when a reading or the set point is off."""
     T = seg.temperature_C
     median_T = float(np.median(T))
     deviation = np.abs(T - median_T)
     k = int(np.argmax(deviation))
     if deviation[k] > opts.temperature_tolerance_C:
         raise InputError(
-            src,
+            seg.source,
             f"temperature {T[k]:.3f} degC is {deviation[k]:.3f} degC from the segment median "
             f"{median_T:.3f} degC (tolerance {opts.temperature_tolerance_C} degC): more than "
             "one temperature in this segment",
             where=f"row {seg.rows[k]}",
         )
-    t = seg.time_s
-    t_rise = seg.rise_time_s or 0.0
-    hold_strain = None
-    if seg.modulus_MPa is None:
-        in_hold = t >= t_rise
-        if not np.any(in_hold):
-            raise InputError(src, "no samples after the strain rise", where="column 'time'")
-        hold_strain = float(np.median(seg.strain[in_hold]))
-        if hold_strain == 0.0:
-            raise InputError(src, "the hold strain is zero", where="column 'strain'")
-        modulus = seg.stress_MPa / hold_strain
-    else:
-        modulus = seg.modulus_MPa
-    t_keep = max(opts.trim_rise_times * t_rise, opts.min_time_s)
-    t_corrected = t - 0.5 * t_rise
-    keep = (t >= t_keep) & (t_corrected > 0)
-    hold = t >= t_rise if seg.modulus_MPa is None else keep
+    setpoint = seg.metadata.get("temperature_setpoint_C")
+    mean_T = float(np.mean(T))
+    if setpoint is not None and abs(mean_T - setpoint) > opts.setpoint_tolerance_C:
+        raise InputError(
+            seg.source,
+            f"set point {setpoint:.3f} degC but the temperature column averages {mean_T:.3f} "
+            f"degC ({abs(mean_T - setpoint):.3f} degC apart, tolerance "
+            f"{opts.setpoint_tolerance_C} degC): wrong set point or wrong file",
+            where="metadata 'temperature_setpoint'",
+        )
+    return median_T
+
+
+def _modulus(seg: RawSegment):
+    """Modulus of every sample (stress over the hold strain) and the hold strain."""
+    if seg.modulus_MPa is not None:
+        return seg.modulus_MPa, None
+    in_hold = seg.time_s >= (seg.rise_time_s or 0.0)
+    if not np.any(in_hold):
+        raise InputError(seg.source, "no samples after the strain rise", where="column 'time'")
+    hold_strain = float(np.median(seg.strain[in_hold]))
+    if hold_strain == 0.0:
+        raise InputError(seg.source, "the hold strain is zero", where="column 'strain'")
+    with np.errstate(over="ignore"):
+        return seg.stress_MPa / hold_strain, hold_strain
+
+
+def _check_modulus(seg: RawSegment, modulus, hold) -> None:
     bad = np.flatnonzero(hold & ~(modulus > 0))
     if bad.size:
         k = bad[0]
         raise InputError(
-            src,
+            seg.source,
             f"non-positive modulus {modulus[k]:.4g} MPa in the hold",
             where=f"row {seg.rows[k]}",
         )
+    bad = np.flatnonzero(~np.isfinite(modulus))
+    if bad.size:
+        k = bad[0]
+        raise InputError(
+            seg.source,
+            f"modulus {modulus[k]:.4g} MPa is not finite (stress over hold strain overflows)",
+            where=f"row {seg.rows[k]}",
+        )
+
+
+def _prepare_one(seg: RawSegment, opts: IngestOptions):
+    """Trim, correct, resample one segment; returns (time, modulus, report entry)."""
+    _check_single_temperature(seg, opts)
+    t = seg.time_s
+    t_rise = seg.rise_time_s or 0.0
+    modulus, hold_strain = _modulus(seg)
+    t_keep = max(opts.trim_rise_times * t_rise, opts.min_time_s)
+    t_corrected = t - 0.5 * t_rise
+    keep = (t >= t_keep) & (t_corrected > 0)
+    _check_modulus(seg, modulus, t >= t_rise if seg.modulus_MPa is None else keep)
     n_kept = int(np.count_nonzero(keep))
     if n_kept:
         time_r, modulus_r, counts, noise = log_resample(
@@ -650,14 +925,22 @@ def _prepare_one(seg: RawSegment, opts: IngestOptions):
         noise = float("nan")
     if time_r.size < opts.min_points:
         raise InputError(
-            src,
+            seg.source,
             f"only {time_r.size} resampled points ({n_kept} samples) remain after trimming "
             f"t < {t_keep:.4g} s; at least {opts.min_points} are needed",
         )
-    entry = {
+    resampled = {"time": time_r, "modulus": modulus_r, "counts": counts, "noise": noise}
+    entry = _report_entry(seg, hold_strain, t_keep, n_kept, resampled)
+    return time_r, modulus_r, entry
+
+
+def _report_entry(seg: RawSegment, hold_strain, t_keep, n_kept, resampled) -> dict:
+    T, noise, counts = seg.temperature_C, resampled["noise"], resampled["counts"]
+    time_r, modulus_r = resampled["time"], resampled["modulus"]
+    return {
         "segment": seg.segment,
-        "file": src,
-        "n_raw": int(t.size),
+        "file": seg.source,
+        "n_raw": int(seg.time_s.size),
         "n_kept": n_kept,
         "n_resampled": int(time_r.size),
         "temperature_mean_C": float(np.mean(T)),
@@ -668,6 +951,9 @@ def _prepare_one(seg: RawSegment, opts: IngestOptions):
         "rise_time_detected_s": seg.rise_time_detected_s,
         "time_origin_s": seg.time_origin_s,
         "time_origin_method": seg.time_origin_method,
+        "time_sorted": seg.time_sorted,
+        "ignored_columns": list(seg.ignored_columns),
+        "label_quoted": isinstance(seg.segment, str) and seg.segment.startswith("'"),
         "hold_strain": hold_strain,
         "strain_step_metadata": seg.metadata.get("strain_step"),
         "trim_time_s": t_keep,
@@ -680,15 +966,21 @@ def _prepare_one(seg: RawSegment, opts: IngestOptions):
         "modulus_min_MPa": float(np.min(modulus_r)),
         "modulus_max_MPa": float(np.max(modulus_r)),
     }
-    return time_r, modulus_r, entry
 
 
 def _raise_collected(errors: list[InputError], source) -> None:
     if len(errors) == 1:
         raise errors[0]
     if errors:
-        listing = "\n  ".join(str(e) for e in errors)
-        raise InputError(source, f"{len(errors)} problems:\n  {listing}")
+        # The first problem leads the message, so the first line already names a file and
+        # a place; the others follow, one per line.
+        listing = "\n  ".join(str(e) for e in errors[1:])
+        first = errors[0]
+        raise InputError(
+            first.source,
+            f"{first.problem} [1 of {len(errors)} problems; the others:\n  {listing}]",
+            where=first.where,
+        )
 
 
 def _check_across(entries: list[dict], tolerance: float) -> list[InputError]:
@@ -722,6 +1014,16 @@ def _check_across(entries: list[dict], tolerance: float) -> list[InputError]:
     return errors
 
 
+_REPORTED_OPTIONS = (
+    "trim_rise_times",
+    "min_time_s",
+    "points_per_decade",
+    "min_points",
+    "temperature_tolerance_C",
+    "setpoint_tolerance_C",
+)
+
+
 def prepare_segments(
     raw_segments,
     trim_rise_times: float = 10.0,
@@ -729,6 +1031,8 @@ def prepare_segments(
     points_per_decade: int = 20,
     min_points: int = 10,
     temperature_tolerance: float = 1.0,
+    *,
+    setpoint_tolerance: float = 5.0,
 ):
     """Validate, trim, correct for the finite rise and log-resample the segments.
 
@@ -743,6 +1047,7 @@ def prepare_segments(
         points_per_decade=int(points_per_decade),
         min_points=int(min_points),
         temperature_tolerance_C=float(temperature_tolerance),
+        setpoint_tolerance_C=float(setpoint_tolerance),
     )
     _check_options(opts)
     raw_segments = list(raw_segments)
@@ -763,7 +1068,11 @@ def prepare_segments(
     _raise_collected(errors, "segments")
     entries = [p[2] for p in prepared]
     _raise_collected(_check_across(entries, opts.temperature_tolerance_C), "segments")
+    return _assemble(prepared, entries, opts)
 
+
+def _assemble(prepared, entries, opts: IngestOptions):
+    """The long table (segments by ascending temperature) and the report."""
     labels = [e["segment"] for e in entries]
     if len({type(x) for x in labels}) > 1:  # mixed int / str labels: keep one column type
         labels = [str(x) for x in labels]
@@ -786,18 +1095,7 @@ def prepare_segments(
     frame = pd.concat(frames, ignore_index=True)
     report = {
         "n_segments": len(entries),
-        "options": {
-            k: v
-            for k, v in asdict(opts).items()
-            if k
-            in (
-                "trim_rise_times",
-                "min_time_s",
-                "points_per_decade",
-                "min_points",
-                "temperature_tolerance_C",
-            )
-        },
+        "options": {k: v for k, v in asdict(opts).items() if k in _REPORTED_OPTIONS},
         "temperature_range_C": [
             float(frame["temperature_C"].min()),
             float(frame["temperature_C"].max()),
@@ -809,7 +1107,7 @@ def prepare_segments(
 
 
 def _warnings(entries) -> list[str]:
-    """Inconsistencies that do not invalidate the data but deserve a look."""
+    """Inconsistencies and repairs that do not invalidate the data but deserve a look."""
     out = []
     for e in entries:
         meta, detected = e["rise_time_s"], e["rise_time_detected_s"]
@@ -825,6 +1123,17 @@ def _warnings(entries) -> list[str]:
                 f"{e['file']}: hold strain {hold:.4g} differs from the strain_step "
                 f"metadata {step:.4g}"
             )
+        if e["time_sorted"]:
+            out.append(f"{e['file']}: segment {e['segment']!r}: time was not ascending; sorted")
+        if e["label_quoted"]:
+            out.append(
+                f"{e['file']}: segment label {e['segment']!r} quoted so that spreadsheets "
+                "do not read it as a formula"
+            )
+    ignored = sorted({(e["file"], c) for e in entries for c in e["ignored_columns"]})
+    for file in sorted({f for f, _ in ignored}):
+        names = ", ".join(repr(c) for f, c in ignored if f == file)
+        out.append(f"{file}: extra columns ignored: {names}")
     return out
 
 
@@ -835,6 +1144,7 @@ def _check_options(opts: IngestOptions) -> None:
         ("points_per_decade", opts.points_per_decade >= 1),
         ("min_points", opts.min_points >= 1),
         ("temperature_tolerance_C", opts.temperature_tolerance_C > 0),
+        ("setpoint_tolerance_C", opts.setpoint_tolerance_C > 0),
     ]
     for key, ok in checks:
         if not ok:
@@ -858,33 +1168,20 @@ def _resolve_files(paths_or_dir, pattern: str) -> list[Path]:
     return files
 
 
-def load_dataset(paths_or_dir, format: str = "segments", options=None):
-    """Read and validate ALL files of a dataset, then prepare the segments.
-
-    ``paths_or_dir``: a folder (files matching ``options['pattern']``), one file, or a list
-    of files.  ``format``: ``"segments"`` (one segment CSV per file) or ``"long"`` (long
-    tables; ``options['long_columns']`` / ``['long_units']`` name the columns and units).
-    ``options``: the ``ingest`` config keys (see :class:`IngestOptions`).
-    Returns ``(frame, report)`` as :func:`prepare_segments`; raises InputError (all
-    problems found, at most one per file) before returning anything.
-    """
-    opts = IngestOptions.from_mapping(options)
-    _check_options(opts)
-    if format not in ("segments", "long"):
-        raise InputError("dataset", f"unknown format {format!r}, expected 'segments' or 'long'")
-    files = _resolve_files(paths_or_dir, opts.pattern)
+def _read_raw(files, format: str, opts: IngestOptions, source) -> list[RawSegment]:
+    """Every file read (all problems collected, at most one per file), ids unique."""
     raw, errors = [], []
     for path in files:
         try:
             if format == "segments":
-                raw.append(read_segment_csv(path))
+                raw.append(read_segment_csv(path, opts.columns, opts.units))
             else:
-                raw.extend(
-                    read_long_table(path, opts.long_columns, opts.long_units, opts.delimiter)
-                )
+                columns = {**(opts.columns or {}), **(opts.long_columns or {})}
+                units = {**(opts.units or {}), **(opts.long_units or {})}
+                raw.extend(read_long_table(path, columns, units, opts.delimiter))
         except InputError as exc:
             errors.append(exc)
-    _raise_collected(errors, paths_or_dir if isinstance(paths_or_dir, str | Path) else "dataset")
+    _raise_collected(errors, source)
     first_file = {}
     for seg in raw:
         if seg.segment in first_file:
@@ -897,6 +1194,28 @@ def load_dataset(paths_or_dir, format: str = "segments", options=None):
             )
         first_file.setdefault(seg.segment, seg.source)
     _raise_collected(errors, "dataset")
+    return raw
+
+
+def load_dataset(paths_or_dir, format: str = "segments", options=None):
+    """Read and validate ALL files of a dataset, then prepare the segments.
+
+    ``paths_or_dir``: a folder (files matching ``options['pattern']``), one file, or a list
+    of files.  ``format``: ``"segments"`` (one segment CSV per file) or ``"long"`` (long
+    tables).  ``options``: the ``ingest`` config keys and the dataset's column and unit
+    mapping (``columns``/``units``, for long tables also ``long_columns``/``long_units``;
+    see :class:`IngestOptions`).
+    Returns ``(frame, report)`` as :func:`prepare_segments`; raises InputError (all
+    problems found, at most one per file) before returning anything.  A dataset of one
+    segment is refused: shifting needs at least two temperatures.
+    """
+    opts = IngestOptions.from_mapping(options)
+    _check_options(opts)
+    if format not in ("segments", "long"):
+        raise InputError("dataset", f"unknown format {format!r}, expected 'segments' or 'long'")
+    files = _resolve_files(paths_or_dir, opts.pattern)
+    source = paths_or_dir if isinstance(paths_or_dir, str | Path) else "dataset"
+    raw = _read_raw(files, format, opts, source)
     frame, report = prepare_segments(
         raw,
         opts.trim_rise_times,
@@ -904,7 +1223,30 @@ def load_dataset(paths_or_dir, format: str = "segments", options=None):
         opts.points_per_decade,
         opts.min_points,
         opts.temperature_tolerance_C,
+        setpoint_tolerance=opts.setpoint_tolerance_C,
     )
+    if len(raw) < 2:
+        raise InputError(
+            raw[0].source,
+            f"only one segment ({raw[0].segment!r}) in the dataset: a master curve needs "
+            "segments at two or more temperatures",
+        )
     report["format"] = format
     report["files"] = [str(p) for p in files]
     return frame, report
+
+
+def check_reference_temperature(T_ref: float, report: dict, tolerance_C: float) -> None:
+    """Refuse a reference temperature outside the segment temperatures.
+
+    ``report`` is the ingest report; T_ref may lie up to ``tolerance_C`` outside the span
+    (the shift then takes the nearest segment as reference, as the shifting does).
+    """
+    low, high = report["temperature_range_C"]
+    if not (low - tolerance_C <= float(T_ref) <= high + tolerance_C):
+        raise InputError(
+            "config",
+            f"T_ref = {T_ref} degC lies outside the segment temperatures "
+            f"{low:.2f}..{high:.2f} degC of the dataset",
+            where="mastercurve.T_ref",
+        )
