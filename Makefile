@@ -6,7 +6,8 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 JOBS ?= 2
-SNAKEMAKE := $(BIN)/snakemake --workflow-profile workflow/profiles/default -j$(JOBS)
+# profiles/default (cores, rerun-incomplete) is found by Snakemake itself, as for a bare run.
+SNAKEMAKE := $(BIN)/snakemake -j$(JOBS)
 
 .PHONY: venv reproduce test test-fast lint bench bench-membrane clean
 

@@ -2,8 +2,14 @@
 # Full run: `snakemake -j2`; one figure: `snakemake -j2 fig2`; checks: `snakemake -j2 check`.
 
 import os
+import sys
 
+from snakemake.exceptions import WorkflowError
 from snakemake.utils import min_version, validate
+
+from smpvisco.core.config_rules import check_config, schema_error_line
+from smpvisco.core.errors import InputError
+from smpvisco.core.workdir import claim_workdir, clear_stale_state
 
 # Two jobs share two cores: one BLAS thread per job avoids oversubscription, which made the
 # small dense solves of the identification chain 10-40 times slower.
@@ -16,7 +22,21 @@ min_version("9.0")
 configfile: "config.yaml"
 
 
-validate(config, schema="workflow/schemas/config.schema.yaml")
+# The schema checks each key, check_config the rules that tie keys together (dma.T_min <
+# dma.T_max, the input paths exist): before the DAG, one line naming the key, nothing written.
+try:
+    validate(config, schema="workflow/schemas/config.schema.yaml")
+except WorkflowError as error:
+    sys.exit(f"InputError: {schema_error_line(error)}")
+try:
+    check_config(config)
+except InputError as error:
+    sys.exit(f"InputError: {error}")
+
+# A run killed with SIGKILL leaves Snakemake's locks and partial files behind; when no
+# other run of this workflow is alive here, they are stale and go before this run starts.
+if claim_workdir():
+    clear_stale_state()
 
 
 report: "workflow/report/workflow.rst"

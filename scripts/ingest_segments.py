@@ -6,7 +6,11 @@ from smpvisco.identification.ingest import load_dataset
 
 with pipeline_step(snakemake) as log:
     dataset, ingest = snakemake.params.dataset, snakemake.params.ingest
-    frame, report = load_dataset(list(snakemake.input), dataset["format"], {**dataset, **ingest})
+    frame, report = load_dataset(
+        list(snakemake.input.raw), dataset["format"], {**dataset, **ingest}
+    )
+    for warning in report["warnings"]:
+        log.warning("%s", warning)
     log.info("%d segments, %d resampled points", frame["segment"].nunique(), len(frame))
     atomic_write_csv(snakemake.output.segments, frame)
     atomic_write_json(snakemake.output.report, report)

@@ -10,6 +10,8 @@ from smpvisco.reporting.plotting import fig1_master_curve
 with pipeline_step(snakemake):
     master = pd.read_csv(snakemake.input.master_curve)
     series = PronySeries.load_json(snakemake.input.prony)
-    fig = fig1_master_curve(master, series, dataset_label=f"({snakemake.params.dataset})")
+    # A dataset name is text, never mathtext: "$" would start a formula in matplotlib.
+    name = str(snakemake.params.dataset).replace("$", r"\$")
+    fig = fig1_master_curve(master, series, dataset_label=f"({name})")
     fig.savefig(snakemake.output.figure, dpi=130)
     plt.close(fig)

@@ -9,7 +9,7 @@ from dataclasses import replace
 from smpvisco.analysis.recovery_claims import run_metrics
 from smpvisco.core.io import atomic_write_csv, atomic_write_json
 from smpvisco.core.labels import MODEL_LABEL, VIRTUAL_LABEL
-from smpvisco.core.provenance import pipeline_step
+from smpvisco.core.provenance import add_timings, pipeline_step
 from smpvisco.identification.prony import PronySeries
 from smpvisco.mechanics.material import ViscoelasticMaterial
 from smpvisco.mechanics.protocols import protocols_from_config
@@ -44,6 +44,11 @@ with pipeline_step(snakemake) as log:
         fine_step_factor=fine_control.step_factor,
     )
     metrics["material"] = label
+    # Wall times vary from run to run: they go to the timing log, not to the artifact.
+    add_timings(
+        run_s=metrics.pop("wall_time_s"),
+        fine_run_s=metrics["convergence"].pop("wall_time_fine_s"),
+    )
     metrics["n_branches"] = material.n_branches
     log.info(
         "%s on %s (%d branches): %d steps in %.2f s; convergence %s",

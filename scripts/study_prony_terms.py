@@ -7,7 +7,7 @@ from smpvisco.analysis.recovery import recovery_metrics
 from smpvisco.analysis.recovery_claims import n_study_summary, run_comparison
 from smpvisco.core.io import atomic_write_csv, atomic_write_json
 from smpvisco.core.labels import VIRTUAL_LABEL
-from smpvisco.core.provenance import pipeline_step
+from smpvisco.core.provenance import add_timings, pipeline_step
 from smpvisco.identification.prony import fit_error, prony_from_config, read_identification
 from smpvisco.mechanics.material import ViscoelasticMaterial
 from smpvisco.mechanics.protocols import protocols_from_config
@@ -69,8 +69,9 @@ with pipeline_step(snakemake) as log:
         )
         row.update({k: v for k, v in metrics.items() if k.startswith("T_recovery_")})
         row.update({"shape_fixity": metrics["shape_fixity"], "n_steps": result.n_steps})
-        row["wall_time_s"] = result.wall_time_s
         rows.append(row)
+    # Wall times vary from run to run: they go to the timing log, not to n_study.csv.
+    add_timings(run_s={f"N{n}_{case}": r[0].wall_time_s for (n, case), r in runs.items()})
     table = pd.DataFrame(rows)
     log.info("N study against %s:\n%s", reference_label, table.to_string())
     atomic_write_csv(snakemake.output.table, table)

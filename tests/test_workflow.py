@@ -19,7 +19,7 @@ from smpvisco.core.provenance import sha256_file
 
 REPO = Path(__file__).resolve().parents[1]
 SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
-LINKED = ("Snakefile", "config.yaml", "workflow", "scripts", "data", "tests")
+LINKED = ("Snakefile", "config.yaml", "profiles", "workflow", "scripts", "data", "tests")
 CI_CONFIG = "tests/config.ci.yaml"
 
 pytestmark = pytest.mark.slow
@@ -148,7 +148,7 @@ def test_invalid_config_names_the_key(tmp_path):
     out = snakemake(workdir, "-n", "--configfile", CI_CONFIG, str(override), check=False)
     assert out.returncode != 0
     message = out.stdout + out.stderr
-    assert "['prony']['n_terms']" in message and "minimum" in message
+    assert "InputError: config:prony.n_terms: 1 is less than the minimum" in message
 
 
 def test_bad_raw_file_stops_the_run_with_file_and_row(tmp_path):

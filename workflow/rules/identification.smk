@@ -1,9 +1,35 @@
 # Identification chain: raw DMA segments -> master curve -> spectrum -> Prony -> DMA sweep.
+# validate_inputs reads every input file of the run first; every rule that reads raw data
+# or starts a chain waits for its stamp (ancient: the stamp orders the jobs, its time does
+# not trigger reruns), so a bad input stops the run before any artifact is written.
+
+
+rule validate_inputs:
+    input:
+        raw=raw_relaxation_inputs,
+        sweep=config["dataset"]["temperature_sweep"] or [],
+        truth=config["evaluation"]["truth"] or [],
+    output:
+        stamp="results/validated.json",
+        provenance="results/provenance/validate_inputs.json",
+    log:
+        "logs/validate_inputs.log",
+    conda:
+        "../envs/smpvisco.yaml"
+    params:
+        code=script_code("validate_inputs"),
+        dataset=config["dataset"],
+        ingest=config["ingest"],
+        T_ref=config["mastercurve"]["T_ref"],
+        truth=config["evaluation"]["truth"],
+    script:
+        "../../scripts/validate_inputs.py"
 
 
 rule ingest_segments:
     input:
-        raw_relaxation_inputs,
+        raw=raw_relaxation_inputs,
+        validated=ancient(rules.validate_inputs.output.stamp),
     output:
         segments="results/segments/segments.csv",
         report="results/segments/ingest_report.json",
@@ -26,6 +52,7 @@ rule ingest_segments:
 rule shift_mastercurve:
     input:
         segments=rules.ingest_segments.output.segments,
+        validated=ancient(rules.validate_inputs.output.stamp),
     output:
         shift_factors=report(
             "results/mastercurve/shift_factors.csv",
@@ -52,6 +79,7 @@ rule shift_mastercurve:
 rule compute_spectrum:
     input:
         master_curve=rules.shift_mastercurve.output.master_curve,
+        validated=ancient(rules.validate_inputs.output.stamp),
     output:
         spectrum="results/spectrum/spectrum.csv",
         fit="results/spectrum/log_polynomial.json",
@@ -74,6 +102,7 @@ rule discretise_prony:
         master_curve=rules.shift_mastercurve.output.master_curve,
         shift_fit=rules.shift_mastercurve.output.shift_fit,
         fit=rules.compute_spectrum.output.fit,
+        validated=ancient(rules.validate_inputs.output.stamp),
     output:
         prony="results/prony/prony.json",
         table=report(
@@ -103,6 +132,7 @@ rule predict_dma_sweep:
     input:
         prony=rules.discretise_prony.output.prony,
         measured=config["dataset"]["temperature_sweep"] or [],
+        validated=ancient(rules.validate_inputs.output.stamp),
     output:
         sweep="results/dma_sweep/sweep.csv",
         metrics="results/dma_sweep/metrics.json",

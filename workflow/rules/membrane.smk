@@ -28,6 +28,8 @@ rule simulate_membrane:
 
 
 rule plot_fig7:
+    input:
+        validated=ancient(rules.validate_inputs.output.stamp),
     output:
         figure=report(
             "reports/figures/fig7.png",

@@ -10,7 +10,12 @@ properties:
     additionalProperties: false
     required: [name, format, path]
     properties:
-      name: {type: string, minLength: 1}
+      name:
+        type: string
+        # Shown in figures and embedded in the Snakemake report's <script> element: text
+        # only, no markup characters (< > & quotes, backslash).
+        pattern: "^[A-Za-z0-9_$][A-Za-z0-9 _.,:()\\[\\]{}$^+-]*$"
+        maxLength: 80
       format: {type: string, enum: [segments, long]}
       path: {type: string, minLength: 1, description: folder of segment CSVs or one long table}
       pattern: {type: string, default: "*.csv"}
@@ -23,6 +28,32 @@ properties:
           modulus: {type: string, default: modulus}
           temperature: {type: string, default: temperature}
           segment: {type: string, default: segment}
+      long_units:
+        type: object
+        description: units of the long table's columns when its header has none
+        additionalProperties: false
+        properties:
+          time: {type: string}
+          modulus: {type: string}
+          temperature: {type: string}
+      columns:
+        type: object
+        description: header name of each quantity (segment CSVs; long tables use long_columns)
+        additionalProperties: false
+        properties:
+          time: {type: string}
+          temperature: {type: string}
+          strain: {type: string}
+          stress: {type: string}
+      units:
+        type: object
+        description: unit of each quantity of the segment CSVs when their header has none
+        additionalProperties: false
+        properties:
+          time: {type: string}
+          temperature: {type: string}
+          strain: {type: string}
+          stress: {type: string}
       temperature_sweep:
         type: [string, "null"]
         default: null

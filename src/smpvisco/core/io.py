@@ -32,6 +32,34 @@ def atomic_path(path):
         raise
 
 
+PARTIAL_GLOB = ".*.part*"  # what atomic_path names its temporary files
+
+
+def remove_partial_files(root) -> list[Path]:
+    """Delete the temporary files of interrupted atomic writes under ``root``.
+
+    A process killed with SIGKILL inside ``atomic_path`` cannot remove its temporary file;
+    call this at the start of a run, when no writer is alive.
+
+    Parameters
+    ----------
+    root : path
+        Folder searched recursively (missing folders are skipped).
+
+    Returns
+    -------
+    list of Path
+        The files removed.
+    """
+    root = Path(root)
+    if not root.is_dir():
+        return []
+    removed = sorted(p for p in root.rglob(PARTIAL_GLOB) if p.is_file())
+    for path in removed:
+        path.unlink(missing_ok=True)
+    return removed
+
+
 def _to_builtin(obj):
     if isinstance(obj, dict):
         return {str(k): _to_builtin(v) for k, v in obj.items()}

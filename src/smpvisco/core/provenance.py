@@ -2,7 +2,10 @@
 
 Every workflow step writes one JSON record next to its outputs with the sha256 of each
 output and input, the config section the step used (its Snakemake params), the project
-version from git, the versions of the scientific packages, and start and end time.
+version from git and the versions of the scientific packages.  No clock reading goes into
+a record or any other artifact under ``results/``, so two runs on the same inputs give
+the same bytes; start, end and wall times go to ``logs/timings/<record>.json``
+(:func:`add_timings` adds a step's own timings there).
 ``pipeline_step`` wraps a script body so that logging goes to the rule's log file and the
 record is written only when the body succeeded.
 """
@@ -13,11 +16,13 @@ import hashlib
 import logging
 import subprocess
 import sys
+import time
 from contextlib import contextmanager
 from datetime import UTC, datetime
 from importlib import metadata
 from pathlib import Path
 
+from smpvisco.core.errors import InputError
 from smpvisco.core.io import atomic_write_json
 
 SCIENTIFIC_PACKAGES = (
@@ -72,15 +77,12 @@ def project_version() -> str:
         return _package_version()
 
 
-def _now() -> str:
-    return datetime.now(UTC).isoformat(timespec="seconds")
-
-
 def _files(named) -> list[str]:
     return [str(p) for p in named if Path(str(p)).is_file()]
 
 
-def build_record(rule, inputs, outputs, params, started, finished) -> dict:
+def build_record(rule, inputs, outputs, params) -> dict:
+    """The provenance record of one step (no clock readings: see the module docstring)."""
     return {
         "rule": rule,
         "outputs": {p: sha256_file(p) for p in outputs},
@@ -88,8 +90,6 @@ def build_record(rule, inputs, outputs, params, started, finished) -> dict:
         "params": params,
         "project_version": project_version(),
         "packages": package_versions(),
-        "started": started,
-        "finished": finished,
     }
 
 
@@ -98,18 +98,41 @@ def _params_dict(params) -> dict:
     return {k: params[k] for k in keys}
 
 
-@contextmanager
-def pipeline_step(smk):
-    """Run a Snakemake script body with logging to ``smk.log[0]`` and a provenance record.
+_TIMINGS: dict = {}
 
-    The record goes to ``smk.output.provenance``; it is written last, after every other
-    output exists, so a failed step leaves no record.
+
+def add_timings(**values) -> None:
+    """Timings of the running step (seconds) for its ``logs/timings`` file, never for an
+    artifact: wall times differ from run to run and would break byte reproducibility.
+
+    Parameters
+    ----------
+    **values : float or dict
+        Named timings, merged into the step's timing file.
     """
-    log_path = smk.log[0] if len(smk.log) else None
+    _TIMINGS.update(values)
+
+
+def _timings_path(smk, log_path):
+    if not log_path:
+        return None
+    return Path(log_path).parent / "timings" / (Path(str(smk.output.provenance)).stem + ".json")
+
+
+class _FileOnly(logging.Filter):
+    """Keeps records marked ``file_only`` (the traceback of a bad-input error) off the
+    console: the console shows the error in one line."""
+
+    def filter(self, record):
+        return not getattr(record, "file_only", False)
+
+
+def _configure_logging(log_path):
     handlers = [logging.FileHandler(log_path, mode="w")] if log_path else []
     console = logging.StreamHandler(sys.stderr)
     # the log file gets everything; the console (Snakemake's output) only what needs a look
     console.setLevel(logging.WARNING if log_path else logging.INFO)
+    console.addFilter(_FileOnly())
     handlers.append(console)
     logging.basicConfig(
         level=logging.INFO,
@@ -118,20 +141,44 @@ def pipeline_step(smk):
         force=True,
     )
     logging.captureWarnings(True)
+
+
+@contextmanager
+def pipeline_step(smk):
+    """Run a Snakemake script body with logging to ``smk.log[0]`` and a provenance record.
+
+    The record goes to ``smk.output.provenance``; it is written last, after every other
+    output exists, so a failed step leaves no record.  Bad input
+    (:class:`smpvisco.core.errors.InputError`) is printed once, as the first line of the
+    step's console output (``InputError: <file>:<where>: <problem>``), its traceback only
+    in the log, and the step exits with status 1.
+    """
+    log_path = smk.log[0] if len(smk.log) else None
+    _configure_logging(log_path)
     logger = logging.getLogger(smk.rule)
-    started = _now()
+    started, clock = datetime.now(UTC), time.perf_counter()
+    _TIMINGS.clear()
     try:
         yield logger
+    except InputError as exc:
+        logger.error("step %s failed", smk.rule, exc_info=True, extra={"file_only": True})
+        print(f"InputError: {exc}", file=sys.stderr, flush=True)
+        if log_path:
+            print(f"(traceback in {log_path})", file=sys.stderr, flush=True)
+        raise SystemExit(1) from None
     except Exception:
         logger.exception("step %s failed", smk.rule)
         raise
     record_path = str(smk.output.provenance)
     outputs = [p for p in _files(smk.output) if p != record_path]
-    record = build_record(
-        smk.rule, _files(smk.input), outputs, _params_dict(smk.params), started, _now()
-    )
+    record = build_record(smk.rule, _files(smk.input), outputs, _params_dict(smk.params))
     atomic_write_json(record_path, record)
     logger.info("provenance record written to %s", record_path)
+    timings_path = _timings_path(smk, log_path)
+    if timings_path is not None:
+        timing = {"rule": smk.rule, "started": started.isoformat(timespec="seconds")}
+        timing |= {"wall_time_s": time.perf_counter() - clock, **_TIMINGS}
+        atomic_write_json(timings_path, timing)
 
 
 def run_manifest(records: list[dict], root=".") -> dict:

@@ -1,0 +1,104 @@
+"""Rules that tie several configuration keys together, checked before any job runs.
+
+The JSON schema checks each key on its own (type, range); these rules need two keys, or a
+key and the file system.  Each broken rule raises :class:`smpvisco.core.errors.InputError`
+naming the key.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from smpvisco.core.errors import InputError
+
+
+def _check_paths(config: dict, source: str) -> None:
+    dataset = config["dataset"]
+    path = Path(dataset["path"])
+    if not path.exists():
+        raise InputError(source, f"no such file or folder {str(path)!r}", where="dataset.path")
+    if dataset["format"] == "long" and not path.is_file():
+        raise InputError(
+            source, f"format 'long' needs one table, {str(path)!r} is a folder", "dataset.path"
+        )
+    if dataset["format"] == "segments":
+        if not path.is_dir():
+            raise InputError(
+                source, f"format 'segments' needs a folder, {str(path)!r} is a file", "dataset.path"
+            )
+        if not any(p.is_file() for p in path.glob(dataset.get("pattern", "*.csv"))):
+            raise InputError(
+                source,
+                f"no files matching {dataset.get('pattern', '*.csv')!r} in {str(path)!r}",
+                where="dataset.pattern",
+            )
+    for key, value in (
+        ("dataset.temperature_sweep", dataset.get("temperature_sweep")),
+        ("evaluation.truth", (config.get("evaluation") or {}).get("truth")),
+    ):
+        if value and not Path(value).is_file():
+            raise InputError(source, f"no such file {str(value)!r}", where=key)
+
+
+def _check_dma(config: dict, source: str) -> None:
+    dma = config.get("dma") or {}
+    if "T_min" in dma and "T_max" in dma:
+        if not dma["T_min"] < dma["T_max"]:
+            raise InputError(
+                source,
+                f"dma.T_min = {dma['T_min']} must be below dma.T_max = {dma['T_max']}",
+                where="dma.T_min",
+            )
+        if "dT" in dma and dma["dT"] > dma["T_max"] - dma["T_min"]:
+            raise InputError(
+                source,
+                f"dma.dT = {dma['dT']} is larger than the sweep range "
+                f"{dma['T_min']}..{dma['T_max']} degC",
+                where="dma.dT",
+            )
+
+
+def check_config(config: dict, source: str = "config") -> None:
+    """Raise InputError for the first broken cross-key rule of a schema-valid config.
+
+    Parameters
+    ----------
+    config : dict
+        The merged configuration, already validated against the schema.
+    source : str
+        Name of the configuration in messages.
+    """
+    _check_paths(config, source)
+    _check_dma(config, source)
+
+
+def schema_error_line(error, source: str = "config") -> str:
+    """One line ``config:<key>: <problem>`` for a schema validation failure.
+
+    Snakemake's ``validate`` wraps the ``jsonschema`` error in a ``WorkflowError`` whose
+    own text is only "Error validating config file."; the key and the problem are in the
+    wrapped error.
+
+    Parameters
+    ----------
+    error : Exception
+        What ``snakemake.utils.validate`` raised.
+    source : str
+        Name of the configuration in the line.
+
+    Returns
+    -------
+    str
+    """
+    text = str(error.args[0]) if getattr(error, "args", None) else str(error)
+    problem = re.search(r"ValidationError: (.*)", text)
+    instance = re.search(r"On instance((?:\[[^\]]*\])*)", text)
+    if problem is None:
+        return f"{source}: {text.splitlines()[0] if text else error!r}"
+    keys = re.findall(r"\[([^\]]*)\]", instance.group(1)) if instance else []
+    key = ".".join(k.strip("'\"") for k in keys) or "(top level)"
+    message = problem.group(1)
+    if len(message) > 200:
+        message = message[:200] + "..."
+    return f"{source}:{key}: {message}"

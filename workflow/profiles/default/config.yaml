@@ -1,4 +1,0 @@
-cores: 2
-printshellcmds: true
-rerun-incomplete: true
-show-failed-logs: true
