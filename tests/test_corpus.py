@@ -590,8 +590,10 @@ GOOD = [
 CASES = BAD + GOOD
 
 
-def _base(tmp_path: Path) -> tuple[Path, dict]:
-    work = tmp_path / "work"
+_BASE_CACHE: dict = {}
+
+
+def _build_base(work: Path) -> None:
     (work / "relaxation").mkdir(parents=True)
     for name in BASE_FILES:
         shutil.copy(SHIPPED / "relaxation" / name, work / "relaxation" / name)
@@ -603,7 +605,19 @@ def _base(tmp_path: Path) -> tuple[Path, dict]:
         for r in frame.itertuples()
     ]
     _write(work / "long.csv", ["segment,time [s],modulus [MPa],temperature [degC]", *rows])
-    config = yaml.safe_load((REPO / "config.yaml").read_text())
+
+
+def _base(tmp_path: Path) -> tuple[Path, dict]:
+    """A fresh copy of the valid base dataset in ``tmp_path/work`` and its config."""
+    if "dir" not in _BASE_CACHE:
+        import tempfile
+
+        _BASE_CACHE["dir"] = Path(tempfile.mkdtemp(prefix="corpus-base-")) / "work"
+        _build_base(_BASE_CACHE["dir"])
+        _BASE_CACHE["config"] = yaml.safe_load((REPO / "config.yaml").read_text())
+    work = tmp_path / "work"
+    shutil.copytree(_BASE_CACHE["dir"], work)
+    config = copy.deepcopy(_BASE_CACHE["config"])
     config["dataset"].update(
         path=str(work / "relaxation"), temperature_sweep=str(work / "sweep.csv")
     )
@@ -612,9 +626,11 @@ def _base(tmp_path: Path) -> tuple[Path, dict]:
     return work, config
 
 
-def _run(work, config):
-    """What a run checks before its first job: the schema, the config rules, the inputs."""
-    validate(config, schema=str(SCHEMA))
+def _run(work, config, config_changed=True):
+    """What a run checks before its first job: the schema, the config rules, the inputs
+    (the schema check, the slow part, only when the case changed the config)."""
+    if config_changed:
+        validate(config, schema=str(SCHEMA))
     stamp = validate_run_inputs(config)
     dataset = config["dataset"]
     frame, _ = load_dataset(dataset["path"], dataset["format"], {**dataset, **config["ingest"]})
@@ -634,10 +650,10 @@ def _segment_only(frame):
 @pytest.mark.parametrize("case", BAD, ids=[c.name for c in BAD])
 def test_bad_input_is_refused_on_the_first_line(tmp_path, case):
     work, config = _base(tmp_path)
-    config = copy.deepcopy(config)
+    original = copy.deepcopy(config)
     case.mutate(work, config)
     with pytest.raises((InputError, WorkflowError)) as err:
-        _run(work, config)
+        _run(work, config, config != original)
     if isinstance(err.value, WorkflowError):
         first = schema_error_line(err.value)  # what the Snakefile prints for the schema
     else:
@@ -653,8 +669,9 @@ def test_bad_input_is_refused_on_the_first_line(tmp_path, case):
 @pytest.mark.parametrize("case", GOOD, ids=[c.name for c in GOOD])
 def test_legitimate_variant_gives_the_same_segments(tmp_path, case, reference):
     work, config = _base(tmp_path)
+    original = copy.deepcopy(config)
     case.mutate(work, config)
-    _, frame = _run(work, config)
+    _, frame = _run(work, config, config != original)
     a, b = _segment_only(frame), _segment_only(reference)
     assert list(a["segment"]) == list(b["segment"])
     for column in ("temperature_C", "time_s", "modulus_MPa"):

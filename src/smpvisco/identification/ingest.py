@@ -252,14 +252,22 @@ def _regular_row_count(raw: bytes, head: _Head, n_fields: int, delimiter: str) -
     return n_rows
 
 
+# Rows per chunk of the fast reader: each chunk is copied into arrays allocated once, so
+# memory holds the parsed columns plus one chunk, not all chunks and their concatenation.
+_CHUNK_ROWS = 250_000
+
+
 def _fast_cells(path, head, n_rows, names, delimiter, numeric, text):
     """Cells of a regular data block parsed in C, or None when any cell is not clean."""
     usecols = sorted(names.index(n) for n in (*numeric, *text))
     dtype = {names.index(n): float for n in numeric} | {names.index(n): str for n in text}
+    out = {name: np.empty(n_rows) for name in numeric}
+    pieces = {name: [] for name in text}
+    filled = 0
     try:
         with open(path, "rb") as handle:
             handle.seek(head.body_offset)
-            table = pd.read_csv(
+            chunks = pd.read_csv(
                 handle,
                 header=None,
                 names=list(range(len(names))),
@@ -272,20 +280,24 @@ def _fast_cells(path, head, n_rows, names, delimiter, numeric, text):
                 keep_default_na=False,
                 na_values=[""],
                 encoding="utf-8",
+                chunksize=_CHUNK_ROWS,
             )
+            for chunk in chunks:
+                stop = filled + len(chunk)
+                if stop > n_rows:
+                    return None
+                for name in numeric:
+                    out[name][filled:stop] = chunk[names.index(name)].to_numpy(dtype=float)
+                for name in text:
+                    column = chunk[names.index(name)].fillna("").str.strip().str.strip('"')
+                    pieces[name].append(column.to_numpy(dtype=object))
+                filled = stop
     except (ValueError, pd.errors.ParserError, UnicodeDecodeError):
         return None
-    if len(table) != n_rows:
+    if filled != n_rows or not all(np.all(np.isfinite(out[name])) for name in numeric):
         return None
-    out = {}
-    for name in numeric:
-        values = table[names.index(name)].to_numpy(dtype=float)
-        if not np.all(np.isfinite(values)):
-            return None
-        out[name] = values
     for name in text:
-        column = table[names.index(name)].fillna("").str.strip().str.strip('"')
-        out[name] = column.to_numpy(dtype=object)
+        out[name] = np.concatenate(pieces[name]) if pieces[name] else np.empty(0, dtype=object)
     return out
 
 
@@ -435,14 +447,24 @@ def canonical_unit(path, kind: str, unit: str | None, where: str) -> str:
 
 
 def _convert(path, kind: str, unit: str | None, values, where: str, rows=None):
-    """Values in package units; a value that overflows on conversion raises with its row."""
+    """Values in package units; a value that overflows on conversion raises with its row.
+
+    A float array is converted in place (the readers own their arrays; a large file's
+    columns are not copied).
+    """
     scale, offset = UNITS[kind][canonical_unit(path, kind, unit, where)]
-    with np.errstate(over="ignore", invalid="ignore"):
-        out = np.asarray(values, dtype=float) * scale + offset
+    out = np.asarray(values, dtype=float)
+    if scale != 1.0 or offset != 0.0:
+        with np.errstate(over="ignore", invalid="ignore"):
+            if out.ndim and out.base is None and out is values:
+                out *= scale
+                out += offset
+            else:
+                out = out * scale + offset
     bad = np.flatnonzero(~np.isfinite(out))
     if bad.size:
         row = f"row {rows[bad[0]]}" if rows is not None else where
-        raise InputError(path, f"value {np.asarray(values)[bad[0]]!r} overflows", where=row)
+        raise InputError(path, f"value overflows on conversion from {unit!r}", where=row)
     return out
 
 
@@ -831,13 +853,23 @@ def log_resample(time_s, modulus_MPa, points_per_decade: int):
     y = np.log10(np.asarray(modulus_MPa, dtype=float))
     # The 1e-9 guards samples that sit exactly on an edge against log10 round-off.
     bins = np.floor(x * points_per_decade + 1e-9).astype(np.int64)
-    _, inverse, counts = np.unique(bins, return_inverse=True, return_counts=True)
+    if bins.size and np.all(bins[1:] >= bins[:-1]):
+        # time ascending (what the readers return): bins are runs, no sort needed
+        starts = np.concatenate(([0], np.flatnonzero(bins[1:] != bins[:-1]) + 1))
+        counts = np.diff(np.append(starts, bins.size))
+        inverse = np.repeat(np.arange(counts.size), counts)
+    else:
+        _, inverse, counts = np.unique(bins, return_inverse=True, return_counts=True)
+    del bins
     x_mean = np.bincount(inverse, weights=x) / counts
     y_mean = np.bincount(inverse, weights=y) / counts
-    dx, dy = x - x_mean[inverse], y - y_mean[inverse]
-    sxx = np.bincount(inverse, weights=dx * dx)
+    dx = x - x_mean[inverse]
+    del x
+    dy = y - y_mean[inverse]
+    del y
     sxy = np.bincount(inverse, weights=dx * dy)
-    syy = np.bincount(inverse, weights=dy * dy)
+    sxx = np.bincount(inverse, weights=np.square(dx, out=dx))
+    syy = np.bincount(inverse, weights=np.square(dy, out=dy))
     usable = (counts >= 3) & (sxx > 0)
     ssr = syy[usable] - sxy[usable] ** 2 / sxx[usable]
     dof = np.sum(counts[usable] - 2)
@@ -916,9 +948,11 @@ def _prepare_one(seg: RawSegment, opts: IngestOptions):
     keep = (t >= t_keep) & (t_corrected > 0)
     _check_modulus(seg, modulus, t >= t_rise if seg.modulus_MPa is None else keep)
     n_kept = int(np.count_nonzero(keep))
+    # time ascends, so the kept samples are a suffix: slice (a view) rather than copy
+    kept = slice(t.size - n_kept, None) if np.all(keep[t.size - n_kept :]) else keep
     if n_kept:
         time_r, modulus_r, counts, noise = log_resample(
-            t_corrected[keep], modulus[keep], opts.points_per_decade
+            t_corrected[kept], modulus[kept], opts.points_per_decade
         )
     else:
         time_r = modulus_r = counts = np.empty(0)

@@ -1,0 +1,120 @@
+"""Reliability of the workflow as a user meets it (slow: real Snakemake runs).
+
+- bad input stops the run with one ``InputError`` line naming file and place, exit != 0,
+  and no file under results/ (a sample of the corpus of tests/test_corpus.py, one case of
+  each kind);
+- a run killed with SIGKILL in the middle of the membrane job resumes with a plain
+  ``snakemake -j2`` (profiles/default: rerun-incomplete; stale locks and partial files
+  cleared), and its artifacts are byte-identical to those of an uninterrupted run: every
+  file under results/ and reports/ has the same sha256 (no clock reading is written into
+  an artifact; timings live in logs/).
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from smpvisco.core.provenance import sha256_file
+
+sys.path.insert(0, str(Path(__file__).parent))
+import test_corpus as corpus  # noqa: E402
+from test_workflow import CI_CONFIG, SNAKEMAKE, make_workdir, snakemake  # noqa: E402
+
+pytestmark = pytest.mark.slow
+
+SAMPLE = (
+    "seg: set point 20 degC off",
+    "seg: stress 1e308",
+    "seg: only one segment",
+    "long: text modulus",
+    "sweep: text cell",
+    "config: T_min above T_max",
+    "config: T_ref outside the data",
+    "config: script in dataset name",
+)
+
+
+def _files(root: Path) -> list[Path]:
+    return sorted(p for p in root.rglob("*") if p.is_file())
+
+
+@pytest.mark.parametrize("name", SAMPLE)
+def test_bad_input_stops_the_run_before_any_output(tmp_path, name):
+    case = next(c for c in corpus.BAD if c.name == name)
+    work, config = corpus._base(tmp_path)
+    config = copy.deepcopy(config)
+    case.mutate(work, config)
+    override = tmp_path / "case.yaml"
+    override.write_text(yaml.safe_dump(config))
+    workdir = make_workdir(tmp_path / "run")
+    out = snakemake(workdir, "--configfile", CI_CONFIG, str(override), check=False)
+    text = out.stdout + out.stderr
+    assert out.returncode != 0
+    lines = [line for line in text.splitlines() if line.startswith("InputError: ")]
+    assert len(lines) == 1, text[-3000:]  # once, not twice
+    assert case.where in lines[0] and "Traceback" not in text, text[-3000:]
+    assert not _files(workdir / "results"), _files(workdir / "results")
+
+
+@pytest.fixture(scope="module")
+def clean_run(tmp_path_factory):
+    workdir = make_workdir(tmp_path_factory.mktemp("clean") / "run")
+    snakemake(workdir, "--configfile", CI_CONFIG)
+    return workdir
+
+
+def _kill_during(workdir: Path, log: str, timeout_s: float = 1200.0) -> None:
+    """Start a run, SIGKILL its whole process group once ``log`` has been written to."""
+    process = subprocess.Popen(
+        [SNAKEMAKE, "-j2", "--configfile", CI_CONFIG],
+        cwd=workdir,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    deadline = time.monotonic() + timeout_s
+    target = workdir / log
+    try:
+        while not (target.is_file() and target.stat().st_size > 2000):
+            assert process.poll() is None, "the run ended before the job to kill started"
+            assert time.monotonic() < deadline
+            time.sleep(0.5)
+    finally:
+        os.killpg(process.pid, signal.SIGKILL)
+        process.wait()
+
+
+def test_killed_run_resumes_and_matches_a_clean_run_byte_for_byte(clean_run, tmp_path):
+    workdir = make_workdir(tmp_path / "killed")
+    _kill_during(workdir, "logs/simulate_membrane.log")
+    assert list((workdir / ".snakemake" / "locks").glob("*.lock"))  # the kill left its locks
+    # what a SIGKILL inside atomic_write_* leaves behind
+    partial = workdir / "results/prony/.prony.json.k1ll3d.part.json"
+    partial.write_text("{half")
+    # a plain rerun, as the README says: no --unlock, no --rerun-incomplete
+    subprocess.run(
+        [SNAKEMAKE, "-j2", "--configfile", CI_CONFIG],
+        cwd=workdir,
+        check=True,
+        capture_output=True,
+        timeout=1800,
+    )
+    assert not partial.exists()
+    clean = {
+        p.relative_to(clean_run): p for d in ("results", "reports") for p in _files(clean_run / d)
+    }
+    resumed = {
+        p.relative_to(workdir): p for d in ("results", "reports") for p in _files(workdir / d)
+    }
+    assert set(clean) == set(resumed)
+    differing = sorted(str(k) for k in clean if sha256_file(clean[k]) != sha256_file(resumed[k]))
+    assert not differing, differing
