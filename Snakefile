@@ -9,6 +9,7 @@ from snakemake.utils import min_version, validate
 
 from smpvisco.core.config_rules import check_config, schema_error_line
 from smpvisco.core.errors import InputError
+from smpvisco.core.provenance import mark_manifest_stale
 from smpvisco.core.workdir import claim_workdir, clear_stale_state
 
 # Two jobs share two cores: one BLAS thread per job avoids oversubscription, which made the
@@ -37,6 +38,14 @@ except InputError as error:
 # other run of this workflow is alive here, they are stale and go before this run starts.
 if claim_workdir():
     clear_stale_state()
+
+
+onerror:
+    # The artifacts of the previous run stay; the manifest says they are not this run's.
+    mark_manifest_stale(
+        "results/manifest.json",
+        "a later run failed before finishing",
+    )
 
 
 report: "workflow/report/workflow.rst"

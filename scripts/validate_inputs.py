@@ -10,7 +10,7 @@ with pipeline_step(snakemake) as log:
         "dataset": params.dataset,
         "ingest": params.ingest,
         "mastercurve": {"T_ref": params.T_ref},
-        "evaluation": {"truth": params.truth},
+        "evaluation": {"truth": str(snakemake.input.truth) if snakemake.input.truth else None},
     }
     stamp = validate_run_inputs(config, list(snakemake.input.raw))
     for warning in stamp["warnings"]:

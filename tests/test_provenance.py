@@ -96,3 +96,120 @@ def test_code_digest_follows_imports_transitively(tmp_path):
     assert code_digest(script, pkg) == first  # not imported: no rerun
     (pkg / "c.py").write_text("X = 2\n")
     assert code_digest(script, pkg) != first  # imported through a -> sub.b -> c
+
+
+def test_bad_input_is_one_line_on_the_console_and_a_traceback_in_the_log(tmp_path, capsys):
+    from smpvisco.core.errors import InputError
+
+    smk = _fake_snakemake(tmp_path, {})
+    with pytest.raises(SystemExit) as exit_info, pipeline_step(smk):
+        raise InputError("raw/a.csv", "non-numeric value 'x' in column 'stress'", "row 12")
+    assert exit_info.value.code == 1
+    console = capsys.readouterr().err.splitlines()
+    assert console[0] == "InputError: raw/a.csv:row 12: non-numeric value 'x' in column 'stress'"
+    assert sum("raw/a.csv:row 12" in line for line in console) == 1
+    assert not any("Traceback" in line for line in console)
+    log = (tmp_path / "demo.log").read_text()
+    assert "Traceback" in log and "raw/a.csv:row 12" in log
+    assert not (tmp_path / "prov.json").exists()
+
+
+def test_records_carry_no_clock_and_timings_go_to_the_log_folder(tmp_path):
+    from smpvisco.core.provenance import add_timings
+
+    smk = _fake_snakemake(tmp_path, {})
+    with pipeline_step(smk):
+        (tmp_path / "out.txt").write_text("result")
+        add_timings(solve_s=1.5)
+    first = (tmp_path / "prov.json").read_bytes()
+    timing = json.loads((tmp_path / "timings" / "prov.json").read_text())
+    assert timing["solve_s"] == 1.5 and timing["wall_time_s"] >= 0
+    with pipeline_step(smk):
+        (tmp_path / "out.txt").write_text("result")
+    assert (tmp_path / "prov.json").read_bytes() == first  # byte-identical on a rerun
+    assert "solve_s" not in json.loads((tmp_path / "timings" / "prov.json").read_text())
+
+
+def test_failed_run_marks_the_previous_manifest_stale(tmp_path):
+    from smpvisco.core.provenance import mark_manifest_stale, run_manifest
+
+    (tmp_path / "a.txt").write_text("a")
+    records = [{"rule": "first", "outputs": {"a.txt": hashlib.sha256(b"a").hexdigest()}}]
+    manifest = run_manifest(records, root=tmp_path)
+    assert manifest["status"] == "current" and len(manifest["run"]) == 16
+    assert run_manifest(records, root=tmp_path)["run"] == manifest["run"]
+    path = tmp_path / "manifest.json"
+    assert not mark_manifest_stale(path, "failed")
+    atomic_write_json(path, manifest)
+    assert mark_manifest_stale(path, "a later run failed")
+    marked = json.loads(path.read_text())
+    assert marked["status"] == "stale" and manifest["run"] in marked["stale_reason"]
+
+
+def test_partial_files_and_stale_locks_are_cleared_only_without_a_live_run(tmp_path):
+    import subprocess
+    import sys
+
+    from smpvisco.core.io import remove_partial_files
+    from smpvisco.core.workdir import claim_workdir, clear_stale_state
+
+    part = tmp_path / "results" / "prony" / ".prony.json.abc.part.json"
+    part.parent.mkdir(parents=True)
+    part.write_text("{half")
+    keep = tmp_path / "results" / "prony" / "prony.json"
+    keep.write_text("{}")
+    lock = tmp_path / ".snakemake" / "locks" / "0.input.lock"
+    lock.parent.mkdir(parents=True)
+    lock.write_text("x")
+    # Another live process holds the run lock: nothing may be cleared.
+    holder = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import sys, time; from smpvisco.core.workdir import claim_workdir; "
+            f"assert claim_workdir({str(tmp_path)!r}); print('held', flush=True); time.sleep(60)",
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        assert not claim_workdir(tmp_path)
+    finally:
+        holder.kill()
+        holder.wait()
+    # The holder died (as under SIGKILL): the kernel released its lock.
+    assert claim_workdir(tmp_path)
+    removed = clear_stale_state(tmp_path)
+    assert set(removed) == {lock, part} and keep.exists()
+    assert remove_partial_files(tmp_path / "missing") == []
+
+
+def test_progress_prints_at_a_modest_rate():
+    import io
+
+    from smpvisco.core.progress import ThrottledProgress
+
+    now = [0.0]
+    stream = io.StringIO()
+    progress = ThrottledProgress(
+        "simulate_membrane",
+        total_time_s=1000.0,
+        interval_s=30.0,
+        stream=stream,
+        clock=lambda: now[0],
+    )
+    for step in range(600):  # one step per second of wall time, 10 minutes
+        now[0] = float(step + 1)
+        progress(
+            {
+                "step": step,
+                "segment": "heat",
+                "temperature_C": 50.0,
+                "time_s": step,
+                "newton_iterations": 2,
+            }
+        )
+    lines = stream.getvalue().splitlines()
+    assert len(lines) == 20  # every 30 s, not every step
+    assert "step 299 (heat)" in lines[9] and "Newton 2" in lines[9] and "ETA" in lines[9]

@@ -27,6 +27,7 @@ from smpvisco.core.provenance import sha256_file
 
 sys.path.insert(0, str(Path(__file__).parent))
 import test_corpus as corpus  # noqa: E402
+from test_browser import check_report, needs_chromium  # noqa: E402
 from test_workflow import CI_CONFIG, SNAKEMAKE, make_workdir, snakemake  # noqa: E402
 
 pytestmark = pytest.mark.slow
@@ -118,3 +119,27 @@ def test_killed_run_resumes_and_matches_a_clean_run_byte_for_byte(clean_run, tmp
     assert set(clean) == set(resumed)
     differing = sorted(str(k) for k in clean if sha256_file(clean[k]) != sha256_file(resumed[k]))
     assert not differing, differing
+
+
+# Sections every CI report must carry (the CI configuration runs every stage, with a truth).
+SECTIONS = (
+    "Summary",
+    *(f"Fig. {n}:" for n in range(1, 9)),
+    "Claims of the paper",
+    "Virtual specimen",
+    "Modelling choices",
+    "Tolerance checks",
+    "Provenance",
+    "How to reproduce",
+)
+
+
+@needs_chromium
+def test_report_in_a_real_browser(clean_run, tmp_path):
+    findings, screenshot = check_report(clean_run / "reports/report.html", tmp_path)
+    assert len(findings["images"]) == 8
+    assert all(image["width"] > 0 and image["height"] > 0 for image in findings["images"])
+    assert findings["problems"] == []
+    for section in SECTIONS:
+        assert any(h.startswith(section) for h in findings["headings"]), section
+    assert screenshot.stat().st_size > 10_000

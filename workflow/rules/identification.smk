@@ -21,7 +21,6 @@ rule validate_inputs:
         dataset=config["dataset"],
         ingest=config["ingest"],
         T_ref=config["mastercurve"]["T_ref"],
-        truth=config["evaluation"]["truth"],
     script:
         "../../scripts/validate_inputs.py"
 

@@ -191,13 +191,52 @@ def run_manifest(records: list[dict], root=".") -> dict:
             for path, digest in record.get("outputs", {}).items()
         )
         (current if ok else stale).append(record)
+    ordered = sorted(current, key=lambda r: (r["rule"], sorted(r.get("outputs", {}))))
+    run = hashlib.sha256()
+    for record in ordered:
+        for path, digest in sorted(record.get("outputs", {}).items()):
+            run.update(f"{path} {digest}\n".encode())
     return {
+        "run": run.hexdigest()[:16],
+        "status": "current",
         "project_version": project_version(),
         "packages": package_versions(),
         "n_records": len(current),
-        "records": sorted(current, key=lambda r: r["rule"]),
+        "records": ordered,
         "stale": sorted(r["rule"] for r in stale),
     }
+
+
+def mark_manifest_stale(path, reason: str) -> bool:
+    """After a failed run: mark the manifest of the previous run as not current.
+
+    The artifacts it lists (``prony.json``, ``report.html``, ...) belong to the run named
+    by its ``run`` digest, not to the run that just failed.
+
+    Parameters
+    ----------
+    path : path
+        ``results/manifest.json``.
+    reason : str
+        What happened, recorded in the manifest.
+
+    Returns
+    -------
+    bool
+        False when there is no manifest to mark.
+    """
+    import json
+
+    path = Path(path)
+    if not path.is_file():
+        return False
+    manifest = json.loads(path.read_text())
+    manifest["status"] = "stale"
+    manifest["stale_reason"] = (
+        f"{reason}; the artifacts listed belong to run {manifest.get('run', '(unknown)')}"
+    )
+    atomic_write_json(path, manifest)
+    return True
 
 
 def _package_root() -> Path:
