@@ -138,7 +138,13 @@ def test_changed_parameter_changes_exactly_the_downstream_records(ci_run, tmp_pa
 def test_one_figure_runs_only_what_it_needs(tmp_path):
     workdir = make_workdir(tmp_path / "fig2")
     jobs = dry_run_jobs(workdir, "fig2", "--configfile", CI_CONFIG)
-    assert set(jobs) == {"ingest_segments", "shift_mastercurve", "plot_fig2", "fig2"}
+    assert set(jobs) == {
+        "validate_inputs",
+        "ingest_segments",
+        "shift_mastercurve",
+        "plot_fig2",
+        "fig2",
+    }
 
 
 def test_invalid_config_names_the_key(tmp_path):
