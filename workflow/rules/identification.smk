@@ -1,7 +1,10 @@
 # Identification chain: raw DMA segments -> master curve -> spectrum -> Prony -> DMA sweep.
 # validate_inputs reads every input file of the run first; every rule that reads raw data
-# or starts a chain waits for its stamp (ancient: the stamp orders the jobs, its time does
-# not trigger reruns), so a bad input stops the run before any artifact is written.
+# or starts a chain waits for its stamp, so a bad input stops the run before any artifact
+# is written.  (Not ancient(): Snakemake then skips the other rerun triggers of a job whose
+# ancient input is being remade, so a changed parameter or raw file would go unnoticed.
+# The price: a change that reruns this check, e.g. of T_ref, reruns ingest_segments and
+# the virtual experiments too.)
 
 
 rule validate_inputs:
@@ -28,7 +31,7 @@ rule validate_inputs:
 rule ingest_segments:
     input:
         raw=raw_relaxation_inputs,
-        validated=ancient(rules.validate_inputs.output.stamp),
+        validated=rules.validate_inputs.output.stamp,
     output:
         segments="results/segments/segments.csv",
         report="results/segments/ingest_report.json",
@@ -51,7 +54,7 @@ rule ingest_segments:
 rule shift_mastercurve:
     input:
         segments=rules.ingest_segments.output.segments,
-        validated=ancient(rules.validate_inputs.output.stamp),
+        validated=rules.validate_inputs.output.stamp,
     output:
         shift_factors=report(
             "results/mastercurve/shift_factors.csv",
@@ -78,7 +81,7 @@ rule shift_mastercurve:
 rule compute_spectrum:
     input:
         master_curve=rules.shift_mastercurve.output.master_curve,
-        validated=ancient(rules.validate_inputs.output.stamp),
+        validated=rules.validate_inputs.output.stamp,
     output:
         spectrum="results/spectrum/spectrum.csv",
         fit="results/spectrum/log_polynomial.json",
@@ -101,7 +104,7 @@ rule discretise_prony:
         master_curve=rules.shift_mastercurve.output.master_curve,
         shift_fit=rules.shift_mastercurve.output.shift_fit,
         fit=rules.compute_spectrum.output.fit,
-        validated=ancient(rules.validate_inputs.output.stamp),
+        validated=rules.validate_inputs.output.stamp,
     output:
         prony="results/prony/prony.json",
         table=report(
@@ -131,7 +134,7 @@ rule predict_dma_sweep:
     input:
         prony=rules.discretise_prony.output.prony,
         measured=config["dataset"]["temperature_sweep"] or [],
-        validated=ancient(rules.validate_inputs.output.stamp),
+        validated=rules.validate_inputs.output.stamp,
     output:
         sweep="results/dma_sweep/sweep.csv",
         metrics="results/dma_sweep/metrics.json",

@@ -29,7 +29,7 @@ rule simulate_membrane:
 
 rule plot_fig7:
     input:
-        validated=ancient(rules.validate_inputs.output.stamp),
+        validated=rules.validate_inputs.output.stamp,
     output:
         figure=report(
             "reports/figures/fig7.png",

@@ -46,7 +46,7 @@ if RECOVERY_TRUTH:
     rule simulate_virtual_experiment:
         input:
             truth=config["evaluation"]["truth"],
-            validated=ancient(rules.validate_inputs.output.stamp),
+            validated=rules.validate_inputs.output.stamp,
         output:
             history="results/recovery/virtual/{case}/history.csv",
             metrics="results/recovery/virtual/{case}/metrics.json",
