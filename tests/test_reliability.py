@@ -143,3 +143,14 @@ def test_report_in_a_real_browser(clean_run, tmp_path):
     for section in SECTIONS:
         assert any(h.startswith(section) for h in findings["headings"]), section
     assert screenshot.stat().st_size > 10_000
+
+
+def test_changed_reference_temperature_or_raw_file_reruns_the_chain(clean_run, tmp_path):
+    # Regression: with the stamp as an ancient() input, Snakemake reran only
+    # validate_inputs and ignored the changed T_ref of shift_mastercurve.
+    override = tmp_path / "tref.yaml"
+    override.write_text("mastercurve:\n  T_ref: 154.0\n")
+    out = snakemake(clean_run, "-n", "--quiet", "rules", "--configfile", CI_CONFIG, str(override))
+    text = out.stdout + out.stderr
+    for rule in ("validate_inputs", "shift_mastercurve", "discretise_prony", "build_report"):
+        assert rule in text, text[-2000:]
