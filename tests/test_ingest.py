@@ -210,7 +210,15 @@ def test_prepare_reports_temperature_mean_and_modulus(tmp_path):
     assert entry["hold_strain"] == pytest.approx(0.004, rel=1e-12)
     assert entry["n_raw"] == raw.time_s.size
     assert entry["n_kept"] == np.count_nonzero(raw.time_s >= 10.0)
-    assert set(frame.columns) == {"segment", "temperature_C", "time_s", "modulus_MPa"}
+    assert set(frame.columns) == {
+        "segment",
+        "temperature_C",
+        "time_s",
+        "modulus_MPa",
+        "n_samples",
+    }
+    # every kept raw sample lands in exactly one resampled point
+    assert frame["n_samples"].sum() == entry["n_kept"]
     # Geometric-mean resampling: with x = log10 t, f = log10 E(x) and a bin of width
     # w = 1/20 decade, Jensen's inequality bounds |mean f(x) - f(mean x)| by
     # max|f''| var(x) / 2 <= max|f''| w^2 / 8 (var of anything on an interval <= (w/2)^2).

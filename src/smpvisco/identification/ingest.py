@@ -965,6 +965,7 @@ def _prepare_one(seg: RawSegment, opts: IngestOptions):
         )
     resampled = {"time": time_r, "modulus": modulus_r, "counts": counts, "noise": noise}
     entry = _report_entry(seg, hold_strain, t_keep, n_kept, resampled)
+    entry["_counts"] = counts
     return time_r, modulus_r, entry
 
 
@@ -1071,7 +1072,8 @@ def prepare_segments(
     """Validate, trim, correct for the finite rise and log-resample the segments.
 
     Returns ``(frame, report)``: the long table ``segment, temperature_C, time_s,
-    modulus_MPa`` (segments by ascending temperature, time ascending within each) and a
+    modulus_MPa, n_samples`` (segments by ascending temperature, time ascending within
+    each; ``n_samples`` raw samples behind each point) and a
     JSON-ready report with one entry per segment (same order).  All segments are checked
     before anything is returned; several problems are raised together.
     """
@@ -1123,6 +1125,9 @@ def _assemble(prepared, entries, opts: IngestOptions):
                     "temperature_C": np.full(time_r.size, entry["temperature_mean_C"]),
                     "time_s": time_r,
                     "modulus_MPa": modulus_r,
+                    # raw samples behind each resampled point: its noise is the file's
+                    # per-sample noise / sqrt(n_samples) (the bootstrap draws from it)
+                    "n_samples": entry.pop("_counts").astype(np.int64),
                 }
             )
         )
