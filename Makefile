@@ -25,7 +25,7 @@ reproduce: $(STAMP)
 	$(SNAKEMAKE) --report reports/snakemake-report.html
 
 test: $(STAMP)
-	$(BIN)/pytest -n $(JOBS) -q
+	$(BIN)/pytest -n $(JOBS) --dist loadgroup -q
 
 test-fast: $(STAMP)
 	$(BIN)/pytest -n $(JOBS) -q -m "not slow"

@@ -30,7 +30,9 @@ import test_corpus as corpus  # noqa: E402
 from test_browser import check_report, needs_chromium  # noqa: E402
 from test_workflow import CI_CONFIG, SNAKEMAKE, make_workdir, snakemake  # noqa: E402
 
-pytestmark = pytest.mark.slow
+# One worker runs the whole module (make test: --dist loadgroup), so the clean CI run of
+# the module fixture is made once, not once per xdist worker.
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("reliability")]
 
 SAMPLE = (
     "seg: set point 20 degC off",
