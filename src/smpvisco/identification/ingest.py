@@ -257,7 +257,7 @@ def _regular_row_count(raw: bytes, head: _Head, n_fields: int, delimiter: str) -
 _CHUNK_ROWS = 250_000
 
 
-def _fast_cells(path, head, n_rows, names, delimiter, numeric, text):
+def _fast_cells(path, head, n_rows, names, *, delimiter, numeric, text):
     """Cells of a regular data block parsed in C, or None when any cell is not clean."""
     usecols = sorted(names.index(n) for n in (*numeric, *text))
     dtype = {names.index(n): float for n in numeric} | {names.index(n): str for n in text}
@@ -314,7 +314,7 @@ def _data_lines(path: Path, raw: bytes, head: _Head):
     return np.array(numbers, dtype=np.int64), texts
 
 
-def _slow_cells(path, numbers, texts, names, delimiter, numeric, text):
+def _slow_cells(path, numbers, texts, names, *, delimiter, numeric, text):
     """Cells of an irregular block; the first bad row or cell raises with its line."""
     n_fields = len(names)
     for k, line in enumerate(texts):
@@ -381,13 +381,17 @@ def _read_table(path: Path, delimiter: str, choose) -> _Table:
     cells = None
     if n_rows is not None:
         del raw  # the fast reader streams the file from disk
-        cells = _fast_cells(path, head, n_rows, names, delimiter, numeric, text)
+        cells = _fast_cells(
+            path, head, n_rows, names, delimiter=delimiter, numeric=numeric, text=text
+        )
         rows = head.header_row + 1 + np.arange(n_rows, dtype=np.int64)
     if cells is None:
         raw = _read_bytes(path) if n_rows is not None else raw
         rows, texts = _data_lines(path, raw, head)
         del raw
-        cells = _slow_cells(path, rows, texts, names, delimiter, numeric, text)
+        cells = _slow_cells(
+            path, rows, texts, names, delimiter=delimiter, numeric=numeric, text=text
+        )
     return _Table(head.comments, head.header_row, names, units, rows, cells)
 
 
