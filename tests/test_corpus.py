@@ -350,7 +350,8 @@ BAD = [
         S,
         set_config("dataset.columns", {"modulus": "E"}),
         "",
-        "Additional properties are not allowed \\('modulus'",
+        # refused by the schema here; by the reader if the schema admits any role name
+        "Additional properties are not allowed \\('modulus'|unknown column role 'modulus'",
     ),
     Case(
         "long: missing segment column",
