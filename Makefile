@@ -6,7 +6,8 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 JOBS ?= 2
-SNAKEMAKE := $(BIN)/snakemake --workflow-profile workflow/profiles/default -j$(JOBS)
+# profiles/default (cores, rerun-incomplete) is found by Snakemake itself, as for a bare run.
+SNAKEMAKE := $(BIN)/snakemake -j$(JOBS)
 
 .PHONY: venv reproduce test test-fast lint bench bench-membrane clean
 
@@ -24,7 +25,7 @@ reproduce: $(STAMP)
 	$(SNAKEMAKE) --report reports/snakemake-report.html
 
 test: $(STAMP)
-	$(BIN)/pytest -n $(JOBS) -q
+	$(BIN)/pytest -n $(JOBS) --dist loadgroup -q
 
 test-fast: $(STAMP)
 	$(BIN)/pytest -n $(JOBS) -q -m "not slow"

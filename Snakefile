@@ -2,9 +2,15 @@
 # Full run: `snakemake -j2`; one figure: `snakemake -j2 fig2`; checks: `snakemake -j2 check`.
 
 import os
+import sys
 
+from snakemake.exceptions import WorkflowError
 from snakemake.utils import min_version, validate
 
+from smpvisco.core.config_rules import check_config, schema_error_line
+from smpvisco.core.errors import InputError
+from smpvisco.core.provenance import mark_manifest_stale
+from smpvisco.core.workdir import claim_workdir, clear_stale_state
 from smpvisco.mechanics.protocols import build_protocol, protocols_from_config
 
 # Two jobs share two cores: one BLAS thread per job avoids oversubscription, which made the
@@ -19,20 +25,52 @@ min_version("9.0")
 configfile: os.path.join(workflow.basedir, "config.yaml")
 
 
-# Protocols first: the package's schema check names the bad key and the problem, where
-# Snakemake's validate can only say which segment fails its oneOf (kind) branches.
-if "protocols" in config:
-    protocols_from_config(config["protocols"])
-if "protocol" in config.get("membrane", {}):
-    build_protocol("protocol", config["membrane"]["protocol"], "config.yaml:membrane")
-validate(config, schema="workflow/schemas/config.schema.yaml")
+# Before the DAG, one line naming the key, nothing written. The protocols first: the
+# package's schema check names the bad key and the problem, where Snakemake's validate can
+# only say which segment fails its oneOf (kind) branches. Then the schema checks each key,
+# and check_config the rules that tie keys together (dma.T_min < dma.T_max, the input
+# paths exist, once inputs.smk has resolved them against the project).
+try:
+    if "protocols" in config:
+        protocols_from_config(config["protocols"])
+    if "protocol" in config.get("membrane", {}):
+        build_protocol(
+            "protocol", config["membrane"]["protocol"], "config.yaml:membrane"
+        )
+except InputError as error:
+    sys.exit(f"InputError: {error}")
+try:
+    validate(config, schema="workflow/schemas/config.schema.yaml")
+except WorkflowError as error:
+    sys.exit(f"InputError: {schema_error_line(error)}")
+
+
+include: "workflow/rules/inputs.smk"
+
+
+try:
+    check_config(config)
+except InputError as error:
+    sys.exit(f"InputError: {error}")
+
+# A run killed with SIGKILL leaves Snakemake's locks and partial files behind; when no
+# other run of this workflow is alive here, they are stale and go before this run starts.
+if claim_workdir():
+    clear_stale_state()
+
+
+onerror:
+    # The artifacts of the previous run stay; the manifest says they are not this run's.
+    mark_manifest_stale(
+        "results/manifest.json",
+        "a later run failed before finishing",
+    )
 
 
 report: "workflow/report/workflow.rst"
 
 
 include: "workflow/rules/common.smk"
-include: "workflow/rules/inputs.smk"
 include: "workflow/rules/identification.smk"
 include: "workflow/rules/figures.smk"
 

@@ -7,7 +7,7 @@ from smpvisco.identification.master_input import ingest_by_format
 
 with pipeline_step(snakemake) as log:
     frame, report = ingest_by_format(
-        list(snakemake.input), snakemake.params.dataset, snakemake.params.ingest
+        list(snakemake.input.raw), snakemake.params.dataset, snakemake.params.ingest
     )
     log.info("%s input: %d curves, %d points", report["format"], report["n_segments"], len(frame))
     atomic_write_csv(snakemake.output.segments, frame)

@@ -7,7 +7,7 @@ from smpvisco.analysis.n_study import Identification, StudyRuns, n_study
 from smpvisco.analysis.recovery_claims import n_study_summary
 from smpvisco.core.io import atomic_write_csv, atomic_write_json
 from smpvisco.core.labels import VIRTUAL_LABEL
-from smpvisco.core.provenance import pipeline_step
+from smpvisco.core.provenance import add_timings, pipeline_step
 from smpvisco.identification.prony import read_identification
 from smpvisco.mechanics.protocols import protocols_from_config
 from smpvisco.mechanics.uniaxial import StepControl
@@ -46,5 +46,15 @@ with pipeline_step(snakemake) as log:
         log=log,
     )
     log.info("N study against %s:\n%s", label, table.to_string())
+    # Wall times vary from run to run: they go to the timing log, not to n_study.csv.
+    add_timings(
+        run_s=dict(
+            zip(
+                table["case"] + "_N" + table["n_terms_requested"].astype(str),
+                table.pop("wall_time_s"),
+                strict=True,
+            )
+        )
+    )
     atomic_write_csv(snakemake.output.table, table)
     atomic_write_json(snakemake.output.metrics, n_study_summary(table, label))

@@ -19,7 +19,7 @@ from smpvisco.core.provenance import sha256_file
 
 REPO = Path(__file__).resolve().parents[1]
 SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
-LINKED = ("Snakefile", "config.yaml", "workflow", "scripts", "data", "tests")
+LINKED = ("Snakefile", "config.yaml", "profiles", "workflow", "scripts", "data", "tests")
 CI_CONFIG = "tests/config.ci.yaml"
 
 pytestmark = pytest.mark.slow
@@ -144,7 +144,13 @@ def test_changed_parameter_changes_exactly_the_downstream_records(ci_run, tmp_pa
 def test_one_figure_runs_only_what_it_needs(tmp_path):
     workdir = make_workdir(tmp_path / "fig2")
     jobs = dry_run_jobs(workdir, "fig2", "--configfile", CI_CONFIG)
-    assert set(jobs) == {"ingest_segments", "shift_mastercurve", "plot_fig2", "fig2"}
+    assert set(jobs) == {
+        "validate_inputs",
+        "ingest_segments",
+        "shift_mastercurve",
+        "plot_fig2",
+        "fig2",
+    }
 
 
 def test_invalid_config_names_the_key(tmp_path):
@@ -154,7 +160,7 @@ def test_invalid_config_names_the_key(tmp_path):
     out = snakemake(workdir, "-n", "--configfile", CI_CONFIG, str(override), check=False)
     assert out.returncode != 0
     message = out.stdout + out.stderr
-    assert "['prony']['n_terms']" in message and "minimum" in message
+    assert "InputError: config:prony.n_terms: 1 is less than the minimum" in message
 
 
 def test_bad_raw_file_stops_the_run_with_file_and_row(tmp_path):

@@ -1,9 +1,37 @@
 # Identification chain: raw DMA segments -> master curve -> spectrum -> Prony -> DMA sweep.
+# validate_inputs reads every input file of the run first; every rule that reads raw data
+# or starts a chain waits for its stamp, so a bad input stops the run before any artifact
+# is written.  (Not ancient(): Snakemake then skips the other rerun triggers of a job whose
+# ancient input is being remade, so a changed parameter or raw file would go unnoticed.
+# The price: a change that reruns this check, e.g. of T_ref, reruns ingest_segments and
+# the virtual experiments too.)
+
+
+rule validate_inputs:
+    input:
+        raw=raw_dataset_inputs,
+        sweep=config["dataset"]["temperature_sweep"] or [],
+        truth=config["evaluation"]["truth"] or [],
+    output:
+        stamp="results/validated.json",
+        provenance="results/provenance/validate_inputs.json",
+    log:
+        "logs/validate_inputs.log",
+    conda:
+        "../envs/smpvisco.yaml"
+    params:
+        code=script_code("validate_inputs"),
+        dataset=config["dataset"],
+        ingest=config["ingest"],
+        T_ref=config["mastercurve"]["T_ref"],
+    script:
+        "../../scripts/validate_inputs.py"
 
 
 rule ingest_segments:
     input:
-        raw_dataset_inputs,
+        raw=raw_dataset_inputs,
+        validated=rules.validate_inputs.output.stamp,
     output:
         segments="results/segments/segments.csv",
         report="results/segments/ingest_report.json",
@@ -27,6 +55,7 @@ rule shift_mastercurve:
     input:
         segments=rules.ingest_segments.output.segments,
         shift_factors=config["dataset"].get("shift_factors") or [],
+        validated=rules.validate_inputs.output.stamp,
     output:
         shift_factors=report(
             "results/mastercurve/shift_factors.csv",
@@ -55,6 +84,7 @@ rule shift_mastercurve:
 rule compute_spectrum:
     input:
         master_curve=rules.shift_mastercurve.output.master_curve,
+        validated=rules.validate_inputs.output.stamp,
     output:
         spectrum="results/spectrum/spectrum.csv",
         fit="results/spectrum/log_polynomial.json",
@@ -78,6 +108,7 @@ rule discretise_prony:
         shift_fit=rules.shift_mastercurve.output.shift_fit,
         master_frequency=rules.shift_mastercurve.output.master_frequency,
         fit=rules.compute_spectrum.output.fit,
+        validated=rules.validate_inputs.output.stamp,
     output:
         prony="results/prony/prony.json",
         table=report(
@@ -110,6 +141,7 @@ rule predict_dma_sweep:
         prony=rules.discretise_prony.output.prony,
         shift_factors=rules.shift_mastercurve.output.shift_factors,
         measured=config["dataset"]["temperature_sweep"] or [],
+        validated=rules.validate_inputs.output.stamp,
     output:
         sweep="results/dma_sweep/sweep.csv",
         metrics="results/dma_sweep/metrics.json",

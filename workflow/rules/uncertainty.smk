@@ -89,6 +89,7 @@ if config["evaluation"]["truth"]:
     rule coverage_realisation:
         input:
             truth=config["evaluation"]["truth"],
+            validated=rules.validate_inputs.output.stamp,
         output:
             realisation="results/coverage/realisation_{realisation}.json",
             provenance="results/provenance/coverage_realisation_{realisation}.json",

@@ -13,7 +13,12 @@ properties:
     additionalProperties: false
     required: [name, format, path]
     properties:
-      name: {type: string, minLength: 1}
+      name:
+        type: string
+        # Shown in figures and embedded in the Snakemake report's <script> element: text
+        # only, no markup characters (< > & quotes, backslash).
+        pattern: "^[A-Za-z0-9_$][A-Za-z0-9 _.,:()\\[\\]{}$^+-]*$"
+        maxLength: 80
       format: {type: string, enum: [segments, long, master_curve, frequency]}
       path: {type: string, minLength: 1, description: folder of segment CSVs or one long table}
       pattern: {type: string, default: "*.csv"}
@@ -26,6 +31,14 @@ properties:
           modulus: {type: string, default: modulus}
           temperature: {type: string, default: temperature}
           segment: {type: string, default: segment}
+      long_units:
+        type: object
+        description: units of the long table's columns when its header has none
+        additionalProperties: false
+        properties:
+          time: {type: string}
+          modulus: {type: string}
+          temperature: {type: string}
       temperature_sweep:
         type: [string, "null"]
         default: null
@@ -37,11 +50,11 @@ properties:
         description: "master_curve only: shift factors the curve was built with (or null)"
       columns:
         type: object
-        description: "master_curve / frequency: role -> column name (time, frequency, modulus, storage, loss, complex, tan_delta, temperature, segment)"
+        description: "role -> column name. Segment CSVs: time, temperature, strain, stress (the reader refuses other roles); master_curve / frequency: time, frequency, modulus, storage, loss, complex, tan_delta, temperature, segment"
         additionalProperties: {type: string}
       units:
         type: object
-        description: "master_curve / frequency: role -> unit for headers without one"
+        description: "role -> unit for headers without one (segment CSVs, master_curve, frequency)"
         additionalProperties: {type: string}
       sheet:
         type: [string, integer, "null"]

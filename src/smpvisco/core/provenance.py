@@ -2,7 +2,10 @@
 
 Every workflow step writes one JSON record next to its outputs with the sha256 of each
 output and input, the config section the step used (its Snakemake params), the project
-version from git, the versions of the scientific packages, and start and end time.
+version from git and the versions of the scientific packages.  No clock reading goes into
+a record or any other artifact under ``results/``, so two runs on the same inputs give
+the same bytes; start, end and wall times go to ``logs/timings/<record>.json``
+(:func:`add_timings` adds a step's own timings there).
 ``pipeline_step`` wraps a script body so that logging goes to the rule's log file and the
 record is written only when the body succeeded.
 """
@@ -13,11 +16,13 @@ import hashlib
 import logging
 import subprocess
 import sys
+import time
 from contextlib import contextmanager
 from datetime import UTC, datetime
 from importlib import metadata
 from pathlib import Path
 
+from smpvisco.core.errors import InputError
 from smpvisco.core.io import atomic_write_json
 
 SCIENTIFIC_PACKAGES = (
@@ -97,16 +102,12 @@ def project_version() -> str:
         return _package_version()
 
 
-def _now() -> str:
-    return datetime.now(UTC).isoformat(timespec="seconds")
-
-
 def _files(named) -> list[str]:
     return [str(p) for p in named if Path(str(p)).is_file()]
 
 
-def build_record(rule, inputs, outputs, params, started, finished) -> dict:
-    """The provenance record of one job.
+def build_record(rule, inputs, outputs, params) -> dict:
+    """The provenance record of one step (no clock readings: see the module docstring).
 
     Parameters
     ----------
@@ -116,13 +117,11 @@ def build_record(rule, inputs, outputs, params, started, finished) -> dict:
         Files read and written; each gets its SHA-256.
     params : dict
         The rule's parameters (config values and the code digest).
-    started, finished : str
-        ISO times.
 
     Returns
     -------
     dict
-        ``rule, outputs, inputs, params, project_version, packages, started, finished``.
+        ``rule, outputs, inputs, params, project_version, packages``.
     """
     return {
         "rule": rule,
@@ -131,8 +130,6 @@ def build_record(rule, inputs, outputs, params, started, finished) -> dict:
         "params": params,
         "project_version": project_version(),
         "packages": package_versions(),
-        "started": started,
-        "finished": finished,
     }
 
 
@@ -141,12 +138,60 @@ def _params_dict(params) -> dict:
     return {k: params[k] for k in keys}
 
 
+_TIMINGS: dict = {}
+
+
+def add_timings(**values) -> None:
+    """Timings of the running step (seconds) for its ``logs/timings`` file, never for an
+    artifact: wall times differ from run to run and would break byte reproducibility.
+
+    Parameters
+    ----------
+    **values : float or dict
+        Named timings, merged into the step's timing file.
+    """
+    _TIMINGS.update(values)
+
+
+def _timings_path(smk, log_path):
+    if not log_path:
+        return None
+    return Path(log_path).parent / "timings" / (Path(str(smk.output.provenance)).stem + ".json")
+
+
+class _FileOnly(logging.Filter):
+    """Keeps records marked ``file_only`` (the traceback of a bad-input error) off the
+    console: the console shows the error in one line."""
+
+    def filter(self, record):
+        return not getattr(record, "file_only", False)
+
+
+def _configure_logging(log_path):
+    handlers = [logging.FileHandler(log_path, mode="w")] if log_path else []
+    console = logging.StreamHandler(sys.stderr)
+    # the log file gets everything; the console (Snakemake's output) only what needs a look
+    console.setLevel(logging.WARNING if log_path else logging.INFO)
+    console.addFilter(_FileOnly())
+    handlers.append(console)
+    logging.basicConfig(
+        level=logging.INFO,
+        format="%(asctime)s %(name)s %(levelname)s %(message)s",
+        handlers=handlers,
+        force=True,
+    )
+    logging.captureWarnings(True)
+
+
 @contextmanager
 def pipeline_step(smk):
     """Run a Snakemake script body with logging to ``smk.log[0]`` and a provenance record.
 
     The record goes to ``smk.output.provenance``; it is written last, after every other
-    output exists, so a failed step leaves no record.
+    output exists, so a failed step leaves no record.  Bad input
+    (:class:`smpvisco.core.errors.InputError`) is printed once, as the first line of the
+    step's console output (``InputError: <file>:<where>: <problem>``), its traceback only
+    in the log, and the step exits with status 1.
 
     Parameters
     ----------
@@ -159,32 +204,31 @@ def pipeline_step(smk):
         The step's logger (file: everything; console: warnings and errors).
     """
     log_path = smk.log[0] if len(smk.log) else None
-    handlers = [logging.FileHandler(log_path, mode="w")] if log_path else []
-    console = logging.StreamHandler(sys.stderr)
-    # the log file gets everything; the console (Snakemake's output) only what needs a look
-    console.setLevel(logging.WARNING if log_path else logging.INFO)
-    handlers.append(console)
-    logging.basicConfig(
-        level=logging.INFO,
-        format="%(asctime)s %(name)s %(levelname)s %(message)s",
-        handlers=handlers,
-        force=True,
-    )
-    logging.captureWarnings(True)
+    _configure_logging(log_path)
     logger = logging.getLogger(smk.rule)
-    started = _now()
+    started, clock = datetime.now(UTC), time.perf_counter()
+    _TIMINGS.clear()
     try:
         yield logger
+    except InputError as exc:
+        logger.error("step %s failed", smk.rule, exc_info=True, extra={"file_only": True})
+        print(f"InputError: {exc}", file=sys.stderr, flush=True)
+        if log_path:
+            print(f"(traceback in {log_path})", file=sys.stderr, flush=True)
+        raise SystemExit(1) from None
     except Exception:
         logger.exception("step %s failed", smk.rule)
         raise
     record_path = str(smk.output.provenance)
     outputs = [p for p in _files(smk.output) if p != record_path]
-    record = build_record(
-        smk.rule, _files(smk.input), outputs, _params_dict(smk.params), started, _now()
-    )
+    record = build_record(smk.rule, _files(smk.input), outputs, _params_dict(smk.params))
     atomic_write_json(record_path, record)
     logger.info("provenance record written to %s", record_path)
+    timings_path = _timings_path(smk, log_path)
+    if timings_path is not None:
+        timing = {"rule": smk.rule, "started": started.isoformat(timespec="seconds")}
+        timing |= {"wall_time_s": time.perf_counter() - clock, **_TIMINGS}
+        atomic_write_json(timings_path, timing)
 
 
 def run_manifest(records: list[dict], root=".") -> dict:
@@ -211,13 +255,52 @@ def run_manifest(records: list[dict], root=".") -> dict:
             for path, digest in record.get("outputs", {}).items()
         )
         (current if ok else stale).append(record)
+    ordered = sorted(current, key=lambda r: (r["rule"], sorted(r.get("outputs", {}))))
+    run = hashlib.sha256()
+    for record in ordered:
+        for path, digest in sorted(record.get("outputs", {}).items()):
+            run.update(f"{path} {digest}\n".encode())
     return {
+        "run": run.hexdigest()[:16],
+        "status": "current",
         "project_version": project_version(),
         "packages": package_versions(),
         "n_records": len(current),
-        "records": sorted(current, key=lambda r: r["rule"]),
+        "records": ordered,
         "stale": sorted(r["rule"] for r in stale),
     }
+
+
+def mark_manifest_stale(path, reason: str) -> bool:
+    """After a failed run: mark the manifest of the previous run as not current.
+
+    The artifacts it lists (``prony.json``, ``report.html``, ...) belong to the run named
+    by its ``run`` digest, not to the run that just failed.
+
+    Parameters
+    ----------
+    path : path
+        ``results/manifest.json``.
+    reason : str
+        What happened, recorded in the manifest.
+
+    Returns
+    -------
+    bool
+        False when there is no manifest to mark.
+    """
+    import json
+
+    path = Path(path)
+    if not path.is_file():
+        return False
+    manifest = json.loads(path.read_text())
+    manifest["status"] = "stale"
+    manifest["stale_reason"] = (
+        f"{reason}; the artifacts listed belong to run {manifest.get('run', '(unknown)')}"
+    )
+    atomic_write_json(path, manifest)
+    return True
 
 
 def _package_root() -> Path:

@@ -1,0 +1,83 @@
+"""Validation of every input of a run before any job writes an artifact.
+
+One call reads the raw relaxation files, the measured temperature sweep and the truth
+file (when configured) and checks the configuration rules that need the data (the
+reference temperature inside the segment temperatures).  Any problem raises
+:class:`smpvisco.core.errors.InputError` naming the file and the row, column or key.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from smpvisco.core.config_rules import check_config
+from smpvisco.core.provenance import sha256_file
+from smpvisco.identification.ingest import (
+    check_reference_temperature,
+    load_dataset,
+    read_temperature_sweep,
+)
+from smpvisco.identification.master_input import ingest_by_format
+from smpvisco.synthetic.virtual import load_truth
+
+# Read by their own readers (smpvisco.identification.master_input), not by ingest.
+TABLE_FORMATS = ("master_curve", "frequency")
+
+# The shifting accepts a reference temperature this close to the nearest segment even
+# outside the span of the segment temperatures (``shift_segments`` default).
+REFERENCE_TOLERANCE_C = 0.5
+
+
+def _table_report(source, dataset: dict, ingest: dict) -> dict:
+    """The stamp's view of a master-curve or frequency-sweep input, read by its reader.
+    A master curve is at T_ref by construction: no temperature range to check."""
+    files = [source] if isinstance(source, str | Path) else list(source)
+    frame, report = ingest_by_format(files, dataset, ingest)
+    low, high = report["temperature_min_C"], report["temperature_max_C"]
+    return {
+        "files": report["files"],
+        "n_segments": report["n_segments"],
+        "temperature_range_C": None if low is None or high is None else [low, high],
+        "warnings": [],
+    }
+
+
+def validate_run_inputs(config: dict, raw_files=None) -> dict:
+    """Check every input file of a run and the data-dependent configuration rules.
+
+    Parameters
+    ----------
+    config : dict
+        The merged, schema-valid configuration.
+    raw_files : list of path, optional
+        The raw relaxation files (default: those ``dataset.path`` and ``pattern`` name).
+
+    Returns
+    -------
+    dict
+        A stamp: sha256 of each file read, the number of segments and their temperature
+        range (no time stamps, so two runs on the same inputs give the same bytes).
+    """
+    check_config(config)
+    dataset = config["dataset"]
+    source = raw_files if raw_files is not None else dataset["path"]
+    if dataset["format"] in TABLE_FORMATS:
+        report = _table_report(source, dataset, config["ingest"])
+    else:
+        _, report = load_dataset(source, dataset["format"], {**dataset, **config["ingest"]})
+    if report["temperature_range_C"] is not None:
+        check_reference_temperature(config["mastercurve"]["T_ref"], report, REFERENCE_TOLERANCE_C)
+    files = list(report["files"])
+    if dataset.get("temperature_sweep"):
+        read_temperature_sweep(dataset["temperature_sweep"])
+        files.append(dataset["temperature_sweep"])
+    truth = (config.get("evaluation") or {}).get("truth")
+    if truth:
+        load_truth(truth)
+        files.append(truth)
+    return {
+        "files": {str(Path(p)): sha256_file(p) for p in files},
+        "n_segments": report["n_segments"],
+        "temperature_range_C": report["temperature_range_C"],
+        "warnings": report["warnings"],
+    }
