@@ -224,6 +224,9 @@ def test_newton_rate_check_sees_a_halved_geometric_tangent(monkeypatch):
 
     shim.einsum = einsum
     monkeypatch.setattr(material, "np", shim)
+    # the mutation is made in the NumPy reference route; the compiled kernel equals that
+    # route to 1e-12 (tests/test_kernel.py), so the rate check judges both through it
+    monkeypatch.setenv("SMPVISCO_MATERIAL_BACKEND", "numpy")
     constants, _ = _quadratic_constants(_relative_residuals(-0.01))
     assert constants.max() > QUADRATIC_CONSTANT_BOUND, constants
 

@@ -17,8 +17,6 @@ MAX_POSITIONAL = 6
 NOT_YET_SPLIT = {
     ("fe/assembly.py", "element_response"),
     ("fe/newton.py", "newton"),
-    ("identification/ingest.py", "_prepare_one"),
-    ("identification/ingest.py", "prepare_segments"),
     ("reporting/recovery_plots.py", "fig4_temperature_memory"),
     ("reporting/recovery_plots.py", "fig6_dual_programming"),
 }

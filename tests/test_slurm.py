@@ -3,7 +3,7 @@ bootstrap replicates with sbatch, sacct shows they ran under SLURM, and the scie
 artifacts are byte for byte those of a local run of the same jobs.
 
 Needs a running cluster (``workflow/cluster/local-slurm.sh start``, as ``.ci/run`` does)
-and the plugin (``requirements-slurm.txt``). Without them the test is skipped, unless
+and the plugin (pinned in ``requirements.txt``). Without them the test is skipped, unless
 SMPVISCO_REQUIRE_SLURM=1 (CI), where it fails.
 """
 
@@ -39,7 +39,7 @@ def _cluster_problem() -> str | None:
     try:
         import snakemake_executor_plugin_slurm  # noqa: F401
     except ImportError:
-        return "snakemake-executor-plugin-slurm is not installed (requirements-slurm.txt)"
+        return "snakemake-executor-plugin-slurm is not installed (requirements.txt)"
     ping = subprocess.run(["scontrol", "ping"], capture_output=True, text=True)
     if ping.returncode != 0 or "UP" not in ping.stdout:
         return "no SLURM controller answers (workflow/cluster/local-slurm.sh start)"

@@ -36,7 +36,9 @@ install() {
         log "packages already installed"
         return
     fi
-    DEBIAN_FRONTEND=noninteractive apt-get install -y -q "${PACKAGES[@]}" >/dev/null
+    apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
+        "${PACKAGES[@]}" >/dev/null
 }
 
 wait_for() { # wait_for <seconds> <what> <command...>

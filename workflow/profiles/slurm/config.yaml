@@ -1,5 +1,5 @@
 # Cluster profile (SLURM): `snakemake --workflow-profile workflow/profiles/slurm`.
-# Needs the executor plugin: .venv/bin/pip install -r requirements-slurm.txt
+# Needs the executor plugin, pinned in requirements.txt.
 # To run on your own cluster, set what your site requires below (partition, account,
 # QOS) and the runtime (minutes) and memory (MB) per rule; every rule not named under
 # set-resources gets default-resources. tests/test_slurm.py runs this profile on the
