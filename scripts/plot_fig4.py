@@ -37,7 +37,7 @@ with pipeline_step(snakemake):
         distributions,
         virtual_distributions,
         spectrum,
-        virtual_spectrum,
+        virtual_spectrum=virtual_spectrum,
         recovery_segment=snakemake.params.recovery_segment,
         snapshot_label=f"end of segment '{segment}'",
     )

@@ -32,7 +32,9 @@ def block_mesh(nx, ny, nz, lx=1.0, ly=1.0, lz=1.0, distortion=0.0, seed=0):
 
 def solve_static(problem, prescribed, state, dt=0.0, f_ext=None, a0=None, options=None):
     a0 = np.zeros(problem.n) if a0 is None else a0
-    res = newton(problem, a0, prescribed, state, dt, f_ext, options or SolverOptions())
+    res = newton(
+        problem, a0, prescribed, state, dt, f_ext=f_ext, options=options or SolverOptions()
+    )
     assert res.converged, res.message
     return res
 
@@ -177,7 +179,7 @@ def _relative_residuals(strain=-0.01):
     state = initial_state(RUBBER, (cell.n_elements, 8))
     pv = problem.prescribed_values(strain * cell.geometry.thickness)
     options = SolverOptions(rtol=1e-16, atol=1e-16, max_iterations=9)
-    res = newton(problem, np.zeros(problem.n), pv, state, 0.0, None, options)
+    res = newton(problem, np.zeros(problem.n), pv, state, 0.0, options=options)
     return np.array(res.residuals) / res.residuals[0]
 
 

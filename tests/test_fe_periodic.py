@@ -22,7 +22,7 @@ def compress(problem, strains, options=TIGHT):
     a = np.zeros(problem.n)
     for eps in strains:
         pv = problem.prescribed_values(eps * cell.geometry.thickness)
-        res = newton(problem, a, pv, state, 0.0, None, options)
+        res = newton(problem, a, pv, state, 0.0, options=options)
         assert res.converged, res.message
         a = res.a
     return a, pv

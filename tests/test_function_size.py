@@ -14,12 +14,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "src" / "smpvisco"
 MAX_LINES = 80
 MAX_POSITIONAL = 6
 
-NOT_YET_SPLIT = {
-    ("fe/assembly.py", "element_response"),
-    ("fe/newton.py", "newton"),
-    ("reporting/recovery_plots.py", "fig4_temperature_memory"),
-    ("reporting/recovery_plots.py", "fig6_dual_programming"),
-}
+NOT_YET_SPLIT: set[tuple[str, str]] = set()  # every function complies now
 
 
 def function_sizes(path: Path):

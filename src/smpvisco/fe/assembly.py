@@ -302,6 +302,7 @@ def element_response(
     w: np.ndarray,
     H: np.ndarray | None,
     macro: np.ndarray,
+    *,
     state,
     dt_reduced,
     tangent: bool = True,

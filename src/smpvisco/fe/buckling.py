@@ -200,11 +200,11 @@ def switch_branch(
     x, iterations, failure = _amplitude_control(problem, start, psi, options, solver)
     if failure:
         return NewtonResult(False, a, None, iterations, message=failure)
-    args = (prescribed, start.state_n, start.dt_reduced, start.f_ext)
-    res = newton(problem, x, *args, solver)
+    args = (prescribed, start.state_n, start.dt_reduced)
+    res = newton(problem, x, *args, f_ext=start.f_ext, options=solver)
     if not res.converged:
         ls = SolverOptions(**{**solver.__dict__, "line_search": True, "max_iterations": 40})
-        res = newton(problem, x, *args, ls)
+        res = newton(problem, x, *args, f_ext=start.f_ext, options=ls)
     res.iterations += iterations
     return res
 

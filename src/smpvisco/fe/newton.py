@@ -100,6 +100,7 @@ def newton(
     prescribed: np.ndarray,
     state_n,
     dt_reduced,
+    *,
     f_ext: np.ndarray | None = None,
     options: SolverOptions | None = None,
 ) -> NewtonResult:

@@ -144,8 +144,8 @@ class Problem:
             w,
             H,
             self.dofmap.macro,
-            state,
-            dt_reduced,
+            state=state,
+            dt_reduced=dt_reduced,
             tangent=tangent,
         )
         self.timers.evaluations += 1
@@ -173,7 +173,14 @@ class Problem:
         """Assembled internal nodal forces (n_nodes, 3) without constraints (reactions)."""
         w, H = self.fields(a, prescribed)
         er = element_response(
-            self.disc, self.constitutive, w, H, self.dofmap.macro, state, dt_reduced, False
+            self.disc,
+            self.constitutive,
+            w,
+            H,
+            self.dofmap.macro,
+            state=state,
+            dt_reduced=dt_reduced,
+            tangent=False,
         )
         fe = er.f[:, :24].reshape(-1, 8, 3)
         out = np.zeros((self.disc.points.shape[0], 3))

@@ -349,10 +349,11 @@ class MembraneStepper:
         a0 = cur.a
         if self.stepping.predictor == "secant" and self._a_prev is not None and self._dt_prev > 0:
             a0 = cur.a + (trial.dt / self._dt_prev) * (cur.a - self._a_prev)
-        args = (trial.prescribed, cur.internal, trial.dt_reduced, trial.f_ext, self.solver)
-        res = newton(cur.problem, a0, *args)
+        args = (trial.prescribed, cur.internal, trial.dt_reduced)
+        options = {"f_ext": trial.f_ext, "options": self.solver}
+        res = newton(cur.problem, a0, *args, **options)
         if not res.converged and a0 is not cur.a:
-            res = newton(cur.problem, cur.a, *args)
+            res = newton(cur.problem, cur.a, *args, **options)
         return res
 
     def _check_cutbacks(self, seg, trial: _Trial, res, cutbacks: int) -> None:

@@ -68,8 +68,8 @@ def fig4_temperature_memory(
     distributions: dict,
     virtual_distributions: dict | None,
     spectrum: tuple,
-    virtual_spectrum: tuple | None = None,
     *,
+    virtual_spectrum: tuple | None = None,
     recovery_segment: str = "recover",
     snapshot_label: str = "end of cooling",
 ):
@@ -84,14 +84,10 @@ def fig4_temperature_memory(
         case -> history frame of the virtual experiment.
     programming : dict
         case -> programming temperature Td.
-    distributions : dict
-        case -> (tau_i, branch stress_i) at the snapshot, model.
-    virtual_distributions : dict or None
-        The same for the virtual experiment.
-    spectrum : tuple
-        (tau_i, G_i) of the identified model.
-    virtual_spectrum : tuple, optional
-        (tau_i, G_i) of the truth material.
+    distributions, virtual_distributions : dict (the second or None)
+        case -> (tau_i, branch stress_i) at the snapshot: model, virtual experiment.
+    spectrum, virtual_spectrum : tuple (the second optional)
+        (tau_i, G_i) of the identified model and of the truth material.
     recovery_segment : str
         The heating segment of panel (a).
     snapshot_label : str
@@ -243,27 +239,7 @@ def fig6_dual_programming(
     matplotlib.figure.Figure
     """
     fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(12, 5.2), constrained_layout=True)
-    cases = list(pairs)
-    colours = dict(zip(cases, _colours(len(cases), "tab10"), strict=True))
-    curves, vcurves = {}, {}
-    for case in cases:
-        label = f"$T_1$ = {pairs[case][0]:g} °C, $T_2$ = {pairs[case][1]:g} °C"
-        curves[case] = heating_curve(model[case], recovery_segment)
-        ax_a.plot(curves[case]["temperature_C"], 100 * curves[case]["strain"], color=colours[case])
-        if virtual:
-            vcurves[case] = heating_curve(virtual[case], recovery_segment)
-            ax_a.plot(
-                vcurves[case]["temperature_C"],
-                100 * vcurves[case]["strain"],
-                "--",
-                color=colours[case],
-                lw=1.6,
-            )
-        ax_a.plot([], [], "s", color=colours[case], label=label)
-    ax_a.set_xlabel("temperature [°C]")
-    ax_a.set_ylabel("strain [%]")
-    ax_a.set_title("(a) free recovery after dual programming")
-    _style_legend(ax_a, bool(virtual), loc="upper right", fontsize=8.5)
+    curves, vcurves = _fig6_curves(ax_a, model, virtual, pairs, recovery_segment)
 
     def name(pair):
         return " vs ".join(f"({pairs[c][0]:g}, {pairs[c][1]:g})" for c in pair)
@@ -274,16 +250,7 @@ def fig6_dual_programming(
     ):
         sets = [(curves, "-")] + ([(vcurves, "--")] if virtual else [])
         for source, ls in sets:
-            a, b = (source[c] for c in pair)
-            grid = np.linspace(
-                max(a["temperature_C"].min(), b["temperature_C"].min()),
-                min(a["temperature_C"].max(), b["temperature_C"].max()),
-                600,
-            )
-            diff = np.abs(
-                np.interp(grid, a["temperature_C"], a[measure])
-                - np.interp(grid, b["temperature_C"], b[measure])
-            )
+            grid, diff = _abs_difference(*(source[c] for c in pair), measure)
             ax_b.plot(grid, diff, ls, color=colour, label=name(pair) if ls == "-" else None)
         found = pair_comparison(curves[pair[0]], curves[pair[1]], threshold, measure)[key]
         what = key.split("_")[0]
@@ -306,3 +273,43 @@ def fig6_dual_programming(
     )
     ax_b.set_ylim(bottom=0)
     return fig
+
+
+def _fig6_curves(ax, model, virtual, pairs, recovery_segment):
+    """Panel (a) of Fig. 6; returns the heating curves of the model and the virtual runs."""
+    cases = list(pairs)
+    colours = dict(zip(cases, _colours(len(cases), "tab10"), strict=True))
+    curves, vcurves = {}, {}
+    for case in cases:
+        label = f"$T_1$ = {pairs[case][0]:g} °C, $T_2$ = {pairs[case][1]:g} °C"
+        curves[case] = heating_curve(model[case], recovery_segment)
+        ax.plot(curves[case]["temperature_C"], 100 * curves[case]["strain"], color=colours[case])
+        if virtual:
+            vcurves[case] = heating_curve(virtual[case], recovery_segment)
+            ax.plot(
+                vcurves[case]["temperature_C"],
+                100 * vcurves[case]["strain"],
+                "--",
+                color=colours[case],
+                lw=1.6,
+            )
+        ax.plot([], [], "s", color=colours[case], label=label)
+    ax.set_xlabel("temperature [°C]")
+    ax.set_ylabel("strain [%]")
+    ax.set_title("(a) free recovery after dual programming")
+    _style_legend(ax, bool(virtual), loc="upper right", fontsize=8.5)
+    return curves, vcurves
+
+
+def _abs_difference(a, b, measure):
+    """|a - b| of ``measure`` on 600 temperatures of the two curves' common range."""
+    grid = np.linspace(
+        max(a["temperature_C"].min(), b["temperature_C"].min()),
+        min(a["temperature_C"].max(), b["temperature_C"].max()),
+        600,
+    )
+    diff = np.abs(
+        np.interp(grid, a["temperature_C"], a[measure])
+        - np.interp(grid, b["temperature_C"], b[measure])
+    )
+    return grid, diff
