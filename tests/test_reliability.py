@@ -128,6 +128,7 @@ SECTIONS = (
     "Summary",
     *(f"Fig. {n}:" for n in range(1, 9)),
     "Claims of the paper",
+    "Uncertainty",
     "Virtual specimen",
     "Modelling choices",
     "Tolerance checks",
@@ -139,7 +140,8 @@ SECTIONS = (
 @needs_chromium
 def test_report_in_a_real_browser(clean_run, tmp_path):
     findings, screenshot = check_report(clean_run / "reports/report.html", tmp_path)
-    assert len(findings["images"]) == 8
+    # Figs. 1-8 and the two bootstrap figures of the uncertainty section
+    assert len(findings["images"]) == 10
     assert all(image["width"] > 0 and image["height"] > 0 for image in findings["images"])
     assert findings["problems"] == []
     for section in SECTIONS:

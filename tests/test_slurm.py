@@ -99,8 +99,8 @@ def test_replicates_run_as_slurm_jobs_and_match_a_local_run(cluster, tmp_path):
     )
     text = remote.stdout + remote.stderr
     job_ids = re.findall(r"submitted with SLURM jobid (\d+)", text)
-    # ingest, shift, spectrum, Prony, 2 replicate batches, bands
-    assert len(job_ids) == 7, text[-4000:]
+    # input validation, ingest, shift, spectrum, Prony, 2 replicate batches, bands
+    assert len(job_ids) == 8, text[-4000:]
     accounting = subprocess.run(
         ["sacct", "-n", "-X", "-P", "-o", "JobID,State", "-j", ",".join(job_ids)],
         capture_output=True,

@@ -80,7 +80,9 @@ def test_full_ci_run_passes_its_tolerance_checks(ci_run):
     report = (ci_run / "reports/report.html").read_text()
     # the virtual Nafion truth carries the paper's kappa and eq. 10: claims 1-3 say so
     assert "circular: the synthetic specimen" in report
-    assert report.count("data:image/png;base64,") == 8
+    # Figs. 1-8 and the two figures of the uncertainty section
+    assert report.count("data:image/png;base64,") == 10
+    assert (ci_run / "reports/figures/uncertainty.png").stat().st_size > 10_000
     for figure in ("fig1", "fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8"):
         assert (ci_run / f"reports/figures/{figure}.png").stat().st_size > 10_000
 
@@ -135,8 +137,19 @@ def test_changed_parameter_changes_exactly_the_downstream_records(ci_run, tmp_pa
         "compare_with_truth.json",
         "evaluate_tolerances.json",
         "build_report.json",
+        # the bootstrap replicates carry their E' and tan d at the DMA frequency, so they
+        # rerun, and the replicate strip runs read those files (their records name them)
+        "uncertainty_bands.json",
+        "plot_uncertainty.json",
+    }
+    expected |= {
+        n
+        for n in before
+        if n.startswith(("bootstrap_identification_", "simulate_replicate_strips_"))
     }
     assert changed == expected
+    # the replicate cards did not change: the strip bands are the same bytes
+    assert before["strip_bands.json"] == after["strip_bands.json"]
     # Restore the CI state for the other tests of this module.
     snakemake(ci_run, "--configfile", CI_CONFIG)
 

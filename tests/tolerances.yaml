@@ -114,6 +114,13 @@ checks:
     why: >-
       The paper's rule E_eq = smallest measured modulus estimates E at the longest reduced
       time; 5 % is the issue's G_eq acceptance band (G_eq = E_eq / 3).
+    not_applicable_when:
+      file: results/segments/metrics.json
+      key: domain
+      equals: frequency
+      reason: >-
+        a frequency sweep measures no E(t) to take the smallest value of: the card's E_eq is
+        fitted to E' and E'' (the long-time limit of the series), not set by this rule
 
   # --- DMA sweep ----------------------------------------------------------------------------
   - name: storage_modulus_vs_measured_sweep
