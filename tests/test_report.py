@@ -105,12 +105,21 @@ PRONY = {
     "log10_G_range_decades": 2.784,
     "tau_max": 1.934e5,
     "tau_min": 5.78e-20,
+    "log10_tau_span_98_decades": 24.0,  # the shipped card: 19.89 (see below)
 }
 
 
 def test_claim1_fails_on_a_wrong_kappa():
     assert claims.claim1_moduli(PRONY, PAPER).verdict == claims.REPRODUCED
     assert claims.claim1_moduli({**PRONY, "kappa": 400.0}, PAPER).verdict == claims.NOT
+
+
+def test_claim2_judges_the_tau_span_of_the_model():
+    # The shipped card's G_i carry 98 % of their sum over 19.9 decades of tau, not the
+    # 24.5 decades between its end terms (t = 2 tau at the ends of the master curve).
+    shipped = claims.claim2_spectrum_span({**PRONY, "log10_tau_span_98_decades": 19.89}, PAPER)
+    assert shipped.verdict == claims.PARTLY and "-4.1 decades (tau)" in shipped.gap, shipped
+    assert "tau_1..tau_N: 24.5" in shipped.measured
 
 
 def test_claim2_judges_the_magnitude_not_only_the_ratios():
@@ -126,7 +135,7 @@ def test_claim2_judges_the_magnitude_not_only_the_ratios():
     verdict = claims.claim2_spectrum_span(tenfold, PAPER)
     assert verdict.verdict != claims.REPRODUCED and "+887" in verdict.gap, verdict
     # ... and with a wrong tau span as well: not reproduced
-    both = {**tenfold, "tau_min": 1e-10}
+    both = {**tenfold, "log10_tau_span_98_decades": 14.0}
     assert claims.claim2_spectrum_span(both, PAPER).verdict == claims.NOT
 
 

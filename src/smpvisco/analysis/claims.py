@@ -79,21 +79,30 @@ def _paper_sum_G(prony: dict, paper: dict):
 
 def claim2_spectrum_span(prony: dict, paper: dict) -> Verdict:
     rule = (
-        "reproduced if the G_i span 3 +/- 0.5 decades, the card's relaxation times tau_1..tau_N "
-        "span 24 +/- 2 decades and sum G_i is within 15 % of the paper's 3 kappa (1 - 2 nu_g) / "
-        "(2 (1 + nu_g)); partly if two of the three hold. tau_1, tau_N are the card's first and "
-        "last relaxation times after merges; without merges they are t/2 at the ends of the "
-        "master curve (t = 2 tau), so the tau span says as much about the data span as about "
-        "the material"
+        "reproduced if the G_i span 3 +/- 0.5 decades, the relaxation times that carry 98 % of "
+        "sum G_i (1 % left out at each end) span 24 +/- 2 decades, and sum G_i is within 15 % "
+        "of the paper's 3 kappa (1 - 2 nu_g) / (2 (1 + nu_g)); partly if two of the three hold. "
+        "The tau span is the model's own, not tau_1..tau_N of the card: those end terms sit at "
+        "t/2 of the ends of the master curve (t = 2 tau) and say as much about the data span "
+        "as about the material (shown beside it)"
     )
     claim = "the discrete G_i span only ~3 decades over a ~1e24 s range of tau"
     paper_text = "~3 decades of G_i over ~24 decades of tau"
-    keys = ("log10_G_range_decades", "tau_max", "tau_min", "G_instantaneous", "G_eq", "E_neq")
+    keys = (
+        "log10_G_range_decades",
+        "tau_max",
+        "tau_min",
+        "G_instantaneous",
+        "G_eq",
+        "E_neq",
+        "log10_tau_span_98_decades",
+    )
     values = [(prony or {}).get(k) for k in keys]
     if not _finite(*values) or not (values[1] > values[2] > 0) or not values[3] > values[4]:
         return _missing(2, claim, paper_text, rule)
     g = prony["log10_G_range_decades"]
-    t = math.log10(prony["tau_max"] / prony["tau_min"])
+    t = prony["log10_tau_span_98_decades"]
+    t_card = math.log10(prony["tau_max"] / prony["tau_min"])
     sum_G, paper_sum_G = _paper_sum_G(prony, paper)
     magnitude = sum_G / paper_sum_G - 1.0
     hits = [abs(g - 3.0) <= 0.5, abs(t - 24.0) <= 2.0, abs(magnitude) <= 0.15]
@@ -102,7 +111,8 @@ def claim2_spectrum_span(prony: dict, paper: dict) -> Verdict:
         2,
         claim,
         f"{paper_text}; sum G_i = {paper_sum_G:.1f} MPa (from kappa)",
-        f"{g:.2f} decades of G_i over {t:.1f} decades of tau; sum G_i = {sum_G:.1f} MPa",
+        f"{g:.2f} decades of G_i over {t:.1f} decades of tau (98 % of sum G_i; the card's "
+        f"tau_1..tau_N: {t_card:.1f}); sum G_i = {sum_G:.1f} MPa",
         f"{g - 3.0:+.2f} decades (G), {t - 24.0:+.1f} decades (tau), "
         f"{100 * magnitude:+.1f} % (sum G)",
         REPRODUCED if n == 3 else PARTLY if n == 2 else NOT,

@@ -116,6 +116,18 @@ def staircase_moduli(H, tau, E_eq: float, E_neq: float) -> np.ndarray:
     return E
 
 
+def tau_mass_span(tau, G, tail: float = 0.01) -> float:
+    """Decades of tau that carry all but ``tail`` of sum G_i at each end (cumulative G over
+    log tau, linear between the terms): the relaxation-time range of the model itself, not
+    of the t = 2 tau rule that places its end terms."""
+    order = np.argsort(tau)
+    x, g = np.log10(np.asarray(tau, dtype=float)[order]), np.asarray(G, dtype=float)[order]
+    if g.size < 2 or not np.all(g >= 0) or g.sum() <= 0:
+        return float("nan")
+    weight = np.cumsum(g) / g.sum()
+    return float(np.interp(1.0 - tail, weight, x) - np.interp(tail, weight, x))
+
+
 def equilibrium_modulus(rule, log10_E, poly=None) -> float:
     if rule == "min_measured":
         return float(10.0 ** np.min(log10_E))
@@ -392,6 +404,7 @@ class PronyFit:
             "log10_G_range_decades": float(np.log10(s.G.max() / s.G.min()))
             if s.G.min() > 0
             else float("nan"),
+            "log10_tau_span_98_decades": tau_mass_span(s.tau, s.G),
             "polynomial_rms_log10E": self.poly.rms_residual,
             "n_negative_moduli": len(self.negative_moduli),
             "negative_moduli_total": float(sum(r.E for r in self.negative_moduli)),

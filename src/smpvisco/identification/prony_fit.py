@@ -52,6 +52,7 @@ from smpvisco.identification.prony import (
     fit_error,
     relaxation_times,
     tau_bounds,
+    tau_mass_span,
 )
 from smpvisco.identification.shift import ShiftFunction
 
@@ -127,6 +128,7 @@ class LeastSquaresProny:
             "G_max": float(s.G.max()),
             "G_min": float(s.G.min()),
             "log10_G_range_decades": float(np.log10(s.G.max() / s.G.min())),
+            "log10_tau_span_98_decades": tau_mass_span(s.tau, s.G),
             "n_negative_moduli": 0,
             "negative_moduli_total": 0.0,
         }
