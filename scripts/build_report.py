@@ -45,6 +45,7 @@ with pipeline_step(snakemake) as log:
         provenance=records,
         choices=modelling_choices(config),
         extra_figures=extra_figures,
+        run=manifest["run"],
     )
     atomic_write_json(snakemake.output.manifest, manifest)
     atomic_write_text(snakemake.output.report, build_report(inputs))

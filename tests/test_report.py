@@ -275,3 +275,13 @@ def test_the_report_shows_the_circularity_on_the_claim_rows(tmp_path):
     text = build_report(inputs)
     # Fig. 1's table (claims 1, 2), Fig. 3's (claim 3) and the table of all claims (1, 2, 3)
     assert text.count("circular: the synthetic specimen") == 6
+
+
+def test_the_report_names_the_run_it_belongs_to():
+    # After a failed later run the manifest is marked stale (tests/test_provenance.py); the
+    # report names its own run so that a reader can tell it is not the later run's.
+    config = yaml.safe_load(open("config.yaml"))
+    validate(config, schema="workflow/schemas/config.schema.yaml")
+    text = build_report(ReportInputs(config=config, run="0123456789abcdef"))
+    assert "This report belongs to run 0123456789abcdef" in text
+    assert "belongs to run" not in build_report(ReportInputs(config=config))

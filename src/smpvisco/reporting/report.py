@@ -73,6 +73,7 @@ class ReportInputs:
     provenance: list[dict] = field(default_factory=list)
     choices: list[dict] = field(default_factory=list)  # {"topic", "choice", "where"}
     extra_figures: dict[str, Path] = field(default_factory=dict)  # unnumbered: name -> PNG
+    run: str = ""  # digest of every artifact the report describes (results/manifest.json)
 
 
 def _fmt(value, digits=4) -> str:
@@ -677,7 +678,17 @@ def build_report(inputs: ReportInputs) -> str:
         ],
         ["verdict", "claims"],
     )
-    sections = [("Summary", intro + summary)]
+    belongs = (
+        html.note(
+            f"This report belongs to run {inputs.run}: the digest of every artifact it "
+            "describes. results/manifest.json names the same run, and marks it stale when a "
+            "later run of the workflow fails, so artifacts left from this run do not pass as "
+            "the later run's."
+        )
+        if inputs.run
+        else ""
+    )
+    sections = [("Summary", intro + belongs + summary)]
     for number, (title, _) in PAPER_FIGURES.items():
         related = [v for v in verdicts if v.number in by_figure[number]]
         sections.append((title, _figure_section(number, inputs, numbers.get(number, []), related)))
