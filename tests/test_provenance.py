@@ -239,3 +239,22 @@ def test_progress_prints_at_a_modest_rate():
     lines = stream.getvalue().splitlines()
     assert len(lines) == 20  # every 30 s, not every step
     assert "step 299 (heat)" in lines[9] and "Newton 2" in lines[9] and "ETA" in lines[9]
+
+
+def test_code_digest_does_not_depend_on_where_the_package_lies(tmp_path):
+    # Regression: files were hashed in the order of their absolute paths, so the same code
+    # gave another digest from a copy of the package that sorts on the other side of the
+    # scripts folder, and a dry run from such a copy reran everything.
+    import shutil
+
+    from smpvisco.core.provenance import _package_root, code_digest
+
+    script = tmp_path / "m" / "validate_inputs.py"  # between the two copies below
+    script.parent.mkdir()
+    shutil.copy(Path(__file__).resolve().parents[1] / "scripts" / "validate_inputs.py", script)
+    for where in ("a", "zz"):
+        copy = tmp_path / where / "smpvisco"
+        shutil.copytree(_package_root(), copy, ignore=shutil.ignore_patterns("__pycache__"))
+    assert code_digest(script, tmp_path / "a" / "smpvisco") == code_digest(
+        script, tmp_path / "zz" / "smpvisco"
+    )

@@ -383,9 +383,14 @@ def code_digest(script, package_root=None) -> str:
         contents.
     """
     root = Path(package_root) if package_root is not None else _package_root()
+    named = {
+        (path.relative_to(root) if path.is_relative_to(root) else Path(path.name)).as_posix(): path
+        for path in code_files(script, root)
+    }
     digest = hashlib.sha256()
-    for path in sorted(set(code_files(script, root)), key=str):
-        name = path.relative_to(root) if path.is_relative_to(root) else Path(path.name)
-        digest.update(name.as_posix().encode())
-        digest.update(path.read_bytes())
+    # sorted by the names hashed, not by absolute paths: the digest of the same code must
+    # not depend on where the package and the scripts lie relative to each other
+    for name in sorted(named):
+        digest.update(name.encode())
+        digest.update(named[name].read_bytes())
     return digest.hexdigest()[:16]

@@ -128,7 +128,9 @@ def _problem(error: ValidationError) -> tuple[list, str]:
         extra = sorted(set(value) - set(allowed))
         return [*path, extra[0]], f"key not allowed for a {title} (allowed: {allowed})"
     if kind == "type" and error.validator_value == "object":
-        what = f"{schema['description']}; " if "description" in schema else ""
+        # a short description names what was expected (a segment, ...); a long one is prose
+        description = schema.get("description", "")
+        what = f"{description}; " if description and len(description) <= 100 else ""
         return path, f"{what}must be a mapping of keys to values, got {value!r}"
     if isinstance(schema, dict) and "description" in schema and kind in _DESCRIBED:
         return path, f"{schema['description']}; got {value!r}"

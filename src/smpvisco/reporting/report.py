@@ -634,30 +634,8 @@ def paper_sequence(config: dict) -> list:
     return list(config["paper"].get("membrane_sequence_C") or [None] * 4)
 
 
-def build_report(inputs: ReportInputs) -> str:
-    """The final report: every figure beside the paper's statement, numbers, verdicts,
-    truth comparison, modelling choices, tolerance checks and provenance.
-
-    Parameters
-    ----------
-    inputs : ReportInputs
-        Plain data already read from the workflow's artifacts; a stage that was not run shows
-        as "not computed".
-
-    Returns
-    -------
-    str
-        One self-contained HTML document (figures embedded as base64).
-    """
-    verdicts = all_verdicts(inputs)
-    by_figure = {1: [1, 2], 2: [], 3: [3], 4: [4, 5], 5: [6], 6: [7], 7: [], 8: [8]}
-    numbers = _identification_numbers(inputs)
-    numbers.update(_recovery_numbers(inputs.metrics))
-    numbers.update(
-        _membrane_numbers(
-            {**inputs.metrics, "paper_membrane_sequence_C": paper_sequence(inputs.config)}
-        )
-    )
+def _summary(inputs: ReportInputs, verdicts) -> str:
+    """What the data are, which run this is, and the verdicts by kind."""
     synthetic = inputs.metrics.get("truth") is not None
     intro = html.note(
         "The input data of this run are SYNTHETIC: a virtual specimen whose truth is written "
@@ -688,7 +666,34 @@ def build_report(inputs: ReportInputs) -> str:
         if inputs.run
         else ""
     )
-    sections = [("Summary", intro + belongs + summary)]
+    return intro + belongs + summary
+
+
+def build_report(inputs: ReportInputs) -> str:
+    """The final report: every figure beside the paper's statement, numbers, verdicts,
+    truth comparison, modelling choices, tolerance checks and provenance.
+
+    Parameters
+    ----------
+    inputs : ReportInputs
+        Plain data already read from the workflow's artifacts; a stage that was not run shows
+        as "not computed".
+
+    Returns
+    -------
+    str
+        One self-contained HTML document (figures embedded as base64).
+    """
+    verdicts = all_verdicts(inputs)
+    by_figure = {1: [1, 2], 2: [], 3: [3], 4: [4, 5], 5: [6], 6: [7], 7: [], 8: [8]}
+    numbers = _identification_numbers(inputs)
+    numbers.update(_recovery_numbers(inputs.metrics))
+    numbers.update(
+        _membrane_numbers(
+            {**inputs.metrics, "paper_membrane_sequence_C": paper_sequence(inputs.config)}
+        )
+    )
+    sections = [("Summary", _summary(inputs, verdicts))]
     for number, (title, _) in PAPER_FIGURES.items():
         related = [v for v in verdicts if v.number in by_figure[number]]
         sections.append((title, _figure_section(number, inputs, numbers.get(number, []), related)))
