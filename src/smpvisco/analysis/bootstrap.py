@@ -216,22 +216,25 @@ def bands(replicates: list[dict], levels=(0.9, 0.95)) -> dict:
     stacks.update(
         {f"scalar:{name}": np.array([[p["scalars"][name] for p in replicates]]).T for name in names}
     )
-    for key, values in stacks.items():
-        enough = np.sum(np.isfinite(values), axis=0) >= 0.5 * values.shape[0]
-        entry = {"median": _quantile(values, 0.5, enough)}
-        for level in levels:
-            pct = int(round(100 * level))
-            entry[f"lo_{pct}"] = _quantile(values, 0.5 - level / 2, enough)
-            entry[f"hi_{pct}"] = _quantile(values, 0.5 + level / 2, enough)
-        out[key] = entry
+    out.update({key: percentile_band(values, levels) for key, values in stacks.items()})
     return out
 
 
-def _quantile(values: np.ndarray, q: float, enough: np.ndarray) -> list[float]:
+def percentile_band(values, levels) -> dict:
+    """``median``, ``lo_<pct>``, ``hi_<pct>`` over the rows (replicates) of ``values``, per
+    column; NaN where fewer than half the replicates have a value."""
+    values = np.asarray(values, dtype=float)
+    enough = np.sum(np.isfinite(values), axis=0) >= 0.5 * values.shape[0]
+    quantiles = {"median": 0.5}
+    for level in levels:
+        pct = int(round(100 * level))
+        quantiles.update({f"lo_{pct}": 0.5 - level / 2, f"hi_{pct}": 0.5 + level / 2})
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns: masked below
-        quantile = np.nanquantile(values, q, axis=0)
-    return np.where(enough, quantile, np.nan).tolist()
+        return {
+            name: np.where(enough, np.nanquantile(values, q, axis=0), np.nan).tolist()
+            for name, q in quantiles.items()
+        }
 
 
 def band_metrics(result: dict) -> dict:

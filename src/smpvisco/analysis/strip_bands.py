@@ -15,10 +15,10 @@ a higher programming temperature) as a continuous law rather than three points.
 from __future__ import annotations
 
 import copy
-import warnings
 
 import numpy as np
 
+from smpvisco.analysis.bootstrap import percentile_band
 from smpvisco.analysis.recovery import (
     heating_curve,
     merge_temperature,
@@ -37,6 +37,22 @@ CURVE_POINTS = 141  # recovery curves resampled on this many temperatures for th
 def _material(card: dict):
     series = PronySeries.from_dict(card, "replicate card")
     return ViscoelasticMaterial.from_prony(series.to_dict()), series.shift
+
+
+def _runs(card: dict, protocols: dict, settings: dict):
+    """(case, protocol, frame, recovery metrics) of every protocol run on one card."""
+    material, shift = _material(card)
+    control = StepControl.from_dict(settings["step_control"])
+    m = settings["metrics"]
+    for case, protocol in protocols.items():
+        frame = run_protocol(material, shift, protocol, control).frame
+        metrics = recovery_metrics(
+            frame,
+            unload_segment=m["unload_segment"],
+            levels=m["levels"],
+            smoothing_C=m["rate_smoothing_C"],
+        )
+        yield case, protocol, frame, metrics
 
 
 def _level_temperatures(metrics: dict, levels) -> dict:
@@ -68,18 +84,9 @@ def strip_predictions(card: dict, protocols: dict, settings: dict) -> dict:
         Per case the level temperatures, shape fixity and the strain of the recovery
         segment on a uniform temperature grid; the dual separation and merge temperatures.
     """
-    material, shift = _material(card)
-    control = StepControl.from_dict(settings["step_control"])
     m = settings["metrics"]
     out, curves = {"cases": {}}, {}
-    for case, protocol in protocols.items():
-        frame = run_protocol(material, shift, protocol, control).frame
-        metrics = recovery_metrics(
-            frame,
-            unload_segment=m["unload_segment"],
-            levels=m["levels"],
-            smoothing_C=m["rate_smoothing_C"],
-        )
+    for case, _, frame, metrics in _runs(card, protocols, settings):
         if m["recovery_segment"] in set(frame["segment"]):
             curve = heating_curve(frame, m["recovery_segment"])
             curves[case] = curve
@@ -109,19 +116,6 @@ def strip_predictions(card: dict, protocols: dict, settings: dict) -> dict:
     return out
 
 
-def _percentiles(values, levels) -> dict:
-    values = np.asarray(values, dtype=float)
-    enough = np.sum(np.isfinite(values), axis=0) >= 0.5 * values.shape[0]
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns: masked
-        entry = {"median": np.where(enough, np.nanquantile(values, 0.5, axis=0), np.nan)}
-        for level in levels:
-            pct = int(round(100 * level))
-            for name, q in ((f"lo_{pct}", 0.5 - level / 2), (f"hi_{pct}", 0.5 + level / 2)):
-                entry[name] = np.where(enough, np.nanquantile(values, q, axis=0), np.nan)
-    return {k: v.tolist() for k, v in entry.items()}
-
-
 def strip_bands(replicates: list[dict], levels=(0.9, 0.95)) -> dict:
     """Percentile bands over the replicates' :func:`strip_predictions`.
 
@@ -142,12 +136,12 @@ def strip_bands(replicates: list[dict], levels=(0.9, 0.95)) -> dict:
                 continue
             stacked = [r["cases"][case][key] for r in replicates]
             values = np.asarray(stacked, dtype=float)
-            entry[key] = _percentiles(values if values.ndim > 1 else values[:, None], levels)
+            entry[key] = percentile_band(values if values.ndim > 1 else values[:, None], levels)
         out["cases"][case] = entry
     for key in ("separation_C", "merge_C"):
         if key in replicates[0]:
             values = np.asarray([[r.get(key, np.nan)] for r in replicates], dtype=float)
-            out[key] = _percentiles(values, levels)
+            out[key] = percentile_band(values, levels)
     return out
 
 
@@ -192,18 +186,9 @@ def map_protocols(
 
 def map_table(card: dict, protocols: dict, settings: dict, parameter: str) -> list[dict]:
     """One row per map protocol: programming temperature, rate, level temperatures."""
-    material, shift = _material(card)
-    control = StepControl.from_dict(settings["step_control"])
     m = settings["metrics"]
     rows = []
-    for case, protocol in protocols.items():
-        frame = run_protocol(material, shift, protocol, control).frame
-        metrics = recovery_metrics(
-            frame,
-            unload_segment=m["unload_segment"],
-            levels=m["levels"],
-            smoothing_C=m["rate_smoothing_C"],
-        )
+    for case, protocol, _, metrics in _runs(card, protocols, settings):
         rows.append(
             {
                 "case": case,
@@ -224,7 +209,7 @@ def map_with_bands(point: list[dict], replicates: list[list[dict]], levels=(0.9,
         return rows
     for key in keys:
         values = np.array([[r[i][key] for i in range(len(point))] for r in replicates])
-        band = _percentiles(values, levels)
+        band = percentile_band(values, levels)
         for pct_key, column in band.items():
             if pct_key == "median":
                 continue

@@ -47,7 +47,7 @@ from scipy.optimize import nnls
 
 from smpvisco.core.errors import InputError
 from smpvisco.identification import tables
-from smpvisco.identification.tts import SELECTIONS
+from smpvisco.identification.tts import SELECTIONS, solve_on_overlap
 
 LN10 = math.log(10.0)
 SWEEP_COLUMNS = ("segment", "temperature_C", "omega_rad_s", "storage_MPa", "loss_MPa")
@@ -326,22 +326,7 @@ def _scan(a: _Sweep, b: _Sweep, min_points, step, source) -> float:
 
 
 def _solve_pair(a, b, d, step):
-    masks = _masks(a, b, d)
-    for _ in range(10):
-        for _ in range(50):
-            r, J, W, _ = _pair(a, b, d, masks)
-            curvature = float(W @ J)
-            if not curvature > 0:
-                break
-            delta = float(np.clip(-(W @ r) / curvature, -step, step))
-            d += delta
-            if abs(delta) < 1e-13:
-                break
-        new = _masks(a, b, d)
-        if all(np.array_equal(p, q) for p, q in zip(new, masks, strict=True)):
-            break
-        masks = new
-    return d, masks
+    return solve_on_overlap(lambda d_: _masks(a, b, d_), lambda d_, m: _pair(a, b, d_, m), d, step)
 
 
 def _neighbour_shifts(sweeps, min_points, step, source):

@@ -350,10 +350,32 @@ def _scan_pair(ci: _Curve, cj: _Curve, min_points: int, step: float, source: str
 
 def _fit_pair(ci: _Curve, cj: _Curve, d: float, step: float):
     """Solve w . r(d) = 0 by Newton on a fixed overlap set, repeated until the set is stable."""
-    masks = _overlap(ci, cj, d)
+    return solve_on_overlap(
+        lambda d_: _overlap(ci, cj, d_), lambda d_, m: _pair_eval(ci, cj, d_, m), d, step
+    )
+
+
+def solve_on_overlap(overlap, evaluate, d: float, step: float):
+    """Newton on w . r(d) = 0 for one pair of curves, the overlap held fixed within a solve
+    and recomputed until it is stable.
+
+    Parameters
+    ----------
+    overlap : callable
+        d -> the masks of the overlapping points.
+    evaluate : callable
+        (d, masks) -> (r, jacobian, weights, ...) of the pair's residuals.
+    d, step : float
+        Start shift (decades) and the largest Newton step.
+
+    Returns
+    -------
+    (float, masks)
+    """
+    masks = overlap(d)
     for _ in range(10):
         for _ in range(50):
-            r, jac, smooth, _ = _pair_eval(ci, cj, d, masks)
+            r, jac, smooth, _ = evaluate(d, masks)
             slope = float(smooth @ jac)
             if not slope > 0:
                 break
@@ -361,7 +383,7 @@ def _fit_pair(ci: _Curve, cj: _Curve, d: float, step: float):
             d += delta
             if abs(delta) < 1e-13:
                 break
-        new = _overlap(ci, cj, d)
+        new = overlap(d)
         if all(np.array_equal(a, b) for a, b in zip(new, masks, strict=True)):
             break
         masks = new
