@@ -13,7 +13,11 @@ from pathlib import Path
 
 from smpvisco.analysis import claims as claims_module
 from smpvisco.reporting import html
-from smpvisco.reporting.uncertainty_section import uncertainty_section
+from smpvisco.reporting.uncertainty_section import (
+    claim_band_checks,
+    uncertainty_section,
+    with_band_columns,
+)
 
 PAPER_FIGURES = {
     1: (
@@ -572,12 +576,13 @@ def _truth_table(inputs: ReportInputs) -> str:
     return html.table(rows, ["quantity", "value", "note"])
 
 
-def _paper_table(verdicts) -> str:
-    return html.table(
+def _paper_table(verdicts, band_checks=None) -> str:
+    rows, columns = with_band_columns(
         [v.as_row() for v in verdicts],
         ["number", "claim", "paper", "measured", "gap", "verdict", "note", "rule"],
-        _verdict_class,
+        band_checks,
     )
+    return html.table(rows, columns, _verdict_class)
 
 
 def _tolerance_table(rows: list[dict]) -> str:
@@ -697,7 +702,8 @@ def build_report(inputs: ReportInputs) -> str:
     for number, (title, _) in PAPER_FIGURES.items():
         related = [v for v in verdicts if v.number in by_figure[number]]
         sections.append((title, _figure_section(number, inputs, numbers.get(number, []), related)))
-    sections.append(("Claims of the paper, one by one", _paper_table(verdicts)))
+    band_checks = claim_band_checks(inputs.metrics, inputs.config)
+    sections.append(("Claims of the paper, one by one", _paper_table(verdicts, band_checks)))
     if inputs.metrics.get("uncertainty"):
         sections.append(
             (

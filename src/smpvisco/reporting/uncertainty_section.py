@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import math
 
+from smpvisco.analysis import band_verdicts
+from smpvisco.analysis.claims import DUAL_MEASURES
 from smpvisco.reporting import html
 
 INSIDE = "paper value inside the 95 % band"
@@ -44,17 +46,18 @@ def _paper_value(paper: dict, where):
 
 
 def paper_in_band(paper_value, entry: dict, prefix: str = "total_") -> str:
-    """The verdict on one paper value against the 95 % band (total where there is one)."""
+    """The verdict on one paper value against the 95 % band (total where there is one;
+    ``prefix=""``: the noise band)."""
     if paper_value is None:
         return ""
-    lo = entry.get(f"{prefix}lo_95", entry.get("lo_95"))
-    hi = entry.get(f"{prefix}hi_95", entry.get("hi_95"))
-    if lo is None or hi is None or not (math.isfinite(lo) and math.isfinite(hi)):
+    if not prefix:
+        entry = {k: v for k, v in entry.items() if not k.startswith("total_")}
+    judged = band_verdicts.check(0, "", paper_value, entry)
+    if not judged.band:
         return "not computed"
-    if lo <= paper_value <= hi:
+    if judged.inside:
         return INSIDE
-    gap = lo - paper_value if paper_value < lo else paper_value - hi
-    return f"{OUTSIDE} (by {html.format_value(gap)})"
+    return f"{OUTSIDE} (by {html.format_value(judged.distance)})"
 
 
 def scalar_rows(metrics: dict, paper: dict | None) -> list[dict]:
@@ -95,7 +98,7 @@ def strip_rows(metrics: dict, paper: dict | None) -> list[dict]:
                 "median": entry["median"],
                 "90 % (noise)": _interval(entry, "", 90),
                 "paper": "" if paper_value is None else paper_value,
-                "verdict": "" if paper_value is None else paper_in_band(paper_value, entry, ""),
+                "verdict": "" if paper_value is None else paper_in_band(paper_value, entry),
             }
         )
     return rows
@@ -149,3 +152,87 @@ def uncertainty_section(metrics: dict, strip_metrics: dict, figures: dict, paper
             )
         )
     return "".join(parts)
+
+
+BAND_COLUMN = "90 % / 95 % band"
+BAND_VERDICT_COLUMN = "paper value inside the 95 % band"
+
+
+def claim_band_checks(metrics: dict, config: dict) -> list | None:
+    """The band checks of every claim (``smpvisco.analysis.band_verdicts``), or None when
+    the run drew no bands.
+
+    Parameters
+    ----------
+    metrics : dict
+        The report's metrics by stage (``uncertainty``, ``strip_uncertainty``,
+        ``recovery_claims``).
+    config : dict
+        The workflow configuration (``paper``, ``recovery.dual_measure``).
+
+    Returns
+    -------
+    list of BandCheck or None
+    """
+    if not metrics.get("uncertainty"):
+        return None
+    measure = (config.get("recovery") or {}).get("dual_measure", "strain")
+    return band_verdicts.claim_band_checks(
+        metrics["uncertainty"],
+        metrics.get("strip_uncertainty") or {},
+        metrics.get("recovery_claims") or {},
+        config.get("paper"),
+        measures=[measure] + [m for m in DUAL_MEASURES if m != measure],
+        band_measure=measure,
+    )
+
+
+def _interval_text(check) -> str:
+    if not check.intervals:
+        return f"{check.quantity}: no band"
+    spans = " / ".join(
+        f"{html.format_value(lo)} .. {html.format_value(hi)}" for lo, hi in check.intervals.values()
+    )
+    return f"{check.quantity}: {spans} ({check.band})"
+
+
+def _verdict_text(check) -> str:
+    if check.inside is None:
+        return ""
+    if check.inside:
+        return f"{check.quantity}: yes"
+    return f"{check.quantity}: no, {html.format_value(check.distance)} {check.direction}"
+
+
+def with_band_columns(rows: list[dict], columns: list[str], checks) -> tuple[list, list]:
+    """The claims table's rows and columns with the band and its verdict beside the
+    claim's own verdict (unchanged when ``checks`` is None: no bands in this run).
+
+    Parameters
+    ----------
+    rows : list of dict
+        ``Verdict.as_row()`` of each claim (``number`` is the claim's label).
+    columns : list of str
+        The table's columns; the two new ones follow ``verdict``.
+    checks : list of BandCheck or None
+        :func:`claim_band_checks`.
+
+    Returns
+    -------
+    tuple
+        (rows, columns).
+    """
+    if checks is None:
+        return rows, columns
+    out = []
+    for row in rows:
+        own = [c for c in checks if c.label == str(row["number"])]
+        verdict = band_verdicts.claim_verdict(own)
+        texts = [t for t in map(_verdict_text, own) if t]
+        summary = "no band" if not any(c.intervals for c in own) else "no paper value"
+        if verdict is not None:
+            summary = ("yes" if verdict else "no") + " (" + "; ".join(texts) + ")"
+        band = "; ".join(_interval_text(c) for c in own if c.intervals) or "no band"
+        out.append({**row, BAND_COLUMN: band, BAND_VERDICT_COLUMN: summary})
+    at = columns.index("verdict") + 1 if "verdict" in columns else len(columns)
+    return out, [*columns[:at], BAND_COLUMN, BAND_VERDICT_COLUMN, *columns[at:]]
