@@ -1,5 +1,7 @@
 """Snakemake adapter: paper Fig. 1 (master curve with the discrete model; spectrum G_i)."""
 
+import json
+
 import matplotlib.pyplot as plt
 import pandas as pd
 
@@ -12,6 +14,7 @@ with pipeline_step(snakemake):
     series = PronySeries.load_json(snakemake.input.prony)
     # A dataset name is text, never mathtext: "$" would start a formula in matplotlib.
     name = str(snakemake.params.dataset).replace("$", r"\$")
-    fig = fig1_master_curve(master, series, dataset_label=f"({name})")
+    bands = json.loads(open(snakemake.input.bands).read()) if snakemake.input.bands else None
+    fig = fig1_master_curve(master, series, dataset_label=f"({name})", bands=bands)
     fig.savefig(snakemake.output.figure, dpi=130)
     plt.close(fig)

@@ -17,12 +17,16 @@ with pipeline_step(snakemake):
         for name in ("polynomial", "wlf")
         if shift_fit.get(name)
     }
+    bands = json.loads(open(snakemake.input.bands).read()) if snakemake.input.bands else None
+    selected = shift_fit["selected"]
     paper = snakemake.params.paper_shift
     fig = fig2_shift_factors(
         factors,
         fits,
         ShiftFunction.polynomial(paper) if paper else None,
         T_ref=snakemake.params.T_ref,
+        bands=bands,
+        selected=(selected, ShiftFunction.from_dict(shift_fit[selected])),
     )
     fig.savefig(snakemake.output.figure, dpi=130)
     plt.close(fig)

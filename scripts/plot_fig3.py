@@ -1,5 +1,7 @@
 """Snakemake adapter: paper Fig. 3 (E' and tan d: prediction against the measured sweep)."""
 
+import json
+
 import matplotlib.pyplot as plt
 import pandas as pd
 
@@ -12,11 +14,13 @@ with pipeline_step(snakemake):
     measured = (
         read_temperature_sweep(snakemake.input.measured) if snakemake.input.measured else None
     )
+    bands = json.loads(open(snakemake.input.bands).read()) if snakemake.input.bands else None
     fig = fig3_dma_sweep(
         predicted,
         measured,
         frequency_hz=snakemake.params.dma["frequency_hz"],
         measured_label=f"({snakemake.params.dataset})",
+        bands=bands,
     )
     fig.savefig(snakemake.output.figure, dpi=130)
     plt.close(fig)

@@ -30,6 +30,7 @@ with pipeline_step(snakemake):
         virtual, virtual_distributions, virtual_spectrum = load(
             cases, snakemake.input.virtual_histories, snakemake.input.virtual_snapshots, segment
         )
+    bands = json.loads(open(snakemake.input.bands).read()) if snakemake.input.bands else None
     fig = fig4_temperature_memory(
         model,
         virtual,
@@ -40,6 +41,7 @@ with pipeline_step(snakemake):
         virtual_spectrum=virtual_spectrum,
         recovery_segment=snakemake.params.recovery_segment,
         snapshot_label=f"end of segment '{segment}'",
+        bands=bands,
     )
     fig.savefig(snakemake.output.figure, dpi=130)
     plt.close(fig)

@@ -1,5 +1,7 @@
 """Snakemake adapter: paper Fig. 6 (dual programming: recovery curves and their separation)."""
 
+import json
+
 import matplotlib.pyplot as plt
 import pandas as pd
 
@@ -14,6 +16,7 @@ with pipeline_step(snakemake):
         virtual = {
             c: pd.read_csv(p) for c, p in zip(cases, snakemake.input.virtual_histories, strict=True)
         }
+    bands = json.loads(open(snakemake.input.bands).read()) if snakemake.input.bands else None
     p = snakemake.params
     fig = fig6_dual_programming(
         model,
@@ -26,6 +29,7 @@ with pipeline_step(snakemake):
         recovery_segment=p.recovery_segment,
         paper_separation_C=p.paper_separation_C,
         paper_merge_C=p.paper_merge_C,
+        bands=bands,
     )
     fig.savefig(snakemake.output.figure, dpi=130)
     plt.close(fig)

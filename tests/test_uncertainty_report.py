@@ -1,8 +1,30 @@
-"""Tests of the report's uncertainty section: the paper-inside-the-band verdict and rows."""
+"""Tests of the report's uncertainty section (the paper-inside-the-band verdict and rows),
+of the band columns of the claims table, and of the bands in Figs. 1-6."""
 
 from __future__ import annotations
 
-from smpvisco.reporting import uncertainty_section as us
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+import pytest  # noqa: E402
+import yaml  # noqa: E402
+from matplotlib.collections import PolyCollection  # noqa: E402
+
+from smpvisco.analysis.recovery import heating_curve  # noqa: E402
+from smpvisco.identification.prony import PronySeries  # noqa: E402
+from smpvisco.identification.shift import ShiftFunction  # noqa: E402
+from smpvisco.reporting import plotting, recovery_plots  # noqa: E402
+from smpvisco.reporting import uncertainty_section as us  # noqa: E402
+from smpvisco.reporting.report import ReportInputs, build_report  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).parent))
+from test_workflow import CI_CONFIG, REPO, dry_run_jobs, make_workdir  # noqa: E402
 
 ENTRY = {"median": 1.0, "lo_95": 0.9, "hi_95": 1.1, "total_lo_95": 0.8, "total_hi_95": 1.2}
 
@@ -50,3 +72,239 @@ def test_strip_rows_judge_separation_and_merge():
     assert rows["separation_C"]["verdict"].startswith(us.OUTSIDE)
     assert rows["tme_85_T_recovery_10_C"]["verdict"] == ""
     assert "n_replicates" not in rows
+
+
+# --- the claims table carries the bands ---------------------------------------------------
+
+
+def _report(metrics):
+    config = yaml.safe_load(open(REPO / "config.yaml"))
+    return build_report(ReportInputs(config=config, metrics=metrics))
+
+
+def _claims_table(text: str) -> str:
+    start = text.index(">Claims of the paper, one by one</h2>")
+    return text[start : text.index("</table>", start)]
+
+
+def test_the_claim_table_has_the_band_and_its_verdict_beside_the_claims_verdict():
+    prony = {"G_eq": 0.0876, "kappa": 735.0}
+    bands = {
+        "n_replicates": 5,
+        # the paper's G_eq = 0.087 lies inside; its kappa = 744.4 lies 4.4 above
+        "G_eq": {
+            "median": 0.0876,
+            "lo_90": 0.0872,
+            "hi_90": 0.0878,
+            "total_lo_95": 0.0869,
+            "total_hi_95": 0.0881,
+            "total_lo_90": 0.0870,
+            "total_hi_90": 0.0880,
+        },
+        "kappa": {"median": 735.0, "lo_95": 730.0, "hi_95": 740.0, "lo_90": 731.0, "hi_90": 739.0},
+    }
+    table = _claims_table(_report({"prony": prony, "uncertainty": bands}))
+    assert us.BAND_COLUMN in table and us.BAND_VERDICT_COLUMN in table
+    assert ">verdict<" in table  # the claim's own verdict stays
+    assert "G_eq [MPa]: inside" in table
+    assert "kappa [MPa]: paper 4.4 above the band" in table
+    assert "730 .. 740 (noise)" in table and "0.087 .. 0.088 / 0.0869 .. 0.0881 (total)" in table
+    # claim 2 has no band, and says so
+    assert "no band" in table
+    # without bands the table is as before
+    assert us.BAND_COLUMN not in _claims_table(_report({"prony": prony}))
+
+
+# --- the figures get the bands when the uncertainty stage runs ----------------------------
+
+
+@pytest.mark.slow  # three dry runs of the workflow: about 20 s of CPU
+def test_figures_take_the_bands_only_when_the_uncertainty_stage_runs(tmp_path):
+    workdir = make_workdir(tmp_path / "run")
+    off = tmp_path / "off.yaml"
+    off.write_text("stages:\n  uncertainty: false\n")
+    fig1 = dry_run_jobs(workdir, "fig1", "--configfile", CI_CONFIG)
+    assert {"plot_fig1", "uncertainty_bands", "bootstrap_identification"} <= set(fig1), fig1
+    assert "strip_bands" not in fig1
+    fig4 = dry_run_jobs(workdir, "fig4", "--configfile", CI_CONFIG)
+    assert {"plot_fig4", "strip_bands", "simulate_replicate_strips"} <= set(fig4), fig4
+    jobs = dry_run_jobs(
+        workdir, "fig1", "fig2", "fig3", "fig4", "fig5", "fig6", "--configfile", CI_CONFIG, str(off)
+    )
+    assert {f"plot_fig{n}" for n in range(1, 7)} <= set(jobs), jobs
+    assert not {"uncertainty_bands", "strip_bands", "bootstrap_identification"} & set(jobs)
+
+
+# --- the figures draw the bands -----------------------------------------------------------
+
+
+def _polygons(ax):
+    return [c for c in ax.collections if isinstance(c, PolyCollection)]
+
+
+def _y_span(collection):
+    y = np.concatenate([p.vertices[:, 1] for p in collection.get_paths()])
+    return y.min(), y.max()
+
+
+def _entry(median, half):
+    median = np.asarray(median, dtype=float)
+    return {
+        "median": median.tolist(),
+        **{
+            f"{s}_{p}": (median + sign * half).tolist()
+            for p in (90, 95)
+            for s, sign in (("lo", -1), ("hi", 1))
+        },
+        **{
+            f"total_{s}_{p}": (median + 3 * sign * half).tolist()
+            for p in (90, 95)
+            for s, sign in (("lo", -1), ("hi", 1))
+        },
+    }
+
+
+SHIFT = ShiftFunction.polynomial([-0.17, 27.2])  # log10 a = 0 at 160 degC
+
+
+def _card():
+    tau = np.logspace(4, -4, 9)
+    E = np.full(9, 50.0)
+    return PronySeries(160.0, SHIFT, tau, E, E / 3, 1.0, 1 / 3, 451.0, 450.0, 700.0, 0.5, 0.35)
+
+
+def _identification_bands():
+    log10_t, T = np.linspace(-4, 4, 21), np.linspace(40.0, 180.0, 15)
+    card = _card()
+    storage = 10.0 ** np.linspace(2.6, 0.3, T.size)
+    return {
+        "n_replicates": 5,
+        "levels": [0.9, 0.95],
+        "grid": {"log10_t": log10_t.tolist(), "temperatures_C": T.tolist(), "cell_average": True},
+        "log10_E": _entry(np.log10(card.relaxation_modulus(10.0**log10_t)), 0.001),
+        "log10_aT": _entry(SHIFT.log10a(T), 0.01),
+        "log10_aT_fit": _entry(SHIFT.log10a(T), 0.005),
+        "temperature_C": T.tolist(),
+        "storage_MPa": _entry(storage, 0.02 * storage),
+        "tan_delta": _entry(np.full(T.size, 0.2), 0.01),
+    }
+
+
+def test_figures_1_to_3_draw_the_identification_bands():
+    bands, card = _identification_bands(), _card()
+    T = np.asarray(bands["temperature_C"])
+    master = pd.DataFrame(
+        {
+            "segment": np.repeat(["a", "b"], 5),
+            "temperature_C": np.repeat([80.0, 120.0], 5),
+            "log10_t_reduced": np.linspace(-3, 3, 10),
+        }
+    )
+    master["log10_E"] = np.log10(card.relaxation_modulus(10.0 ** master["log10_t_reduced"]))
+    fig = plotting.fig1_master_curve(master, card, bands=bands)
+    below = next(ax for ax in fig.axes if ax.get_ylabel() == "minus card [decades]")
+    total, noise = _polygons(below)
+    # about the card: the total band spans +-3 x 0.001 decades, the noise band +-0.001
+    assert np.allclose(_y_span(total), (-0.003, 0.003)) and np.allclose(
+        _y_span(noise), (-1e-3, 1e-3)
+    )
+    assert not any(_polygons(ax) for ax in plotting.fig1_master_curve(master, card).axes)
+    factors = pd.DataFrame({"temperature_C": T, "log10_aT": SHIFT.log10a(T), "log10_aT_std": 0.01})
+    fig = plotting.fig2_shift_factors(
+        factors, {"polynomial": SHIFT}, T_ref=160.0, bands=bands, selected=("polynomial", SHIFT)
+    )
+    (fit_band,) = _polygons(fig.axes[1])
+    assert np.allclose(_y_span(fit_band), (-0.015, 0.015))  # the total band: 3 x 0.005
+    sweep = pd.DataFrame(
+        {
+            "temperature_C": T,
+            "storage_MPa": bands["storage_MPa"]["median"],
+            "tan_delta": bands["tan_delta"]["median"],
+        }
+    )
+    fig = plotting.fig3_dma_sweep(sweep, frequency_hz=1.0, bands=bands)
+    assert all(len(_polygons(ax)) == 2 for ax in fig.axes)
+    plt.close("all")
+
+
+def _history(T_half, *, holds=False):
+    """A strip history: programming, unloading at 40 degC, a heating ramp (or ramps and
+    holds) in which the strain of 0.3 recovers around ``T_half``."""
+    T = np.linspace(41.0, 181.0, 141)
+    strain = 0.15 * (1.0 - np.tanh((T - T_half) / 8.0))
+    kinds = np.where((np.arange(T.size) // 20) % 2 == 1, "hold", "temperature_ramp")
+    return pd.DataFrame(
+        {
+            "time_s": np.arange(T.size + 2) * 60.0,
+            "temperature_C": [T_half, 40.0, *T],
+            "strain": [0.3, 0.3, *strain],
+            "segment": [
+                "program",
+                "unload",
+                *(f"stage_{i // 20}" if holds else "recover" for i in range(T.size)),
+            ],
+            "segment_kind": [
+                "strain_ramp",
+                "release",
+                *(kinds if holds else ["temperature_ramp"] * T.size),
+            ],
+        }
+    )
+
+
+def _strip_entry(T_half):
+    curve = heating_curve(_history(T_half), "recover")
+    x = curve["temperature_C"].to_numpy()
+    return {
+        "curve_x": x.tolist(),
+        "curve_x_name": "temperature_C",
+        "curve_strain": _entry(curve["strain"].to_numpy(), 0.01),
+        "T_recovery_10_C": _entry([T_half - 10.0], 0.5),
+        "T_recovery_50_C": _entry([T_half], 0.5),
+    }
+
+
+def test_figures_4_to_6_draw_the_strip_bands():
+    cases = {"tme_155": 155.0, "tme_85": 85.0}
+    bands = {
+        "n_replicates": 4,
+        "levels": [0.9, 0.95],
+        "cases": {c: _strip_entry(Td - 30.0) for c, Td in cases.items()},
+        "separation_C": _entry([80.0], 2.0),
+        "merge_C": _entry([130.0], 2.0),
+    }
+    model = {c: _history(Td - 30.0) for c in cases for Td in [cases[c]]}
+    distributions = {c: (np.logspace(3, -3, 7), np.ones(7)) for c in cases}
+    spectrum = (np.logspace(3, -3, 7), np.ones(7))
+    fig = recovery_plots.fig4_temperature_memory(
+        model, None, cases, distributions, None, spectrum, bands=bands
+    )
+    drawn = [p for p in _polygons(fig.axes[0]) if p.get_paths()]
+    # one band per case, in percent strain: 100 x (curve -+ 3 x 0.01), total band
+    assert len(drawn) == 2
+    strain = 100 * heating_curve(_history(125.0), "recover")["strain"]
+    assert np.allclose(_y_span(drawn[0]), (strain.min() - 3.0, strain.max() + 3.0))
+    legend = " ".join(t.get_text() for t in fig.axes[0].get_legend().texts)
+    assert "T at 10/50/90 % recovery: 90 % interval (widest 3 °C)" in legend  # 2 x 3 x 0.5
+    pairs = {"tme_155": (155.0, 85.0), "tme_85": (120.0, 85.0)}
+    fig = recovery_plots.fig6_dual_programming(
+        model,
+        None,
+        pairs,
+        separation_pair=list(cases),
+        merge_pair=list(cases),
+        threshold=0.01,
+        bands=bands,
+    )
+    assert [p for p in _polygons(fig.axes[0]) if p.get_paths()]
+    legend = " ".join(t.get_text() for t in fig.axes[1].get_legend().texts)
+    assert "separation: 90 % interval 74.0-86.0" in legend  # total band: 80 -+ 3 x 2
+    multi = {"multi_stage": {**_strip_entry(100.0), "curve_x_name": "time_s"}}
+    fig = recovery_plots.fig5_multi_stage(
+        _history(100.0, holds=True),
+        unload_segment="unload",
+        bands={**bands, "cases": multi},
+        case="multi_stage",
+    )
+    assert [p for p in _polygons(fig.axes[0]) if p.get_paths()]
+    plt.close("all")

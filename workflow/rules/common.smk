@@ -98,6 +98,16 @@ UNCERTAINTY_RUNS = config["stages"]["uncertainty"] and config["dataset"]["format
 )
 
 
+def identification_bands(wildcards):
+    """The bands Figs. 1-3 draw; none when the uncertainty stage does not run."""
+    return rules.uncertainty_bands.output.bands if UNCERTAINTY_RUNS else []
+
+
+def strip_bands_of_figures(wildcards):
+    """The bands Figs. 4-6 draw; none when the uncertainty stage does not run."""
+    return rules.strip_bands.output.bands if UNCERTAINTY_RUNS else []
+
+
 def provenance_of_run(wildcards):
     """The provenance record of every job the report describes: each included rule with a
     `provenance` output, expanded over its wildcards (PROVENANCE_EXPANSIONS)."""

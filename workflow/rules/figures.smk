@@ -1,10 +1,12 @@
 # One plotting rule per paper figure, and a short target rule `figN` for each.
+# With the uncertainty stage on, Figs. 1-6 also draw the bootstrap bands.
 
 
 rule plot_fig1:
     input:
         master_curve=rules.shift_mastercurve.output.master_curve,
         prony=rules.discretise_prony.output.prony,
+        bands=identification_bands,
     output:
         figure=report(
             "reports/figures/fig1.png",
@@ -27,6 +29,7 @@ rule plot_fig2:
     input:
         shift_factors=rules.shift_mastercurve.output.shift_factors,
         shift_fit=rules.shift_mastercurve.output.shift_fit,
+        bands=identification_bands,
     output:
         figure=report(
             "reports/figures/fig2.png",
@@ -50,6 +53,7 @@ rule plot_fig3:
     input:
         sweep=rules.predict_dma_sweep.output.sweep,
         measured=config["dataset"]["temperature_sweep"] or [],
+        bands=identification_bands,
     output:
         figure=report(
             "reports/figures/fig3.png",

@@ -157,6 +157,7 @@ rule plot_fig4:
         ),
         virtual_histories=RECOVERY_VIRTUAL["history", "tme"],
         virtual_snapshots=RECOVERY_VIRTUAL["snapshots", "tme"],
+        bands=strip_bands_of_figures,
     output:
         figure=report(
             "reports/figures/fig4.png",
@@ -184,6 +185,7 @@ rule plot_fig5:
             rules.simulate_protocol.output.history, case=RECOVERY_GROUPS["multi_stage"]
         ),
         virtual_history=RECOVERY_VIRTUAL["history", "multi_stage"],
+        bands=strip_bands_of_figures,
     output:
         figure=report(
             "reports/figures/fig5.png",
@@ -197,6 +199,7 @@ rule plot_fig5:
         "../envs/smpvisco.yaml"
     params:
         code=script_code("plot_fig5"),
+        cases=RECOVERY_GROUPS["multi_stage"],
         unload_segment=config["recovery"]["metrics"]["unload_segment"],
     script:
         "../../scripts/plot_fig5.py"
@@ -208,6 +211,7 @@ rule plot_fig6:
             rules.simulate_protocol.output.history, case=RECOVERY_GROUPS["dual"]
         ),
         virtual_histories=RECOVERY_VIRTUAL["history", "dual"],
+        bands=strip_bands_of_figures,
     output:
         figure=report(
             "reports/figures/fig6.png",

@@ -148,11 +148,19 @@ def _identification_checks(metrics: dict, paper: dict | None) -> list[BandCheck]
         check(1, "G_eq [MPa]", _paper(paper, "G_eq"), m.get("G_eq")),
         check(1, "kappa [MPa]", _paper(paper, "kappa"), m.get("kappa")),
         check(2, "G_i and tau spans [decades]", None, None),
-        check(3, "transition onset [degC]", _paper(paper, "transition_span_C", 0),
-              m.get("transition_onset_C")),
-        check(3, "transition end [degC]", _paper(paper, "transition_span_C", 1),
-              m.get("transition_end_C")),
-    ]  # fmt: skip
+        check(
+            3,
+            "transition onset [degC]",
+            _paper(paper, "transition_span_C", 0),
+            m.get("transition_onset_C"),
+        ),
+        check(
+            3,
+            "transition end [degC]",
+            _paper(paper, "transition_span_C", 1),
+            m.get("transition_end_C"),
+        ),
+    ]
 
 
 def _activation_checks(strips: dict, model: dict, paper: dict | None) -> list[BandCheck]:

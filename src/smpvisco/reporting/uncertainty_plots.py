@@ -13,6 +13,63 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+BAND_LEVEL = 90  # the level the figures of the paper draw (the report judges at 95 %)
+BAND_NAMES = {"total": "noise + card error", "noise": "noise only"}
+
+
+def band_edges(entry: dict, pct: int = BAND_LEVEL, *, kind: str = "total"):
+    """The ``pct`` % band of one bands entry as arrays.
+
+    Parameters
+    ----------
+    entry : dict
+        A quantity of ``bands.json`` or ``strip_bands.json`` (``lo_<pct>``, ``hi_<pct>``
+        and, where the card's error was added, ``total_lo_<pct>``, ``total_hi_<pct>``).
+    pct : int
+        The level in percent.
+    kind : str
+        ``total`` (the total band where the entry has one, else the noise band) or
+        ``noise``.
+
+    Returns
+    -------
+    tuple
+        ``(lo, hi, kind)``: float arrays and the kind of band they are.
+    """
+    if kind == "total" and f"total_lo_{pct}" in entry:
+        lo, hi = entry[f"total_lo_{pct}"], entry[f"total_hi_{pct}"]
+    else:
+        lo, hi, kind = entry[f"lo_{pct}"], entry[f"hi_{pct}"], "noise"
+    return np.asarray(lo, dtype=float), np.asarray(hi, dtype=float), kind
+
+
+def fill_band(ax, x, entry: dict, *, kind: str = "total", scale: float = 1.0, **style):
+    """Shade the 90 % band of ``entry`` over ``x`` (values times ``scale``).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    x : array_like
+        Abscissae of the band's points.
+    entry : dict
+        The band (:func:`band_edges`).
+    kind : str
+        ``total`` or ``noise``.
+    scale : float
+        Factor on the values (100 for strains in percent).
+    **style
+        Passed to ``fill_between``; a ``label`` may contain ``{kind}``.
+
+    Returns
+    -------
+    matplotlib.collections.PolyCollection
+    """
+    lo, hi, kind = band_edges(entry, kind=kind)
+    if "label" in style:
+        style["label"] = style["label"].format(kind=BAND_NAMES[kind])
+    return ax.fill_between(np.asarray(x, dtype=float), scale * lo, scale * hi, lw=0, **style)
+
+
 PANELS = (
     ("log10_aT", "segment", r"$\Delta \log_{10} a_T$ [decades]", "(a) shift factors"),
     ("log10_E", "time", r"$\Delta \log_{10} E$ [decades]", "(b) master curve of the card"),

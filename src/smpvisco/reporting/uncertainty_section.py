@@ -200,8 +200,9 @@ def _verdict_text(check) -> str:
     if check.inside is None:
         return ""
     if check.inside:
-        return f"{check.quantity}: yes"
-    return f"{check.quantity}: no, {html.format_value(check.distance)} {check.direction}"
+        return f"{check.quantity}: inside"
+    distance = html.format_value(check.distance)
+    return f"{check.quantity}: paper {distance} {check.direction} the band"
 
 
 def with_band_columns(rows: list[dict], columns: list[str], checks) -> tuple[list, list]:
