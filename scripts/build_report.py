@@ -8,6 +8,7 @@ import pandas as pd
 from smpvisco.core.io import atomic_write_json, atomic_write_text
 from smpvisco.core.provenance import pipeline_step, run_manifest
 from smpvisco.reporting.report import ReportInputs, build_report, modelling_choices
+from smpvisco.reporting.uncertainty_section import claim_band_metrics
 
 
 def read_json(path):
@@ -48,5 +49,6 @@ with pipeline_step(snakemake) as log:
         run=manifest["run"],
     )
     atomic_write_json(snakemake.output.manifest, manifest)
+    atomic_write_json(snakemake.output.claim_bands, claim_band_metrics(inputs.metrics, config))
     atomic_write_text(snakemake.output.report, build_report(inputs))
     log.info("report with %d figures, %d provenance records", len(figures), len(records))

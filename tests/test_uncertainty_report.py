@@ -115,6 +115,16 @@ def test_the_claim_table_has_the_band_and_its_verdict_beside_the_claims_verdict(
     assert us.BAND_COLUMN not in _claims_table(_report({"prony": prony}))
 
 
+def test_the_claim_bands_artifact_carries_each_interval_and_verdict():
+    config = yaml.safe_load(open(REPO / "config.yaml"))
+    assert us.claim_band_metrics({"prony": {}}, config) == {"bands": False}
+    kappa = {"median": 735.0, "lo_95": 730.0, "hi_95": 740.0, "lo_90": 731.0, "hi_90": 739.0}
+    out = us.claim_band_metrics({"uncertainty": {"kappa": kappa}}, config)
+    entry = next(v for v in out.values() if isinstance(v, dict) and v["quantity"] == "kappa [MPa]")
+    assert (entry["lo_90"], entry["hi_95"], entry["band"]) == (731.0, 740.0, "noise")
+    assert entry["inside"] is False and entry["distance"] == pytest.approx(4.4)  # 744.4 - 740
+
+
 # --- the figures get the bands when the uncertainty stage runs ----------------------------
 
 

@@ -8,6 +8,7 @@ rule build_report:
     output:
         report="reports/report.html",
         manifest="results/manifest.json",
+        claim_bands="results/report/claim_bands.json",
         provenance="results/provenance/build_report.json",
     log:
         "logs/build_report.log",

@@ -187,6 +187,28 @@ def claim_band_checks(metrics: dict, config: dict) -> list | None:
     )
 
 
+def claim_band_metrics(metrics: dict, config: dict) -> dict:
+    """What ``results/report/claim_bands.json`` holds: every claim quantity with its
+    interval and band verdict (``band_verdicts.band_check_metrics``); ``{"bands": false}``
+    when the run drew no bands.
+
+    Parameters
+    ----------
+    metrics : dict
+        The report's metrics by stage.
+    config : dict
+        The workflow configuration.
+
+    Returns
+    -------
+    dict
+    """
+    checks = claim_band_checks(metrics, config)
+    if checks is None:
+        return {"bands": False}
+    return {"bands": True, **band_verdicts.band_check_metrics(checks)}
+
+
 def _interval_text(check) -> str:
     if not check.intervals:
         return f"{check.quantity}: no band"
