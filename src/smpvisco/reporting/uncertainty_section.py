@@ -130,7 +130,9 @@ def uncertainty_section(metrics: dict, strip_metrics: dict, figures: dict, paper
         "(docs/uncertainty.md). The noise band carries that noise; the total band adds the "
         "card's discretisation error, estimated against a refined card. Whether the bands "
         "contain the truth is measured on the virtual specimen by the coverage study "
-        "(`snakemake coverage`, docs/uncertainty.md).</p>"
+        "(`snakemake coverage`, docs/uncertainty.md). Figs. 1-6 draw the 90 % bands; the "
+        "claims table gives, beside each claim's own verdict, the 90/95 % intervals of its "
+        "quantities and whether the paper's value lies inside the 95 % band.</p>"
     ]
     if "uncertainty" in figures:
         parts.append(html.figure(figures["uncertainty"], "Bootstrap bands of the identification"))
