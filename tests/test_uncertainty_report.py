@@ -14,7 +14,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 import yaml  # noqa: E402
-from matplotlib.collections import PolyCollection  # noqa: E402
+from matplotlib.collections import LineCollection, PolyCollection  # noqa: E402
 
 from smpvisco.analysis.recovery import heating_curve  # noqa: E402
 from smpvisco.identification.prony import PronySeries  # noqa: E402
@@ -197,6 +197,7 @@ def _identification_bands():
         "temperature_C": T.tolist(),
         "storage_MPa": _entry(storage, 0.02 * storage),
         "tan_delta": _entry(np.full(T.size, 0.2), 0.01),
+        "E": _entry(card.E, 5.0),
     }
 
 
@@ -218,6 +219,10 @@ def test_figures_1_to_3_draw_the_identification_bands():
     assert np.allclose(_y_span(total), (-0.003, 0.003)) and np.allclose(
         _y_span(noise), (-1e-3, 1e-3)
     )
+    # each term's noise interval, on G_i = E_i / 3 of this card: 50 -+ 5 MPa -> 15 .. 18.3
+    (terms,) = [c for c in fig.axes[1].collections if isinstance(c, LineCollection)]
+    assert np.allclose(np.concatenate(terms.get_segments())[:, 1].min(), 15.0)
+    assert np.allclose(np.concatenate(terms.get_segments())[:, 1].max(), 55.0 / 3)
     assert not any(_polygons(ax) for ax in plotting.fig1_master_curve(master, card).axes)
     factors = pd.DataFrame({"temperature_C": T, "log10_aT": SHIFT.log10a(T), "log10_aT_std": 0.01})
     fig = plotting.fig2_shift_factors(

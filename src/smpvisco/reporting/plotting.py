@@ -41,7 +41,8 @@ def fig1_master_curve(master_curve, series, *, dataset_label: str = "", bands=No
         Name of the data set in the legend.
     bands : dict, optional
         The bootstrap bands: a panel below (a) draws the 90 % bands of the card's E(t)
-        about the card (they are far narrower than the axis of panel (a)).
+        about the card (they are far narrower than the axis of panel (a)); panel (b) the
+        90 % interval of each term.
 
     Returns
     -------
@@ -87,7 +88,28 @@ def fig1_master_curve(master_curve, series, *, dataset_label: str = "", bands=No
     ax_b.set_xlabel(r"$\log_{10}\,\tau_i^{ref}$ [s]")
     ax_b.set_ylabel(r"$G_i^{neq}$ [MPa]")
     ax_b.set_title("(b) discrete relaxation spectrum")
+    if bands is not None and len(bands.get("E", {}).get("median", [])) == len(series.E):
+        _term_intervals(ax_b, series, bands["E"])
     return fig
+
+
+def _term_intervals(ax, series, entry: dict):
+    """The 90 % interval of each term E_i over the replicate cards (terms matched by index,
+    as the bootstrap stacks them), drawn on G_i by the card's own G_i / E_i. The terms
+    carry no estimate of the card's error: the noise band."""
+    lo, hi, kind = band_edges(entry, kind="noise")
+    ratio = series.G / series.E
+    relative = float(np.nanmax((hi - lo) / 2.0 / np.asarray(entry["median"])))
+    ax.vlines(
+        np.log10(series.tau),
+        ratio * lo,
+        ratio * hi,
+        color="k",
+        lw=3.0,
+        alpha=0.5,
+        label=f"90 % interval of each term, {BAND_NAMES[kind]} (widest +-{100 * relative:.1g} %)",
+    )
+    ax.legend(fontsize=8)
 
 
 def _modulus_band_panel(ax, master_curve, series, bands: dict):
