@@ -1,11 +1,17 @@
-"""Benchmark: peak memory and time of ingesting one large segment CSV.
+"""Benchmark: peak memory and time of ingesting one large input file.
 
-Writes a valid segment file of ``--rows`` samples (3 M rows is about 108 MB, a long record
-at a high sampling rate), then reads and prepares it in a fresh Python process and prints
-the file size, the peak resident set size of that process above its size after the
-imports, their ratio (the target is below 3) and the wall time.
+Writes a valid file of ``--rows`` samples (a segment CSV of 3 M rows is about 108 MB, a
+long record at a high sampling rate; ``--format long`` writes the same samples as a long
+table of two segments), then reads and prepares it in a fresh Python process and prints
+the file size, the peak resident set size of that process (interpreter and imports
+included; the target is below 3 x the file), the part above its size after the imports,
+both per MB of input, and the wall and CPU time.
 
-    .venv/bin/python benchmarks/bench_ingest_memory.py [--rows 3000000]
+The peak is the kernel's high-water mark of the child's own memory (``VmHWM``).
+``getrusage(RUSAGE_SELF).ru_maxrss`` is not used: on Linux it carries the peak of the
+parent over ``exec``, so it reads the benchmark's own size when that is the larger.
+
+    .venv/bin/python benchmarks/bench_ingest_memory.py [--rows 3000000] [--format long]
 """
 
 from __future__ import annotations
@@ -21,59 +27,92 @@ import numpy as np
 
 CHILD = textwrap.dedent(
     """
-    import resource, sys, time
-    from smpvisco.identification.ingest import prepare_segments, read_segment_csv
+    import sys, time
+    from smpvisco.identification.ingest import (
+        prepare_segments, read_long_table, read_segment_csv,
+    )
 
-    def rss_mb():
-        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    def status_mb(key):
+        with open("/proc/self/status") as handle:
+            for line in handle:
+                if line.startswith(key + ":"):
+                    return int(line.split()[1]) / 1024
 
-    base = rss_mb()
-    start = time.perf_counter()
-    frame, report = prepare_segments([read_segment_csv(sys.argv[1])], min_points=5)
-    print(base, rss_mb(), time.perf_counter() - start, len(frame))
+    base = status_mb("VmHWM")
+    wall, cpu = time.perf_counter(), time.process_time()
+    if sys.argv[2] == "segments":
+        segments = [read_segment_csv(sys.argv[1])]
+    else:
+        segments = read_long_table(sys.argv[1])
+    frame, report = prepare_segments(segments, min_points=5)
+    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    print(base, status_mb("VmHWM"), wall, cpu, len(frame))
     """
 )
 
+BLOCK = 200_000
 
-def write_segment(path: Path, rows: int) -> None:
+
+def _samples(rows: int, start: int, stop: int):
     """A 1 s rise to 0.4 % strain, then a power-law relaxation, at a constant sampling."""
-    t = np.arange(1, rows + 1) * (1000.0 / rows) + 0.0
+    t = np.arange(start + 1, stop + 1) * (1000.0 / rows)
     strain = 0.4 * np.clip(t / 1.0, 0.0, 1.0)
     stress = 10.0 * np.maximum(t, 1.0) ** -0.2 * strain / 0.4
     temperature = 120.0 + 0.01 * np.sin(t)
+    return t, temperature, strain, stress
+
+
+def write_segment(path: Path, rows: int) -> None:
+    """One segment CSV, written block by block (the benchmark itself stays small)."""
     with open(path, "w") as handle:
         handle.write(
             "# format: smpvisco-dma-segment/1\n# segment: 1\n# rise_time [s]: 1\n"
             "time [s],temperature [degC],strain [%],stress [MPa]\n"
         )
-        block = 200_000
-        for k in range(0, rows, block):
-            s = slice(k, k + block)
+        for k in range(0, rows, BLOCK):
             np.savetxt(
                 handle,
-                np.column_stack([t[s], temperature[s], strain[s], stress[s]]),
+                np.column_stack(_samples(rows, k, min(k + BLOCK, rows))),
                 fmt=["%.6f", "%.4f", "%.5f", "%.8g"],
                 delimiter=",",
             )
 
 
+def write_long(path: Path, rows: int) -> None:
+    """The hold of the same record as a long table: segments 1 and 2 alternate by row
+    (10 degC apart), so every segment is spread over the whole file."""
+    with open(path, "w") as handle:
+        handle.write("segment,time [s],modulus [MPa],temperature [degC]\n")
+        for k in range(0, rows, BLOCK):
+            t, temperature, strain, stress = _samples(rows, k, min(k + BLOCK, rows))
+            segment = 1 + np.arange(k, k + t.size) % 2
+            modulus = np.where(segment == 1, 1.0, 0.5) * stress / 0.004
+            table = np.column_stack([segment, t, modulus, temperature + 10 * (segment - 1)])
+            np.savetxt(handle, table, fmt=["%d", "%.6f", "%.8g", "%.4f"], delimiter=",")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rows", type=int, default=3_000_000)
+    parser.add_argument("--format", choices=("segments", "long"), default="segments")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "large.csv"
-        write_segment(path, args.rows)
+        (write_segment if args.format == "segments" else write_long)(path, args.rows)
         size_mb = path.stat().st_size / 2**20
         out = subprocess.run(
-            [sys.executable, "-c", CHILD, str(path)], capture_output=True, text=True, check=True
+            [sys.executable, "-c", CHILD, str(path), args.format],
+            capture_output=True,
+            text=True,
+            check=True,
         )
-        base, peak, wall, n = out.stdout.split()
-    added = float(peak) - float(base)
+    base, peak, wall, cpu, n = (float(x) for x in out.stdout.split())
+    added = peak - base
     print(
-        f"ingest of {args.rows} rows ({size_mb:.1f} MB): peak RSS {float(peak):.0f} MB "
-        f"({float(base):.0f} MB after imports, +{added:.0f} MB = {added / size_mb:.2f} x the "
-        f"file; total {float(peak) / size_mb:.2f} x), {float(wall):.1f} s, {n} resampled points"
+        f"ingest of a {args.format} file of {args.rows} rows ({size_mb:.1f} MB): "
+        f"peak RSS {peak:.0f} MB = {peak / size_mb:.2f} MB per MB of input (target < 3); "
+        f"{base:.0f} MB after the imports, +{added:.0f} MB = {added / size_mb:.2f} MB per MB; "
+        f"wall {wall:.1f} s, CPU {cpu:.1f} s, {n:.0f} resampled points"
     )
 
 

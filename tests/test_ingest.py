@@ -7,12 +7,15 @@ values come from closed-form relaxation functions, never from the reader itself.
 
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from smpvisco.core.errors import InputError
+from smpvisco.identification import ingest
 from smpvisco.identification.ingest import (
+    LogBins,
     load_dataset,
     log_resample,
     prepare_segments,
@@ -656,3 +659,146 @@ def test_fast_and_line_by_line_readers_agree(tmp_path):
     np.testing.assert_array_equal(fast.stress_MPa, slow.stress_MPa)
     np.testing.assert_array_equal(fast.rows, slow.rows)
     assert fast.rows[0] == FIRST_DATA_LINE
+
+
+# --------------------------------------------------------------------------- chunks
+# The readers parse CHUNK_ROWS rows at a time and the resampling is a streaming reduction
+# over chunks of samples.  Results must be bit-identical to the whole record at once:
+# same floats, same rows in messages.  Small chunks put many boundaries inside bins.
+
+SHIPPED = Path(__file__).resolve().parents[1] / "data/raw/virtual_nafion/relaxation"
+
+
+def whole_record_binning(time_s, modulus_MPa, points_per_decade):
+    """The log-uniform binning over the whole record at once, written out plainly: the
+    route the chunked reduction must reproduce bit for bit."""
+    x, y = np.log10(time_s), np.log10(modulus_MPa)
+    bins = np.floor(x * points_per_decade + 1e-9).astype(np.int64)
+    _, inverse, counts = np.unique(bins, return_inverse=True, return_counts=True)
+    x_mean = np.bincount(inverse, weights=x) / counts
+    y_mean = np.bincount(inverse, weights=y) / counts
+    dx, dy = x - x_mean[inverse], y - y_mean[inverse]
+    sxx = np.bincount(inverse, weights=dx * dx)
+    sxy = np.bincount(inverse, weights=dx * dy)
+    syy = np.bincount(inverse, weights=dy * dy)
+    usable = (counts >= 3) & (sxx > 0)
+    ssr = syy[usable] - sxy[usable] ** 2 / sxx[usable]
+    noise = math.sqrt(max(float(np.sum(ssr)), 0.0) / np.sum(counts[usable] - 2))
+    return 10.0**x_mean, 10.0**y_mean, counts, noise
+
+
+def _noisy_record(n=20_000, seed=3):
+    rng = np.random.default_rng(seed)
+    t = np.arange(1, n + 1) * 0.05  # uniform sampling: late bins hold thousands of samples
+    return t, 10.0 * t**-0.2 * np.exp(0.01 * rng.standard_normal(n))
+
+
+@pytest.mark.parametrize("chunk", [1, 7, 250, 1000, 10**9])
+def test_streamed_binning_equals_whole_record_binning(chunk):
+    t, E = _noisy_record()
+    bins = np.floor(np.log10(t) * 20 + 1e-9)
+    if chunk < t.size:  # boundaries inside bins, and a bin spanning several chunks
+        inside = [k for k in range(chunk, t.size, chunk) if bins[k - 1] == bins[k]]
+        assert inside and np.max(np.unique(bins, return_counts=True)[1]) > 2 * chunk
+    resampler = LogBins(20)
+    for k in range(0, t.size, chunk):
+        resampler.add(t[k : k + chunk], E[k : k + chunk])
+    got, expected = resampler.result(), whole_record_binning(t, E, 20)
+    for a, b in zip(got[:3], expected[:3], strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert got[3] == expected[3]
+    got = log_resample(t, E, 20)
+    for a, b in zip(got, expected, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_streamed_binning_refuses_time_going_back():
+    resampler = LogBins(20)
+    resampler.add([1.0, 2.0], [1.0, 1.0])
+    with pytest.raises(ValueError, match="ascending"):
+        resampler.add([1.5], [1.0])
+
+
+def _small_chunks(monkeypatch, rows=7, scan_bytes=61):
+    # every chunked loop of the module, and the block scan of the file for blank and
+    # comment lines, at sizes that put boundaries everywhere (also inside lines)
+    monkeypatch.setattr(ingest, "CHUNK_ROWS", rows)
+    monkeypatch.setattr(ingest, "_SCAN_BYTES", scan_bytes)
+
+
+def _same_segment(a, b):
+    for name in ("time_s", "temperature_C", "rows", "stress_MPa", "strain", "modulus_MPa"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert (x is None) == (y is None), name
+        if x is not None:
+            np.testing.assert_array_equal(x, y, err_msg=name)
+    for name in ("segment", "rise_time_s", "time_origin_s", "time_sorted", "ignored_columns"):
+        assert getattr(a, name) == getattr(b, name), name
+
+
+def test_chunked_reader_equals_whole_file_reader(tmp_path, monkeypatch):
+    path = good_segment(tmp_path / "s.csv", rng=np.random.default_rng(1), temperature_noise=0.1)
+    n_rows = len(path.read_text().splitlines()) - FIRST_DATA_LINE + 1
+    whole = read_segment_csv(path, chunk_rows=10**9)
+    frame, report = prepare_segments([whole], chunk_rows=10**9)
+    _small_chunks(monkeypatch)
+    assert n_rows > 100 * ingest.CHUNK_ROWS
+    chunked = read_segment_csv(path)
+    _same_segment(chunked, whole)
+    frame_c, report_c = prepare_segments([chunked])
+    assert frame_c.equals(frame) and report_c == report
+
+
+def test_chunked_long_table_equals_whole_file_reader(tmp_path, monkeypatch):
+    t = np.arange(1, 2001) * 0.5
+    rows = ["set,time [s],E [MPa],Temp [degC]"]
+    for k, tk in enumerate(t):  # two segments interleaved row by row, one in reverse time
+        seg, time = ("a", float(tk)) if k % 2 else ("b", float(t[-1 - k]))
+        rows.append(f"{seg},{time!r},{10 * time**-0.1 * (1 + 0.01 * math.sin(k))!r},{50 + k % 2}")
+    path = tmp_path / "long.csv"
+    path.write_text("\n".join(rows) + "\n")
+    columns = {"segment": "set", "modulus": "E", "temperature": "Temp"}
+    whole = read_long_table(path, columns, chunk_rows=10**9)
+    _small_chunks(monkeypatch, rows=5)
+    chunked = read_long_table(path, columns)
+    assert [s.segment for s in chunked] == ["b", "a"] and chunked[0].time_sorted
+    for a, b in zip(chunked, whole, strict=True):
+        _same_segment(a, b)
+
+
+def test_chunked_dataset_equals_whole_files_on_the_shipped_data(monkeypatch):
+    frame, report = load_dataset(SHIPPED, "segments", chunk_rows=10**9)
+    _small_chunks(monkeypatch, rows=13)
+    frame_c, report_c = load_dataset(SHIPPED, "segments")
+    assert frame_c.equals(frame) and report_c == report
+
+
+@pytest.mark.parametrize("case", list(BAD_CASES))
+def test_bad_rows_are_named_alike_with_small_chunks(tmp_path, monkeypatch, case):
+    mutate, _, _ = BAD_CASES[case]
+    path = good_segment(tmp_path / "bad.csv")
+    lines = path.read_text().splitlines()
+    mutate(lines)
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(InputError) as whole:
+        load_dataset(path, "segments", chunk_rows=10**9)
+    _small_chunks(monkeypatch, rows=3, scan_bytes=5)
+    with pytest.raises(InputError) as chunked:
+        load_dataset(path, "segments")
+    assert str(chunked.value) == str(whole.value)
+
+
+def test_blank_and_comment_lines_found_across_scan_blocks(tmp_path, monkeypatch):
+    # a blank line or a comment that starts after blanks, cut by a block edge, must still
+    # send the file to the line-by-line reader (which numbers the rows around it)
+    path = good_segment(tmp_path / "s.csv")
+    regular = read_segment_csv(path)
+    _rewrite(path, lambda ls: ls.insert(ROW, "   # operator note") or ls.insert(ROW + 9, "  "))
+    for scan_bytes in (1, 2, 3, 5, 64):
+        monkeypatch.setattr(ingest, "_SCAN_BYTES", scan_bytes)
+        head = ingest._read_head(path)
+        assert ingest._regular_row_count(path, head, 4, ",") is None
+        seg = read_segment_csv(path)
+        np.testing.assert_array_equal(seg.stress_MPa, regular.stress_MPa)
+        assert seg.rows[ROW - FIRST_DATA_LINE + 1] == ROW + 2  # the row after the note
+        assert seg.rows[-1] == regular.rows[-1] + 2

@@ -62,7 +62,7 @@ import io
 import math
 import re
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -209,6 +209,15 @@ def _read_bytes(path: Path) -> bytes:
         raise InputError(path, f"cannot read file: {exc}") from None
 
 
+def _open(path: Path):
+    try:
+        return open(path, "rb")
+    except FileNotFoundError:
+        raise InputError(path, "no such file") from None
+    except OSError as exc:
+        raise InputError(path, f"cannot read file: {exc}") from None
+
+
 def _decode(path: Path, data: bytes, lineno: int) -> str:
     try:
         return data.decode("utf-8")
@@ -216,56 +225,122 @@ def _decode(path: Path, data: bytes, lineno: int) -> str:
         raise InputError(path, f"not UTF-8 text: {exc.reason}", where=f"row {lineno}") from None
 
 
-def _read_head(path: Path, raw: bytes) -> _Head:
-    """Leading '#' lines -> metadata; the first other non-blank line -> header."""
-    pos = 3 if raw.startswith(codecs.BOM_UTF8) else 0
-    lineno, comments = 0, []
-    while pos < len(raw):
-        end = raw.find(b"\n", pos)
-        end = len(raw) if end < 0 else end
-        lineno += 1
-        line = _decode(path, raw[pos:end], lineno).strip()
-        pos = end + 1
-        if not line:
-            continue
-        if line.startswith("#"):
-            comments.append((lineno, line))
-            continue
-        return _Head(comments, lineno, line, min(pos, len(raw)))
+def _read_head(path: Path) -> _Head:
+    """Leading '#' lines -> metadata; the first other non-blank line -> header.
+
+    Read line by line from disk: the data after the header is not loaded here.
+    """
+    with _open(path) as handle:
+        if handle.read(3) != codecs.BOM_UTF8:
+            handle.seek(0)
+        lineno, comments = 0, []
+        for raw_line in iter(handle.readline, b""):
+            lineno += 1
+            line = _decode(path, raw_line.rstrip(b"\n"), lineno).strip()
+            if not line:
+                continue
+            if line.startswith("#"):
+                comments.append((lineno, line))
+                continue
+            return _Head(comments, lineno, line, handle.tell())
     raise InputError(path, "empty file: no header line and no data")
 
 
-# A data block the fast reader can take as is: no blank line and no comment line inside.
-_IRREGULAR_LINE = re.compile(rb"(?:^|\n)[ \t\r]*(?:#|\n)")
+# A data line the fast reader cannot take as is: a blank line or a comment line.  Blocks
+# are searched with the newline that ends the line before, so every line start is seen.
+_IRREGULAR_LINE = re.compile(rb"\n[ \t\r]*(?:#|\n)")
+_LINE_START = re.compile(rb"\n[ \t\r]*\Z")
+_TRAILING_SPACE = b"\r\n \t"
+# Bytes per block when a file is scanned without loading it.
+_SCAN_BYTES = 1 << 22
 
 
-def _regular_row_count(raw: bytes, head: _Head, n_fields: int, delimiter: str) -> int | None:
+def _data_end(handle, start: int) -> int:
+    """Offset after the last byte of the file that is not trailing white space."""
+    end = handle.seek(0, 2)
+    while end > start:
+        block_start = max(start, end - _SCAN_BYTES)
+        handle.seek(block_start)
+        kept = len(handle.read(end - block_start).rstrip(_TRAILING_SPACE))
+        if kept:
+            return block_start + kept
+        end = block_start
+    return end
+
+
+def _regular_row_count(path: Path, head: _Head, n_fields: int, delimiter: str) -> int | None:
     """Number of data rows when every line after the header is a data row with exactly
-    ``n_fields`` fields (then row k is line header_row + 1 + k); None otherwise."""
-    end = len(raw.rstrip(b"\r\n \t"))
-    start = head.body_offset
-    if end <= start or _IRREGULAR_LINE.search(raw, start - 1, end) is not None:
-        return None
-    n_rows = raw.count(b"\n", start, end) + 1
-    if raw.count(delimiter.encode(), start, end) != n_rows * (n_fields - 1):
+    ``n_fields`` fields (then row k is line header_row + 1 + k); None otherwise.
+
+    The file is scanned in blocks of ``_SCAN_BYTES``, never held whole in memory.
+    """
+    sep = delimiter.encode()
+    if len(sep) != 1:
+        return None  # a multi-byte delimiter could straddle two blocks
+    with _open(path) as handle:
+        start = head.body_offset
+        end = _data_end(handle, start)
+        if end <= start:
+            return None
+        handle.seek(start - 1)  # the newline that ends the header line
+        newlines = delimiters = 0
+        carry, remaining = b"", end - start + 1
+        while remaining > 0:
+            block = handle.read(min(_SCAN_BYTES, remaining))
+            remaining -= len(block)
+            text = carry + block
+            if _IRREGULAR_LINE.search(text) is not None:
+                return None
+            newlines += block.count(b"\n")
+            delimiters += block.count(sep)
+            # a line start cut by the block edge (newline + blanks) is searched again
+            tail = _LINE_START.search(text, max(0, text.rfind(b"\n")))
+            carry = tail.group() if tail else b""
+    n_rows = newlines  # the header's newline is counted: one newline per row boundary
+    if delimiters != n_rows * (n_fields - 1):
         return None
     return n_rows
 
 
-# Rows per chunk of the fast reader: each chunk is copied into arrays allocated once, so
-# memory holds the parsed columns plus one chunk, not all chunks and their concatenation.
-_CHUNK_ROWS = 250_000
+# Rows per chunk of the readers and of the resampling: each chunk is copied into arrays
+# allocated once, so memory holds the parsed columns plus one chunk, never a second copy
+# of a column.  Tests pass smaller chunks to check that the result does not depend on it.
+CHUNK_ROWS = 250_000
 
 
-def _fast_cells(path, head, n_rows, names, *, delimiter, numeric, text):
-    """Cells of a regular data block parsed in C, or None when any cell is not clean."""
+class _Labels:
+    """Codes of a text column in order of first appearance (as :func:`pandas.factorize`),
+    built chunk by chunk so a long column is never held as Python strings."""
+
+    def __init__(self):
+        self.index: dict = {}
+        self.parts: list = []
+
+    def add(self, values) -> None:
+        codes, uniques = pd.factorize(values)
+        to_global = np.array(
+            [self.index.setdefault(u, len(self.index)) for u in uniques], dtype=np.int64
+        )
+        self.parts.append(to_global[codes] if codes.size else np.empty(0, dtype=np.int64))
+
+    def result(self):
+        """``(codes, labels)``: one code per row and the label of each code."""
+        codes = np.concatenate(self.parts) if self.parts else np.empty(0, dtype=np.int64)
+        return codes, np.array(list(self.index), dtype=object)
+
+
+def _fast_cells(path, head, n_rows, names, *, delimiter, numeric, text, chunk_rows):
+    """Cells of a regular data block parsed in C, or None when any cell is not clean.
+
+    Numeric columns are float64 arrays; text columns are ``(codes, labels)``.
+    """
     usecols = sorted(names.index(n) for n in (*numeric, *text))
-    dtype = {names.index(n): float for n in numeric} | {names.index(n): str for n in text}
+    dtype = {names.index(n): np.float64 for n in numeric} | {names.index(n): str for n in text}
     out = {name: np.empty(n_rows) for name in numeric}
-    pieces = {name: [] for name in text}
+    labels = {name: _Labels() for name in text}
     filled = 0
     try:
-        with open(path, "rb") as handle:
+        with _open(path) as handle:
             handle.seek(head.body_offset)
             chunks = pd.read_csv(
                 handle,
@@ -280,7 +355,7 @@ def _fast_cells(path, head, n_rows, names, *, delimiter, numeric, text):
                 keep_default_na=False,
                 na_values=[""],
                 encoding="utf-8",
-                chunksize=_CHUNK_ROWS,
+                chunksize=chunk_rows,
             )
             for chunk in chunks:
                 stop = filled + len(chunk)
@@ -290,15 +365,19 @@ def _fast_cells(path, head, n_rows, names, *, delimiter, numeric, text):
                     out[name][filled:stop] = chunk[names.index(name)].to_numpy(dtype=float)
                 for name in text:
                     column = chunk[names.index(name)].fillna("").str.strip().str.strip('"')
-                    pieces[name].append(column.to_numpy(dtype=object))
+                    labels[name].add(column.to_numpy(dtype=object))
                 filled = stop
     except (ValueError, pd.errors.ParserError, UnicodeDecodeError):
         return None
-    if filled != n_rows or not all(np.all(np.isfinite(out[name])) for name in numeric):
+    if filled != n_rows or not all(_all_finite(out[name], chunk_rows) for name in numeric):
         return None
-    for name in text:
-        out[name] = np.concatenate(pieces[name]) if pieces[name] else np.empty(0, dtype=object)
-    return out
+    return out | {name: labels[name].result() for name in text}
+
+
+def _all_finite(values, chunk_rows: int) -> bool:
+    return all(
+        np.all(np.isfinite(values[k : k + chunk_rows])) for k in range(0, values.size, chunk_rows)
+    )
 
 
 def _data_lines(path: Path, raw: bytes, head: _Head):
@@ -349,7 +428,9 @@ def _slow_cells(path, numbers, texts, names, *, delimiter, numeric, text):
             where=f"row {numbers[k]}",
         )
     for name in text:
-        out[name] = table[names.index(name)].str.strip().str.strip('"').to_numpy(dtype=object)
+        labels = _Labels()
+        labels.add(table[names.index(name)].str.strip().str.strip('"').to_numpy(dtype=object))
+        out[name] = labels.result()
     return out
 
 
@@ -365,30 +446,36 @@ class _Table:
     cells: dict = field(default_factory=dict)
 
 
-def _read_table(path: Path, delimiter: str, choose) -> _Table:
+def _read_table(path: Path, delimiter: str, choose, chunk_rows: int | None = None) -> _Table:
     """Read ``path``; ``choose(names, units, comments)`` returns the numeric and the text
     columns to parse (and may raise on a bad header) before any cell is read.
 
     A regular file (no blank or comment lines among the data, every row complete) is parsed
-    straight from disk in C, so memory stays near the size of the file plus the parsed
-    columns; anything else goes through a line-by-line reader that names the bad row.
+    straight from disk in C, ``chunk_rows`` rows at a time into float64 columns allocated
+    once, so memory holds the parsed columns and one chunk, never the file; anything else
+    goes through a line-by-line reader that names the bad row.
     """
-    raw = _read_bytes(path)
-    head = _read_head(path, raw)
+    chunk_rows = chunk_rows or CHUNK_ROWS
+    head = _read_head(path)
     names, units = _parse_header(path, head.header, delimiter, head.header_row)
     numeric, text = choose(names, units, head.comments)
-    n_rows = _regular_row_count(raw, head, len(names), delimiter)
+    n_rows = _regular_row_count(path, head, len(names), delimiter)
     cells = None
     if n_rows is not None:
-        del raw  # the fast reader streams the file from disk
         cells = _fast_cells(
-            path, head, n_rows, names, delimiter=delimiter, numeric=numeric, text=text
+            path,
+            head,
+            n_rows,
+            names,
+            delimiter=delimiter,
+            numeric=numeric,
+            text=text,
+            chunk_rows=chunk_rows,
         )
-        rows = head.header_row + 1 + np.arange(n_rows, dtype=np.int64)
+        first = head.header_row + 1
+        rows = np.arange(first, first + n_rows, dtype=np.int64)
     if cells is None:
-        raw = _read_bytes(path) if n_rows is not None else raw
-        rows, texts = _data_lines(path, raw, head)
-        del raw
+        rows, texts = _data_lines(path, _read_bytes(path), head)
         cells = _slow_cells(
             path, rows, texts, names, delimiter=delimiter, numeric=numeric, text=text
         )
@@ -478,7 +565,7 @@ def _sort_by_time(path, time, rows, what="time", unit="s"):
     Descending or unsorted records (some instruments log in reverse) are accepted; the
     caller notes that they were sorted.
     """
-    if time.size < 2 or np.all(np.diff(time) > 0):
+    if _strictly_ascending(time):
         return None
     order = np.argsort(time, kind="stable")
     sorted_time = time[order]
@@ -492,6 +579,15 @@ def _sort_by_time(path, time, rows, what="time", unit="s"):
             where=f"row {second}",
         )
     return order
+
+
+def _strictly_ascending(values, chunk_rows: int | None = None) -> bool:
+    """``np.all(np.diff(values) > 0)`` without a temporary as long as ``values``."""
+    chunk_rows = chunk_rows or CHUNK_ROWS
+    return all(
+        np.all(np.diff(values[k : k + chunk_rows + 1]) > 0)
+        for k in range(0, max(values.size - 1, 0), chunk_rows)
+    )
 
 
 def _check_not_negative(path, time, rows):
@@ -559,9 +655,9 @@ def _detect_rise(path, time, strain, rows, metadata_rise):
     eps_ref = float(np.median(strain[time.size // 2 :]))
     if eps_ref == 0.0:
         raise InputError(path, "the hold strain is zero: no strain step", where="column 'strain'")
-    fraction = strain / eps_ref
-    end = int(np.argmax(fraction >= _RAMP_HIGH))
-    in_ramp = np.flatnonzero(fraction[:end] > _RAMP_LOW)
+    end = _first_at_or_above(strain, eps_ref, _RAMP_HIGH)
+    fraction = strain[:end] / eps_ref
+    in_ramp = np.flatnonzero(fraction > _RAMP_LOW)
     detected = None
     if in_ramp.size >= 2:
         slope, intercept = np.polyfit(time[in_ramp], fraction[in_ramp], 1)
@@ -593,6 +689,15 @@ def _detect_rise(path, time, strain, rows, metadata_rise):
     if metadata_rise is not None:
         return float(t0), float(metadata_rise), "metadata", detected, method
     return float(t0), float(detected), "strain", detected, method
+
+
+def _first_at_or_above(strain, eps_ref: float, level: float) -> int:
+    """``argmax(strain / eps_ref >= level)`` (0 when no sample gets there), chunk by chunk."""
+    for k in range(0, strain.size, CHUNK_ROWS):
+        reached = np.flatnonzero(strain[k : k + CHUNK_ROWS] / eps_ref >= level)
+        if reached.size:
+            return k + int(reached[0])
+    return 0
 
 
 def _map_columns(path, names, header_units, roles, options):
@@ -640,15 +745,24 @@ class ColumnOptions:
 _SEGMENT_ROLES = {name: name for name in SEGMENT_COLUMNS}
 
 
-def read_segment_csv(path, columns: Mapping | None = None, units: Mapping | None = None):
+def read_segment_csv(
+    path,
+    columns: Mapping | None = None,
+    units: Mapping | None = None,
+    *,
+    chunk_rows: int | None = None,
+):
     """Read one segment CSV (format ``smpvisco-dma-segment/1``) into package units.
 
     ``columns`` maps ``time``, ``temperature``, ``strain``, ``stress`` to header names;
     ``units`` gives their units when the header has none.  Other columns are ignored and
     listed in ``RawSegment.ignored_columns``; a record with unsorted time is sorted
-    (``RawSegment.time_sorted``); negative and repeated times are refused.
+    (``RawSegment.time_sorted``); negative and repeated times are refused.  The file is
+    parsed ``chunk_rows`` rows at a time (default ``CHUNK_ROWS``; the result does not
+    depend on it).
     """
     path = Path(path)
+    chunk_rows = chunk_rows or CHUNK_ROWS
     mapping = {}
 
     def choose(names, header_units, comments):
@@ -665,12 +779,13 @@ def read_segment_csv(path, columns: Mapping | None = None, units: Mapping | None
         mapping.update(metadata=metadata, wanted=wanted, units=unit_for, ignored=ignored)
         return list(wanted.values()), []
 
-    table = _read_table(path, ",", choose)
+    table = _read_table(path, ",", choose, chunk_rows)
     wanted, rows = mapping["wanted"], table.rows
     values = {
         role: _convert(path, role, mapping["units"][role], table.cells[wanted[role]], "", rows=rows)
         for role in SEGMENT_COLUMNS
     }
+    del table  # its cells are the columns of `values` (converted in place)
     _check_not_negative(path, values["time"], rows)
     order = _sort_by_time(path, values["time"], rows)
     if order is not None:
@@ -687,10 +802,14 @@ def _raw_segment(path, values, rows, mapping, time_sorted) -> RawSegment:
     )
     if not t_rise >= 0:
         raise InputError(path, f"rise time {t_rise!r} s is negative", where="metadata")
+    if time.base is None and time.flags.writeable:
+        time -= t0  # the reader's own array: shifted in place, not copied
+    else:
+        time = time - t0
     return RawSegment(
         source=str(path),
         segment=_segment_label(metadata.get("segment", path.stem)),
-        time_s=time - t0,
+        time_s=time,
         temperature_C=values["temperature"],
         rows=rows,
         stress_MPa=values["stress"],
@@ -786,7 +905,12 @@ _LONG_ROLE_UNITS = {
 
 
 def read_long_table(
-    path, columns: Mapping | None = None, units: Mapping | None = None, delimiter: str = ","
+    path,
+    columns: Mapping | None = None,
+    units: Mapping | None = None,
+    delimiter: str = ",",
+    *,
+    chunk_rows: int | None = None,
 ) -> list[RawSegment]:
     """Read a long-format table (time, modulus, temperature, segment id per row).
 
@@ -795,9 +919,11 @@ def read_long_table(
     names.  ``units`` gives a unit per role when the header has none; a unit in both
     places must agree.  Extra columns are ignored (other tools export many) and listed.
     Rows of a segment need not be contiguous nor sorted by time; repeated times within a
-    segment are refused.
+    segment are refused.  The file is parsed ``chunk_rows`` rows at a time (default
+    ``CHUNK_ROWS``).
     """
     path = Path(path)
+    chunk_rows = chunk_rows or CHUNK_ROWS
     mapping = {}
 
     def choose(names, header_units, comments):
@@ -807,43 +933,137 @@ def read_long_table(
         mapping.update(wanted=wanted, units=unit_for, ignored=ignored)
         return [wanted[r] for r in ("time", "modulus", "temperature")], [wanted["segment"]]
 
-    table = _read_table(path, delimiter, choose)
+    table = _read_table(path, delimiter, choose, chunk_rows)
     wanted, rows = mapping["wanted"], table.rows
     values = {
         role: _convert(path, role, mapping["units"][role], table.cells[wanted[role]], "", rows)
         for role in ("time", "modulus", "temperature")
     }
     _check_not_negative(path, values["time"], rows)
-    ids = table.cells[wanted["segment"]]
-    empty = np.flatnonzero(ids == "")
-    if empty.size:
-        raise InputError(path, "missing segment id", where=f"row {rows[empty[0]]}")
-    codes, labels = pd.factorize(ids)
-    segments = []
-    for code, label in enumerate(labels):
-        take = np.flatnonzero(codes == code)
-        order = _sort_by_time(
-            path, values["time"][take], rows[take], what=f"time of segment {excerpt(label)}"
-        )
-        if order is not None:
-            take = take[order]
-        segments.append(
-            RawSegment(
-                source=str(path),
-                segment=_segment_label(label),
-                time_s=values["time"][take],
-                temperature_C=values["temperature"][take],
-                rows=rows[take],
-                modulus_MPa=values["modulus"][take],
-                metadata={"segment_id": str(label)},
-                ignored_columns=tuple(mapping["ignored"]),
-                time_sorted=order is not None,
-            )
-        )
-    return segments
+    codes, labels = table.cells[wanted["segment"]]
+    del table
+    if "" in labels:
+        first = int(np.argmax(codes == list(labels).index("")))
+        raise InputError(path, "missing segment id", where=f"row {rows[first]}")
+    # Rows grouped by segment (stable: file order within each), one column at a time, so
+    # every segment is a slice of the grouped columns and no column is held twice.
+    grouped = np.argsort(codes, kind="stable")
+    bounds = np.concatenate(([0], np.cumsum(np.bincount(codes, minlength=len(labels)))))
+    del codes
+    rows = rows[grouped]
+    for role in values:
+        values[role] = values[role][grouped]
+    del grouped
+    return [
+        _long_segment(path, label, values, rows, slice(bounds[k], bounds[k + 1]), mapping)
+        for k, label in enumerate(labels)
+    ]
+
+
+def _long_segment(path, label, values, rows, part: slice, mapping) -> RawSegment:
+    """One segment of a long table: its slice of the grouped columns, sorted by time."""
+    time, rows = values["time"][part], rows[part]
+    order = _sort_by_time(path, time, rows, what=f"time of segment {excerpt(label)}")
+    take = slice(None) if order is None else order
+    return RawSegment(
+        source=str(path),
+        segment=_segment_label(label),
+        time_s=time[take],
+        temperature_C=values["temperature"][part][take],
+        rows=rows[take],
+        modulus_MPa=values["modulus"][part][take],
+        metadata={"segment_id": str(label)},
+        ignored_columns=tuple(mapping["ignored"]),
+        time_sorted=order is not None,
+    )
 
 
 # --------------------------------------------------------------------------- processing
+
+
+def _bin_index(x, points_per_decade: int):
+    # The 1e-9 guards samples that sit exactly on an edge against log10 round-off.
+    return np.floor(x * points_per_decade + 1e-9).astype(np.int64)
+
+
+def _bin_sums(x, y, inverse, counts):
+    """Bin means of x and y, and for the bins of >= 3 samples the squared residuals of y
+    about the bin's straight line and their degrees of freedom."""
+    x_mean = np.bincount(inverse, weights=x) / counts
+    y_mean = np.bincount(inverse, weights=y) / counts
+    dx = x - x_mean[inverse]
+    dy = y - y_mean[inverse]
+    sxy = np.bincount(inverse, weights=dx * dy)
+    sxx = np.bincount(inverse, weights=np.square(dx, out=dx))
+    syy = np.bincount(inverse, weights=np.square(dy, out=dy))
+    usable = (counts >= 3) & (sxx > 0)
+    ssr = syy[usable] - sxy[usable] ** 2 / sxx[usable]
+    return x_mean, y_mean, ssr, int(np.sum(counts[usable] - 2))
+
+
+def _pooled_noise(ssr, dof: int) -> float:
+    return math.sqrt(max(float(np.sum(ssr)), 0.0) / dof) if dof > 0 else float("nan")
+
+
+class LogBins:
+    """:func:`log_resample` as a streaming reduction over samples in ascending time.
+
+    :meth:`add` takes the samples chunk by chunk.  A bin is reduced once a later sample
+    lies beyond it, from all its samples in their order, so every sum is accumulated
+    exactly as over the whole record and the result does not depend on where the chunks
+    end; the samples of the bin still open at the end of a chunk are carried to the next
+    (at most one bin: about 11 % of a uniformly sampled record at 20 points per decade).
+    """
+
+    def __init__(self, points_per_decade: int):
+        self.points_per_decade = points_per_decade
+        self._open = (np.empty(0), np.empty(0))  # log10 t, log10 E of the open bin
+        self._open_bin = None
+        self._closed = []  # (x_mean, y_mean, counts, ssr) of reduced runs of bins
+        self._dof = 0
+
+    def add(self, time_s, modulus_MPa) -> None:
+        """Add samples (time ascending, and later than every sample added before)."""
+        x = np.log10(np.asarray(time_s, dtype=float))
+        y = np.log10(np.asarray(modulus_MPa, dtype=float))
+        self._add_binned(x, y, _bin_index(x, self.points_per_decade))
+
+    def _add_binned(self, x, y, bins) -> None:
+        if not bins.size:
+            return
+        if np.any(bins[1:] < bins[:-1]) or (
+            self._open_bin is not None and bins[0] < self._open_bin
+        ):
+            raise ValueError("LogBins.add: samples must come in ascending time")
+        if self._open_bin is not None:
+            x = np.concatenate((self._open[0], x))
+            y = np.concatenate((self._open[1], y))
+            bins = np.concatenate((np.full(self._open[0].size, self._open_bin), bins))
+        last = int(np.searchsorted(bins, bins[-1]))
+        self._reduce(x[:last], y[:last], bins[:last])
+        self._open, self._open_bin = (x[last:].copy(), y[last:].copy()), int(bins[-1])
+
+    def _reduce(self, x, y, bins) -> None:
+        if not bins.size:
+            return
+        starts = np.concatenate(([0], np.flatnonzero(bins[1:] != bins[:-1]) + 1))
+        counts = np.diff(np.append(starts, bins.size))
+        inverse = np.repeat(np.arange(counts.size), counts)
+        x_mean, y_mean, ssr, dof = _bin_sums(x, y, inverse, counts)
+        self._closed.append((x_mean, y_mean, counts, ssr))
+        self._dof += dof
+
+    def result(self):
+        """``(time_s, modulus_MPa, counts, noise)`` as :func:`log_resample` returns them."""
+        if self._open_bin is not None:
+            x, y = self._open
+            self._reduce(x, y, np.full(x.size, self._open_bin))
+            self._open, self._open_bin = (np.empty(0), np.empty(0)), None
+        if not self._closed:
+            empty = np.empty(0)
+            return empty, empty, np.empty(0, dtype=np.int64), float("nan")
+        x_mean, y_mean, counts, ssr = (np.concatenate(c) for c in zip(*self._closed, strict=True))
+        return 10.0**x_mean, 10.0**y_mean, counts, _pooled_noise(ssr, self._dof)
 
 
 def log_resample(time_s, modulus_MPa, points_per_decade: int):
@@ -851,46 +1071,50 @@ def log_resample(time_s, modulus_MPa, points_per_decade: int):
 
     Returns (time_s, modulus_MPa, counts, noise), with ``noise`` the pooled per-sample
     standard deviation of log10 E about a straight line within each bin of >= 3 samples
-    (NaN if there is no such bin).
+    (NaN if there is no such bin).  Samples in ascending time go through :class:`LogBins`;
+    others are binned with a sort of the bin indices.
     """
     x = np.log10(np.asarray(time_s, dtype=float))
     y = np.log10(np.asarray(modulus_MPa, dtype=float))
-    # The 1e-9 guards samples that sit exactly on an edge against log10 round-off.
-    bins = np.floor(x * points_per_decade + 1e-9).astype(np.int64)
+    bins = _bin_index(x, points_per_decade)
     if bins.size and np.all(bins[1:] >= bins[:-1]):
-        # time ascending (what the readers return): bins are runs, no sort needed
-        starts = np.concatenate(([0], np.flatnonzero(bins[1:] != bins[:-1]) + 1))
-        counts = np.diff(np.append(starts, bins.size))
-        inverse = np.repeat(np.arange(counts.size), counts)
-    else:
-        _, inverse, counts = np.unique(bins, return_inverse=True, return_counts=True)
-    del bins
-    x_mean = np.bincount(inverse, weights=x) / counts
-    y_mean = np.bincount(inverse, weights=y) / counts
-    dx = x - x_mean[inverse]
-    del x
-    dy = y - y_mean[inverse]
-    del y
-    sxy = np.bincount(inverse, weights=dx * dy)
-    sxx = np.bincount(inverse, weights=np.square(dx, out=dx))
-    syy = np.bincount(inverse, weights=np.square(dy, out=dy))
-    usable = (counts >= 3) & (sxx > 0)
-    ssr = syy[usable] - sxy[usable] ** 2 / sxx[usable]
-    dof = np.sum(counts[usable] - 2)
-    noise = math.sqrt(max(float(np.sum(ssr)), 0.0) / dof) if dof > 0 else float("nan")
-    return 10.0**x_mean, 10.0**y_mean, counts, noise
+        resampler = LogBins(points_per_decade)
+        resampler._add_binned(x, y, bins)
+        return resampler.result()
+    _, inverse, counts = np.unique(bins, return_inverse=True, return_counts=True)
+    x_mean, y_mean, ssr, dof = _bin_sums(x, y, inverse, counts)
+    return 10.0**x_mean, 10.0**y_mean, counts, _pooled_noise(ssr, dof)
 
 
-def _check_single_temperature(seg: RawSegment, opts: IngestOptions) -> float:
+class _WholeRecord:
+    """The kept samples of a record whose time is not ascending, binned at the end."""
+
+    def __init__(self, points_per_decade: int):
+        self.points_per_decade = points_per_decade
+        self._parts = []
+
+    def add(self, time_s, modulus_MPa) -> None:
+        self._parts.append((time_s, modulus_MPa))
+
+    def result(self):
+        time_s, modulus_MPa = (np.concatenate(c) for c in zip(*self._parts, strict=True))
+        return log_resample(time_s, modulus_MPa, self.points_per_decade)
+
+
+def _check_single_temperature(seg: RawSegment, opts: IngestOptions, chunk_rows: int) -> float:
     """The segment's median temperature; raises when a reading or the set point is off."""
     T = seg.temperature_C
     median_T = float(np.median(T))
-    deviation = np.abs(T - median_T)
-    k = int(np.argmax(deviation))
-    if deviation[k] > opts.temperature_tolerance_C:
+    k, largest = 0, -1.0
+    for start in range(0, T.size, chunk_rows):
+        deviation = np.abs(T[start : start + chunk_rows] - median_T)
+        j = int(np.argmax(deviation))
+        if deviation[j] > largest:  # the first of equal deviations, as argmax over all
+            k, largest = start + j, float(deviation[j])
+    if largest > opts.temperature_tolerance_C:
         raise InputError(
             seg.source,
-            f"temperature {T[k]:.3f} degC is {deviation[k]:.3f} degC from the segment median "
+            f"temperature {T[k]:.3f} degC is {largest:.3f} degC from the segment median "
             f"{median_T:.3f} degC (tolerance {opts.temperature_tolerance_C} degC): more than "
             "one temperature in this segment",
             where=f"row {seg.rows[k]}",
@@ -908,69 +1132,101 @@ def _check_single_temperature(seg: RawSegment, opts: IngestOptions) -> float:
     return median_T
 
 
-def _modulus(seg: RawSegment):
-    """Modulus of every sample (stress over the hold strain) and the hold strain."""
+def _hold_strain(seg: RawSegment) -> float | None:
+    """Median strain after the rise (None for a long table, which gives the modulus)."""
     if seg.modulus_MPa is not None:
-        return seg.modulus_MPa, None
+        return None
     in_hold = seg.time_s >= (seg.rise_time_s or 0.0)
     if not np.any(in_hold):
         raise InputError(seg.source, "no samples after the strain rise", where="column 'time'")
-    hold_strain = float(np.median(seg.strain[in_hold]))
+    # the masked copy is ours, so the median may partition it in place (same value)
+    hold_strain = float(np.median(seg.strain[in_hold], overwrite_input=True))
     if hold_strain == 0.0:
         raise InputError(seg.source, "the hold strain is zero", where="column 'strain'")
-    with np.errstate(over="ignore"):
-        return seg.stress_MPa / hold_strain, hold_strain
+    return hold_strain
 
 
-def _check_modulus(seg: RawSegment, modulus, hold) -> None:
-    bad = np.flatnonzero(hold & ~(modulus > 0))
-    if bad.size:
-        k = bad[0]
-        raise InputError(
-            seg.source,
-            f"non-positive modulus {modulus[k]:.4g} MPa in the hold",
-            where=f"row {seg.rows[k]}",
-        )
-    bad = np.flatnonzero(~np.isfinite(modulus))
-    if bad.size:
-        k = bad[0]
-        raise InputError(
-            seg.source,
-            f"modulus {modulus[k]:.4g} MPa is not finite (stress over hold strain overflows)",
-            where=f"row {seg.rows[k]}",
-        )
+@dataclass
+class _ModulusCheck:
+    """First non-positive modulus in the hold and first non-finite one, over the chunks."""
+
+    non_positive: tuple | None = None  # (index, value)
+    non_finite: tuple | None = None
+
+    def scan(self, start: int, modulus, hold) -> bool:
+        """Record this chunk's first bad values; True when the chunk is clean."""
+        if self.non_positive is None:
+            bad = np.flatnonzero(hold & ~(modulus > 0))
+            if bad.size:
+                self.non_positive = (start + bad[0], modulus[bad[0]])
+        if self.non_finite is None:
+            bad = np.flatnonzero(~np.isfinite(modulus))
+            if bad.size:
+                self.non_finite = (start + bad[0], modulus[bad[0]])
+        return self.non_positive is None and self.non_finite is None
+
+    def raise_first(self, seg: RawSegment) -> None:
+        if self.non_positive is not None:
+            k, value = self.non_positive
+            raise InputError(
+                seg.source,
+                f"non-positive modulus {value:.4g} MPa in the hold",
+                where=f"row {seg.rows[k]}",
+            )
+        if self.non_finite is not None:
+            k, value = self.non_finite
+            raise InputError(
+                seg.source,
+                f"modulus {value:.4g} MPa is not finite (stress over hold strain overflows)",
+                where=f"row {seg.rows[k]}",
+            )
 
 
-def _prepare_one(seg: RawSegment, opts: IngestOptions):
+def _resample_kept(seg: RawSegment, hold_strain, t_keep: float, opts, chunk_rows: int):
+    """Modulus, trim, half-rise shift and log binning, ``chunk_rows`` samples at a time
+    (no temporary as long as the record); returns (resampled, n_kept)."""
+    t, t_rise = seg.time_s, seg.rise_time_s or 0.0
+    ascending = _strictly_ascending(t, chunk_rows)
+    resampler = (LogBins if ascending else _WholeRecord)(opts.points_per_decade)
+    check, n_kept = _ModulusCheck(), 0
+    for start in range(0, t.size, chunk_rows):
+        part = slice(start, start + chunk_rows)
+        t_part = t[part]
+        if hold_strain is None:
+            modulus = seg.modulus_MPa[part]
+        else:
+            with np.errstate(over="ignore"):
+                modulus = seg.stress_MPa[part] / hold_strain
+        t_corrected = t_part - 0.5 * t_rise
+        keep = (t_part >= t_keep) & (t_corrected > 0)
+        hold = t_part >= t_rise if hold_strain is not None else keep
+        n_kept += int(np.count_nonzero(keep))
+        if check.scan(start, modulus, hold):
+            resampler.add(t_corrected[keep], modulus[keep])
+    check.raise_first(seg)
+    if not n_kept:
+        empty = np.empty(0)
+        return {"time": empty, "modulus": empty, "counts": empty, "noise": float("nan")}, 0
+    time_r, modulus_r, counts, noise = resampler.result()
+    return {"time": time_r, "modulus": modulus_r, "counts": counts, "noise": noise}, n_kept
+
+
+def _prepare_one(seg: RawSegment, opts: IngestOptions, chunk_rows: int):
     """Trim, correct, resample one segment; returns (time, modulus, report entry)."""
-    _check_single_temperature(seg, opts)
-    t = seg.time_s
-    t_rise = seg.rise_time_s or 0.0
-    modulus, hold_strain = _modulus(seg)
-    t_keep = max(opts.trim_rise_times * t_rise, opts.min_time_s)
-    t_corrected = t - 0.5 * t_rise
-    keep = (t >= t_keep) & (t_corrected > 0)
-    _check_modulus(seg, modulus, t >= t_rise if seg.modulus_MPa is None else keep)
-    n_kept = int(np.count_nonzero(keep))
-    # time ascends, so the kept samples are a suffix: slice (a view) rather than copy
-    kept = slice(t.size - n_kept, None) if np.all(keep[t.size - n_kept :]) else keep
-    if n_kept:
-        time_r, modulus_r, counts, noise = log_resample(
-            t_corrected[kept], modulus[kept], opts.points_per_decade
-        )
-    else:
-        time_r = modulus_r = counts = np.empty(0)
-        noise = float("nan")
+    _check_single_temperature(seg, opts, chunk_rows)
+    hold_strain = _hold_strain(seg)
+    t_keep = max(opts.trim_rise_times * (seg.rise_time_s or 0.0), opts.min_time_s)
+    resampled, n_kept = _resample_kept(seg, hold_strain, t_keep, opts, chunk_rows)
+    time_r = resampled["time"]
     if time_r.size < opts.min_points:
         raise InputError(
             seg.source,
             f"only {time_r.size} resampled points ({n_kept} samples) remain after trimming "
             f"t < {t_keep:.4g} s; at least {opts.min_points} are needed",
         )
-    resampled = {"time": time_r, "modulus": modulus_r, "counts": counts, "noise": noise}
     entry = _report_entry(seg, hold_strain, t_keep, n_kept, resampled)
-    entry["_counts"] = counts
-    return time_r, modulus_r, entry
+    entry["_counts"] = resampled["counts"]
+    return time_r, resampled["modulus"], entry
 
 
 def _report_entry(seg: RawSegment, hold_strain, t_keep, n_kept, resampled) -> dict:
@@ -1072,6 +1328,7 @@ def prepare_segments(
     temperature_tolerance: float = 1.0,
     *,
     setpoint_tolerance: float = 5.0,
+    chunk_rows: int | None = None,
 ):
     """Validate, trim, correct for the finite rise and log-resample the segments.
 
@@ -1079,33 +1336,59 @@ def prepare_segments(
     modulus_MPa, n_samples`` (segments by ascending temperature, time ascending within
     each; ``n_samples`` raw samples behind each point) and a
     JSON-ready report with one entry per segment (same order).  All segments are checked
-    before anything is returned; several problems are raised together.
+    before anything is returned; several problems are raised together.  Each record is
+    processed ``chunk_rows`` samples at a time (default ``CHUNK_ROWS``; the result does
+    not depend on it).
     """
-    opts = IngestOptions(
-        trim_rise_times=float(trim_rise_times),
-        min_time_s=float(min_time_s),
-        points_per_decade=int(points_per_decade),
-        min_points=int(min_points),
-        temperature_tolerance_C=float(temperature_tolerance),
-        setpoint_tolerance_C=float(setpoint_tolerance),
+    chunk_rows = chunk_rows or CHUNK_ROWS
+    opts = _processing_options(
+        IngestOptions(
+            trim_rise_times=trim_rise_times,
+            min_time_s=min_time_s,
+            points_per_decade=points_per_decade,
+            min_points=min_points,
+            temperature_tolerance_C=temperature_tolerance,
+            setpoint_tolerance_C=setpoint_tolerance,
+        )
     )
     _check_options(opts)
     raw_segments = list(raw_segments)
     if not raw_segments:
         raise InputError("segments", "no segments to prepare")
-    if opts.trim_rise_times < 1 and any((seg.rise_time_s or 0.0) > 0 for seg in raw_segments):
+    _check_trim(opts, any((seg.rise_time_s or 0.0) > 0 for seg in raw_segments))
+    errors, prepared = [], []
+    for seg in raw_segments:
+        try:
+            prepared.append(_prepare_one(seg, opts, chunk_rows))
+        except InputError as exc:
+            errors.append(exc)
+    _raise_collected(errors, "segments")
+    return _across_and_assemble(prepared, opts)
+
+
+def _processing_options(opts: IngestOptions) -> IngestOptions:
+    """``opts`` with the numbers :func:`prepare_segments` works with in their types."""
+    return replace(
+        opts,
+        trim_rise_times=float(opts.trim_rise_times),
+        min_time_s=float(opts.min_time_s),
+        points_per_decade=int(opts.points_per_decade),
+        min_points=int(opts.min_points),
+        temperature_tolerance_C=float(opts.temperature_tolerance_C),
+        setpoint_tolerance_C=float(opts.setpoint_tolerance_C),
+    )
+
+
+def _check_trim(opts: IngestOptions, any_rise: bool) -> None:
+    if opts.trim_rise_times < 1 and any_rise:
         raise InputError(
             "ingest options",
             f"trim_rise_times = {opts.trim_rise_times} < 1 keeps samples inside the strain rise",
             where="trim_rise_times",
         )
-    errors, prepared = [], []
-    for seg in raw_segments:
-        try:
-            prepared.append(_prepare_one(seg, opts))
-        except InputError as exc:
-            errors.append(exc)
-    _raise_collected(errors, "segments")
+
+
+def _across_and_assemble(prepared, opts: IngestOptions):
     entries = [p[2] for p in prepared]
     _raise_collected(_check_across(entries, opts.temperature_tolerance_C), "segments")
     return _assemble(prepared, entries, opts)
@@ -1211,67 +1494,99 @@ def _resolve_files(paths_or_dir, pattern: str) -> list[Path]:
     return files
 
 
-def _read_raw(files, format: str, opts: IngestOptions, source) -> list[RawSegment]:
-    """Every file read (all problems collected, at most one per file), ids unique."""
-    raw, errors = [], []
+def _read_file(path, format: str, opts: IngestOptions, chunk_rows: int) -> list[RawSegment]:
+    if format == "segments":
+        return [read_segment_csv(path, opts.columns, opts.units, chunk_rows=chunk_rows)]
+    columns = {**(opts.columns or {}), **(opts.long_columns or {})}
+    units = {**(opts.units or {}), **(opts.long_units or {})}
+    return read_long_table(path, columns, units, opts.delimiter, chunk_rows=chunk_rows)
+
+
+@dataclass
+class _DatasetProblems:
+    """Problems found while the files are read and prepared one after the other, raised
+    in the order a read of the whole dataset first would raise them."""
+
+    unreadable: list = field(default_factory=list)  # at most one per file
+    repeated_ids: list = field(default_factory=list)
+    segments: list = field(default_factory=list)
+    any_rise: bool = False
+
+    def reportable(self, opts: IngestOptions) -> bool:
+        """Whether a segment problem found now could still be the one raised."""
+        trim_refused = self.any_rise and opts.trim_rise_times < 1
+        return not (self.unreadable or self.repeated_ids or trim_refused)
+
+    def raise_first(self, source, opts: IngestOptions) -> None:
+        _raise_collected(self.unreadable, source)
+        _raise_collected(self.repeated_ids, "dataset")
+        _check_trim(opts, self.any_rise)
+        _raise_collected(self.segments, "segments")
+
+
+def _read_and_prepare(files, format: str, opts: IngestOptions, chunk_rows: int):
+    """Every file read and its segments prepared before the next file is read, so only
+    one file's samples are in memory at a time.  Returns ``(prepared, problems)``."""
+    problems, prepared, first_file = _DatasetProblems(), [], {}
+    where = "metadata 'segment'" if format == "segments" else "column 'segment'"
     for path in files:
         try:
-            if format == "segments":
-                raw.append(read_segment_csv(path, opts.columns, opts.units))
-            else:
-                columns = {**(opts.columns or {}), **(opts.long_columns or {})}
-                units = {**(opts.units or {}), **(opts.long_units or {})}
-                raw.extend(read_long_table(path, columns, units, opts.delimiter))
+            segments = _read_file(path, format, opts, chunk_rows)
         except InputError as exc:
-            errors.append(exc)
-    _raise_collected(errors, source)
-    first_file = {}
-    for seg in raw:
-        if seg.segment in first_file:
-            errors.append(
-                InputError(
-                    seg.source,
-                    f"segment id {seg.segment!r} also used in {first_file[seg.segment]}",
-                    where="metadata 'segment'" if format == "segments" else "column 'segment'",
+            problems.unreadable.append(exc)
+            continue
+        for seg in segments:
+            if seg.segment in first_file:
+                problems.repeated_ids.append(
+                    InputError(
+                        seg.source,
+                        f"segment id {seg.segment!r} also used in {first_file[seg.segment]}",
+                        where=where,
+                    )
                 )
-            )
-        first_file.setdefault(seg.segment, seg.source)
-    _raise_collected(errors, "dataset")
-    return raw
+            first_file.setdefault(seg.segment, seg.source)
+            problems.any_rise |= (seg.rise_time_s or 0.0) > 0
+            if problems.reportable(opts):
+                try:
+                    prepared.append(_prepare_one(seg, opts, chunk_rows))
+                except InputError as exc:
+                    problems.segments.append(exc)
+        del segments
+    return prepared, problems
 
 
-def load_dataset(paths_or_dir, format: str = "segments", options=None):
+def load_dataset(
+    paths_or_dir, format: str = "segments", options=None, *, chunk_rows: int | None = None
+):
     """Read and validate ALL files of a dataset, then prepare the segments.
 
     ``paths_or_dir``: a folder (files matching ``options['pattern']``), one file, or a list
     of files.  ``format``: ``"segments"`` (one segment CSV per file) or ``"long"`` (long
     tables).  ``options``: the ``ingest`` config keys and the dataset's column and unit
     mapping (``columns``/``units``, for long tables also ``long_columns``/``long_units``;
-    see :class:`IngestOptions`).
+    see :class:`IngestOptions`).  ``chunk_rows``: rows per chunk of the readers and of
+    the resampling (default ``CHUNK_ROWS``; the result does not depend on it).
     Returns ``(frame, report)`` as :func:`prepare_segments`; raises InputError (all
     problems found, at most one per file) before returning anything.  A dataset of one
-    segment is refused: shifting needs at least two temperatures.
+    segment is refused: shifting needs at least two temperatures.  Files are read and
+    prepared one at a time, so memory holds one file's samples, not the dataset's.
     """
+    chunk_rows = chunk_rows or CHUNK_ROWS
     opts = IngestOptions.from_mapping(options)
     _check_options(opts)
     if format not in ("segments", "long"):
         raise InputError("dataset", f"unknown format {format!r}, expected 'segments' or 'long'")
     files = _resolve_files(paths_or_dir, opts.pattern)
     source = paths_or_dir if isinstance(paths_or_dir, str | Path) else "dataset"
-    raw = _read_raw(files, format, opts, source)
-    frame, report = prepare_segments(
-        raw,
-        opts.trim_rise_times,
-        opts.min_time_s,
-        opts.points_per_decade,
-        opts.min_points,
-        opts.temperature_tolerance_C,
-        setpoint_tolerance=opts.setpoint_tolerance_C,
-    )
-    if len(raw) < 2:
+    opts = _processing_options(opts)
+    prepared, problems = _read_and_prepare(files, format, opts, chunk_rows)
+    problems.raise_first(source, opts)
+    frame, report = _across_and_assemble(prepared, opts)
+    if len(prepared) < 2:
+        only = prepared[0][2]
         raise InputError(
-            raw[0].source,
-            f"only one segment ({raw[0].segment!r}) in the dataset: a master curve needs "
+            only["file"],
+            f"only one segment ({only['segment']!r}) in the dataset: a master curve needs "
             "segments at two or more temperatures",
         )
     report["format"] = format
