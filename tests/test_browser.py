@@ -1,12 +1,16 @@
 """The self-contained report in a real browser (headless Chromium from Debian's package).
 
-``check_report`` loads a copy of the report with a small probe script added at the top of
-its <head>: the probe records script errors and console errors and, after the page has
-loaded, writes the natural size of every image and the section headings into the DOM,
-which ``--dump-dom`` returns.  A screenshot of the first screen is kept
-(``$SMPVISCO_CI_ARTIFACTS`` when set, as .ci/run does, else the test's tmp folder).
-The full report of a CI run is checked in tests/test_reliability.py (it needs the run);
-here the checker is tested on small pages, one of them broken, so it can fail.
+``check_report`` drives headless Chromium over the DevTools protocol on a pipe
+(``--remote-debugging-pipe``: no port, no extra package) and loads the report unchanged.
+Chromium's own events are the record of what went wrong: ``Runtime.consoleAPICalled``
+of type error or assert, ``Runtime.exceptionThrown`` (uncaught errors, also in inline
+scripts) and ``Log.entryAdded`` of level error (a resource that failed to load or was
+blocked).  After the load event the page is asked for the natural size of every image,
+once decoded, and for its section headings; a screenshot of the first screen (1280 x 900)
+is kept (``$SMPVISCO_CI_ARTIFACTS`` when set, as .ci/run does: .ci/artifacts; else the
+test's tmp folder).  The full report of a CI run is checked in tests/test_reliability.py
+(it needs the run), together with a copy of it with an injected ``console.error`` and a
+thrown error, which must be caught; here the checker is tested on small pages.
 """
 
 from __future__ import annotations
@@ -14,48 +18,22 @@ from __future__ import annotations
 import base64
 import json
 import os
-import re
+import select
 import shutil
 import subprocess
+import time
 from pathlib import Path
 
 import pytest
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+BASH = shutil.which("bash") or "/bin/bash"
 # .ci/run sets SMPVISCO_REQUIRE_BROWSER: there a missing browser is a failure, not a skip.
 REQUIRED = os.environ.get("SMPVISCO_REQUIRE_BROWSER") == "1"
 needs_chromium = pytest.mark.skipif(
     CHROMIUM is None and not REQUIRED,
     reason="chromium is not installed (.ci/run installs Debian's package)",
 )
-
-PROBE = """<script>
-window.__problems = [];
-window.addEventListener("error", function (e) {
-  var what = e.message || (e.target && (e.target.src || "").slice(0, 60));
-  window.__problems.push("error: " + what);
-}, true);
-(function () {
-  var original = console.error;
-  console.error = function () {
-    window.__problems.push("console.error: " + Array.from(arguments).join(" "));
-    original.apply(console, arguments);
-  };
-})();
-window.addEventListener("load", function () {
-  var images = Array.from(document.images).map(function (img) {
-    return {alt: img.alt, width: img.naturalWidth, height: img.naturalHeight};
-  });
-  var headings = Array.from(document.querySelectorAll("h2")).map(function (h) {
-    return h.textContent;
-  });
-  var pre = document.createElement("pre");
-  pre.id = "__probe";
-  pre.textContent = JSON.stringify({images: images, headings: headings,
-                                    problems: window.__problems});
-  document.body.appendChild(pre);
-});
-</script>"""
 
 FLAGS = (
     "--headless",
@@ -66,37 +44,180 @@ FLAGS = (
     "--disable-sync",
     "--no-first-run",
     "--hide-scrollbars",
+    "--remote-debugging-pipe",
 )
+SCREEN = {"width": 1280, "height": 900, "deviceScaleFactor": 1, "mobile": False}
+TIMEOUT_S = 120.0
+
+# Evaluated in the page after its load event: every image decoded (or failed), then a
+# short pause for anything scheduled by the page's scripts, then what the page shows.
+PROBE = """(async () => {
+  await Promise.all(Array.from(document.images).map(i => i.decode().catch(() => null)));
+  await new Promise(resolve => setTimeout(resolve, 200));
+  return {
+    images: Array.from(document.images).map(
+      img => ({alt: img.alt, width: img.naturalWidth, height: img.naturalHeight})),
+    headings: Array.from(document.querySelectorAll("h2")).map(h => h.textContent),
+  };
+})()"""
 
 
-def _chromium(tmp: Path, *args: str) -> subprocess.CompletedProcess:
-    assert CHROMIUM is not None, "chromium is required here (SMPVISCO_REQUIRE_BROWSER=1)"
-    profile = tmp / "chromium-profile"
-    return subprocess.run(
-        [CHROMIUM, *FLAGS, f"--user-data-dir={profile}", *args],
-        capture_output=True,
-        text=True,
-        timeout=180,
-        check=True,
-    )
+class DevTools:
+    """Headless Chromium and its DevTools pipe: JSON messages ended by NUL, commands on
+    the browser's fd 3, replies and events on its fd 4."""
+
+    def __init__(self, tmp: Path):
+        assert CHROMIUM is not None, "chromium is required here (SMPVISCO_REQUIRE_BROWSER=1)"
+        command_read, self._command = os.pipe()
+        self._replies, reply_write = os.pipe()
+        self._log = open(tmp / "chromium.log", "wb")  # noqa: SIM115 (closed in close())
+        self.process = subprocess.Popen(
+            [  # bash: dash refuses redirections of file descriptors above 9
+                BASH,
+                "-c",
+                f'exec "$0" "$@" 3<&{command_read} 4>&{reply_write}',
+                CHROMIUM,
+                *FLAGS,
+                f"--user-data-dir={tmp / 'chromium-profile'}",
+                "about:blank",
+            ],
+            pass_fds=(command_read, reply_write),
+            stdin=subprocess.DEVNULL,
+            stdout=self._log,
+            stderr=self._log,
+        )
+        os.close(command_read)
+        os.close(reply_write)
+        self._buffer, self._last_id, self.events = b"", 0, []
+
+    def call(self, method: str, session: str | None = None, **params) -> dict:
+        """Send a command and return its result; events that arrive meanwhile are kept."""
+        self._last_id += 1
+        message = {"id": self._last_id, "method": method, "params": params}
+        if session is not None:
+            message["sessionId"] = session
+        os.write(self._command, json.dumps(message).encode() + b"\0")
+        while True:
+            reply = self._receive()
+            if reply.get("id") == self._last_id:
+                assert "error" not in reply, f"{method}: {reply['error']}"
+                return reply.get("result", {})
+            self.events.append(reply)
+
+    def wait_for(self, method: str, session: str) -> dict:
+        """The first event ``method`` of ``session`` (already received or next)."""
+        for event in self.events:
+            if event.get("method") == method and event.get("sessionId") == session:
+                return event
+        while True:
+            event = self._receive()
+            self.events.append(event)
+            if event.get("method") == method and event.get("sessionId") == session:
+                return event
+
+    def _receive(self) -> dict:
+        deadline = time.monotonic() + TIMEOUT_S
+        while b"\0" not in self._buffer:
+            remaining = deadline - time.monotonic()
+            ready, _, _ = select.select([self._replies], [], [], max(remaining, 0.0))
+            assert ready, f"no answer from chromium in {TIMEOUT_S} s"
+            data = os.read(self._replies, 1 << 20)
+            assert data, "chromium closed its DevTools pipe (see chromium.log)"
+            self._buffer += data
+        message, _, self._buffer = self._buffer.partition(b"\0")
+        return json.loads(message)
+
+    def close(self) -> None:
+        try:
+            if self.process.poll() is None:
+                self.call("Browser.close")
+        except (AssertionError, OSError):
+            pass  # already gone: killed below if it lingers
+        finally:
+            try:
+                self.process.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+            os.close(self._command)
+            os.close(self._replies)
+            self._log.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def _remote_text(value: dict) -> str:
+    if "value" in value:
+        return str(value["value"])
+    return value.get("description", value.get("type", "?"))
+
+
+def problems_of(events, session: str) -> list[str]:
+    """Console errors, uncaught exceptions and error log entries among ``events``."""
+    out = []
+    for event in events:
+        if event.get("sessionId") != session:
+            continue
+        method, params = event.get("method"), event.get("params", {})
+        if method == "Runtime.consoleAPICalled" and params["type"] in ("error", "assert"):
+            args = " ".join(_remote_text(a) for a in params.get("args", []))
+            out.append(f"console.{params['type']}: {args}")
+        elif method == "Runtime.exceptionThrown":
+            details = params["exceptionDetails"]
+            thrown = details.get("exception", {})
+            out.append(f"exception: {thrown.get('description', details.get('text', '?'))}")
+        elif method == "Log.entryAdded" and params["entry"]["level"] == "error":
+            entry = params["entry"]
+            out.append(f"log ({entry['source']}): {entry['text']} {entry.get('url', '')}")
+    return out
 
 
 def check_report(report: Path, tmp: Path, screenshot_name: str = "report_first_screen.png"):
-    """Load ``report`` in headless Chromium; returns the probe's findings (images with
-    their natural sizes, h2 headings, script and console errors) and the screenshot path."""
-    html = report.read_text()
-    probed = tmp / "probed.html"
-    probed.write_text(html.replace("<head>", "<head>" + PROBE, 1))
-    dom = _chromium(tmp, "--virtual-time-budget=10000", "--dump-dom", probed.as_uri()).stdout
-    match = re.search(r'<pre id="__probe">(.*?)</pre>', dom, flags=re.S)
-    assert match, "the probe did not run: the page did not finish loading"
-    text = match.group(1).replace("&quot;", '"').replace("&lt;", "<").replace("&gt;", ">")
-    findings = json.loads(text.replace("&amp;", "&"))
+    """Load ``report`` in headless Chromium; returns the findings (images with their
+    natural sizes, h2 headings, and the problems Chromium reported) and the screenshot."""
+    with DevTools(tmp) as browser:
+        target = browser.call("Target.createTarget", url="about:blank")["targetId"]
+        session = browser.call("Target.attachToTarget", targetId=target, flatten=True)["sessionId"]
+        for domain in ("Page", "Runtime", "Log"):
+            browser.call(f"{domain}.enable", session)
+        browser.call("Emulation.setDeviceMetricsOverride", session, **SCREEN)
+        browser.call("Page.navigate", session, url=report.resolve().as_uri())
+        browser.wait_for("Page.loadEventFired", session)
+        shown = browser.call(
+            "Runtime.evaluate", session, expression=PROBE, awaitPromise=True, returnByValue=True
+        )
+        assert "exceptionDetails" not in shown, shown
+        image = browser.call("Page.captureScreenshot", session, format="png")["data"]
+        problems = problems_of(browser.events, session)
     artifacts = Path(os.environ.get("SMPVISCO_CI_ARTIFACTS", tmp))
     artifacts.mkdir(parents=True, exist_ok=True)
     screenshot = artifacts / screenshot_name
-    _chromium(tmp, "--window-size=1280,900", f"--screenshot={screenshot}", report.as_uri())
-    return findings, screenshot
+    screenshot.write_bytes(base64.b64decode(image))
+    return {**shown["result"]["value"], "problems": problems}, screenshot
+
+
+INJECTED = (
+    '<script>console.error("injected console error");'
+    'throw new Error("injected thrown error");</script>'
+)
+
+
+def inject_errors(report: Path, copy: Path) -> Path:
+    """A copy of ``report`` with a console.error and a thrown error at the end of <body>."""
+    html = report.read_text()
+    assert "</body>" in html
+    copy.write_text(html.replace("</body>", INJECTED + "</body>", 1))
+    return copy
+
+
+def assert_injected_errors_caught(findings) -> None:
+    problems = findings["problems"]
+    assert any(p.startswith("console.error: injected console error") for p in problems), problems
+    assert any("exception: Error: injected thrown error" in p for p in problems), problems
 
 
 PNG_1x1 = base64.b64encode(
@@ -107,8 +228,8 @@ PNG_1x1 = base64.b64encode(
 ).decode()
 
 
-def _page(tmp: Path, body: str) -> Path:
-    path = tmp / "page.html"
+def _page(tmp: Path, body: str, name: str = "page.html") -> Path:
+    path = tmp / name
     path.write_text(f"<!DOCTYPE html><html><head><title>t</title></head><body>{body}</body></html>")
     return path
 
@@ -117,7 +238,8 @@ def _page(tmp: Path, body: str) -> Path:
 def test_checker_sees_decoded_images_and_sections(tmp_path):
     page = _page(
         tmp_path,
-        f'<h2>Fig. 1</h2><img alt="one" src="data:image/png;base64,{PNG_1x1}"><h2>Claims</h2>',
+        f'<h2>Fig. 1</h2><img alt="one" src="data:image/png;base64,{PNG_1x1}"><h2>Claims</h2>'
+        '<script>console.log("a log line is no problem"); console.warn("nor a warning")</script>',
     )
     findings, screenshot = check_report(page, tmp_path)
     assert findings["images"] == [{"alt": "one", "width": 1, "height": 1}]
@@ -134,4 +256,24 @@ def test_checker_catches_a_broken_image_and_a_script_error(tmp_path):
     )
     findings, _ = check_report(page, tmp_path)
     assert findings["images"][0]["width"] == 0
-    assert any("undefinedCall" in p for p in findings["problems"])
+    assert any("undefinedCall is not defined" in p for p in findings["problems"])
+
+
+@needs_chromium
+def test_checker_catches_injected_console_error_and_thrown_error(tmp_path):
+    # the same injection tests/test_reliability.py makes into a copy of the CI report
+    page = _page(tmp_path, f'<h2>Summary</h2><img alt="one" src="data:image/png;base64,{PNG_1x1}">')
+    clean, _ = check_report(page, tmp_path)
+    assert clean["problems"] == []
+    findings, _ = check_report(inject_errors(page, tmp_path / "injected.html"), tmp_path)
+    assert_injected_errors_caught(findings)
+    assert findings["images"] == clean["images"]  # the page itself still renders
+
+
+@needs_chromium
+def test_checker_catches_a_resource_that_fails_to_load(tmp_path):
+    # Chromium's log, not the page: a missing file is reported by the network stack
+    page = _page(tmp_path, '<img alt="gone" src="missing.png">')
+    findings, _ = check_report(page, tmp_path)
+    assert findings["images"][0]["width"] == 0
+    assert any(p.startswith("log (network)") and "missing.png" in p for p in findings["problems"])

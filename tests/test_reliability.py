@@ -7,7 +7,10 @@
   ``snakemake -j2`` (profiles/default: rerun-incomplete; stale locks and partial files
   cleared), and its artifacts are byte-identical to those of an uninterrupted run: every
   file under results/ and reports/ has the same sha256 (no clock reading is written into
-  an artifact; timings live in logs/).
+  an artifact; timings live in logs/);
+- the report of the clean run in headless Chromium (tests/test_browser.py): every image
+  decodes, every section is there, and Chromium reports no console error, exception or
+  failed load; a copy with an injected ``console.error`` and thrown error must fail that.
 """
 
 from __future__ import annotations
@@ -27,7 +30,12 @@ from smpvisco.core.provenance import sha256_file
 
 sys.path.insert(0, str(Path(__file__).parent))
 import test_corpus as corpus  # noqa: E402
-from test_browser import check_report, needs_chromium  # noqa: E402
+from test_browser import (  # noqa: E402
+    assert_injected_errors_caught,
+    check_report,
+    inject_errors,
+    needs_chromium,
+)
 from test_workflow import CI_CONFIG, SNAKEMAKE, make_workdir, snakemake  # noqa: E402
 
 # One worker runs the whole module (make test: --dist loadgroup), so the clean CI run of
@@ -147,6 +155,15 @@ def test_report_in_a_real_browser(clean_run, tmp_path):
     for section in SECTIONS:
         assert any(h.startswith(section) for h in findings["headings"]), section
     assert screenshot.stat().st_size > 10_000
+
+
+@needs_chromium
+def test_browser_check_fails_on_a_report_with_injected_errors(clean_run, tmp_path):
+    # the check above can fail: the same report with a console.error and a thrown error
+    copy = inject_errors(clean_run / "reports/report.html", tmp_path / "report_injected.html")
+    findings, _ = check_report(copy, tmp_path, screenshot_name="report_injected_errors.png")
+    assert_injected_errors_caught(findings)
+    assert len(findings["problems"]) == 2, findings["problems"]  # nothing else is wrong
 
 
 def test_changed_reference_temperature_or_raw_file_reruns_the_chain(clean_run, tmp_path):
