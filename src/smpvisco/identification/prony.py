@@ -387,31 +387,62 @@ class PronyFit:
     n_terms_requested: int
 
     def metrics(self, log10_t, log10_E) -> dict:
-        s = self.series
-        m = {
-            "E_eq": s.E_eq,
-            "G_eq": s.G_eq,
-            "E_glassy": s.E_glassy,
-            "E_neq": s.E_neq,
-            "kappa": s.kappa,
-            "G_instantaneous": s.G_instantaneous,
-            "n_terms": int(s.tau.size),
-            "n_terms_requested": self.n_terms_requested,
-            "tau_max": float(s.tau[0]),
-            "tau_min": float(s.tau[-1]),
-            "G_max": float(s.G.max()),
-            "G_min": float(s.G.min()),
-            "log10_G_range_decades": float(np.log10(s.G.max() / s.G.min()))
-            if s.G.min() > 0
-            else float("nan"),
-            "log10_tau_span_98_decades": tau_mass_span(s.tau, s.G),
-            "polynomial_rms_log10E": self.poly.rms_residual,
-            "n_negative_moduli": len(self.negative_moduli),
-            "negative_moduli_total": float(sum(r.E for r in self.negative_moduli)),
-        }
-        m.update({f"prony_{k}": v for k, v in fit_error(s, log10_t, log10_E).items()})
+        m = card_metrics(
+            self.series,
+            (log10_t, log10_E),
+            counts={"n_terms_requested": self.n_terms_requested},
+            route={
+                "polynomial_rms_log10E": self.poly.rms_residual,
+                "n_negative_moduli": len(self.negative_moduli),
+                "negative_moduli_total": float(sum(r.E for r in self.negative_moduli)),
+            },
+        )
         m.update(self.spectrum.negative.to_dict())
         return m
+
+
+def card_metrics(series: PronySeries, master, *, head=None, counts=None, route=None) -> dict:
+    """The metrics of a material card, as both Prony routes write them.
+
+    Parameters
+    ----------
+    series
+        The card.
+    master
+        ``(log10_t, log10_E)`` of the master curve, for the ``prony_*`` fit errors.
+    head, counts, route
+        Route-specific entries, placed first, after ``n_terms``, and after the tau span
+        (the order of the keys is the order in the metrics files).
+
+    Returns
+    -------
+    dict
+        Moduli, term counts, tau and G ranges, the tau span of 98 % of sum G_i, the
+        route's entries and the fit errors ``prony_*`` on the master curve.
+    """
+    s = series
+    m = {
+        **(head or {}),
+        "E_eq": s.E_eq,
+        "G_eq": s.G_eq,
+        "E_glassy": s.E_glassy,
+        "E_neq": s.E_neq,
+        "kappa": s.kappa,
+        "G_instantaneous": s.G_instantaneous,
+        "n_terms": int(s.tau.size),
+        **(counts or {}),
+        "tau_max": float(s.tau[0]),
+        "tau_min": float(s.tau[-1]),
+        "G_max": float(s.G.max()),
+        "G_min": float(s.G.min()),
+        "log10_G_range_decades": float(np.log10(s.G.max() / s.G.min()))
+        if s.G.min() > 0
+        else float("nan"),
+        "log10_tau_span_98_decades": tau_mass_span(s.tau, s.G),
+        **(route or {}),
+    }
+    m.update({f"prony_{k}": v for k, v in fit_error(s, *master).items()})
+    return m
 
 
 def prony_from_master_curve(

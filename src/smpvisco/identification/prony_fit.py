@@ -48,11 +48,11 @@ from scipy.optimize import least_squares, nnls
 from smpvisco.core.errors import InputError
 from smpvisco.identification.prony import (
     PronySeries,
+    card_metrics,
     equilibrium_modulus,
     fit_error,
     relaxation_times,
     tau_bounds,
-    tau_mass_span,
 )
 from smpvisco.identification.shift import ShiftFunction
 
@@ -110,30 +110,18 @@ class LeastSquaresProny:
     E_eq_fixed: bool = False  # E_eq held at a given value (the E_eq rule), not fitted
 
     def metrics(self, log10_t, log10_E) -> dict:
-        s = self.series
-        m = {
-            "route": "least_squares",
-            "E_eq": s.E_eq,
-            "G_eq": s.G_eq,
-            "E_glassy": s.E_glassy,
-            "E_neq": s.E_neq,
-            "kappa": s.kappa,
-            "G_instantaneous": s.G_instantaneous,
-            "n_terms": int(s.tau.size),
-            "n_terms_requested": self.n_terms_grid,
-            "n_terms_criterion": self.criterion,
-            "tau_refined": self.refined,
-            "tau_max": float(s.tau[0]),
-            "tau_min": float(s.tau[-1]),
-            "G_max": float(s.G.max()),
-            "G_min": float(s.G.min()),
-            "log10_G_range_decades": float(np.log10(s.G.max() / s.G.min())),
-            "log10_tau_span_98_decades": tau_mass_span(s.tau, s.G),
-            "n_negative_moduli": 0,
-            "negative_moduli_total": 0.0,
-        }
-        m.update({f"prony_{k}": v for k, v in fit_error(s, log10_t, log10_E).items()})
-        return m
+        # every term of a least-squares card has E_i > 0 (zero terms are dropped)
+        return card_metrics(
+            self.series,
+            (log10_t, log10_E),
+            head={"route": "least_squares"},
+            counts={
+                "n_terms_requested": self.n_terms_grid,
+                "n_terms_criterion": self.criterion,
+                "tau_refined": self.refined,
+            },
+            route={"n_negative_moduli": 0, "negative_moduli_total": 0.0},
+        )
 
 
 def _validated(log10_t, log10_E, source):
