@@ -28,6 +28,7 @@ from snakemake.utils import validate
 from smpvisco.analysis.inputs import validate_run_inputs
 from smpvisco.core.config_rules import schema_error_line
 from smpvisco.core.errors import InputError
+from smpvisco.identification import ingest
 from smpvisco.identification.ingest import load_dataset
 
 REPO = Path(__file__).resolve().parents[1]
@@ -665,6 +666,26 @@ def test_bad_input_is_refused_on_the_first_line(tmp_path, case):
     if isinstance(err.value, InputError):
         # a file or the config: a path of the work folder, or the config key
         assert str(work) in first or first.startswith("config"), first
+
+
+# The readers and the resampling work in chunks (CHUNK_ROWS rows; blank and comment lines
+# are searched in blocks of _SCAN_BYTES).  With chunks of 29 rows (about 20 per file) and
+# blocks of 4093 bytes, so that chunk and block edges fall inside bins and inside lines,
+# every file case must be refused with the same message.
+FILE_CASES = [c for c in BAD if c.kind in ("segment", "long")]
+
+
+@pytest.mark.parametrize("case", FILE_CASES, ids=[c.name for c in FILE_CASES])
+def test_file_cases_are_refused_alike_with_small_chunks(tmp_path, monkeypatch, case):
+    work, config = _base(tmp_path)
+    case.mutate(work, config)
+    with pytest.raises(InputError) as whole:
+        _run(work, config, config_changed=False)
+    monkeypatch.setattr(ingest, "CHUNK_ROWS", 29)
+    monkeypatch.setattr(ingest, "_SCAN_BYTES", 4093)
+    with pytest.raises(InputError) as chunked:
+        _run(work, config, config_changed=False)
+    assert str(chunked.value) == str(whole.value)
 
 
 @pytest.mark.parametrize("case", GOOD, ids=[c.name for c in GOOD])
