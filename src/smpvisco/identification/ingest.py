@@ -48,6 +48,18 @@ line fitted in log-log within each bin holding >= 3 samples (pooled over the bin
 n - 2 degrees of freedom each); the report gives it and the implied RMS noise of the
 resampled points.
 
+Memory.  A regular file is never held as text: the header is read line by line, the
+data are scanned in blocks for blank and comment lines, and the cells are parsed in C
+``CHUNK_ROWS`` rows at a time into float64 columns allocated once (a file with blank or
+comment lines among the data, or with a bad cell, goes to the line-by-line reader, which
+holds the text to name the row).  The resampling is a
+streaming reduction (:class:`LogBins`): modulus, trim, half-rise shift and binning run
+chunk by chunk, and a bin is reduced from all its samples in order once a later sample
+lies beyond it, so every sum is the one over the whole record and the results do not
+depend on the chunk size.  What a segment keeps in memory is its four columns and the
+row numbers; the medians (hold strain, temperature) partition a copy of one column.
+:func:`load_dataset` prepares each file before it reads the next.
+
 Segment temperature: the mean of its readings; every reading must lie within
 ``temperature_tolerance`` of the segment median (else the file holds more than one
 temperature).  Across segments: no two at the same temperature (within the tolerance),
