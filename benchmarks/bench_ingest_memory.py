@@ -2,16 +2,18 @@
 
 Writes a valid file of ``--rows`` samples (a segment CSV of 3 M rows is about 108 MB, a
 long record at a high sampling rate; ``--format long`` writes the same samples as a long
-table of two segments), then reads and prepares it in a fresh Python process and prints
-the file size, the peak resident set size of that process (interpreter and imports
-included; the target is below 3 x the file), the part above its size after the imports,
-both per MB of input, and the wall and CPU time.
+table of two segments; ``--comments`` puts a comment line after every 200 000 rows of a
+segment file, as operator notes), then reads and prepares it in a fresh Python process
+and prints the file size, the peak resident set size of that process (interpreter and
+imports included; the target is below 3 x the file), the part above its size after the
+imports, both per MB of input, and the wall and CPU time.
 
 The peak is the kernel's high-water mark of the child's own memory (``VmHWM``).
 ``getrusage(RUSAGE_SELF).ru_maxrss`` is not used: on Linux it carries the peak of the
 parent over ``exec``, so it reads the benchmark's own size when that is the larger.
 
     .venv/bin/python benchmarks/bench_ingest_memory.py [--rows 3000000] [--format long]
+        [--comments]
 """
 
 from __future__ import annotations
@@ -62,7 +64,7 @@ def _samples(rows: int, start: int, stop: int):
     return t, temperature, strain, stress
 
 
-def write_segment(path: Path, rows: int) -> None:
+def write_segment(path: Path, rows: int, comments: bool = False) -> None:
     """One segment CSV, written block by block (the benchmark itself stays small)."""
     with open(path, "w") as handle:
         handle.write(
@@ -76,6 +78,8 @@ def write_segment(path: Path, rows: int) -> None:
                 fmt=["%.6f", "%.4f", "%.5f", "%.8g"],
                 delimiter=",",
             )
+            if comments:
+                handle.write(f"# operator note after row {min(k + BLOCK, rows)}, all well\n")
 
 
 def write_long(path: Path, rows: int) -> None:
@@ -95,10 +99,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rows", type=int, default=3_000_000)
     parser.add_argument("--format", choices=("segments", "long"), default="segments")
+    parser.add_argument("--comments", action="store_true", help="comment lines in the data")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "large.csv"
-        (write_segment if args.format == "segments" else write_long)(path, args.rows)
+        if args.format == "segments":
+            write_segment(path, args.rows, args.comments)
+        else:
+            write_long(path, args.rows)
         size_mb = path.stat().st_size / 2**20
         out = subprocess.run(
             [sys.executable, "-c", CHILD, str(path), args.format],
@@ -109,7 +117,8 @@ def main() -> None:
     base, peak, wall, cpu, n = (float(x) for x in out.stdout.split())
     added = peak - base
     print(
-        f"ingest of a {args.format} file of {args.rows} rows ({size_mb:.1f} MB): "
+        f"ingest of a {args.format} file of {args.rows} rows"
+        f"{' with comment lines' if args.comments else ''} ({size_mb:.1f} MB): "
         f"peak RSS {peak:.0f} MB = {peak / size_mb:.2f} MB per MB of input (target < 3); "
         f"{base:.0f} MB after the imports, +{added:.0f} MB = {added / size_mb:.2f} MB per MB; "
         f"wall {wall:.1f} s, CPU {cpu:.1f} s, {n:.0f} resampled points"

@@ -649,12 +649,13 @@ def test_huge_cell_is_cut_in_the_message(tmp_path):
     assert len(message) < 300 and "\n" not in message
 
 
-def test_fast_and_line_by_line_readers_agree(tmp_path):
-    # A blank line and a comment among the data send the file to the line-by-line reader;
+def test_fast_and_line_by_line_readers_agree(tmp_path, monkeypatch):
+    # A bad cell (here: the C reader refused) sends the file to the line-by-line reader;
     # the values and the row numbers must be those of the regular file read in C.
     path = good_segment(tmp_path / "s.csv")
     fast = read_segment_csv(path)
     _rewrite(path, lambda ls: ls.insert(len(ls), "# end of record"))
+    monkeypatch.setattr(ingest, "_fast_cells", lambda *args, **kwargs: None)
     slow = read_segment_csv(path)
     np.testing.assert_array_equal(fast.stress_MPa, slow.stress_MPa)
     np.testing.assert_array_equal(fast.rows, slow.rows)
@@ -788,17 +789,37 @@ def test_bad_rows_are_named_alike_with_small_chunks(tmp_path, monkeypatch, case)
     assert str(chunked.value) == str(whole.value)
 
 
+def _line_by_line_refused(*args, **kwargs):
+    raise AssertionError("the line-by-line reader was used")
+
+
 def test_blank_and_comment_lines_found_across_scan_blocks(tmp_path, monkeypatch):
-    # a blank line or a comment that starts after blanks, cut by a block edge, must still
-    # send the file to the line-by-line reader (which numbers the rows around it)
+    # Blank and comment lines among the data are skipped by the C reader by their line
+    # numbers, also when a block edge cuts them (or the blanks before a '#'); the rows are
+    # numbered around them as the line-by-line reader numbers them.
     path = good_segment(tmp_path / "s.csv")
     regular = read_segment_csv(path)
-    _rewrite(path, lambda ls: ls.insert(ROW, "   # operator note") or ls.insert(ROW + 9, "  "))
-    for scan_bytes in (1, 2, 3, 5, 64):
+    _rewrite(path, lambda ls: ls.insert(ROW, "   # note, with, commas") or ls.insert(ROW + 9, "  "))
+    _rewrite(path, lambda ls: ls.insert(ROW + 9, "") or ls.append("# end of record"))
+    with monkeypatch.context() as m:
+        m.setattr(ingest, "_data_layout", lambda *args: None)
+        expected = read_segment_csv(path)  # the line-by-line reader
+    np.testing.assert_array_equal(expected.stress_MPa, regular.stress_MPa)
+    assert expected.rows[ROW - FIRST_DATA_LINE + 1] == ROW + 2  # the row after the note
+    assert expected.rows[-1] == regular.rows[-1] + 3
+    body = [ROW + 1, ROW + 10, ROW + 11, len(path.read_text().splitlines())]  # editor lines
+    monkeypatch.setattr(ingest, "_slow_cells", _line_by_line_refused)
+    for scan_bytes in (1, 2, 3, 5, 64, 1 << 22):
         monkeypatch.setattr(ingest, "_SCAN_BYTES", scan_bytes)
-        head = ingest._read_head(path)
-        assert ingest._regular_row_count(path, head, 4, ",") is None
-        seg = read_segment_csv(path)
-        np.testing.assert_array_equal(seg.stress_MPa, regular.stress_MPa)
-        assert seg.rows[ROW - FIRST_DATA_LINE + 1] == ROW + 2  # the row after the note
-        assert seg.rows[-1] == regular.rows[-1] + 2
+        layout = ingest._data_layout(path, ingest._read_head(path), 4, ",")
+        assert layout.skipped == [line - FIRST_DATA_LINE for line in body], scan_bytes
+        _same_segment(read_segment_csv(path), expected)
+
+
+def test_many_blank_lines_go_to_the_line_by_line_reader(tmp_path, monkeypatch):
+    path = good_segment(tmp_path / "s.csv")
+    _rewrite(path, lambda ls: ls.insert(ROW, "") or ls.insert(ROW, ""))
+    expected = read_segment_csv(path)  # the C reader, skipping the two lines
+    monkeypatch.setattr(ingest, "_MAX_SKIPPED_LINES", 1)
+    assert ingest._data_layout(path, ingest._read_head(path), 4, ",") is None
+    _same_segment(read_segment_csv(path), expected)

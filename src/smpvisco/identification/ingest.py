@@ -258,13 +258,17 @@ def _read_head(path: Path) -> _Head:
     raise InputError(path, "empty file: no header line and no data")
 
 
-# A data line the fast reader cannot take as is: a blank line or a comment line.  Blocks
-# are searched with the newline that ends the line before, so every line start is seen.
-_IRREGULAR_LINE = re.compile(rb"\n[ \t\r]*(?:#|\n)")
+# The newline before a blank line or a comment line (a lookahead, so that consecutive
+# such lines are all found).  Blocks are searched with the newline that ends the line
+# before, so every line start is seen.
+_SKIPPED_LINE = re.compile(rb"\n(?=[ \t\r]*(?:#|\n))")
 _LINE_START = re.compile(rb"\n[ \t\r]*\Z")
 _TRAILING_SPACE = b"\r\n \t"
 # Bytes per block when a file is scanned without loading it.
 _SCAN_BYTES = 1 << 22
+# Blank and comment lines among the data that the C reader skips by their line numbers;
+# a file with more goes to the line-by-line reader.
+_MAX_SKIPPED_LINES = 10_000
 
 
 def _data_end(handle, start: int) -> int:
@@ -280,9 +284,52 @@ def _data_end(handle, start: int) -> int:
     return end
 
 
-def _regular_row_count(path: Path, head: _Head, n_fields: int, delimiter: str) -> int | None:
-    """Number of data rows when every line after the header is a data row with exactly
-    ``n_fields`` fields (then row k is line header_row + 1 + k); None otherwise.
+@dataclass
+class _Layout:
+    """Where the data rows are: after the header, ``n_lines`` lines up to the trailing
+    white space, of which the lines ``skipped`` (0-based after the header; blank or
+    comment lines) are not data."""
+
+    n_lines: int
+    skipped: list
+    rows: np.ndarray  # 1-based line number of each data row
+
+    @property
+    def n_rows(self) -> int:
+        return self.n_lines - len(self.skipped)
+
+
+def _scan_lines(handle, start: int, end: int, sep: bytes):
+    """Newlines and delimiters in ``[start - 1, end)`` and the offsets of the blank and
+    comment lines with their line index; None beyond ``_MAX_SKIPPED_LINES`` of them."""
+    handle.seek(start - 1)  # the newline that ends the header line
+    newlines = delimiters = 0
+    skipped = []  # (line index after the header, file offset of the line)
+    carry, offset, remaining = b"", start - 1, end - start + 1
+    while remaining > 0:
+        block = handle.read(min(_SCAN_BYTES, remaining))
+        remaining -= len(block)
+        text = carry + block
+        counted, seen = newlines - (1 if carry else 0), 0  # newlines before text[seen]
+        for match in _SKIPPED_LINE.finditer(text):
+            counted += text.count(b"\n", seen, match.start() + 1)
+            seen = match.start() + 1
+            skipped.append((counted - 1, offset - len(carry) + seen))
+            if len(skipped) > _MAX_SKIPPED_LINES:
+                return None
+        newlines += block.count(b"\n")
+        delimiters += block.count(sep)
+        offset += len(block)
+        # a line start cut by the block edge (newline + blanks) is searched again
+        tail = _LINE_START.search(text, max(0, text.rfind(b"\n")))
+        carry = tail.group() if tail else b""
+    return newlines, delimiters, skipped
+
+
+def _data_layout(path: Path, head: _Head, n_fields: int, delimiter: str) -> _Layout | None:
+    """The data rows when every line after the header is a data row with exactly
+    ``n_fields`` fields, a blank line or a comment line; None otherwise (or when the
+    delimiter is longer than one byte, or there are very many blank and comment lines).
 
     The file is scanned in blocks of ``_SCAN_BYTES``, never held whole in memory.
     """
@@ -294,24 +341,21 @@ def _regular_row_count(path: Path, head: _Head, n_fields: int, delimiter: str) -
         end = _data_end(handle, start)
         if end <= start:
             return None
-        handle.seek(start - 1)  # the newline that ends the header line
-        newlines = delimiters = 0
-        carry, remaining = b"", end - start + 1
-        while remaining > 0:
-            block = handle.read(min(_SCAN_BYTES, remaining))
-            remaining -= len(block)
-            text = carry + block
-            if _IRREGULAR_LINE.search(text) is not None:
-                return None
-            newlines += block.count(b"\n")
-            delimiters += block.count(sep)
-            # a line start cut by the block edge (newline + blanks) is searched again
-            tail = _LINE_START.search(text, max(0, text.rfind(b"\n")))
-            carry = tail.group() if tail else b""
-    n_rows = newlines  # the header's newline is counted: one newline per row boundary
-    if delimiters != n_rows * (n_fields - 1):
+        scanned = _scan_lines(handle, start, end, sep)
+        if scanned is None:
+            return None
+        n_lines, delimiters, skipped = scanned  # the header's newline: one per line start
+        for _, line_start in skipped:  # delimiters inside blank and comment lines
+            handle.seek(line_start)
+            delimiters -= handle.readline(max(end - line_start, 0)).count(sep)
+    layout = _Layout(n_lines, [k for k, _ in skipped], np.empty(0, dtype=np.int64))
+    if layout.n_rows < 1 or delimiters != layout.n_rows * (n_fields - 1):
         return None
-    return n_rows
+    first = head.header_row + 1
+    layout.rows = np.arange(first, first + n_lines, dtype=np.int64)
+    if layout.skipped:
+        layout.rows = np.delete(layout.rows, layout.skipped)
+    return layout
 
 
 # Rows per chunk of the readers and of the resampling: each chunk is copied into arrays
@@ -341,11 +385,12 @@ class _Labels:
         return codes, np.array(list(self.index), dtype=object)
 
 
-def _fast_cells(path, head, n_rows, names, *, delimiter, numeric, text, chunk_rows):
+def _fast_cells(path, head, layout: _Layout, names, *, delimiter, numeric, text, chunk_rows):
     """Cells of a regular data block parsed in C, or None when any cell is not clean.
 
     Numeric columns are float64 arrays; text columns are ``(codes, labels)``.
     """
+    n_rows = layout.n_rows
     usecols = sorted(names.index(n) for n in (*numeric, *text))
     dtype = {names.index(n): np.float64 for n in numeric} | {names.index(n): str for n in text}
     out = {name: np.empty(n_rows) for name in numeric}
@@ -363,6 +408,7 @@ def _fast_cells(path, head, n_rows, names, *, delimiter, numeric, text, chunk_ro
                 sep=delimiter,
                 engine="c",
                 nrows=n_rows,
+                skiprows=layout.skipped or None,
                 skip_blank_lines=False,
                 keep_default_na=False,
                 na_values=[""],
@@ -471,21 +517,20 @@ def _read_table(path: Path, delimiter: str, choose, chunk_rows: int | None = Non
     head = _read_head(path)
     names, units = _parse_header(path, head.header, delimiter, head.header_row)
     numeric, text = choose(names, units, head.comments)
-    n_rows = _regular_row_count(path, head, len(names), delimiter)
+    layout = _data_layout(path, head, len(names), delimiter)
     cells = None
-    if n_rows is not None:
+    if layout is not None:
         cells = _fast_cells(
             path,
             head,
-            n_rows,
+            layout,
             names,
             delimiter=delimiter,
             numeric=numeric,
             text=text,
             chunk_rows=chunk_rows,
         )
-        first = head.header_row + 1
-        rows = np.arange(first, first + n_rows, dtype=np.int64)
+        rows = layout.rows
     if cells is None:
         rows, texts = _data_lines(path, _read_bytes(path), head)
         cells = _slow_cells(
