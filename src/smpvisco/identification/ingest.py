@@ -366,23 +366,29 @@ CHUNK_ROWS = 250_000
 
 class _Labels:
     """Codes of a text column in order of first appearance (as :func:`pandas.factorize`),
-    built chunk by chunk so a long column is never held as Python strings."""
+    built chunk by chunk into one array, so a long column is never held as Python
+    strings."""
 
-    def __init__(self):
+    def __init__(self, n_rows: int):
         self.index: dict = {}
-        self.parts: list = []
+        self.codes = np.empty(n_rows, dtype=np.int64)
+        self.filled = 0
 
     def add(self, values) -> None:
-        codes, uniques = pd.factorize(values)
+        """Add the raw cells of the next rows (missing cells and the cells' blanks and
+        double quotes are taken off the distinct values only, not every cell)."""
+        codes, uniques = pd.factorize(values, use_na_sentinel=False)
+        labels = (u.strip().strip('"') if isinstance(u, str) else "" for u in uniques)
         to_global = np.array(
-            [self.index.setdefault(u, len(self.index)) for u in uniques], dtype=np.int64
+            [self.index.setdefault(u, len(self.index)) for u in labels], dtype=np.int64
         )
-        self.parts.append(to_global[codes] if codes.size else np.empty(0, dtype=np.int64))
+        stop = self.filled + codes.size
+        self.codes[self.filled : stop] = to_global[codes] if codes.size else 0
+        self.filled = stop
 
     def result(self):
         """``(codes, labels)``: one code per row and the label of each code."""
-        codes = np.concatenate(self.parts) if self.parts else np.empty(0, dtype=np.int64)
-        return codes, np.array(list(self.index), dtype=object)
+        return self.codes[: self.filled], np.array(list(self.index), dtype=object)
 
 
 def _fast_cells(path, head, layout: _Layout, names, *, delimiter, numeric, text, chunk_rows):
@@ -394,7 +400,7 @@ def _fast_cells(path, head, layout: _Layout, names, *, delimiter, numeric, text,
     usecols = sorted(names.index(n) for n in (*numeric, *text))
     dtype = {names.index(n): np.float64 for n in numeric} | {names.index(n): str for n in text}
     out = {name: np.empty(n_rows) for name in numeric}
-    labels = {name: _Labels() for name in text}
+    labels = {name: _Labels(n_rows) for name in text}
     filled = 0
     try:
         with _open(path) as handle:
@@ -422,8 +428,7 @@ def _fast_cells(path, head, layout: _Layout, names, *, delimiter, numeric, text,
                 for name in numeric:
                     out[name][filled:stop] = chunk[names.index(name)].to_numpy(dtype=float)
                 for name in text:
-                    column = chunk[names.index(name)].fillna("").str.strip().str.strip('"')
-                    labels[name].add(column.to_numpy(dtype=object))
+                    labels[name].add(chunk[names.index(name)])
                 filled = stop
     except (ValueError, pd.errors.ParserError, UnicodeDecodeError):
         return None
@@ -486,8 +491,8 @@ def _slow_cells(path, numbers, texts, names, *, delimiter, numeric, text):
             where=f"row {numbers[k]}",
         )
     for name in text:
-        labels = _Labels()
-        labels.add(table[names.index(name)].str.strip().str.strip('"').to_numpy(dtype=object))
+        labels = _Labels(len(table))
+        labels.add(table[names.index(name)])
         out[name] = labels.result()
     return out
 
@@ -1003,13 +1008,21 @@ def read_long_table(
         first = int(np.argmax(codes == list(labels).index("")))
         raise InputError(path, "missing segment id", where=f"row {rows[first]}")
     # Rows grouped by segment (stable: file order within each), one column at a time, so
-    # every segment is a slice of the grouped columns and no column is held twice.
-    grouped = np.argsort(codes, kind="stable")
+    # every segment is a slice of the grouped columns and no column is held twice.  Line
+    # numbers without a gap (no blank or comment line) are the first one + the row index.
     bounds = np.concatenate(([0], np.cumsum(np.bincount(codes, minlength=len(labels)))))
+    first = int(rows[0]) if rows[-1] - rows[0] == rows.size - 1 else None
+    if first is not None:
+        del rows
+    grouped = np.argsort(codes, kind="stable")
     del codes
-    rows = rows[grouped]
     for role in values:
         values[role] = values[role][grouped]
+    if first is None:
+        rows = rows[grouped]
+    else:
+        grouped += first
+        rows = grouped
     del grouped
     return [
         _long_segment(path, label, values, rows, slice(bounds[k], bounds[k + 1]), mapping)
