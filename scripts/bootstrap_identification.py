@@ -1,10 +1,11 @@
-"""Snakemake adapter: one batch of bootstrap replicates through the identification chain."""
+"""Snakemake adapter: one batch of bootstrap replicates through the identification chain
+(no sweep: the ``uncertainty_bands`` step predicts it from each replicate's card)."""
 
 import json
 
 import pandas as pd
 
-from smpvisco.analysis.bootstrap import PredictionGrid, run_replicates
+from smpvisco.analysis.bootstrap import reduced_times, run_replicates
 from smpvisco.core.io import atomic_write_json
 from smpvisco.core.provenance import pipeline_step
 
@@ -15,12 +16,13 @@ with pipeline_step(snakemake) as log:
     with open(snakemake.input.report) as handle:
         report = json.load(handle)
     master = pd.read_csv(snakemake.input.master_curve)["log10_t_reduced"]
-    grid = PredictionGrid.from_config(config, (master.min(), master.max()))
+    log10_t = reduced_times((master.min(), master.max()))
     batch = int(snakemake.wildcards.batch)
     first = batch * u["replicates_per_job"]
     indices = range(first, min(first + u["replicates_per_job"], u["replicates"]))
-    replicates = run_replicates(segments, report, config, grid, indices, seed=u["seed"])
+    replicates = run_replicates(segments, report, config, log10_t, indices, seed=u["seed"])
     log.info("replicates %d..%d identified", indices.start, indices.stop - 1)
     atomic_write_json(
-        snakemake.output.replicates, {"grid": grid.to_dict(), "replicates": replicates}
+        snakemake.output.replicates,
+        {"grid": {"log10_t": log10_t.tolist()}, "replicates": replicates},
     )

@@ -1,13 +1,16 @@
-"""Snakemake adapter: the temperature-memory map at one heating rate, with bands."""
+"""Snakemake adapter: the temperature-memory map at one heating rate, with noise and total
+bands (total: widened by the refined and the least-squares card's maps)."""
 
 import json
 
 import numpy as np
 import pandas as pd
 
+from smpvisco.analysis.bootstrap import least_squares_card, refined_card
 from smpvisco.analysis.strip_bands import map_protocols, map_table, map_with_bands
 from smpvisco.core.io import atomic_write_csv
 from smpvisco.core.provenance import pipeline_step
+from smpvisco.identification.prony import read_identification
 
 with pipeline_step(snakemake) as log:
     m = snakemake.params.map
@@ -31,6 +34,18 @@ with pipeline_step(snakemake) as log:
     replicate_tables = [
         map_table(r["card"], protocols, settings, parameter) for r in replicates[: m["replicates"]]
     ]
-    table = map_with_bands(point, replicate_tables, levels=m["levels"])
+    master = read_identification(
+        snakemake.input.master_curve, snakemake.input.shift_fit, snakemake.input.fit
+    )
+    config = snakemake.params.identification
+    others = {
+        "refined": refined_card(*master, config, snakemake.params.refined_terms_factor),
+        "least_squares": least_squares_card(*master, config),
+    }
+    other_tables = {
+        name: map_table(card.to_dict(), protocols, settings, parameter)
+        for name, card in others.items()
+    }
+    table = map_with_bands(point, replicate_tables, levels=m["levels"], **other_tables)
     log.info("map at %s degC/min:\n%s", snakemake.wildcards.rate, pd.DataFrame(table))
     atomic_write_csv(snakemake.output.table, pd.DataFrame(table))

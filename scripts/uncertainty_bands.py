@@ -1,4 +1,5 @@
-"""Snakemake adapter: replicate batches -> noise and total bands, and their metrics."""
+"""Snakemake adapter: replicate batches -> each card's sweep, noise and total bands, and
+their metrics."""
 
 import json
 
@@ -6,9 +7,10 @@ from smpvisco.analysis.bootstrap import (
     PredictionGrid,
     band_metrics,
     bands,
-    discretisation_error,
+    card_errors,
+    least_squares_card,
     refined_card,
-    scalar_discretisation_error,
+    with_sweep,
     with_total_bands,
 )
 from smpvisco.core.io import atomic_write_json
@@ -16,31 +18,28 @@ from smpvisco.core.provenance import pipeline_step
 from smpvisco.identification.prony import PronySeries, read_identification
 
 with pipeline_step(snakemake) as log:
-    replicates, grid = [], None
+    replicates, log10_t = [], None
     for path in snakemake.input.batches:
         with open(path) as handle:
             batch = json.load(handle)
-        grid = batch["grid"]
+        log10_t = batch["grid"]["log10_t"]
         replicates.extend(batch["replicates"])
     u = snakemake.params.uncertainty
+    config = snakemake.params.identification
+    grid = PredictionGrid.on_times(config, log10_t)
+    replicates = [with_sweep(r, grid) for r in replicates]
     card = PronySeries.load_json(snakemake.input.prony)
-    log10_t, log10_E, shift, poly = read_identification(
+    master = read_identification(
         snakemake.input.master_curve, snakemake.input.shift_fit, snakemake.input.fit
     )
-    refined = refined_card(
-        log10_t, log10_E, shift, poly, snakemake.params.identification, u["refined_terms_factor"]
+    refined = refined_card(*master, config, u["refined_terms_factor"])
+    errors = card_errors(
+        card, refined=refined, least_squares=least_squares_card(*master, config), grid=grid
     )
-    prediction_grid = PredictionGrid.from_dict(grid)
-    error = discretisation_error(card, refined, prediction_grid)
-    error.update(
-        {
-            f"scalar:{name}": value
-            for name, value in scalar_discretisation_error(card, refined, prediction_grid).items()
-        }
-    )
-    result = with_total_bands(bands(replicates, levels=u["levels"]), error)
+    result = bands(replicates, levels=u["levels"])
+    result = with_total_bands(result, errors["discretisation"], errors["model_form"])
     result.update(
-        grid=grid,
+        grid=grid.to_dict(),
         segment=replicates[0]["segment"],
         temperature_C=replicates[0]["temperature_C"],
         refined_terms=len(refined.tau),

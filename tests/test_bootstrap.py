@@ -86,9 +86,9 @@ def test_replicate_noise_has_the_stated_distribution():
 
 def test_replicates_do_not_depend_on_batching(shipped):
     config, segments, report, _, grid = shipped
-    together = bs.run_replicates(segments, report, config, grid, range(3), seed=11)
-    split = bs.run_replicates(segments, report, config, grid, range(0, 1), seed=11)
-    split += bs.run_replicates(segments, report, config, grid, range(1, 3), seed=11)
+    together = bs.run_replicates(segments, report, config, grid.log10_t, range(3), seed=11)
+    split = bs.run_replicates(segments, report, config, grid.log10_t, range(0, 1), seed=11)
+    split += bs.run_replicates(segments, report, config, grid.log10_t, range(1, 3), seed=11)
     assert together == split
 
 
@@ -117,7 +117,7 @@ def test_bootstrap_spread_of_shift_factors_matches_the_linearised_uncertainty(sh
     bootstrap spread is about twice the linearised sigma on the shipped data, a finding
     reported with the coverage, not a tolerance to widen."""
     config, segments, report, base, grid = shipped
-    draws = bs.run_replicates(segments, report, config, grid, range(40), seed=5)
+    draws = bs.run_replicates(segments, report, config, grid.log10_t, range(40), seed=5)
     spread = np.std([d["log10_aT"] for d in draws], axis=0, ddof=1)
     factors = base.shift.factors
     below = (factors["temperature_C"] < config["mastercurve"]["T_ref"] - 1).to_numpy()
@@ -135,7 +135,7 @@ def test_discretisation_error_estimate_matches_the_true_card_error(shipped):
     log10_t, log10_E = master_curve_arrays(base)
     refined = bs.refined_card(log10_t, log10_E, base.shift.shift_function, base.poly, config, 4)
     assert len(refined.tau) > 3 * len(base.series.tau)
-    estimate = np.asarray(bs.discretisation_error(base.series, refined, grid)["log10_E"])
+    estimate = np.asarray(bs.card_difference(base.series, refined, grid)["log10_E"])
     spec = virtual.load_truth(ROOT / "data/reference/virtual_nafion.yaml")
     t = 10.0**grid.log10_t
     T_ref = config["mastercurve"]["T_ref"]
@@ -146,17 +146,23 @@ def test_discretisation_error_estimate_matches_the_true_card_error(shipped):
     ratio = np.sqrt(np.mean(estimate**2) / np.mean(true_error**2))
     assert 0.8 < ratio < 1.6, ratio
     assert np.mean(estimate >= true_error) > 0.85
-    same = bs.discretisation_error(base.series, base.series, grid)["log10_E"]
+    same = bs.card_difference(base.series, base.series, grid)["log10_E"]
     assert same == [0.0] * len(t)
 
 
 def test_total_band_contains_the_noise_band(shipped):
     config, segments, report, base, grid = shipped
-    draws = bs.run_replicates(segments, report, config, grid, range(4), seed=2)
-    error = {"log10_E": np.full(grid.log10_t.size, 0.01).tolist()}
-    band = bs.with_total_bands(bs.bands(draws, levels=(0.9,)), error)
+    draws = bs.run_replicates(segments, report, config, grid.log10_t, range(4), seed=2)
+    draws = [bs.with_sweep(d, grid) for d in draws]
+    n = grid.log10_t.size
+    discretisation = {"log10_E": np.r_[np.full(n - 1, 0.01), 0.0].tolist()}
+    model_form = {"log10_E": np.r_[np.full(n - 1, 0.005), 0.02].tolist()}
+    band = bs.with_total_bands(bs.bands(draws, levels=(0.9,)), discretisation, model_form)
     lo, hi = np.array(band["log10_E"]["lo_90"]), np.array(band["log10_E"]["hi_90"])
-    assert np.allclose(np.array(band["log10_E"]["total_lo_90"]), lo - 0.01)
-    assert np.allclose(np.array(band["log10_E"]["total_hi_90"]), hi + 0.01)
+    # widened by the larger of the two errors, point by point (not by their sum)
+    widen = np.r_[np.full(n - 1, 0.01), 0.02]
+    assert np.allclose(np.array(band["log10_E"]["total_lo_90"]), lo - widen)
+    assert np.allclose(np.array(band["log10_E"]["total_hi_90"]), hi + widen)
+    assert band["log10_E"]["model_form_error"] == model_form["log10_E"]
     # no discretisation error on the shift factors: total band = noise band
     assert band["log10_aT"]["total_lo_90"] == band["log10_aT"]["lo_90"]

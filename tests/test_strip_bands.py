@@ -76,6 +76,28 @@ def test_strip_bands_are_percentiles_over_replicates():
     assert metrics["separation_C"]["hi_90"] == pytest.approx(175.0)
 
 
+def test_total_strip_bands_widen_by_the_larger_card_error():
+    bands = sb.strip_bands([replicate(float(s)) for s in range(101)], levels=(0.9,))
+    point, refined, least_squares = replicate(50.0), replicate(49.0), replicate(53.0)
+    refined["cases"]["a"]["curve_strain"] = [0.5 - 50.0 / 100 + 0.02, 0.4]
+    least_squares.pop("separation_C")  # a pair that did not separate on the other card
+    sb.with_total_strip_bands(bands, point, refined=refined, least_squares=least_squares)
+    t10 = bands["cases"]["a"]["T_recovery_10_C"]
+    # |point - refined| = 1, |point - least squares| = 3: widened by 3 on each side
+    assert t10["discretisation_error"] == [1.0] and t10["model_form_error"] == [3.0]
+    assert t10["total_lo_90"] == pytest.approx([55.0 - 3.0])
+    assert t10["total_hi_90"] == pytest.approx([145.0 + 3.0])
+    assert t10["card"] == [100.0]
+    curve = bands["cases"]["a"]["curve_strain"]
+    # per element: the first point by the least-squares 0.03 (refined: 0.02), the second by 0
+    assert curve["total_error"] == pytest.approx([0.03, 0.0])
+    sep = bands["separation_C"]
+    # the missing value leaves the other route's error, not zero
+    assert sep["discretisation_error"] == [1.0] and np.isnan(sep["model_form_error"][0])
+    assert sep["total_error"] == [1.0]
+    assert sb.strip_band_metrics(bands)["a_T_recovery_10_C"]["total_hi_90"] == 148.0
+
+
 def test_map_with_bands_adds_interval_columns():
     point = [{"programming_C": 60.0, "T_recovery_10_C": 45.0, "shape_fixity": 0.2}]
     replicates = [[{**point[0], "T_recovery_10_C": 40.0 + k}] for k in range(11)]
@@ -83,6 +105,16 @@ def test_map_with_bands_adds_interval_columns():
     assert row["T_recovery_10_C"] == 45.0  # the point estimate stays the value
     assert row["T_recovery_10_C_lo_90"] == pytest.approx(40.5)
     assert row["T_recovery_10_C_hi_90"] == pytest.approx(49.5)
+    assert "T_recovery_10_C_total_lo_90" not in row  # no other cards: noise band only
+    refined = [{**point[0], "T_recovery_10_C": 44.0}]
+    least_squares = [{**point[0], "T_recovery_10_C": 45.5}]
+    (row,) = sb.map_with_bands(
+        point, replicates, levels=(0.9,), refined=refined, least_squares=least_squares
+    )
+    assert row["T_recovery_10_C_discretisation_error"] == pytest.approx(1.0)
+    assert row["T_recovery_10_C_model_form_error"] == pytest.approx(0.5)
+    assert row["T_recovery_10_C_total_lo_90"] == pytest.approx(39.5)
+    assert row["T_recovery_10_C_total_hi_90"] == pytest.approx(50.5)
 
 
 def small_card(G: float) -> dict:

@@ -124,6 +124,15 @@ def test_changed_parameter_reruns_only_downstream_jobs(ci_run, tmp_path):
     assert not (untouched | {"simulate_virtual_experiment"}) & set(jobs), jobs
 
 
+def test_dma_change_reruns_the_sweep_of_the_replicates_not_their_identification(ci_run, tmp_path):
+    override = tmp_path / "frequency.yaml"
+    override.write_text("dma:\n  frequency_hz: 2.0\n")
+    jobs = dry_run_jobs(ci_run, "--configfile", CI_CONFIG, str(override))
+    assert {"predict_dma_sweep", "uncertainty_bands"} <= set(jobs), jobs
+    replicate_jobs = {"bootstrap_identification", "simulate_replicate_strips", "strip_bands"}
+    assert not replicate_jobs & set(jobs), jobs
+
+
 def test_changed_parameter_changes_exactly_the_downstream_records(ci_run, tmp_path):
     before = {p.name: p.read_text() for p in (ci_run / "results/provenance").glob("*.json")}
     override = tmp_path / "frequency.yaml"
@@ -137,15 +146,10 @@ def test_changed_parameter_changes_exactly_the_downstream_records(ci_run, tmp_pa
         "compare_with_truth.json",
         "evaluate_tolerances.json",
         "build_report.json",
-        # the bootstrap replicates carry their E' and tan d at the DMA frequency, so they
-        # rerun, and the replicate strip runs read those files (their records name them)
+        # the sweep of each replicate's card is predicted by the bands step: the bootstrap
+        # identifications and the replicate strip runs stay as they are
         "uncertainty_bands.json",
         "plot_uncertainty.json",
-    }
-    expected |= {
-        n
-        for n in before
-        if n.startswith(("bootstrap_identification_", "simulate_replicate_strips_"))
     }
     assert changed == expected
     # the replicate cards did not change: the strip bands are the same bytes

@@ -32,7 +32,8 @@ rule bootstrap_identification:
         "../envs/smpvisco.yaml"
     params:
         code=script_code("bootstrap_identification"),
-        identification=config_sections("mastercurve", "spectrum", "prony", "dma"),
+        # no dma: the sweep of each replicate's card is predicted by uncertainty_bands
+        identification=config_sections("mastercurve", "spectrum", "prony"),
         uncertainty=UNCERTAINTY,
     script:
         "../../scripts/bootstrap_identification.py"
@@ -57,7 +58,9 @@ rule uncertainty_bands:
         "../envs/smpvisco.yaml"
     params:
         code=script_code("uncertainty_bands"),
-        identification=config_sections("mastercurve", "spectrum", "prony"),
+        identification=config_sections(
+            "mastercurve", "spectrum", "prony", "prony_least_squares", "dma"
+        ),
         uncertainty=UNCERTAINTY,
     script:
         "../../scripts/uncertainty_bands.py"
@@ -102,7 +105,13 @@ if config["evaluation"]["truth"]:
         params:
             code=script_code("coverage_realisation"),
             identification=config_sections(
-                "dataset", "ingest", "mastercurve", "spectrum", "prony", "dma"
+                "dataset",
+                "ingest",
+                "mastercurve",
+                "spectrum",
+                "prony",
+                "prony_least_squares",
+                "dma",
             ),
             coverage=UNCERTAINTY["coverage"],
             refined_terms_factor=UNCERTAINTY["refined_terms_factor"],
@@ -173,6 +182,10 @@ if config["stages"]["strips"]:
             batches=expand(
                 rules.simulate_replicate_strips.output.strips, batch=STRIP_BATCHES
             ),
+            prony=rules.discretise_prony.output.prony,
+            master_curve=rules.shift_mastercurve.output.master_curve,
+            shift_fit=rules.shift_mastercurve.output.shift_fit,
+            fit=rules.compute_spectrum.output.fit,
         output:
             bands="results/uncertainty/strip_bands.json",
             metrics="results/uncertainty/strip_metrics.json",
@@ -184,6 +197,12 @@ if config["stages"]["strips"]:
         params:
             code=script_code("strip_bands"),
             levels=UNCERTAINTY["levels"],
+            identification=config_sections(
+                "mastercurve", "spectrum", "prony", "prony_least_squares"
+            ),
+            refined_terms_factor=UNCERTAINTY["refined_terms_factor"],
+            protocols=config["protocols"],
+            settings=strip_band_settings(),
         script:
             "../../scripts/strip_bands.py"
 
@@ -196,6 +215,9 @@ if config["stages"]["strips"]:
                     : -(-MAP["replicates"] // UNCERTAINTY["replicates_per_job"])
                 ],
             ),
+            master_curve=rules.shift_mastercurve.output.master_curve,
+            shift_fit=rules.shift_mastercurve.output.shift_fit,
+            fit=rules.compute_spectrum.output.fit,
         output:
             table="results/uncertainty/tm_map_{rate}.csv",
             provenance="results/provenance/temperature_memory_map_{rate}.json",
@@ -214,6 +236,10 @@ if config["stages"]["strips"]:
             parameter=config["recovery"]["claims"]["programming_parameter"],
             map=MAP,
             settings=strip_band_settings(),
+            identification=config_sections(
+                "mastercurve", "spectrum", "prony", "prony_least_squares"
+            ),
+            refined_terms_factor=UNCERTAINTY["refined_terms_factor"],
         script:
             "../../scripts/temperature_memory_map.py"
 

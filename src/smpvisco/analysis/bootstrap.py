@@ -19,14 +19,27 @@ depend on how replicates are batched into jobs, so a local run and a cluster run
 same bytes.
 
 Bands are percentile intervals of the replicates (central, at the configured levels). They
-carry the data's noise only. The Prony card adds a deterministic error of its own: with
-about one term per decade, E(t) of the staircase ripples about the master curve by up to
-two hundredths of a decade, ten times the noise band. That error is estimated the way a
-mesh error is, against a refined discretisation of the same data: the staircase on the
-regularised NNLS spectrum with ``refined_terms_factor`` times as many terms
-(:func:`refined_card`), whose own error is several times smaller. The "total" band widens
-the noise band on each side by |prediction of the card - prediction of the refined card|.
-Whether either band covers the truth is measured by ``smpvisco.analysis.coverage``.
+carry the data's noise only. The Prony card adds deterministic errors of its own, the same
+in every replicate, which no resampling can see; each is estimated against another card of
+the same master curve, the way a mesh error is estimated against a refined mesh:
+
+* discretisation: with about one term per decade, E(t) of the staircase ripples about the
+  master curve by up to two hundredths of a decade, ten times the noise band. Reference:
+  the staircase on the regularised NNLS spectrum with ``refined_terms_factor`` times the
+  terms (:func:`refined_card`).
+* model form: the staircase route itself (a spectrum, then eq. 9's moduli from H at each
+  tau_i) misplaces the long-time relaxation that sets recovery from high programming
+  temperatures. On the virtual Nafion's exact master curve, with the true shift function,
+  the 28-term staircase recovers T10 at Td = 155 degC 0.86 degC below the truth, as the
+  card from noisy data does; the refined card carries 0.17 degC of that error in the same
+  direction, so |card - refined| sees 0.69 of it. The least-squares card of the same exact
+  curve, which fits E(t) itself instead of integrating a spectrum, is 0.02 degC off.
+  Reference: the least-squares card (:func:`least_squares_card`).
+
+Both estimate the same error of the card against two independent references, so the
+"total" band widens the noise band on each side by the larger of the two (their sum would
+count the shared part twice). Whether either band covers the truth is measured by
+``smpvisco.analysis.coverage``.
 """
 
 from __future__ import annotations
@@ -40,7 +53,20 @@ import pandas as pd
 from smpvisco.core.errors import InputError
 from smpvisco.identification import dma
 from smpvisco.identification.chain import Identification, identify
-from smpvisco.identification.prony import prony_from_config
+from smpvisco.identification.prony import PronySeries, prony_from_config
+from smpvisco.identification.prony_fit import least_squares_from_config
+
+# scalars read off the predicted sweep -> their keys in dma.transition_metrics
+SWEEP_SCALARS = {
+    "tan_delta_peak_C": "tan_delta_peak_C",
+    "transition_onset_C": "onset_C",
+    "transition_end_C": "end_C",
+}
+
+
+def reduced_times(log10_t_span, points: int = 41) -> np.ndarray:
+    """``points`` reduced times (log10 s at T_ref), uniform over the master-curve span."""
+    return np.linspace(float(log10_t_span[0]), float(log10_t_span[1]), int(points))
 
 
 @dataclass(frozen=True)
@@ -55,9 +81,14 @@ class PredictionGrid:
     @classmethod
     def from_config(cls, config: dict, log10_t_span, points: int = 41) -> PredictionGrid:
         """E(t) over the master-curve span; the DMA section's temperatures and frequency."""
+        return cls.on_times(config, reduced_times(log10_t_span, points))
+
+    @classmethod
+    def on_times(cls, config: dict, log10_t) -> PredictionGrid:
+        """E(t) at the given reduced times; the DMA section's temperatures and frequency."""
         d = config["dma"]
         return cls(
-            log10_t=np.linspace(float(log10_t_span[0]), float(log10_t_span[1]), points),
+            log10_t=np.asarray(log10_t, dtype=float),
             temperatures_C=dma.temperature_grid(d["T_min"], d["T_max"], d["dT"]),
             frequency_hz=float(d["frequency_hz"]),
             cell_average=bool(d["cell_average"]),
@@ -123,36 +154,30 @@ def replicate_segments(segments: pd.DataFrame, noise: np.ndarray, rng) -> pd.Dat
     return out
 
 
-def predictions(result: Identification, grid: PredictionGrid) -> dict:
-    """Everything the bands are drawn for, from one identification.
+def identification_predictions(result: Identification, log10_t) -> dict:
+    """What one identification gives before any sweep: shift factors, E(t), the card.
+
+    Parameters
+    ----------
+    result : Identification
+    log10_t : array_like
+        Reduced times (s) at T_ref for E(t).
 
     Returns
     -------
     dict
-        ``log10_aT`` (per segment, in the shift table's order), ``log10_aT_fit`` and
-        ``storage_MPa`` / ``tan_delta`` on the grid temperatures, ``log10_E`` on the grid
-        times, the Prony card (``card``: ``PronySeries.to_dict``; and its ``tau``, ``E``)
-        and the scalar moduli and transition.
+        ``segment``, ``temperature_C``, ``log10_aT`` (per segment, in the shift table's
+        order), ``log10_E`` on the times, the Prony card (``card``: ``PronySeries.to_dict``;
+        and its ``tau``, ``E``) and the scalar moduli.
     """
     series = result.series
     factors = result.shift.factors
-    t = 10.0**grid.log10_t
-    storage, loss, tan = dma.dynamic_moduli(
-        series, 2.0 * np.pi * grid.frequency_hz, grid.temperatures_C, grid.cell_average
-    )
-    sweep = pd.DataFrame({"temperature_C": grid.temperatures_C, "tan_delta": tan})
-    try:
-        transition = dma.transition_metrics(sweep)
-    except InputError:  # too few temperatures for a peak: the scalars stay NaN
-        transition = {}
+    t = 10.0 ** np.asarray(log10_t, dtype=float)
     return {
         "segment": factors["segment"].astype(str).tolist(),
         "temperature_C": factors["temperature_C"].tolist(),
         "log10_aT": factors["log10_aT"].tolist(),
-        "log10_aT_fit": np.asarray(series.shift.log10a(grid.temperatures_C)).tolist(),
         "log10_E": np.log10(series.relaxation_modulus(t)).tolist(),
-        "storage_MPa": np.asarray(storage).tolist(),
-        "tan_delta": np.asarray(tan).tolist(),
         "card": series.to_dict(),
         "tau": list(map(float, series.tau)),
         "E": list(map(float, series.E)),
@@ -161,29 +186,82 @@ def predictions(result: Identification, grid: PredictionGrid) -> dict:
             "G_eq": float(series.G_eq),
             "E_glassy": float(series.E_glassy),
             "kappa": float(series.kappa),
-            "tan_delta_peak_C": transition.get("tan_delta_peak_C", float("nan")),
-            "transition_onset_C": transition.get("onset_C", float("nan")),
-            "transition_end_C": transition.get("end_C", float("nan")),
         },
     }
+
+
+def sweep_predictions(card, grid: PredictionGrid) -> dict:
+    """The temperature sweep of one card: log10 a(T), E', tan d and the transition.
+
+    Separate from the identification so that a change of the ``dma`` section reruns only
+    this step, not the replicates' identifications.
+
+    Parameters
+    ----------
+    card : PronySeries or dict
+        A card (``PronySeries.to_dict`` form accepted).
+    grid : PredictionGrid
+
+    Returns
+    -------
+    dict
+        ``log10_aT_fit``, ``storage_MPa``, ``tan_delta`` on the grid temperatures and the
+        scalars ``tan_delta_peak_C``, ``transition_onset_C``, ``transition_end_C``.
+    """
+    series = card if isinstance(card, PronySeries) else PronySeries.from_dict(card, "card")
+    storage, _, tan = dma.dynamic_moduli(
+        series, 2.0 * np.pi * grid.frequency_hz, grid.temperatures_C, grid.cell_average
+    )
+    sweep = pd.DataFrame({"temperature_C": grid.temperatures_C, "tan_delta": tan})
+    try:
+        transition = dma.transition_metrics(sweep)
+    except InputError:  # too few temperatures for a peak: the scalars stay NaN
+        transition = {}
+    return {
+        "log10_aT_fit": np.asarray(series.shift.log10a(grid.temperatures_C)).tolist(),
+        "storage_MPa": np.asarray(storage).tolist(),
+        "tan_delta": np.asarray(tan).tolist(),
+        "scalars": {
+            name: float(transition.get(key, float("nan"))) for name, key in SWEEP_SCALARS.items()
+        },
+    }
+
+
+def with_sweep(prediction: dict, grid: PredictionGrid) -> dict:
+    """``prediction`` (:func:`identification_predictions`) with its card's sweep added."""
+    sweep = sweep_predictions(prediction["card"], grid)
+    return {
+        **prediction,
+        **{k: v for k, v in sweep.items() if k != "scalars"},
+        "scalars": {**prediction["scalars"], **sweep["scalars"]},
+    }
+
+
+def predictions(result: Identification, grid: PredictionGrid) -> dict:
+    """Everything the bands are drawn for, from one identification: the identification's
+    predictions on ``grid.log10_t`` and the card's sweep on the grid temperatures."""
+    return with_sweep(identification_predictions(result, grid.log10_t), grid)
 
 
 def run_replicates(
     segments: pd.DataFrame,
     ingest_report: dict,
     config: dict,
-    grid: PredictionGrid,
+    log10_t,
     replicates,
     *,
     seed: int,
 ) -> list[dict]:
-    """Identify each replicate in ``replicates`` (indices) and return its predictions."""
+    """Identify each replicate in ``replicates`` (indices) and return its
+    :func:`identification_predictions` on the reduced times ``log10_t`` (no sweep: see
+    :func:`with_sweep`)."""
     noise = sample_noise(segments, ingest_report)
     out = []
     for r in replicates:
         rng = np.random.default_rng([int(seed), int(r)])
         sample = replicate_segments(segments, noise, rng)
-        prediction = predictions(identify(sample, config, source=f"replicate {r}"), grid)
+        result = identify(sample, config, source=f"replicate {r}")
+        prediction = identification_predictions(result, log10_t)
         prediction["replicate"] = int(r)
         out.append(prediction)
     return out
@@ -300,6 +378,37 @@ def refined_card(log10_t, log10_E, shift, poly, config: dict, factor: int):
     return fit.series
 
 
+def least_squares_card(log10_t, log10_E, shift, poly, config: dict):
+    """The card of the least-squares route on the same master curve (model-form error).
+
+    Parameters
+    ----------
+    log10_t, log10_E : array_like
+        The master curve (reduced time at T_ref, modulus in MPa).
+    shift : ShiftFunction
+        The selected shift function.
+    poly : LogPolynomial
+        The log-log polynomial of the master curve (for the E_eq rule).
+    config : dict
+        The workflow config (``mastercurve``, ``prony``, ``prony_least_squares``).
+
+    Returns
+    -------
+    PronySeries
+    """
+    fit = least_squares_from_config(
+        log10_t,
+        log10_E,
+        shift,
+        config["mastercurve"]["T_ref"],
+        section=config["prony_least_squares"],
+        prony=config["prony"],
+        poly=poly,
+        source="least-squares card",
+    )
+    return fit.series
+
+
 def _card_predictions(series, grid: PredictionGrid) -> dict:
     storage, _, tan = dma.dynamic_moduli(
         series, 2.0 * np.pi * grid.frequency_hz, grid.temperatures_C, grid.cell_average
@@ -317,18 +426,20 @@ def _envelope(values: np.ndarray, position: np.ndarray, half_window: float) -> n
     return np.max(np.where(near, values[None, :], 0.0), axis=1)
 
 
-def discretisation_error(card, refined, grid: PredictionGrid) -> dict:
-    """|card - refined card| of the card's predictions, as a local envelope.
+def card_difference(card, other, grid: PredictionGrid) -> dict:
+    """|card - other card| of the card's predictions, as a local envelope.
 
     The staircase's error ripples with the tau spacing of the card; where the estimate
-    |card - refined| crosses zero the true error need not, since the refined card has a
+    |card - other| crosses zero the true error need not, since the other card has a
     (smaller) ripple of its own. The estimate is therefore the running maximum over half a
     tau spacing either side in reduced log time: log10 t for E(t), log10 a(T) for the sweep.
 
     Parameters
     ----------
-    card, refined : PronySeries
-        The card of the workflow and the refined card (:func:`refined_card`).
+    card, other : PronySeries
+        The card of the workflow and a card of the same master curve by another route:
+        the refined card (:func:`refined_card`, the discretisation error) or the
+        least-squares card (:func:`least_squares_card`, the model-form error).
     grid : PredictionGrid
 
     Returns
@@ -341,7 +452,7 @@ def discretisation_error(card, refined, grid: PredictionGrid) -> dict:
     # reduced time, then read it at the grid points
     lo, hi = float(np.min(grid.log10_t)), float(np.max(grid.log10_t))
     dense = replace(grid, log10_t=np.linspace(lo, hi, max(int(20 * (hi - lo)), 2) + 1))
-    ours, theirs = _card_predictions(card, dense), _card_predictions(refined, dense)
+    ours, theirs = _card_predictions(card, dense), _card_predictions(other, dense)
     log10a = np.asarray(card.shift.log10a(grid.temperatures_C), dtype=float)
     position = {"log10_E": dense.log10_t, "storage_MPa": log10a, "tan_delta": log10a}
     out = {key: _envelope(np.abs(ours[key] - theirs[key]), position[key], half) for key in ours}
@@ -349,48 +460,71 @@ def discretisation_error(card, refined, grid: PredictionGrid) -> dict:
     return {key: value.tolist() for key, value in out.items()}
 
 
-SWEEP_SCALARS = {
-    "tan_delta_peak_C": "tan_delta_peak_C",
-    "transition_onset_C": "onset_C",
-    "transition_end_C": "end_C",
-}
-
-
-def scalar_discretisation_error(card, refined, grid: PredictionGrid) -> dict:
-    """|card - refined card| of the scalars read off the sweep (tan d peak, transition).
+def scalar_card_difference(card, other, grid: PredictionGrid) -> dict:
+    """|card - other card| of the scalars read off the sweep (tan d peak, transition).
 
     The moduli E_eq, E_glassy, G_eq and kappa follow from rules on the measured modulus
-    range, not from the discretisation, and get no such error.
+    range that every route shares, and get no such error.
+    """
+    ours = sweep_predictions(card, grid)["scalars"]
+    theirs = sweep_predictions(other, grid)["scalars"]
+    return {name: abs(ours[name] - theirs[name]) for name in SWEEP_SCALARS}
+
+
+def card_errors(card, *, refined, least_squares, grid: PredictionGrid) -> dict:
+    """The two deterministic errors of the card's predictions, arrays and sweep scalars.
+
+    Returns
+    -------
+    dict
+        ``discretisation`` (against the refined card) and ``model_form`` (against the
+        least-squares card): each the array keys of :func:`card_difference` and
+        ``scalar:<name>`` keys of :func:`scalar_card_difference`.
     """
     out = {}
-    transitions = []
-    for series in (card, refined):
-        _, _, tan = dma.dynamic_moduli(
-            series, 2.0 * np.pi * grid.frequency_hz, grid.temperatures_C, grid.cell_average
-        )
-        frame = pd.DataFrame({"temperature_C": grid.temperatures_C, "tan_delta": tan})
-        try:
-            transitions.append(dma.transition_metrics(frame))
-        except InputError:
-            transitions.append({})
-    for name, key in SWEEP_SCALARS.items():
-        a, b = (tr.get(key, float("nan")) for tr in transitions)
-        out[name] = abs(float(a) - float(b))
+    for kind, other in (("discretisation", refined), ("model_form", least_squares)):
+        error = card_difference(card, other, grid)
+        scalars = scalar_card_difference(card, other, grid)
+        error.update({f"scalar:{name}": value for name, value in scalars.items()})
+        out[kind] = error
     return out
 
 
-def with_total_bands(result: dict, model_error: dict) -> dict:
-    """Add ``total_lo_<pct>`` / ``total_hi_<pct>``: the noise band widened by the error
-    (quantities without a discretisation error, the shift factors, get the noise band).
+def with_total_bands(result: dict, discretisation: dict, model_form: dict | None = None) -> dict:
+    """Add ``total_lo_<pct>`` / ``total_hi_<pct>``: the noise band widened on each side by
+    the larger of the discretisation and the model-form error (module docstring).
 
-    ``model_error``: array keys and ``scalar:<name>`` keys (scalars: one number each)."""
+    Quantities without either error (the shift factors, the moduli set by rules) get the
+    noise band. Each entry also carries ``discretisation_error``, ``model_form_error`` and
+    their maximum ``total_error``.
+
+    Parameters
+    ----------
+    result : dict
+        :func:`bands`.
+    discretisation, model_form : dict
+        Array keys and ``scalar:<name>`` keys (scalars: one number each), as in
+        :func:`card_errors`. No ``model_form``: zero.
+
+    Returns
+    -------
+    dict
+        ``result``, completed in place.
+    """
     levels = [int(round(100 * level)) for level in result["levels"]]
     keys = [*ARRAY_KEYS, *(k for k in result if k.startswith("scalar:"))]
+    model_form = model_form or {}
     for key in keys:
         entry = result[key]
-        widen = np.asarray(model_error.get(key, np.zeros(len(entry["median"]))), dtype=float)
-        widen = np.broadcast_to(widen, (len(entry["median"]),))
-        entry["discretisation_error"] = widen.tolist()
+        n = len(entry["median"])
+        errors = [
+            np.broadcast_to(np.asarray(source.get(key, np.zeros(n)), dtype=float), (n,))
+            for source in (discretisation, model_form)
+        ]
+        widen = np.fmax(*errors)
+        entry["discretisation_error"] = errors[0].tolist()
+        entry["model_form_error"] = errors[1].tolist()
+        entry["total_error"] = widen.tolist()
         for pct in levels:
             entry[f"total_lo_{pct}"] = (np.asarray(entry[f"lo_{pct}"]) - widen).tolist()
             entry[f"total_hi_{pct}"] = (np.asarray(entry[f"hi_{pct}"]) + widen).tolist()

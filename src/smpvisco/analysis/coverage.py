@@ -10,7 +10,8 @@ log10 a_truth(T) - log10 a_truth(T_ref); E(t) and E' are the truth at T_ref and 
 
 Two bands are judged (``smpvisco.analysis.bootstrap``): ``noise``, the percentile band of
 the replicates, and ``total``, the noise band widened by the card's discretisation error
-estimated against a refined card. A point whose band has zero width by construction (the
+estimated against a refined card or its model-form error estimated against the
+least-squares card, whichever is larger. A point whose band has zero width by construction (the
 reference segment's shift factor, 0 in every replicate) is left out of the coverage.
 """
 
@@ -109,31 +110,32 @@ def realisation(
     )
     point = bs.predictions(base, grid)
     draws = bs.run_replicates(
-        segments, report, config, grid, range(replicates), seed=bootstrap_seed
+        segments, report, config, grid.log10_t, range(replicates), seed=bootstrap_seed
     )
+    draws = [bs.with_sweep(d, grid) for d in draws]
     levels = (0.9, 0.95)
-    log10_E_master = master_curve_arrays(base)[1]
-    refined = bs.refined_card(
-        log10_t_master,
-        log10_E_master,
-        base.shift.shift_function,
-        base.poly,
-        config,
-        refined_terms_factor,
-    )
+    master = (*master_curve_arrays(base), base.shift.shift_function, base.poly)
+    refined = bs.refined_card(*master, config, refined_terms_factor)
+    least_squares = bs.least_squares_card(*master, config)
+    errors = bs.card_errors(base.series, refined=refined, least_squares=least_squares, grid=grid)
     band = bs.with_total_bands(
-        bs.bands(draws, levels), bs.discretisation_error(base.series, refined, grid)
+        bs.bands(draws, levels), errors["discretisation"], errors["model_form"]
     )
     truth = truth_values(spec, grid, point["temperature_C"], config["mastercurve"]["T_ref"])
     covered = judge(band, truth, levels)
+    strip_values = {}
     if strips:
-        covered.update(strip_coverage(spec, base, refined, draws, {**strips, "levels": levels}))
+        cards = {"refined": refined, "least_squares": least_squares}
+        judged = strip_coverage(spec, base, cards, draws, {**strips, "levels": levels})
+        covered.update(judged["covered"])
+        strip_values = judged["values"]
     return {
         "seed": int(seed),
         "replicates": int(replicates),
         "grid": grid.to_dict(),
         "temperature_C_segments": point["temperature_C"],
         "covered": covered,
+        "strip_values": strip_values,
         "point_error": {
             key: (np.asarray(point[key], dtype=float) - np.asarray(value)).tolist()
             for key, value in truth.items()
@@ -145,14 +147,22 @@ def realisation(
     }
 
 
-def strip_coverage(spec, base, refined, draws, strips: dict) -> dict:
+def strip_coverage(spec, base, cards: dict, draws, strips: dict) -> dict:
     """T at the activation level of the temperature-memory cases: bands against the truth.
 
-    ``strips``: ``protocols`` (case -> Protocol), ``settings`` (as for
+    ``cards``: the ``refined`` and the ``least_squares`` card of the realisation's master
+    curve. ``strips``: ``protocols`` (case -> Protocol), ``settings`` (as for
     :func:`smpvisco.analysis.strip_bands.strip_predictions`), ``replicates`` (how many of
-    ``draws`` to run), ``n_branches`` (the dense truth card), ``levels``. The noise band is
-    the replicates' percentile band; the total band widens it by |T(card) - T(refined card)|,
-    the card's discretisation error on that temperature.
+    ``draws`` to run), ``n_branches`` (the dense truth card), ``key``, ``levels``. The noise
+    band is the replicates' percentile band; the total band widens it by the larger of
+    |T(card) - T(refined card)| (discretisation) and |T(card) - T(least-squares card)|
+    (model form), as the identification bands are widened.
+
+    Returns
+    -------
+    dict
+        ``covered`` (as :func:`judge`, one point per case) and ``values`` (per case the
+        truth's, the card's, the other cards' and the replicates' temperatures).
     """
     from smpvisco.analysis.strip_bands import strip_predictions
 
@@ -161,21 +171,27 @@ def strip_coverage(spec, base, refined, draws, strips: dict) -> dict:
         return {case: cases[case][strips["key"]] for case in strips["protocols"]}
 
     point = temperatures(base.series.to_dict())
-    fine = temperatures(refined.to_dict())
+    other = {name: temperatures(card.to_dict()) for name, card in cards.items()}
     truth = temperatures(virtual.dense_prony(spec, strips["n_branches"]))
     runs = [temperatures(d["card"]) for d in draws[: strips["replicates"]]]
-    out = {}
+    covered, recorded = {}, {}
     for case in strips["protocols"]:
         values = np.array([r[case] for r in runs], dtype=float)
         entry = {}
-        widen = abs(point[case] - fine[case])
+        widen = max(abs(point[case] - t[case]) for t in other.values())
         for level in strips["levels"]:
             pct = int(round(100 * level))
             lo, hi = np.quantile(values, [0.5 - level / 2, 0.5 + level / 2])
             entry[f"noise_{pct}"] = [bool(lo <= truth[case] <= hi)]
             entry[f"total_{pct}"] = [bool(lo - widen <= truth[case] <= hi + widen)]
-        out[f"{strips['key']}:{case}"] = entry
-    return out
+        covered[f"{strips['key']}:{case}"] = entry
+        recorded[case] = {
+            "truth": truth[case],
+            "card": point[case],
+            **{name: t[case] for name, t in other.items()},
+            "replicates": values.tolist(),
+        }
+    return {"covered": covered, "values": recorded}
 
 
 def coverage_table(realisations: list[dict]) -> list[dict]:

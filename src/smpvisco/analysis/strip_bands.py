@@ -4,8 +4,11 @@ Each bootstrap replicate carries its own Prony card (``smpvisco.analysis.bootstr
 strip protocols run on every card give the spread of the recovery curves and of the
 temperatures read off them (T at 10/50/90 % recovery, the separation and merge temperatures
 of the dual-programming pairs) that the data's noise causes. Percentile bands as for the
-identification; the strip simulation's own time-step error is reported beside them by the
-half-step convergence of the point estimate, not added.
+identification, and beside them the "total" band: the noise band widened by the card's
+deterministic errors, estimated as for the identification by running the same protocols on
+the refined card (discretisation) and on the least-squares card (model form) of the same
+master curve (:func:`with_total_strip_bands`). The strip simulation's own time-step error
+is reported beside them by the half-step convergence of the point estimate, not added.
 
 The temperature-memory map runs the temperature-memory template over a grid of
 programming temperatures and heating rates: the paper's claim 4 (recovery starts higher for
@@ -145,6 +148,74 @@ def strip_bands(replicates: list[dict], levels=(0.9, 0.95)) -> dict:
     return out
 
 
+def _errors(point, reference, keys) -> dict:
+    """|point - reference| per key (element-wise for curves); NaN where either is missing."""
+    out = {}
+    for key in keys:
+        a = np.atleast_1d(np.asarray(point.get(key, np.nan), dtype=float))
+        b = np.atleast_1d(np.asarray(reference.get(key, np.nan), dtype=float))
+        out[key] = np.abs(a - b) if a.shape == b.shape else np.full(a.shape, np.nan)
+    return out
+
+
+def _widen(entry: dict, errors: dict, point, levels) -> None:
+    """``entry`` (a percentile band) completed with the point value, both errors and the
+    total band: the noise band widened by the larger error."""
+    discretisation, model_form = errors["discretisation"], errors["model_form"]
+    widen = np.fmax(discretisation, model_form)
+    entry["card"] = np.atleast_1d(np.asarray(point, dtype=float)).tolist()
+    entry["discretisation_error"] = discretisation.tolist()
+    entry["model_form_error"] = model_form.tolist()
+    entry["total_error"] = widen.tolist()
+    for level in levels:
+        pct = int(round(100 * level))
+        entry[f"total_lo_{pct}"] = (np.asarray(entry[f"lo_{pct}"]) - widen).tolist()
+        entry[f"total_hi_{pct}"] = (np.asarray(entry[f"hi_{pct}"]) + widen).tolist()
+
+
+def with_total_strip_bands(bands: dict, point: dict, *, refined: dict, least_squares: dict):
+    """The strip bands with ``total_lo_<pct>`` / ``total_hi_<pct>`` beside the noise band.
+
+    As for the identification (``smpvisco.analysis.bootstrap``): the card's deterministic
+    errors are its differences from the refined card (discretisation) and from the
+    least-squares card (model form) of the same master curve, run through the same
+    protocols; the noise band is widened on each side by the larger of the two.
+
+    Parameters
+    ----------
+    bands : dict
+        :func:`strip_bands`.
+    point, refined, least_squares : dict
+        :func:`strip_predictions` of the workflow's card, the refined card and the
+        least-squares card.
+
+    Returns
+    -------
+    dict
+        ``bands``, completed in place: every banded entry also carries ``card`` (the
+        card's own value), ``discretisation_error``, ``model_form_error`` and
+        ``total_error``.
+    """
+    levels = bands["levels"]
+    for case, entry in bands["cases"].items():
+        keys = [k for k in entry if k not in ("curve_x", "curve_x_name")]
+        errors = {
+            kind: _errors(point["cases"][case], other["cases"].get(case, {}), keys)
+            for kind, other in (("discretisation", refined), ("model_form", least_squares))
+        }
+        for key in keys:
+            by_kind = {kind: errors[kind][key] for kind in errors}
+            _widen(entry[key], by_kind, point["cases"][case][key], levels)
+    for key in ("separation_C", "merge_C"):
+        if key in bands:
+            by_kind = {
+                kind: _errors(point, other, [key])[key]
+                for kind, other in (("discretisation", refined), ("model_form", least_squares))
+            }
+            _widen(bands[key], by_kind, point.get(key, np.nan), levels)
+    return bands
+
+
 def map_protocols(
     family_spec: dict, *, family: str, programming, heating_rates, parameter, rate_segment
 ) -> dict:
@@ -201,8 +272,21 @@ def map_table(card: dict, protocols: dict, settings: dict, parameter: str) -> li
     return rows
 
 
-def map_with_bands(point: list[dict], replicates: list[list[dict]], levels=(0.9,)) -> list[dict]:
-    """The point map with percentile columns ``<T key>_lo_<pct>`` / ``_hi_<pct>`` per row."""
+def map_with_bands(
+    point: list[dict],
+    replicates: list[list[dict]],
+    levels=(0.9,),
+    *,
+    refined: list[dict] | None = None,
+    least_squares: list[dict] | None = None,
+) -> list[dict]:
+    """The point map with percentile columns ``<T key>_lo_<pct>`` / ``_hi_<pct>`` per row.
+
+    Given the maps of the refined and the least-squares card (:func:`map_table` on the same
+    protocols), also ``<T key>_discretisation_error``, ``_model_form_error`` and the total
+    band ``<T key>_total_lo_<pct>`` / ``_total_hi_<pct>``: the noise band widened by the
+    larger error, as for the strip bands (:func:`with_total_strip_bands`).
+    """
     keys = [k for k in point[0] if k.startswith("T_recovery_") or k == "shape_fixity"]
     rows = [dict(row) for row in point]
     if len(replicates) < 2:
@@ -215,6 +299,21 @@ def map_with_bands(point: list[dict], replicates: list[list[dict]], levels=(0.9,
                 continue
             for row, value in zip(rows, column, strict=True):
                 row[f"{key}_{pct_key}"] = value
+        if refined is None or least_squares is None:
+            continue
+        ours = np.array([row[key] for row in point], dtype=float)
+        errors = {
+            kind: np.abs(ours - np.array([row[key] for row in other], dtype=float))
+            for kind, other in (("discretisation", refined), ("model_form", least_squares))
+        }
+        widen = np.fmax(errors["discretisation"], errors["model_form"])
+        for i, row in enumerate(rows):
+            row[f"{key}_discretisation_error"] = float(errors["discretisation"][i])
+            row[f"{key}_model_form_error"] = float(errors["model_form"][i])
+            for level in levels:
+                pct = int(round(100 * level))
+                row[f"{key}_total_lo_{pct}"] = row[f"{key}_lo_{pct}"] - float(widen[i])
+                row[f"{key}_total_hi_{pct}"] = row[f"{key}_hi_{pct}"] + float(widen[i])
     return rows
 
 
