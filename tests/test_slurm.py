@@ -1,6 +1,7 @@
 """The workflow on a real SLURM cluster: Snakemake's SLURM executor plugin submits the
-bootstrap replicates with sbatch, sacct shows they ran under SLURM, and the science
-artifacts are byte for byte those of a local run of the same jobs.
+bootstrap replicates and a small temperature-memory map with sbatch, sacct shows they ran
+under SLURM, and the science artifacts are byte for byte those of a local run of the same
+jobs. Run with ``-s`` to see the job ids, states and wall times.
 
 Needs a running cluster (``workflow/cluster/local-slurm.sh start``, as ``.ci/run`` does)
 and the plugin (pinned in ``requirements.txt``). Without them the test is skipped, unless
@@ -23,12 +24,15 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
 LINKED = ("Snakefile", "config.yaml", "workflow", "scripts", "data", "tests")
-TARGET = "results/uncertainty/bands.json"
-# a small replicate set: 4 replicates in 2 jobs, on the identification chain
-OVERRIDE = (
-    "stages: {strips: false, membrane: false, uncertainty: true}\n"
-    "uncertainty: {replicates: 4, replicates_per_job: 2}\n"
+# a small replicate set (4 replicates in 2 jobs) and a 2 x 2 map from 2 replicate cards
+CONFIGS = ("tests/config.ci.yaml", "tests/config.slurm.yaml")
+TARGETS = (
+    "results/uncertainty/bands.json",
+    "results/uncertainty/tm_map_1.0.csv",
+    "results/uncertainty/tm_map_2.0.csv",
 )
+# input validation, ingest, shift, spectrum, Prony, 2 replicate batches, bands, 2 map rates
+EXPECTED_JOBS = 10
 
 pytestmark = pytest.mark.slow
 
@@ -59,14 +63,13 @@ def workdir(path: Path) -> Path:
     path.mkdir(parents=True)
     for name in LINKED:
         (path / name).symlink_to(REPO / name)
-    (path / "override.yaml").write_text(OVERRIDE)
     return path
 
 
 def run(path: Path, *args: str) -> tuple[subprocess.CompletedProcess, float]:
     started = time.monotonic()
     out = subprocess.run(
-        [SNAKEMAKE, TARGET, "--configfile", "tests/config.ci.yaml", "override.yaml", *args],
+        [SNAKEMAKE, *TARGETS, "--configfile", *CONFIGS, *args],
         cwd=path,
         capture_output=True,
         text=True,
@@ -86,7 +89,22 @@ def science_digests(path: Path) -> dict[str, str]:
     }
 
 
-def test_replicates_run_as_slurm_jobs_and_match_a_local_run(cluster, tmp_path):
+def accounting(job_ids: list[str]) -> dict[str, dict]:
+    """sacct's record of each job: name, state, elapsed wall time."""
+    out = subprocess.run(
+        ["sacct", "-n", "-X", "-P", "-o", "JobID,JobName,State,Elapsed", "-j", ",".join(job_ids)],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    records = {}
+    for line in out.splitlines():
+        job, name, state, elapsed = line.split("|")
+        records[job] = {"name": name, "state": state, "elapsed": elapsed}
+    return records
+
+
+def test_replicates_and_map_run_as_slurm_jobs_and_match_a_local_run(cluster, tmp_path):
     remote, remote_s = run(
         workdir(tmp_path / "slurm"),
         "--workflow-profile",
@@ -98,21 +116,25 @@ def test_replicates_run_as_slurm_jobs_and_match_a_local_run(cluster, tmp_path):
         "3",
     )
     text = remote.stdout + remote.stderr
-    job_ids = re.findall(r"submitted with SLURM jobid (\d+)", text)
-    # input validation, ingest, shift, spectrum, Prony, 2 replicate batches, bands
-    assert len(job_ids) == 8, text[-4000:]
-    accounting = subprocess.run(
-        ["sacct", "-n", "-X", "-P", "-o", "JobID,State", "-j", ",".join(job_ids)],
-        capture_output=True,
-        text=True,
-        check=True,
-    ).stdout
-    states = dict(line.split("|") for line in accounting.split())
-    print(f"SLURM jobs: {states}; wall time {remote_s:.0f} s")
-    assert set(states) == set(job_ids) and set(states.values()) == {"COMPLETED"}, states
+    # the plugin names the job's log after its rule: .../slurm_logs/rule_<name>/...
+    submitted = re.findall(r"submitted with SLURM jobid (\d+) \(log: \S*?rule_(\w+)", text)
+    rules = dict(submitted)
+    job_ids = list(rules)
+    assert len(job_ids) == EXPECTED_JOBS, text[-4000:]
+    records = accounting(job_ids)
+    for job, record in sorted(records.items(), key=lambda item: int(item[0])):
+        print(f"SLURM job {job}: {record['state']:9s} {record['elapsed']}  {rules[job]}")
+    print(f"SLURM run: {len(records)} jobs, wall time {remote_s:.0f} s")
+    assert set(records) == set(job_ids), records
+    assert {r["state"] for r in records.values()} == {"COMPLETED"}, records
 
     local, local_s = run(workdir(tmp_path / "local"), "-j2")
-    print(f"local run of the same jobs: {local_s:.0f} s")
+    print(f"local run of the same jobs (-j2): wall time {local_s:.0f} s")
     slurm_digests = science_digests(tmp_path / "slurm")
-    assert "results/uncertainty/replicates/batch_1.json" in slurm_digests
+    for artifact in (
+        "results/uncertainty/replicates/batch_1.json",
+        "results/uncertainty/bands.json",
+        "results/uncertainty/tm_map_2.0.csv",
+    ):
+        assert artifact in slurm_digests, sorted(slurm_digests)
     assert slurm_digests == science_digests(tmp_path / "local")
