@@ -166,3 +166,50 @@ def test_total_band_contains_the_noise_band(shipped):
     assert band["log10_E"]["model_form_error"] == model_form["log10_E"]
     # no discretisation error on the shift factors: total band = noise band
     assert band["log10_aT"]["total_lo_90"] == band["log10_aT"]["lo_90"]
+
+
+@pytest.mark.slow
+def test_least_squares_card_is_the_model_form_reference_for_T10_at_155(shipped):
+    """The finding behind the model-form error (docs/uncertainty.md). On the EXACT master
+    curve with the TRUE shift function (no noise, no shift error), the 28-term staircase
+    recovers T10 at Td = 155 degC 0.86 degC below the dense truth card, and the refined card
+    (NNLS, 112 terms) still 0.17 below; the least-squares card of the same curve is 0.02
+    off. Bounds: the staircase more than 0.5 degC off (it would fail if the error came from
+    noise or shift, which this curve does not have); the least-squares card within 0.1 degC
+    (5x its measured error, far below the staircase's); the refined card between them."""
+    from smpvisco.analysis.strip_bands import strip_predictions
+    from smpvisco.identification.prony import prony_from_config
+    from smpvisco.identification.shift import ShiftFunction
+    from smpvisco.identification.spectrum import fit_log_polynomial
+    from smpvisco.mechanics.protocols import protocols_from_config
+
+    config, _, _, base, _ = shipped
+    spec = virtual.load_truth(ROOT / "data/reference/virtual_nafion.yaml")
+    T_ref = config["mastercurve"]["T_ref"]
+    coefficients = list(spec.shift.coefficients)
+    coefficients[-1] -= float(spec.shift.log10a(T_ref))  # a(T_ref) = 1, as identified
+    shift = ShiftFunction.polynomial(coefficients)
+    log10_t, _ = master_curve_arrays(base)
+    log10_E = np.log10(virtual.relaxation_modulus(spec, 10.0**log10_t, T=T_ref))
+    poly = fit_log_polynomial(log10_t, log10_E, config["spectrum"]["polynomial_order"])
+    family = config["protocols"]["temperature_memory"]
+    cases = [c for c in family["cases"] if c["name"] == "tme_155"]
+    protocols = protocols_from_config({"temperature_memory": {**family, "cases": cases}})
+    settings = {"step_control": {}, "metrics": config["recovery"]["metrics"]}
+
+    def T10(card: dict) -> float:
+        return strip_predictions(card, protocols, settings)["cases"]["tme_155"]["T_recovery_10_C"]
+
+    master = (log10_t, log10_E, shift, poly)
+    staircase = prony_from_config(
+        *master[:3], T_ref, config["prony"], config["spectrum"], poly=poly
+    )
+    truth = T10(virtual.dense_prony(spec, config["recovery"]["virtual"]["n_branches"]))
+    errors = {
+        "staircase": T10(staircase.series.to_dict()) - truth,
+        "refined": T10(bs.refined_card(*master, config, 4).to_dict()) - truth,
+        "least_squares": T10(bs.least_squares_card(*master, config).to_dict()) - truth,
+    }
+    assert errors["staircase"] < -0.5, errors
+    assert abs(errors["least_squares"]) < 0.1, errors
+    assert abs(errors["least_squares"]) < abs(errors["refined"]) < abs(errors["staircase"])
