@@ -7,7 +7,7 @@ import sys
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import min_version, validate
 
-from smpvisco.core.config_rules import check_config, schema_error_line
+from smpvisco.core.config_rules import check_config, complete_config, schema_error_line
 from smpvisco.core.errors import InputError
 from smpvisco.core.provenance import mark_manifest_stale
 from smpvisco.core.workdir import claim_workdir, clear_stale_state
@@ -21,8 +21,12 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 min_version("9.0")
 
 
-# Relative to the project, so that `snakemake --directory DIR` works (see README).
-configfile: os.path.join(workflow.basedir, "config.yaml")
+# Relative to the project, so that `snakemake --directory DIR` works (see README). The
+# reproduction config.yaml (the paper's layer) lies under every --configfile, unless that
+# says `base: null`: then it stands alone on the schema's generic defaults (own data).
+if config.get("base", "config.yaml") is not None:
+
+    configfile: os.path.join(workflow.basedir, "config.yaml")
 
 
 # Before the DAG, one line naming the key, nothing written. The protocols first: the
@@ -49,7 +53,7 @@ include: "workflow/rules/inputs.smk"
 
 
 try:
-    check_config(config)
+    check_config(complete_config(config))
 except InputError as error:
     sys.exit(f"InputError: {error}")
 

@@ -1,5 +1,8 @@
-# Science parameters of the workflow. Paper values (Xiao, Guo & Nguyen 2015) as defaults.
-# Cores and executor settings live in workflow/profiles/, not here.
+# Science parameters of the reproduction of Xiao, Guo & Nguyen (2015): the paper's layer
+# (its values under `paper:`, its cubic shift, its 40-172 degC sweep, its strip and membrane
+# protocols) set explicitly on top of the schema's generic defaults. A config given with
+# `--configfile` is merged over this file, unless it says `base: null` (README "Your own
+# DMA data"). Cores and executor settings live in workflow/profiles/, not here.
 # Validated against workflow/schemas/config.schema.yaml before any rule runs; defaults of the
 # sections the package reads itself (protocols, recovery.step_control, membrane) live in
 # src/smpvisco/core/schemas/ and are not repeated here.
@@ -25,8 +28,8 @@ dataset:
 # The strip protocols and the membrane are the paper's Nafion experiments; switch them off
 # for a material they do not fit, or write protocols for it below.
 stages:
-  strips: true                # Figs. 4-6: temperature memory, multi-stage, dual programming
-  membrane: true              # Figs. 7-8: FE membrane (about 4 minutes on the default mesh)
+  strips: true                # Figs. 4-6: temperature memory, multi-stage, dual programming (default off)
+  membrane: true              # Figs. 7-8: FE membrane (about 4 minutes on the default mesh; default off)
   uncertainty: true           # bootstrap bands on the identification (results/uncertainty)
 
 # --- Uncertainty: parametric bootstrap from each file's measured noise -------------------
@@ -64,7 +67,7 @@ mastercurve:
   T_ref: 160.0                # degC, paper Sec. 2.1.1
   refine: true                # global refinement after neighbour-pair shifts
   polynomial_order: 3         # eq. 10 form: cubic in T
-  selected_fit: polynomial    # polynomial | wlf | best: the shift function the simulations use
+  selected_fit: polynomial    # paper: eq. 10 (default best: polynomial | wlf | arrhenius by AICc)
 
 # --- Continuous spectrum (eqs. 4-6) ------------------------------------------------------
 spectrum:
@@ -99,7 +102,7 @@ prony_least_squares:
 # --- DMA temperature sweep prediction (eq. 11) -----------------------------------------
 dma:
   frequency_hz: 1.0
-  T_min: 40.0
+  T_min: 40.0                 # paper Fig. 3 (default null: the measured temperatures)
   T_max: 172.0
   dT: 0.5
   cell_average: true          # transition metrics on eq. 11 averaged over one tau spacing
@@ -250,5 +253,5 @@ membrane:
 
 # --- Report and tolerance checks ----------------------------------------------------------
 report:
-  configuration: default      # selects the checks of tests/tolerances.yaml that apply
+  configuration: default      # selects the checks of tests/tolerances.yaml that apply (default: dataset.name)
   tolerances: tests/tolerances.yaml

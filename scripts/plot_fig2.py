@@ -12,10 +12,12 @@ from smpvisco.reporting.plotting import fig2_shift_factors
 with pipeline_step(snakemake):
     factors = pd.read_csv(snakemake.input.shift_factors)
     shift_fit = json.loads(open(snakemake.input.shift_fit).read())
+    # polynomial and WLF as in the paper's Fig. 2; Arrhenius when the data chose it
+    shown = ("polynomial", "wlf", "arrhenius" if shift_fit["selected"] == "arrhenius" else None)
     fits = {
         name: ShiftFunction.from_dict(shift_fit[name])
-        for name in ("polynomial", "wlf")
-        if shift_fit.get(name)
+        for name in shown
+        if name and shift_fit.get(name)
     }
     paper = snakemake.params.paper_shift
     fig = fig2_shift_factors(

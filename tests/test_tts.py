@@ -8,6 +8,7 @@ log-uniform at 20 points per decade from 10 s to 1000 s.
 """
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -17,6 +18,8 @@ from smpvisco.core.errors import InputError
 from smpvisco.identification.ingest import load_dataset
 from smpvisco.identification.shift import ShiftFunction
 from smpvisco.identification.tts import fit_polynomial_shift, fit_wlf_shift, shift_segments
+
+ROOT = Path(__file__).resolve().parents[1]
 
 LOG_TAU = np.arange(-16.0, 6.01, 0.5)
 WEIGHTS = np.exp(-((LOG_TAU + 5.0) ** 2) / (2 * 4.0**2))
@@ -327,7 +330,7 @@ def test_bad_inputs():
     with pytest.raises(InputError, match="both at 60"):
         shift_segments(dup, 60.0)
     with pytest.raises(InputError, match="unknown selection"):
-        shift_segments(df, 60.0, selected_fit="arrhenius")
+        shift_segments(df, 60.0, selected_fit="vogel_fulcher")
     with pytest.raises(InputError, match="cannot determine a polynomial"):
         shift_segments(df, 60.0, polynomial_order=4)
     # Segments 6 decades apart share no times at all: shifting is impossible.
@@ -347,3 +350,23 @@ def test_fit_functions_reject_bad_arguments():
         fit_wlf_shift(np.array([100.0, 110.0]), np.array([0.0, -1.0]), None, 100.0)
     with pytest.raises(ValueError, match="finite T_ref"):
         fit_wlf_shift(T, -0.1 * (T - 80), None, float("nan"))
+
+
+def test_best_picks_wlf_on_the_shipped_virtual_wlf_specimen():
+    """The shipped WLF specimen (data/raw/virtual_wlf, truth C1 = 14, C2 = 120 degC at
+    T_ref = 117.5 degC): AICc picks WLF among the three laws and recovers C1, C2 to 0.1 %
+    (measured 0.04 % and 0.02 %; the shift factors' own errors are ~0.001-0.03 decades)."""
+    import yaml
+
+    config = yaml.safe_load((ROOT / "config.yaml").read_text())
+    segments, _ = load_dataset(
+        ROOT / "data/raw/virtual_wlf/relaxation",
+        "segments",
+        {**config["dataset"], **config["ingest"]},
+    )
+    result = shift_segments(segments, 117.5, selected_fit="best")
+    assert result.selected == "wlf"
+    candidates = result.shift_fit_dict()["selection"]["candidates"]
+    assert min(candidates, key=lambda k: candidates[k]["aicc"]) == "wlf"
+    assert result.wlf.function.C1 == pytest.approx(14.0, rel=1e-3)
+    assert result.wlf.function.C2 == pytest.approx(120.0, rel=1e-3)

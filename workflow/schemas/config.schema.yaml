@@ -3,11 +3,19 @@ description: >-
   Science parameters of the workflow (config.yaml). The sections the package reads itself
   (protocols, recovery.step_control, membrane) refer to the package's schemas in
   src/smpvisco/core/schemas/, which hold their defaults: one place for each default.
+  The defaults here fit any amorphous polymer (shift law chosen by the data, DMA range from
+  the data, no paper claims); the paper's layer (its values, its cubic shift, 40-172 degC,
+  the strip and membrane protocols) is set explicitly by the reproduction config.yaml.
 type: object
 additionalProperties: false
-required: [dataset, ingest, mastercurve, spectrum, prony, dma, paper]
+required: [dataset, mastercurve]
 
 properties:
+  base:
+    enum: [config.yaml, null]
+    description: >-
+      what lies under this config: config.yaml (the reproduction, default for a config given
+      with --configfile) or null (this config stands alone on the schema's defaults)
   dataset:
     type: object
     additionalProperties: false
@@ -65,8 +73,10 @@ properties:
     default: {}
     additionalProperties: false
     properties:
-      strips: {type: boolean, default: true}
-      membrane: {type: boolean, default: true}
+      # the strip and membrane protocols are the paper's experiments (config.yaml switches
+      # them on and defines them)
+      strips: {type: boolean, default: false}
+      membrane: {type: boolean, default: false}
       uncertainty: {type: boolean, default: true, description: bootstrap bands of the identification}
 
   uncertainty:
@@ -142,13 +152,17 @@ properties:
 
   mastercurve:
     type: object
-    default: {}
     additionalProperties: false
+    required: [T_ref]
     properties:
-      T_ref: {type: number, minimum: -150, maximum: 500, default: 160.0}
+      T_ref: {type: number, minimum: -150, maximum: 500, description: "reference temperature (degC), inside the measured range"}
       refine: {type: boolean, default: true}
       polynomial_order: {type: integer, minimum: 1, maximum: 6, default: 3}
-      selected_fit: {type: string, enum: [polynomial, wlf, best], default: polynomial}
+      selected_fit:
+        type: string
+        enum: [polynomial, wlf, arrhenius, best]
+        default: best
+        description: "the shift law the card carries; best: lowest AICc of the weighted fits (docs/method.md)"
 
   spectrum:
     type: object
@@ -205,8 +219,8 @@ properties:
     additionalProperties: false
     properties:
       frequency_hz: {type: number, exclusiveMinimum: 0, default: 1.0}
-      T_min: {type: [number, "null"], default: 40.0, description: "null: the data's lowest temperature"}
-      T_max: {type: [number, "null"], default: 172.0, description: "null: the data's highest temperature"}
+      T_min: {type: [number, "null"], default: null, description: "null: the lowest temperature of the measured segments or frequency sweeps (of the shift factors)"}
+      T_max: {type: [number, "null"], default: null, description: "null: their highest temperature"}
       dT: {type: number, exclusiveMinimum: 0, default: 0.5}
       cell_average: {type: boolean, default: true}
       transition_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.1}
@@ -223,18 +237,21 @@ properties:
         description: truth YAML of a synthetic specimen (report and checks only), or null
 
   paper:
-    type: object
-    description: values the paper reports, for comparison only (never used by analysis)
+    type: [object, "null"]
+    description: >-
+      values the paper reports, for comparison only (never used by analysis). Absent, null
+      or {}: no paper claims and no paper curves; a value absent or null: its claims are
+      not applicable
     default: {}
     properties:
-      G_eq: {type: number}
-      kappa: {type: number}
+      G_eq: {type: [number, "null"]}
+      kappa: {type: [number, "null"]}
       shift_polynomial: {type: [array, "null"], items: {type: number}}
-      transition_span_C: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
-      tme_programming_C: {type: array, items: {type: number}}
-      dual_separation_C: {type: number}
-      dual_merge_C: {type: number}
-      membrane_sequence_C: {type: array, items: {type: number}, minItems: 4, maxItems: 4}
+      transition_span_C: {type: [array, "null"], items: {type: number}, minItems: 2, maxItems: 2}
+      tme_programming_C: {type: [array, "null"], items: {type: number}}
+      dual_separation_C: {type: [number, "null"]}
+      dual_merge_C: {type: [number, "null"]}
+      membrane_sequence_C: {type: [array, "null"], items: {type: number}, minItems: 4, maxItems: 4}
 
   protocols:
     description: thermo-mechanical protocols of the strip experiments (smpvisco.mechanics.protocols)
@@ -328,5 +345,5 @@ properties:
     default: {}
     additionalProperties: false
     properties:
-      configuration: {type: string, default: default, description: name used to select tolerance checks}
+      configuration: {type: [string, "null"], default: null, description: "name used to select tolerance checks (null: the dataset's name)"}
       tolerances: {type: string, default: tests/tolerances.yaml}

@@ -16,6 +16,8 @@ from dataclasses import asdict, dataclass, replace
 import numpy as np
 
 REPRODUCED, PARTLY, NOT, MISSING = "reproduced", "partly", "not reproduced", "not computed"
+# the config's paper layer has no value for this claim (paper.<key> absent or null)
+NOT_APPLICABLE = "not applicable"
 
 
 @dataclass(frozen=True)
@@ -42,6 +44,17 @@ def _missing(number, claim, paper, rule) -> Verdict:
     return Verdict(number, claim, paper, "–", "–", MISSING, rule)
 
 
+def _without_paper_value(number, claim, keys, rule) -> Verdict:
+    return Verdict(
+        number, claim, "–", "–", "–", NOT_APPLICABLE, rule,
+        note=f"no paper value: paper.{' / paper.'.join(keys)} absent or null in the config",
+    )  # fmt: skip
+
+
+def _absent(paper: dict, *keys) -> list[str]:
+    return [k for k in keys if (paper or {}).get(k) is None]
+
+
 def _finite(*values) -> bool:
     return all(v is not None and isinstance(v, int | float) and math.isfinite(v) for v in values)
 
@@ -53,17 +66,21 @@ def _band(rel_gaps: list[float], tight: float, loose: float) -> str:
 
 def claim1_moduli(prony: dict, paper: dict) -> Verdict:
     rule = "reproduced if both within 5 %, partly if within 15 %"
-    claim = "G_eq = 0.087 MPa and kappa = 744.4 MPa"
-    paper_text = f"G_eq = {paper['G_eq']} MPa, kappa = {paper['kappa']} MPa"
-    if not prony or not _finite(prony.get("G_eq"), prony.get("kappa")):
+    present = [k for k in ("G_eq", "kappa") if k not in _absent(paper, "G_eq", "kappa")]
+    claim = " and ".join(f"{k} = {paper[k]:g} MPa" for k in present) or "G_eq and kappa"
+    if not present:
+        return _without_paper_value(1, claim, ("G_eq", "kappa"), rule)
+    paper_text = ", ".join(f"{k} = {paper[k]} MPa" for k in present)
+    if not prony or not _finite(*(prony.get(k) for k in present)):
         return _missing(1, claim, paper_text, rule)
-    gaps = [prony["G_eq"] / paper["G_eq"] - 1.0, prony["kappa"] / paper["kappa"] - 1.0]
+    gaps = [prony[k] / paper[k] - 1.0 for k in present]
+    digits = {"G_eq": ".4f", "kappa": ".1f"}
     return Verdict(
         1,
         claim,
         paper_text,
-        f"G_eq = {prony['G_eq']:.4f} MPa, kappa = {prony['kappa']:.1f} MPa",
-        f"{100 * gaps[0]:+.1f} %, {100 * gaps[1]:+.1f} %",
+        ", ".join(f"{k} = {prony[k]:{digits[k]}} MPa" for k in present),
+        ", ".join(f"{100 * g:+.1f} %" for g in gaps),
         _band(gaps, 0.05, 0.15),
         rule,
     )
@@ -88,6 +105,8 @@ def claim2_spectrum_span(prony: dict, paper: dict) -> Verdict:
     )
     claim = "the discrete G_i span only ~3 decades over a ~1e24 s range of tau"
     paper_text = "~3 decades of G_i over ~24 decades of tau"
+    if _absent(paper, "kappa"):
+        return _without_paper_value(2, claim, ("kappa",), rule)
     keys = (
         "log10_G_range_decades",
         "tau_max",
@@ -122,6 +141,10 @@ def claim2_spectrum_span(prony: dict, paper: dict) -> Verdict:
 
 def claim3_transition_span(dma: dict, paper: dict) -> Verdict:
     rule = "reproduced if onset and end both within 5 degC, partly if within 15 degC"
+    if _absent(paper, "transition_span_C"):
+        return _without_paper_value(
+            3, "the glass transition span from tan d", ("transition_span_C",), rule
+        )
     lo, hi = paper["transition_span_C"]
     claim = f"the glass transition from tan d at 1 Hz spans {lo:g}-{hi:g} degC"
     paper_text = f"{lo:g}-{hi:g} degC"
@@ -152,6 +175,8 @@ def claim8_membrane(membrane: dict, paper: dict) -> Verdict:
         "membrane recovery: little change until ~70 degC, holes open until ~85, close to "
         "larger-aspect ellipses until ~125, full recovery at 170"
     )
+    if _absent(paper, "membrane_sequence_C"):
+        return _without_paper_value(8, claim, ("membrane_sequence_C",), rule)
     expected = paper["membrane_sequence_C"]
     paper_text = " / ".join(f"{t:g}" for t in expected) + " degC"
     seq = (membrane or {}).get("recovery", {})
@@ -187,7 +212,7 @@ ACTIVATION_BAND_C = 10.0
 
 
 def claim4_activation(model: dict, paper: dict) -> Verdict:
-    programming = [float(t) for t in paper.get("tme_programming_C", [])]
+    programming = [float(t) for t in paper.get("tme_programming_C") or []]
     steps = sorted(np.diff(sorted(programming)).tolist())
     min_step = ACTIVATION_STEP_FRACTION * (steps[0] if steps else float("nan"))
     middle = sorted(programming)[len(programming) // 2] if programming else float("nan")
@@ -202,6 +227,9 @@ def claim4_activation(model: dict, paper: dict) -> Verdict:
         "two holds; not reproduced otherwise"
     )
     claim = "the recovery activation temperature rises with the programming temperature"
+    absent = _absent(paper, "tme_programming_C", "dual_separation_C")
+    if absent:
+        return _without_paper_value(4, claim, absent, rule)
     paper_text = (
         "order "
         + " < ".join(f"{t:g}" for t in programming)
@@ -298,6 +326,11 @@ def claim7_dual(model: dict, measure: str, paper: dict) -> Verdict:
         "both temperatures are within 20 degC"
     )
     claim = "dual: (155,85)/(120,85) separate near 80 degC; (155,120)/(155,85) merge near 130"
+    absent = _absent(paper, "dual_separation_C", "dual_merge_C")
+    if absent:
+        return Verdict(
+            **{**asdict(_without_paper_value(7, claim, absent, rule)), "variant": measure}
+        )
     sep_p, mrg_p = paper["dual_separation_C"], paper["dual_merge_C"]
     paper_text = f"separate {sep_p:g} degC, merge {mrg_p:g} degC"
     block = _of(model, "claim_7", measure)
@@ -369,7 +402,7 @@ def circularity_note(truth: dict, paper: dict) -> str:
     """
     reasons = []
     kappa = _of(truth, "modulus", "truth_kappa")
-    if _finite(kappa) and abs(kappa / paper["kappa"] - 1.0) <= 1e-3:
+    if _finite(kappa, paper.get("kappa")) and abs(kappa / paper["kappa"] - 1.0) <= 1e-3:
         reasons.append(f"kappa = {kappa:g} MPa")
     coefficients, T_ref = paper.get("shift_polynomial"), _of(truth, "shift", "T_ref_C")
     offset = _of(truth, "shift", "truth_log10a_at_T_ref")

@@ -43,7 +43,7 @@ def _check_paths(config: dict, source: str) -> None:
 
 def _check_dma(config: dict, source: str) -> None:
     dma = config.get("dma") or {}
-    if "T_min" in dma and "T_max" in dma:
+    if dma.get("T_min") is not None and dma.get("T_max") is not None:
         if not dma["T_min"] < dma["T_max"]:
             raise InputError(
                 source,
@@ -71,6 +71,63 @@ def check_config(config: dict, source: str = "config") -> None:
     """
     _check_paths(config, source)
     _check_dma(config, source)
+    _check_stages(config, source)
+
+
+def _check_stages(config: dict, source: str) -> None:
+    stages = config.get("stages") or {}
+    if stages.get("strips") and not config.get("protocols"):
+        raise InputError(
+            source,
+            "stages.strips is on but no protocols are configured (the strip protocols of "
+            "config.yaml are the paper's Nafion experiments; define yours or switch it off)",
+            where="stages.strips",
+        )
+    if stages.get("membrane") and not (config.get("membrane") or {}).get("protocol"):
+        raise InputError(
+            source,
+            "stages.membrane is on but membrane.protocol is not configured",
+            where="stages.membrane",
+        )
+
+
+def complete_config(config: dict) -> dict:
+    """Fill the defaults that depend on other keys, in place, after schema validation: no
+    paper layer (``paper`` absent or null) is ``{}``; ``report.configuration`` null is the
+    dataset's name (it selects the tolerance checks that apply to this run).
+
+    Parameters
+    ----------
+    config : dict
+        The merged configuration, already validated against the schema.
+
+    Returns
+    -------
+    dict
+        ``config`` itself.
+    """
+    if not config.get("paper"):
+        config["paper"] = {}
+    report = config.setdefault("report", {})
+    if not report.get("configuration"):
+        report["configuration"] = config["dataset"]["name"]
+    return config
+
+
+def has_paper_layer(config: dict) -> bool:
+    """True when the config carries any value of the paper (``paper:`` with a non-null
+    value): only then are the paper's claims judged and its curves drawn.
+
+    Parameters
+    ----------
+    config : dict
+        The configuration.
+
+    Returns
+    -------
+    bool
+    """
+    return any(value is not None for value in (config.get("paper") or {}).values())
 
 
 def schema_error_line(error, source: str = "config") -> str:

@@ -47,7 +47,7 @@ from scipy.optimize import nnls
 
 from smpvisco.core.errors import InputError
 from smpvisco.identification import tables
-from smpvisco.identification.tts import SELECTIONS, solve_on_overlap
+from smpvisco.identification.tts import SELECTIONS, fit_metrics, solve_on_overlap
 
 LN10 = math.log(10.0)
 SWEEP_COLUMNS = ("segment", "temperature_C", "omega_rad_s", "storage_MPa", "loss_MPa")
@@ -462,18 +462,11 @@ def shift_sweeps(
 
 def _sweep_outputs(sweeps, A, shift_fit, *, T_ref):
     """Metrics of the shift fits and the shifted sweeps frame of :func:`shift_sweeps`."""
-    fits = shift_fit["fits"]
     metrics = {
         "input": "frequency",
         "n_segments": len(sweeps),
         "T_ref": float(T_ref),
-        "selected": shift_fit["selected"],
-        "polynomial_rms_log10a": fits["polynomial"]["rms_log10a"],
-        "polynomial_aic": fits["polynomial"]["aic"],
-        "wlf_rms_log10a": fits["wlf"]["rms_log10a"] if fits["wlf"] else None,
-        "wlf_aic": fits["wlf"]["aic"] if fits["wlf"] else None,
-        "wlf_C1": shift_fit["wlf"]["C1"] if shift_fit["wlf"] else None,
-        "wlf_C2": shift_fit["wlf"]["C2"] if shift_fit["wlf"] else None,
+        **fit_metrics(shift_fit),
     }
     master = pd.concat(
         [

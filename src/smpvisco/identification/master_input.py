@@ -10,7 +10,8 @@ time_domain_master`), on which spectrum and staircase run as on shifted segments
 Optionally ``dataset.shift_factors`` names the shift factors the curve was built with
 (columns ``temperature`` and ``log10_aT``, or ``aT``; an optional ``log10_aT_std``). The
 shift functions are then fitted to them exactly as to the factors found by shifting
-(weighted polynomial and WLF, ``selected_fit`` polynomial | wlf | best by AIC). Without
+(weighted polynomial, WLF and Arrhenius, ``selected_fit`` polynomial | wlf | arrhenius |
+best by AICc). Without
 them the card carries a(T) = 1: it is valid at T_ref only, which the metrics say
 (``shift_known: false``).
 """
@@ -25,7 +26,14 @@ import pandas as pd
 from smpvisco.core.errors import InputError
 from smpvisco.identification import tables
 from smpvisco.identification.shift import ShiftFunction
-from smpvisco.identification.tts import SELECTIONS, fit_polynomial_shift, fit_wlf_shift
+from smpvisco.identification.tts import (
+    LAWS,
+    SELECTIONS,
+    fit_metrics,
+    fit_shift_laws,
+    select_law,
+    shift_fit_content,
+)
 
 MASTER_LABEL = "master"
 SHIFT_NAMES = {
@@ -161,7 +169,8 @@ def _weights(factors) -> np.ndarray | None:
 
 
 def fit_given_factors(factors, T_ref, polynomial_order=3, selected_fit="best") -> dict:
-    """Polynomial and WLF shift functions fitted to given factors; the ``shift_fit`` dict.
+    """Polynomial, WLF and Arrhenius shift functions fitted to given factors; the
+    ``shift_fit`` dict (the law chosen as for shifting: configured, or lowest AICc).
 
     Parameters
     ----------
@@ -172,7 +181,8 @@ def fit_given_factors(factors, T_ref, polynomial_order=3, selected_fit="best") -
     polynomial_order : int
         Order of the polynomial shift function.
     selected_fit : str
-        ``polynomial`` | ``wlf`` | ``best`` (lower AIC).
+        ``polynomial`` | ``wlf`` | ``arrhenius`` | ``best`` (lowest AICc,
+        :mod:`smpvisco.identification.tts`).
 
     Returns
     -------
@@ -183,27 +193,16 @@ def fit_given_factors(factors, T_ref, polynomial_order=3, selected_fit="best") -
         raise InputError("mastercurve options", f"unknown selection {selected_fit!r}")
     T = factors["temperature_C"].to_numpy(dtype=float)
     y = factors["log10_aT"].to_numpy(dtype=float)
-    w = _weights(factors)
     order = min(int(polynomial_order), T.size - 1)
-    poly = fit_polynomial_shift(T, y, w, order)
-    try:
-        wlf = fit_wlf_shift(T, y, w, float(T_ref))
-    except ValueError:
-        wlf = None
-    choice = selected_fit
-    if selected_fit == "best":
-        choice = "wlf" if wlf is not None and wlf.aic < poly.aic else "polynomial"
-    if choice == "wlf" and wlf is None:
-        raise InputError("shift factors", "WLF selected but it cannot be fitted to the factors")
-    return {
-        "polynomial": poly.function.to_dict(),
-        "wlf": None if wlf is None else wlf.function.to_dict(),
-        "selected": choice,
-        "T_ref": float(T_ref),
-        "fits": {"polynomial": poly.summary(), "wlf": None if wlf is None else wlf.summary()},
-        "shift_known": True,
-        "source": "given shift factors",
-    }
+    laws, problems = fit_shift_laws(T, y, _weights(factors), T_ref=float(T_ref), order=order)
+    choice = select_law(laws, selected_fit)
+    if laws[choice] is None:
+        raise InputError(
+            "shift factors",
+            f"{choice} selected but it cannot be fitted to the factors: {problems[choice]}",
+        )
+    content = shift_fit_content(laws, choice, float(T_ref), selected_fit)
+    return {**content, "shift_known": True, "source": "given shift factors"}
 
 
 def master_curve_outputs(
@@ -230,11 +229,12 @@ def master_curve_outputs(
     if factors is None:
         zero = ShiftFunction.polynomial([0.0]).to_dict()
         shift_fit = {
+            **{name: None for name in LAWS},
             "polynomial": zero,
-            "wlf": None,
             "selected": "polynomial",
             "T_ref": float(T_ref),
-            "fits": {"polynomial": None, "wlf": None},
+            "fits": {name: None for name in LAWS},
+            "selection": None,
             "shift_known": False,
             "source": "none given: a(T) = 1, the card holds at T_ref only",
         }
@@ -256,18 +256,13 @@ def master_curve_outputs(
             "log10_E": np.log10(master["modulus_MPa"].to_numpy(dtype=float)),
         }
     )
-    fits = shift_fit["fits"]
     metrics = {
         "input": "master_curve",
         "n_segments": 0,
         "T_ref": float(T_ref),
-        "selected": shift_fit["selected"],
+        **fit_metrics(shift_fit),
         "shift_known": shift_fit["shift_known"],
         "n_shift_factors": int(len(factors)) if shift_fit["shift_known"] else 0,
-        "polynomial_rms_log10a": fits["polynomial"]["rms_log10a"] if fits["polynomial"] else None,
-        "wlf_rms_log10a": fits["wlf"]["rms_log10a"] if fits["wlf"] else None,
-        "wlf_C1": shift_fit["wlf"]["C1"] if shift_fit["wlf"] else None,
-        "wlf_C2": shift_fit["wlf"]["C2"] if shift_fit["wlf"] else None,
     }
     return {"factors": factors, "shift_fit": shift_fit, "master_curve": curve, "metrics": metrics}
 
@@ -310,6 +305,17 @@ def shift_by_format(
         ``factors``, ``shift_fit``, ``master_curve`` (time domain, at T_ref),
         ``master_frequency`` (frequency inputs, else None), ``metrics``.
     """
+    out = _shift_by_format(
+        frame, dataset_format, mastercurve, shift_factors=shift_factors, source=source
+    )
+    # the run's own temperature range (the report prints it; dma.T_min/T_max null take it)
+    temperatures = out["factors"]["temperature_C"]
+    out["metrics"]["temperature_min_C"] = float(temperatures.min())
+    out["metrics"]["temperature_max_C"] = float(temperatures.max())
+    return out
+
+
+def _shift_by_format(frame, dataset_format, mastercurve, *, shift_factors, source) -> dict:
     from smpvisco.identification import frequency
     from smpvisco.identification.tts import shift_segments
 

@@ -552,6 +552,11 @@ def _shift_comment_lines(shift: ShiftFunction, prefix: str) -> list[str]:
             f"{prefix} coefficients, highest power first: "
             + ", ".join(_fmt(c) for c in shift.coefficients),
         ]
+    if shift.kind == "arrhenius":
+        return [
+            f"{prefix} log10 a(T) = Ea / (R ln 10) (1/T - 1/T_ref), T in K, "
+            f"Ea = {_fmt(shift.Ea)} J/mol, T_ref = {_fmt(shift.T_ref)} degC"
+        ]
     return [
         f"{prefix} log10 a(T) = -C1 (T - T_ref) / (C2 + T - T_ref), C1 = {_fmt(shift.C1)}, "
         f"C2 = {_fmt(shift.C2)}, T_ref = {_fmt(shift.T_ref)} degC"
@@ -588,9 +593,8 @@ def abaqus_block(series: PronySeries, material_name: str = "SMP") -> str:
         ]
     else:
         lines += [
-            "** *TRS is not written: the shift function is a polynomial in T, which *TRS",
-            "** (WLF or Arrhenius) cannot represent. Supply it with user subroutine UTRS,",
-            "** or tabulate it. Reduced time: dt_r = dt / a(T).",
+            f"** *TRS is not written for the {series.shift.kind} shift function below: supply",
+            "** it with user subroutine UTRS, or tabulate it. Reduced time: dt_r = dt / a(T).",
         ]
         lines += _shift_comment_lines(series.shift, "**")
     return "\n".join(lines) + "\n"

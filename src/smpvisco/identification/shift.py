@@ -4,13 +4,16 @@ The convention throughout the package: reduced time t_r = t / a(T), so a relaxat
 time tau_ref at the reference temperature becomes tau_ref * a(T) at temperature T.
 a(T) > 1 below the reference temperature (slower), < 1 above.
 
-Two forms are supported, both serialisable to plain dicts (the Prony material card
+Three forms are supported, all serialisable to plain dicts (the Prony material card
 carries one):
 
 - ``polynomial``: log10 a(T) = sum_k c_k T^k with T in degC and coefficients given
   highest power first (the paper's eq. 10 form: c3, c2, c1, c0);
 - ``wlf``: log10 a(T) = -C1 (T - T_ref) / (C2 + T - T_ref).  Below T_ref - C2 the
   WLF form is singular; ``log10a`` raises there rather than return nonsense.
+- ``arrhenius``: log10 a(T) = Ea / (R ln 10) (1 / T - 1 / T_ref) with T and T_ref in
+  kelvin (degC + 273.15 inside) and the activation energy ``Ea`` in J/mol; defined for
+  T above absolute zero.
 """
 
 from __future__ import annotations
@@ -18,6 +21,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+
+GAS_CONSTANT = 8.314462618  # J / (mol K), CODATA 2018 (exact since the 2019 SI)
+KELVIN_OFFSET = 273.15
+KINDS = ("polynomial", "wlf", "arrhenius")
 
 
 @dataclass(frozen=True)
@@ -27,14 +34,19 @@ class ShiftFunction:
     C1: float = float("nan")
     C2: float = float("nan")
     T_ref: float = float("nan")
+    Ea: float = float("nan")  # J/mol, arrhenius only
 
     def __post_init__(self):
-        if self.kind not in ("polynomial", "wlf"):
+        if self.kind not in KINDS:
             raise ValueError(f"unknown shift function kind {self.kind!r}")
         if self.kind == "polynomial" and len(self.coefficients) == 0:
             raise ValueError("polynomial shift function needs coefficients")
         if self.kind == "wlf" and not np.all(np.isfinite([self.C1, self.C2, self.T_ref])):
             raise ValueError("WLF shift function needs finite C1, C2 and T_ref")
+        if self.kind == "arrhenius" and not (
+            np.all(np.isfinite([self.Ea, self.T_ref])) and self.T_ref > -KELVIN_OFFSET
+        ):
+            raise ValueError("Arrhenius shift function needs a finite Ea and T_ref above 0 K")
 
     @classmethod
     def polynomial(cls, coefficients) -> ShiftFunction:
@@ -44,10 +56,24 @@ class ShiftFunction:
     def wlf(cls, C1: float, C2: float, T_ref: float) -> ShiftFunction:
         return cls("wlf", C1=float(C1), C2=float(C2), T_ref=float(T_ref))
 
+    @classmethod
+    def arrhenius(cls, Ea: float, T_ref: float) -> ShiftFunction:
+        """log10 a = Ea / (R ln 10) (1/T - 1/T_ref); ``Ea`` in J/mol, ``T_ref`` in degC."""
+        return cls("arrhenius", Ea=float(Ea), T_ref=float(T_ref))
+
+    def _kelvin(self, T) -> np.ndarray:
+        T_K = np.asarray(T, dtype=float) + KELVIN_OFFSET
+        if np.any(T_K <= 0):
+            raise ValueError("Arrhenius shift evaluated at or below absolute zero")
+        return T_K
+
     def log10a(self, T):
         T = np.asarray(T, dtype=float)
         if self.kind == "polynomial":
             return np.polyval(self.coefficients, T)
+        if self.kind == "arrhenius":
+            slope = self.Ea / (GAS_CONSTANT * np.log(10.0))
+            return slope * (1.0 / self._kelvin(T) - 1.0 / (self.T_ref + KELVIN_OFFSET))
         dT = T - self.T_ref
         denom = self.C2 + dT
         if np.any(denom <= 0):
@@ -61,6 +87,8 @@ class ShiftFunction:
         T = np.asarray(T, dtype=float)
         if self.kind == "polynomial":
             return np.polyval(np.polyder(self.coefficients), T)
+        if self.kind == "arrhenius":
+            return -self.Ea / (GAS_CONSTANT * np.log(10.0)) / self._kelvin(T) ** 2
         denom = self.C2 + T - self.T_ref
         return -self.C1 * self.C2 / denom**2
 
@@ -70,6 +98,8 @@ class ShiftFunction:
     def to_dict(self) -> dict:
         if self.kind == "polynomial":
             return {"kind": "polynomial", "coefficients": list(self.coefficients)}
+        if self.kind == "arrhenius":
+            return {"kind": "arrhenius", "Ea": self.Ea, "T_ref": self.T_ref}
         return {"kind": "wlf", "C1": self.C1, "C2": self.C2, "T_ref": self.T_ref}
 
     @classmethod
@@ -79,6 +109,8 @@ class ShiftFunction:
             return cls.polynomial(d["coefficients"])
         if kind == "wlf":
             return cls.wlf(d["C1"], d["C2"], d["T_ref"])
+        if kind == "arrhenius":
+            return cls.arrhenius(d["Ea"], d["T_ref"])
         raise ValueError(f"unknown shift function kind {kind!r}")
 
 

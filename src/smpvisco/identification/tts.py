@@ -66,8 +66,18 @@ config) by weighted linear least squares, and WLF log10 a = -C1 (T - T_ref) /
 denominator stays positive on the data range.  Weights 1/sigma, sigma^2 = std^2 +
 (0.1 median std)^2 (the floor keeps the zero-std reference point finite; the weights use
 the std relative to the reference segment, so the re-referencing offset, common to all,
-does not enter them).  ``selected_fit='best'`` takes the lower of
-AIC = n ln(WRSS / n) + 2 k.
+does not enter them).  Arrhenius log10 a = Ea / (R ln 10) (1/T - 1/T_ref) (T in K) is
+linear in Ea: weighted linear least squares, exactly 0 at T_ref like WLF.
+
+Choosing the law (``selected_fit='best'``).  Each candidate (polynomial, WLF, Arrhenius)
+is scored by the small-sample corrected Akaike criterion on the weighted residuals,
+AICc = n ln(WRSS / n) + 2 K + 2 K (K + 1) / (n - K - 1), K = p + 1 (the p parameters of
+the law and the common scale of the sigma_i, which ln(WRSS / n) estimates: the reported
+sigma are themselves rescaled by a reduced chi^2 and hold no model error of a wrong law),
+and the lowest AICc is selected.  AICc rather than AIC: with n = 10-30 factors and K up
+to 5, n / K is far below the ~40 above which the two agree, and plain AIC lets the
+four-coefficient cubic, which can bend to follow almost any smooth law, win on noise
+alone far more often.  Plain AIC = n ln(WRSS / n) + 2 p is reported beside it.
 """
 
 from __future__ import annotations
@@ -81,10 +91,11 @@ from scipy.interpolate import CubicSpline
 from scipy.optimize import least_squares
 
 from smpvisco.core.errors import InputError
-from smpvisco.identification.shift import ShiftFunction
+from smpvisco.identification.shift import GAS_CONSTANT, KELVIN_OFFSET, ShiftFunction
 
 REQUIRED_COLUMNS = ("segment", "temperature_C", "time_s", "modulus_MPa")
-SELECTIONS = ("polynomial", "wlf", "best")
+LAWS = ("polynomial", "wlf", "arrhenius")
+SELECTIONS = (*LAWS, "best")
 # Degree of the smooth polynomial model of a segment (noise estimate and slope weights).
 _SMOOTH_DEGREE = 5
 # Floors, as fractions of the median over segments (see docstring).
@@ -101,9 +112,10 @@ class ShiftFit:
     function: ShiftFunction
     rms_log10a: float  # unweighted RMS residual
     weighted_rms: float  # sqrt(WRSS / n)
-    aic: float  # n ln(WRSS / n) + 2 k
+    aic: float  # n ln(WRSS / n) + 2 p
     n_points: int
     n_parameters: int
+    aicc: float = float("nan")  # the selection criterion (module docstring)
 
     def summary(self) -> dict:
         return {
@@ -111,9 +123,73 @@ class ShiftFit:
             "rms_log10a": self.rms_log10a,
             "weighted_rms": self.weighted_rms,
             "aic": self.aic,
+            "aicc": self.aicc,
             "n_points": self.n_points,
             "n_parameters": self.n_parameters,
         }
+
+
+def select_law(fits: dict, selected_fit: str) -> str:
+    """The law used: ``selected_fit`` itself, or for ``best`` the fitted law of lowest AICc.
+
+    Parameters
+    ----------
+    fits : dict
+        Law name -> :class:`ShiftFit` or None (the law could not be fitted).
+    selected_fit : str
+        ``polynomial`` | ``wlf`` | ``arrhenius`` | ``best``.
+
+    Returns
+    -------
+    str
+        The law's name (it may be one that could not be fitted when named explicitly; the
+        caller refuses that with the reason).
+    """
+    if selected_fit != "best":
+        return selected_fit
+    scored = {name: fit.aicc for name, fit in fits.items() if fit is not None}
+    finite = {name: v for name, v in scored.items() if math.isfinite(v)}
+    return min(finite or scored, key=(finite or scored).get)
+
+
+def selection_record(fits: dict, selected_fit: str, chosen: str) -> dict:
+    """The ``selection`` block of ``shift_fit.json``: rule, choice and every candidate.
+
+    Parameters
+    ----------
+    fits : dict
+        Law name -> :class:`ShiftFit` or None.
+    selected_fit : str
+        The configured rule.
+    chosen : str
+        The law selected.
+
+    Returns
+    -------
+    dict
+        ``rule``, ``criterion``, ``selected`` and per law its ``aicc``, ``aic``,
+        ``delta_aicc`` (to the lowest) and ``parameters`` (None: not fitted).
+    """
+    scores = [f.aicc for f in fits.values() if f is not None and math.isfinite(f.aicc)]
+    best = min(scores) if scores else float("nan")
+    candidates = {
+        name: None
+        if fit is None
+        else {
+            "aicc": fit.aicc,
+            "aic": fit.aic,
+            "delta_aicc": fit.aicc - best,
+            "rms_log10a": fit.rms_log10a,
+            "parameters": fit.function.to_dict(),
+        }
+        for name, fit in fits.items()
+    }
+    return {
+        "rule": selected_fit,
+        "criterion": "AICc on the residuals weighted by 1/sigma of each factor",
+        "selected": chosen,
+        "candidates": candidates,
+    }
 
 
 @dataclass(frozen=True)
@@ -126,38 +202,29 @@ class ShiftResult:
     master_curve: pd.DataFrame  # segment, temperature_C, log10_t_reduced, log10_E
     polynomial: ShiftFit
     wlf: ShiftFit | None  # None if the WLF fit was impossible (reason in diagnostics)
-    selected: str  # "polynomial" or "wlf"
+    selected: str  # "polynomial", "wlf" or "arrhenius"
     diagnostics: dict = field(default_factory=dict)
+    arrhenius: ShiftFit | None = None
+    selected_fit: str = "polynomial"  # the configured rule
+
+    @property
+    def fits(self) -> dict:
+        return {"polynomial": self.polynomial, "wlf": self.wlf, "arrhenius": self.arrhenius}
 
     @property
     def shift_function(self) -> ShiftFunction:
-        return self.polynomial.function if self.selected == "polynomial" else self.wlf.function
+        return self.fits[self.selected].function
 
     def shift_fit_dict(self) -> dict:
         """The ``results/mastercurve/shift_fit.json`` content (CONTRIBUTING.md)."""
-        return {
-            "polynomial": self.polynomial.function.to_dict(),
-            "wlf": None if self.wlf is None else self.wlf.function.to_dict(),
-            "selected": self.selected,
-            "T_ref": self.T_ref,
-            "fits": {
-                "polynomial": self.polynomial.summary(),
-                "wlf": None if self.wlf is None else self.wlf.summary(),
-            },
-        }
+        return shift_fit_content(self.fits, self.selected, self.T_ref, self.selected_fit)
 
     def metrics(self) -> dict:
         d = self.diagnostics
         out = {
             "n_segments": int(len(self.factors)),
             "T_ref": self.T_ref,
-            "selected": self.selected,
-            "polynomial_rms_log10a": self.polynomial.rms_log10a,
-            "polynomial_aic": self.polynomial.aic,
-            "wlf_rms_log10a": None if self.wlf is None else self.wlf.rms_log10a,
-            "wlf_aic": None if self.wlf is None else self.wlf.aic,
-            "wlf_C1": None if self.wlf is None else self.wlf.function.C1,
-            "wlf_C2": None if self.wlf is None else self.wlf.function.C2,
+            **fit_metrics(self.shift_fit_dict()),
             "log10_aT_std_max": float(self.factors["log10_aT_std"].max()),
             "chain_chi2_reduced": d["chain"]["chi2_reduced"],
             "reference_on_grid": d["reference"]["on_grid"],
@@ -170,6 +237,57 @@ class ShiftResult:
             out["global_n_pairs"] = d["global"]["n_pairs"]
             out["max_abs_global_minus_chain"] = d["global"]["max_abs_minus_chain"]
         return out
+
+
+def shift_fit_content(fits: dict, chosen: str, T_ref: float, selected_fit: str) -> dict:
+    """``shift_fit.json``: each law's function (None: not fitted), the choice, the fits.
+
+    Parameters
+    ----------
+    fits : dict
+        Law name -> :class:`ShiftFit` or None.
+    chosen : str
+        The law selected (:func:`select_law`).
+    T_ref : float
+        Reference temperature (degC).
+    selected_fit : str
+        The configured rule.
+
+    Returns
+    -------
+    dict
+    """
+    return {
+        **{name: None if fit is None else fit.function.to_dict() for name, fit in fits.items()},
+        "selected": chosen,
+        "T_ref": float(T_ref),
+        "fits": {name: None if fit is None else fit.summary() for name, fit in fits.items()},
+        "selection": selection_record(fits, selected_fit, chosen),
+    }
+
+
+def fit_metrics(shift_fit: dict) -> dict:
+    """Flat metrics of the shift-law fits: the choice, RMS, AIC, AICc and parameters of
+    each law (None: not fitted).
+
+    Parameters
+    ----------
+    shift_fit : dict
+        ``shift_fit.json`` content (:func:`shift_fit_content`).
+
+    Returns
+    -------
+    dict
+    """
+    out = {"selected": shift_fit["selected"]}
+    fits = shift_fit.get("fits") or {}
+    for name in LAWS:
+        for key in ("rms_log10a", "aic", "aicc"):
+            out[f"{name}_{key}"] = (fits.get(name) or {}).get(key)
+    wlf, arrhenius = shift_fit.get("wlf") or {}, shift_fit.get("arrhenius") or {}
+    out["wlf_C1"], out["wlf_C2"] = wlf.get("C1"), wlf.get("C2")
+    out["arrhenius_Ea_kJ_per_mol"] = arrhenius["Ea"] / 1e3 if arrhenius else None
+    return out
 
 
 @dataclass(frozen=True)
@@ -568,12 +686,17 @@ def _rereference(T, A, cov, *, T_ref, sigma, n_local=None, order=3):
 # --------------------------------------------------------------------------- fits
 
 
-def _fit_quality(function, T, y, w, k) -> tuple[float, float, float]:
+def _shift_fit(function, T, y, w, k) -> ShiftFit:
+    """The fit's RMS, weighted RMS, AIC and AICc (module docstring); k law parameters."""
     resid = y - function.log10a(T)
     wrss = float(np.sum((w * resid) ** 2))
     n = T.size
-    aic = n * math.log(max(wrss / n, 1e-300)) + 2 * k
-    return float(np.sqrt(np.mean(resid**2))), math.sqrt(wrss / n), aic
+    log_likelihood_term = n * math.log(max(wrss / n, 1e-300))
+    aic = log_likelihood_term + 2 * k
+    K = k + 1  # with the common scale of sigma
+    aicc = log_likelihood_term + 2 * K + (2 * K * (K + 1) / (n - K - 1) if n > K + 1 else math.inf)
+    rms = float(np.sqrt(np.mean(resid**2)))
+    return ShiftFit(function, rms, math.sqrt(wrss / n), aic, int(n), int(k), aicc)
 
 
 def _fit_inputs(T, log10a, weights):
@@ -603,9 +726,7 @@ def fit_polynomial_shift(T, log10a, weights=None, order: int = 3) -> ShiftFit:
     poly = np.polynomial.Polynomial.fit(T, y, order, w=w).convert()
     coef = np.zeros(order + 1)
     coef[: poly.coef.size] = poly.coef
-    function = ShiftFunction.polynomial(coef[::-1])
-    rms, wrms, aic = _fit_quality(function, T, y, w, order + 1)
-    return ShiftFit(function, rms, wrms, aic, int(T.size), order + 1)
+    return _shift_fit(ShiftFunction.polynomial(coef[::-1]), T, y, w, order + 1)
 
 
 def fit_wlf_shift(T, log10a, weights=None, T_ref: float = float("nan")) -> ShiftFit:
@@ -654,9 +775,63 @@ def fit_wlf_shift(T, log10a, weights=None, T_ref: float = float("nan")) -> Shift
         gtol=1e-15,
         max_nfev=10000,
     )
-    function = ShiftFunction.wlf(sol.x[0], sol.x[1], T_ref)
-    rms, wrms, aic = _fit_quality(function, T, y, w, 2)
-    return ShiftFit(function, rms, wrms, aic, int(T.size), 2)
+    return _shift_fit(ShiftFunction.wlf(sol.x[0], sol.x[1], T_ref), T, y, w, 2)
+
+
+def fit_arrhenius_shift(T, log10a, weights=None, T_ref: float = float("nan")) -> ShiftFit:
+    """Arrhenius log10 a = Ea / (R ln 10) (1/T - 1/T_ref), T in K, by weighted least squares.
+
+    Linear in Ea, so the estimate is closed-form: Ea = sum w^2 y g / sum w^2 g^2 with
+    g = (1/T - 1/T_ref) / (R ln 10).  ``weights`` are 1/sigma per point.
+
+    Parameters
+    ----------
+    T, log10a : array_like
+        Temperatures (degC) and shift factors (decades).
+    weights : array_like, optional
+        1/sigma per point (default 1).
+    T_ref : float
+        Reference temperature (degC), where log10 a = 0.
+
+    Returns
+    -------
+    ShiftFit
+    """
+    T, y, w = _fit_inputs(T, log10a, weights)
+    if not (math.isfinite(T_ref) and T_ref > -KELVIN_OFFSET and np.all(T > -KELVIN_OFFSET)):
+        raise ValueError("an Arrhenius fit needs a finite T_ref and temperatures above 0 K")
+    g = (1.0 / (T + KELVIN_OFFSET) - 1.0 / (T_ref + KELVIN_OFFSET)) / (GAS_CONSTANT * math.log(10))
+    if np.count_nonzero(g) < 1:
+        raise ValueError("an Arrhenius fit needs a point away from T_ref")
+    Ea = float(np.sum(w**2 * y * g) / np.sum(w**2 * g * g))
+    return _shift_fit(ShiftFunction.arrhenius(Ea, T_ref), T, y, w, 1)
+
+
+def fit_shift_laws(T, log10a, weights, *, T_ref: float, order: int = 3):
+    """Every shift law fitted to the same factors: ``({law: ShiftFit or None}, {law: why})``.
+
+    Parameters
+    ----------
+    T, log10a, weights : array_like
+        Temperatures (degC), shift factors, 1/sigma per factor.
+    T_ref : float
+        Reference temperature (degC).
+    order : int
+        Order of the polynomial.
+
+    Returns
+    -------
+    (dict, dict)
+        The fits (None where a law cannot be fitted) and the reason for each None.
+    """
+    fits = {"polynomial": fit_polynomial_shift(T, log10a, weights, order)}
+    problems = {}
+    for name, fitter in (("wlf", fit_wlf_shift), ("arrhenius", fit_arrhenius_shift)):
+        try:
+            fits[name] = fitter(T, log10a, weights, T_ref)
+        except ValueError as exc:
+            fits[name], problems[name] = None, str(exc)
+    return fits, problems
 
 
 # --------------------------------------------------------------------------- driver
@@ -693,8 +868,9 @@ def shift_segments(
 ) -> ShiftResult:
     """Shift the segments of ``df`` (``segment, temperature_C, time_s, modulus_MPa``) to T_ref.
 
-    ``selected_fit``: ``polynomial`` | ``wlf`` | ``best`` (lower AIC).  The keyword names
-    match the ``mastercurve`` config section, so ``shift_segments(df, **section)`` works.
+    ``selected_fit``: ``polynomial`` | ``wlf`` | ``arrhenius`` | ``best`` (lowest AICc).
+    The keyword names match the ``mastercurve`` config section, so
+    ``shift_segments(df, **section)`` works.
     ``noise``: optional mapping segment -> noise of log10 E per point (default: estimated,
     see module docstring).  ``source`` names the input in error messages.
     """
@@ -715,13 +891,14 @@ def shift_segments(
     )
     if not on_grid:
         _rereference_estimate(est, T, T_ref)
-    poly, wlf, wlf_problem = _fit_shift_functions(T, est, T_ref, polynomial_order)
-    choice = selected_fit
-    if selected_fit == "best":
-        choice = "wlf" if wlf is not None and wlf.aic < poly.aic else "polynomial"
-    if choice == "wlf" and wlf is None:
+    laws, problems = fit_shift_laws(
+        T, est.A, 1.0 / est.sigma_fit, T_ref=T_ref, order=polynomial_order
+    )
+    choice = select_law(laws, selected_fit)
+    if laws[choice] is None:
         raise InputError(
-            source, f"the WLF shift function was selected but cannot be fitted: {wlf_problem}"
+            source,
+            f"the {choice} shift function was selected but cannot be fitted: {problems[choice]}",
         )
     factors, factors_chain, master = _tables(curves, T, est)
     if est.global_info is not None:
@@ -736,14 +913,24 @@ def shift_segments(
         "how": _reference_note(curves[ref], T_ref, on_grid=on_grid, offset=est.offset, n=T.size),
     }
     fits = {
-        "polynomial": poly.summary(),
-        "wlf": None if wlf is None else wlf.summary(),
-        "wlf_problem": wlf_problem,
+        **{name: None if fit is None else fit.summary() for name, fit in laws.items()},
+        **{f"{name}_problem": why for name, why in problems.items()},
         "selected": choice,
         "selection_rule": selected_fit,
     }
     diagnostics = _diagnostics(curves, est, reference, fits)
-    return ShiftResult(T_ref, factors, factors_chain, master, poly, wlf, choice, diagnostics)
+    return ShiftResult(
+        T_ref,
+        factors,
+        factors_chain,
+        master,
+        laws["polynomial"],
+        laws["wlf"],
+        choice,
+        diagnostics,
+        arrhenius=laws["arrhenius"],
+        selected_fit=selected_fit,
+    )
 
 
 def _check_options(T_ref, selected_fit, min_overlap_points, grid_step_decades) -> None:
@@ -829,17 +1016,6 @@ def _reference_note(curve: _Curve, T_ref: float, *, on_grid: bool, offset: float
         f"then shifted by {-offset:+.6g} decades so that the cubic through the "
         f"{min(REREFERENCE_POINTS, n)} segments nearest to T_ref = {T_ref} degC is 0 there"
     )
-
-
-def _fit_shift_functions(T, est: _Estimate, T_ref: float, order: int):
-    """(polynomial fit, WLF fit or None, why WLF failed or None) of the final factors."""
-    poly = fit_polynomial_shift(T, est.A, 1.0 / est.sigma_fit, order)
-    wlf, wlf_problem = None, None
-    try:
-        wlf = fit_wlf_shift(T, est.A, 1.0 / est.sigma_fit, T_ref)
-    except ValueError as exc:
-        wlf_problem = str(exc)
-    return poly, wlf, wlf_problem
 
 
 def _tables(curves, T, est: _Estimate):

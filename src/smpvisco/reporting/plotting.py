@@ -106,7 +106,7 @@ def fig2_shift_factors(shift_factors, fits: dict, paper_shift=None, *, T_ref: fl
         label=r"recovered (±2$\sigma$)",
     )
     T_line = np.linspace(T.min(), T.max(), 300)
-    styles = {"polynomial": "-", "wlf": "--"}
+    styles = {"polynomial": "-", "wlf": "--", "arrhenius": ":"}
     for name, shift in fits.items():
         ax.plot(T_line, shift.log10a(T_line), styles.get(name, ":"), label=f"{name} fit")
     if paper_shift is not None:

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from smpvisco.analysis import claims as claims_module
+from smpvisco.core.config_rules import has_paper_layer
 from smpvisco.reporting import html
 from smpvisco.reporting.uncertainty_section import uncertainty_section
 
@@ -228,7 +229,9 @@ def all_verdicts(inputs: ReportInputs) -> list[claims_module.Verdict]:
     -------
     list of Verdict
     """
-    m, paper = inputs.metrics, inputs.config["paper"]
+    m, paper = inputs.metrics, inputs.config.get("paper") or {}
+    if not has_paper_layer(inputs.config):
+        return []  # another material: no paper claims (config without a paper layer)
     verdicts = [
         claims_module.claim1_moduli(m.get("prony", {}), paper),
         claims_module.claim2_spectrum_span(m.get("prony", {}), paper),
@@ -251,7 +254,8 @@ def _verdict_class(row) -> str:
 
 def _figure_section(number: int, inputs: ReportInputs, numbers: list[dict], verdicts) -> str:
     _, paper_says = PAPER_FIGURES[number]
-    parts = [f"<p><strong>The paper:</strong> {html.escape(paper_says)}</p>"]
+    with_paper = has_paper_layer(inputs.config)
+    parts = [f"<p><strong>The paper:</strong> {html.escape(paper_says)}</p>"] if with_paper else []
     path = inputs.figures.get(number)
     if path is not None and Path(path).is_file():
         parts.append(
@@ -262,7 +266,10 @@ def _figure_section(number: int, inputs: ReportInputs, numbers: list[dict], verd
     else:
         parts.append(html.note(f"Fig. {number} was not produced in this run."))
     if numbers:
-        parts.append(html.table(numbers, ["quantity", "paper", "ours", "note"]))
+        columns = (
+            ["quantity", "paper", "ours", "note"] if with_paper else ["quantity", "ours", "note"]
+        )
+        parts.append(html.table(numbers, columns))
     related = [v.as_row() for v in verdicts]
     if related:
         parts.append(
@@ -284,7 +291,7 @@ E_GLASSY_RULE_WORDS = {
 
 
 def _fig1_numbers(prony: dict, truth: dict, config: dict) -> list[dict]:
-    pr, paper = config["prony"], config["paper"]
+    pr, paper = config["prony"], config.get("paper") or {}
     E_eq_rule = E_EQ_RULE_WORDS.get(pr["E_eq_rule"], pr["E_eq_rule"])
     E_glassy_rule = E_GLASSY_RULE_WORDS.get(pr["E_glassy_rule"], pr["E_glassy_rule"])
     return [
@@ -325,7 +332,7 @@ def _fig1_numbers(prony: dict, truth: dict, config: dict) -> list[dict]:
 
 def _fig2_numbers(shift: dict, truth: dict, config: dict) -> list[dict]:
     order = int(config["mastercurve"]["polynomial_order"])
-    paper = list(config["paper"].get("shift_polynomial") or [])  # highest power first
+    paper = list((config.get("paper") or {}).get("shift_polynomial") or [])  # highest first
     # the paper's coefficients are comparable only with a fit of the same order
     same_order = len(paper) == order + 1
     rows = [
@@ -352,13 +359,40 @@ def _fig2_numbers(shift: dict, truth: dict, config: dict) -> list[dict]:
             "note": f"rms {_fmt(shift.get('wlf_rms_log10a'))} vs polynomial "
             f"{_fmt(shift.get('polynomial_rms_log10a'))} decades",
         },
+        *_shift_law_rows(shift, config),
+    ]
+
+
+def _shift_law_rows(shift: dict, config: dict) -> list[dict]:
+    """The Arrhenius fit and the choice among the laws, with every candidate's AICc."""
+    scores = {
+        law: shift.get(f"{law}_aicc")
+        for law in ("polynomial", "wlf", "arrhenius")
+        if shift.get(f"{law}_aicc") is not None
+    }
+    rule = config["mastercurve"]["selected_fit"]
+    return [
+        {
+            "quantity": "Arrhenius fit Ea [kJ/mol]",
+            "paper": None,
+            "ours": shift.get("arrhenius_Ea_kJ_per_mol"),
+            "note": f"rms {_fmt(shift.get('arrhenius_rms_log10a'))} decades",
+        },
+        {
+            "quantity": "shift law used (selected_fit: " + rule + ")",
+            "paper": "eq. 10 (cubic)",
+            "ours": shift.get("selected"),
+            "note": "AICc of the weighted fits: "
+            + ", ".join(f"{law} {_fmt(v)}" for law, v in scores.items())
+            + ("; best = lowest AICc" if rule == "best" else ""),
+        },
     ]
 
 
 def _fig3_numbers(dma: dict, config: dict) -> list[dict]:
     transition = dma.get("transition", {})
     versus = dma.get("versus_measured", {})
-    span = config["paper"].get("transition_span_C") or [None, None]
+    span = (config.get("paper") or {}).get("transition_span_C") or [None, None]
     dm = config["dma"]
     fraction = 100 * float(dm["transition_fraction"])
     return [
@@ -631,7 +665,7 @@ def paper_sequence(config: dict) -> list:
     list
         Four temperatures, or four None when the config has none.
     """
-    return list(config["paper"].get("membrane_sequence_C") or [None] * 4)
+    return list((config.get("paper") or {}).get("membrane_sequence_C") or [None] * 4)
 
 
 def _summary(inputs: ReportInputs, verdicts) -> str:
@@ -652,10 +686,16 @@ def _summary(inputs: ReportInputs, verdicts) -> str:
                 claims_module.PARTLY,
                 claims_module.NOT,
                 claims_module.MISSING,
+                claims_module.NOT_APPLICABLE,
             )
         ],
         ["verdict", "claims"],
     )
+    if not has_paper_layer(inputs.config):
+        summary = html.note(
+            "No paper layer in this run's config (no paper: values): the paper's claims are "
+            "not judged and its curves are not drawn."
+        )
     belongs = (
         html.note(
             f"This report belongs to run {inputs.run}: the digest of every artifact it "
@@ -666,7 +706,46 @@ def _summary(inputs: ReportInputs, verdicts) -> str:
         if inputs.run
         else ""
     )
-    return intro + belongs + summary
+    return intro + belongs + _ranges(inputs) + summary + _checks_line(inputs.tolerances)
+
+
+def _ranges(inputs: ReportInputs) -> str:
+    """The temperatures, times and frequency this run covers (from its own artifacts)."""
+    mc, dm, cfg = (inputs.metrics.get(k) or {} for k in ("mastercurve", "dma", "prony"))
+    dma = inputs.config["dma"]
+    rows = [
+        {
+            "range": "measured temperatures",
+            "value": f"{_fmt(mc.get('temperature_min_C'))} to "
+            f"{_fmt(mc.get('temperature_max_C'))} degC, {_fmt(mc.get('n_segments'))} "
+            f"segments or sweeps ({inputs.config['dataset']['format']})",
+        },
+        {"range": "reference temperature T_ref", "value": f"{_fmt(mc.get('T_ref'))} degC"},
+        {
+            "range": "DMA sweep prediction (eq. 11)",
+            "value": f"{_fmt(dm.get('T_min'))} to {_fmt(dm.get('T_max'))} degC at "
+            f"{_fmt(dma['frequency_hz'])} Hz"
+            + ("" if dma.get("T_min") is not None else " (dma.T_min null: the measured range)"),
+        },
+        {
+            "range": "relaxation times of the card",
+            "value": f"{_fmt(cfg.get('tau_min'))} to {_fmt(cfg.get('tau_max'))} s, "
+            f"N = {_fmt(cfg.get('n_terms'))}",
+        },
+    ]
+    return html.table(rows, ["range", "value"])
+
+
+def _checks_line(rows: list[dict]) -> str:
+    if not rows:
+        return ""
+    status = [r.get("status") for r in rows]
+    applies = [r["metric"] for r in rows if r.get("status") != "not applicable"]
+    return html.note(
+        f"Tolerance checks that apply to this run ({len(applies)}): {', '.join(applies)}; "
+        f"{status.count('pass')} pass, {status.count('FAIL')} fail, "
+        f"{status.count('not applicable')} not applicable (listed with the reason below)."
+    )
 
 
 def build_report(inputs: ReportInputs) -> str:
@@ -693,11 +772,15 @@ def build_report(inputs: ReportInputs) -> str:
             {**inputs.metrics, "paper_membrane_sequence_C": paper_sequence(inputs.config)}
         )
     )
+    with_paper = has_paper_layer(inputs.config)
     sections = [("Summary", _summary(inputs, verdicts))]
     for number, (title, _) in PAPER_FIGURES.items():
+        if not with_paper and number not in inputs.figures:
+            continue  # another material: only the figures this run made
         related = [v for v in verdicts if v.number in by_figure[number]]
         sections.append((title, _figure_section(number, inputs, numbers.get(number, []), related)))
-    sections.append(("Claims of the paper, one by one", _paper_table(verdicts)))
+    if with_paper:
+        sections.append(("Claims of the paper, one by one", _paper_table(verdicts)))
     if inputs.metrics.get("uncertainty"):
         sections.append(
             (
@@ -720,6 +803,22 @@ def build_report(inputs: ReportInputs) -> str:
         ("Provenance of every artifact", _provenance_table(inputs.provenance)),
         ("How to reproduce", _reproduce_section(inputs.config)),
     ]
-    return html.document(
-        "Xiao, Guo & Nguyen (RSC Adv. 2015) reproduced: shape memory of Nafion", sections
-    )
+    return html.document(report_title(inputs.config), sections)
+
+
+def report_title(config: dict) -> str:
+    """The report's title: the dataset's name, and the paper only when its layer is on.
+
+    Parameters
+    ----------
+    config : dict
+        The workflow configuration.
+
+    Returns
+    -------
+    str
+    """
+    name = config["dataset"]["name"]
+    if has_paper_layer(config):
+        return f"{name}: the method of Xiao, Guo & Nguyen (RSC Adv. 2015) and its claims"
+    return f"{name}: DMA identification, material card and predictions"
