@@ -93,7 +93,7 @@ prony:
 # Non-negative moduli fitted to log10 E of the master curve on the same tau grid; both
 # routes' RMS log10 E against N is written to results/prony/rms_vs_n.csv.
 prony_least_squares:
-  card: false                 # true: the material card comes from this route (paper: false)
+  card: false                 # paper: the staircase is the card (default true: this route)
   n_terms: auto               # an integer, or auto: smallest N meeting the criterion below
   refine_tau: true            # then free the relaxation times (bounded least squares)
   E_eq: rule                  # rule: prony.E_eq_rule (as the staircase) | fitted

@@ -3,8 +3,9 @@
 Times the package calls the workflow's scripts make (no Snakemake start-up), best and
 median of several repeats, and prints one line per stage. ``--config`` takes a full config
 or an overlay (like the ``tests/config.*.yaml`` examples), merged on ``config.yaml`` as
-``snakemake --configfile`` does; every input format runs (segments, long, master_curve,
-frequency). Target: under 5 s in total on a 2-core machine for the shipped data.
+``snakemake --configfile`` does (not under a config that says ``base: null``), with the
+schema's defaults; every input format runs (segments, long, master_curve, frequency).
+Target: under 5 s in total on a 2-core machine for the shipped data.
 
     .venv/bin/python benchmarks/bench_identification.py [--repeats 5] [--config FILE]
 """
@@ -24,13 +25,16 @@ import yaml  # noqa: E402
 
 from smpvisco.identification import dma, spectrum  # noqa: E402
 from smpvisco.identification.ingest import load_dataset, read_temperature_sweep  # noqa: E402
-from smpvisco.identification.master_input import ingest_by_format, shift_by_format  # noqa: E402
+from smpvisco.identification.master_input import (  # noqa: E402
+    ingest_by_format,
+    shift_by_format,
+    temperature_range,
+)
 from smpvisco.identification.prony import equilibrium_modulus  # noqa: E402
 from smpvisco.identification.prony_fit import card_from_config  # noqa: E402
 from smpvisco.identification.shift import ShiftFunction  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-LSQ_DEFAULTS = {"card": False, "n_terms": "auto", "refine_tau": True, "E_eq": "rule", "auto": {}}
 
 
 def merged(base: dict, overlay: dict) -> dict:
@@ -45,11 +49,21 @@ def merged(base: dict, overlay: dict) -> dict:
 
 
 def load_config(path) -> dict:
-    cfg = yaml.safe_load(open(ROOT / "config.yaml"))
+    """The config the Snakefile sees: ``path`` merged over config.yaml (unless it says
+    ``base: null``), validated against the schema (which fills the defaults) and completed
+    (smpvisco.core.config_rules.complete_config)."""
+    from snakemake.utils import validate
+
+    from smpvisco.core.config_rules import complete_config
+
+    overlay = yaml.safe_load(open(path)) or {}
+    cfg = {}
+    if overlay.get("base", "config.yaml") is not None:
+        cfg = yaml.safe_load(open(ROOT / "config.yaml"))
     if Path(path).resolve() != (ROOT / "config.yaml").resolve():
-        cfg = merged(cfg, yaml.safe_load(open(path)) or {})
-    cfg["prony_least_squares"] = {**LSQ_DEFAULTS, **cfg.get("prony_least_squares", {})}
-    return cfg
+        cfg = merged(cfg, overlay)
+    validate(cfg, schema=str(ROOT / "workflow/schemas/config.schema.yaml"))
+    return complete_config(cfg)
 
 
 def _ingest(cfg):
@@ -105,7 +119,8 @@ def run_once(cfg) -> dict[str, float]:
     )
     lap("prony (both routes, RMS vs N)")
     d = cfg["dma"]
-    grid = (d["frequency_hz"], d["T_min"], d["T_max"], d["dT"])
+    T_min, T_max = temperature_range(d, shifted["factors"]["temperature_C"])
+    grid = (d["frequency_hz"], T_min, T_max, d["dT"])
     discrete = dma.sweep(card.series, *grid)
     smoothed = dma.sweep(card.series, *grid, cell_average=True)
     dma.transition_metrics(smoothed)

@@ -19,13 +19,15 @@ LINKED = ("Snakefile", "config.yaml", "workflow", "scripts", "data", "tests")
 pytestmark = pytest.mark.slow
 
 
-def run_example(tmp_path: Path, config: str) -> tuple[Path, subprocess.CompletedProcess]:
+def run_example(
+    tmp_path: Path, config: str, targets=("check",)
+) -> tuple[Path, subprocess.CompletedProcess]:
     workdir = tmp_path / "run"
     workdir.mkdir()
     for name in LINKED:
         (workdir / name).symlink_to(REPO / name)
     out = subprocess.run(
-        [SNAKEMAKE, "-j2", "check", "--configfile", config],
+        [SNAKEMAKE, "-j2", *targets, "--configfile", config],
         cwd=workdir,
         capture_output=True,
         text=True,
@@ -75,3 +77,97 @@ def test_master_curve_example(tmp_path):
     assert fit["selected"] == "wlf" and fit["shift_known"]
     sweep = json.loads((workdir / "results/dma_sweep/metrics.json").read_text())
     assert (sweep["T_min"], sweep["T_max"]) == (80.0, 170.0)
+
+
+def test_material_without_paper_claims(tmp_path):
+    """tests/config.virtual_acrylate.yaml stands alone (base: null): the schema's generic
+    defaults, no paper layer. The shift law comes from the data (Arrhenius, as generated),
+    the report has no paper claims and the dataset's title, and check passes with the checks
+    whose inputs do not exist (stages off, the Nafion stability baselines, a refused
+    staircase's eq. 5 spectrum, a tan d peak outside the sweep) not applicable."""
+    workdir, out = run_example(tmp_path, "tests/config.virtual_acrylate.yaml", ("all", "check"))
+    assert out.returncode == 0, _failed(workdir, out)
+    table = pd.read_csv(workdir / "reports/tolerances.csv").set_index("metric")
+    assert (table["status"] == "FAIL").sum() == 0
+    assert (table["status"] == "pass").sum() == 8
+    not_applicable = set(table.index[table["status"] == "not applicable"])
+    assert {"stability_G_eq", "stability_kappa", "stability_tan_delta_peak"} <= not_applicable
+    assert {n for n in table.index if n.startswith(("recovery_", "membrane_"))} <= not_applicable
+    assert "spectrum_schwarzl_staverman_H_vs_truth" in not_applicable
+    # ... and the finding behind it stays measured: eq. 5 misses the truth's H by 0.2 decades
+    truth = json.loads((workdir / "results/evaluation/identification_vs_truth.json").read_text())
+    assert truth["spectrum"]["ss_paper"]["max_abs_log10H"] > 0.1
+    fit = json.loads((workdir / "results/mastercurve/shift_fit.json").read_text())
+    assert fit["selected"] == "arrhenius"
+    assert fit["arrhenius"]["Ea"] == pytest.approx(250e3, rel=0.01)  # measured 0.005 %
+    assert set(fit["selection"]["candidates"]) == {"polynomial", "wlf", "arrhenius"}
+    sweep = json.loads((workdir / "results/dma_sweep/metrics.json").read_text())
+    assert 40.0 <= sweep["T_min"] < sweep["T_max"] <= 130.0  # the measured range, not 40-172
+    report = (workdir / "reports/report.html").read_text()
+    assert "<title>virtual_acrylate: DMA identification" in report
+    assert "Nafion" not in report and "Claims of the paper" not in report
+    assert "The paper:" not in report and "shape memory" not in report.lower()
+    card = json.loads((workdir / "results/prony/metrics.json").read_text())
+    assert card["route"] == "least_squares"
+
+
+def test_two_specimens_side_by_side_from_one_checkout(tmp_path):
+    """`snakemake --directory DIR` (README "Your own DMA data"): each specimen's results,
+    logs and Snakemake state live in its own directory; the config's relative data paths are
+    found in the project. Specimen A runs its shifting step; then B's dry run still plans
+    that job (A's outputs are not B's) and A's plans nothing."""
+    runs = {name: tmp_path / name for name in ("a", "b")}
+    configs = {
+        "a": REPO / "tests/config.virtual_acrylate.yaml",
+        "b": REPO / "tests/config.virtual_wlf_master.yaml",
+    }
+
+    def snakemake(name, *extra):
+        return subprocess.run(
+            [SNAKEMAKE, "-j2", "-s", str(REPO / "Snakefile"), "--directory", str(runs[name]),
+             "--configfile", str(configs[name]), *extra, "shift_mastercurve"],
+            cwd=tmp_path, capture_output=True, text=True, timeout=600,
+        )  # fmt: skip
+
+    first = snakemake("a")
+    assert first.returncode == 0, first.stderr[-3000:]
+    fit = json.loads((runs["a"] / "results/mastercurve/shift_fit.json").read_text())
+    assert fit["selected"] == "arrhenius"
+    plan_b = snakemake("b", "-n")
+    assert plan_b.returncode == 0, plan_b.stderr[-3000:]
+    assert "rule shift_mastercurve" in plan_b.stdout + plan_b.stderr
+    plan_a = snakemake("a", "-n")
+    assert "Nothing to be done" in plan_a.stdout + plan_a.stderr
+    assert not (tmp_path / "results").exists()  # nothing written beside the two directories
+
+
+def readme_config() -> str:
+    """The `my_specimen.yaml` block of README.md's "Your own DMA data"."""
+    text = (REPO / "README.md").read_text()
+    start = text.index("```yaml\n# my_specimen.yaml")
+    return text[start + len("```yaml\n") : text.index("```", start + 7)]
+
+
+def test_the_readme_own_data_config_runs_as_shown(tmp_path):
+    """The README's config, written as the user would (nothing else edited), runs to a
+    material card and passes check; no paper claims, the measured temperature range."""
+    workdir = tmp_path / "run"
+    workdir.mkdir()
+    for name in LINKED:
+        (workdir / name).symlink_to(REPO / name)
+    (workdir / "my_specimen.yaml").write_text(readme_config())
+    out = subprocess.run(
+        [SNAKEMAKE, "-j2", "all", "check", "--configfile", "my_specimen.yaml"],
+        cwd=workdir, capture_output=True, text=True, timeout=1800,
+    )  # fmt: skip
+    assert out.returncode == 0, _failed(workdir, out)
+    card = json.loads((workdir / "results/prony/prony.json").read_text())
+    assert card["T_ref"] == 120.0 and len(card["tau"]) >= 2
+    table = pd.read_csv(workdir / "reports/tolerances.csv")
+    assert (table["status"] == "FAIL").sum() == 0
+    assert (table["status"] == "pass").sum() >= 1
+    report = (workdir / "reports/report.html").read_text()
+    assert "<title>my_specimen: DMA identification" in report
+    assert "Claims of the paper" not in report
+    sweep = json.loads((workdir / "results/dma_sweep/metrics.json").read_text())
+    assert (sweep["T_min"], sweep["T_max"]) == (40.0, 190.0)

@@ -148,14 +148,14 @@ def test_best_picks_the_generating_law_and_recovers_its_parameters(law):
     )
 
 
-@pytest.mark.parametrize("law, at_least", [("polynomial", 50), ("wlf", 50), ("arrhenius", 40)])
+@pytest.mark.parametrize("law, at_least", [("polynomial", 50), ("wlf", 50), ("arrhenius", 47)])
 def test_best_over_noise_seeds(law, at_least):
     """Over 50 noise draws at the reported sigma the generating law wins every time, except
     Arrhenius: it is WLF with C2 = T_ref + 273.15 K (test above), so the nested 2-parameter
     WLF wins whenever the noise lowers chi^2 by more than the AICc penalty of one parameter
-    (~2.6 here: 11 % for chi^2 with one degree of freedom; measured 44 of 50).  Then the
-    chosen WLF is the Arrhenius law again: its C2 lies at T_ref in kelvin, and the shift it
-    gives agrees with the truth within 3 x the largest sigma."""
+    plus the parsimony margin of 2 (tts.PARSIMONY_AICC; chi^2 with one degree of freedom
+    above ~4.6: 3 %; measured 49 of 50).  Then the chosen WLF is the Arrhenius law again:
+    the shift it gives agrees with the truth within 3 x the largest sigma."""
     picks = 0
     for seed in range(50):
         fit = fit_given_factors(_factors(law, seed), 160.0, 3, "best")

@@ -91,10 +91,12 @@ def report_inputs(wildcards):
 # rules: a list of wildcard dicts (an empty list leaves an opt-in study out). Rules with
 # only the `case` wildcard get every strip case; rules files register the others here.
 PROVENANCE_EXPANSIONS = {}
-# the bootstrap needs the noise model of raw time-domain segments (Snakefile)
-UNCERTAINTY_RUNS = config["stages"]["uncertainty"] and config["dataset"]["format"] in (
-    "segments",
-    "long",
+# the bootstrap needs the noise model of raw time-domain segments (Snakefile), and it
+# replays the staircase route (smpvisco.analysis.bootstrap): not for least-squares cards yet
+UNCERTAINTY_RUNS = (
+    config["stages"]["uncertainty"]
+    and config["dataset"]["format"] in ("segments", "long")
+    and not config["prony_least_squares"]["card"]
 )
 
 

@@ -195,7 +195,7 @@ properties:
     default: {}
     additionalProperties: false
     properties:
-      card: {type: boolean, default: false, description: "true: prony.json from this route"}
+      card: {type: boolean, default: true, description: "true: prony.json from this route (the paper's staircase is written beside it; config.yaml: false, the paper's route)"}
       n_terms:
         oneOf:
           - {type: integer, minimum: 2, maximum: 200}

@@ -429,7 +429,9 @@ def temperature_range(dma: dict, temperatures) -> tuple[float, float]:
     Parameters
     ----------
     dma : dict
-        The ``dma`` config section; ``T_min`` / ``T_max`` null take the data's values.
+        The ``dma`` config section; ``T_min`` / ``T_max`` null take the data's span (the
+        measured segment or sweep temperatures), rounded inwards to the ``dT`` grid (a
+        multiple of dT from a multiple of dT, so the sweep grid fits it exactly).
     temperatures : array_like
         Temperatures of the shift factors (degC).
 
@@ -438,8 +440,13 @@ def temperature_range(dma: dict, temperatures) -> tuple[float, float]:
     (float, float)
     """
     T = np.asarray(temperatures, dtype=float)
-    lo = float(T.min()) if dma.get("T_min") is None else float(dma["T_min"])
-    hi = float(T.max()) if dma.get("T_max") is None else float(dma["T_max"])
+    dT = float(dma.get("dT") or 0.5)
+    lo = float(np.ceil(T.min() / dT - 1e-9) * dT) if dma.get("T_min") is None else dma["T_min"]
+    lo = float(lo)
+    if dma.get("T_max") is not None:
+        hi = float(dma["T_max"])
+    else:
+        hi = lo + float(np.floor((T.max() - lo) / dT + 1e-9) * dT)
     if not hi > lo:
         raise InputError(
             "dma options",

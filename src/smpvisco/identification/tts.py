@@ -74,7 +74,11 @@ is scored by the small-sample corrected Akaike criterion on the weighted residua
 AICc = n ln(WRSS / n) + 2 K + 2 K (K + 1) / (n - K - 1), K = p + 1 (the p parameters of
 the law and the common scale of the sigma_i, which ln(WRSS / n) estimates: the reported
 sigma are themselves rescaled by a reduced chi^2 and hold no model error of a wrong law),
-and the lowest AICc is selected.  AICc rather than AIC: with n = 10-30 factors and K up
+and among the laws within ``PARSIMONY_AICC`` = 2 of the lowest AICc (equally supported,
+Burnham & Anderson's rule of thumb) the one with fewest parameters is selected, the lowest
+AICc among those.  Arrhenius is WLF with C2 = T_ref + 273.15 K, so on Arrhenius data WLF
+fits as well plus noise; without this rule WLF won by 0.02 AICc on the virtual acrylate
+(C2 = 356.8 K for 358.15), and the rule was adopted on seeing that.  AICc rather than AIC: with n = 10-30 factors and K up
 to 5, n / K is far below the ~40 above which the two agree, and plain AIC lets the
 four-coefficient cubic, which can bend to follow almost any smooth law, win on noise
 alone far more often.  Plain AIC = n ln(WRSS / n) + 2 p is reported beside it.
@@ -95,6 +99,9 @@ from smpvisco.identification.shift import GAS_CONSTANT, KELVIN_OFFSET, ShiftFunc
 
 REQUIRED_COLUMNS = ("segment", "temperature_C", "time_s", "modulus_MPa")
 LAWS = ("polynomial", "wlf", "arrhenius")
+# Laws within this AICc of the lowest are taken as equally supported by the data
+# (Burnham & Anderson's rule of thumb); among them the one with fewest parameters is used.
+PARSIMONY_AICC = 2.0
 SELECTIONS = (*LAWS, "best")
 # Degree of the smooth polynomial model of a segment (noise estimate and slope weights).
 _SMOOTH_DEGREE = 5
@@ -147,9 +154,11 @@ def select_law(fits: dict, selected_fit: str) -> str:
     """
     if selected_fit != "best":
         return selected_fit
-    scored = {name: fit.aicc for name, fit in fits.items() if fit is not None}
-    finite = {name: v for name, v in scored.items() if math.isfinite(v)}
-    return min(finite or scored, key=(finite or scored).get)
+    scored = {name: fit for name, fit in fits.items() if fit is not None}
+    finite = {name: fit for name, fit in scored.items() if math.isfinite(fit.aicc)} or scored
+    lowest = min(fit.aicc for fit in finite.values())
+    supported = [n for n, fit in finite.items() if fit.aicc - lowest < PARSIMONY_AICC]
+    return min(supported, key=lambda n: (finite[n].n_parameters, finite[n].aicc))
 
 
 def selection_record(fits: dict, selected_fit: str, chosen: str) -> dict:

@@ -796,7 +796,7 @@ def build_report(inputs: ReportInputs) -> str:
     sections += [
         ("Virtual specimen: truth against recovered", _truth_table(inputs)),
         (
-            "Modelling choices the paper left open",
+            "Modelling choices the paper left open" if with_paper else "Modelling choices",
             html.table(inputs.choices, ["topic", "choice", "where"]),
         ),
         ("Tolerance checks (correctness and stability)", _tolerance_table(inputs.tolerances)),

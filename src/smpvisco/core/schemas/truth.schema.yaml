@@ -13,7 +13,7 @@ $defs:
   nonnegative: {type: number, minimum: 0}
   shift:
     title: shift function
-    description: a shift function (kind polynomial or wlf)
+    description: a shift function (kind polynomial, wlf or arrhenius)
     type: object
     discriminator: {propertyName: kind}
     oneOf:
@@ -33,6 +33,14 @@ $defs:
           C1: {type: number}
           C2: {type: number}
           T_ref: {type: number}
+      - title: arrhenius shift
+        type: object
+        additionalProperties: false
+        required: [kind, Ea, T_ref]
+        properties:
+          kind: {const: arrhenius}
+          Ea: {type: number, description: "activation energy, J/mol"}
+          T_ref: {type: number, exclusiveMinimum: -273.15}
 properties:
   specimen: {type: string, minLength: 1}
   description: {type: string}
