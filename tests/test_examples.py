@@ -82,21 +82,28 @@ def test_master_curve_example(tmp_path):
 def test_material_without_paper_claims(tmp_path):
     """tests/config.virtual_acrylate.yaml stands alone (base: null): the schema's generic
     defaults, no paper layer. The shift law comes from the data (Arrhenius, as generated),
-    the report has no paper claims and the dataset's title, and check passes with the checks
-    whose inputs do not exist (stages off, the Nafion stability baselines, a refused
-    staircase's eq. 5 spectrum, a tan d peak outside the sweep) not applicable."""
-    workdir, out = run_example(tmp_path, "tests/config.virtual_acrylate.yaml", ("all", "check"))
-    assert out.returncode == 0, _failed(workdir, out)
+    the report has no paper claims and the dataset's title, and the checks whose inputs do
+    not exist (stages off, the Nafion stability baselines, a tan d peak outside the sweep)
+    are not applicable. One check fails, honestly: the paper's eq. 5 on the 7th-order
+    log-log polynomial cannot follow this specimen's sharp transition between two plateaus
+    (as on virtual_wlf); the card is the least-squares one and matches the truth."""
+    workdir, out = run_example(tmp_path, "tests/config.virtual_acrylate.yaml", ("all",))
+    assert out.returncode == 0, out.stderr[-4000:]
     table = pd.read_csv(workdir / "reports/tolerances.csv").set_index("metric")
-    assert (table["status"] == "FAIL").sum() == 0
+    failed = table[table["status"] == "FAIL"]
+    assert list(failed.index) == ["spectrum_schwarzl_staverman_H_vs_truth"]
+    assert 0.1 < failed["value"].iloc[0] < 0.4  # measured 0.207 decades
     assert (table["status"] == "pass").sum() == 8
     not_applicable = set(table.index[table["status"] == "not applicable"])
     assert {"stability_G_eq", "stability_kappa", "stability_tan_delta_peak"} <= not_applicable
     assert {n for n in table.index if n.startswith(("recovery_", "membrane_"))} <= not_applicable
-    assert "spectrum_schwarzl_staverman_H_vs_truth" in not_applicable
-    # ... and the finding behind it stays measured: eq. 5 misses the truth's H by 0.2 decades
-    truth = json.loads((workdir / "results/evaluation/identification_vs_truth.json").read_text())
-    assert truth["spectrum"]["ss_paper"]["max_abs_log10H"] > 0.1
+    assert len(not_applicable) == 12
+    check = subprocess.run(
+        [SNAKEMAKE, "-j2", "check", "--configfile", "tests/config.virtual_acrylate.yaml"],
+        cwd=workdir, capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert check.returncode != 0
+    assert "1 tolerance check(s) failed (spectrum_schwarzl_staverman_H_vs_truth)" in check.stderr
     fit = json.loads((workdir / "results/mastercurve/shift_fit.json").read_text())
     assert fit["selected"] == "arrhenius"
     assert fit["arrhenius"]["Ea"] == pytest.approx(250e3, rel=0.01)  # measured 0.005 %
@@ -108,7 +115,7 @@ def test_material_without_paper_claims(tmp_path):
     assert "Nafion" not in report and "Claims of the paper" not in report
     assert "The paper:" not in report and "shape memory" not in report.lower()
     card = json.loads((workdir / "results/prony/metrics.json").read_text())
-    assert card["route"] == "least_squares"
+    assert card["route"] == "least_squares" and card["prony_rms_log10E"] < 0.004
 
 
 def test_two_specimens_side_by_side_from_one_checkout(tmp_path):
@@ -125,7 +132,7 @@ def test_two_specimens_side_by_side_from_one_checkout(tmp_path):
     def snakemake(name, *extra):
         return subprocess.run(
             [SNAKEMAKE, "-j2", "-s", str(REPO / "Snakefile"), "--directory", str(runs[name]),
-             "--configfile", str(configs[name]), *extra, "shift_mastercurve"],
+             *extra, "shift_mastercurve", "--configfile", str(configs[name])],
             cwd=tmp_path, capture_output=True, text=True, timeout=600,
         )  # fmt: skip
 

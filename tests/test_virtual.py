@@ -24,6 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 TRUTH = {
     "virtual_nafion": ROOT / "data" / "reference" / "virtual_nafion.yaml",
     "virtual_wlf": ROOT / "data" / "reference" / "virtual_wlf.yaml",
+    "virtual_acrylate": ROOT / "data" / "reference" / "virtual_acrylate.yaml",
 }
 RAW = {name: ROOT / "data" / "raw" / name for name in TRUTH}
 OMEGA_1HZ = 2.0 * math.pi
@@ -51,6 +52,9 @@ class IndependentTruth:
             self.log10a = lambda T: sum(
                 ck * T ** (len(coeffs) - 1 - k) for k, ck in enumerate(coeffs)
             )
+        elif sh["kind"] == "arrhenius":  # T in K, R in J/(mol K)
+            slope, Tr = sh["Ea"] / (8.314462618 * math.log(10.0)), sh["T_ref"] + 273.15
+            self.log10a = lambda T: slope * (1.0 / (T + 273.15) - 1.0 / Tr)
         else:
             C1, C2, Tr = sh["C1"], sh["C2"], sh["T_ref"]
             self.log10a = lambda T: -C1 * (T - Tr) / (C2 + T - Tr)
@@ -485,12 +489,12 @@ def test_truth_errors_name_file_and_key_path(tmp_path):
         raw["processes"][1]["width_decades"] = -1.0
 
     def shift_kind(raw):
-        raw["shift"]["kind"] = "arrhenius"
+        raw["shift"]["kind"] = "vogel_fulcher"
 
     for edit, where, words in [
         (missing, "noise.force_sd_N", "noise model needs this key"),
         (negative, "processes[1].width_decades", "must be > 0"),
-        (shift_kind, "shift.kind", "unknown shift function kind 'arrhenius'"),
+        (shift_kind, "shift.kind", "unknown shift function kind 'vogel_fulcher'"),
     ]:
         path = _write_variant(tmp_path, edit)
         with pytest.raises(InputError) as info:

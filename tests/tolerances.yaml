@@ -72,15 +72,6 @@ checks:
       hundredths of a decade in H; 0.1 allows for it plus the 7th-order polynomial's error.
       On virtual_wlf one global polynomial cannot follow the two plateaus and this check
       fails (0.33 decades): a finding about the paper's route, reported, not hidden.
-    not_applicable_when:
-      file: results/prony/metrics.json
-      key: staircase_rms_log10E
-      equals: null
-      reason: >-
-        the paper's staircase on this eq. 5 spectrum was refused (negative moduli: eq. 5 on
-        the 7th-order polynomial cannot follow this master curve, the same finding), so the
-        spectrum feeds no card; the card is by least squares and the gap of eq. 5 to the
-        truth stays in the report's truth table
 
   # --- Prony series -------------------------------------------------------------------------
   - name: prony_rms_log10E_vs_master_curve

@@ -592,9 +592,16 @@ def abaqus_block(series: PronySeries, material_name: str = "SMP") -> str:
             f"{_fmt(series.shift.T_ref)}, {_fmt(series.shift.C1)}, {_fmt(series.shift.C2)}",
         ]
     else:
+        why = (
+            "the shift function is a polynomial in T, which *TRS",
+            "** (WLF or Arrhenius) cannot represent. Supply it with user subroutine UTRS,",
+        )
+        if series.shift.kind == "arrhenius":
+            why = ("not for the Arrhenius shift function below:", "** supply it with UTRS,")
         lines += [
-            f"** *TRS is not written for the {series.shift.kind} shift function below: supply",
-            "** it with user subroutine UTRS, or tabulate it. Reduced time: dt_r = dt / a(T).",
+            f"** *TRS is not written: {why[0]}",
+            why[1],
+            "** or tabulate it. Reduced time: dt_r = dt / a(T).",
         ]
         lines += _shift_comment_lines(series.shift, "**")
     return "\n".join(lines) + "\n"

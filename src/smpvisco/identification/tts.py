@@ -78,10 +78,11 @@ and among the laws within ``PARSIMONY_AICC`` = 2 of the lowest AICc (equally sup
 Burnham & Anderson's rule of thumb) the one with fewest parameters is selected, the lowest
 AICc among those.  Arrhenius is WLF with C2 = T_ref + 273.15 K, so on Arrhenius data WLF
 fits as well plus noise; without this rule WLF won by 0.02 AICc on the virtual acrylate
-(C2 = 356.8 K for 358.15), and the rule was adopted on seeing that.  AICc rather than AIC: with n = 10-30 factors and K up
-to 5, n / K is far below the ~40 above which the two agree, and plain AIC lets the
-four-coefficient cubic, which can bend to follow almost any smooth law, win on noise
-alone far more often.  Plain AIC = n ln(WRSS / n) + 2 p is reported beside it.
+(C2 = 356.8 K for 358.15), and the rule was adopted on seeing that.  AICc rather than
+AIC: with n = 10-30 factors and K up to 5, n / K is far below the ~40 above which the
+two agree, and plain AIC lets the four-coefficient cubic, which can bend to follow almost
+any smooth law, win on noise alone far more often.  Plain AIC = n ln(WRSS / n) + 2 p is
+reported beside it.
 """
 
 from __future__ import annotations
