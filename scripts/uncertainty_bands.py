@@ -26,7 +26,9 @@ with pipeline_step(snakemake) as log:
         replicates.extend(batch["replicates"])
     u = snakemake.params.uncertainty
     config = snakemake.params.identification
-    grid = PredictionGrid.on_times(config, log10_t)
+    grid = PredictionGrid.on_times(
+        config, log10_t, data_temperatures_C=replicates[0]["temperature_C"]
+    )
     replicates = [with_sweep(r, grid) for r in replicates]
     card = PronySeries.load_json(snakemake.input.prony)
     master = read_identification(

@@ -153,3 +153,27 @@ def test_tan_delta_peak_check_is_not_applicable_only_without_a_true_peak(tmp_pat
     assert row["status"] == NOT_APPLICABLE and "no peak inside the sweep range" in row["reason"]
     assert _tan_delta_rows(tmp_path / "peaked", truth_at_edge=False)["status"] == FAIL
     assert _tan_delta_rows(tmp_path / "measured", truth_at_edge=None)["status"] == FAIL
+
+
+def _eq5_spectrum_row(tmp_path, card_spectrum):
+    (tmp_path / "results/prony").mkdir(parents=True, exist_ok=True)
+    (tmp_path / "results/prony/metrics.json").write_text(
+        json.dumps({"card_spectrum": card_spectrum})
+    )
+    truth = {"spectrum": {"ss_paper": {"max_abs_log10H": 0.207}}}
+    (tmp_path / TRUTH).parent.mkdir(parents=True, exist_ok=True)
+    (tmp_path / TRUTH).write_text(json.dumps(truth))
+    reasons = not_applicable_reasons(TOLERANCES, "any", [], root=tmp_path)
+    name = "spectrum_schwarzl_staverman_H_vs_truth"
+    check = next(c for c in load_checks(TOLERANCES) if c.name == name)
+    return evaluate([check], tmp_path, reasons).iloc[0]
+
+
+def test_eq5_spectrum_gates_only_a_card_built_on_it(tmp_path):
+    """The eq. 5 spectrum's error vs truth (0.207 decades, as measured on the virtual
+    acrylate) fails where the staircase card takes its moduli from it, and is n/a (with
+    the reason) where the card comes from the NNLS spectrum or from least squares."""
+    assert _eq5_spectrum_row(tmp_path / "ss", "schwarzl_staverman")["status"] == FAIL
+    for route in ("nnls", "none"):
+        row = _eq5_spectrum_row(tmp_path / route, route)
+        assert row["status"] == NOT_APPLICABLE and "eq. 5 spectrum" in row["reason"]

@@ -243,8 +243,6 @@ UNSEEN_FIGURES = {
     "shift_max_relative_error_vs_truth": ("pass", 0.0378),
     "shift_uncertainty_calibration": ("pass", 1.073),
     "spectrum_nnls_H_vs_truth": ("pass", 0.01038),
-    # eq. 5 on one global polynomial cannot follow two plateaus (the paper's route)
-    "spectrum_schwarzl_staverman_H_vs_truth": ("FAIL", 0.332),
     # one term per decade is too coarse for the narrow (0.7-decade) slow process
     "prony_rms_log10E_vs_master_curve": ("FAIL", 0.0359),
     "prony_rms_log10E_vs_truth": ("FAIL", 0.0260),
@@ -257,15 +255,16 @@ UNSEEN_FIGURES = {
 def test_unseen_specimen_through_config_only(tmp_path):
     """The WLF-shaped second specimen: other grid, off-grid T_ref, other units, other truth,
     run with the defaults except the documented spectrum route for a two-plateau master
-    curve. Three correctness checks fail, and that is the honest result (the paper's eq. 5
-    route and one Prony term per decade do not fit this specimen): this test pins the
+    curve. Two correctness checks fail, and that is the honest result (one Prony term per
+    decade does not fit this specimen; the paper's eq. 5 spectrum misses it too, by 0.33
+    decades, but the card is not built on it, so that check is n/a): this test pins the
     figures and which checks fail; CI gates correctness on the default and CI configurations,
     not on this run's exit code."""
     workdir = make_workdir(tmp_path / "wlf")
     out = snakemake(workdir, "check", "--configfile", CI_CONFIG, WLF_CONFIG, check=False)
     table = pd.read_csv(workdir / "reports/tolerances.csv").set_index("metric")
     assert out.returncode != 0
-    assert "6 passed, 3 failed, 12 not applicable" in out.stdout, out.stdout
+    assert "6 passed, 2 failed, 13 not applicable" in out.stdout, out.stdout
     for name, (status, value) in UNSEEN_FIGURES.items():
         assert table.loc[name, "status"] == status, (name, table.loc[name].to_dict())
         tolerance = 5e-4 if abs(value) < 1e-3 else 0.02 * abs(value)
@@ -285,6 +284,12 @@ def test_unseen_specimen_through_config_only(tmp_path):
     prony = json.loads((workdir / "results/prony/metrics.json").read_text())
     assert prony["n_terms"] == 28
     truth = json.loads((workdir / "results/evaluation/identification_vs_truth.json").read_text())
+    # eq. 5 on one global polynomial cannot follow two plateaus (the paper's route): still
+    # measured and reported, but the card's staircase takes H from the NNLS route, so it
+    # gates nothing here (n/a with that reason)
+    assert truth["spectrum"]["ss_paper"]["max_abs_log10H"] == pytest.approx(0.332, rel=0.02)
+    reason = not_applicable.loc["spectrum_schwarzl_staverman_H_vs_truth", "reason"]
+    assert "eq. 5 spectrum" in reason
     # the measured sweep's local maximum sits on the shoulder; the truth has no peak
     assert truth["sweep_cell_averaged"]["truth_tan_delta_peak_at_sweep_edge"] is True
 

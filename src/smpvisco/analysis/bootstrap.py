@@ -53,6 +53,7 @@ import pandas as pd
 from smpvisco.core.errors import InputError
 from smpvisco.identification import dma
 from smpvisco.identification.chain import Identification, identify
+from smpvisco.identification.master_input import temperature_range
 from smpvisco.identification.prony import PronySeries, prony_from_config
 from smpvisco.identification.prony_fit import least_squares_from_config
 
@@ -84,12 +85,22 @@ class PredictionGrid:
         return cls.on_times(config, reduced_times(log10_t_span, points))
 
     @classmethod
-    def on_times(cls, config: dict, log10_t) -> PredictionGrid:
-        """E(t) at the given reduced times; the DMA section's temperatures and frequency."""
+    def on_times(cls, config: dict, log10_t, *, data_temperatures_C=None) -> PredictionGrid:
+        """E(t) at the given reduced times; the DMA section's temperatures and frequency.
+
+        A null ``dma.T_min`` / ``T_max`` takes the data's span (``data_temperatures_C``, the
+        shift factors' temperatures), exactly as the sweep prediction of the card does.
+        """
         d = config["dma"]
+        temperatures = data_temperatures_C
+        if temperatures is None:
+            if d.get("T_min") is None or d.get("T_max") is None:
+                raise ValueError("dma.T_min/T_max null: the data's temperatures are needed")
+            temperatures = (d["T_min"], d["T_max"])
+        T_min, T_max = temperature_range(d, temperatures)
         return cls(
             log10_t=np.asarray(log10_t, dtype=float),
-            temperatures_C=dma.temperature_grid(d["T_min"], d["T_max"], d["dT"]),
+            temperatures_C=dma.temperature_grid(T_min, T_max, d["dT"]),
             frequency_hz=float(d["frequency_hz"]),
             cell_average=bool(d["cell_average"]),
         )

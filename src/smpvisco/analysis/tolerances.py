@@ -128,7 +128,9 @@ def not_applicable_reasons(path, configuration: str | None = None, stages=None, 
             reasons[entry["name"]] = f"stage '{stage}' is switched off (config stages.{stage})"
         elif condition and root is not None:
             value, _ = _lookup(root, condition["file"], condition["key"])
-            if value is not _ABSENT and value == condition["equals"]:
+            equals = condition["equals"]
+            matches = value in equals if isinstance(equals, list) else value == equals
+            if value is not _ABSENT and matches:
                 reasons[entry["name"]] = (
                     f"{condition['reason']} ({condition['key']} = {json.dumps(value)})"
                 )

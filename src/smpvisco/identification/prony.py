@@ -583,6 +583,11 @@ def _shift_comment_lines(shift: ShiftFunction, prefix: str) -> list[str]:
             f"{prefix} coefficients, highest power first: "
             + ", ".join(_fmt(c) for c in shift.coefficients),
         ]
+    if shift.kind == "arrhenius":
+        return [
+            f"{prefix} log10 a(T) = Ea / (R ln 10) (1/T - 1/T_ref), T in K, "
+            f"Ea = {_fmt(shift.Ea)} J/mol, T_ref = {_fmt(shift.T_ref)} degC"
+        ]
     return [
         f"{prefix} log10 a(T) = -C1 (T - T_ref) / (C2 + T - T_ref), C1 = {_fmt(shift.C1)}, "
         f"C2 = {_fmt(shift.C2)}, T_ref = {_fmt(shift.T_ref)} degC"
@@ -618,9 +623,15 @@ def abaqus_block(series: PronySeries, material_name: str = "SMP") -> str:
             f"{_fmt(series.shift.T_ref)}, {_fmt(series.shift.C1)}, {_fmt(series.shift.C2)}",
         ]
     else:
-        lines += [
-            "** *TRS is not written: the shift function is a polynomial in T, which *TRS",
+        why = (
+            "the shift function is a polynomial in T, which *TRS",
             "** (WLF or Arrhenius) cannot represent. Supply it with user subroutine UTRS,",
+        )
+        if series.shift.kind == "arrhenius":
+            why = ("not for the Arrhenius shift function below:", "** supply it with UTRS,")
+        lines += [
+            f"** *TRS is not written: {why[0]}",
+            why[1],
             "** or tabulate it. Reduced time: dt_r = dt / a(T).",
         ]
         lines += _shift_comment_lines(series.shift, "**")

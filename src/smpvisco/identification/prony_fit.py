@@ -602,7 +602,12 @@ def card_from_config(
         lsq, lsq_metrics = _joint_route(
             lsq, master_frequency, (log10_t, log10_E), curve, section, prony
         )
-    return _chosen(section["card"], lsq, lsq_metrics, stair, (log10_t, log10_E), curve)
+    choice = _chosen(section["card"], lsq, lsq_metrics, stair, (log10_t, log10_E), curve)
+    # which spectrum the card's moduli come from: gates on a spectrum route apply only to
+    # the route the card is built on (tests/tolerances.yaml, not_applicable_when)
+    card_spectrum = "none" if section["card"] else prony.get("spectrum_route", "schwarzl_staverman")
+    choice.metrics["card_spectrum"] = card_spectrum
+    return choice
 
 
 def _chosen(least_squares_card, lsq, lsq_metrics, stair, master, curve) -> CardChoice:

@@ -187,7 +187,7 @@ def fig2_shift_factors(
         label=r"recovered (±2$\sigma$)",
     )
     T_line = np.linspace(T.min(), T.max(), 300)
-    styles = {"polynomial": "-", "wlf": "--"}
+    styles = {"polynomial": "-", "wlf": "--", "arrhenius": ":"}
     for k, (name, shift) in enumerate(fits.items()):
         colour = f"C{k + 1}"
         ax.plot(

@@ -33,7 +33,7 @@ properties:
         configurations: {type: array, items: {type: string}, minItems: 1, description: the report.configuration values the check applies to (all when absent)}
         not_applicable_when:
           title: not-applicable condition
-          description: the check is not applicable when the value at key of file equals `equals`
+          description: the check is not applicable when the value at key of file equals `equals` (or is one of a list)
           type: object
           additionalProperties: false
           required: [file, key, equals, reason]
