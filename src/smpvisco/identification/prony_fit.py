@@ -598,20 +598,20 @@ def card_from_config(
         margin_decades=float(prony.get("margin_decades", 0.0)),
         E_eq=lsq.series.E_eq if section.get("E_eq", "rule") == "rule" else None,
     )
+    master = (log10_t, log10_E)
     if master_frequency is not None and len(master_frequency):
-        lsq, lsq_metrics = _joint_route(
-            lsq, master_frequency, (log10_t, log10_E), curve, section, prony
-        )
-    choice = _chosen(section["card"], lsq, lsq_metrics, stair, (log10_t, log10_E), curve)
-    # which spectrum the card's moduli come from: gates on a spectrum route apply only to
-    # the route the card is built on (tests/tolerances.yaml, not_applicable_when)
-    card_spectrum = "none" if section["card"] else prony.get("spectrum_route", "schwarzl_staverman")
-    choice.metrics["card_spectrum"] = card_spectrum
-    return choice
+        lsq, lsq_metrics = _joint_route(lsq, master_frequency, master, curve, section, prony)
+    route = prony.get("spectrum_route", "schwarzl_staverman")
+    return _chosen(section["card"], lsq, lsq_metrics, stair, master, curve, spectrum_route=route)
 
 
-def _chosen(least_squares_card, lsq, lsq_metrics, stair, master, curve) -> CardChoice:
-    """The card of the configured route with both routes' numbers in its metrics."""
+def _chosen(
+    least_squares_card, lsq, lsq_metrics, stair, master, curve, *, spectrum_route
+) -> CardChoice:
+    """The card of the configured route with both routes' numbers in its metrics, and
+    ``card_spectrum``: the spectrum the card's moduli come from (``none`` for least squares);
+    a gate on a spectrum route applies only to the route the card is built on
+    (tests/tolerances.yaml, not_applicable_when)."""
     if least_squares_card:
         metrics = dict(lsq_metrics)
         metrics["staircase_rms_log10E"] = (
@@ -622,6 +622,7 @@ def _chosen(least_squares_card, lsq, lsq_metrics, stair, master, curve) -> CardC
         metrics = stair.metrics(*master)
         metrics["route"] = "staircase"
         series, negatives = stair.series, stair.negative_moduli
+    metrics["card_spectrum"] = "none" if least_squares_card else spectrum_route
     for key in ("prony_rms_log10E", "prony_max_log10E", "n_terms", "n_terms_requested"):
         metrics[f"least_squares_{key.removeprefix('prony_')}"] = lsq_metrics[key]
     return CardChoice(series, metrics, curve, tuple(negatives))
