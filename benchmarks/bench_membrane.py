@@ -41,6 +41,7 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse.linalg as spla
 import yaml
+from snakemake.utils import validate
 
 from smpvisco.fe.driver import build_membrane, recovery_metrics
 from smpvisco.fe.newton import SolverOptions, factorize, newton
@@ -280,6 +281,8 @@ def main(argv=None):
     parser.add_argument("--orderings", action="store_true", help="also time splu orderings")
     args = parser.parse_args(argv)
     config = yaml.safe_load(Path(args.config).read_text())
+    # as the Snakefile sees it: the schema fills the defaults (the default mesh among them)
+    validate(config, schema=str(ROOT / "workflow/schemas/config.schema.yaml"))
     section = {**STUDY_MESHES, **config["membrane"]}
     if not args.protocol:
         args.meshes = args.meshes or ["mesh", "mesh_fine"]

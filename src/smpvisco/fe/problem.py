@@ -6,6 +6,12 @@ control) enter through ``prescribed_values``. The time spent in the constitutive
 in the element kernels plus scatter, and in the linear solver is accumulated in
 ``Timers`` for the benchmark (CPU time of the process, so that other jobs on the machine
 do not count).
+
+Assembly routes (``Problem.assembly``): "compiled" (default), the numba element loop of
+``smpvisco.fe.assembly_kernel`` writing straight into the reduced residual and CSC data
+through a scatter map built once per problem; "numpy", the reference route
+(``assembly.element_response`` + ``ScatterPattern``). tests/test_fe_assembly_kernel.py
+compares the two.
 """
 
 from __future__ import annotations
@@ -22,6 +28,7 @@ from smpvisco.fe.assembly import (
     discretise,
     element_response,
 )
+from smpvisco.fe.assembly_kernel import ScatterMap, reduced_response
 from smpvisco.fe.mesh import CellMesh
 from smpvisco.fe.periodic import DofMap, build_dofmap
 
@@ -76,6 +83,17 @@ class Problem:
     pattern: ScatterPattern
     length_scale: float = 1.0
     timers: Timers = field(default_factory=Timers)
+    assembly: str = "compiled"
+    _scatter_map: ScatterMap | None = field(default=None, repr=False, compare=False)
+
+    ASSEMBLY_ROUTES = ("compiled", "numpy")
+
+    @property
+    def scatter_map(self) -> ScatterMap:
+        """Element DOF pair -> CSC data position, built on first use (once per problem)."""
+        if self._scatter_map is None:
+            self._scatter_map = ScatterMap.from_pattern(self.dofmap.element_map, self.pattern)
+        return self._scatter_map
 
     @classmethod
     def from_parts(
@@ -94,18 +112,33 @@ class Problem:
         top: str = "prescribed",
         disc: Discretisation | None = None,
         timers: Timers | None = None,
+        *,
+        assembly: str = "compiled",
     ) -> Problem:
         disc = discretise(cell) if disc is None else disc
         dofmap = build_dofmap(cell, disc.conn, in_plane=in_plane, top=top)
         pattern = ScatterPattern.build(dofmap.element_map, dofmap.n)
         return cls(
-            cell, disc, constitutive, dofmap, pattern, cell.geometry.pitch, timers or Timers()
+            cell,
+            disc,
+            constitutive,
+            dofmap,
+            pattern,
+            cell.geometry.pitch,
+            timers or Timers(),
+            assembly=assembly,
         )
 
     def with_top(self, top: str) -> Problem:
         """Same mesh and material, other top-face condition (shares discretisation, timers)."""
         return Problem.build(
-            self.cell, self.constitutive, self.dofmap.in_plane, top, self.disc, self.timers
+            self.cell,
+            self.constitutive,
+            self.dofmap.in_plane,
+            top,
+            self.disc,
+            self.timers,
+            assembly=self.assembly,
         )
 
     @property
@@ -135,6 +168,12 @@ class Problem:
         f_ext: np.ndarray | None = None,
         tangent: bool = True,
     ) -> Evaluation:
+        if self.assembly not in self.ASSEMBLY_ROUTES:
+            raise ValueError(
+                f"assembly must be one of {self.ASSEMBLY_ROUTES}, got {self.assembly!r}"
+            )
+        if self.assembly == "compiled":
+            return self._evaluate_compiled(a, prescribed, state, dt_reduced, f_ext, tangent)
         t0 = time.process_time()
         t_mat0 = self.timers.constitutive
         w, H = self.fields(a, prescribed)
@@ -167,6 +206,35 @@ class Problem:
             pressure=er.pressure,
             force_scale=scale,
             min_J=er.min_J,
+        )
+
+    def _evaluate_compiled(self, a, prescribed, state, dt_reduced, f_ext, tangent):
+        t0 = time.process_time()
+        t_mat0 = self.timers.constitutive
+        res = reduced_response(
+            self.disc,
+            _TimedConstitutive(self.constitutive, self.timers),
+            self.fields(a, prescribed),
+            self.dofmap.macro,
+            state=state,
+            dt_reduced=dt_reduced,
+            tangent=tangent,
+            scatter=(self.pattern, self.scatter_map),
+        )
+        self.timers.evaluations += 1
+        self._book(t0, t_mat0)
+        if res.r is None:
+            return Evaluation(ok=False, min_J=res.min_J)
+        r = res.r if f_ext is None else res.r - f_ext
+        return Evaluation(
+            ok=True,
+            r=r,
+            K=res.K,
+            state=res.state,
+            theta=res.theta,
+            pressure=res.pressure,
+            force_scale=float(np.linalg.norm(res.scale)),
+            min_J=res.min_J,
         )
 
     def nodal_forces(self, a, prescribed, state, dt_reduced) -> np.ndarray:

@@ -59,16 +59,31 @@ NOT_CONVERGED = 3
 _JACOBI_SWEEPS = 50
 
 
-def _jit(fn=None, **options):
+def cached_njit(fn=None, **options):
     """njit with the on-disk cache; without any writable cache location (numba tries
     NUMBA_CACHE_DIR, the source tree's __pycache__, then the user's cache directory) the
-    kernel is compiled once per process instead of failing at import."""
+    kernel is compiled once per process instead of failing at import.
+
+    Parameters
+    ----------
+    fn : callable, optional
+        The function to compile (None: return a decorator taking it).
+    **options
+        Further ``numba.njit`` options.
+
+    Returns
+    -------
+    numba dispatcher, or a decorator when ``fn`` is None
+    """
     if fn is None:
-        return lambda f: _jit(f, **options)
+        return lambda f: cached_njit(f, **options)
     try:
         return njit(cache=True, **options)(fn)
     except RuntimeError:
         return njit(**options)(fn)
+
+
+_jit = cached_njit
 
 
 @_jit
