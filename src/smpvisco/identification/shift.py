@@ -16,6 +16,7 @@ carries one):
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
@@ -82,6 +83,15 @@ class ShiftFunction:
         raise ValueError(f"unknown shift function kind {kind!r}")
 
 
+@lru_cache(maxsize=8)
+def _gauss_legendre(n: int):
+    # the nodes are an eigenvalue problem: computed once per n, not once per strip step
+    x, w = np.polynomial.legendre.leggauss(n)
+    x.setflags(write=False)
+    w.setflags(write=False)
+    return x, w
+
+
 def reduced_time_increment(
     shift: ShiftFunction | None,
     T0: float,
@@ -107,7 +117,7 @@ def reduced_time_increment(
     lm = float(shift.log10a(0.5 * (T0 + T1)))
     spread = max(abs(l1 - l0), abs(lm - l0))
     n_sub = max(1, int(np.ceil(spread / max_log10a_per_subinterval)))
-    x, w = np.polynomial.legendre.leggauss(int(gauss_points))
+    x, w = _gauss_legendre(int(gauss_points))
     edges = np.linspace(0.0, 1.0, n_sub + 1)
     half = 0.5 * np.diff(edges)[:, None]
     s = (0.5 * (edges[:-1, None] + edges[1:, None]) + half * x).ravel()
