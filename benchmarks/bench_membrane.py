@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import dataclasses
 import statistics
 import time
 from pathlib import Path
@@ -43,11 +44,15 @@ import scipy.sparse.linalg as spla
 import yaml
 from snakemake.utils import validate
 
+from smpvisco.fe.assembly import constitutive_from_material
 from smpvisco.fe.driver import build_membrane, recovery_metrics
-from smpvisco.fe.newton import SolverOptions, factorize, newton
+from smpvisco.fe.mesh import build_block_cell
+from smpvisco.fe.newton import SolverOptions, factorize, newton, pardiso_available
 from smpvisco.fe.output import write_run
+from smpvisco.fe.problem import Problem
 from smpvisco.fe.stepping import FESolveError, run_protocol
 from smpvisco.mechanics import kernel
+from smpvisco.mechanics.material import ViscoelasticMaterial
 from smpvisco.synthetic import virtual
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -160,24 +165,29 @@ def compressed_state(problem, strain, dt):
 
 
 def ours_iteration(problem, point, dt, repeats):
-    """CPU seconds of one Newton iteration of ours: (material, evaluate total, solve)."""
+    """CPU seconds of one Newton iteration of ours: a dict with the material update, the
+    whole evaluation (compiled assembly, and the NumPy reference route for comparison) and
+    factorisation + solve by SuperLU and (when installed) by PARDISO, analysis reused."""
     a, pv, state = point
-    options = SolverOptions()
     problem.timers.constitutive = 0.0
     n0 = problem.timers.evaluations
 
     def evaluate():
         return problem.evaluate(a, pv, state, dt)
 
-    t_eval = _cpu_median(evaluate, repeats)
-    material = problem.timers.constitutive / max(problem.timers.evaluations - n0, 1)
+    out = {"evaluate": _cpu_median(evaluate, repeats)}
+    out["material"] = problem.timers.constitutive / max(problem.timers.evaluations - n0, 1)
+    reference = dataclasses.replace(problem, assembly="numpy")
+    out["evaluate_numpy"] = _cpu_median(
+        lambda: reference.evaluate(a, pv, state, dt), max(1, repeats // 2)
+    )
     ev = evaluate()
-
-    def solve():
-        return factorize(ev.K, options).solve(ev.r)
-
-    t_solve = _cpu_median(solve, repeats)
-    return material, t_eval, t_solve
+    for solver in ("superlu", "pardiso"):
+        if solver == "pardiso" and not pardiso_available():
+            continue
+        options = SolverOptions.from_dict({"linear_solver": solver})
+        out[solver] = _cpu_median(lambda o=options: factorize(ev.K, o).solve(ev.r), repeats)
+    return out
 
 
 def felupe_iteration(problem, displacement, shear, bulk, repeats):
@@ -219,9 +229,25 @@ def felupe_iteration(problem, displacement, shear, bulk, repeats):
     return t_assembly, t_total, int(dof1.size)
 
 
+def warm_up():
+    """Compile or load (numba's disk cache) the material and assembly kernels; print both."""
+    material = kernel.warm_up()
+    t0 = time.perf_counter()
+    cell = build_block_cell(n=1, size=1.0, thickness=0.5)
+    mat = ViscoelasticMaterial(1.0, 100.0, np.array([1.0]), np.array([1.0]))
+    problem = Problem.build(cell, constitutive_from_material(mat))
+    state = problem.constitutive.initial_state((cell.n_elements, problem.disc.n_quad))
+    problem.evaluate(np.zeros(problem.n), problem.prescribed_values(-0.01), state, 1.0)
+    assembly = time.perf_counter() - t0
+    print(
+        f"kernel load/compile: material {material:.2f} s, assembly {assembly:.2f} s "
+        "(paid once per process; compiled once per checkout, cached in __pycache__)"
+    )
+
+
 def bench_iterations(section, paper, args):
     """Print seconds per Newton iteration of ours and FElupe's, and their ratios."""
-    print(f"kernel load/compile: {kernel.warm_up():.2f} s (paid once, cached on disk)")
+    warm_up()
     print(
         "per Newton iteration, CPU s, median of "
         f"{args.repeats} (ours: material + assembly + solve; FElupe: assembly + solve)"
@@ -231,28 +257,38 @@ def bench_iterations(section, paper, args):
             card = material_card(terms, paper) if terms else _elastic_card(paper)
             problem, _, _, _ = build_membrane(section, card, mesh_key)
             point = compressed_state(problem, -0.02, args.dt)
-            material, t_eval, t_solve = ours_iteration(problem, point, args.dt, args.repeats)
-            ours = t_eval + t_solve
-            mu = problem.constitutive.shear_modulus
+            t = ours_iteration(problem, point, args.dt, args.repeats)
             fe = felupe_iteration(
                 problem,
                 problem.displacement(*point[:2]),
-                mu,
+                problem.constitutive.shear_modulus,
                 problem.constitutive.bulk_modulus,
                 args.repeats,
             )
-            line = (
-                f"{mesh_key:>10} hex {problem.cell.n_elements:5d} N = {terms:2d}: ours "
-                f"{ours:.4f} s (material {material:.4f}, assembly {t_eval - material:.4f}, "
-                f"solve {t_solve:.4f}; {problem.n} DOFs)"
-            )
-            if fe is not None:
-                fe_assembly, fe_total, fe_dofs = fe
-                line += (
-                    f"  FElupe {fe_total:.4f} s (assembly {fe_assembly:.4f}; {fe_dofs} DOFs)"
-                    f"  ratio {ours / fe_total:.2f}"
-                )
-            print(line, flush=True)
+            print(_iteration_line(mesh_key, problem, terms, t, fe), flush=True)
+
+
+def _iteration_line(mesh_key, problem, terms, t, fe):
+    """One table row: ours with SuperLU (and PARDISO), FElupe, and the ratios."""
+    assembly = t["evaluate"] - t["material"]
+    ours = t["evaluate"] + t["superlu"]
+    line = (
+        f"{mesh_key:>10} hex {problem.cell.n_elements:5d} N = {terms:2d}: ours {ours:.4f} s "
+        f"(material {t['material']:.4f}, assembly {assembly:.4f} [NumPy route "
+        f"{t['evaluate_numpy'] - t['material']:.4f}], SuperLU {t['superlu']:.4f}; "
+        f"{problem.n} DOFs)"
+    )
+    if "pardiso" in t:
+        line += f"; with PARDISO {t['evaluate'] + t['pardiso']:.4f} s (solve {t['pardiso']:.4f})"
+    if fe is not None:
+        fe_assembly, fe_total, fe_dofs = fe
+        line += (
+            f"  FElupe {fe_total:.4f} s (assembly {fe_assembly:.4f}; {fe_dofs} DOFs)"
+            f"  ratio {ours / fe_total:.2f}"
+        )
+        if "pardiso" in t:
+            line += f" (with PARDISO {(t['evaluate'] + t['pardiso']) / fe_total:.2f})"
+    return line
 
 
 def _elastic_card(paper):
@@ -279,6 +315,9 @@ def main(argv=None):
     parser.add_argument("--dt", type=float, default=5.0, help="reduced-time increment, s")
     parser.add_argument("--out", default=None)
     parser.add_argument("--orderings", action="store_true", help="also time splu orderings")
+    parser.add_argument(
+        "--linear-solver", choices=["superlu", "pardiso"], default=None, help="protocol runs"
+    )
     args = parser.parse_args(argv)
     config = yaml.safe_load(Path(args.config).read_text())
     # as the Snakefile sees it: the schema fills the defaults (the default mesh among them)
@@ -289,7 +328,9 @@ def main(argv=None):
         bench_iterations(section, config["paper"], args)
         return
     args.meshes = args.meshes or ["mesh_ci", "mesh", "mesh_fine"]
-    print(f"kernel load/compile: {kernel.warm_up():.2f} s (paid once, cached on disk)")
+    warm_up()
+    if args.linear_solver:
+        section["solver"] = {**section.get("solver", {}), "linear_solver": args.linear_solver}
     card = material_card(args.terms, config["paper"])
     segs = args.segments + [args.segments[-1]] * (len(args.meshes) - len(args.segments))
     rows = []

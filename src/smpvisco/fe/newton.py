@@ -9,6 +9,19 @@ column permutation the factorisation is P K P^T = L U with U = D L^T for a symme
 so the number of negative diagonal entries of U is the number of negative eigenvalues of K
 (Sylvester's law of inertia): a free stability check at every converged step.
 
+Optional linear solver (``SolverOptions.linear_solver = "pardiso"``): PARDISO of Intel
+oneMKL through pypardiso (requirements-pardiso.txt; without it SuperLU is used, with a
+warning). K is symmetric (the consistent tangent of a hyperelastic-type incremental
+potential), so only its upper triangle is factorised, as symmetric indefinite
+(Bunch-Kaufman LDL^T, mtype -2), and the ordering and symbolic factorisation (PARDISO's
+phase 11) are computed once per sparsity pattern and reused by every later factorisation
+(phase 22): the pattern of the reduced tangent is fixed per problem. The negative
+eigenvalue count is PARDISO's inertia (None when a pivot had to be perturbed, then the
+stepping recounts with SuperLU). Measured on the 27-term tangent (benchmarks/bench_membrane.py
+--solvers, one thread, CPU): factorisation + solve 4.5 ms against SuperLU's 12 ms on the
+default mesh (2,286 DOFs), 23 against 73 ms on the 2,048-hexahedra mesh (8,686 DOFs);
+the solutions agree to 3e-12 relative (tests/test_fe_pardiso.py).
+
 Convergence: ||r|| <= max(rtol * s, atol_force), where s = ||sum_e |f_e| || is the size of
 the internal forces without cancellation (meaningful also when reactions vanish), and
 atol_force a floor for the unloaded state.
@@ -27,15 +40,20 @@ factorisation gives the inertia count for free.
 
 from __future__ import annotations
 
+import logging
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from smpvisco.core.options import options_from_mapping
 from smpvisco.core.schema import schema_defaults
 from smpvisco.fe.problem import Evaluation, Problem
+
+log = logging.getLogger(__name__)
+LINEAR_SOLVERS = ("superlu", "pardiso")
 
 
 @dataclass(frozen=True)
@@ -49,6 +67,7 @@ class SolverOptions:
     divergence: float  # growth over the best residual (after 4 iterations): failure
     permc_spec: str
     symmetric_mode: bool
+    linear_solver: str
 
     @classmethod
     def from_dict(cls, d: dict | None) -> SolverOptions:
@@ -78,7 +97,122 @@ class Factorization:
         return int(np.count_nonzero(self.lu.U.diagonal() < 0))
 
 
-def factorize(K, options: SolverOptions) -> Factorization:
+class PardisoFactorization:
+    """PARDISO LDL^T of the symmetric K (upper triangle), analysis reused per pattern."""
+
+    def __init__(self, K):
+        pattern = _pardiso_pattern(K)
+        self.solver, self.upper = pattern.solver, pattern.upper(K)
+        self._call(22, np.zeros((K.shape[0], 1)))
+        perturbed = int(self.solver.iparm[13])
+        self._negative = None if perturbed else int(self.solver.iparm[22])
+
+    def _call(self, phase: int, b: np.ndarray) -> np.ndarray:
+        import pypardiso
+
+        self.solver.set_phase(phase)
+        try:
+            return self.solver._call_pardiso(self.upper, b)
+        except pypardiso.pardiso_wrapper.PyPardisoError as exc:
+            raise RuntimeError(f"PARDISO: {exc}") from None
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        return self._call(33, np.ascontiguousarray(b, dtype=float).reshape(-1, 1)).ravel()
+
+    @property
+    def negative_pivots(self) -> int | None:
+        """Number of negative eigenvalues of K (PARDISO's inertia), or None if perturbed."""
+        return self._negative
+
+
+class _PardisoPattern:
+    """The upper triangle of one CSC pattern as PARDISO's CSR arrays, and its analysis.
+
+    The lower triangle of a CSC matrix (rows >= column) read as CSR is the upper triangle of
+    its transpose, which is K itself: the arrays are reused without a conversion.
+    """
+
+    def __init__(self, K):
+        import pypardiso
+
+        n = K.shape[0]
+        columns = np.repeat(np.arange(n), np.diff(K.indptr))
+        keep = K.indices >= columns
+        self.positions = np.flatnonzero(keep)
+        indptr = np.concatenate([[0], np.cumsum(np.bincount(columns[keep], minlength=n))])
+        self.indices = K.indices[keep].astype(np.int32)
+        self.indptr = indptr.astype(np.int32)
+        self.key = (K.indptr, K.indices)
+        self.solver = pypardiso.PyPardisoSolver(mtype=-2)
+        self.solver.msglvl = 0
+        self.solver.set_phase(11)
+        self.solver._call_pardiso(self.upper(K), np.zeros((n, 1)))
+
+    def upper(self, K):
+        return sp.csr_matrix((K.data[self.positions], self.indices, self.indptr), K.shape)
+
+    def matches(self, K) -> bool:
+        indptr, indices = self.key
+        return (K.indptr is indptr and K.indices is indices) or (
+            np.array_equal(K.indptr, indptr) and np.array_equal(K.indices, indices)
+        )
+
+
+_PARDISO_PATTERNS: list[_PardisoPattern] = []
+_PARDISO_KEPT = 4  # patterns (and analyses) kept: a problem and its other top conditions
+
+
+def _pardiso_pattern(K) -> _PardisoPattern:
+    for i, pattern in enumerate(_PARDISO_PATTERNS):
+        if pattern.matches(K):
+            _PARDISO_PATTERNS.insert(0, _PARDISO_PATTERNS.pop(i))
+            return pattern
+    if not K.has_sorted_indices:
+        raise ValueError("PARDISO needs sorted indices in each column of K")
+    pattern = _PardisoPattern(K)
+    _PARDISO_PATTERNS.insert(0, pattern)
+    for old in _PARDISO_PATTERNS[_PARDISO_KEPT:]:
+        old.solver.free_memory(everything=True)
+    del _PARDISO_PATTERNS[_PARDISO_KEPT:]
+    return pattern
+
+
+def pardiso_available() -> bool:
+    """Whether pypardiso (and MKL) can be imported."""
+    try:
+        import pypardiso  # noqa: F401
+    except (ImportError, OSError):
+        return False
+    return True
+
+
+_warned_fallback = []
+
+
+def factorize(K, options: SolverOptions):
+    """Factorisation of K with the solver named in ``options`` (SuperLU or PARDISO).
+
+    Parameters
+    ----------
+    K : scipy.sparse.csc_matrix
+        The reduced tangent (symmetric, sorted indices).
+    options : SolverOptions
+
+    Returns
+    -------
+    Factorization or PardisoFactorization
+        With ``solve(b)`` and ``negative_pivots``.
+    """
+    if options.linear_solver not in LINEAR_SOLVERS:
+        raise ValueError(
+            f"linear_solver must be one of {LINEAR_SOLVERS}, got {options.linear_solver!r}"
+        )
+    if options.linear_solver == "pardiso":
+        if pardiso_available():
+            return PardisoFactorization(K)
+        if not _warned_fallback:
+            log.warning("pypardiso is not installed (requirements-pardiso.txt): using SuperLU")
+            _warned_fallback.append(True)
     return Factorization(K, options.permc_spec, options.symmetric_mode)
 
 

@@ -84,6 +84,7 @@ $defs:
           divergence: {type: number, exclusiveMinimum: 1, default: 1.0e+4, description: residual growth over the best (after 4 iterations) that counts as failure}
           permc_spec: {type: string, enum: [NATURAL, MMD_ATA, MMD_AT_PLUS_A, COLAMD], default: MMD_AT_PLUS_A}
           symmetric_mode: {type: boolean, default: true}
+          linear_solver: {type: string, enum: [superlu, pardiso], default: superlu, description: "pardiso needs requirements-pardiso.txt (SuperLU otherwise)"}
       buckling:
         title: buckling options
         type: object
