@@ -6,7 +6,13 @@ ours (material update + tangent, assembly, factorisation and solve of the reduce
 system) and of FElupe's Q1/P0 nearly incompressible neo-Hooke body on the same mesh and the
 same deformed state (``SolidBodyNearlyIncompressible``; Dirichlet top/bottom faces,
 FElupe has no periodic constraints; vector + matrix assembly, partition, scipy solve).
-CPU time of one thread, median of ``--repeats``; the printed ratio is ours / FElupe.
+CPU time of one thread, median of ``--repeats``; the printed ratio is ours / FElupe. Ours
+is split into the material update, the compiled assembly (beside it, in brackets, the same
+evaluation by the NumPy reference route, ``Problem.assembly = "numpy"``: the "before") and
+SuperLU's factorisation + solve; when pypardiso is installed (requirements-pardiso.txt)
+the row also gives PARDISO's factorisation + solve (analysis reused, as in a Newton loop)
+and the ratio with it. The kernels' first-call cost (numba compile in a fresh checkout,
+else the load of the on-disk cache) is printed first and never timed in the table.
 The deformed state is a 2 % thickness compression at T_ref with a reduced-time increment
 of ``--dt`` s (the compression increments of the protocol), where about half of the 27
 branches are neither frozen nor relaxed. FElupe is a benchmark-only requirement
@@ -24,6 +30,7 @@ and the truth's shift function (eq. 10); the pipeline later feeds the identified
     .venv/bin/python benchmarks/bench_membrane.py                       # iteration ratios
     .venv/bin/python benchmarks/bench_membrane.py --protocol --meshes mesh
     .venv/bin/python benchmarks/bench_membrane.py --protocol --meshes mesh_ci --segments 1
+    .venv/bin/python benchmarks/bench_membrane.py --protocol --meshes mesh --linear-solver pardiso
 
 Prints tables; writes nothing unless ``--out DIR`` is given (then each run's artifacts).
 The material backend is the compiled kernel; ``SMPVISCO_MATERIAL_BACKEND=numpy`` times the

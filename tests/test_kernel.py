@@ -165,3 +165,33 @@ def test_fe_constitutive_compiled_equals_the_numpy_route(prune):
         assert rel(ref_s, as_material) < RTOL
     with pytest.raises(ValueError, match="point-first"):
         new_c.isochoric(F, ref_s, 1.0, False)
+
+
+@pytest.mark.parametrize("dt", [0.0, 1e-3, 1.0, 1e12, np.inf])
+def test_point_evaluator_is_evaluate_at_one_point(dt):
+    """The strip driver's buffered one-point call is the same kernel call as evaluate:
+    bitwise the same results, and arrays that later calls do not overwrite."""
+    from smpvisco.mechanics.material import PointEvaluator
+
+    point = PointEvaluator(MAT)
+    F, state = random_f(2, 0.2, 21), history(2, 23)
+    first = point(F[:, :, 0], state[..., 0], dt)
+    kept = {name: np.copy(getattr(first, name)) for name in first.__dataclass_fields__}
+    for p in (1, 0):
+        got = point(F[:, :, p], state[..., p], dt)
+        ref = evaluate(MAT, F[:, :, p], state[..., p], dt, backend="compiled")
+        for name in ref.__dataclass_fields__:
+            np.testing.assert_array_equal(getattr(got, name), getattr(ref, name), err_msg=name)
+    for name, value in kept.items():  # the first result was not overwritten by later calls
+        np.testing.assert_array_equal(getattr(first, name), value, err_msg=name)
+
+
+def test_point_evaluator_raises_like_evaluate():
+    from smpvisco.mechanics.material import PointEvaluator
+
+    point = PointEvaluator(MAT)
+    state = initial_state(MAT, ())
+    with pytest.raises(ValueError, match="det F must be positive"):
+        point(np.diag([1.0, 1.0, -1.0]), state, 1.0)
+    with pytest.raises(ValueError, match="dt_reduced must be >= 0"):
+        point(np.eye(3), state, -1.0)

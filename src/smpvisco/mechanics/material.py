@@ -446,17 +446,7 @@ def evaluate_point_first(
     )
     flags = (bool(volumetric), bool(tangent), bool(branch_stress))
     status, point, value = kernel.evaluate_points(inputs, params, flags, outputs)
-    if status == kernel.NON_POSITIVE_J:
-        J = np.linalg.det(inputs[0])
-        raise ValueError(f"det F must be positive; smallest value {np.min(J):.3e}")
-    if status == kernel.NOT_POSITIVE_DEFINITE:
-        raise ValueError("trial elastic left Cauchy-Green tensor is not positive definite")
-    if status == kernel.NOT_CONVERGED:
-        raise RuntimeError(
-            f"material return map did not converge in {_MAX_ITER} Newton iterations "
-            f"(largest remaining log-strain update {value:.3e} at point {point}); "
-            "check F and dt_reduced"
-        )
+    _raise_for_status(status, point, value, inputs[0])
     P, A, tau_total, Cv_new, tau_br, J = outputs
     return (
         P,
@@ -466,6 +456,96 @@ def evaluate_point_first(
         tau_br if branch_stress else None,
         J,
     )
+
+
+def _raise_for_status(status, point, value, F):
+    """The reference route's exceptions for the kernel's status codes (F: point-first)."""
+    from smpvisco.mechanics import kernel
+
+    if status == kernel.NON_POSITIVE_J:
+        J = np.linalg.det(F)
+        raise ValueError(f"det F must be positive; smallest value {np.min(J):.3e}")
+    if status == kernel.NOT_POSITIVE_DEFINITE:
+        raise ValueError("trial elastic left Cauchy-Green tensor is not positive definite")
+    if status == kernel.NOT_CONVERGED:
+        raise RuntimeError(
+            f"material return map did not converge in {_MAX_ITER} Newton iterations "
+            f"(largest remaining log-strain update {value:.3e} at point {point}); "
+            "check F and dt_reduced"
+        )
+
+
+class PointEvaluator:
+    """:func:`evaluate` at one material point with volumetric part and tangent (the strip
+    driver's call), the kernel's input and output buffers allocated once per material.
+
+    The same kernel call on the same inputs as :func:`evaluate` (bitwise the same
+    results), without the per-call checks, layout changes and allocations, which are about
+    a third of a one-point evaluation. With the "numpy" backend it calls :func:`evaluate`.
+
+    Parameters
+    ----------
+    mat : ViscoelasticMaterial
+    """
+
+    def __init__(self, mat: ViscoelasticMaterial):
+        self.mat = mat
+        N = mat.n_branches
+        self._params = (
+            mat._moduli,
+            mat.tau,
+            mat.kappa,
+            (_STEP_TOL, _MAX_STEP, _MAX_ITER),
+            (_EQUAL_EIG_RTOL, 0.0, np.inf),
+        )
+        self._inputs = (np.empty((1, 3, 3)), np.empty((1, N, 3, 3)), np.empty(1))
+        self._outputs = (
+            np.empty((1, 3, 3)),
+            np.empty((1, 3, 3, 3, 3)),
+            np.empty((1, 3, 3)),
+            np.empty((1, N, 3, 3)),
+            np.empty((1, N, 3, 3)),
+            np.empty(1),
+        )
+
+    def __call__(self, F, state, dt_reduced) -> MaterialResponse:
+        """Response at F (3, 3) from the branch state (N, 3, 3) over ``dt_reduced``.
+
+        Parameters
+        ----------
+        F : array (3, 3)
+        state : array (N, 3, 3)
+        dt_reduced : float
+
+        Returns
+        -------
+        MaterialResponse
+            Arrays owned by the caller (copies of the buffers).
+        """
+        from smpvisco.mechanics import kernel
+
+        if default_backend() != "compiled":
+            return evaluate(self.mat, F, state, dt_reduced)
+        if not float(dt_reduced) >= 0.0:
+            raise ValueError("dt_reduced must be >= 0 (inf allowed for fully relaxed branches)")
+        Fp, Cv, dt = self._inputs
+        Fp[0] = F
+        Cv[0] = state
+        dt[0] = dt_reduced
+        status, point, value = kernel.evaluate_points(
+            self._inputs, self._params, (True, True, True), self._outputs
+        )
+        _raise_for_status(status, point, value, Fp)
+        P, A, tau_total, Cv_new, tau_br, J = self._outputs
+        return MaterialResponse(
+            P=P[0].copy(),
+            A=A[0].copy(),
+            kirchhoff=tau_total[0].copy(),
+            cauchy=tau_total[0] / J[0],
+            state=Cv_new[0].copy(),
+            branch_kirchhoff=tau_br[0].copy(),
+            J=J.reshape(()).copy(),
+        )
 
 
 def _evaluate_points(mat, Fp, Cv, dt, volumetric, tangent):

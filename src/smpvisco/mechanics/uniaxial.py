@@ -47,7 +47,7 @@ from smpvisco.core.options import options_from_mapping
 from smpvisco.core.schema import schema_defaults
 from smpvisco.identification.shift import ShiftFunction
 from smpvisco.identification.shift import reduced_time_increment as shift_reduced_time
-from smpvisco.mechanics.material import ViscoelasticMaterial, evaluate, initial_state
+from smpvisco.mechanics.material import PointEvaluator, ViscoelasticMaterial, initial_state
 from smpvisco.mechanics.protocols import Protocol, Segment
 from smpvisco.mechanics.segments import SegmentTargets
 
@@ -126,17 +126,18 @@ def reduced_time_increment(shift: ShiftFunction, T0, T1, dt, control: StepContro
     )
 
 
-def _evaluate_strip(mat, lam, mu, cv_inv, dt_r):
+def _evaluate_strip(point, lam, mu, cv_inv, dt_r):
     F = np.diag([lam, mu, mu])
-    return evaluate(mat, F, cv_inv, dt_r)
+    return point(F, cv_inv, dt_r)
 
 
-def _solve_strain_control(mat, lam, mu_guess, cv_inv, dt_r):
-    """mu such that P_22 = 0 at prescribed lambda; returns (response, mu, evaluations)."""
+def _solve_strain_control(point, lam, mu_guess, cv_inv, dt_r):
+    """mu such that P_22 = 0 at prescribed lambda; returns (response, mu, evaluations).
+    ``point``: the material's ``PointEvaluator``."""
     mu = mu_guess
     previous = np.inf
     for it in range(1, _MAX_NEWTON + 1):
-        r = _evaluate_strip(mat, lam, mu, cv_inv, dt_r)
+        r = _evaluate_strip(point, lam, mu, cv_inv, dt_r)
         slope = r.A[1, 1, 1, 1] + r.A[1, 1, 2, 2]
         delta = -r.P[1, 1] / slope
         size = abs(delta) / mu
@@ -150,12 +151,12 @@ def _solve_strain_control(mat, lam, mu_guess, cv_inv, dt_r):
     )
 
 
-def _solve_force_control(mat, target, lam_guess, mu_guess, cv_inv, dt_r):
-    """(lambda, mu) such that P_11 = target and P_22 = 0."""
+def _solve_force_control(point, target, lam_guess, mu_guess, cv_inv, dt_r):
+    """(lambda, mu) such that P_11 = target and P_22 = 0 (``point``: a PointEvaluator)."""
     lam, mu = lam_guess, mu_guess
     previous = np.inf
     for it in range(1, _MAX_NEWTON + 1):
-        r = _evaluate_strip(mat, lam, mu, cv_inv, dt_r)
+        r = _evaluate_strip(point, lam, mu, cv_inv, dt_r)
         A = r.A
         jac = np.array(
             [
@@ -206,6 +207,11 @@ class _StripRun:
     ctl: StepControl
     rows: list
     counters: dict
+    point: PointEvaluator | None = None
+
+    def __post_init__(self):
+        if self.point is None:
+            self.point = PointEvaluator(self.mat)
 
 
 @dataclass
@@ -289,12 +295,12 @@ def _solve_step(run, seg, st, targets, cursor, *, dt: float, load: float) -> _St
             if not cursor.stepped:
                 # lateral guess from incompressibility keeps the first Newton short
                 mu_g = st.lateral * np.sqrt(st.stretch / lam)
-            r, mu, it = _solve_strain_control(run.mat, lam, mu_g, st.cv_inv, dt_r)
+            r, mu, it = _solve_strain_control(run.point, lam, mu_g, st.cv_inv, dt_r)
             run.counters["evaluations"] += it
             return _Step(r, lam, mu, dt, T1)
         target = load * targets.remaining_load_fraction(s1) if seg.kind == "release" else 0.0
         try:
-            r, lam, mu, it = _solve_force_control(run.mat, target, lam_g, mu_g, st.cv_inv, dt_r)
+            r, lam, mu, it = _solve_force_control(run.point, target, lam_g, mu_g, st.cv_inv, dt_r)
         except (RuntimeError, np.linalg.LinAlgError, ValueError):
             if dt > 1e-8:
                 dt *= 0.5
