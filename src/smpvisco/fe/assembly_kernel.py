@@ -13,6 +13,11 @@ Per Gauss point the loop forms F^-1 and J by cofactors, P = P_iso + p(theta_e) J
 with a tangent, A = A_iso + p(theta_e) d(J F^-T)/dF, all times the quadrature weight, and
 contracts them with the shape-function gradients (and the macroscopic DOFs' dF/dm); per
 element it adds the condensed rank-one term (U''(theta_e) / V_e) g_e g_e^T and scatters.
+
+Measured by benchmarks/bench_membrane.py (one thread, CPU time, medians of 5, 27-term card,
+two runs on a loaded 2-core machine): one evaluation outside the material update takes
+4.3-5.8 ms on the default mesh (512 hexahedra) against 19.9-29.6 ms by the NumPy route,
+and 20-34 ms against 84-94 ms on the 2,048-hexahedra mesh.
 """
 
 from __future__ import annotations
