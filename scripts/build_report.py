@@ -34,6 +34,12 @@ with pipeline_step(snakemake) as log:
     extra_figures = {
         k.removeprefix("extra_"): Path(v) for k, v in named.items() if k.startswith("extra_")
     }
+    # The opt-in mesh-convergence study (`snakemake mesh_convergence`, ~1.5 h) is shown when
+    # it was run; it is no input of the report, so a default run never pulls it in.
+    study = Path("results/membrane/convergence/summary.json")
+    if study.exists():
+        metrics["mesh_convergence"] = read_json(study)
+        extra_figures["mesh_convergence"] = Path("reports/figures/mesh_convergence.png")
     manifest = run_manifest([read_json(p) for p in snakemake.input.provenance_records])
     records = manifest["records"]
     config = snakemake.config

@@ -82,3 +82,147 @@ rule fig7:
 rule fig8:
     input:
         rules.plot_fig8.output.figure,
+
+
+# --- Opt-in studies of claim 8 (not in the default run) ------------------------------------
+# `snakemake -j1 mesh_convergence`: the protocol on each mesh of membrane.convergence (about
+# 1.5 h of CPU with the 8,192-hexahedra mesh); `snakemake -j2 onset_sensitivity`: protocol
+# variants on the default mesh (smpvisco.analysis.onset_sensitivity).
+from smpvisco.analysis import onset_sensitivity
+
+MESH_STUDY = config["membrane"]["convergence"]
+ONSET_VARIANTS = list(onset_sensitivity.VARIANTS)
+PROVENANCE_EXPANSIONS.update(
+    simulate_membrane_mesh=[],
+    membrane_convergence=[],
+    simulate_membrane_variant=[],
+    membrane_onset_sensitivity=[],
+)
+
+
+def membrane_without_study():
+    """The membrane section without the study list: adding a study mesh reruns no run."""
+    return {k: v for k, v in config["membrane"].items() if k != "convergence"}
+
+
+def membrane_with_study_mesh(wildcards):
+    """The membrane section with the study mesh under its name."""
+    mesh = MESH_STUDY["meshes"][wildcards.mesh]
+    return {**membrane_without_study(), wildcards.mesh: mesh}
+
+
+def membrane_variant(wildcards):
+    """The membrane section of one protocol variant of the onset study."""
+    changes = onset_sensitivity.VARIANTS[wildcards.variant]
+    return onset_sensitivity.variant_section(membrane_without_study(), **changes)
+
+
+rule simulate_membrane_mesh:
+    input:
+        prony=rules.discretise_prony.output.prony,
+    output:
+        metrics="results/membrane/convergence/{mesh}/metrics.json",
+        steps="results/membrane/convergence/{mesh}/steps.csv",
+        holes="results/membrane/convergence/{mesh}/holes.csv",
+        provenance="results/provenance/simulate_membrane_mesh_{mesh}.json",
+    log:
+        "logs/simulate_membrane_mesh_{mesh}.log",
+    benchmark:
+        "logs/benchmarks/simulate_membrane_mesh_{mesh}.tsv"
+    wildcard_constraints:
+        mesh="|".join(MESH_STUDY["meshes"]),
+    conda:
+        "../envs/smpvisco.yaml"
+    params:
+        code=script_code("membrane_convergence_run"),
+        membrane=membrane_with_study_mesh,
+        mesh_key=lambda wildcards: wildcards.mesh,
+    script:
+        "../../scripts/membrane_convergence_run.py"
+
+
+rule membrane_convergence:
+    input:
+        metrics=expand(
+            rules.simulate_membrane_mesh.output.metrics, mesh=MESH_STUDY["meshes"]
+        ),
+        steps=expand(
+            rules.simulate_membrane_mesh.output.steps, mesh=MESH_STUDY["meshes"]
+        ),
+    output:
+        table=report(
+            "results/membrane/convergence/convergence.csv",
+            caption="../report/mesh_convergence.rst",
+            category="Membrane",
+        ),
+        summary="results/membrane/convergence/summary.json",
+        figure="reports/figures/mesh_convergence.png",
+        provenance="results/provenance/membrane_convergence.json",
+    log:
+        "logs/membrane_convergence.log",
+    conda:
+        "../envs/smpvisco.yaml"
+    params:
+        code=script_code("membrane_convergence"),
+        membrane=config["membrane"],
+        names=list(MESH_STUDY["meshes"]),
+        paper_sequence=config["paper"].get("membrane_sequence_C"),
+    script:
+        "../../scripts/membrane_convergence.py"
+
+
+rule mesh_convergence:
+    input:
+        rules.membrane_convergence.output.table,
+        rules.membrane_convergence.output.figure,
+
+
+rule simulate_membrane_variant:
+    input:
+        prony=rules.discretise_prony.output.prony,
+    output:
+        metrics="results/membrane/onset/{variant}/metrics.json",
+        holes="results/membrane/onset/{variant}/holes.csv",
+        provenance="results/provenance/simulate_membrane_variant_{variant}.json",
+    log:
+        "logs/simulate_membrane_variant_{variant}.log",
+    benchmark:
+        "logs/benchmarks/simulate_membrane_variant_{variant}.tsv"
+    wildcard_constraints:
+        variant="|".join(ONSET_VARIANTS),
+    conda:
+        "../envs/smpvisco.yaml"
+    params:
+        code=script_code("membrane_convergence_run"),
+        membrane=membrane_variant,
+        mesh_key=config["membrane"]["mesh_key"],
+    script:
+        "../../scripts/membrane_convergence_run.py"
+
+
+rule membrane_onset_sensitivity:
+    input:
+        metrics=expand(
+            rules.simulate_membrane_variant.output.metrics, variant=ONSET_VARIANTS
+        ),
+        holes=expand(
+            rules.simulate_membrane_variant.output.holes, variant=ONSET_VARIANTS
+        ),
+    output:
+        table="results/membrane/onset/onset_sensitivity.csv",
+        provenance="results/provenance/membrane_onset_sensitivity.json",
+    log:
+        "logs/membrane_onset_sensitivity.log",
+    conda:
+        "../envs/smpvisco.yaml"
+    params:
+        code=script_code("membrane_convergence_onset"),
+        membrane=config["membrane"],
+        variants=ONSET_VARIANTS,
+    script:
+        "../../scripts/membrane_convergence_onset.py"
+
+
+rule onset_sensitivity:
+    input:
+        rules.membrane_onset_sensitivity.output.table,

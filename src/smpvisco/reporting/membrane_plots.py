@@ -261,3 +261,65 @@ def fig8_pattern_transformation(
         ax.set_ylabel("aspect ratio")
         ax.legend(fontsize=7, ncol=3)
     return fig
+
+
+def mesh_convergence_figure(rows: list[dict], summary: dict, paper_sequence=None):
+    """Claim-8 temperatures and hole aspect ratios per mesh of the convergence study.
+
+    Parameters
+    ----------
+    rows : list of dict
+        ``smpvisco.analysis.mesh_convergence.convergence_table`` rows.
+    summary : dict
+        ``convergence_summary`` (tolerance, reference mesh, resolution).
+    paper_sequence : sequence of float, optional
+        The paper's (onset, most open, most closed, complete) temperatures.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        (a) each temperature minus the finest mesh's against the number of hexahedra, one
+        layer as lines and more layers as open markers, with the tolerance band; (b) the
+        aspect ratios at the most open and the most closed state.
+    """
+    keys = ("onset_C", "most_open_C", "most_closed_C", "complete_C")
+    colours = ("C0", "C1", "C2", "C3")
+    fig, (ax_t, ax_a) = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
+    one = [r for r in rows if r["layers"] == 1]
+    more = [r for r in rows if r["layers"] > 1]
+    reference = next(r for r in rows if r["mesh"] == summary["reference"])
+    for key, c in zip(keys, colours, strict=True):
+        label = f"{key[:-2]} ({reference[key]:.1f} °C on {reference['mesh']})"
+        if paper_sequence is not None:
+            label += f", paper {paper_sequence[keys.index(key)]:g}"
+        ax_t.plot(
+            [r["hexahedra"] for r in one], [r[f"d_{key}"] for r in one], "o-", color=c, label=label
+        )
+        ax_t.plot(
+            [r["hexahedra"] for r in more], [r[f"d_{key}"] for r in more], "s", mfc="none", color=c
+        )
+    tol = summary["tolerance_C"]
+    ax_t.axhspan(-tol, tol, color="0.9", zorder=0, label=f"±{tol:g} °C")
+    ax_t.plot([], [], "ks", mfc="none", label="two layers")
+    ax_t.set_xscale("log", base=2)
+    ax_t.set_xlabel("hexahedra")
+    ax_t.set_ylabel(f"T - T({reference['mesh']}) [°C]")
+    ax_t.set_title(f"(a) claim-8 temperatures (increments {summary['resolution_C']:g} °C)")
+    ax_t.legend(fontsize=7)
+    for key, marker in (("aspect_open", "o"), ("aspect_closed", "^")):
+        ax_a.plot(
+            [r["hexahedra"] for r in one],
+            [r[key] for r in one],
+            marker + "-",
+            color="k",
+            label=key.replace("_", " "),
+        )
+        ax_a.plot(
+            [r["hexahedra"] for r in more], [r[key] for r in more], marker, mfc="none", color="k"
+        )
+    ax_a.set_xscale("log", base=2)
+    ax_a.set_xlabel("hexahedra")
+    ax_a.set_ylabel("mean hole aspect ratio")
+    ax_a.set_title("(b) most open and most closed state (open: two layers)")
+    ax_a.legend(fontsize=7)
+    return fig

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from smpvisco.analysis import claims as claims_module
 from smpvisco.reporting import html
+from smpvisco.reporting.mesh_convergence_section import mesh_convergence_sections
 from smpvisco.reporting.uncertainty_section import uncertainty_section
 
 PAPER_FIGURES = {
@@ -710,6 +711,7 @@ def build_report(inputs: ReportInputs) -> str:
                 ),
             )
         )
+    sections += mesh_convergence_sections(inputs.metrics, inputs.extra_figures)
     sections += [
         ("Virtual specimen: truth against recovered", _truth_table(inputs)),
         (

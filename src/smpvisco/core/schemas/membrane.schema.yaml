@@ -33,6 +33,25 @@ $defs:
       mesh_ci: {$ref: "#/$defs/mesh"}
       mesh_fine: {$ref: "#/$defs/mesh"}
       mesh_key: {type: string, enum: [mesh, mesh_ci, mesh_fine], default: mesh, description: which mesh the workflow runs}
+      convergence:
+        title: mesh convergence study
+        type: object
+        default: {}
+        additionalProperties: false
+        description: "`snakemake mesh_convergence` (opt-in, not in the default run): the protocol on each mesh, claim 8 per mesh (smpvisco.analysis.mesh_convergence)"
+        properties:
+          meshes:
+            type: object
+            minProperties: 1
+            propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_]*$", description: "a mesh name (letters, digits, _)"}
+            additionalProperties: {$ref: "#/$defs/mesh"}
+            description: "name: mesh settings; one-layer meshes that double n_theta and n_radial give the observed order; a mesh with more layers beside its one-layer twin the through-thickness effect"
+            default:
+              hex512: {n_theta: 8, n_radial: 4, layers: 1}
+              hex2048: {n_theta: 16, n_radial: 8, layers: 1}
+              hex4096_2layers: {n_theta: 16, n_radial: 8, layers: 2}
+              hex8192: {n_theta: 32, n_radial: 16, layers: 1}
+          tolerance_C: {type: number, exclusiveMinimum: 0, default: 1.0, description: "a mesh is converged for claim 8 when its four temperatures lie this close to the finest mesh's"}
       in_plane:
         type: string
         enum: [fixed, free]

@@ -1,0 +1,25 @@
+"""Snakemake adapter: protocol variants on the default mesh -> the onset sensitivity table."""
+
+import json
+from pathlib import Path
+
+import pandas as pd
+
+from smpvisco.analysis.onset_sensitivity import onset_by_fraction, onset_rows
+from smpvisco.core.io import atomic_write_csv
+from smpvisco.core.provenance import pipeline_step
+
+with pipeline_step(snakemake) as log:
+    names = snakemake.params.variants
+    recoveries = {
+        name: json.loads(Path(path).read_text())["recovery"]
+        for name, path in zip(names, snakemake.input.metrics, strict=True)
+    }
+    rows = onset_rows(recoveries)
+    default_holes = pd.read_csv(snakemake.input.holes[names.index("default")])
+    for row in onset_by_fraction(default_holes, snakemake.params.membrane):
+        fraction = row.pop("onset_fraction")
+        rows.append({"variant": f"default, onset_fraction {fraction:g}", **row})
+    table = pd.DataFrame(rows)
+    log.info("onset sensitivity:\n%s", table.to_string(index=False))
+    atomic_write_csv(snakemake.output.table, table)

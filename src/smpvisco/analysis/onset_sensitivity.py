@@ -1,0 +1,147 @@
+"""What decides the onset temperature of the membrane's recovery (claim 8).
+
+The onset is where the mean hole aspect ratio on the recovery heating has changed by
+``onset_fraction`` of its largest change (``smpvisco.fe.holes.recovery_sequence``). The
+study varies, one at a time and never to match the paper, the choices that could move it:
+
+- the onset definition (``onset_fraction``): evaluated again on the default run's curve, no
+  new run;
+- the release step at the fixing temperature (its duration, i.e. the unloading rate);
+- holds the paper leaves open: at constant strain after each programming strain ramp (at the
+  programming temperatures), before the release (at the fixing temperature), and a rest at
+  zero force after the release, before the heating starts;
+- the mesh: from the mesh-convergence study (``smpvisco.analysis.mesh_convergence``).
+
+``variant_section`` builds the ``membrane:`` section of one variant; ``onset_rows`` tabulates
+the claim-8 temperatures of each run against the default.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+
+from smpvisco.fe.driver import aspect_heating_curve
+from smpvisco.fe.holes import recovery_sequence
+
+TEMPERATURES = ("onset_C", "most_open_C", "most_closed_C", "complete_C")
+ONSET_FRACTIONS = (0.02, 0.05, 0.10, 0.20)
+# one change at a time against the default protocol; durations in s
+VARIANTS = {
+    "default": {},
+    "release_6s": {"release_duration_s": 6.0},
+    "release_600s": {"release_duration_s": 600.0},
+    "hold_programming_300s": {"programming_hold_s": 300.0},
+    "hold_fixing_300s": {"fixing_hold_s": 300.0},
+    "hold_fixing_3000s": {"fixing_hold_s": 3000.0},
+    "rest_after_release_3000s": {"rest_after_release_s": 3000.0},
+}
+
+
+def _hold(name: str, duration_s: float, control: str = "strain") -> dict:
+    return {"name": f"hold_{name}", "kind": "hold", "control": control, "duration_s": duration_s}
+
+
+def variant_section(
+    section: dict,
+    *,
+    release_duration_s: float | None = None,
+    programming_hold_s: float | None = None,
+    fixing_hold_s: float | None = None,
+    rest_after_release_s: float | None = None,
+) -> dict:
+    """The ``membrane:`` section with one protocol choice changed.
+
+    Parameters
+    ----------
+    section : dict
+        The validated ``membrane:`` config section (not modified).
+    release_duration_s : float, optional
+        Duration of every ``release`` segment.
+    programming_hold_s : float, optional
+        A hold at constant strain after every strain ramp (the programming steps).
+    fixing_hold_s : float, optional
+        A hold at constant strain right before every ``release`` segment.
+    rest_after_release_s : float, optional
+        A hold at zero force right after every ``release`` segment.
+
+    Returns
+    -------
+    dict
+        A deep copy with the protocol's segments changed.
+    """
+    out = copy.deepcopy(section)
+    segments = []
+    for segment in out["protocol"]["segments"]:
+        name = segment.get("name", segment["kind"])
+        if segment["kind"] == "release":
+            if fixing_hold_s is not None:
+                segments.append(_hold(f"before_{name}", fixing_hold_s))
+            if release_duration_s is not None:
+                segment["duration_s"] = release_duration_s
+        segments.append(segment)
+        if segment["kind"] == "release" and rest_after_release_s is not None:
+            segments.append(_hold(f"after_{name}", rest_after_release_s, control="force"))
+        if segment["kind"] == "strain_ramp" and programming_hold_s is not None:
+            segments.append(_hold(name, programming_hold_s))
+    out["protocol"]["segments"] = segments
+    return out
+
+
+def onset_by_fraction(holes, section: dict, fractions=ONSET_FRACTIONS) -> list[dict]:
+    """The claim-8 temperatures of one run's heating curve for other onset definitions.
+
+    Parameters
+    ----------
+    holes : pandas.DataFrame
+        The run's holes.csv.
+    section : dict
+        The ``membrane:`` section of the run (recovery segment and metric options).
+    fractions : sequence of float
+        Values of ``onset_fraction`` to evaluate.
+
+    Returns
+    -------
+    list of dict
+        Per fraction: ``onset_fraction`` and the four temperatures (NaN if not reached).
+    """
+    segment = section.get("recovery_segment", "heat")
+    curve = aspect_heating_curve(holes, segment)
+    reference = float(holes[holes["step"] == 0]["aspect_ratio"].mean())
+    options = dict(section.get("recovery_metric", {}) or {})
+    rows = []
+    for fraction in fractions:
+        options["onset_fraction"] = float(fraction)
+        if curve is None:
+            seq = {k: math.nan for k in TEMPERATURES}
+        else:
+            seq = recovery_sequence(*curve, aspect_reference=reference, **options)
+        rows.append({"onset_fraction": float(fraction), **{k: seq[k] for k in TEMPERATURES}})
+    return rows
+
+
+def onset_rows(recoveries: dict, default: str = "default") -> list[dict]:
+    """Claim-8 temperatures per variant and their shifts from the default run.
+
+    Parameters
+    ----------
+    recoveries : dict
+        Variant name -> the ``recovery`` entry of its metrics.json.
+    default : str
+        The variant the shifts are taken against.
+
+    Returns
+    -------
+    list of dict
+        Per variant: the four temperatures and ``shift_<name>`` = variant - default.
+    """
+    base = recoveries[default]
+    rows = []
+    for name, rec in recoveries.items():
+        row = {"variant": name}
+        for key in TEMPERATURES:
+            value = float(rec.get(key, math.nan))
+            row[key] = value
+            row[f"shift_{key}"] = value - float(base.get(key, math.nan))
+        rows.append(row)
+    return rows
