@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from smpvisco.analysis.onset_sensitivity import onset_by_fraction, onset_rows
+from smpvisco.analysis.onset_sensitivity import default_run_onsets, onset_rows
 from smpvisco.core.io import atomic_write_csv
 from smpvisco.core.provenance import pipeline_step
 
@@ -17,9 +17,7 @@ with pipeline_step(snakemake) as log:
     }
     rows = onset_rows(recoveries)
     default_holes = pd.read_csv(snakemake.input.holes[names.index("default")])
-    for row in onset_by_fraction(default_holes, snakemake.params.membrane):
-        fraction = row.pop("onset_fraction")
-        rows.append({"variant": f"default, onset_fraction {fraction:g}", **row})
+    rows += default_run_onsets(default_holes, snakemake.params.membrane)
     table = pd.DataFrame(rows)
     log.info("onset sensitivity:\n%s", table.to_string(index=False))
     atomic_write_csv(snakemake.output.table, table)

@@ -12,6 +12,8 @@ import yaml
 
 from smpvisco.analysis.onset_sensitivity import (
     VARIANTS,
+    default_run_onsets,
+    extrapolated_onset,
     onset_by_fraction,
     onset_rows,
     variant_section,
@@ -82,3 +84,30 @@ def test_onset_rows_shift_from_default():
     assert rows["x"]["shift_onset_C"] == pytest.approx(2.4)
     assert rows["default"]["shift_onset_C"] == 0.0
     assert math.isnan(rows["x"]["shift_most_open_C"])
+
+
+def test_extrapolated_onset_of_a_kinked_curve():
+    # flat start, then a ramp of slope -0.06 from 60 degC: the tangents meet at 60 exactly
+    T = np.linspace(40.0, 100.0, 61)
+    ar = np.interp(T, [40, 60, 85, 100], [3.0, 3.0, 1.5, 2.0])
+    assert extrapolated_onset(T, ar, until_C=85.0) == pytest.approx(60.0, abs=1e-9)
+    # a start slope of -0.01: the lines 3 - 0.01 (T - 40) and 3 - 0.06 (T - 60) meet at 64
+    ar2 = np.interp(T, [40, 60, 85, 100], [3.0, 2.8, 1.3, 2.0])
+    slope_line = 2.8 - 0.06 * (T - 60)
+    assert np.allclose(ar2[20:46], slope_line[20:46])
+    # 3 - 0.01 (T - 40) = 2.8 - 0.06 (T - 60)  ->  0.05 T = 3.2 - 3.0 ... solved exactly:
+    expected = (2.8 + 0.06 * 60 - 3.0 - 0.01 * 40) / (0.06 - 0.01)
+    assert extrapolated_onset(T, ar2, until_C=85.0) == pytest.approx(expected, abs=1e-9)
+    assert math.isnan(extrapolated_onset(T[:2], ar[:2], until_C=85.0))
+
+
+def test_default_run_onsets_rows(section):
+    T = np.linspace(40.0, 170.0, 1301)
+    ar = np.interp(T, [40, 60, 85, 125, 170], [3.0, 3.0, 1.5, 3.5, 1.0])
+    rows = default_run_onsets(holes_frame(T, ar), section, fractions=(0.05,))
+    assert [r["variant"] for r in rows] == [
+        "default, onset_fraction 0.05",
+        "default, extrapolated onset",
+    ]
+    assert rows[1]["onset_C"] == pytest.approx(60.0, abs=0.11)  # kink at 60 on a 0.1 grid
+    assert rows[1]["most_closed_C"] == rows[0]["most_closed_C"]
