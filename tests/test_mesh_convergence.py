@@ -140,3 +140,16 @@ def test_run_from_artifacts_and_matching_mesh():
     meshes = {"a": {"n_theta": 8, "n_radial": 4, "layers": 2}, "b": {"n_theta": 8, "n_radial": 4}}
     assert matching_mesh(meshes, {"n_theta": 8, "n_radial": 4, "layers": 1}) == "b"
     assert matching_mesh(meshes, {"n_theta": 9, "n_radial": 4}) is None
+
+
+def test_report_section_only_when_the_study_ran():
+    from smpvisco.reporting.mesh_convergence_section import mesh_convergence_sections
+
+    assert mesh_convergence_sections({}, {}) == []
+    runs = study([48.0, 48.5, 48.6])
+    summary = convergence_summary(runs, tolerance_C=1.0, default_mesh="coarse")
+    summary["table"] = convergence_table(runs, 1.0)
+    ((title, body),) = mesh_convergence_sections({"mesh_convergence": summary}, {})
+    assert "mesh convergence" in title
+    assert "Default mesh coarse: claim temperatures within 1.0" in body
+    assert "not observable" in body and "differences within the temperature resolution" in body
