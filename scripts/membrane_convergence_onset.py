@@ -15,9 +15,13 @@ with pipeline_step(snakemake) as log:
         name: json.loads(Path(path).read_text())["recovery"]
         for name, path in zip(names, snakemake.input.metrics, strict=True)
     }
-    rows = onset_rows(recoveries)
     default_holes = pd.read_csv(snakemake.input.holes[names.index("default")])
-    rows += default_run_onsets(default_holes, snakemake.params.membrane)
+    # other onset definitions on the default run's curve, as rows of their own
+    definitions = {
+        row.pop("variant"): row
+        for row in default_run_onsets(default_holes, snakemake.params.membrane)
+    }
+    rows = onset_rows({**recoveries, **definitions})
     table = pd.DataFrame(rows)
     log.info("onset sensitivity:\n%s", table.to_string(index=False))
     atomic_write_csv(snakemake.output.table, table)

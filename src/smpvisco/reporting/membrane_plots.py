@@ -320,6 +320,6 @@ def mesh_convergence_figure(rows: list[dict], summary: dict, paper_sequence=None
     ax_a.set_xscale("log", base=2)
     ax_a.set_xlabel("hexahedra")
     ax_a.set_ylabel("mean hole aspect ratio")
-    ax_a.set_title("(b) most open and most closed state (open: two layers)")
+    ax_a.set_title("(b) most open and most closed (open markers: two layers)", fontsize=10)
     ax_a.legend(fontsize=7)
     return fig

@@ -47,6 +47,7 @@ $defs:
             additionalProperties: {$ref: "#/$defs/mesh"}
             description: "name: mesh settings; one-layer meshes that double n_theta and n_radial give the observed order; a mesh with more layers beside its one-layer twin the through-thickness effect"
             default:
+              hex128: {n_theta: 4, n_radial: 2, layers: 1}
               hex512: {n_theta: 8, n_radial: 4, layers: 1}
               hex1024_2layers: {n_theta: 8, n_radial: 4, layers: 2}
               hex2048: {n_theta: 16, n_radial: 8, layers: 1}
