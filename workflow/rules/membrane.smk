@@ -85,36 +85,21 @@ rule fig8:
 
 
 # --- Opt-in studies of claim 8 (not in the default run) ------------------------------------
-# `snakemake -j1 mesh_convergence`: the protocol on each mesh of membrane.convergence (about
-# 1.5 h of CPU with the 8,192-hexahedra mesh); `snakemake -j2 onset_sensitivity`: protocol
+# `snakemake -j1 mesh_convergence`: the protocol on each mesh of membrane.convergence (1-1.5 h
+# of CPU, 40-70 min of it the 8,192-hexahedra mesh); `snakemake -j2 onset_sensitivity`: protocol
 # variants on the default mesh (smpvisco.analysis.onset_sensitivity).
 from smpvisco.analysis import onset_sensitivity
 
 MESH_STUDY = config["membrane"]["convergence"]
 ONSET_VARIANTS = list(onset_sensitivity.VARIANTS)
+# the study list is left out of the runs' params: adding a study mesh reruns no run
+MEMBRANE_RUN = {k: v for k, v in config["membrane"].items() if k != "convergence"}
 PROVENANCE_EXPANSIONS.update(
     simulate_membrane_mesh=[],
     membrane_convergence=[],
     simulate_membrane_variant=[],
     membrane_onset_sensitivity=[],
 )
-
-
-def membrane_without_study():
-    """The membrane section without the study list: adding a study mesh reruns no run."""
-    return {k: v for k, v in config["membrane"].items() if k != "convergence"}
-
-
-def membrane_with_study_mesh(wildcards):
-    """The membrane section with the study mesh under its name."""
-    mesh = MESH_STUDY["meshes"][wildcards.mesh]
-    return {**membrane_without_study(), wildcards.mesh: mesh}
-
-
-def membrane_variant(wildcards):
-    """The membrane section of one protocol variant of the onset study."""
-    changes = onset_sensitivity.VARIANTS[wildcards.variant]
-    return onset_sensitivity.variant_section(membrane_without_study(), **changes)
 
 
 rule simulate_membrane_mesh:
@@ -135,7 +120,10 @@ rule simulate_membrane_mesh:
         "../envs/smpvisco.yaml"
     params:
         code=script_code("membrane_convergence_run"),
-        membrane=membrane_with_study_mesh,
+        membrane=lambda wildcards: {
+            **MEMBRANE_RUN,
+            wildcards.mesh: MESH_STUDY["meshes"][wildcards.mesh],
+        },
         mesh_key=lambda wildcards: wildcards.mesh,
     script:
         "../../scripts/membrane_convergence_run.py"
@@ -194,7 +182,9 @@ rule simulate_membrane_variant:
         "../envs/smpvisco.yaml"
     params:
         code=script_code("membrane_convergence_run"),
-        membrane=membrane_variant,
+        membrane=lambda wildcards: onset_sensitivity.variant_section(
+            MEMBRANE_RUN, **onset_sensitivity.VARIANTS[wildcards.variant]
+        ),
         mesh_key=config["membrane"]["mesh_key"],
     script:
         "../../scripts/membrane_convergence_run.py"
