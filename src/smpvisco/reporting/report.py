@@ -14,6 +14,7 @@ from pathlib import Path
 from smpvisco.analysis import claims as claims_module
 from smpvisco.core.config_rules import has_paper_layer
 from smpvisco.reporting import html
+from smpvisco.reporting.mesh_convergence_section import mesh_convergence_sections
 from smpvisco.reporting.uncertainty_section import (
     claim_band_checks,
     uncertainty_section,
@@ -799,6 +800,7 @@ def build_report(inputs: ReportInputs) -> str:
                 ),
             )
         )
+    sections += mesh_convergence_sections(inputs.metrics, inputs.extra_figures)
     sections += [
         ("Virtual specimen: truth against recovered", _truth_table(inputs)),
         (
