@@ -77,3 +77,34 @@ def test_bad_options_name_the_config_key(section):
         build_membrane(section, CARD, "mesh_ci")
     with pytest.raises(InputError, match="mesh_huge"):
         build_membrane(section, CARD, "mesh_huge")
+
+
+def test_membrane_job_splits_timings_and_keeps_a_failed_state(tmp_path, monkeypatch):
+    """The job wrapper: timings apart from the artifact's metrics; on a solver failure the
+    last converged state is copied beside the output folder (Snakemake deletes the outputs
+    of a failed job) and the error still propagates."""
+    import logging
+
+    from smpvisco.fe import driver
+    from smpvisco.fe.stepping import FESolveError
+
+    def finished(section, card, out_dir, mesh_key, progress):
+        return {"status": "completed", "wall_time_s": 1.5, "timers": {"solve": 0.2}}, None
+
+    monkeypatch.setattr(driver, "run_membrane", finished)
+    log = logging.getLogger("test")
+    metrics, timings = driver.run_membrane_job(
+        {}, CARD, tmp_path / "run", mesh_key="mesh", progress=None, log=log
+    )
+    assert metrics == {"status": "completed"}
+    assert timings == {"wall_time_s": 1.5, "timers": {"solve": 0.2}}
+
+    def failing(section, card, out_dir, mesh_key, progress):
+        Path(out_dir).mkdir(parents=True, exist_ok=True)
+        (Path(out_dir) / "steps.csv").write_text("step\n0\n")
+        raise FESolveError("no convergence", run=None)
+
+    monkeypatch.setattr(driver, "run_membrane", failing)
+    with pytest.raises(FESolveError):
+        driver.run_membrane_job({}, CARD, tmp_path / "run", mesh_key="mesh", progress=None, log=log)
+    assert (tmp_path / "run_failed" / "steps.csv").read_text() == "step\n0\n"

@@ -12,6 +12,7 @@ last converged step (status "failed" in metrics.json) and then raises ``FESolveE
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -155,3 +156,40 @@ def run_membrane(section: dict, card: dict, out_dir, mesh_key: str = "mesh", pro
     if error is not None:
         raise error
     return metrics, run
+
+
+# Wall-time entries of the metrics: they differ from run to run, so a workflow job sends
+# them to the timing log and not to its artifact (byte-reproducible results/).
+TIMING_KEYS = ("wall_time_s", "timers")
+
+
+def run_membrane_job(section: dict, card: dict, out_dir, *, mesh_key: str, progress, log):
+    """:func:`run_membrane` as a workflow job runs it.
+
+    Snakemake deletes the outputs of a failed job, so on an :class:`FESolveError` the last
+    converged state is first copied to ``<out_dir>_failed`` (and logged), then the error
+    propagates.
+
+    Parameters
+    ----------
+    section, card, out_dir, mesh_key, progress
+        As for :func:`run_membrane`.
+    log : logging.Logger
+        The job's log.
+
+    Returns
+    -------
+    (dict, dict)
+        The metrics without the timing entries (the artifact), and the timing entries.
+    """
+    try:
+        metrics, _ = run_membrane(section, card, out_dir, mesh_key=mesh_key, progress=progress)
+    except FESolveError:
+        out = Path(out_dir)
+        kept = out.with_name(out.name + "_failed")
+        shutil.rmtree(kept, ignore_errors=True)
+        shutil.copytree(out, kept)
+        log.error("membrane run failed; last converged state kept in %s", kept)
+        raise
+    timings = {k: metrics[k] for k in TIMING_KEYS if k in metrics}
+    return {k: v for k, v in metrics.items() if k not in TIMING_KEYS}, timings
