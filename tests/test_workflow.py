@@ -119,8 +119,9 @@ def test_changed_parameter_reruns_only_downstream_jobs(ci_run, tmp_path):
     downstream = {"compute_spectrum", "discretise_prony", "predict_dma_sweep", "plot_fig1"}
     assert downstream <= set(jobs), jobs
     assert jobs["simulate_protocol"] == 7 and "simulate_membrane" in jobs
-    # Upstream of the spectrum, and the truth-only virtual experiments, stay as they are.
-    untouched = {"ingest_segments", "shift_mastercurve", "plot_fig2", "plot_fig7"}
+    # Upstream of the spectrum, and the truth-only virtual experiments, stay as they are
+    # (Fig. 2 replots: it draws the bands of the replicates, which rerun the spectrum).
+    untouched = {"ingest_segments", "shift_mastercurve", "plot_fig7"}
     assert not (untouched | {"simulate_virtual_experiment"}) & set(jobs), jobs
 
 
@@ -150,6 +151,10 @@ def test_changed_parameter_changes_exactly_the_downstream_records(ci_run, tmp_pa
         # identifications and the replicate strip runs stay as they are
         "uncertainty_bands.json",
         "plot_uncertainty.json",
+        # Figs. 1 and 2 draw bands from the same bands.json, which now holds the sweep
+        # bands as well: they replot (seconds), their numbers do not change
+        "plot_fig1.json",
+        "plot_fig2.json",
     }
     assert changed == expected
     # the replicate cards did not change: the strip bands are the same bytes
@@ -159,15 +164,18 @@ def test_changed_parameter_changes_exactly_the_downstream_records(ci_run, tmp_pa
 
 
 def test_one_figure_runs_only_what_it_needs(tmp_path):
+    """Fig. 2 alone: the shift chain; with the uncertainty stage on, also the bootstrap
+    bands it draws (and the card the bands are built about), nothing else."""
     workdir = make_workdir(tmp_path / "fig2")
+    stage_off = tmp_path / "stage_off.yaml"
+    stage_off.write_text("stages: {uncertainty: false}\n")
+    shift_chain = {"validate_inputs", "ingest_segments", "shift_mastercurve", "plot_fig2", "fig2"}
+    jobs = dry_run_jobs(workdir, "fig2", "--configfile", CI_CONFIG, str(stage_off))
+    assert set(jobs) == shift_chain
     jobs = dry_run_jobs(workdir, "fig2", "--configfile", CI_CONFIG)
-    assert set(jobs) == {
-        "validate_inputs",
-        "ingest_segments",
-        "shift_mastercurve",
-        "plot_fig2",
-        "fig2",
-    }
+    bands = {"bootstrap_identification", "uncertainty_bands"}
+    card = {"compute_spectrum", "discretise_prony"}
+    assert set(jobs) == shift_chain | bands | card
 
 
 def test_invalid_config_names_the_key(tmp_path):
