@@ -21,6 +21,10 @@ branches are neither frozen nor relaxed. FElupe is a benchmark-only requirement
 ``--protocol``: the whole protocol per mesh (the previous benchmark): DOFs, time steps,
 Newton iterations per step, seconds per Newton iteration split into constitutive update,
 assembly and linear solve (protocol averages), the total time and the claim-8 temperatures.
+``--protocol --threads 1 2``: the whole protocol once per number of material threads
+(``membrane.solver.threads``) in one process: wall and CPU time, the material update per
+iteration (wall, and CPU summed over the threads), the ratios, and whether the claim-8
+temperatures are bitwise those of the first thread count.
 
 The material is a Prony series built here from the virtual truth
 (``smpvisco.synthetic.virtual.dense_prony`` with ``--terms`` log-uniform terms over the
@@ -31,6 +35,7 @@ and the truth's shift function (eq. 10); the pipeline later feeds the identified
     .venv/bin/python benchmarks/bench_membrane.py --protocol --meshes mesh
     .venv/bin/python benchmarks/bench_membrane.py --protocol --meshes mesh_ci --segments 1
     .venv/bin/python benchmarks/bench_membrane.py --protocol --meshes mesh --linear-solver pardiso
+    .venv/bin/python benchmarks/bench_membrane.py --protocol --meshes mesh --threads 1 2
 
 Prints tables; writes nothing unless ``--out DIR`` is given (then each run's artifacts).
 The material backend is the compiled kernel; ``SMPVISCO_MATERIAL_BACKEND=numpy`` times the
@@ -103,11 +108,29 @@ def bench_orderings(problem, protocol_strain=-0.25, repeats=3):
     return out
 
 
-def run_one(section, card, mesh_key, segments, out_dir=None):
+class _WallTimed:
+    """The material update with its wall time summed (the FE timers count CPU time, which
+    with several threads is the sum over them)."""
+
+    def __init__(self, isochoric):
+        self.isochoric, self.wall = isochoric, 0.0
+
+    def __call__(self, *args):
+        t0 = time.perf_counter()
+        out = self.isochoric(*args)
+        self.wall += time.perf_counter() - t0
+        return out
+
+
+def run_one(section, card, mesh_key, segments, out_dir=None, *, threads=None):
     sec = copy.deepcopy(section)
     if segments:
         sec["protocol"]["segments"] = sec["protocol"]["segments"][:segments]
-    problem, protocol, shift, options = build_membrane(sec, card, mesh_key)
+    problem, protocol, shift, options = build_membrane(sec, card, mesh_key, threads=threads)
+    timed = _WallTimed(problem.constitutive.isochoric)
+    problem = dataclasses.replace(
+        problem, constitutive=dataclasses.replace(problem.constitutive, isochoric=timed)
+    )
     t0, cpu0 = time.perf_counter(), time.process_time()
     status = "completed"
     try:
@@ -134,6 +157,7 @@ def run_one(section, card, mesh_key, segments, out_dir=None):
         "newton_per_step": t.newton_iterations / max(steps, 1),
         "s_per_iteration": (t.constitutive + t.assembly + t.solve) / iters,
         "constitutive": t.constitutive / iters,
+        "constitutive_wall": timed.wall / iters,
         "assembly": t.assembly / iters,
         "solve": t.solve / iters,
         "eigen_total": t.eigen,
@@ -144,6 +168,32 @@ def run_one(section, card, mesh_key, segments, out_dir=None):
         "switches": [b for b in run.branch_switches if b["accepted"]],
         "problem": problem,
     }
+
+
+def bench_threads(section, card, args):
+    """The whole protocol on each mesh with each of ``--threads`` material threads, in one
+    process: wall and CPU time, the material update per Newton iteration (wall and CPU,
+    the latter summed over threads), the ratios to the first thread count, and whether the
+    claim-8 temperatures and hole aspect ratios are bitwise those of the first run."""
+    keys = ("onset_C", "most_open_C", "most_closed_C", "complete_C")
+    keys += ("aspect_start", "aspect_open", "aspect_closed", "aspect_end")
+    for mesh_key in args.meshes:
+        rows = [run_one(section, card, mesh_key, 0, threads=t) for t in args.threads]
+        first = rows[0]
+        for t, row in zip(args.threads, rows, strict=True):
+            same = all(row["recovery"].get(k) == first["recovery"].get(k) for k in keys)
+            print(
+                f"{mesh_key:>10} threads {t}: wall {row['total_s']:.1f} s, CPU "
+                f"{row['cpu_s']:.1f} s, Newton iterations {row['problem'].timers.newton_iterations}"
+                f"; material per iteration wall {row['constitutive_wall']:.4f} s, CPU "
+                f"{row['constitutive']:.4f} s; wall ratio {first['total_s'] / row['total_s']:.2f}"
+                f", material wall ratio "
+                f"{first['constitutive_wall'] / row['constitutive_wall']:.2f} (threads "
+                f"{args.threads[0]} / {t}); {row['status']}; claim-8 "
+                + ", ".join(f"{k} {row['recovery'].get(k)!r}" for k in keys[:4])
+                + f"; bitwise as threads {args.threads[0]}: {same}",
+                flush=True,
+            )
 
 
 def _cpu_median(fn, repeats):
@@ -323,6 +373,13 @@ def main(argv=None):
     parser.add_argument("--out", default=None)
     parser.add_argument("--orderings", action="store_true", help="also time splu orderings")
     parser.add_argument(
+        "--threads",
+        nargs="+",
+        type=int,
+        default=None,
+        help="with --protocol: the whole protocol once per material thread count (e.g. 1 2)",
+    )
+    parser.add_argument(
         "--linear-solver", choices=["superlu", "pardiso"], default=None, help="protocol runs"
     )
     args = parser.parse_args(argv)
@@ -339,6 +396,9 @@ def main(argv=None):
     if args.linear_solver:
         section["solver"] = {**section.get("solver", {}), "linear_solver": args.linear_solver}
     card = material_card(args.terms, config["paper"])
+    if args.threads:
+        bench_threads(section, card, args)
+        return
     segs = args.segments + [args.segments[-1]] * (len(args.meshes) - len(args.segments))
     rows = []
     for mesh_key, n_seg in zip(args.meshes, segs, strict=False):

@@ -31,7 +31,12 @@ with pipeline_step(snakemake) as log:
 
     try:
         metrics, _ = run_membrane(
-            section, card, out_dir, mesh_key=section["mesh_key"], progress=progress
+            section,
+            card,
+            out_dir,
+            mesh_key=section["mesh_key"],
+            progress=progress,
+            threads=snakemake.threads,
         )
     except FESolveError:
         # Snakemake deletes the outputs of a failed job: keep the last converged state.

@@ -20,6 +20,7 @@ rule simulate_membrane:
         "logs/benchmarks/simulate_membrane.tsv"
     conda:
         "../envs/smpvisco.yaml"
+    threads: config["membrane"]["solver"]["threads"]
     params:
         code=script_code("simulate_membrane"),
         membrane=config["membrane"],

@@ -85,6 +85,8 @@ def constitutive_from_material(
     k_frozen: float = 1e-9,
     k_relaxed: float = 1e9,
     backend: str | None = None,
+    *,
+    threads: int = 1,
 ) -> Constitutive:
     """Wrap a ``smpvisco.mechanics.material.ViscoelasticMaterial`` (isochoric part from the
     material).
@@ -109,6 +111,10 @@ def constitutive_from_material(
         state is then stored point-first, (n_el, n_q, N, 3, 3), so that no array is
         transposed. "numpy": the reference route through ``material.evaluate`` (state in the
         material's layout (N, 3, 3, n_el, n_q); frozen branches lumped into one).
+    threads : int
+        Threads sharing the Gauss points in the compiled route
+        (``kernel.evaluate_points_threaded``: bitwise the results of one thread, the thread
+        count set for each call only); the "numpy" route ignores it.
 
     Returns
     -------
@@ -122,7 +128,9 @@ def constitutive_from_material(
     if backend == "numpy":
         return _numpy_constitutive(mat, prune, k_frozen, k_relaxed)
     limits = (k_frozen, k_relaxed) if prune else (0.0, np.inf)
-    kernel = _CompiledIsochoric(mat, limits)
+    if not (isinstance(threads, int | np.integer) and threads >= 1):
+        raise ValueError(f"threads must be an integer >= 1, got {threads!r}")
+    kernel = _CompiledIsochoric(mat, limits, int(threads))
     G = np.atleast_1d(np.asarray(mat.G, dtype=float))
     return Constitutive(
         isochoric=kernel,
@@ -142,11 +150,12 @@ class _CompiledIsochoric:
     ``element_response`` (which works point-first) copies nothing.
     """
 
-    def __init__(self, mat, limits):
+    def __init__(self, mat, limits, threads=1):
         from smpvisco.mechanics import material as m
 
         self.mat = m.ViscoelasticMaterial(mat.G_eq, 0.0, mat.G, mat.tau)
         self.limits = limits
+        self.threads = threads
         self.evaluate = m.evaluate_point_first
 
     def initial_state(self, shape):
@@ -176,6 +185,7 @@ class _CompiledIsochoric:
             tangent=tangent,
             branch_stress=False,
             limits=self.limits,
+            threads=self.threads,
         )
         P = np.moveaxis(P.reshape(shape + (3, 3)), (-2, -1), (0, 1))
         if tangent:

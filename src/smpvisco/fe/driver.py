@@ -40,20 +40,24 @@ def _options(cls, section, key):
         raise InputError(SOURCE, str(exc), key) from None
 
 
-def build_membrane(section: dict, card: dict, mesh_key: str = "mesh"):
-    """(problem, protocol, shift, options) from the config section and the material card."""
+def build_membrane(section: dict, card: dict, mesh_key: str = "mesh", *, threads=None):
+    """(problem, protocol, shift, options) from the config section and the material card.
+
+    ``threads`` (e.g. the cores Snakemake gave the job) overrides ``solver.threads``.
+    """
     cell = build_unit_cell(membrane_geometry(section, mesh_key, SOURCE))
     mat = ViscoelasticMaterial.from_prony(card)
-    mat_opts = dict(section.get("material", {}) or {})
-    constitutive = constitutive_from_material(mat, **mat_opts)
-    problem = Problem.build(cell, constitutive, in_plane=section.get("in_plane", "fixed"))
-    protocol = build_protocol("membrane", section["protocol"], source=f"{SOURCE}.protocol")
-    shift = ShiftFunction.from_dict(card["shift"])
     options = {
         "stepping": _options(SteppingOptions, section, "stepping"),
         "solver": _options(SolverOptions, section, "solver"),
         "buckling": _options(BucklingOptions, section, "buckling"),
     }
+    mat_opts = dict(section.get("material", {}) or {})
+    mat_opts["threads"] = int(threads) if threads is not None else options["solver"].threads
+    constitutive = constitutive_from_material(mat, **mat_opts)
+    problem = Problem.build(cell, constitutive, in_plane=section.get("in_plane", "fixed"))
+    protocol = build_protocol("membrane", section["protocol"], source=f"{SOURCE}.protocol")
+    shift = ShiftFunction.from_dict(card["shift"])
     return problem, protocol, shift, options
 
 
@@ -108,9 +112,12 @@ def recovery_metrics(run, section: dict) -> dict:
     return out
 
 
-def run_membrane(section: dict, card: dict, out_dir, mesh_key: str = "mesh", progress=None):
-    """Run the membrane protocol and write its artifacts; returns the metrics dict."""
-    problem, protocol, shift, options = build_membrane(section, card, mesh_key)
+def run_membrane(
+    section: dict, card: dict, out_dir, mesh_key: str = "mesh", progress=None, *, threads=None
+):
+    """Run the membrane protocol and write its artifacts; returns the metrics dict
+    (``threads`` as in :func:`build_membrane`)."""
+    problem, protocol, shift, options = build_membrane(section, card, mesh_key, threads=threads)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     write_mesh(problem.cell, out / "mesh.vtu")

@@ -68,6 +68,7 @@ class SolverOptions:
     permc_spec: str
     symmetric_mode: bool
     linear_solver: str
+    threads: int  # of the material update (fe.assembly.constitutive_from_material)
 
     @classmethod
     def from_dict(cls, d: dict | None) -> SolverOptions:

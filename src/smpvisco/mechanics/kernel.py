@@ -36,8 +36,11 @@ checkout, in numba's per-user cache directory; with none writable, once per proc
 
 from __future__ import annotations
 
+import os
+import threading
 import time
 
+import numba
 import numpy as np
 from numba import njit
 
@@ -522,6 +525,62 @@ def _close_point(Fp, tau, coef, point, outputs, scratch):
 
 
 @_jit
+def _evaluate_point(p, inputs, params, flags, outputs, buffers):
+    """One point of :func:`evaluate_points` (arguments as there; buffers from _buffers).
+
+    Writes only row p of the outputs, so points are independent: the serial and the
+    parallel loop give bitwise the same results. Returns (status, value) as there.
+    """
+    F, Cv, dt = inputs
+    G_all, tau_r, kappa, tol, limits = params
+    eq_rtol, k_frozen, k_relaxed = limits
+    volumetric, tangent, branch_stress = flags
+    P, A, tau_tot, Cv_new, tau_br, J = outputs
+    point, work, pull = buffers
+    Finv, csum, _, a6 = point
+    scratch = work[2]
+    b, x, n, f, _ = work[0]
+    e, em, inv, tau_p = work[1]
+    Jp = _inverse(F[p], Finv)
+    J[p] = Jp
+    if not (Jp > 0.0):
+        return NON_POSITIVE_J, Jp
+    iso = 1.0 / np.cbrt(Jp * Jp)
+    tau_tot[p] = 0.0
+    a6[:, :] = 0.0
+    for r in range(3):
+        for s in range(3):
+            csum[r, s] = G_all[0] if r == s else 0.0
+    for i in range(tau_r.shape[0]):
+        k = dt[p] / (2.0 * tau_r[i])
+        G = G_all[i + 1]
+        if k <= k_frozen:  # elastic over the step: into the elastic sum
+            for r in range(3):
+                for s in range(3):
+                    csum[r, s] += G * Cv[p, i, r, s]
+            Cv_new[p, i] = Cv[p, i]
+            if branch_stress:
+                _push(F[p], Cv[p, i], G * iso, b, scratch[4])
+                _add_dev(b, tau_br[p, i], False)
+        elif k > k_relaxed:  # fully relaxed: no stress
+            _relaxed_state(Finv, iso, Cv_new[p, i])
+            if branch_stress:
+                tau_br[p, i] = 0.0
+        else:
+            status, w, last = _spectral(F[p], Finv, Cv[p, i], (k, G), tol, work)
+            if status != OK:
+                return status, last
+            Cv_new[p, i] = f
+            _add_principal(n, tau_p, tau_tot[p], tau_br[p, i], branch_stress)
+            if tangent:
+                _spectral_tangent(x, n, (em, tau_p, inv), (G, w, eq_rtol), a6, scratch)
+    coef = (Jp, kappa, volumetric, tangent)
+    if not _close_point(F[p], tau_tot[p], coef, point, (P[p], A[p], pull), scratch[4]):
+        return NOT_POSITIVE_DEFINITE, 0.0
+    return OK, 0.0
+
+
+@_jit
 def evaluate_points(inputs, params, flags, outputs):
     """Material response at n points (point-first arrays), the compiled route.
 
@@ -539,54 +598,140 @@ def evaluate_points(inputs, params, flags, outputs):
     Returns (status, point, value): status OK or one of the error codes, the first failing
     point and, for NOT_CONVERGED, the last local-Newton update there.
     """
+    buffers = _buffers()
+    for p in range(inputs[0].shape[0]):
+        status, value = _evaluate_point(p, inputs, params, flags, outputs, buffers)
+        if status != OK:
+            return status, p, value
+    return OK, -1, 0.0
+
+
+# Blocks per thread of the parallel loop: one set of work buffers per block (an allocation
+# per point would cost ~10 % of a point's arithmetic), several blocks per thread handed out
+# one at a time (chunk size 1), so that on a loaded machine a thread that is descheduled
+# holds up one block and not half of the points (numba's default splits the range evenly).
+_BLOCKS_PER_THREAD = 16
+
+
+@cached_njit(parallel=True)
+def evaluate_points_parallel(inputs, params, flags, outputs, n_blocks):
+    """:func:`evaluate_points` with the points shared by numba's threads (``prange``).
+
+    The same point function on the same inputs, each point writing only its own rows, and
+    no reduction across points: the outputs are bitwise those of the serial loop, whatever
+    the number of threads (``numba.set_num_threads`` of the caller). On failure the
+    reported point is the first failing one in point order, as in the serial loop (the
+    outputs of the other points are then undefined, as there).
+
+    Parameters
+    ----------
+    inputs, params, flags, outputs : tuples
+        As in :func:`evaluate_points`.
+    n_blocks : int
+        Blocks of consecutive points (one set of work buffers each), at least one per
+        thread and at most one per point (from the caller: ``numba.get_num_threads`` in a
+        compiled function would keep it out of the on-disk cache).
+
+    Returns
+    -------
+    (status, point, value)
+        As in :func:`evaluate_points`.
+    """
+    # The parallel region takes arrays and scalars only (no nested tuples): unpacked here,
+    # packed again per block.
     F, Cv, dt = inputs
     G_all, tau_r, kappa, tol, limits = params
+    step_tol, max_step, max_iter = tol
     eq_rtol, k_frozen, k_relaxed = limits
     volumetric, tangent, branch_stress = flags
     P, A, tau_tot, Cv_new, tau_br, J = outputs
-    point, work, pull = _buffers()
-    Finv, csum, _, a6 = point
-    scratch = work[2]
-    b, x, n, f, _ = work[0]
-    e, em, inv, tau_p = work[1]
-    for p in range(F.shape[0]):
-        Jp = _inverse(F[p], Finv)
-        J[p] = Jp
-        if not (Jp > 0.0):
-            return NON_POSITIVE_J, p, Jp
-        iso = 1.0 / np.cbrt(Jp * Jp)
-        tau_tot[p] = 0.0
-        a6[:, :] = 0.0
-        for r in range(3):
-            for s in range(3):
-                csum[r, s] = G_all[0] if r == s else 0.0
-        for i in range(tau_r.shape[0]):
-            k = dt[p] / (2.0 * tau_r[i])
-            G = G_all[i + 1]
-            if k <= k_frozen:  # elastic over the step: into the elastic sum
-                for r in range(3):
-                    for s in range(3):
-                        csum[r, s] += G * Cv[p, i, r, s]
-                Cv_new[p, i] = Cv[p, i]
-                if branch_stress:
-                    _push(F[p], Cv[p, i], G * iso, b, scratch[4])
-                    _add_dev(b, tau_br[p, i], False)
-            elif k > k_relaxed:  # fully relaxed: no stress
-                _relaxed_state(Finv, iso, Cv_new[p, i])
-                if branch_stress:
-                    tau_br[p, i] = 0.0
-            else:
-                status, w, last = _spectral(F[p], Finv, Cv[p, i], (k, G), tol, work)
-                if status != OK:
-                    return status, p, last
-                Cv_new[p, i] = f
-                _add_principal(n, tau_p, tau_tot[p], tau_br[p, i], branch_stress)
-                if tangent:
-                    _spectral_tangent(x, n, (em, tau_p, inv), (G, w, eq_rtol), a6, scratch)
-        coef = (Jp, kappa, volumetric, tangent)
-        if not _close_point(F[p], tau_tot[p], coef, point, (P[p], A[p], pull), scratch[4]):
-            return NOT_POSITIVE_DEFINITE, p, 0.0
+    n_pts = F.shape[0]
+    n_blocks = max(1, min(n_pts, n_blocks))
+    status = np.zeros(n_blocks, dtype=np.int64)
+    failed_at = np.zeros(n_blocks, dtype=np.int64)
+    value = np.zeros(n_blocks)
+    for blk in numba.prange(n_blocks):
+        buffers = _buffers()
+        block_inputs = (F, Cv, dt)
+        block_params = (
+            G_all,
+            tau_r,
+            kappa,
+            (step_tol, max_step, max_iter),
+            (eq_rtol, k_frozen, k_relaxed),
+        )
+        block_flags = (volumetric, tangent, branch_stress)
+        block_outputs = (P, A, tau_tot, Cv_new, tau_br, J)
+        for p in range(blk * n_pts // n_blocks, (blk + 1) * n_pts // n_blocks):
+            code, v = _evaluate_point(
+                p, block_inputs, block_params, block_flags, block_outputs, buffers
+            )
+            if code != OK:
+                status[blk] = code
+                failed_at[blk] = p
+                value[blk] = v
+                break
+    for blk in range(n_blocks):
+        if status[blk] != OK:
+            return status[blk], failed_at[blk], value[blk]
     return OK, -1, 0.0
+
+
+# The threading layers: numba takes tbb, then omp, then its own workqueue. workqueue is not
+# thread-safe (two Python threads launching at once abort the process) and GNU OpenMP is not
+# fork-safe (a child forked after a launch hangs in its first one), so a launch is serialised
+# by a lock (a concurrent caller takes the serial loop) and a forked child stays serial
+# unless the layer is fork-safe.
+_LAUNCH_LOCK = threading.Lock()
+_launched = {"pid": None}
+
+
+def _parallel_safe() -> bool:
+    pid = _launched["pid"]
+    if pid is None or pid == os.getpid():
+        return True
+    return numba.threading_layer() in ("tbb", "workqueue")
+
+
+def evaluate_points_threaded(inputs, params, flags, outputs, *, threads: int = 1):
+    """:func:`evaluate_points` on ``threads`` threads (:func:`evaluate_points_parallel`).
+
+    One thread, one point, more threads than numba has (``NUMBA_NUM_THREADS``, the number
+    of CPUs unless set) capped, a concurrent call from another Python thread or a forked
+    child of a process that already launched on a non-fork-safe layer: the serial loop,
+    with bitwise the same results. The thread count (and the chunk size 1 of the blocks)
+    is set for this call only.
+
+    Parameters
+    ----------
+    inputs, params, flags, outputs : tuples
+        As in :func:`evaluate_points`.
+    threads : int
+        Threads to use (>= 1).
+
+    Returns
+    -------
+    (status, point, value)
+        As in :func:`evaluate_points`.
+    """
+    n_threads = min(int(threads), numba.config.NUMBA_NUM_THREADS)
+    if n_threads <= 1 or inputs[0].shape[0] < 2 or not _parallel_safe():
+        return evaluate_points(inputs, params, flags, outputs)
+    if not _LAUNCH_LOCK.acquire(blocking=False):
+        return evaluate_points(inputs, params, flags, outputs)
+    try:
+        previous = numba.get_num_threads()
+        numba.set_num_threads(n_threads)
+        chunksize = numba.set_parallel_chunksize(1)
+        try:
+            _launched["pid"] = os.getpid()
+            n_blocks = _BLOCKS_PER_THREAD * n_threads
+            return evaluate_points_parallel(inputs, params, flags, outputs, n_blocks)
+        finally:
+            numba.set_parallel_chunksize(chunksize)
+            numba.set_num_threads(previous)
+    finally:
+        _LAUNCH_LOCK.release()
 
 
 def warm_up() -> float:

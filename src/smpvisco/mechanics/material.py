@@ -397,6 +397,7 @@ def evaluate_point_first(
     tangent: bool = True,
     branch_stress: bool = True,
     limits: tuple = (0.0, np.inf),
+    threads: int = 1,
 ):
     """The compiled route on point-first arrays (the FE's storage), without layout changes.
 
@@ -414,6 +415,8 @@ def evaluate_point_first(
     limits : (k_frozen, k_relaxed)
         Branches with k = dt / (2 tau) <= k_frozen are treated as elastic over the step, with
         k > k_relaxed as fully relaxed (the limits of the exact update; (0, inf) is exact).
+    threads : int
+        Threads sharing the points (``kernel.evaluate_points_threaded``; bitwise the same).
 
     Returns
     -------
@@ -445,7 +448,9 @@ def evaluate_point_first(
         (_EQUAL_EIG_RTOL, float(limits[0]), float(limits[1])),
     )
     flags = (bool(volumetric), bool(tangent), bool(branch_stress))
-    status, point, value = kernel.evaluate_points(inputs, params, flags, outputs)
+    status, point, value = kernel.evaluate_points_threaded(
+        inputs, params, flags, outputs, threads=threads
+    )
     _raise_for_status(status, point, value, inputs[0])
     P, A, tau_total, Cv_new, tau_br, J = outputs
     return (

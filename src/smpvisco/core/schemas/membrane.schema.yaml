@@ -85,6 +85,7 @@ $defs:
           permc_spec: {type: string, enum: [NATURAL, MMD_ATA, MMD_AT_PLUS_A, COLAMD], default: MMD_AT_PLUS_A}
           symmetric_mode: {type: boolean, default: true}
           linear_solver: {type: string, enum: [superlu, pardiso], default: superlu, description: "pardiso needs requirements-pardiso.txt (SuperLU otherwise)"}
+          threads: {type: integer, minimum: 1, default: 2, description: "threads sharing the material update over the Gauss points (bitwise the results of one); the Snakemake job declares them, and runs with fewer when it is given fewer cores"}
       buckling:
         title: buckling options
         type: object
