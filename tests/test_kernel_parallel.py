@@ -154,6 +154,14 @@ def test_concurrent_calls_from_python_threads_do_not_crash_and_agree():
         assert_bitwise(ref, out)
 
 
+def test_a_call_during_a_launch_takes_the_serial_loop():
+    F, state, dt = random_case(100, 9)
+    _, ref = run(kernel.evaluate_points, F, state, dt)
+    with kernel._LAUNCH_LOCK:  # as if called back from inside a launch: no deadlock
+        _, out = run(kernel.evaluate_points_threaded, F, state, dt, threads=2)
+    assert_bitwise(ref, out)
+
+
 CHILD = """
 import numpy as np, numba, os, sys
 sys.path[:0] = {path!r}
@@ -163,6 +171,8 @@ F, state, dt = t.random_case(300, 6)
 _, ref = t.run(kernel.evaluate_points, F, state, dt)
 _, par = t.run(kernel.evaluate_points_threaded, F, state, dt, threads=2)
 t.assert_bitwise(ref, par)
+t.test_concurrent_calls_from_python_threads_do_not_crash_and_agree()
+t.test_a_call_during_a_launch_takes_the_serial_loop()
 pid = os.fork()  # a child forked after a launch must neither hang nor crash
 if pid == 0:
     _, again = t.run(kernel.evaluate_points_threaded, F, state, dt, threads=2)
