@@ -184,7 +184,9 @@ def bench_threads(section, card, args):
             same = all(row["recovery"].get(k) == first["recovery"].get(k) for k in keys)
             print(
                 f"{mesh_key:>10} threads {t}: wall {row['total_s']:.1f} s, CPU "
-                f"{row['cpu_s']:.1f} s, Newton iterations {row['problem'].timers.newton_iterations}"
+                f"{row['cpu_s']:.1f} s (cores obtained, CPU/wall, "
+                f"{row['cpu_s'] / row['total_s']:.2f}), Newton iterations "
+                f"{row['problem'].timers.newton_iterations}"
                 f"; material per iteration wall {row['constitutive_wall']:.4f} s, CPU "
                 f"{row['constitutive']:.4f} s; wall ratio {first['total_s'] / row['total_s']:.2f}"
                 f", material wall ratio "

@@ -77,6 +77,7 @@ def test_python_defaults_are_the_schema_defaults_and_what_the_workflow_sees(
         python.pop("aspect_reference")  # computed by the driver, not configured
     if obj is constitutive_from_material:
         python.pop("backend")  # compiled or NumPy route: the same numbers, not configured
+        python.pop("threads")  # membrane.solver.threads, passed by the driver
     assert python == {k: from_schema[k] for k in python}
     assert python == {k: seen[k] for k in python}
     assert set(from_schema) <= set(python) | {"porosity"}  # porosity sets radius_over_pitch
