@@ -20,6 +20,7 @@ with pipeline_step(snakemake) as log:
         Path(snakemake.output.metrics).parent,
         mesh_key=snakemake.params.mesh_key,
         progress=lambda step: log.info("%s", step),
+        threads=snakemake.threads,
         log=log,
     )
     add_timings(**timings)

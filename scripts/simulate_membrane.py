@@ -24,7 +24,13 @@ with pipeline_step(snakemake) as log:
         console(step)
 
     metrics, timings = run_membrane_job(
-        section, card, out_dir, mesh_key=section["mesh_key"], progress=progress, log=log
+        section,
+        card,
+        out_dir,
+        mesh_key=section["mesh_key"],
+        progress=progress,
+        threads=snakemake.threads,
+        log=log,
     )
     add_timings(**timings)
     atomic_write_json(snakemake.output.metrics, metrics)

@@ -88,7 +88,7 @@ def test_membrane_job_splits_timings_and_keeps_a_failed_state(tmp_path, monkeypa
     from smpvisco.fe import driver
     from smpvisco.fe.stepping import FESolveError
 
-    def finished(section, card, out_dir, mesh_key, progress):
+    def finished(section, card, out_dir, mesh_key, progress, threads):
         return {"status": "completed", "wall_time_s": 1.5, "timers": {"solve": 0.2}}, None
 
     monkeypatch.setattr(driver, "run_membrane", finished)
@@ -99,7 +99,7 @@ def test_membrane_job_splits_timings_and_keeps_a_failed_state(tmp_path, monkeypa
     assert metrics == {"status": "completed"}
     assert timings == {"wall_time_s": 1.5, "timers": {"solve": 0.2}}
 
-    def failing(section, card, out_dir, mesh_key, progress):
+    def failing(section, card, out_dir, mesh_key, progress, threads):
         Path(out_dir).mkdir(parents=True, exist_ok=True)
         (Path(out_dir) / "steps.csv").write_text("step\n0\n")
         raise FESolveError("no convergence", run=None)

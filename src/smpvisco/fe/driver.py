@@ -41,20 +41,24 @@ def _options(cls, section, key):
         raise InputError(SOURCE, str(exc), key) from None
 
 
-def build_membrane(section: dict, card: dict, mesh_key: str = "mesh"):
-    """(problem, protocol, shift, options) from the config section and the material card."""
+def build_membrane(section: dict, card: dict, mesh_key: str = "mesh", *, threads=None):
+    """(problem, protocol, shift, options) from the config section and the material card.
+
+    ``threads`` (e.g. the cores Snakemake gave the job) overrides ``solver.threads``.
+    """
     cell = build_unit_cell(membrane_geometry(section, mesh_key, SOURCE))
     mat = ViscoelasticMaterial.from_prony(card)
-    mat_opts = dict(section.get("material", {}) or {})
-    constitutive = constitutive_from_material(mat, **mat_opts)
-    problem = Problem.build(cell, constitutive, in_plane=section.get("in_plane", "fixed"))
-    protocol = build_protocol("membrane", section["protocol"], source=f"{SOURCE}.protocol")
-    shift = ShiftFunction.from_dict(card["shift"])
     options = {
         "stepping": _options(SteppingOptions, section, "stepping"),
         "solver": _options(SolverOptions, section, "solver"),
         "buckling": _options(BucklingOptions, section, "buckling"),
     }
+    mat_opts = dict(section.get("material", {}) or {})
+    mat_opts["threads"] = int(threads) if threads is not None else options["solver"].threads
+    constitutive = constitutive_from_material(mat, **mat_opts)
+    problem = Problem.build(cell, constitutive, in_plane=section.get("in_plane", "fixed"))
+    protocol = build_protocol("membrane", section["protocol"], source=f"{SOURCE}.protocol")
+    shift = ShiftFunction.from_dict(card["shift"])
     return problem, protocol, shift, options
 
 
@@ -109,9 +113,12 @@ def recovery_metrics(run, section: dict) -> dict:
     return out
 
 
-def run_membrane(section: dict, card: dict, out_dir, mesh_key: str = "mesh", progress=None):
-    """Run the membrane protocol and write its artifacts; returns the metrics dict."""
-    problem, protocol, shift, options = build_membrane(section, card, mesh_key)
+def run_membrane(
+    section: dict, card: dict, out_dir, mesh_key: str = "mesh", progress=None, *, threads=None
+):
+    """Run the membrane protocol and write its artifacts; returns the metrics dict
+    (``threads`` as in :func:`build_membrane`)."""
+    problem, protocol, shift, options = build_membrane(section, card, mesh_key, threads=threads)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     write_mesh(problem.cell, out / "mesh.vtu")
@@ -163,7 +170,9 @@ def run_membrane(section: dict, card: dict, out_dir, mesh_key: str = "mesh", pro
 TIMING_KEYS = ("wall_time_s", "timers")
 
 
-def run_membrane_job(section: dict, card: dict, out_dir, *, mesh_key: str, progress, log):
+def run_membrane_job(
+    section: dict, card: dict, out_dir, *, mesh_key: str, progress, log, threads=None
+):
     """:func:`run_membrane` as a workflow job runs it.
 
     Snakemake deletes the outputs of a failed job, so on an :class:`FESolveError` the last
@@ -172,8 +181,9 @@ def run_membrane_job(section: dict, card: dict, out_dir, *, mesh_key: str, progr
 
     Parameters
     ----------
-    section, card, out_dir, mesh_key, progress
-        As for :func:`run_membrane`.
+    section, card, out_dir, mesh_key, progress, threads
+        As for :func:`run_membrane` (``threads``: the job's threads, so that the material
+        update uses no more cores than the scheduler gave the job).
     log : logging.Logger
         The job's log.
 
@@ -183,7 +193,9 @@ def run_membrane_job(section: dict, card: dict, out_dir, *, mesh_key: str, progr
         The metrics without the timing entries (the artifact), and the timing entries.
     """
     try:
-        metrics, _ = run_membrane(section, card, out_dir, mesh_key=mesh_key, progress=progress)
+        metrics, _ = run_membrane(
+            section, card, out_dir, mesh_key=mesh_key, progress=progress, threads=threads
+        )
     except FESolveError:
         out = Path(out_dir)
         kept = out.with_name(out.name + "_failed")
