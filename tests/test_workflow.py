@@ -138,8 +138,13 @@ def test_changed_parameter_changes_exactly_the_downstream_records(ci_run, tmp_pa
     before = {p.name: p.read_text() for p in (ci_run / "results/provenance").glob("*.json")}
     override = tmp_path / "frequency.yaml"
     override.write_text("dma:\n  frequency_hz: 2.0\n")
-    snakemake(ci_run, "--configfile", CI_CONFIG, str(override))
-    after = {p.name: p.read_text() for p in (ci_run / "results/provenance").glob("*.json")}
+    try:
+        snakemake(ci_run, "--configfile", CI_CONFIG, str(override))
+        after = {p.name: p.read_text() for p in (ci_run / "results/provenance").glob("*.json")}
+    finally:
+        # Restore the CI state for the other tests of this module, also when this one fails
+        # (a failure left the workdir at 2 Hz and failed four later tests).
+        snakemake(ci_run, "--configfile", CI_CONFIG)
     changed = {name for name in before if before[name] != after[name]}
     expected = {
         "predict_dma_sweep.json",
@@ -159,8 +164,6 @@ def test_changed_parameter_changes_exactly_the_downstream_records(ci_run, tmp_pa
     assert changed == expected
     # the replicate cards did not change: the strip bands are the same bytes
     assert before["strip_bands.json"] == after["strip_bands.json"]
-    # Restore the CI state for the other tests of this module.
-    snakemake(ci_run, "--configfile", CI_CONFIG)
 
 
 def test_one_figure_runs_only_what_it_needs(tmp_path):
