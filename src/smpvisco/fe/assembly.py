@@ -306,6 +306,36 @@ class ElementResult:
     min_J: float
 
 
+def material_at_points(disc, constitutive, F, J, *, state, dt_reduced, tangent):
+    """The element-mean dilatation and pressure, and the isochoric response at every Gauss
+    point: the material step of both assembly routes (NumPy and compiled).
+
+    Parameters
+    ----------
+    disc : Discretisation
+    constitutive : Constitutive
+    F, J : numpy.ndarray
+        Deformation gradients (e, q, 3, 3) and their determinants (e, q).
+    state, dt_reduced, tangent
+        As for :func:`element_response`.
+
+    Returns
+    -------
+    tuple or None
+        (theta, p, P_iso, A_iso, new_state) with P_iso, A_iso point-first as the material
+        returns them; None when the material rejects the trial (e.g. a non-positive b_e).
+    """
+    theta = np.einsum("eq,eq->e", J, disc.dx) / disc.volume
+    p = np.asarray(constitutive.pressure(theta), dtype=float)
+    try:
+        P_iso, A_iso, new_state = constitutive.isochoric(
+            np.moveaxis(F, (2, 3), (0, 1)), state, dt_reduced, tangent
+        )
+    except ValueError:
+        return None
+    return theta, p, P_iso, A_iso, new_state
+
+
 def element_response(
     disc: Discretisation,
     constitutive: Constitutive,
@@ -331,15 +361,12 @@ def element_response(
     Finv = np.linalg.inv(F)
     FinvT = np.swapaxes(Finv, -1, -2)
     cof = J[..., None, None] * FinvT
-    theta = np.einsum("eq,eq->e", J, disc.dx) / disc.volume
-    p = np.asarray(constitutive.pressure(theta), dtype=float)
-
-    try:
-        P_iso, A_iso, new_state = constitutive.isochoric(
-            np.moveaxis(F, (2, 3), (0, 1)), state, dt_reduced, tangent
-        )
-    except ValueError:  # the material rejects the trial (e.g. a non-positive b_e)
+    response = material_at_points(
+        disc, constitutive, F, J, state=state, dt_reduced=dt_reduced, tangent=tangent
+    )
+    if response is None:
         return ElementResult(None, None, None, None, None, min_J)
+    theta, p, P_iso, A_iso, new_state = response
     P = np.moveaxis(P_iso, (0, 1), (2, 3)) + p[:, None, None, None] * cof
     dxw = disc.dx[..., None, None]
     fe_nodal = np.einsum("eqiJ,eqaJ->eai", P * dxw, disc.grads).reshape(e, 24)

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from smpvisco.fe.assembly import material_at_points
 from smpvisco.mechanics.kernel import _inverse, cached_njit
 
 
@@ -316,14 +317,12 @@ def reduced_response(disc, constitutive, fields, macro, *, state, dt_reduced, ta
     invalid = ReducedResult(None, None, None, None, None, None, min_J)
     if not np.all(np.isfinite(J)) or min_J <= 0.0:
         return invalid
-    theta = np.einsum("eq,eq->e", J, disc.dx) / disc.volume
-    p = np.asarray(constitutive.pressure(theta), dtype=float)
-    try:
-        P_iso, A_iso, new_state = constitutive.isochoric(
-            np.moveaxis(F, (2, 3), (0, 1)), state, dt_reduced, tangent
-        )
-    except ValueError:  # the material rejects the trial (e.g. a non-positive b_e)
+    response = material_at_points(
+        disc, constitutive, F, J, state=state, dt_reduced=dt_reduced, tangent=tangent
+    )
+    if response is None:
         return invalid
+    theta, p, P_iso, A_iso, new_state = response
     P_iso = np.ascontiguousarray(np.moveaxis(P_iso, (0, 1), (2, 3)))
     if tangent:
         A_iso = np.ascontiguousarray(np.moveaxis(A_iso, (0, 1, 2, 3), (2, 3, 4, 5)))
