@@ -1,5 +1,5 @@
 """Legacy Excel (.xls) instrument exports: written here with xlwt (a test-only pin in
-requirements.txt; the workflow reads .xls with xlrd), read through
+requirements.txt; the workflow reads .xls with python-calamine), read through
 smpvisco.identification.tables.read_table and through a frequency-sweep dataset config,
 against the same sweeps read from their CSV files."""
 
@@ -76,3 +76,12 @@ def test_an_xls_without_the_named_sheet_is_refused(tmp_path):
     write_xls(SWEEPS / "sweep_06_160C.csv", path)
     with pytest.raises(tables.InputError, match="cannot read the spreadsheet"):
         tables.read_table(path, sheet="Results")
+
+
+@pytest.mark.parametrize("suffix", [".xls", ".xlsx"])
+def test_a_file_that_is_no_spreadsheet_is_refused_by_name(tmp_path, suffix):
+    # a CSV saved under a spreadsheet suffix: each engine has its own exception type
+    path = tmp_path / f"sweep{suffix}"
+    path.write_text("frequency [Hz],storage [MPa]\n1,2\n")
+    with pytest.raises(tables.InputError, match=f"sweep\\{suffix}.*cannot read the spreadsheet"):
+        tables.read_table(path)

@@ -2,7 +2,7 @@
 
 A table is a header row and numeric rows, as DMA software exports them: CSV (``#`` lines
 before the header are comments; ``# key [unit]: value`` lines are metadata), ``.xlsx``
-(openpyxl) or ``.xls`` (xlrd), first sheet unless named; in a spreadsheet the header is
+(openpyxl) or ``.xls`` (calamine), first sheet unless named; in a spreadsheet the header is
 the first row with at least two text cells, rows above it are skipped (instruments put a
 title block there). A header cell is ``name [unit]`` or ``name (unit)``; names are matched
 without case and unit. Each quantity the analysis needs is a *role* (``time``,
@@ -28,9 +28,11 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from zipfile import BadZipFile
 
 import numpy as np
 import pandas as pd
+from python_calamine import CalamineError
 
 from smpvisco.core.errors import InputError
 
@@ -127,10 +129,11 @@ def _read_csv(path: Path, delimiter: str) -> Table:
 
 
 def _read_spreadsheet(path: Path, sheet) -> Table:
-    engine = "openpyxl" if path.suffix.lower() == ".xlsx" else "xlrd"
+    # calamine for .xls: pandas deprecates its xlrd engine
+    engine = "openpyxl" if path.suffix.lower() == ".xlsx" else "calamine"
     try:
         raw = pd.read_excel(path, sheet_name=sheet or 0, header=None, engine=engine, dtype=object)
-    except (OSError, ValueError, KeyError) as exc:
+    except (OSError, ValueError, KeyError, BadZipFile, CalamineError) as exc:
         raise InputError(path, f"cannot read the spreadsheet: {exc}") from None
     is_text = raw.map(lambda v: isinstance(v, str) and bool(v.strip()))
     header_rows = np.flatnonzero(is_text.sum(axis=1).to_numpy() >= 2)
