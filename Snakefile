@@ -94,8 +94,8 @@ if config["stages"]["membrane"]:
     include: "workflow/rules/membrane.smk"
 
 
-# The bootstrap draws from the noise of raw time-domain segments (docs/uncertainty.md):
-# frequency sweeps and given master curves have no such noise model yet (common.smk).
+# The bootstrap draws replicates from the measured noise of every input format
+# (docs/uncertainty.md); the strip bands only for a staircase card (common.smk).
 if UNCERTAINTY_RUNS:
 
     include: "workflow/rules/uncertainty.smk"

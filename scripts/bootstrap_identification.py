@@ -5,7 +5,7 @@ import json
 
 import pandas as pd
 
-from smpvisco.analysis.bootstrap import reduced_times, run_replicates
+from smpvisco.analysis.bootstrap import ReplicateModel, reduced_times, run_replicates
 from smpvisco.core.io import atomic_write_json
 from smpvisco.core.provenance import pipeline_step
 
@@ -20,9 +20,14 @@ with pipeline_step(snakemake) as log:
     batch = int(snakemake.wildcards.batch)
     first = batch * u["replicates_per_job"]
     indices = range(first, min(first + u["replicates_per_job"], u["replicates"]))
-    replicates = run_replicates(segments, report, config, log10_t, indices, seed=u["seed"])
+    data = {
+        "dataset_format": snakemake.params.dataset_format,
+        "shift_factors": snakemake.input.shift_factors or None,
+    }
+    replicates = run_replicates(segments, report, config, log10_t, indices, seed=u["seed"], **data)
     log.info("replicates %d..%d identified", indices.start, indices.stop - 1)
-    atomic_write_json(
-        snakemake.output.replicates,
-        {"grid": {"log10_t": log10_t.tolist()}, "replicates": replicates},
-    )
+    content = {"grid": {"log10_t": log10_t.tolist()}, "replicates": replicates}
+    notes = ReplicateModel.of(segments, report, **data).notes()
+    if notes:  # none for raw segments, whose batches keep their bytes
+        content["replicate_model"] = notes
+    atomic_write_json(snakemake.output.replicates, content)

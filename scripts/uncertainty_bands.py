@@ -3,26 +3,28 @@ their metrics."""
 
 import json
 
+import pandas as pd
+
 from smpvisco.analysis.bootstrap import (
     PredictionGrid,
     band_metrics,
     bands,
-    card_errors,
-    least_squares_card,
-    refined_card,
+    reference_cards,
     with_sweep,
     with_total_bands,
 )
 from smpvisco.core.io import atomic_write_json
 from smpvisco.core.provenance import pipeline_step
+from smpvisco.identification.chain import least_squares_route
 from smpvisco.identification.prony import PronySeries, read_identification
 
 with pipeline_step(snakemake) as log:
-    replicates, log10_t = [], None
+    replicates, log10_t, notes = [], None, {}
     for path in snakemake.input.batches:
         with open(path) as handle:
             batch = json.load(handle)
         log10_t = batch["grid"]["log10_t"]
+        notes = batch.get("replicate_model", {})
         replicates.extend(batch["replicates"])
     u = snakemake.params.uncertainty
     config = snakemake.params.identification
@@ -34,18 +36,35 @@ with pipeline_step(snakemake) as log:
     master = read_identification(
         snakemake.input.master_curve, snakemake.input.shift_fit, snakemake.input.fit
     )
-    refined = refined_card(*master, config, u["refined_terms_factor"])
-    errors = card_errors(
-        card, refined=refined, least_squares=least_squares_card(*master, config), grid=grid
+    with open(snakemake.input.prony_metrics) as handle:
+        n_terms_grid = json.load(handle)["n_terms_requested"]
+    references = reference_cards(
+        master,
+        config,
+        u["refined_terms_factor"],
+        least_squares=least_squares_route(config),
+        n_terms_grid=n_terms_grid,
+        master_frequency=pd.read_csv(snakemake.input.master_frequency),
     )
+    errors = references.errors(card, grid)
     result = bands(replicates, levels=u["levels"])
-    result = with_total_bands(result, errors["discretisation"], errors["model_form"])
+    result = with_total_bands(result, errors["discretisation"], errors.get("model_form"))
     result.update(
         grid=grid.to_dict(),
         segment=replicates[0]["segment"],
         temperature_C=replicates[0]["temperature_C"],
-        refined_terms=len(refined.tau),
+        refined_terms=len(references.refined.tau),
     )
-    log.info("bands from %d replicates; refined card %d terms", len(replicates), len(refined.tau))
+    # metadata only where the replicates or the references differ from the staircase on
+    # raw segments (whose bands keep their bytes)
+    if notes:
+        result["replicate_model"] = notes
+    if references.notes:
+        result["references"] = references.notes
+    log.info(
+        "bands from %d replicates; refined card %d terms",
+        len(replicates),
+        len(references.refined.tau),
+    )
     atomic_write_json(snakemake.output.bands, result)
     atomic_write_json(snakemake.output.metrics, band_metrics(result))

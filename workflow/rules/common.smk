@@ -73,7 +73,7 @@ def report_inputs(wildcards):
             uncertainty=rules.uncertainty_bands.output.metrics,
             extra_uncertainty=rules.plot_uncertainty.output.figure,
         )
-        if config["stages"]["strips"]:
+        if STRIP_BANDS_RUN:
             named.update(
                 strip_uncertainty=rules.strip_bands.output.metrics,
                 extra_uncertainty_strips=rules.plot_strip_bands.output.figure,
@@ -91,11 +91,14 @@ def report_inputs(wildcards):
 # rules: a list of wildcard dicts (an empty list leaves an opt-in study out). Rules with
 # only the `case` wildcard get every strip case; rules files register the others here.
 PROVENANCE_EXPANSIONS = {}
-# the bootstrap needs the noise model of raw time-domain segments (Snakefile), and it
-# replays the staircase route (smpvisco.analysis.bootstrap): not for least-squares cards yet
-UNCERTAINTY_RUNS = (
-    config["stages"]["uncertainty"]
-    and config["dataset"]["format"] in ("segments", "long")
+# The bootstrap has a noise model for every input format and replays the card of either
+# route (smpvisco.analysis.bootstrap). The strip bands widen by the staircase's reference
+# cards (scripts/strip_bands.py, temperature_memory_map.py): with a least-squares card
+# they would be the wrong references, so the strip bands run for the staircase only.
+UNCERTAINTY_RUNS = config["stages"]["uncertainty"]
+STRIP_BANDS_RUN = (
+    UNCERTAINTY_RUNS
+    and config["stages"]["strips"]
     and not config["prony_least_squares"]["card"]
 )
 
@@ -107,7 +110,7 @@ def identification_bands(wildcards):
 
 def strip_bands_of_figures(wildcards):
     """The bands Figs. 4-6 draw; none when the uncertainty stage does not run."""
-    return rules.strip_bands.output.bands if UNCERTAINTY_RUNS else []
+    return rules.strip_bands.output.bands if STRIP_BANDS_RUN else []
 
 
 def provenance_of_run(wildcards):
@@ -156,7 +159,7 @@ def final_targets(wildcards):
         figures += [rules.plot_fig7, rules.plot_fig8]
     if UNCERTAINTY_RUNS:
         figures.append(rules.plot_uncertainty)
-        if config["stages"]["strips"]:
+        if STRIP_BANDS_RUN:
             figures.append(rules.plot_strip_bands)
     return [rule.output.figure for rule in figures] + [
         rules.evaluate_tolerances.output.table,

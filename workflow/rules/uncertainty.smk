@@ -1,9 +1,14 @@
-# Bootstrap bands on the identification (parametric, from each file's measured noise:
-# smpvisco.analysis.bootstrap) and, on a virtual specimen, the coverage of those bands
-# against the truth (smpvisco.analysis.coverage). Replicate batches and coverage
-# realisations are independent jobs: the units a cluster run fans out.
+# Bootstrap bands on the identification (parametric, from the measured noise of each
+# input format: smpvisco.analysis.bootstrap) and, on a virtual specimen, the coverage of
+# those bands against the truth (smpvisco.analysis.coverage). Replicate batches and
+# coverage realisations are independent jobs: the units a cluster run fans out.
 
 UNCERTAINTY = config["uncertainty"]
+# The replicates run the card of the configured route; the least-squares section only
+# matters (and only reruns them) when it makes the card.
+REPLICATE_SECTIONS = ("mastercurve", "spectrum", "prony") + (
+    ("prony_least_squares",) if config["prony_least_squares"]["card"] else ()
+)
 BOOTSTRAP_BATCHES = list(
     range(-(-UNCERTAINTY["replicates"] // UNCERTAINTY["replicates_per_job"]))
 )
@@ -21,6 +26,7 @@ rule bootstrap_identification:
         segments=rules.ingest_segments.output.segments,
         report=rules.ingest_segments.output.report,
         master_curve=rules.shift_mastercurve.output.master_curve,
+        shift_factors=config["dataset"].get("shift_factors") or [],
     output:
         replicates="results/uncertainty/replicates/batch_{batch}.json",
         provenance="results/provenance/bootstrap_identification_{batch}.json",
@@ -33,7 +39,8 @@ rule bootstrap_identification:
     params:
         code=script_code("bootstrap_identification"),
         # no dma: the sweep of each replicate's card is predicted by uncertainty_bands
-        identification=config_sections("mastercurve", "spectrum", "prony"),
+        identification=config_sections(*REPLICATE_SECTIONS),
+        dataset_format=config["dataset"]["format"],
         uncertainty=UNCERTAINTY,
     script:
         "../../scripts/bootstrap_identification.py"
@@ -45,7 +52,9 @@ rule uncertainty_bands:
             rules.bootstrap_identification.output.replicates, batch=BOOTSTRAP_BATCHES
         ),
         prony=rules.discretise_prony.output.prony,
+        prony_metrics=rules.discretise_prony.output.metrics,
         master_curve=rules.shift_mastercurve.output.master_curve,
+        master_frequency=rules.shift_mastercurve.output.master_frequency,
         shift_fit=rules.shift_mastercurve.output.shift_fit,
         fit=rules.compute_spectrum.output.fit,
     output:
@@ -147,7 +156,7 @@ if config["evaluation"]["truth"]:
             rules.coverage_table.output.table,
 
 
-if config["stages"]["strips"]:
+if STRIP_BANDS_RUN:  # common.smk: not for a least-squares card
     STRIP_BATCHES = BOOTSTRAP_BATCHES[
         : -(-UNCERTAINTY["strips"]["replicates"] // UNCERTAINTY["replicates_per_job"])
     ]

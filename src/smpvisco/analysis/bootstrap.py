@@ -14,6 +14,29 @@ and goes through the whole chain (shift, spectrum, staircase, sweep) with the sa
 settings as the data. Residual resampling was not chosen because its residuals would come
 from a global model (shift + Prony) whose misfit is not noise and would be counted twice.
 
+Other input formats (:class:`ReplicateModel`). The same idea, at the level each format
+gives its data:
+
+* frequency sweeps: ``smpvisco.identification.frequency.sweep_noise`` estimates, per sweep
+  and channel, sigma of log10 E' and log10 E'' from the residual of the smooth polynomial
+  the shift weights its pairs with (in the ingest report). A replicate is
+  log10 E'* = log10 E' + sigma' z', log10 E''* = log10 E'' + sigma'' z'', with z', z''
+  independent from point to point but correlated with each other at one point by the
+  pooled correlation of the two channels' residuals: E' and E'' are computed from one
+  measured amplitude ratio and one phase angle, so an instrument's error in the amplitude
+  moves both alike and one in the phase moves them apart; independent channels would be
+  a claim the data can check, so they are asked (0.014 on the shipped virtual sweeps,
+  which are drawn independently). Errors that drift slowly along a sweep are absorbed by
+  the smooth polynomial and are neither estimated nor drawn. The replicate then goes
+  through the joint shift, ``time_domain_master`` and the card, as the data do.
+* a given master curve: sigma of log10 E (time domain) or of log10 E', log10 E'' and their
+  correlation (frequency domain) from the residuals of the local cubic through each
+  point's neighbours (``smpvisco.identification.master_input.curve_noise``); replicates as
+  above, one sigma for the whole curve. Given shift factors with ``log10_aT_std`` are drawn
+  as log10 a* = log10 a + std z, independently per temperature (only their marginal
+  spread is given); without a std they are held fixed, and without shift factors a(T) = 1
+  is. The bands' metadata (``replicate_model``) say which.
+
 Seeds. Replicate r draws from ``numpy.random.default_rng([seed, r])``: its numbers do not
 depend on how replicates are batched into jobs, so a local run and a cluster run give the
 same bytes.
@@ -40,6 +63,23 @@ Both estimate the same error of the card against two independent references, so 
 "total" band widens the noise band on each side by the larger of the two (their sum would
 count the shared part twice). Whether either band covers the truth is measured by
 ``smpvisco.analysis.coverage``.
+
+A least-squares card (``prony_least_squares.card: true``, the schema's default for own
+data) gets other references (:func:`reference_cards`):
+
+* discretisation: the least-squares card of the same route (E(t), or E' and E'' jointly
+  for frequency inputs) on a tau grid of ``refined_terms_factor`` times the card's N, tau
+  not refined (with four times the terms the grid is dense enough that freeing the times
+  changes little, and refining 4N times costs seconds). On the same data a finer grid fits
+  at least as well, so |card - refined| is the part of the card's curve that comes from
+  having N terms: the ripple between relaxation times and, for ``n_terms: auto``, where
+  the target RMS let the fit stop.
+* model form: none. The least-squares card already fits the quantity the bands are drawn
+  for, with no spectrum in between; the staircase fits it worse (its error is what the
+  staircase's model-form reference measures), so |LS card - staircase| would be the
+  staircase's error, not this card's. There is no better independent route to compare
+  with, and none is invented: the total band of a least-squares card widens the noise
+  band by the discretisation error only, which the bands' metadata (``references``) say.
 """
 
 from __future__ import annotations
@@ -52,8 +92,13 @@ import pandas as pd
 
 from smpvisco.core.errors import InputError
 from smpvisco.identification import dma
-from smpvisco.identification.chain import Identification, identify
-from smpvisco.identification.master_input import temperature_range
+from smpvisco.identification.chain import (
+    TIME_DOMAIN_FORMATS,
+    Identification,
+    identify,
+    least_squares_card_of_route,
+)
+from smpvisco.identification.master_input import read_shift_factors, temperature_range
 from smpvisco.identification.prony import PronySeries, prony_from_config
 from smpvisco.identification.prony_fit import least_squares_from_config
 
@@ -165,6 +210,163 @@ def replicate_segments(segments: pd.DataFrame, noise: np.ndarray, rng) -> pd.Dat
     return out
 
 
+def correlated_pair(rng, n: int, correlation: float) -> tuple[np.ndarray, np.ndarray]:
+    """Two standard normal vectors of length ``n`` with the given correlation per point
+    (one ``(2, n)`` draw: the first row is the first vector)."""
+    z = rng.standard_normal((2, int(n)))
+    rho = float(np.clip(correlation, -1.0, 1.0))
+    return z[0], rho * z[0] + np.sqrt(1.0 - rho * rho) * z[1]
+
+
+def sweep_noise_per_point(frame: pd.DataFrame, ingest_report: dict) -> tuple:
+    """sigma of log10 E' and log10 E'' of each row of the sweeps, and their correlation.
+
+    Parameters
+    ----------
+    frame : DataFrame
+        The ingested sweeps (``segment``, ...).
+    ingest_report : dict
+        With ``noise`` (``smpvisco.identification.frequency.sweep_noise``).
+
+    Returns
+    -------
+    (ndarray, ndarray, float)
+    """
+    noise = ingest_report.get("noise")
+    if not noise or "sweeps" not in noise:
+        raise InputError("ingest report", "no sweep noise estimate: rerun the ingest step", "noise")
+    labels = frame["segment"].astype(str)
+    per = {str(e["segment"]): e for e in noise["sweeps"]}
+    unknown = sorted(set(labels) - set(per))
+    if unknown:
+        raise InputError("ingest report", f"no noise entry for sweeps {unknown}", "noise")
+    sigma = [
+        labels.map({k: e[f"noise_log10_{c}"] for k, e in per.items()}).to_numpy(dtype=float)
+        for c in ("storage", "loss")
+    ]
+    return sigma[0], sigma[1], float(noise["correlation"])
+
+
+def replicate_frequency(frame: pd.DataFrame, noise: tuple, rng) -> pd.DataFrame:
+    """One replicate of frequency data: log10 E'* = log10 E' + sigma' z', the same for
+    E'' with z'' correlated to z' as the channels' residuals are (module docstring)."""
+    sigma_storage, sigma_loss, correlation = noise
+    z_storage, z_loss = correlated_pair(rng, len(frame), correlation)
+    out = frame.copy()
+    out["storage_MPa"] = 10.0 ** (
+        np.log10(out["storage_MPa"].to_numpy()) + sigma_storage * z_storage
+    )
+    out["loss_MPa"] = 10.0 ** (np.log10(out["loss_MPa"].to_numpy()) + sigma_loss * z_loss)
+    return out
+
+
+def master_noise(frame: pd.DataFrame, ingest_report: dict) -> tuple:
+    """The noise model of a given master curve: ``("time", sigma)`` or ``("frequency",
+    (sigma', sigma'', correlation))`` from the ingest report's ``noise``."""
+    noise = ingest_report.get("noise") or {}
+    keys = ("log10_E",) if "omega_rad_s" not in frame else ("log10_storage", "log10_loss")
+    values = [noise.get(k) for k in keys]
+    if any(v is None or not np.isfinite(v) for v in values):
+        raise InputError(
+            "ingest report",
+            f"no noise estimate of the master curve ({', '.join(keys)}; it needs at least 5 "
+            "points): rerun the ingest step",
+            "noise",
+        )
+    if len(keys) == 1:
+        return "time", float(values[0])
+    n = len(frame)
+    return "frequency", (np.full(n, values[0]), np.full(n, values[1]), float(noise["correlation"]))
+
+
+def replicate_factors(factors: pd.DataFrame | None, rng) -> pd.DataFrame | None:
+    """Given shift factors with ``log10_aT + log10_aT_std z`` where a std is given
+    (independent per temperature: only the marginal std is known); held where it is not."""
+    if factors is None:
+        return None
+    std = factors["log10_aT_std"].to_numpy(dtype=float)
+    z = rng.standard_normal(len(factors))
+    out = factors.copy()
+    out["log10_aT"] = (
+        out["log10_aT"].to_numpy(dtype=float) + np.where(np.isfinite(std), std, 0.0) * z
+    )
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class ReplicateModel:
+    """How replicates of the ingested data of one ``dataset.format`` are drawn."""
+
+    dataset_format: str
+    frame: pd.DataFrame
+    noise: object
+    factors: pd.DataFrame | None = None  # given shift factors (master_curve)
+
+    @classmethod
+    def of(cls, frame, ingest_report, dataset_format="segments", shift_factors=None):
+        """The model of the data (module docstring).
+
+        Parameters
+        ----------
+        frame : DataFrame
+            ``results/segments/segments.csv``.
+        ingest_report : dict
+            ``results/segments/ingest_report.json``.
+        dataset_format : str
+            ``dataset.format``.
+        shift_factors : str or Path, optional
+            ``dataset.shift_factors`` (``master_curve``).
+
+        Returns
+        -------
+        ReplicateModel
+        """
+        if dataset_format in TIME_DOMAIN_FORMATS:
+            return cls(dataset_format, frame, sample_noise(frame, ingest_report))
+        if dataset_format == "frequency":
+            return cls(dataset_format, frame, sweep_noise_per_point(frame, ingest_report))
+        if dataset_format != "master_curve":
+            raise InputError("dataset", f"unknown format {dataset_format!r}", "format")
+        factors = read_shift_factors(shift_factors) if shift_factors else None
+        return cls(dataset_format, frame, master_noise(frame, ingest_report), factors)
+
+    def draw(self, rng) -> tuple[pd.DataFrame, pd.DataFrame | None]:
+        """One replicate: the data and (``master_curve``) the shift factors."""
+        if self.dataset_format in TIME_DOMAIN_FORMATS:
+            return replicate_segments(self.frame, self.noise, rng), None
+        if self.dataset_format == "frequency":
+            return replicate_frequency(self.frame, self.noise, rng), None
+        domain, noise = self.noise
+        if domain == "time":
+            sample = replicate_segments(self.frame, np.full(len(self.frame), noise), rng)
+        else:
+            sample = replicate_frequency(self.frame, noise, rng)
+        return sample, replicate_factors(self.factors, rng)
+
+    def notes(self) -> dict:
+        """What the bands' metadata say about the replicates (none for raw segments)."""
+        if self.dataset_format in TIME_DOMAIN_FORMATS:
+            return {}
+        if self.dataset_format == "frequency":
+            return {
+                "data": "frequency sweeps: log10 E', log10 E'' + per-sweep, per-channel "
+                "sigma z (residual of the smooth polynomial), E'/E'' correlated as measured",
+                "correlation": self.noise[2],
+            }
+        domain, noise = self.noise
+        out = {
+            "data": f"given master curve ({domain} domain): + sigma z per point, sigma "
+            "from the residuals of the local cubic through the neighbours"
+        }
+        if self.factors is None:
+            out["shift"] = "none given: a(T) = 1 held fixed"
+        elif np.all(np.isfinite(self.factors["log10_aT_std"].to_numpy(dtype=float))):
+            out["shift"] = "given shift factors drawn with their log10_aT_std"
+        else:
+            out["shift"] = "given shift factors held fixed where no log10_aT_std is given"
+        return out
+
+
 def identification_predictions(result: Identification, log10_t) -> dict:
     """What one identification gives before any sweep: shift factors, E(t), the card.
 
@@ -262,16 +464,49 @@ def run_replicates(
     replicates,
     *,
     seed: int,
+    dataset_format: str = "segments",
+    shift_factors=None,
 ) -> list[dict]:
     """Identify each replicate in ``replicates`` (indices) and return its
     :func:`identification_predictions` on the reduced times ``log10_t`` (no sweep: see
-    :func:`with_sweep`)."""
-    noise = sample_noise(segments, ingest_report)
+    :func:`with_sweep`).
+
+    Parameters
+    ----------
+    segments : DataFrame
+        The ingested data (any format: :class:`ReplicateModel`).
+    ingest_report : dict
+        The ingest report (its noise estimates).
+    config : dict
+        Sections ``mastercurve``, ``spectrum``, ``prony`` (and ``prony_least_squares``
+        for the least-squares card).
+    log10_t : array_like
+        Reduced times of E(t).
+    replicates : iterable of int
+        Replicate indices; replicate r draws from ``default_rng([seed, r])``.
+    seed : int
+        ``uncertainty.seed``.
+    dataset_format : str
+        ``dataset.format``.
+    shift_factors : str or Path, optional
+        ``dataset.shift_factors`` (``master_curve``).
+
+    Returns
+    -------
+    list of dict
+    """
+    model = ReplicateModel.of(segments, ingest_report, dataset_format, shift_factors)
     out = []
     for r in replicates:
         rng = np.random.default_rng([int(seed), int(r)])
-        sample = replicate_segments(segments, noise, rng)
-        result = identify(sample, config, source=f"replicate {r}")
+        sample, factors = model.draw(rng)
+        result = identify(
+            sample,
+            config,
+            source=f"replicate {r}",
+            dataset_format=dataset_format,
+            shift_factors=factors,
+        )
         prediction = identification_predictions(result, log10_t)
         prediction["replicate"] = int(r)
         out.append(prediction)
@@ -420,6 +655,90 @@ def least_squares_card(log10_t, log10_E, shift, poly, config: dict):
     return fit.series
 
 
+@dataclass(frozen=True, eq=False)
+class ReferenceCards:
+    """The cards the deterministic errors of a card are estimated against (module
+    docstring): ``refined`` (discretisation) and ``model_form`` (None: no independent
+    reference for the card's route), and what each is."""
+
+    refined: PronySeries
+    model_form: PronySeries | None
+    notes: dict
+
+    def errors(self, card, grid: PredictionGrid) -> dict:
+        """:func:`card_errors` of ``card`` against these references."""
+        return card_errors(card, refined=self.refined, least_squares=self.model_form, grid=grid)
+
+
+def reference_cards(master, config: dict, factor: int, **route) -> ReferenceCards:
+    """The reference cards of the configured route.
+
+    Staircase card: the NNLS staircase with ``factor`` times the terms
+    (:func:`refined_card`) and the least-squares card (:func:`least_squares_card`; for
+    frequency inputs the joint fit to E' and E'', the card ``prony_least_squares.card``
+    would give). Least-squares card: the least-squares card of the same route on a grid
+    of ``factor`` times its N (``n_terms_grid``), tau not refined; no model-form
+    reference (module docstring).
+
+    Parameters
+    ----------
+    master : tuple
+        ``(log10_t, log10_E, shift, poly)`` of the data (``prony.read_identification``).
+    config : dict
+        Sections ``mastercurve``, ``spectrum``, ``prony``, ``prony_least_squares``.
+    factor : int
+        ``uncertainty.refined_terms_factor``.
+    **route
+        ``least_squares`` (bool: the card's route), ``n_terms_grid`` (int: N of the
+        least-squares card's grid), ``master_frequency`` (DataFrame or None: shifted E',
+        E'' of a frequency input).
+
+    Returns
+    -------
+    ReferenceCards
+    """
+    log10_t, log10_E, shift, poly = master
+    frequency = route.get("master_frequency")
+    frequency = frequency if frequency is not None and len(frequency) else None
+    if not route.get("least_squares"):
+        refined = refined_card(*master, config, factor)
+        if frequency is None:
+            other = least_squares_card(*master, config)
+        else:
+            other, _ = least_squares_card_of_route(
+                (log10_t, log10_E),
+                shift,
+                config,
+                poly=poly,
+                master_frequency=frequency,
+                source="least-squares card",
+            )
+        return ReferenceCards(refined, other, {})
+    n_terms = int(factor) * int(route["n_terms_grid"])
+    fine = {
+        **config,
+        "prony_least_squares": {**config["prony_least_squares"], "refine_tau": False},
+    }
+    refined, _ = least_squares_card_of_route(
+        (log10_t, log10_E),
+        shift,
+        fine,
+        poly=poly,
+        master_frequency=frequency,
+        n_terms=n_terms,
+        source="refined least-squares card",
+    )
+    notes = {
+        "card_route": "least_squares",
+        "discretisation_reference": f"least-squares card on {n_terms} grid terms "
+        f"({factor} x {route['n_terms_grid']}), tau not refined",
+        "model_form_reference": "none: no independent route fits the data better than "
+        "the least-squares card (the staircase fits them worse); the total band carries "
+        "the discretisation error only",
+    }
+    return ReferenceCards(refined, None, notes)
+
+
 def _card_predictions(series, grid: PredictionGrid) -> dict:
     storage, _, tan = dma.dynamic_moduli(
         series, 2.0 * np.pi * grid.frequency_hz, grid.temperatures_C, grid.cell_average
@@ -489,11 +808,14 @@ def card_errors(card, *, refined, least_squares, grid: PredictionGrid) -> dict:
     -------
     dict
         ``discretisation`` (against the refined card) and ``model_form`` (against the
-        least-squares card): each the array keys of :func:`card_difference` and
-        ``scalar:<name>`` keys of :func:`scalar_card_difference`.
+        least-squares card; left out when ``least_squares`` is None): each the array
+        keys of :func:`card_difference` and ``scalar:<name>`` keys of
+        :func:`scalar_card_difference`.
     """
     out = {}
     for kind, other in (("discretisation", refined), ("model_form", least_squares)):
+        if other is None:  # no reference of this kind for the card's route
+            continue
         error = card_difference(card, other, grid)
         scalars = scalar_card_difference(card, other, grid)
         error.update({f"scalar:{name}": value for name, value in scalars.items()})

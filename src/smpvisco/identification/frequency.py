@@ -244,6 +244,45 @@ def _noise(x, y) -> float:
     return math.sqrt(float(np.sum((y - fit(x)) ** 2)) / max(x.size - fit.degree() - 1, 1))
 
 
+def sweep_noise(frame: pd.DataFrame) -> dict:
+    """Per-sweep, per-channel noise of log10 E' and log10 E'' (the shift's own estimate).
+
+    sigma of each channel is the residual standard deviation about the smooth polynomial
+    in log10(1/omega) that the shift uses (degree <= 5, :func:`shift_sweeps`); the
+    correlation of the two channels' residuals at the same points is pooled over all
+    sweeps (E' and E'' come from one amplitude ratio and one phase angle, so their errors
+    need not be independent).
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        ``segment, omega_rad_s, storage_MPa, loss_MPa``.
+
+    Returns
+    -------
+    dict
+        ``sweeps``: per sweep ``segment``, ``noise_log10_storage``, ``noise_log10_loss``;
+        ``correlation``: the pooled residual correlation of the two channels.
+    """
+    sweeps, residuals = [], []
+    for label, g in frame.groupby("segment", sort=False):
+        x = -np.log10(g["omega_rad_s"].to_numpy(float))
+        y = [np.log10(g[c].to_numpy(float)) for c in ("storage_MPa", "loss_MPa")]
+        fits = [_smooth(x, channel) for channel in y]
+        r = [channel - fit(x) for channel, fit in zip(y, fits, strict=True)]
+        residuals.append(np.vstack(r))
+        sweeps.append(
+            {
+                "segment": str(label),
+                "noise_log10_storage": _noise(x, y[0]),
+                "noise_log10_loss": _noise(x, y[1]),
+            }
+        )
+    r = np.hstack(residuals)
+    scale = math.sqrt(float(r[0] @ r[0]) * float(r[1] @ r[1]))
+    return {"sweeps": sweeps, "correlation": float(r[0] @ r[1]) / scale if scale > 0 else 0.0}
+
+
 def _sweeps(frame: pd.DataFrame, source) -> list[_Sweep]:
     for name in SWEEP_COLUMNS:
         if name not in frame.columns:

@@ -294,8 +294,9 @@ def shift_by_format(
         ``segments`` | ``long`` | ``master_curve`` | ``frequency``.
     mastercurve : dict
         The ``mastercurve`` config section.
-    shift_factors : str or Path, optional
-        master_curve only: the shift factors the curve was built with.
+    shift_factors : str, Path or DataFrame, optional
+        master_curve only: the shift factors the curve was built with (a file, or the frame
+        :func:`read_shift_factors` gives).
     source : str
         Names the input in error messages.
 
@@ -339,7 +340,10 @@ def _shift_by_format(frame, dataset_format, mastercurve, *, shift_factors, sourc
         return out
     if dataset_format != "master_curve":
         raise InputError("dataset", f"unknown format {dataset_format!r}", where="format")
-    factors = None if not shift_factors else read_shift_factors(shift_factors)
+    if isinstance(shift_factors, pd.DataFrame):  # read already (bootstrap replicates)
+        factors = shift_factors
+    else:
+        factors = None if not shift_factors else read_shift_factors(shift_factors)
     options = {k: mastercurve[k] for k in ("polynomial_order", "selected_fit") if k in mastercurve}
     if not frequency_frame(frame):
         out = master_curve_outputs(frame, T_ref, factors, **options)
@@ -405,6 +409,7 @@ def ingest_by_format(files, dataset: dict, ingest: dict) -> tuple[pd.DataFrame, 
     else:
         raise InputError("dataset", f"format {fmt!r} is read by smpvisco.identification.ingest")
     modulus = frame["modulus_MPa"] if "modulus_MPa" in frame else frame["storage_MPa"]
+    noise = curve_noise(frame) if fmt == "master_curve" else frequency.sweep_noise(frame)
     report = {
         "format": fmt,
         "files": [str(f) for f in files],
@@ -415,8 +420,81 @@ def ingest_by_format(files, dataset: dict, ingest: dict) -> tuple[pd.DataFrame, 
         "temperature_max_C": _finite_or_none(frame["temperature_C"].max()),
         "modulus_min_MPa": float(modulus.min()),
         "modulus_max_MPa": float(modulus.max()),
+        "noise": noise,
     }
     return frame, report
+
+
+def local_cubic_residuals(x, y) -> np.ndarray:
+    """Residual of each point from the cubic through its two neighbours on either side,
+    scaled to the point noise: ``e_i = (y_i - p_i(x_i)) / sqrt(1 + sum_j w_ij^2)`` with
+    ``p_i(x_i) = sum_j w_ij y_j`` (Lagrange weights), so that for independent noise of one
+    sigma each has variance sigma^2 (a difference-based estimate, as Gasser, Sroka and
+    Jennen-Steinmetz's with neighbours on one side each; the cubic makes it exact for a
+    curve whose shape over four sampling steps is cubic, where the straight line through
+    two neighbours would count the curvature of a glass transition as noise). Points
+    whose stencil holds coinciding x are skipped.
+
+    Parameters
+    ----------
+    x, y : array_like
+        The curve, sorted by x.
+
+    Returns
+    -------
+    numpy.ndarray
+        One scaled residual per usable point (the two at each end have no stencil).
+    """
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if x.size < 5:
+        return np.empty(0)
+    centre = np.arange(2, x.size - 2)
+    nodes = np.stack([centre - 2, centre - 1, centre + 1, centre + 2])  # (4, m)
+    xn = x[nodes]
+    ok = np.all(np.diff(xn, axis=0) > 0, axis=0) & (xn[1] < x[centre]) & (x[centre] < xn[2])
+    xn, nodes, centre = xn[:, ok], nodes[:, ok], centre[ok]
+    w = np.ones_like(xn)
+    for j in range(4):
+        for k in range(4):
+            if k != j:
+                w[j] *= (x[centre] - xn[k]) / (xn[j] - xn[k])
+    e = y[centre] - np.sum(w * y[nodes], axis=0)
+    return e / np.sqrt(1.0 + np.sum(w * w, axis=0))
+
+
+def curve_noise(frame: pd.DataFrame) -> dict:
+    """Noise of a given master curve: sigma of log10 E (time domain) or of log10 E' and
+    log10 E'' (frequency domain; with the correlation of the two channels), from the
+    residuals of the local cubic through each point's neighbours in log-log
+    (:func:`local_cubic_residuals`).
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        :func:`read_master_curve`'s frame (sorted by time or frequency).
+
+    Returns
+    -------
+    dict
+        ``log10_E`` or ``log10_storage``, ``log10_loss`` and ``correlation``: standard
+        deviations per point (decades) and the residual correlation.
+    """
+    if "omega_rad_s" not in frame:
+        x = np.log10(frame["time_s"].to_numpy(float))
+        e = local_cubic_residuals(x, np.log10(frame["modulus_MPa"].to_numpy(float)))
+        return {"log10_E": float(np.sqrt(np.mean(e**2))) if e.size else float("nan")}
+    x = np.log10(frame["omega_rad_s"].to_numpy(float))
+    e = [
+        local_cubic_residuals(x, np.log10(frame[c].to_numpy(float)))
+        for c in ("storage_MPa", "loss_MPa")
+    ]
+    sigma = [float(np.sqrt(np.mean(r**2))) if r.size else float("nan") for r in e]
+    scale = sigma[0] * sigma[1] * e[0].size
+    return {
+        "log10_storage": sigma[0],
+        "log10_loss": sigma[1],
+        "correlation": float(e[0] @ e[1]) / scale if scale > 0 else 0.0,
+    }
 
 
 def _finite_or_none(x):

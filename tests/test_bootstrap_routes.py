@@ -1,0 +1,290 @@
+"""The bootstrap for every card route and input format (smpvisco.analysis.bootstrap,
+smpvisco.identification.chain): noise estimators against known noise, the replicate draws,
+the reference cards of a least-squares card, and end to end on the example configs
+(the in-memory chain against the workflow's card, bands that contain the card)."""
+
+from __future__ import annotations
+
+import glob
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from smpvisco.analysis import bootstrap as bs
+from smpvisco.identification.chain import identify
+from smpvisco.identification.master_input import (
+    curve_noise,
+    ingest_by_format,
+    local_cubic_residuals,
+)
+from smpvisco.identification.prony import PronySeries
+
+ROOT = Path(__file__).resolve().parents[1]
+SWEEPS = sorted(glob.glob(str(ROOT / "data/raw/virtual_nafion_sweeps/*.csv")))
+LN10 = np.log(10.0)
+
+
+def test_local_cubic_residuals_vanish_on_a_cubic_and_scale_to_the_noise():
+    x = np.sort(np.random.default_rng(1).uniform(-3.0, 5.0, 400))
+    cubic = 0.3 - 0.2 * x + 0.05 * x**2 - 0.01 * x**3
+    # exact for a cubic (round-off only)
+    assert np.max(np.abs(local_cubic_residuals(x, cubic))) < 1e-10
+    # on a curve with a steep transition plus noise of 0.002: the estimate recovers it
+    # (n = 20000: the standard error of sigma is 0.5 % and the stencil overlap doubles it;
+    # 5 % is ten of them; the curvature of tanh over four steps of 0.004 is negligible)
+    x = np.linspace(-4.0, 4.0, 20000)
+    rng = np.random.default_rng(2)
+    y = np.tanh(3.0 * x) + 0.002 * rng.standard_normal(x.size)
+    e = local_cubic_residuals(x, y)
+    assert np.sqrt(np.mean(e**2)) == pytest.approx(0.002, rel=0.05)
+
+
+def test_master_curve_noise_of_the_shipped_curve_is_its_stress_noise():
+    frame, report = ingest_by_format(
+        [str(ROOT / "data/raw/virtual_wlf_master/master_curve.csv")],
+        {"format": "master_curve"},
+        {},
+    )
+    # generated with multiplicative noise 0.003 (data/reference/virtual_wlf.yaml): 0.003/ln 10
+    # in log10 E; 150 points give a standard error of about 8 %, and what curvature is left
+    # over four steps of 0.1 decade only adds: within 25 % above, 10 % below
+    sigma = report["noise"]["log10_E"]
+    assert 0.9 * 0.003 / LN10 < sigma < 1.25 * 0.003 / LN10
+
+
+def test_frequency_master_curve_noise_has_both_channels_and_their_correlation():
+    omega = np.logspace(-3, 3, 600)
+    rng = np.random.default_rng(5)
+    z = rng.standard_normal((2, omega.size))
+    rho = -0.6
+    e_loss = rho * z[0] + np.sqrt(1 - rho**2) * z[1]
+    x = omega * 10.0
+    frame = pd.DataFrame(
+        {
+            "omega_rad_s": omega,
+            "storage_MPa": (1 + 100 * x**2 / (1 + x**2)) * 10 ** (0.003 * z[0]),
+            "loss_MPa": (100 * x / (1 + x**2)) * 10 ** (0.002 * e_loss),
+        }
+    )
+    noise = curve_noise(frame)
+    # 600 points: standard errors about 4 % (sigma) and 0.05 (rho); tolerances 3 of them
+    assert noise["log10_storage"] == pytest.approx(0.003, rel=0.12)
+    assert noise["log10_loss"] == pytest.approx(0.002, rel=0.12)
+    assert noise["correlation"] == pytest.approx(rho, abs=0.15)
+
+
+def test_sweep_noise_of_the_shipped_sweeps_is_their_modulus_noise():
+    frame, report = ingest_by_format(
+        SWEEPS, {"format": "frequency"}, {"temperature_tolerance_C": 1}
+    )
+    noise = report["noise"]
+    storage = np.median([s["noise_log10_storage"] for s in noise["sweeps"]])
+    loss = np.median([s["noise_log10_loss"] for s in noise["sweeps"]])
+    # generated with 0.005 multiplicative noise on E' and E'' independently: 0.005/ln 10;
+    # 26 sweeps of 16 points, 10 residual degrees of freedom each: the median is within
+    # 15 %, and the pooled correlation of 416 residual pairs within 0.15 of zero
+    assert storage == pytest.approx(0.005 / LN10, rel=0.15)
+    assert loss == pytest.approx(0.005 / LN10, rel=0.15)
+    assert abs(noise["correlation"]) < 0.15
+    assert len(noise["sweeps"]) == frame["segment"].nunique()
+
+
+def test_correlated_pair_has_the_asked_correlation():
+    rng = np.random.default_rng(9)
+    a, b = bs.correlated_pair(rng, 200_000, 0.7)
+    # n = 2e5: standard errors 0.002 (std) and 0.001 (correlation)
+    assert np.std(a) == pytest.approx(1.0, abs=0.01)
+    assert np.std(b) == pytest.approx(1.0, abs=0.01)
+    assert np.corrcoef(a, b)[0, 1] == pytest.approx(0.7, abs=0.01)
+
+
+def test_given_shift_factors_are_drawn_with_their_std_and_held_without():
+    factors = pd.DataFrame(
+        {
+            "segment": ["T1", "T2", "T3"],
+            "temperature_C": [80.0, 100.0, 120.0],
+            "log10_aT": [2.0, 0.0, -2.0],
+            "log10_aT_std": [0.02, np.nan, 0.05],
+        }
+    )
+    rng = np.random.default_rng(4)
+    draws = np.array(
+        [bs.replicate_factors(factors, rng)["log10_aT"].to_numpy() for _ in range(20000)]
+    )
+    assert np.all(draws[:, 1] == 0.0)  # no std: held fixed
+    # 20000 draws: the sample std is within 1.5 % (3 standard errors)
+    assert np.std(draws[:, 0]) == pytest.approx(0.02, rel=0.015)
+    assert np.std(draws[:, 2]) == pytest.approx(0.05, rel=0.015)
+    assert bs.replicate_factors(None, rng) is None
+
+
+def test_master_curve_notes_say_whether_the_shift_is_drawn_or_held(tmp_path):
+    frame, report = ingest_by_format(
+        [str(ROOT / "data/raw/virtual_wlf_master/master_curve.csv")],
+        {"format": "master_curve"},
+        {},
+    )
+    given = ROOT / "data/raw/virtual_wlf_master/shift_factors.csv"
+    drawn = bs.ReplicateModel.of(frame, report, "master_curve", given).notes()
+    assert "drawn with their log10_aT_std" in drawn["shift"]
+    assert (
+        "a(T) = 1 held fixed"
+        in bs.ReplicateModel.of(frame, report, "master_curve").notes()["shift"]
+    )
+    without = tmp_path / "factors.csv"
+    without.write_text(
+        "".join(
+            line.rsplit(",", 1)[0] + "\n"
+            for line in given.read_text().splitlines()
+            if not line.startswith("#")
+        )
+    )
+    held = bs.ReplicateModel.of(frame, report, "master_curve", without).notes()
+    assert "held fixed" in held["shift"]
+
+
+def test_missing_sweep_noise_stops_with_a_message():
+    frame, report = ingest_by_format(SWEEPS[:3], {"format": "frequency"}, {})
+    del report["noise"]
+    with pytest.raises(Exception, match="no sweep noise estimate"):
+        bs.ReplicateModel.of(frame, report, "frequency")
+
+
+# --------------------------------------------------------------------------- end to end
+
+REPLICATES = {"uncertainty": {"replicates": 4, "replicates_per_job": 4}}
+EXAMPLES = {
+    # name: (configfile or None for config.yaml alone, dataset.format, card route)
+    "staircase_segments": (None, "segments", "staircase"),
+    "acrylate": ("tests/config.virtual_acrylate.yaml", "segments", "least_squares"),
+    "nafion_frequency": (
+        "tests/config.virtual_nafion_frequency.yaml",
+        "frequency",
+        "least_squares",
+    ),
+    "wlf_master": ("tests/config.virtual_wlf_master.yaml", "master_curve", "least_squares"),
+}
+
+
+def make_workdir(path: Path) -> Path:
+    """A scratch directory linking the project (as tests/test_workflow.py does)."""
+    path.mkdir(parents=True, exist_ok=True)
+    for name in ("Snakefile", "config.yaml", "profiles", "workflow", "scripts", "data", "tests"):
+        (path / name).symlink_to(ROOT / name)
+    return path
+
+
+def snakemake(workdir: Path, *args: str) -> None:
+    result = subprocess.run(
+        [str(Path(sys.executable).with_name("snakemake")), "-j2", *args],
+        cwd=workdir,
+        capture_output=True,
+        text=True,
+        timeout=1800,
+    )
+    assert result.returncode == 0, result.stderr[-6000:]
+
+
+def _params(workdir: Path, rule: str) -> dict:
+    return json.loads((workdir / f"results/provenance/{rule}.json").read_text())["params"]
+
+
+def run_config(workdir: Path) -> dict:
+    """The identification config the workflow ran with, from its provenance records."""
+    shift, prony = _params(workdir, "shift_mastercurve"), _params(workdir, "discretise_prony")
+    return {
+        "dataset": _params(workdir, "validate_inputs")["dataset"],
+        "mastercurve": shift["mastercurve"],
+        "spectrum": prony["spectrum"],
+        "prony": prony["prony"],
+        "prony_least_squares": prony["least_squares"],
+    }
+
+
+@pytest.fixture(scope="module", params=sorted(EXAMPLES))
+def example(request, tmp_path_factory):
+    name = request.param
+    configfile, dataset_format, route = EXAMPLES[name]
+    workdir = make_workdir(tmp_path_factory.mktemp(name) / "run")
+    override = workdir / "replicates.yaml"
+    override.write_text(json.dumps(REPLICATES))
+    files = [configfile] if configfile else []
+    snakemake(workdir, "results/uncertainty/bands.json", "--configfile", *files, str(override))
+    return name, workdir, dataset_format, route
+
+
+@pytest.mark.slow
+def test_in_memory_chain_gives_the_workflow_card(example, monkeypatch):
+    name, workdir, dataset_format, route = example
+    monkeypatch.chdir(workdir)  # relative data paths of the config, as the workflow reads them
+    config = run_config(workdir)
+    frame = pd.read_csv(workdir / "results/segments/segments.csv")
+    result = identify(
+        frame,
+        config,
+        dataset_format=dataset_format,
+        shift_factors=config["dataset"].get("shift_factors"),
+    )
+    assert result.route == route
+    card = json.loads((workdir / "results/prony/prony.json").read_text())
+    # the card as printed: the same JSON, digit for digit
+    assert json.loads(json.dumps(result.series.to_dict())) == card, name
+
+
+@pytest.mark.slow
+def test_bands_are_finite_and_contain_the_card(example):
+    name, workdir, dataset_format, route = example
+    bands = json.loads((workdir / "results/uncertainty/bands.json").read_text())
+    assert bands["n_replicates"] == 4
+    card = PronySeries.load_json(workdir / "results/prony/prony.json")
+    grid = bs.PredictionGrid.from_dict(bands["grid"])
+    own = {
+        "log10_E": np.log10(card.relaxation_modulus(10.0**grid.log10_t)),
+        **bs.sweep_predictions(card, grid),
+    }
+    for key in ("log10_E", "storage_MPa", "tan_delta"):
+        lo = np.asarray(bands[key]["total_lo_95"], dtype=float)
+        hi = np.asarray(bands[key]["total_hi_95"], dtype=float)
+        assert np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(hi > lo), key
+        # the card's own curve lies inside the total band: with R = 4 the noise band is
+        # about the replicates' range, and the card's discretisation error widens it; a
+        # replicate identified by another route than the card's would sit off it by that
+        # route's error (0.01 decades of E(t), several band widths). Measured: 97.6-100 %.
+        inside = (lo <= own[key]) & (own[key] <= hi)
+        assert np.mean(inside) >= 0.9, (name, key, np.mean(inside))
+    assert np.all(np.isfinite(bands["log10_aT"]["median"]))
+    if route == "least_squares":
+        assert bands["references"]["card_route"] == "least_squares"
+        assert bands["references"]["model_form_reference"].startswith("none")
+        assert not np.any(bands["log10_E"]["model_form_error"])
+        assert np.max(bands["log10_E"]["discretisation_error"]) > 0
+    else:
+        assert "references" not in bands and "replicate_model" not in bands
+        assert np.max(bands["log10_E"]["model_form_error"]) > 0
+    if dataset_format == "master_curve":
+        assert "drawn with their log10_aT_std" in bands["replicate_model"]["shift"]
+        # the given factors are drawn: the bands of log10 a(T) have width
+        spread = np.subtract(bands["log10_aT"]["hi_90"], bands["log10_aT"]["lo_90"])
+        assert np.all(spread > 0)
+
+
+@pytest.mark.slow
+def test_replicates_do_not_depend_on_batching_for_frequency_sweeps(example, monkeypatch):
+    name, workdir, dataset_format, _ = example
+    if dataset_format != "frequency":
+        pytest.skip("one format is enough: the seeds are shared by all")
+    config = run_config(workdir)
+    frame = pd.read_csv(workdir / "results/segments/segments.csv")
+    report = json.loads((workdir / "results/segments/ingest_report.json").read_text())
+    log10_t = bs.reduced_times((-2.0, 6.0), 5)
+    common = {"seed": 11, "dataset_format": dataset_format}
+    whole = bs.run_replicates(frame, report, config, log10_t, range(3), **common)
+    parts = bs.run_replicates(frame, report, config, log10_t, [0, 1], **common)
+    parts += bs.run_replicates(frame, report, config, log10_t, [2], **common)
+    assert json.dumps(whole) == json.dumps(parts)
+    assert whole[0]["card"] != whole[1]["card"]  # the replicates do differ
