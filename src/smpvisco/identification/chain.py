@@ -20,6 +20,7 @@ replicate is identified exactly as the data are:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
 import pandas as pd
@@ -225,13 +226,24 @@ def least_squares_card_of_route(
         section["n_terms"] = int(n_terms)
     prony = config["prony"]
     T_ref = config["mastercurve"]["T_ref"]
-    lsq = least_squares_from_config(
-        log10_t, log10_E, shift, T_ref, section=section, prony=prony, source=source, poly=poly
-    )
     if master_frequency is None or not len(master_frequency):
+        lsq = least_squares_from_config(
+            log10_t, log10_E, shift, T_ref, section=section, prony=prony, source=source, poly=poly
+        )
         return lsq.series, lsq.n_terms_grid
+    # the joint fit takes only the shift, T_ref and Poisson's ratios from the time-domain
+    # result card_from_config passes it: the time-domain fit (with its tau refinement, the
+    # larger part of a replicate's cost) is not needed for them
+    carrier = SimpleNamespace(
+        series=SimpleNamespace(
+            shift=shift,
+            T_ref=float(T_ref),
+            nu_r=float(prony["nu_rubbery"]),
+            nu_g=float(prony["nu_glassy"]),
+        )
+    )
     series, _, _, n_joint = frequency_card(
-        lsq,
+        carrier,
         master_frequency,
         log10_t,
         section=section,
