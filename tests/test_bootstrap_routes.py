@@ -155,6 +155,42 @@ def test_missing_sweep_noise_stops_with_a_message():
         bs.ReplicateModel.of(frame, report, "frequency")
 
 
+@pytest.mark.slow  # the joint shift of 26 sweeps and three cards: about 5 s of CPU
+def test_references_of_a_staircase_card_on_sweeps_use_the_joint_least_squares_card():
+    """For frequency inputs the model-form reference is the card ``prony_least_squares.card``
+    would give (the joint E'/E'' fit), built by the chain's own copy of that choice:
+    compared with ``prony_fit.card_from_config`` itself."""
+    import yaml
+
+    from smpvisco.identification.chain import shift_data
+    from smpvisco.identification.prony_fit import card_from_config
+    from smpvisco.identification.spectrum import fit_log_polynomial
+
+    config = yaml.safe_load((ROOT / "config.yaml").read_text())
+    config["mastercurve"] = {"T_ref": 160.0, "selected_fit": "best"}
+    frame, _ = ingest_by_format(SWEEPS, {"format": "frequency"}, {})
+    shift = shift_data(frame, config, dataset_format="frequency", source="sweeps")
+    log10_t = shift.master_curve["log10_t_reduced"].to_numpy()
+    log10_E = shift.master_curve["log10_E"].to_numpy()
+    poly = fit_log_polynomial(log10_t, log10_E, config["spectrum"]["polynomial_order"])
+    master = (log10_t, log10_E, shift.shift_function, poly)
+    refs = bs.reference_cards(
+        master, config, 4, least_squares=False, master_frequency=shift.master_frequency
+    )
+    as_card = {**config, "prony_least_squares": {**config["prony_least_squares"], "card": True}}
+    expected = card_from_config(
+        log10_t,
+        log10_E,
+        shift.shift_function,
+        160.0,
+        config=as_card,
+        poly=poly,
+        master_frequency=shift.master_frequency,
+    ).series
+    assert refs.model_form.to_dict() == expected.to_dict()
+    assert len(refs.refined.tau) > len(expected.tau) and refs.notes == {}
+
+
 # --------------------------------------------------------------------------- end to end
 
 REPLICATES = {"uncertainty": {"replicates": 4, "replicates_per_job": 4}}
