@@ -100,6 +100,11 @@ if UNCERTAINTY_RUNS:
 
     include: "workflow/rules/uncertainty.smk"
 
+    # opt-in (`snakemake membrane_bands`): the membrane protocol on replicate cards
+    if config["stages"]["membrane"]:
+
+        include: "workflow/rules/membrane_bands.smk"
+
 
 include: "workflow/rules/checks.smk"
 include: "workflow/rules/report.smk"

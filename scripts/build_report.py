@@ -41,6 +41,10 @@ with pipeline_step(snakemake) as log:
     if study.exists():
         metrics["mesh_convergence"] = read_json(study)
         extra_figures["mesh_convergence"] = Path("reports/figures/mesh_convergence.png")
+    # Likewise the opt-in membrane bands (`snakemake membrane_bands`): claim 8's band verdict.
+    membrane_bands = Path("results/uncertainty/membrane_bands.json")
+    if membrane_bands.exists():
+        metrics["membrane_bands"] = read_json(membrane_bands)
     manifest = run_manifest([read_json(p) for p in snakemake.input.provenance_records])
     records = manifest["records"]
     config = snakemake.config

@@ -127,6 +127,13 @@ properties:
                 type: array
                 items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
                 default: [0.9]
+      membrane:
+        type: object
+        default: {}
+        additionalProperties: false
+        description: "bands on the membrane's claim-8 temperatures (opt-in target `membrane_bands`, ~75 s of CPU per replicate on the default mesh)"
+        properties:
+          replicates: {type: integer, minimum: 2, default: 8, description: "the first replicates whose cards run the membrane protocol"}
       coverage:
         type: object
         default: {}

@@ -10,9 +10,11 @@ claim can be reproduced within its tolerance with the paper's value outside a na
 
 The bands come from the metrics of the uncertainty stage (``results/uncertainty/
 metrics.json``: the identified scalars; ``strip_metrics.json``: the strip temperatures).
-Claims whose quantities have no band (the G_i and tau spans of claim 2, the qualitative
-claims 5 and 6, the membrane's claim 8) get checks without an interval, so the report can
-say "no band" rather than leave the verdict out.
+The membrane's claim 8 has bands only when the opt-in study ran (``snakemake
+membrane_bands``: ``results/uncertainty/membrane_bands.json``, ``smpvisco.analysis.
+membrane_bands``). Claims whose quantities have no band (the G_i and tau spans of claim 2,
+the qualitative claims 5 and 6, claim 8 without that study) get checks without an interval,
+so the report can say "no band" rather than leave the verdict out.
 """
 
 from __future__ import annotations
@@ -196,6 +198,30 @@ def _dual_checks(strips: dict, paper: dict | None, measures, band_measure: str):
     return out
 
 
+# claim 8 in the paper's order (membrane_sequence_C) -> the banded quantity: the most-open
+# and most-closed temperatures between increments (the readings at an increment are
+# quantised to the 2 degC output step, smpvisco.analysis.membrane_bands)
+MEMBRANE_SEQUENCE = (
+    ("onset", "onset_C"),
+    ("most open", "most_open_vertex_C"),
+    ("most closed", "most_closed_vertex_C"),
+    ("complete", "complete_C"),
+)
+
+
+def _membrane_checks(membrane: dict | None, paper: dict | None) -> list[BandCheck]:
+    """Claim 8: the four temperatures of the hole-pattern switch, when the opt-in membrane
+    bands were computed; otherwise one check without a band."""
+    if not membrane:
+        return [check(8, "membrane recovery temperatures [degC]", None, None)]
+    return [
+        check(
+            8, f"membrane {name} [degC]", _paper(paper, "membrane_sequence_C", i), membrane.get(key)
+        )
+        for i, (name, key) in enumerate(MEMBRANE_SEQUENCE)
+    ]
+
+
 def claim_band_checks(
     uncertainty: dict,
     strips: dict,
@@ -204,6 +230,7 @@ def claim_band_checks(
     *,
     measures=DUAL_MEASURES,
     band_measure: str = "strain",
+    membrane: dict | None = None,
 ) -> list[BandCheck]:
     """Every claim quantity against its band, claims 1-8 in order.
 
@@ -221,6 +248,9 @@ def claim_band_checks(
         The readings claim 7 is judged on (``claims.recovery_claims``).
     band_measure : str
         The reading the strip bands of claim 7 are computed on (``recovery.dual_measure``).
+    membrane : dict or None
+        The quantities of ``results/uncertainty/membrane_bands.json``
+        (``membrane_bands.band_metrics``); None or empty: claim 8 has no band.
 
     Returns
     -------
@@ -233,7 +263,7 @@ def claim_band_checks(
         check(5, "stress distribution (qualitative)", None, None),
         check(6, "multi-stage recovery (qualitative)", None, None),
         *_dual_checks(strips, paper, measures, band_measure),
-        check(8, "membrane recovery temperatures [degC]", None, None),
+        *_membrane_checks(membrane, paper),
     ]
 
 

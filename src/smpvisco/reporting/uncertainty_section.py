@@ -168,7 +168,7 @@ def claim_band_checks(metrics: dict, config: dict) -> list | None:
     ----------
     metrics : dict
         The report's metrics by stage (``uncertainty``, ``strip_uncertainty``,
-        ``recovery_claims``).
+        ``recovery_claims``; ``membrane_bands`` when the opt-in study ran).
     config : dict
         The workflow configuration (``paper``, ``recovery.dual_measure``).
 
@@ -186,6 +186,7 @@ def claim_band_checks(metrics: dict, config: dict) -> list | None:
         config.get("paper"),
         measures=[measure] + [m for m in DUAL_MEASURES if m != measure],
         band_measure=measure,
+        membrane=(metrics.get("membrane_bands") or {}).get("quantities"),
     )
 
 

@@ -1,0 +1,132 @@
+# --- Opt-in: bands on the membrane's claim-8 temperatures (`snakemake -j1 membrane_bands`) --
+# The FE protocol on the cards of the first uncertainty.membrane.replicates replicates and on
+# the refined and least-squares cards (smpvisco.analysis.membrane_bands); about 75 s of CPU
+# per card on the default mesh. Each card is its own job, so a cluster fans them out.
+
+MEMBRANE_REPLICATES = list(range(UNCERTAINTY["membrane"]["replicates"]))
+if len(MEMBRANE_REPLICATES) > UNCERTAINTY["replicates"]:
+    sys.exit(
+        "InputError: config.yaml:uncertainty.membrane.replicates: "
+        f"{len(MEMBRANE_REPLICATES)} exceeds uncertainty.replicates "
+        f"({UNCERTAINTY['replicates']})"
+    )
+PROVENANCE_EXPANSIONS.update(
+    membrane_replicate_card=[],
+    membrane_reference_cards=[],
+    simulate_membrane_card=[],
+    collect_membrane_bands=[],
+)
+
+
+def replicate_batch(wildcards):
+    """The bootstrap batch that holds the replicate."""
+    batch = int(wildcards.replicate) // UNCERTAINTY["replicates_per_job"]
+    return rules.bootstrap_identification.output.replicates.format(batch=batch)
+
+
+def membrane_card_runs(name, output):
+    """One output of the membrane runs of the replicate cards (name 'replicate') or of
+    one reference card."""
+    path = "results/uncertainty/membrane/{card}/" + output
+    if name == "replicate":
+        return [path.format(card=f"replicate_{r}") for r in MEMBRANE_REPLICATES]
+    return path.format(card=name)
+
+
+rule membrane_replicate_card:
+    input:
+        replicates=replicate_batch,
+    output:
+        card="results/uncertainty/membrane/cards/replicate_{replicate}.json",
+        provenance="results/provenance/membrane_replicate_card_{replicate}.json",
+    log:
+        "logs/membrane_replicate_card_{replicate}.log",
+    wildcard_constraints:
+        replicate=r"\d+",
+    conda:
+        "../envs/smpvisco.yaml"
+    params:
+        code=script_code("membrane_replicate_card"),
+    script:
+        "../../scripts/membrane_replicate_card.py"
+
+
+rule membrane_reference_cards:
+    input:
+        master_curve=rules.shift_mastercurve.output.master_curve,
+        shift_fit=rules.shift_mastercurve.output.shift_fit,
+        fit=rules.compute_spectrum.output.fit,
+    output:
+        refined="results/uncertainty/membrane/cards/refined.json",
+        least_squares="results/uncertainty/membrane/cards/least_squares.json",
+        provenance="results/provenance/membrane_reference_cards.json",
+    log:
+        "logs/membrane_reference_cards.log",
+    conda:
+        "../envs/smpvisco.yaml"
+    params:
+        code=script_code("membrane_reference_cards"),
+        identification=config_sections(
+            "mastercurve", "spectrum", "prony", "prony_least_squares"
+        ),
+        refined_terms_factor=UNCERTAINTY["refined_terms_factor"],
+    script:
+        "../../scripts/membrane_reference_cards.py"
+
+
+rule simulate_membrane_card:
+    input:
+        prony="results/uncertainty/membrane/cards/{card}.json",
+    output:
+        metrics="results/uncertainty/membrane/{card}/metrics.json",
+        holes="results/uncertainty/membrane/{card}/holes.csv",
+        steps="results/uncertainty/membrane/{card}/steps.csv",
+        provenance="results/provenance/simulate_membrane_card_{card}.json",
+    log:
+        "logs/simulate_membrane_card_{card}.log",
+    benchmark:
+        "logs/benchmarks/simulate_membrane_card_{card}.tsv"
+    wildcard_constraints:
+        card=r"replicate_\d+|refined|least_squares",
+    conda:
+        "../envs/smpvisco.yaml"
+    threads: config["membrane"]["solver"]["threads"]
+    params:
+        code=script_code("membrane_convergence_run"),
+        membrane=MEMBRANE_RUN,
+        mesh_key=config["membrane"]["mesh_key"],
+    script:
+        "../../scripts/membrane_convergence_run.py"
+
+
+rule collect_membrane_bands:
+    input:
+        replicate_metrics=membrane_card_runs("replicate", "metrics.json"),
+        replicate_holes=membrane_card_runs("replicate", "holes.csv"),
+        refined_metrics=membrane_card_runs("refined", "metrics.json"),
+        refined_holes=membrane_card_runs("refined", "holes.csv"),
+        least_squares_metrics=membrane_card_runs("least_squares", "metrics.json"),
+        least_squares_holes=membrane_card_runs("least_squares", "holes.csv"),
+        card_metrics=rules.simulate_membrane.output.metrics,
+        card_holes=rules.simulate_membrane.output.holes,
+        card_steps=rules.simulate_membrane.output.steps,
+    output:
+        bands="results/uncertainty/membrane_bands.json",
+        provenance="results/provenance/collect_membrane_bands.json",
+    log:
+        "logs/collect_membrane_bands.log",
+    conda:
+        "../envs/smpvisco.yaml"
+    params:
+        code=script_code("membrane_bands"),
+        levels=UNCERTAINTY["levels"],
+        segment=config["membrane"]["recovery_segment"],
+        mesh_key=config["membrane"]["mesh_key"],
+        replicates=MEMBRANE_REPLICATES,
+    script:
+        "../../scripts/membrane_bands.py"
+
+
+rule membrane_bands:
+    input:
+        rules.collect_membrane_bands.output.bands,
