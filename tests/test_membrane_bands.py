@@ -16,6 +16,7 @@ import pytest
 from smpvisco.analysis import band_verdicts as bv
 from smpvisco.analysis import membrane_bands as mb
 from smpvisco.fe.holes import recovery_sequence
+from smpvisco.reporting import uncertainty_section as us
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from test_workflow import CI_CONFIG, dry_run_jobs, make_workdir, snakemake  # noqa: E402
@@ -165,6 +166,22 @@ def test_claim_8_is_judged_only_with_membrane_bands():
     assert all(c.band == "total" for c in checks) and bv.claim_verdict(checks) is False
 
 
+def test_the_claim_bands_artifact_judges_claim_8_when_the_membrane_bands_exist():
+    config = {"paper": {"membrane_sequence_C": [70.0, 85.0, 125.0, 170.0]}}
+    bands = {"quantities": {"onset_C": _entry(48.0, 49.0)}}
+    out = us.claim_band_metrics(
+        {"uncertainty": {"n_replicates": 8}, "membrane_bands": bands}, config
+    )
+    onset = out["claim_8_1"]
+    assert onset["quantity"] == "membrane onset [degC]" and onset["band"] == "total"
+    assert (onset["lo_95"], onset["hi_95"], onset["inside"]) == (47.0, 50.0, False)
+    # the other three have no band in this file: shown, not judged
+    assert out["claim_8_2"]["inside"] is None and "lo_95" not in out["claim_8_2"]
+    alone = us.claim_band_metrics({"uncertainty": {"n_replicates": 8}}, config)
+    assert alone["claim_8_1"]["quantity"] == "membrane recovery temperatures [degC]"
+    assert "claim_8_2" not in alone
+
+
 # --- the opt-in target on the CI mesh ---------------------------------------------------------
 
 
@@ -178,6 +195,13 @@ def test_default_run_leaves_the_membrane_bands_out(tmp_path):
     # the target pulls one FE job per replicate card and one per reference card
     jobs = dry_run_jobs(workdir, "membrane_bands", "--configfile", CI_CONFIG)
     assert jobs["simulate_membrane_card"] == 8 + 2 and jobs["membrane_replicate_card"] == 8
+    # more membrane replicates than the bootstrap draws: refused before any work, key named
+    override = tmp_path / "too_many.yaml"
+    override.write_text("uncertainty:\n  membrane:\n    replicates: 51\n")
+    out = snakemake(workdir, "-n", "--configfile", CI_CONFIG, str(override), check=False)
+    assert out.returncode != 0
+    message = "InputError: config:uncertainty.membrane.replicates: 51 exceeds uncertainty.repl"
+    assert message in out.stdout + out.stderr
 
 
 @pytest.mark.slow

@@ -4,9 +4,10 @@
 # per card on the default mesh. Each card is its own job, so a cluster fans them out.
 
 MEMBRANE_REPLICATES = list(range(UNCERTAINTY["membrane"]["replicates"]))
+MEMBRANE_REPLICATE_CARDS = [f"replicate_{r}" for r in MEMBRANE_REPLICATES]
 if len(MEMBRANE_REPLICATES) > UNCERTAINTY["replicates"]:
     sys.exit(
-        "InputError: config.yaml:uncertainty.membrane.replicates: "
+        "InputError: config:uncertainty.membrane.replicates: "
         f"{len(MEMBRANE_REPLICATES)} exceeds uncertainty.replicates "
         f"({UNCERTAINTY['replicates']})"
     )
@@ -18,24 +19,12 @@ PROVENANCE_EXPANSIONS.update(
 )
 
 
-def replicate_batch(wildcards):
-    """The bootstrap batch that holds the replicate."""
-    batch = int(wildcards.replicate) // UNCERTAINTY["replicates_per_job"]
-    return rules.bootstrap_identification.output.replicates.format(batch=batch)
-
-
-def membrane_card_runs(name, output):
-    """One output of the membrane runs of the replicate cards (name 'replicate') or of
-    one reference card."""
-    path = "results/uncertainty/membrane/{card}/" + output
-    if name == "replicate":
-        return [path.format(card=f"replicate_{r}") for r in MEMBRANE_REPLICATES]
-    return path.format(card=name)
-
-
 rule membrane_replicate_card:
     input:
-        replicates=replicate_batch,
+        # the bootstrap batch that holds the replicate
+        replicates=lambda wildcards: rules.bootstrap_identification.output.replicates.format(
+            batch=int(wildcards.replicate) // UNCERTAINTY["replicates_per_job"]
+        ),
     output:
         card="results/uncertainty/membrane/cards/replicate_{replicate}.json",
         provenance="results/provenance/membrane_replicate_card_{replicate}.json",
@@ -101,12 +90,22 @@ rule simulate_membrane_card:
 
 rule collect_membrane_bands:
     input:
-        replicate_metrics=membrane_card_runs("replicate", "metrics.json"),
-        replicate_holes=membrane_card_runs("replicate", "holes.csv"),
-        refined_metrics=membrane_card_runs("refined", "metrics.json"),
-        refined_holes=membrane_card_runs("refined", "holes.csv"),
-        least_squares_metrics=membrane_card_runs("least_squares", "metrics.json"),
-        least_squares_holes=membrane_card_runs("least_squares", "holes.csv"),
+        replicate_metrics=expand(
+            rules.simulate_membrane_card.output.metrics, card=MEMBRANE_REPLICATE_CARDS
+        ),
+        replicate_holes=expand(
+            rules.simulate_membrane_card.output.holes, card=MEMBRANE_REPLICATE_CARDS
+        ),
+        refined_metrics=rules.simulate_membrane_card.output.metrics.format(
+            card="refined"
+        ),
+        refined_holes=rules.simulate_membrane_card.output.holes.format(card="refined"),
+        least_squares_metrics=rules.simulate_membrane_card.output.metrics.format(
+            card="least_squares"
+        ),
+        least_squares_holes=rules.simulate_membrane_card.output.holes.format(
+            card="least_squares"
+        ),
         card_metrics=rules.simulate_membrane.output.metrics,
         card_holes=rules.simulate_membrane.output.holes,
         card_steps=rules.simulate_membrane.output.steps,
