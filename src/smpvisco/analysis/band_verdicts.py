@@ -11,10 +11,10 @@ claim can be reproduced within its tolerance with the paper's value outside a na
 The bands come from the metrics of the uncertainty stage (``results/uncertainty/
 metrics.json``: the identified scalars; ``strip_metrics.json``: the strip temperatures).
 The membrane's claim 8 has bands only when the opt-in study ran (``snakemake
-membrane_bands``: ``results/uncertainty/membrane_bands.json``, ``smpvisco.analysis.
-membrane_bands``). Claims whose quantities have no band (the G_i and tau spans of claim 2,
-the qualitative claims 5 and 6, claim 8 without that study) get checks without an interval,
-so the report can say "no band" rather than leave the verdict out.
+membrane_bands``, ``smpvisco.analysis.membrane_bands``: the ``quantities`` of
+``results/uncertainty/membrane_bands.json``). Claims whose quantities have no band (the G_i
+and tau spans of claim 2, the qualitative claims 5 and 6, claim 8 without that study) get
+checks without an interval, so the report can say "no band" rather than leave the verdict out.
 """
 
 from __future__ import annotations
@@ -249,8 +249,8 @@ def claim_band_checks(
     band_measure : str
         The reading the strip bands of claim 7 are computed on (``recovery.dual_measure``).
     membrane : dict or None
-        The quantities of ``results/uncertainty/membrane_bands.json``
-        (``membrane_bands.band_metrics``); None or empty: claim 8 has no band.
+        The ``quantities`` of ``results/uncertainty/membrane_bands.json`` (the opt-in
+        membrane bands); None or empty: claim 8 has no band.
 
     Returns
     -------
