@@ -100,8 +100,9 @@ if UNCERTAINTY_RUNS:
 
     include: "workflow/rules/uncertainty.smk"
 
-    # opt-in (`snakemake membrane_bands`): the membrane protocol on replicate cards
-    if config["stages"]["membrane"]:
+    # opt-in (`snakemake membrane_bands`): the membrane protocol on replicate cards, widened
+    # by the staircase's reference cards (as the strip bands: not for a least-squares card)
+    if config["stages"]["membrane"] and not config["prony_least_squares"]["card"]:
 
         include: "workflow/rules/membrane_bands.smk"
 
