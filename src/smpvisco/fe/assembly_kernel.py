@@ -30,6 +30,10 @@ import scipy.sparse as sp
 from smpvisco.fe.assembly import material_at_points
 from smpvisco.mechanics.kernel import _inverse, cached_njit
 
+# Gauss-point helpers inlined into the element loop (as the material kernel's helpers: a
+# separate call increfs and decrefs every array it is handed, an atomic operation each).
+_inline = cached_njit(inline="always")
+
 
 @cached_njit
 def kinematics(conn, grads, w, H, out):
@@ -57,7 +61,7 @@ def kinematics(conn, grads, w, H, out):
             )
 
 
-@cached_njit
+@_inline
 def _point_force(Pw, grads_q, macro, fl):
     """fl += B^T P dx of one Gauss point (nodal DOFs node-major, then the macros)."""
     for a in range(8):
@@ -73,7 +77,7 @@ def _point_force(Pw, grads_q, macro, fl):
         fl[24 + m] += v
 
 
-@cached_njit
+@_inline
 def _point_tangent(Aw, grads_q, macro, scratch, Kl):
     """Kl += B^T A B dx of one Gauss point (Aw: the tangent already times dx).
 
@@ -129,7 +133,7 @@ def _point_tangent(Aw, grads_q, macro, scratch, Kl):
             Kl[24 + m, 24 + n2] += v
 
 
-@cached_njit
+@_inline
 def _point_terms(inputs, e, q, tangent, work):
     """P dx, (with a tangent) A dx and cof dx of Gauss point (e, q) into work."""
     F, P_iso, A_iso, dx, p = inputs

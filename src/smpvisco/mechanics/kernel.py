@@ -87,9 +87,17 @@ def cached_njit(fn=None, **options):
 
 
 _jit = cached_njit
+# The branch and point helpers are inlined into the point loop at numba's IR level. As
+# separate functions every call increfs and decrefs each array it is handed and binds (the
+# work buffers travel in tuples: some 20 arrays per branch), an atomic operation each; that
+# bookkeeping was about a third of the material update (benchmarks/bench_membrane.py). The
+# arithmetic is unchanged, so the results are bitwise those of the separate functions.
+# The prange loop calls the point through ``_evaluate_point_call`` (inlined there, the point
+# trips numba's parfor array analysis); one call per point costs the parallel route ~8 %.
+_inline = cached_njit(inline="always")
 
 
-@_jit
+@_inline
 def _jacobi(a, x, v):
     """Eigenvalues x and eigenvectors v[:, j] of the symmetric 3 x 3 a (a is destroyed).
 
@@ -146,7 +154,7 @@ def _jacobi(a, x, v):
         x[i] = a[i, i]
 
 
-@_jit
+@_inline
 def _weights(k):
     """w = 1/(1+k), kw = k/(1+k), exact in both limits (material._weights)."""
     if k == np.inf:
@@ -156,7 +164,7 @@ def _weights(k):
     return w, kw
 
 
-@_jit
+@_inline
 def _jac_inv(z, w, kw, inv):
     """Inverse of w I + 2 kw Q^T diag(z) Q into inv (2 x 2)."""
     s00 = z[0] * _Q[0, 0] * _Q[0, 0] + z[1] * _Q[1, 0] * _Q[1, 0] + z[2] * _Q[2, 0] * _Q[2, 0]
@@ -172,7 +180,7 @@ def _jac_inv(z, w, kw, inv):
     inv[1, 1] = a / det
 
 
-@_jit
+@_inline
 def _return_map(e_tr, k, tol, out, scratch):
     """Solve w (e - e_tr) + kw dev(exp(2e)) = 0 (material._return_map) for one branch.
 
@@ -226,7 +234,7 @@ def _return_map(e_tr, k, tol, out, scratch):
     return w, False, biggest
 
 
-@_jit
+@_inline
 def _push(Fp, cv, scale, b, fc):
     """b = scale * F cv F^T, symmetrised (fc: 3 x 3 scratch)."""
     for i in range(3):
@@ -250,7 +258,7 @@ def _push(Fp, cv, scale, b, fc):
             b[j, i] = v
 
 
-@_jit
+@_inline
 def _positive_definite(b):
     """Sylvester's criterion for a symmetric 3 x 3 matrix."""
     minor2 = b[0, 0] * b[1, 1] - b[0, 1] * b[1, 0]
@@ -262,7 +270,7 @@ def _positive_definite(b):
     return b[0, 0] > 0.0 and minor2 > 0.0 and det > 0.0
 
 
-@_jit
+@_inline
 def _add_dev(b, out, accumulate):
     """out (+)= dev(b)."""
     third = (b[0, 0] + b[1, 1] + b[2, 2]) / 3.0
@@ -275,7 +283,7 @@ def _add_dev(b, out, accumulate):
                 out[i, j] = v
 
 
-@_jit
+@_inline
 def _spectral_tangent(x, n, spec, coef, a6, scratch):
     """Add one spectral branch's spatial tangent to a6 (6 x 9).
 
@@ -334,7 +342,7 @@ def _spectral_tangent(x, n, spec, coef, a6, scratch):
                 a6[s, t] += left[s] * right[t]
 
 
-@_jit
+@_inline
 def _pull_back(a6, bsum, tau, Finv, kappa_J2, out):
     """A_iJkL = a_imkn F^-1_Jm F^-1_Ln with the elastic sum, volumetric and geometric terms.
 
@@ -382,7 +390,7 @@ def _pull_back(a6, bsum, tau, Finv, kappa_J2, out):
                     )
 
 
-@_jit
+@_inline
 def _inverse(Fp, Finv):
     """Finv = F^-1 by cofactors; returns det F."""
     c00 = Fp[1, 1] * Fp[2, 2] - Fp[1, 2] * Fp[2, 1]
@@ -401,7 +409,7 @@ def _inverse(Fp, Finv):
     return det
 
 
-@_jit
+@_inline
 def _viscous_branch(Fp, Finv, cv, k, tol, work):
     """Update of one branch by the spectral route: stress, new state, local Newton.
 
@@ -443,7 +451,7 @@ def _viscous_branch(Fp, Finv, cv, k, tol, work):
     return OK, w, last
 
 
-@_jit
+@_inline
 def _buffers():
     """Work arrays of one point, allocated once per call (a heap allocation per branch would
     cost more than its arithmetic): (point, branch work, pull-back scratch)."""
@@ -465,7 +473,7 @@ def _buffers():
     return point, (kin, spec, scratch), pull
 
 
-@_jit
+@_inline
 def _spectral(Fp, Finv, cv, k, tol, work):
     """The spectral update of one active branch (_viscous_branch), its stress scaled by the
     branch modulus k[1] (k = (k, G)). Returns (status, w, last local-Newton update)."""
@@ -476,7 +484,7 @@ def _spectral(Fp, Finv, cv, k, tol, work):
     return status, w, last
 
 
-@_jit
+@_inline
 def _add_principal(n, tau_p, tau, tau_br_row, branch_stress):
     """tau += sum_a tau_p,a n_a n_a^T (and the branch's own stress if asked for)."""
     for r in range(3):
@@ -489,7 +497,7 @@ def _add_principal(n, tau_p, tau, tau_br_row, branch_stress):
                 tau_br_row[r, s] = v
 
 
-@_jit
+@_inline
 def _relaxed_state(Finv, iso, out):
     """C_v^-1 of a fully relaxed branch: J^(2/3) C^-1 = F^-1 F^-T / iso."""
     for r in range(3):
@@ -498,7 +506,7 @@ def _relaxed_state(Finv, iso, out):
             out[r, s] = c_rs / iso
 
 
-@_jit
+@_inline
 def _close_point(Fp, tau, coef, point, outputs, scratch):
     """Elastic sum, volumetric part, P and the pulled-back tangent of one point; False if
     the elastic sum is not positive definite. coef = (J, kappa, volumetric, tangent),
@@ -524,7 +532,7 @@ def _close_point(Fp, tau, coef, point, outputs, scratch):
     return True
 
 
-@_jit
+@_inline
 def _evaluate_point(p, inputs, params, flags, outputs, buffers):
     """One point of :func:`evaluate_points` (arguments as there; buffers from _buffers).
 
@@ -578,6 +586,12 @@ def _evaluate_point(p, inputs, params, flags, outputs, buffers):
     if not _close_point(F[p], tau_tot[p], coef, point, (P[p], A[p], pull), scratch[4]):
         return NOT_POSITIVE_DEFINITE, 0.0
     return OK, 0.0
+
+
+@_jit
+def _evaluate_point_call(p, inputs, params, flags, outputs, buffers):
+    """:func:`_evaluate_point` as a separate function (for the prange loop)."""
+    return _evaluate_point(p, inputs, params, flags, outputs, buffers)
 
 
 @_jit
@@ -663,7 +677,7 @@ def evaluate_points_parallel(inputs, params, flags, outputs, n_blocks):
         block_flags = (volumetric, tangent, branch_stress)
         block_outputs = (P, A, tau_tot, Cv_new, tau_br, J)
         for p in range(blk * n_pts // n_blocks, (blk + 1) * n_pts // n_blocks):
-            code, v = _evaluate_point(
+            code, v = _evaluate_point_call(
                 p, block_inputs, block_params, block_flags, block_outputs, buffers
             )
             if code != OK:
