@@ -42,7 +42,8 @@ import time
 
 import numba
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import intrinsic
 
 _S2 = 1.0 / np.sqrt(2.0)
 _S6 = 1.0 / np.sqrt(6.0)
@@ -92,8 +93,9 @@ _jit = cached_njit
 # work buffers travel in tuples: some 20 arrays per branch), an atomic operation each; that
 # bookkeeping was about a third of the material update (benchmarks/bench_membrane.py). The
 # arithmetic is unchanged, so the results are bitwise those of the separate functions.
-# The prange loop calls the point through ``_evaluate_point_call`` (inlined there, the point
-# trips numba's parfor array analysis); one call per point costs the parallel route ~8 %.
+# The point loop itself (``_evaluate_range``) is a function called by the serial route and
+# once per block by the prange loop (inlined there, the point trips numba's parfor array
+# analysis).
 _inline = cached_njit(inline="always")
 
 
@@ -451,25 +453,71 @@ def _viscous_branch(Fp, Finv, cv, k, tol, work):
     return OK, w, last
 
 
+@intrinsic
+def _data_pointer(typingctx, array):
+    """Pointer to the first element of a contiguous array (for ``numba.carray``)."""
+    sig = types.CPointer(array.dtype)(array)
+
+    def codegen(context, builder, signature, args):
+        return context.make_array(signature.args[0])(context, builder, value=args[0]).data
+
+    return sig, codegen
+
+
 @_inline
-def _buffers():
-    """Work arrays of one point, allocated once per call (a heap allocation per branch would
-    cost more than its arithmetic): (point, branch work, pull-back scratch)."""
-    point = (np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty((6, 9)))
-    kin = (np.empty((3, 3)), np.empty(3), np.empty((3, 3)), np.empty((3, 3)), np.empty(3))
-    spec = (np.empty(3), np.empty(3), np.empty((2, 2)), np.empty(3))
-    scratch = (
-        np.empty(3),
-        np.empty(3),
-        np.empty(3),
-        np.empty(9),
-        np.empty((3, 3)),
-        np.empty((3, 3)),
-        np.empty(6),
-        np.empty(9),
-        np.empty((3, 9)),
+def _piece(store, offset, shape):
+    """A view of store[offset:] with ``shape`` that carries no reference count."""
+    return numba.carray(_data_pointer(store[offset:]), shape)
+
+
+# Doubles of _buffers: point 81, branch kinematics 33, spectral results 13, scratch 78,
+# pull-back 162.
+BUFFER_SIZE = 367
+
+
+@_inline
+def _buffers(store):
+    """Work arrays of one point carved out of ``store`` (BUFFER_SIZE doubles, allocated once
+    per point range: a heap allocation per branch would cost more than its arithmetic):
+    (point, branch work, pull-back scratch).
+
+    The pieces are views without a memory owner (``numba.carray`` on store's data), so that
+    binding and passing them costs no atomic reference-count update: with arrays of their
+    own, those updates took about half of the material update's time (several per array
+    per branch, the work buffers travelling in tuples). ``store`` must outlive them: it is
+    an argument of the function that uses them (:func:`_evaluate_range`).
+    """
+    point = (
+        _piece(store, 0, (3, 3)),
+        _piece(store, 9, (3, 3)),
+        _piece(store, 18, (3, 3)),
+        _piece(store, 27, (6, 9)),
     )
-    pull = (np.empty((3, 3, 3, 3)), np.empty((3, 3, 3, 3)))
+    kin = (
+        _piece(store, 81, (3, 3)),
+        _piece(store, 90, (3,)),
+        _piece(store, 93, (3, 3)),
+        _piece(store, 102, (3, 3)),
+        _piece(store, 111, (3,)),
+    )
+    spec = (
+        _piece(store, 114, (3,)),
+        _piece(store, 117, (3,)),
+        _piece(store, 120, (2, 2)),
+        _piece(store, 124, (3,)),
+    )
+    scratch = (
+        _piece(store, 127, (3,)),
+        _piece(store, 130, (3,)),
+        _piece(store, 133, (3,)),
+        _piece(store, 136, (9,)),
+        _piece(store, 145, (3, 3)),
+        _piece(store, 154, (3, 3)),
+        _piece(store, 163, (6,)),
+        _piece(store, 169, (9,)),
+        _piece(store, 178, (3, 9)),
+    )
+    pull = (_piece(store, 205, (3, 3, 3, 3)), _piece(store, 286, (3, 3, 3, 3)))
     return point, (kin, spec, scratch), pull
 
 
@@ -589,9 +637,15 @@ def _evaluate_point(p, inputs, params, flags, outputs, buffers):
 
 
 @_jit
-def _evaluate_point_call(p, inputs, params, flags, outputs, buffers):
-    """:func:`_evaluate_point` as a separate function (for the prange loop)."""
-    return _evaluate_point(p, inputs, params, flags, outputs, buffers)
+def _evaluate_range(points, inputs, params, flags, outputs, store):
+    """:func:`_evaluate_point` for points points[0] <= p < points[1], in order, with the
+    work buffers in ``store`` (BUFFER_SIZE doubles); returns as :func:`evaluate_points`."""
+    buffers = _buffers(store)
+    for p in range(points[0], points[1]):
+        status, value = _evaluate_point(p, inputs, params, flags, outputs, buffers)
+        if status != OK:
+            return status, p, value
+    return OK, -1, 0.0
 
 
 @_jit
@@ -612,12 +666,8 @@ def evaluate_points(inputs, params, flags, outputs):
     Returns (status, point, value): status OK or one of the error codes, the first failing
     point and, for NOT_CONVERGED, the last local-Newton update there.
     """
-    buffers = _buffers()
-    for p in range(inputs[0].shape[0]):
-        status, value = _evaluate_point(p, inputs, params, flags, outputs, buffers)
-        if status != OK:
-            return status, p, value
-    return OK, -1, 0.0
+    n_pts = inputs[0].shape[0]
+    return _evaluate_range((0, n_pts), inputs, params, flags, outputs, np.empty(BUFFER_SIZE))
 
 
 # Blocks per thread of the parallel loop: one set of work buffers per block (an allocation
@@ -665,7 +715,6 @@ def evaluate_points_parallel(inputs, params, flags, outputs, n_blocks):
     failed_at = np.zeros(n_blocks, dtype=np.int64)
     value = np.zeros(n_blocks)
     for blk in numba.prange(n_blocks):
-        buffers = _buffers()
         block_inputs = (F, Cv, dt)
         block_params = (
             G_all,
@@ -676,15 +725,14 @@ def evaluate_points_parallel(inputs, params, flags, outputs, n_blocks):
         )
         block_flags = (volumetric, tangent, branch_stress)
         block_outputs = (P, A, tau_tot, Cv_new, tau_br, J)
-        for p in range(blk * n_pts // n_blocks, (blk + 1) * n_pts // n_blocks):
-            code, v = _evaluate_point_call(
-                p, block_inputs, block_params, block_flags, block_outputs, buffers
-            )
-            if code != OK:
-                status[blk] = code
-                failed_at[blk] = p
-                value[blk] = v
-                break
+        points = (blk * n_pts // n_blocks, (blk + 1) * n_pts // n_blocks)
+        code, at, v = _evaluate_range(
+            points, block_inputs, block_params, block_flags, block_outputs, np.empty(BUFFER_SIZE)
+        )
+        if code != OK:
+            status[blk] = code
+            failed_at[blk] = at
+            value[blk] = v
     for blk in range(n_blocks):
         if status[blk] != OK:
             return status[blk], failed_at[blk], value[blk]
