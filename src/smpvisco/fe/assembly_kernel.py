@@ -28,7 +28,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from smpvisco.fe.assembly import material_at_points
-from smpvisco.mechanics.kernel import _inverse, cached_njit
+from smpvisco.mechanics.kernel import _inverse, cached_njit, piece
 
 # Gauss-point helpers inlined into the element loop (as the material kernel's helpers: a
 # separate call increfs and decrefs every array it is handed, an atomic operation each).
@@ -167,18 +167,44 @@ def assemble(inputs, element, scatter, tangent, outputs):
     n_loc) CSC data position or -1); outputs = (r (n,), scale (n,) = sum_e |f_e|, data
     (nnz,)), zeroed here. Returns False if an element force is not finite.
     """
+    n_loc = 24 + element[1].shape[0]
+    store = np.empty(_store_size(n_loc))
+    return _assemble_elements(inputs, element, (scatter, tangent), outputs, store)
+
+
+@_inline
+def _store_size(n_loc):
+    """Doubles of the work buffers of :func:`_assemble_elements`."""
+    return 2 * n_loc + n_loc * n_loc + 3 * 9 + 81 + 27 * 8 + 9 * max(n_loc - 24, 1)
+
+
+@cached_njit
+def _assemble_elements(inputs, element, options, outputs, store):
+    """:func:`assemble` with its work buffers in ``store`` (``_store_size`` doubles), as
+    views without a memory owner (``kernel.piece``: no atomic reference count per binding;
+    ``store``, an argument, outlives them). options = (scatter, tangent)."""
+    scatter, tangent = options
     grads, macro, dp, volume = element
     dof, slot = scatter
     r, scale, data = outputs
-    n_loc = 24 + macro.shape[0]
+    n_macro = macro.shape[0]
+    n_loc = 24 + n_macro
     r[:] = 0.0
     scale[:] = 0.0
     data[:] = 0.0
-    fl = np.empty(n_loc)
-    gl = np.empty(n_loc)
-    Kl = np.empty((n_loc, n_loc))
-    work = (np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3, 3, 3)))
-    scratch = (np.empty((3, 3, 3, 8)), np.empty((3, 3, max(macro.shape[0], 1))))
+    fl = piece(store, 0, (n_loc,))
+    gl = piece(store, n_loc, (n_loc,))
+    at = 2 * n_loc
+    Kl = piece(store, at, (n_loc, n_loc))
+    at += n_loc * n_loc
+    work = (
+        piece(store, at, (3, 3)),
+        piece(store, at + 9, (3, 3)),
+        piece(store, at + 18, (3, 3)),
+        piece(store, at + 27, (3, 3, 3, 3)),
+    )
+    at += 27 + 81
+    scratch = (piece(store, at, (3, 3, 3, 8)), piece(store, at + 216, (3, 3, max(n_macro, 1))))
     finite = True
     for e in range(grads.shape[0]):
         fl[:] = 0.0

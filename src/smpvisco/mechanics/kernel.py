@@ -465,8 +465,9 @@ def _data_pointer(typingctx, array):
 
 
 @_inline
-def _piece(store, offset, shape):
-    """A view of store[offset:] with ``shape`` that carries no reference count."""
+def piece(store, offset, shape):
+    """A view of store[offset:] with ``shape`` that carries no reference count (no memory
+    owner: ``store`` must outlive it)."""
     return numba.carray(_data_pointer(store[offset:]), shape)
 
 
@@ -488,36 +489,36 @@ def _buffers(store):
     an argument of the function that uses them (:func:`_evaluate_range`).
     """
     point = (
-        _piece(store, 0, (3, 3)),
-        _piece(store, 9, (3, 3)),
-        _piece(store, 18, (3, 3)),
-        _piece(store, 27, (6, 9)),
+        piece(store, 0, (3, 3)),
+        piece(store, 9, (3, 3)),
+        piece(store, 18, (3, 3)),
+        piece(store, 27, (6, 9)),
     )
     kin = (
-        _piece(store, 81, (3, 3)),
-        _piece(store, 90, (3,)),
-        _piece(store, 93, (3, 3)),
-        _piece(store, 102, (3, 3)),
-        _piece(store, 111, (3,)),
+        piece(store, 81, (3, 3)),
+        piece(store, 90, (3,)),
+        piece(store, 93, (3, 3)),
+        piece(store, 102, (3, 3)),
+        piece(store, 111, (3,)),
     )
     spec = (
-        _piece(store, 114, (3,)),
-        _piece(store, 117, (3,)),
-        _piece(store, 120, (2, 2)),
-        _piece(store, 124, (3,)),
+        piece(store, 114, (3,)),
+        piece(store, 117, (3,)),
+        piece(store, 120, (2, 2)),
+        piece(store, 124, (3,)),
     )
     scratch = (
-        _piece(store, 127, (3,)),
-        _piece(store, 130, (3,)),
-        _piece(store, 133, (3,)),
-        _piece(store, 136, (9,)),
-        _piece(store, 145, (3, 3)),
-        _piece(store, 154, (3, 3)),
-        _piece(store, 163, (6,)),
-        _piece(store, 169, (9,)),
-        _piece(store, 178, (3, 9)),
+        piece(store, 127, (3,)),
+        piece(store, 130, (3,)),
+        piece(store, 133, (3,)),
+        piece(store, 136, (9,)),
+        piece(store, 145, (3, 3)),
+        piece(store, 154, (3, 3)),
+        piece(store, 163, (6,)),
+        piece(store, 169, (9,)),
+        piece(store, 178, (3, 9)),
     )
-    pull = (_piece(store, 205, (3, 3, 3, 3)), _piece(store, 286, (3, 3, 3, 3)))
+    pull = (piece(store, 205, (3, 3, 3, 3)), piece(store, 286, (3, 3, 3, 3)))
     return point, (kin, spec, scratch), pull
 
 
