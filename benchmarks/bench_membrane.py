@@ -6,12 +6,16 @@ ours (material update + tangent, assembly, factorisation and solve of the reduce
 system) and of FElupe's Q1/P0 nearly incompressible neo-Hooke body on the same mesh and the
 same deformed state (``SolidBodyNearlyIncompressible``; Dirichlet top/bottom faces,
 FElupe has no periodic constraints; vector + matrix assembly, partition, scipy solve).
-CPU time of one thread, median of ``--repeats``; the printed ratio is ours / FElupe. Ours
+CPU time of one thread (``threads=1``). The ratio ours / FElupe comes from ``--repeats``
+(at least 5) pairs timed alternately (ABAB...: a change of the machine's load between two
+blocks of timings cannot bias it): the median of the pair ratios and its median absolute
+deviation. Ours
 is split into the material update, the compiled assembly (beside it, in brackets, the same
 evaluation by the NumPy reference route, ``Problem.assembly = "numpy"``: the "before") and
 SuperLU's factorisation + solve; when pypardiso is installed (requirements-pardiso.txt)
 the row also gives PARDISO's factorisation + solve (analysis reused, as in a Newton loop)
-and the ratio with it. The kernels' first-call cost (numba compile in a fresh checkout,
+and the ratio with it (scaled from the SuperLU ratio). The split is medians of
+``--repeats``. The kernels' first-call cost (numba compile in a fresh checkout,
 else the load of the on-disk cache) is printed first and never timed in the table.
 The deformed state is a 2 % thickness compression at T_ref with a reduced-time increment
 of ``--dt`` s (the compression increments of the protocol), where about half of the 27
@@ -198,15 +202,40 @@ def bench_threads(section, card, args):
             )
 
 
+def _cpu_time(fn):
+    """CPU seconds of the process spent in one call of fn()."""
+    t0 = time.process_time()
+    fn()
+    return time.process_time() - t0
+
+
 def _cpu_median(fn, repeats):
     """Median CPU time of fn() over ``repeats`` calls (after one untimed call)."""
     fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.process_time()
-        fn()
-        times.append(time.process_time() - t0)
-    return statistics.median(times)
+    return statistics.median(_cpu_time(fn) for _ in range(repeats))
+
+
+def interleaved(ours, theirs, repeats):
+    """Time ours() and theirs() alternately (ABAB..., after one untimed call each), so that
+    a change of the machine's load hits both alike.
+
+    Returns
+    -------
+    dict
+        Median CPU seconds of each ("ours", "theirs"), the median of the per-pair ratios
+        ours / theirs ("ratio") and their median absolute deviation ("mad").
+    """
+    ours()
+    theirs()
+    pairs = [(_cpu_time(ours), _cpu_time(theirs)) for _ in range(repeats)]
+    ratios = [a / b for a, b in pairs]
+    ratio = statistics.median(ratios)
+    return {
+        "ours": statistics.median(a for a, _ in pairs),
+        "theirs": statistics.median(b for _, b in pairs),
+        "ratio": ratio,
+        "mad": statistics.median(abs(r - ratio) for r in ratios),
+    }
 
 
 def compressed_state(problem, strain, dt):
@@ -249,9 +278,10 @@ def ours_iteration(problem, point, dt, repeats):
     return out
 
 
-def felupe_iteration(problem, displacement, shear, bulk, repeats):
-    """CPU seconds of one FElupe Newton iteration (assembly, solve) on the same mesh/state,
-    or None when FElupe is not installed."""
+def felupe_iteration(problem, displacement, shear, bulk):
+    """One FElupe Newton iteration (assembly, solve) on the same mesh and state:
+    (iteration, assembly, free DOFs) with the first two as callables, or None when FElupe is
+    not installed."""
     try:
         import felupe as fem
     except ImportError:
@@ -283,9 +313,7 @@ def felupe_iteration(problem, displacement, shear, bulk, repeats):
         system = fem.solve.partition(field, K, dof1, dof0, r)
         return fem.solve.solve(*system)
 
-    t_total = _cpu_median(iteration, repeats)
-    t_assembly = _cpu_median(assemble, repeats)
-    return t_assembly, t_total, int(dof1.size)
+    return iteration, assemble, int(dof1.size)
 
 
 def warm_up():
@@ -308,13 +336,15 @@ def bench_iterations(section, paper, args):
     """Print seconds per Newton iteration of ours and FElupe's, and their ratios."""
     warm_up()
     print(
-        "per Newton iteration, CPU s, median of "
-        f"{args.repeats} (ours: material + assembly + solve; FElupe: assembly + solve)"
+        f"per Newton iteration, CPU s of one thread: the split of ours medians of "
+        f"{args.repeats}; ours (material + assembly + SuperLU) and FElupe (assembly + solve) "
+        f"timed alternately, {args.repeats} pairs: medians, median of the pair ratios and its "
+        "median absolute deviation (MAD)"
     )
     for mesh_key in args.meshes:
         for terms in (0, args.terms):
             card = material_card(terms, paper) if terms else _elastic_card(paper)
-            problem, _, _, _ = build_membrane(section, card, mesh_key)
+            problem, _, _, _ = build_membrane(section, card, mesh_key, threads=1)
             point = compressed_state(problem, -0.02, args.dt)
             t = ours_iteration(problem, point, args.dt, args.repeats)
             fe = felupe_iteration(
@@ -322,12 +352,31 @@ def bench_iterations(section, paper, args):
                 problem.displacement(*point[:2]),
                 problem.constitutive.shear_modulus,
                 problem.constitutive.bulk_modulus,
-                args.repeats,
             )
-            print(_iteration_line(mesh_key, problem, terms, t, fe), flush=True)
+            pair = None
+            if fe is not None:
+                pair = interleaved(
+                    _our_iteration(problem, point, args.dt), fe[0], max(args.repeats, 5)
+                )
+                t["felupe_assembly"] = _cpu_median(fe[1], args.repeats)
+                t["felupe_dofs"] = fe[2]
+            print(_iteration_line(mesh_key, problem, terms, t, pair), flush=True)
 
 
-def _iteration_line(mesh_key, problem, terms, t, fe):
+def _our_iteration(problem, point, dt):
+    """One Newton iteration of ours (evaluation with the tangent, SuperLU factorisation and
+    solve) as a callable."""
+    a, pv, state = point
+    options = SolverOptions.from_dict({"linear_solver": "superlu"})
+
+    def iteration():
+        ev = problem.evaluate(a, pv, state, dt)
+        return factorize(ev.K, options).solve(ev.r)
+
+    return iteration
+
+
+def _iteration_line(mesh_key, problem, terms, t, pair):
     """One table row: ours with SuperLU (and PARDISO), FElupe, and the ratios."""
     assembly = t["evaluate"] - t["material"]
     ours = t["evaluate"] + t["superlu"]
@@ -339,14 +388,16 @@ def _iteration_line(mesh_key, problem, terms, t, fe):
     )
     if "pardiso" in t:
         line += f"; with PARDISO {t['evaluate'] + t['pardiso']:.4f} s (solve {t['pardiso']:.4f})"
-    if fe is not None:
-        fe_assembly, fe_total, fe_dofs = fe
+    if pair is not None:
         line += (
-            f"  FElupe {fe_total:.4f} s (assembly {fe_assembly:.4f}; {fe_dofs} DOFs)"
-            f"  ratio {ours / fe_total:.2f}"
+            f"\n{'':>10} alternated: ours {pair['ours']:.4f} s, FElupe {pair['theirs']:.4f} s "
+            f"(assembly {t['felupe_assembly']:.4f}; {t['felupe_dofs']} DOFs)  ratio "
+            f"{pair['ratio']:.2f} (MAD {pair['mad']:.2f})"
         )
         if "pardiso" in t:
-            line += f" (with PARDISO {(t['evaluate'] + t['pardiso']) / fe_total:.2f})"
+            line += (
+                f", with PARDISO about {pair['ratio'] * (t['evaluate'] + t['pardiso']) / ours:.2f}"
+            )
     return line
 
 
@@ -370,7 +421,7 @@ def main(argv=None):
         help="protocol segments per mesh (0 = all); default: the fine mesh only compresses",
     )
     parser.add_argument("--terms", type=int, default=27)
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--dt", type=float, default=5.0, help="reduced-time increment, s")
     parser.add_argument("--out", default=None)
     parser.add_argument("--orderings", action="store_true", help="also time splu orderings")

@@ -2,6 +2,7 @@
 
 import copy
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +12,7 @@ import yaml
 
 from smpvisco.core.errors import InputError
 from smpvisco.fe.driver import build_membrane, run_membrane
+from smpvisco.fe.newton import SolverOptions
 
 ROOT = Path(__file__).resolve().parents[1]
 CARD = {
@@ -77,6 +79,30 @@ def test_bad_options_name_the_config_key(section):
         build_membrane(section, CARD, "mesh_ci")
     with pytest.raises(InputError, match="mesh_huge"):
         build_membrane(section, CARD, "mesh_huge")
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "expected"),
+    [
+        ("rtol", "1e-8", "must be a number, got '1e-8' (str)"),
+        ("max_iterations", 2.5, "must be an integer"),
+        ("threads", True, "must be an integer"),
+        ("line_search", "yes", "must be true or false"),
+        ("linear_solver", 1, "must be a string"),
+    ],
+)
+def test_solver_option_of_the_wrong_type_names_the_key(section, key, value, expected):
+    section.setdefault("solver", {})[key] = value
+    where = re.escape(f"config.yaml:membrane.solver:{key}: {expected}")
+    with pytest.raises(InputError, match=where):
+        build_membrane(section, CARD, "mesh_ci")
+
+
+def test_solver_options_accept_integers_for_numbers():
+    options = SolverOptions.from_dict({"rtol": 1, "atol": np.float64(1e-12), "threads": 1})
+    assert options.rtol == 1 and options.threads == 1
+    with pytest.raises(InputError, match="unknown keys"):
+        SolverOptions.from_dict({"rtols": 1e-8})
 
 
 def test_membrane_job_splits_timings_and_keeps_a_failed_state(tmp_path, monkeypatch):

@@ -35,6 +35,8 @@ SOURCE = "config.yaml:membrane"
 
 
 def _options(cls, section, key):
+    if cls is SolverOptions:  # checks the value types itself, naming the key
+        return cls.from_dict(section.get(key), source=f"{SOURCE}.{key}")
     try:
         return cls.from_dict(section.get(key))
     except (TypeError, ValueError) as exc:

@@ -48,6 +48,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from smpvisco.core.errors import InputError
 from smpvisco.core.options import options_from_mapping
 from smpvisco.core.schema import schema_defaults
 from smpvisco.fe.problem import Evaluation, Problem
@@ -71,8 +72,68 @@ class SolverOptions:
     threads: int  # of the material update (fe.assembly.constitutive_from_material)
 
     @classmethod
-    def from_dict(cls, d: dict | None) -> SolverOptions:
-        return options_from_mapping(cls, d, "solver options")
+    def from_dict(cls, d: dict | None, source: str = "config.yaml:membrane.solver"):
+        """Options from a mapping; an unknown key or a value of the wrong type (a string
+        where a number belongs) raises ``InputError`` naming ``source`` and the key.
+
+        Parameters
+        ----------
+        d : dict or None
+            Field values (None or empty: the defaults).
+        source : str
+            Where the mapping comes from, for the message.
+
+        Returns
+        -------
+        SolverOptions
+        """
+        return typed_options(cls, d, source)
+
+
+_TYPE_CHECKS = {
+    "int": ("an integer", lambda v: isinstance(v, int | np.integer) and not isinstance(v, bool)),
+    "float": (
+        "a number",
+        lambda v: isinstance(v, int | float | np.integer | np.floating) and not isinstance(v, bool),
+    ),
+    "bool": ("true or false", lambda v: isinstance(v, bool | np.bool_)),
+    "str": ("a string", lambda v: isinstance(v, str)),
+}
+
+
+def typed_options(cls, mapping, source: str):
+    """``options_from_mapping`` with every value checked against its field's type.
+
+    Parameters
+    ----------
+    cls : type
+        An options dataclass whose fields are annotated int, float, bool or str.
+    mapping : dict or None
+    source : str
+        Where the mapping comes from (the ``InputError`` source).
+
+    Returns
+    -------
+    object
+        ``cls`` instance.
+    """
+    values = dict(mapping or {})
+    fields = cls.__dataclass_fields__
+    for key in sorted(set(values) & set(fields)):
+        annotation = fields[key].type
+        name = annotation if isinstance(annotation, str) else annotation.__name__
+        if name not in _TYPE_CHECKS:
+            continue
+        expected, ok = _TYPE_CHECKS[name]
+        if not ok(values[key]):
+            value = values[key]
+            raise InputError(
+                source, f"must be {expected}, got {value!r} ({type(value).__name__})", key
+            )
+    try:
+        return options_from_mapping(cls, values, "keys")
+    except ValueError as exc:
+        raise InputError(source, str(exc)) from None
 
 
 class Factorization:
