@@ -11,6 +11,7 @@ except where the reference itself is only that accurate: the divided difference
 
 import numpy as np
 import pytest
+from numba import literal_unroll, njit
 
 from smpvisco.fe.assembly import constitutive_from_material
 from smpvisco.mechanics import kernel
@@ -195,3 +196,42 @@ def test_point_evaluator_raises_like_evaluate():
         point(np.diag([1.0, 1.0, -1.0]), state, 1.0)
     with pytest.raises(ValueError, match="dt_reduced must be >= 0"):
         point(np.eye(3), state, -1.0)
+
+
+@njit
+def _label_pieces(store, pieces):
+    """Add each piece's number to its entries (pieces: a tuple of views of store)."""
+    label = 0
+    for piece in literal_unroll(pieces):
+        label += 1
+        flat = piece.reshape(-1)
+        for i in range(flat.size):
+            flat[i] += label
+    return label
+
+
+def _flatten(tree):
+    """The arrays of nested tuples, in order."""
+    out = ()
+    for part in tree:
+        out += _flatten(part) if isinstance(part, tuple) else (part,)
+    return out
+
+
+@njit
+def _work_buffers(store):
+    return kernel._buffers(store)
+
+
+def test_work_buffers_tile_their_store_without_overlap():
+    """The point's work arrays are hand-placed views of one store (no reference count):
+    each entry of the store belongs to exactly one of them, and writing one changes no
+    other. Every entry is labelled by the one view it lies in, so an overlap (a sum of two
+    labels) or a gap (0) shows."""
+    store = np.zeros(kernel.BUFFER_SIZE)
+    pieces = _flatten(_work_buffers(store))
+    n = _label_pieces(store, pieces)
+    sizes = [p.size for p in pieces]
+    assert sum(sizes) == kernel.BUFFER_SIZE
+    expected = np.repeat(np.arange(1, n + 1), sizes)
+    np.testing.assert_array_equal(store, expected)

@@ -14,10 +14,11 @@ with a tangent, A = A_iso + p(theta_e) d(J F^-T)/dF, all times the quadrature we
 contracts them with the shape-function gradients (and the macroscopic DOFs' dF/dm); per
 element it adds the condensed rank-one term (U''(theta_e) / V_e) g_e g_e^T and scatters.
 
-Measured by benchmarks/bench_membrane.py (one thread, CPU time, medians of 5, 27-term card,
-two runs on a loaded 2-core machine): one evaluation outside the material update takes
-4.3-5.8 ms on the default mesh (512 hexahedra) against 19.9-29.6 ms by the NumPy route,
-and 20-34 ms against 84-94 ms on the 2,048-hexahedra mesh.
+Measured by benchmarks/bench_membrane.py (one thread, CPU time, medians of 7, 27-term card,
+loaded 2-core machine, 2026-12-15): one evaluation outside the material update takes
+4.8 ms on the default mesh (512 hexahedra; 8.9 ms before the helpers were inlined and the
+work buffers made owner-less views, see ``_assemble_elements``) against 20.8 ms by the
+NumPy route, and 18.7 ms (22.5 before) against 74 ms on the 2,048-hexahedra mesh.
 """
 
 from __future__ import annotations
