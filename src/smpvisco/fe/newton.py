@@ -290,6 +290,13 @@ class NewtonResult:
     halvings: int = 0
 
 
+def _inertia(factorization) -> int | None:
+    """Negative eigenvalues by the factorisation (None without one). Counted on return only:
+    SuperLU's count builds the whole U factor, about 4 ms on the default mesh, and only the
+    last factorisation's count is reported."""
+    return None if factorization is None else factorization.negative_pivots
+
+
 def newton(
     problem: Problem,
     a0: np.ndarray,
@@ -309,27 +316,31 @@ def newton(
     if not ev.ok:
         return NewtonResult(False, a, None, 0, [], message="invalid start (J <= 0)")
     residuals = [float(np.linalg.norm(ev.r))]
-    negative = None
+    last = None  # the latest factorisation: its inertia, counted once on return
     halvings = 0
     for it in range(1, options.max_iterations + 1):
         rnorm = residuals[-1]
         if rnorm <= max(options.rtol * ev.force_scale, atol):
-            return NewtonResult(True, a, ev, it - 1, residuals, negative, "converged", halvings)
+            return NewtonResult(
+                True, a, ev, it - 1, residuals, _inertia(last), "converged", halvings
+            )
         # an early rise is normal (the first step of a nearly incompressible solid); a
         # residual far above the best one after a few iterations is not
         if not np.isfinite(rnorm) or (
             it > 4 and rnorm > options.divergence * max(min(residuals), atol)
         ):
-            return NewtonResult(False, a, ev, it - 1, residuals, negative, "diverged", halvings)
+            return NewtonResult(
+                False, a, ev, it - 1, residuals, _inertia(last), "diverged", halvings
+            )
         t0 = time.process_time()
         try:
             lu = factorize(ev.K, options)
             du = -lu.solve(ev.r)
         except RuntimeError as exc:  # singular factorisation
             timers.solve += time.process_time() - t0
-            return NewtonResult(False, a, ev, it - 1, residuals, negative, f"solver: {exc}")
+            return NewtonResult(False, a, ev, it - 1, residuals, _inertia(last), f"solver: {exc}")
         timers.solve += time.process_time() - t0
-        negative = lu.negative_pivots
+        last = lu
         timers.newton_iterations += 1
 
         alpha = 1.0
@@ -343,7 +354,7 @@ def newton(
             halvings += 1
         else:
             return NewtonResult(
-                False, a, ev, it, residuals, negative, "line search failed", halvings
+                False, a, ev, it, residuals, _inertia(last), "line search failed", halvings
             )
         a = a + alpha * du
         ev = trial
@@ -351,8 +362,15 @@ def newton(
     rnorm = residuals[-1]
     if rnorm <= max(options.rtol * ev.force_scale, atol):
         return NewtonResult(
-            True, a, ev, options.max_iterations, residuals, negative, "converged", halvings
+            True, a, ev, options.max_iterations, residuals, _inertia(last), "converged", halvings
         )
     return NewtonResult(
-        False, a, ev, options.max_iterations, residuals, negative, "too many iterations", halvings
+        False,
+        a,
+        ev,
+        options.max_iterations,
+        residuals,
+        _inertia(last),
+        "too many iterations",
+        halvings,
     )
