@@ -28,10 +28,19 @@ Spectral branches contribute sum_ab c_ab N_aa (x) N_bb + sum_(a<b) theta_ab
 ``material`` with F^-1 pulled out), and the volumetric part and the geometric term add
 kappa J^2 d_im d_kn - tau_in d_mk.
 
-Compilation happens once per machine and is cached on disk (``cache=True``: in
-``NUMBA_CACHE_DIR`` if set, else next to this file in ``__pycache__``, or, in a read-only
-checkout, in numba's per-user cache directory; with none writable, once per process).
-:func:`warm_up` compiles or loads it and returns the seconds spent.
+Compilation happens once per checkout and is cached on disk: every compiled function of
+the package (this module's and ``fe.assembly_kernel``'s) goes through :func:`cached_njit`,
+i.e. ``cache=True``, so the cache lands in ``NUMBA_CACHE_DIR`` if set, else next to the
+source in ``__pycache__`` (ignored by git), or, in a read-only checkout, in numba's
+per-user cache directory; with none writable, once per process. :func:`warm_up` compiles
+or loads it and returns the seconds spent.
+
+Speed: per point the cost is the arithmetic, not its bookkeeping. The helpers are inlined
+(``_inline``) and the work arrays are owner-less views of one store (``_buffers``), since
+numba updates an array's reference count atomically each time it is bound or passed; on
+the 512-hexahedra membrane (4,096 points, 27 branches of which 13 active and 14 relaxed)
+the update with the tangent went from 64.5 to 24.3 ms (one thread, CPU), the results
+bitwise unchanged.
 """
 
 from __future__ import annotations
@@ -466,8 +475,22 @@ def _data_pointer(typingctx, array):
 
 @_inline
 def piece(store, offset, shape):
-    """A view of store[offset:] with ``shape`` that carries no reference count (no memory
-    owner: ``store`` must outlive it)."""
+    """A view of ``store`` without a memory owner, so that numba keeps no reference count
+    for it (compiled code only; ``store`` must outlive the view).
+
+    Parameters
+    ----------
+    store : 1-D contiguous float array
+    offset : int
+        First element of the view in ``store``.
+    shape : tuple of int
+        Shape of the view (C order); offset + its size must not exceed ``store.size``.
+
+    Returns
+    -------
+    array
+        The view.
+    """
     return numba.carray(_data_pointer(store[offset:]), shape)
 
 
