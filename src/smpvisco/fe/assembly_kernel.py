@@ -14,10 +14,11 @@ with a tangent, A = A_iso + p(theta_e) d(J F^-T)/dF, all times the quadrature we
 contracts them with the shape-function gradients (and the macroscopic DOFs' dF/dm); per
 element it adds the condensed rank-one term (U''(theta_e) / V_e) g_e g_e^T and scatters.
 
-Measured by benchmarks/bench_membrane.py (one thread, CPU time, medians of 5, 27-term card,
-two runs on a loaded 2-core machine): one evaluation outside the material update takes
-4.3-5.8 ms on the default mesh (512 hexahedra) against 19.9-29.6 ms by the NumPy route,
-and 20-34 ms against 84-94 ms on the 2,048-hexahedra mesh.
+Measured by benchmarks/bench_membrane.py (one thread, CPU time, medians of 7, 27-term card,
+loaded 2-core machine, 2026-12-15): one evaluation outside the material update takes
+4.8 ms on the default mesh (512 hexahedra; 8.9 ms before the helpers were inlined and the
+work buffers made owner-less views, see ``_assemble_elements``) against 20.8 ms by the
+NumPy route, and 18.7 ms (22.5 before) against 74 ms on the 2,048-hexahedra mesh.
 """
 
 from __future__ import annotations
@@ -28,7 +29,11 @@ import numpy as np
 import scipy.sparse as sp
 
 from smpvisco.fe.assembly import material_at_points
-from smpvisco.mechanics.kernel import _inverse, cached_njit
+from smpvisco.mechanics.kernel import _inverse, cached_njit, piece
+
+# Gauss-point helpers inlined into the element loop (as the material kernel's helpers: a
+# separate call increfs and decrefs every array it is handed, an atomic operation each).
+_inline = cached_njit(inline="always")
 
 
 @cached_njit
@@ -57,7 +62,7 @@ def kinematics(conn, grads, w, H, out):
             )
 
 
-@cached_njit
+@_inline
 def _point_force(Pw, grads_q, macro, fl):
     """fl += B^T P dx of one Gauss point (nodal DOFs node-major, then the macros)."""
     for a in range(8):
@@ -73,7 +78,7 @@ def _point_force(Pw, grads_q, macro, fl):
         fl[24 + m] += v
 
 
-@cached_njit
+@_inline
 def _point_tangent(Aw, grads_q, macro, scratch, Kl):
     """Kl += B^T A B dx of one Gauss point (Aw: the tangent already times dx).
 
@@ -129,7 +134,7 @@ def _point_tangent(Aw, grads_q, macro, scratch, Kl):
             Kl[24 + m, 24 + n2] += v
 
 
-@cached_njit
+@_inline
 def _point_terms(inputs, e, q, tangent, work):
     """P dx, (with a tangent) A dx and cof dx of Gauss point (e, q) into work."""
     F, P_iso, A_iso, dx, p = inputs
@@ -163,18 +168,44 @@ def assemble(inputs, element, scatter, tangent, outputs):
     n_loc) CSC data position or -1); outputs = (r (n,), scale (n,) = sum_e |f_e|, data
     (nnz,)), zeroed here. Returns False if an element force is not finite.
     """
+    n_loc = 24 + element[1].shape[0]
+    store = np.empty(_store_size(n_loc))
+    return _assemble_elements(inputs, element, (scatter, tangent), outputs, store)
+
+
+@_inline
+def _store_size(n_loc):
+    """Doubles of the work buffers of :func:`_assemble_elements`."""
+    return 2 * n_loc + n_loc * n_loc + 3 * 9 + 81 + 27 * 8 + 9 * max(n_loc - 24, 1)
+
+
+@cached_njit
+def _assemble_elements(inputs, element, options, outputs, store):
+    """:func:`assemble` with its work buffers in ``store`` (``_store_size`` doubles), as
+    views without a memory owner (``kernel.piece``: no atomic reference count per binding;
+    ``store``, an argument, outlives them). options = (scatter, tangent)."""
+    scatter, tangent = options
     grads, macro, dp, volume = element
     dof, slot = scatter
     r, scale, data = outputs
-    n_loc = 24 + macro.shape[0]
+    n_macro = macro.shape[0]
+    n_loc = 24 + n_macro
     r[:] = 0.0
     scale[:] = 0.0
     data[:] = 0.0
-    fl = np.empty(n_loc)
-    gl = np.empty(n_loc)
-    Kl = np.empty((n_loc, n_loc))
-    work = (np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3, 3, 3)))
-    scratch = (np.empty((3, 3, 3, 8)), np.empty((3, 3, max(macro.shape[0], 1))))
+    fl = piece(store, 0, (n_loc,))
+    gl = piece(store, n_loc, (n_loc,))
+    at = 2 * n_loc
+    Kl = piece(store, at, (n_loc, n_loc))
+    at += n_loc * n_loc
+    work = (
+        piece(store, at, (3, 3)),
+        piece(store, at + 9, (3, 3)),
+        piece(store, at + 18, (3, 3)),
+        piece(store, at + 27, (3, 3, 3, 3)),
+    )
+    at += 27 + 81
+    scratch = (piece(store, at, (3, 3, 3, 8)), piece(store, at + 216, (3, 3, max(n_macro, 1))))
     finite = True
     for e in range(grads.shape[0]):
         fl[:] = 0.0

@@ -48,6 +48,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from smpvisco.core.errors import InputError
 from smpvisco.core.options import options_from_mapping
 from smpvisco.core.schema import schema_defaults
 from smpvisco.fe.problem import Evaluation, Problem
@@ -71,8 +72,68 @@ class SolverOptions:
     threads: int  # of the material update (fe.assembly.constitutive_from_material)
 
     @classmethod
-    def from_dict(cls, d: dict | None) -> SolverOptions:
-        return options_from_mapping(cls, d, "solver options")
+    def from_dict(cls, d: dict | None, source: str = "config.yaml:membrane.solver"):
+        """Options from a mapping; an unknown key or a value of the wrong type (a string
+        where a number belongs) raises ``InputError`` naming ``source`` and the key.
+
+        Parameters
+        ----------
+        d : dict or None
+            Field values (None or empty: the defaults).
+        source : str
+            Where the mapping comes from, for the message.
+
+        Returns
+        -------
+        SolverOptions
+        """
+        return typed_options(cls, d, source)
+
+
+_TYPE_CHECKS = {
+    "int": ("an integer", lambda v: isinstance(v, int | np.integer) and not isinstance(v, bool)),
+    "float": (
+        "a number",
+        lambda v: isinstance(v, int | float | np.integer | np.floating) and not isinstance(v, bool),
+    ),
+    "bool": ("true or false", lambda v: isinstance(v, bool | np.bool_)),
+    "str": ("a string", lambda v: isinstance(v, str)),
+}
+
+
+def typed_options(cls, mapping, source: str):
+    """``options_from_mapping`` with every value checked against its field's type.
+
+    Parameters
+    ----------
+    cls : type
+        An options dataclass whose fields are annotated int, float, bool or str.
+    mapping : dict or None
+    source : str
+        Where the mapping comes from (the ``InputError`` source).
+
+    Returns
+    -------
+    object
+        ``cls`` instance.
+    """
+    values = dict(mapping or {})
+    fields = cls.__dataclass_fields__
+    for key in sorted(set(values) & set(fields)):
+        annotation = fields[key].type
+        name = annotation if isinstance(annotation, str) else annotation.__name__
+        if name not in _TYPE_CHECKS:
+            continue
+        expected, ok = _TYPE_CHECKS[name]
+        if not ok(values[key]):
+            value = values[key]
+            raise InputError(
+                source, f"must be {expected}, got {value!r} ({type(value).__name__})", key
+            )
+    try:
+        return options_from_mapping(cls, values, "keys")
+    except ValueError as exc:
+        raise InputError(source, str(exc)) from None
 
 
 class Factorization:
@@ -229,6 +290,13 @@ class NewtonResult:
     halvings: int = 0
 
 
+def _inertia(factorization) -> int | None:
+    """Negative eigenvalues by the factorisation (None without one). Counted on return only:
+    SuperLU's count builds the whole U factor, about 4 ms on the default mesh, and only the
+    last factorisation's count is reported."""
+    return None if factorization is None else factorization.negative_pivots
+
+
 def newton(
     problem: Problem,
     a0: np.ndarray,
@@ -248,27 +316,31 @@ def newton(
     if not ev.ok:
         return NewtonResult(False, a, None, 0, [], message="invalid start (J <= 0)")
     residuals = [float(np.linalg.norm(ev.r))]
-    negative = None
+    last = None  # the latest factorisation: its inertia, counted once on return
     halvings = 0
     for it in range(1, options.max_iterations + 1):
         rnorm = residuals[-1]
         if rnorm <= max(options.rtol * ev.force_scale, atol):
-            return NewtonResult(True, a, ev, it - 1, residuals, negative, "converged", halvings)
+            return NewtonResult(
+                True, a, ev, it - 1, residuals, _inertia(last), "converged", halvings
+            )
         # an early rise is normal (the first step of a nearly incompressible solid); a
         # residual far above the best one after a few iterations is not
         if not np.isfinite(rnorm) or (
             it > 4 and rnorm > options.divergence * max(min(residuals), atol)
         ):
-            return NewtonResult(False, a, ev, it - 1, residuals, negative, "diverged", halvings)
+            return NewtonResult(
+                False, a, ev, it - 1, residuals, _inertia(last), "diverged", halvings
+            )
         t0 = time.process_time()
         try:
             lu = factorize(ev.K, options)
             du = -lu.solve(ev.r)
         except RuntimeError as exc:  # singular factorisation
             timers.solve += time.process_time() - t0
-            return NewtonResult(False, a, ev, it - 1, residuals, negative, f"solver: {exc}")
+            return NewtonResult(False, a, ev, it - 1, residuals, _inertia(last), f"solver: {exc}")
         timers.solve += time.process_time() - t0
-        negative = lu.negative_pivots
+        last = lu
         timers.newton_iterations += 1
 
         alpha = 1.0
@@ -282,7 +354,7 @@ def newton(
             halvings += 1
         else:
             return NewtonResult(
-                False, a, ev, it, residuals, negative, "line search failed", halvings
+                False, a, ev, it, residuals, _inertia(last), "line search failed", halvings
             )
         a = a + alpha * du
         ev = trial
@@ -290,8 +362,15 @@ def newton(
     rnorm = residuals[-1]
     if rnorm <= max(options.rtol * ev.force_scale, atol):
         return NewtonResult(
-            True, a, ev, options.max_iterations, residuals, negative, "converged", halvings
+            True, a, ev, options.max_iterations, residuals, _inertia(last), "converged", halvings
         )
     return NewtonResult(
-        False, a, ev, options.max_iterations, residuals, negative, "too many iterations", halvings
+        False,
+        a,
+        ev,
+        options.max_iterations,
+        residuals,
+        _inertia(last),
+        "too many iterations",
+        halvings,
     )

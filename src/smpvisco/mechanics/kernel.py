@@ -28,10 +28,19 @@ Spectral branches contribute sum_ab c_ab N_aa (x) N_bb + sum_(a<b) theta_ab
 ``material`` with F^-1 pulled out), and the volumetric part and the geometric term add
 kappa J^2 d_im d_kn - tau_in d_mk.
 
-Compilation happens once per machine and is cached on disk (``cache=True``: in
-``NUMBA_CACHE_DIR`` if set, else next to this file in ``__pycache__``, or, in a read-only
-checkout, in numba's per-user cache directory; with none writable, once per process).
-:func:`warm_up` compiles or loads it and returns the seconds spent.
+Compilation happens once per checkout and is cached on disk: every compiled function of
+the package (this module's and ``fe.assembly_kernel``'s) goes through :func:`cached_njit`,
+i.e. ``cache=True``, so the cache lands in ``NUMBA_CACHE_DIR`` if set, else next to the
+source in ``__pycache__`` (ignored by git), or, in a read-only checkout, in numba's
+per-user cache directory; with none writable, once per process. :func:`warm_up` compiles
+or loads it and returns the seconds spent.
+
+Speed: per point the cost is the arithmetic, not its bookkeeping. The helpers are inlined
+(``_inline``) and the work arrays are owner-less views of one store (``_buffers``), since
+numba updates an array's reference count atomically each time it is bound or passed; on
+the 512-hexahedra membrane (4,096 points, 27 branches of which 13 active and 14 relaxed)
+the update with the tangent went from 64.5 to 24.3 ms (one thread, CPU), the results
+bitwise unchanged.
 """
 
 from __future__ import annotations
@@ -42,7 +51,8 @@ import time
 
 import numba
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import intrinsic
 
 _S2 = 1.0 / np.sqrt(2.0)
 _S6 = 1.0 / np.sqrt(6.0)
@@ -87,9 +97,18 @@ def cached_njit(fn=None, **options):
 
 
 _jit = cached_njit
+# The branch and point helpers are inlined into the point loop at numba's IR level. As
+# separate functions every call increfs and decrefs each array it is handed and binds (the
+# work buffers travel in tuples: some 20 arrays per branch), an atomic operation each; that
+# bookkeeping was about a third of the material update (benchmarks/bench_membrane.py). The
+# arithmetic is unchanged, so the results are bitwise those of the separate functions.
+# The point loop itself (``_evaluate_range``) is a function called by the serial route and
+# once per block by the prange loop (inlined there, the point trips numba's parfor array
+# analysis).
+_inline = cached_njit(inline="always")
 
 
-@_jit
+@_inline
 def _jacobi(a, x, v):
     """Eigenvalues x and eigenvectors v[:, j] of the symmetric 3 x 3 a (a is destroyed).
 
@@ -146,7 +165,7 @@ def _jacobi(a, x, v):
         x[i] = a[i, i]
 
 
-@_jit
+@_inline
 def _weights(k):
     """w = 1/(1+k), kw = k/(1+k), exact in both limits (material._weights)."""
     if k == np.inf:
@@ -156,7 +175,7 @@ def _weights(k):
     return w, kw
 
 
-@_jit
+@_inline
 def _jac_inv(z, w, kw, inv):
     """Inverse of w I + 2 kw Q^T diag(z) Q into inv (2 x 2)."""
     s00 = z[0] * _Q[0, 0] * _Q[0, 0] + z[1] * _Q[1, 0] * _Q[1, 0] + z[2] * _Q[2, 0] * _Q[2, 0]
@@ -172,7 +191,7 @@ def _jac_inv(z, w, kw, inv):
     inv[1, 1] = a / det
 
 
-@_jit
+@_inline
 def _return_map(e_tr, k, tol, out, scratch):
     """Solve w (e - e_tr) + kw dev(exp(2e)) = 0 (material._return_map) for one branch.
 
@@ -226,7 +245,7 @@ def _return_map(e_tr, k, tol, out, scratch):
     return w, False, biggest
 
 
-@_jit
+@_inline
 def _push(Fp, cv, scale, b, fc):
     """b = scale * F cv F^T, symmetrised (fc: 3 x 3 scratch)."""
     for i in range(3):
@@ -250,7 +269,7 @@ def _push(Fp, cv, scale, b, fc):
             b[j, i] = v
 
 
-@_jit
+@_inline
 def _positive_definite(b):
     """Sylvester's criterion for a symmetric 3 x 3 matrix."""
     minor2 = b[0, 0] * b[1, 1] - b[0, 1] * b[1, 0]
@@ -262,7 +281,7 @@ def _positive_definite(b):
     return b[0, 0] > 0.0 and minor2 > 0.0 and det > 0.0
 
 
-@_jit
+@_inline
 def _add_dev(b, out, accumulate):
     """out (+)= dev(b)."""
     third = (b[0, 0] + b[1, 1] + b[2, 2]) / 3.0
@@ -275,7 +294,7 @@ def _add_dev(b, out, accumulate):
                 out[i, j] = v
 
 
-@_jit
+@_inline
 def _spectral_tangent(x, n, spec, coef, a6, scratch):
     """Add one spectral branch's spatial tangent to a6 (6 x 9).
 
@@ -334,7 +353,7 @@ def _spectral_tangent(x, n, spec, coef, a6, scratch):
                 a6[s, t] += left[s] * right[t]
 
 
-@_jit
+@_inline
 def _pull_back(a6, bsum, tau, Finv, kappa_J2, out):
     """A_iJkL = a_imkn F^-1_Jm F^-1_Ln with the elastic sum, volumetric and geometric terms.
 
@@ -382,7 +401,7 @@ def _pull_back(a6, bsum, tau, Finv, kappa_J2, out):
                     )
 
 
-@_jit
+@_inline
 def _inverse(Fp, Finv):
     """Finv = F^-1 by cofactors; returns det F."""
     c00 = Fp[1, 1] * Fp[2, 2] - Fp[1, 2] * Fp[2, 1]
@@ -401,7 +420,7 @@ def _inverse(Fp, Finv):
     return det
 
 
-@_jit
+@_inline
 def _viscous_branch(Fp, Finv, cv, k, tol, work):
     """Update of one branch by the spectral route: stress, new state, local Newton.
 
@@ -443,29 +462,90 @@ def _viscous_branch(Fp, Finv, cv, k, tol, work):
     return OK, w, last
 
 
-@_jit
-def _buffers():
-    """Work arrays of one point, allocated once per call (a heap allocation per branch would
-    cost more than its arithmetic): (point, branch work, pull-back scratch)."""
-    point = (np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty((6, 9)))
-    kin = (np.empty((3, 3)), np.empty(3), np.empty((3, 3)), np.empty((3, 3)), np.empty(3))
-    spec = (np.empty(3), np.empty(3), np.empty((2, 2)), np.empty(3))
-    scratch = (
-        np.empty(3),
-        np.empty(3),
-        np.empty(3),
-        np.empty(9),
-        np.empty((3, 3)),
-        np.empty((3, 3)),
-        np.empty(6),
-        np.empty(9),
-        np.empty((3, 9)),
+@intrinsic
+def _data_pointer(typingctx, array):
+    """Pointer to the first element of a contiguous array (for ``numba.carray``)."""
+    sig = types.CPointer(array.dtype)(array)
+
+    def codegen(context, builder, signature, args):
+        return context.make_array(signature.args[0])(context, builder, value=args[0]).data
+
+    return sig, codegen
+
+
+@_inline
+def piece(store, offset, shape):
+    """A view of ``store`` without a memory owner, so that numba keeps no reference count
+    for it (compiled code only; ``store`` must outlive the view).
+
+    Parameters
+    ----------
+    store : 1-D contiguous float array
+    offset : int
+        First element of the view in ``store``.
+    shape : tuple of int
+        Shape of the view (C order); offset + its size must not exceed ``store.size``.
+
+    Returns
+    -------
+    array
+        The view.
+    """
+    return numba.carray(_data_pointer(store[offset:]), shape)
+
+
+# Doubles of _buffers: point 81, branch kinematics 33, spectral results 13, scratch 78,
+# pull-back 162.
+BUFFER_SIZE = 367
+
+
+@_inline
+def _buffers(store):
+    """Work arrays of one point carved out of ``store`` (BUFFER_SIZE doubles, allocated once
+    per point range: a heap allocation per branch would cost more than its arithmetic):
+    (point, branch work, pull-back scratch).
+
+    The pieces are views without a memory owner (``numba.carray`` on store's data), so that
+    binding and passing them costs no atomic reference-count update: with arrays of their
+    own, those updates took about half of the material update's time (several per array
+    per branch, the work buffers travelling in tuples). ``store`` must outlive them: it is
+    an argument of the function that uses them (:func:`_evaluate_range`).
+    """
+    point = (
+        piece(store, 0, (3, 3)),
+        piece(store, 9, (3, 3)),
+        piece(store, 18, (3, 3)),
+        piece(store, 27, (6, 9)),
     )
-    pull = (np.empty((3, 3, 3, 3)), np.empty((3, 3, 3, 3)))
+    kin = (
+        piece(store, 81, (3, 3)),
+        piece(store, 90, (3,)),
+        piece(store, 93, (3, 3)),
+        piece(store, 102, (3, 3)),
+        piece(store, 111, (3,)),
+    )
+    spec = (
+        piece(store, 114, (3,)),
+        piece(store, 117, (3,)),
+        piece(store, 120, (2, 2)),
+        piece(store, 124, (3,)),
+    )
+    scratch = (
+        piece(store, 127, (3,)),
+        piece(store, 130, (3,)),
+        piece(store, 133, (3,)),
+        piece(store, 136, (9,)),
+        piece(store, 145, (3, 3)),
+        piece(store, 154, (3, 3)),
+        piece(store, 163, (6,)),
+        piece(store, 169, (9,)),
+        piece(store, 178, (3, 9)),
+    )
+    pull = (piece(store, 205, (3, 3, 3, 3)), piece(store, 286, (3, 3, 3, 3)))
     return point, (kin, spec, scratch), pull
 
 
-@_jit
+@_inline
 def _spectral(Fp, Finv, cv, k, tol, work):
     """The spectral update of one active branch (_viscous_branch), its stress scaled by the
     branch modulus k[1] (k = (k, G)). Returns (status, w, last local-Newton update)."""
@@ -476,7 +556,7 @@ def _spectral(Fp, Finv, cv, k, tol, work):
     return status, w, last
 
 
-@_jit
+@_inline
 def _add_principal(n, tau_p, tau, tau_br_row, branch_stress):
     """tau += sum_a tau_p,a n_a n_a^T (and the branch's own stress if asked for)."""
     for r in range(3):
@@ -489,7 +569,7 @@ def _add_principal(n, tau_p, tau, tau_br_row, branch_stress):
                 tau_br_row[r, s] = v
 
 
-@_jit
+@_inline
 def _relaxed_state(Finv, iso, out):
     """C_v^-1 of a fully relaxed branch: J^(2/3) C^-1 = F^-1 F^-T / iso."""
     for r in range(3):
@@ -498,7 +578,7 @@ def _relaxed_state(Finv, iso, out):
             out[r, s] = c_rs / iso
 
 
-@_jit
+@_inline
 def _close_point(Fp, tau, coef, point, outputs, scratch):
     """Elastic sum, volumetric part, P and the pulled-back tangent of one point; False if
     the elastic sum is not positive definite. coef = (J, kappa, volumetric, tangent),
@@ -524,7 +604,7 @@ def _close_point(Fp, tau, coef, point, outputs, scratch):
     return True
 
 
-@_jit
+@_inline
 def _evaluate_point(p, inputs, params, flags, outputs, buffers):
     """One point of :func:`evaluate_points` (arguments as there; buffers from _buffers).
 
@@ -581,6 +661,18 @@ def _evaluate_point(p, inputs, params, flags, outputs, buffers):
 
 
 @_jit
+def _evaluate_range(points, inputs, params, flags, outputs, store):
+    """:func:`_evaluate_point` for points points[0] <= p < points[1], in order, with the
+    work buffers in ``store`` (BUFFER_SIZE doubles); returns as :func:`evaluate_points`."""
+    buffers = _buffers(store)
+    for p in range(points[0], points[1]):
+        status, value = _evaluate_point(p, inputs, params, flags, outputs, buffers)
+        if status != OK:
+            return status, p, value
+    return OK, -1, 0.0
+
+
+@_jit
 def evaluate_points(inputs, params, flags, outputs):
     """Material response at n points (point-first arrays), the compiled route.
 
@@ -598,12 +690,8 @@ def evaluate_points(inputs, params, flags, outputs):
     Returns (status, point, value): status OK or one of the error codes, the first failing
     point and, for NOT_CONVERGED, the last local-Newton update there.
     """
-    buffers = _buffers()
-    for p in range(inputs[0].shape[0]):
-        status, value = _evaluate_point(p, inputs, params, flags, outputs, buffers)
-        if status != OK:
-            return status, p, value
-    return OK, -1, 0.0
+    n_pts = inputs[0].shape[0]
+    return _evaluate_range((0, n_pts), inputs, params, flags, outputs, np.empty(BUFFER_SIZE))
 
 
 # Blocks per thread of the parallel loop: one set of work buffers per block (an allocation
@@ -651,7 +739,6 @@ def evaluate_points_parallel(inputs, params, flags, outputs, n_blocks):
     failed_at = np.zeros(n_blocks, dtype=np.int64)
     value = np.zeros(n_blocks)
     for blk in numba.prange(n_blocks):
-        buffers = _buffers()
         block_inputs = (F, Cv, dt)
         block_params = (
             G_all,
@@ -662,15 +749,14 @@ def evaluate_points_parallel(inputs, params, flags, outputs, n_blocks):
         )
         block_flags = (volumetric, tangent, branch_stress)
         block_outputs = (P, A, tau_tot, Cv_new, tau_br, J)
-        for p in range(blk * n_pts // n_blocks, (blk + 1) * n_pts // n_blocks):
-            code, v = _evaluate_point(
-                p, block_inputs, block_params, block_flags, block_outputs, buffers
-            )
-            if code != OK:
-                status[blk] = code
-                failed_at[blk] = p
-                value[blk] = v
-                break
+        points = (blk * n_pts // n_blocks, (blk + 1) * n_pts // n_blocks)
+        code, at, v = _evaluate_range(
+            points, block_inputs, block_params, block_flags, block_outputs, np.empty(BUFFER_SIZE)
+        )
+        if code != OK:
+            status[blk] = code
+            failed_at[blk] = at
+            value[blk] = v
     for blk in range(n_blocks):
         if status[blk] != OK:
             return status[blk], failed_at[blk], value[blk]
