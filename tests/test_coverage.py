@@ -45,6 +45,85 @@ def test_coverage_table_is_the_fraction_over_realisations():
     assert metrics["q_noise_90_mean"] == pytest.approx(0.5)
 
 
+def test_clopper_pearson_matches_its_closed_forms_and_the_binomial_tails():
+    from scipy.stats import binom
+
+    # k = n and k = 0 have closed forms: lo = (alpha/2)^(1/n), hi = 1 - (alpha/2)^(1/n)
+    assert cv.clopper_pearson(20, 20) == pytest.approx((0.025 ** (1 / 20), 1.0))
+    assert cv.clopper_pearson(0, 50) == pytest.approx((0.0, 1 - 0.025 ** (1 / 50)))
+    # inside, each limit is the p at which the binomial tail beyond k is alpha/2
+    lo, hi = cv.clopper_pearson(16, 20)
+    assert binom.sf(15, 20, lo) == pytest.approx(0.025, rel=1e-9)
+    assert binom.cdf(16, 20, hi) == pytest.approx(0.025, rel=1e-9)
+
+
+def test_verdicts_of_a_calibrated_90_band_at_K_20():
+    # 20/20 (probability 0.9^20 = 0.12 for a calibrated band): outside the range but the
+    # exact interval (0.83, 1) contains 0.90
+    row = cv.coverage_row(np.ones((20, 1)), 90)
+    assert row["covered"] == 20 and row["interval_method"] == "Clopper-Pearson"
+    assert row["verdict"].startswith("consistent with 0.90") and "outside 80-97 %" in row["verdict"]
+    assert cv.coverage_row(np.r_[np.ones(16), np.zeros(4)][:, None], 90)["verdict"] == (
+        "inside 80-97 %"
+    )
+    # 12/20: interval (0.36, 0.81) excludes 0.90
+    assert cv.coverage_row(np.r_[np.ones(12), np.zeros(8)][:, None], 90)["verdict"] == (
+        "inconsistent"
+    )
+    # a 95 % band has no range: only the interval is judged
+    assert cv.coverage_row(np.ones((20, 1)), 95)["verdict"].startswith("consistent with 0.95")
+
+
+def test_curve_interval_resamples_realisations_not_points():
+    rng = np.random.default_rng(3)
+    # 40 realisations x 30 points, every point of a realisation judged alike (fully
+    # correlated): the interval must be as wide as for 40 binomial trials, not 1200
+    per_realisation = rng.random(40) < 0.9
+    hits = np.repeat(per_realisation[:, None].astype(float), 30, axis=1)
+    row = cv.coverage_row(hits, 90)
+    assert row["interval_method"] == "bootstrap over realisations"
+    assert row["covered"] == pytest.approx(per_realisation.sum())
+    p = per_realisation.mean()
+    # the percentile bootstrap of a mean of K Bernoulli draws has a half-width close to
+    # 1.96 sqrt(p (1 - p) / K); 25 % covers the discreteness of 40 draws
+    expected = 1.96 * np.sqrt(p * (1 - p) / 40)
+    half = (row["interval_hi"] - row["interval_lo"]) / 2
+    assert half == pytest.approx(expected, rel=0.25)
+
+
+def _fake_realisations(rng, *, K, error_sd, bootstrap_sd):
+    out = []
+    for _ in range(K):
+        error = 0.3 + error_sd * rng.standard_normal(10)  # a bias plus noise
+        replicates = (1.0 + bootstrap_sd * rng.standard_normal(10)).tolist()
+        out.append(
+            {
+                "point_error": {"q": error.tolist()},
+                "band_halfwidth_90": {"q": (cv.Z_90 * bootstrap_sd * np.ones(10)).tolist()},
+                "strip_values": {
+                    "c": {"truth": 0.0, "card": float(error[0]), "replicates": replicates}
+                },
+            }
+        )
+    return out
+
+
+def test_dispersion_ratio_is_one_when_the_bootstrap_spread_is_the_noise_spread():
+    rng = np.random.default_rng(4)
+    calibrated = cv.dispersion_table(
+        _fake_realisations(rng, K=400, error_sd=0.01, bootstrap_sd=0.01)
+    )
+    under = cv.dispersion_table(_fake_realisations(rng, K=400, error_sd=0.02, bootstrap_sd=0.01))
+    # K = 400: the SD's relative standard error is 1 / sqrt(2 * 399) = 3.5 %; 15 % is 4 SE
+    # (the strip row's within SD is a median of 10-sample SDs, biased low by about 3 %)
+    for row in calibrated:
+        assert row["ratio_median"] == pytest.approx(1.0, abs=0.15), row
+    for row in under:
+        assert row["ratio_median"] == pytest.approx(2.0, abs=0.3), row
+    # the bias of 0.3 against a noise SD of 0.01
+    assert calibrated[0]["bias_median"] == pytest.approx(30, rel=0.15)
+
+
 @pytest.mark.slow
 def test_one_realisation_runs_and_judges_every_quantity():
     config = yaml.safe_load((ROOT / "config.yaml").read_text())

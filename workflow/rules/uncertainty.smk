@@ -131,6 +131,7 @@ if config["evaluation"]["truth"]:
                 caption="../report/coverage.rst",
                 category="Uncertainty",
             ),
+            dispersion="results/coverage/dispersion.csv",
             metrics="results/coverage/metrics.json",
             provenance="results/provenance/coverage_table.json",
         log:

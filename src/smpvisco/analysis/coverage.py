@@ -194,40 +194,271 @@ def strip_coverage(spec, base, cards: dict, draws, strips: dict) -> dict:
     return {"covered": covered, "values": recorded}
 
 
+# the issue's acceptance range for a 90 % band; other levels are judged against their
+# nominal value only
+ACCEPTANCE = {90: (0.80, 0.97)}
+CONFIDENCE = 0.95  # of the interval on each coverage
+BOOTSTRAP_DRAWS = 10000  # resamples of the realisations (curves' interval)
+BOOTSTRAP_SEED = 0
+
+
+def clopper_pearson(k: int, n: int, confidence: float = CONFIDENCE) -> tuple[float, float]:
+    """Exact (Clopper-Pearson) interval of a binomial proportion, k successes of n.
+
+    Parameters
+    ----------
+    k, n : int
+        Realisations whose band covers the truth; realisations.
+    confidence : float
+        Two-sided confidence of the interval.
+
+    Returns
+    -------
+    tuple of float
+        Lower and upper limit; 0 and 1 at k = 0 and k = n.
+    """
+    from scipy.stats import beta
+
+    alpha = 1.0 - confidence
+    lo = 0.0 if k == 0 else float(beta.ppf(alpha / 2, k, n - k + 1))
+    hi = 1.0 if k == n else float(beta.ppf(1 - alpha / 2, k + 1, n - k))
+    return lo, hi
+
+
+def realisation_bootstrap_interval(
+    fractions, confidence: float = CONFIDENCE, *, draws: int = BOOTSTRAP_DRAWS
+) -> tuple[float, float]:
+    """Percentile interval of the mean of per-realisation fractions, resampling realisations.
+
+    The points of one curve are judged on the same realisation and are correlated, so the
+    K x points judgements are not binomial; the realisations are independent, so resampling
+    them (with a fixed seed) keeps the correlation inside each.
+
+    Parameters
+    ----------
+    fractions : array_like
+        Per realisation, the fraction of the curve's points whose band covers the truth.
+    confidence : float
+        Two-sided confidence of the interval.
+    draws : int
+        Bootstrap resamples.
+
+    Returns
+    -------
+    tuple of float
+    """
+    fractions = np.asarray(fractions, dtype=float)
+    rng = np.random.default_rng(BOOTSTRAP_SEED)
+    picks = rng.integers(0, fractions.size, size=(int(draws), fractions.size))
+    means = fractions[picks].mean(axis=1)
+    alpha = 1.0 - confidence
+    lo, hi = np.quantile(means, [alpha / 2, 1 - alpha / 2])
+    return float(lo), float(hi)
+
+
+def verdict(coverage: float, interval: tuple[float, float], pct: int) -> str:
+    """The coverage against the nominal level and, for 90 % bands, the 80-97 % range.
+
+    Parameters
+    ----------
+    coverage : float
+        The measured coverage.
+    interval : tuple of float
+        Its confidence interval.
+    pct : int
+        The band's nominal level in percent.
+
+    Returns
+    -------
+    str
+        ``inside 80-97 %``; ``consistent with 0.90 (interval contains 0.90) but outside
+        80-97 %``; ``inconsistent``. Levels without a range: ``consistent with 0.95
+        (interval contains 0.95)`` or ``inconsistent``.
+    """
+    nominal = pct / 100.0
+    consistent = interval[0] <= nominal <= interval[1]
+    if pct in ACCEPTANCE:
+        lo, hi = ACCEPTANCE[pct]
+        if lo <= coverage <= hi:
+            return f"inside {round(100 * lo)}-{round(100 * hi)} %"
+        if consistent:
+            return (
+                f"consistent with {nominal:.2f} (interval contains {nominal:.2f}) but outside "
+                f"{round(100 * lo)}-{round(100 * hi)} %"
+            )
+        return "inconsistent"
+    return (
+        f"consistent with {nominal:.2f} (interval contains {nominal:.2f})"
+        if consistent
+        else ("inconsistent")
+    )
+
+
+def _hits(realisations: list[dict], key: str, kind: str) -> np.ndarray:
+    """Realisations x points: 1 covered, 0 not, NaN left out (zero-width band)."""
+    return np.array(
+        [[np.nan if h is None else float(h) for h in r["covered"][key][kind]] for r in realisations]
+    )
+
+
+def coverage_row(hits: np.ndarray, pct: int) -> dict:
+    """Coverage of one quantity and band kind from its realisations x points judgements.
+
+    Parameters
+    ----------
+    hits : ndarray
+        :func:`_hits`.
+    pct : int
+        Nominal level in percent.
+
+    Returns
+    -------
+    dict
+        ``coverage_mean`` / ``_min`` / ``_max`` over the points; ``covered`` (realisations
+        covering, summed over the points' fractions for a curve: K times the mean),
+        ``interval_lo`` / ``interval_hi`` (95 %), ``interval_method`` (``Clopper-Pearson``
+        for one point, ``bootstrap over realisations`` for a curve) and ``verdict``.
+    """
+    judged = ~np.all(np.isnan(hits), axis=0)
+    hits = hits[:, judged]
+    per_point = np.nanmean(hits, axis=0)
+    per_realisation = np.nanmean(hits, axis=1)
+    mean = float(per_point.mean())
+    if hits.shape[1] == 1:
+        covered = int(np.nansum(hits))
+        interval = clopper_pearson(covered, int(np.sum(np.isfinite(hits))))
+        method = "Clopper-Pearson"
+    else:
+        covered = float(np.sum(per_realisation))
+        interval = realisation_bootstrap_interval(per_realisation)
+        method = "bootstrap over realisations"
+    return {
+        "coverage_mean": mean,
+        "coverage_min": float(per_point.min()),
+        "coverage_max": float(per_point.max()),
+        "points": int(per_point.size),
+        "covered": covered,
+        "interval_lo": interval[0],
+        "interval_hi": interval[1],
+        "interval_method": method,
+        "verdict": verdict(mean, interval, pct),
+    }
+
+
 def coverage_table(realisations: list[dict]) -> list[dict]:
-    """Coverage per quantity, band kind and level: mean, min and max over the grid points
-    (points left out by :func:`judge` do not count)."""
+    """Coverage per quantity, band kind and level (:func:`coverage_row`; points left out
+    by :func:`judge` do not count).
+
+    Parameters
+    ----------
+    realisations : list of dict
+        :func:`realisation` results.
+
+    Returns
+    -------
+    list of dict
+        One row per quantity and band (``noise_90``, ``total_90``, ...), with ``K`` and
+        ``R``.
+    """
     rows = []
     first = realisations[0]["covered"]
     for key, kinds in first.items():
         for kind in kinds:
-            hits = np.array(
-                [
-                    [np.nan if h is None else float(h) for h in r["covered"][key][kind]]
-                    for r in realisations
-                ]
-            )
-            judged = ~np.all(np.isnan(hits), axis=0)
-            per_point = np.nanmean(hits[:, judged], axis=0)
+            pct = int(kind.rsplit("_", 1)[1])
             rows.append(
                 {
                     "quantity": key,
                     "band": kind,
                     "K": len(realisations),
                     "R": realisations[0]["replicates"],
-                    "coverage_mean": float(per_point.mean()),
-                    "coverage_min": float(per_point.min()),
-                    "coverage_max": float(per_point.max()),
-                    "points": int(per_point.size),
+                    **coverage_row(_hits(realisations, key, kind), pct),
                 }
             )
     return rows
 
 
 def coverage_metrics(rows: list[dict]) -> dict:
-    """Flat metrics for the checks and the report: ``<quantity>_<band>`` -> mean coverage."""
+    """Flat metrics for the checks and the report: ``<quantity>_<band>_mean`` / ``_min``
+    and the interval ``_lo`` / ``_hi`` of each coverage."""
     out = {"K": rows[0]["K"], "R": rows[0]["R"]}
     for row in rows:
-        out[f"{row['quantity']}_{row['band']}_mean"] = row["coverage_mean"]
-        out[f"{row['quantity']}_{row['band']}_min"] = row["coverage_min"]
+        name = f"{row['quantity']}_{row['band']}"
+        out[f"{name}_mean"] = row["coverage_mean"]
+        out[f"{name}_min"] = row["coverage_min"]
+        out[f"{name}_lo"] = row["interval_lo"]
+        out[f"{name}_hi"] = row["interval_hi"]
     return out
+
+
+Z_90 = 1.6448536269514722  # standard normal 95th percentile: 90 % half-width -> SD
+
+
+def _ratio_summary(across: np.ndarray, within: np.ndarray) -> dict:
+    ratio = across / within
+    ratio = ratio[np.isfinite(ratio)]
+    return {
+        "across_sd_median": float(np.nanmedian(across)),
+        "within_sd_median": float(np.nanmedian(within)),
+        "ratio_median": float(np.median(ratio)),
+        "ratio_min": float(np.min(ratio)),
+        "ratio_max": float(np.max(ratio)),
+    }
+
+
+def dispersion_table(realisations: list[dict]) -> list[dict]:
+    """Is the bootstrap's noise spread the spread of the estimate over realisations?
+
+    The direct test of the noise model: per grid point, the standard deviation over the K
+    realisations of the card's estimate (the truth is the same in each, so this is the
+    estimate's noise spread) against the median over realisations of the bootstrap's own
+    spread within one (the 90 % half-width / 1.645 for the curves and shift factors, the
+    replicates' standard deviation for the temperatures of the strip runs). A ratio near 1
+    says the replicates reproduce the noise; above 1, the bootstrap is under-dispersed. With
+    K realisations the across-realisation SD has a relative standard error of about
+    1 / sqrt(2 (K - 1)).
+
+    Parameters
+    ----------
+    realisations : list of dict
+        :func:`realisation` results.
+
+    Returns
+    -------
+    list of dict
+        Per quantity: ``across_sd_median``, ``within_sd_median`` (medians over the points),
+        ``ratio_median``, ``ratio_min``, ``ratio_max`` (across / within per point),
+        ``bias_median`` (median over the points of |mean error| / across SD: the card's
+        deterministic error in units of its noise), ``points``, ``K``.
+    """
+    rows = []
+    K = len(realisations)
+    for key in realisations[0]["point_error"]:
+        error = np.array([r["point_error"][key] for r in realisations], dtype=float)
+        half = np.array([r["band_halfwidth_90"][key] for r in realisations], dtype=float)
+        within = np.median(half, axis=0) / Z_90
+        across = np.std(error, axis=0, ddof=1)
+        keep = within > 0  # the reference segment's shift factor: zero by construction
+        rows.append(
+            {
+                "quantity": key,
+                "K": K,
+                "points": int(np.sum(keep)),
+                **_ratio_summary(across[keep], within[keep]),
+                "bias_median": float(np.median(np.abs(error.mean(axis=0)[keep]) / across[keep])),
+            }
+        )
+    for case in realisations[0].get("strip_values") or {}:
+        values = [r["strip_values"][case] for r in realisations]
+        card = np.array([v["card"] - v["truth"] for v in values])
+        within = np.array([np.std(v["replicates"], ddof=1) for v in values])
+        across = np.std(card, ddof=1)
+        rows.append(
+            {
+                "quantity": f"strip:{case}",
+                "K": K,
+                "points": 1,
+                **_ratio_summary(np.array([across]), np.array([np.median(within)])),
+                "bias_median": float(abs(card.mean()) / across),
+            }
+        )
+    return rows
