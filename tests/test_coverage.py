@@ -136,3 +136,17 @@ def test_one_realisation_runs_and_judges_every_quantity():
     # the truth of a new realisation differs from the shipped data's identification by
     # the identification error, which is of the order of the shipped one (0.1 decade)
     assert np.max(np.abs(result["point_error"]["log10_aT"])) < 0.1
+
+
+def test_calibrated_percentile_coverage_matches_the_order_statistics():
+    # n = 21, 90 %: the linear quantiles fall on order statistics 2 and 20, and a new draw
+    # lies between the j-th and (n+1-j)-th of n with probability (n + 1 - 2j) / (n + 1),
+    # whatever the distribution; 0.004 is 4 Monte Carlo standard errors
+    assert cv.calibrated_percentile_coverage(21, 0.9) == pytest.approx(18 / 22, abs=0.004)
+    # n = 41, 95 %: order statistics 2 and 40
+    assert cv.calibrated_percentile_coverage(41, 0.95) == pytest.approx(38 / 42, abs=0.004)
+    # n = 201, 90 %: order statistics 11 and 191, close to the nominal level
+    assert cv.calibrated_percentile_coverage(201, 0.9, draws=20_000) == pytest.approx(
+        180 / 202,
+        abs=0.009,  # 4 standard errors of 20,000 draws
+    )

@@ -345,9 +345,50 @@ def coverage_row(hits: np.ndarray, pct: int) -> dict:
     }
 
 
+def calibrated_percentile_coverage(n: int, level: float, *, draws: int = 100_000) -> float:
+    """Expected coverage of a central percentile band of ``n`` replicates whose spread is
+    exactly the estimate's noise (normal errors, the replicates' quantiles interpolated
+    linearly as in :func:`smpvisco.analysis.bootstrap.percentile_band`).
+
+    The band contains the truth when the estimate's own error lies between the replicates'
+    quantiles: a new draw between the empirical quantiles of ``n``, which is less likely
+    than ``level`` at small ``n`` (about 0.76 at n = 10 and 0.85 at n = 30 for 90 %).
+    Monte Carlo with a fixed seed; its standard error is about 0.001.
+
+    Parameters
+    ----------
+    n : int
+        Replicates behind the band.
+    level : float
+        Nominal level of the band.
+    draws : int
+        Monte Carlo bands.
+
+    Returns
+    -------
+    float
+    """
+    rng = np.random.default_rng([BOOTSTRAP_SEED, int(n)])
+    replicates = rng.standard_normal((int(draws), int(n)))
+    lo, hi = np.quantile(replicates, [0.5 - level / 2, 0.5 + level / 2], axis=1)
+    new = rng.standard_normal(int(draws))
+    return float(np.mean((lo <= new) & (new <= hi)))
+
+
+def _band_replicates(realisation: dict, key: str) -> int:
+    """Replicates behind the noise band of ``key``: R, or the strip runs' replicates."""
+    if ":" in key:
+        case = key.split(":", 1)[1]
+        return len(realisation["strip_values"][case]["replicates"])
+    return int(realisation["replicates"])
+
+
 def coverage_table(realisations: list[dict]) -> list[dict]:
     """Coverage per quantity, band kind and level (:func:`coverage_row`; points left out
-    by :func:`judge` do not count).
+    by :func:`judge` do not count), with ``band_replicates`` (draws behind the noise band)
+    and ``calibrated_noise_coverage`` (:func:`calibrated_percentile_coverage`: what a
+    perfectly calibrated noise band of that many draws covers; the total bands of the
+    card's quantities are bounds on a deterministic error and have no such reference).
 
     Parameters
     ----------
@@ -362,9 +403,13 @@ def coverage_table(realisations: list[dict]) -> list[dict]:
     """
     rows = []
     first = realisations[0]["covered"]
+    expected = {}
     for key, kinds in first.items():
+        n = _band_replicates(realisations[0], key)
         for kind in kinds:
             pct = int(kind.rsplit("_", 1)[1])
+            if (n, pct) not in expected:
+                expected[n, pct] = calibrated_percentile_coverage(n, pct / 100.0)
             rows.append(
                 {
                     "quantity": key,
@@ -372,6 +417,8 @@ def coverage_table(realisations: list[dict]) -> list[dict]:
                     "K": len(realisations),
                     "R": realisations[0]["replicates"],
                     **coverage_row(_hits(realisations, key, kind), pct),
+                    "band_replicates": n,
+                    "calibrated_noise_coverage": expected[n, pct],
                 }
             )
     return rows
