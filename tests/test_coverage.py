@@ -96,10 +96,14 @@ def _fake_realisations(rng, *, K, error_sd, bootstrap_sd):
     for _ in range(K):
         error = 0.3 + error_sd * rng.standard_normal(10)  # a bias plus noise
         replicates = (1.0 + bootstrap_sd * rng.standard_normal(10)).tolist()
+        # the 90 % half-width of 30 replicate draws at each of the 10 points
+        draws = bootstrap_sd * rng.standard_normal((30, 10))
+        half = (np.quantile(draws, 0.95, axis=0) - np.quantile(draws, 0.05, axis=0)) / 2
         out.append(
             {
+                "replicates": 30,
                 "point_error": {"q": error.tolist()},
-                "band_halfwidth_90": {"q": (cv.Z_90 * bootstrap_sd * np.ones(10)).tolist()},
+                "band_halfwidth_90": {"q": half.tolist()},
                 "strip_values": {
                     "c": {"truth": 0.0, "card": float(error[0]), "replicates": replicates}
                 },
@@ -114,10 +118,12 @@ def test_dispersion_ratio_is_one_when_the_bootstrap_spread_is_the_noise_spread()
         _fake_realisations(rng, K=400, error_sd=0.01, bootstrap_sd=0.01)
     )
     under = cv.dispersion_table(_fake_realisations(rng, K=400, error_sd=0.02, bootstrap_sd=0.01))
-    # K = 400: the SD's relative standard error is 1 / sqrt(2 * 399) = 3.5 %; 15 % is 4 SE
-    # (the strip row's within SD is a median of 10-sample SDs, biased low by about 3 %)
+    # K = 400: the SD's relative standard error is 1 / sqrt(2 * 399) = 3.5 %, the median
+    # within-realisation spread of 400 is known to 1.5 %: 0.07 is 2 standard errors of
+    # the one-point strip row (fixed seed). Without the small-sample scale the half-widths
+    # of 30 draws would read 10 % narrow and the ratio 1.10.
     for row in calibrated:
-        assert row["ratio_median"] == pytest.approx(1.0, abs=0.15), row
+        assert row["ratio_median"] == pytest.approx(1.0, abs=0.07), row
     for row in under:
         assert row["ratio_median"] == pytest.approx(2.0, abs=0.3), row
     # the bias of 0.3 against a noise SD of 0.01

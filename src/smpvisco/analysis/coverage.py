@@ -437,7 +437,34 @@ def coverage_metrics(rows: list[dict]) -> dict:
     return out
 
 
-Z_90 = 1.6448536269514722  # standard normal 95th percentile: 90 % half-width -> SD
+def median_spread_of_normal_draws(n: int, statistic: str, *, draws: int = 20_000) -> float:
+    """Median, over sets of ``n`` standard normal draws, of their 90 % half-width (linear
+    quantiles, as the bands) or of their standard deviation (``ddof=1``).
+
+    Both are biased low at small ``n`` (the 90 % half-width of 30 draws has a median of
+    about 1.5, not 1.645): dividing an observed median spread by this scale gives an
+    unbiased noise SD for normal errors. Monte Carlo with a fixed seed.
+
+    Parameters
+    ----------
+    n : int
+        Draws per set (the replicates behind a band).
+    statistic : str
+        ``halfwidth_90`` or ``sd``.
+    draws : int
+        Monte Carlo sets.
+
+    Returns
+    -------
+    float
+    """
+    x = np.random.default_rng([BOOTSTRAP_SEED, int(n), 1]).standard_normal((int(draws), int(n)))
+    if statistic == "halfwidth_90":
+        lo, hi = np.quantile(x, [0.05, 0.95], axis=1)
+        return float(np.median((hi - lo) / 2))
+    if statistic == "sd":
+        return float(np.median(np.std(x, axis=1, ddof=1)))
+    raise ValueError(f"unknown statistic {statistic!r}")
 
 
 def _ratio_summary(across: np.ndarray, within: np.ndarray) -> dict:
@@ -458,8 +485,10 @@ def dispersion_table(realisations: list[dict]) -> list[dict]:
     The direct test of the noise model: per grid point, the standard deviation over the K
     realisations of the card's estimate (the truth is the same in each, so this is the
     estimate's noise spread) against the median over realisations of the bootstrap's own
-    spread within one (the 90 % half-width / 1.645 for the curves and shift factors, the
-    replicates' standard deviation for the temperatures of the strip runs). A ratio near 1
+    spread within one (the 90 % half-width for the curves and shift factors, the
+    replicates' standard deviation for the temperatures of the strip runs, each divided by
+    its median for normal draws of that size, :func:`median_spread_of_normal_draws`, so
+    that both are noise SDs). A ratio near 1
     says the replicates reproduce the noise; above 1, the bootstrap is under-dispersed. With
     K realisations the across-realisation SD has a relative standard error of about
     1 / sqrt(2 (K - 1)).
@@ -482,7 +511,8 @@ def dispersion_table(realisations: list[dict]) -> list[dict]:
     for key in realisations[0]["point_error"]:
         error = np.array([r["point_error"][key] for r in realisations], dtype=float)
         half = np.array([r["band_halfwidth_90"][key] for r in realisations], dtype=float)
-        within = np.median(half, axis=0) / Z_90
+        scale = median_spread_of_normal_draws(realisations[0]["replicates"], "halfwidth_90")
+        within = np.median(half, axis=0) / scale
         across = np.std(error, axis=0, ddof=1)
         keep = within > 0  # the reference segment's shift factor: zero by construction
         rows.append(
@@ -498,6 +528,7 @@ def dispersion_table(realisations: list[dict]) -> list[dict]:
         values = [r["strip_values"][case] for r in realisations]
         card = np.array([v["card"] - v["truth"] for v in values])
         within = np.array([np.std(v["replicates"], ddof=1) for v in values])
+        within = within / median_spread_of_normal_draws(len(values[0]["replicates"]), "sd")
         across = np.std(card, ddof=1)
         rows.append(
             {
