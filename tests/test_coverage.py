@@ -118,7 +118,7 @@ def test_dispersion_ratio_is_one_when_the_bootstrap_spread_is_the_noise_spread()
         _fake_realisations(rng, K=400, error_sd=0.01, bootstrap_sd=0.01)
     )
     under = cv.dispersion_table(_fake_realisations(rng, K=400, error_sd=0.02, bootstrap_sd=0.01))
-    # K = 400: the SD's relative standard error is 1 / sqrt(2 * 399) = 3.5 %, the median
+    # K = 400: the SD's relative standard error is 1 / sqrt(2 * 399) = 3.5 %, the pooled
     # within-realisation spread of 400 is known to 1.5 %: 0.07 is 2 standard errors of
     # the one-point strip row (fixed seed). Without the small-sample scale the half-widths
     # of 30 draws would read 10 % narrow and the ratio 1.10.
@@ -156,3 +156,15 @@ def test_calibrated_percentile_coverage_matches_the_order_statistics():
         180 / 202,
         abs=0.009,  # 4 standard errors of 20,000 draws
     )
+
+
+def test_dispersion_pools_realisations_whose_noise_differs():
+    # half the realisations have three times the noise of the others (the local
+    # sensitivity of the chain differs from one data set to the next): the estimate's
+    # spread is the RMS of the two, sqrt(5) = 2.24 times the smaller, which a median of
+    # the within-realisation spreads would not see (ratio 1.58 instead of 1)
+    rng = np.random.default_rng(5)
+    quiet = _fake_realisations(rng, K=400, error_sd=0.01, bootstrap_sd=0.01)
+    loud = _fake_realisations(rng, K=400, error_sd=0.03, bootstrap_sd=0.03)
+    for row in cv.dispersion_table(quiet + loud):
+        assert row["ratio_median"] == pytest.approx(1.0, abs=0.07), row

@@ -437,13 +437,13 @@ def coverage_metrics(rows: list[dict]) -> dict:
     return out
 
 
-def median_spread_of_normal_draws(n: int, statistic: str, *, draws: int = 20_000) -> float:
-    """Median, over sets of ``n`` standard normal draws, of their 90 % half-width (linear
-    quantiles, as the bands) or of their standard deviation (``ddof=1``).
+def rms_spread_of_normal_draws(n: int, statistic: str, *, draws: int = 20_000) -> float:
+    """Root mean square, over sets of ``n`` standard normal draws, of their 90 % half-width
+    (linear quantiles, as the bands) or of their standard deviation (``ddof=1``).
 
-    Both are biased low at small ``n`` (the 90 % half-width of 30 draws has a median of
-    about 1.5, not 1.645): dividing an observed median spread by this scale gives an
-    unbiased noise SD for normal errors. Monte Carlo with a fixed seed.
+    The half-width of 30 draws has an RMS of about 1.5, not 1.645; the SD's is 1 (its
+    square is unbiased). Dividing an observed RMS spread by this scale gives an unbiased
+    noise variance for normal errors. Monte Carlo with a fixed seed.
 
     Parameters
     ----------
@@ -461,10 +461,16 @@ def median_spread_of_normal_draws(n: int, statistic: str, *, draws: int = 20_000
     x = np.random.default_rng([BOOTSTRAP_SEED, int(n), 1]).standard_normal((int(draws), int(n)))
     if statistic == "halfwidth_90":
         lo, hi = np.quantile(x, [0.05, 0.95], axis=1)
-        return float(np.median((hi - lo) / 2))
-    if statistic == "sd":
-        return float(np.median(np.std(x, axis=1, ddof=1)))
-    raise ValueError(f"unknown statistic {statistic!r}")
+        spread = (hi - lo) / 2
+    elif statistic == "sd":
+        spread = np.std(x, axis=1, ddof=1)
+    else:
+        raise ValueError(f"unknown statistic {statistic!r}")
+    return float(np.sqrt(np.mean(spread**2)))
+
+
+def _rms(values, axis=0) -> np.ndarray:
+    return np.sqrt(np.mean(np.square(values), axis=axis))
 
 
 def _ratio_summary(across: np.ndarray, within: np.ndarray) -> dict:
@@ -484,11 +490,12 @@ def dispersion_table(realisations: list[dict]) -> list[dict]:
 
     The direct test of the noise model: per grid point, the standard deviation over the K
     realisations of the card's estimate (the truth is the same in each, so this is the
-    estimate's noise spread) against the median over realisations of the bootstrap's own
-    spread within one (the 90 % half-width for the curves and shift factors, the
-    replicates' standard deviation for the temperatures of the strip runs, each divided by
-    its median for normal draws of that size, :func:`median_spread_of_normal_draws`, so
-    that both are noise SDs). A ratio near 1
+    estimate's noise spread) against the bootstrap's own spread within one, pooled as the
+    root mean square over realisations (the estimate's variance is the mean of the local
+    variances, which differ between realisations): the 90 % half-width for the curves and
+    shift factors, the replicates' standard deviation for the temperatures of the strip
+    runs, each divided by its RMS for normal draws of that size
+    (:func:`rms_spread_of_normal_draws`), so that both are noise SDs. A ratio near 1
     says the replicates reproduce the noise; above 1, the bootstrap is under-dispersed. With
     K realisations the across-realisation SD has a relative standard error of about
     1 / sqrt(2 (K - 1)).
@@ -501,7 +508,8 @@ def dispersion_table(realisations: list[dict]) -> list[dict]:
     Returns
     -------
     list of dict
-        Per quantity: ``across_sd_median``, ``within_sd_median`` (medians over the points),
+        Per quantity: ``across_sd_median``, ``within_sd_median`` (the two SDs, medians over
+        the points),
         ``ratio_median``, ``ratio_min``, ``ratio_max`` (across / within per point),
         ``bias_median`` (median over the points of |mean error| / across SD: the card's
         deterministic error in units of its noise), ``points``, ``K``.
@@ -511,8 +519,8 @@ def dispersion_table(realisations: list[dict]) -> list[dict]:
     for key in realisations[0]["point_error"]:
         error = np.array([r["point_error"][key] for r in realisations], dtype=float)
         half = np.array([r["band_halfwidth_90"][key] for r in realisations], dtype=float)
-        scale = median_spread_of_normal_draws(realisations[0]["replicates"], "halfwidth_90")
-        within = np.median(half, axis=0) / scale
+        scale = rms_spread_of_normal_draws(realisations[0]["replicates"], "halfwidth_90")
+        within = _rms(half) / scale
         across = np.std(error, axis=0, ddof=1)
         keep = within > 0  # the reference segment's shift factor: zero by construction
         rows.append(
@@ -528,14 +536,14 @@ def dispersion_table(realisations: list[dict]) -> list[dict]:
         values = [r["strip_values"][case] for r in realisations]
         card = np.array([v["card"] - v["truth"] for v in values])
         within = np.array([np.std(v["replicates"], ddof=1) for v in values])
-        within = within / median_spread_of_normal_draws(len(values[0]["replicates"]), "sd")
+        within = _rms(within) / rms_spread_of_normal_draws(len(values[0]["replicates"]), "sd")
         across = np.std(card, ddof=1)
         rows.append(
             {
                 "quantity": f"strip:{case}",
                 "K": K,
                 "points": 1,
-                **_ratio_summary(np.array([across]), np.array([np.median(within)])),
+                **_ratio_summary(np.array([across]), np.array([within])),
                 "bias_median": float(abs(card.mean()) / across),
             }
         )
