@@ -51,7 +51,7 @@ uncertainty:
     realisations: 20          # K independent noise realisations of the virtual specimen
     replicates: 30            # R per realisation
     seed: 1000                # realisation k draws its raw-data noise with seed + k
-    bootstrap_seed: 7
+    bootstrap_seed: 7           # realisation k's replicate r draws from default_rng([bootstrap_seed + k, r])
     strip_replicates: 10      # of them, run through the temperature-memory protocols (T10)
 
 # --- Ingest: validation, trimming, resampling --------------------------------------------

@@ -136,7 +136,7 @@ properties:
           realisations: {type: integer, minimum: 1, default: 20}
           replicates: {type: integer, minimum: 2, default: 30}
           seed: {type: integer, minimum: 0, default: 1000}
-          bootstrap_seed: {type: integer, minimum: 0, default: 7}
+          bootstrap_seed: {type: integer, minimum: 0, default: 7, description: "realisation k's replicate r draws from default_rng([bootstrap_seed + k, r])"}
           strip_replicates: {type: integer, minimum: 0, default: 10, description: "replicates whose temperature-memory runs judge the activation temperature (0: not judged)"}
 
   ingest:

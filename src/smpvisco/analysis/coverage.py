@@ -28,6 +28,32 @@ from smpvisco.identification.ingest import load_dataset
 from smpvisco.synthetic import virtual
 
 
+def realisation_seeds(coverage: dict, k: int) -> tuple[int, int]:
+    """Noise seed of realisation ``k``'s raw data and seed of its bootstrap replicates.
+
+    Both change with k. A bootstrap seed shared by all realisations would give every
+    realisation the same R standard normal draws (only scaled by its own noise): the
+    realisations' bands would share one sampling error of R draws, their judgements would
+    not be independent, and the study would measure those particular draws (replicate
+    deviations of T10 correlated 0.96 / 0.74 / 0.31 across realisations at Td = 155 / 120
+    / 85 degC before this; docs/uncertainty.md).
+
+    Parameters
+    ----------
+    coverage : dict
+        The ``uncertainty.coverage`` section (``seed``, ``bootstrap_seed``).
+    k : int
+        Realisation index.
+
+    Returns
+    -------
+    tuple of int
+        ``seed + k`` and ``bootstrap_seed + k`` (replicate r of realisation k draws from
+        ``default_rng([bootstrap_seed + k, r])``).
+    """
+    return int(coverage["seed"]) + int(k), int(coverage["bootstrap_seed"]) + int(k)
+
+
 def truth_values(spec, grid: bs.PredictionGrid, temperatures_segments, T_ref) -> dict:
     """The truth of each banded quantity on the prediction grid."""
     offset = float(spec.shift.log10a(T_ref))
@@ -86,7 +112,8 @@ def realisation(
         The virtual specimen's truth file; the workflow config (dataset, ingest,
         mastercurve, spectrum, prony, dma).
     seed, replicates, bootstrap_seed : int
-        Noise seed of the realisation's raw data; bootstrap replicates R; their seed.
+        Noise seed of the realisation's raw data; bootstrap replicates R; their seed (its
+        own for each realisation: :func:`realisation_seeds`).
     refined_terms_factor : int
         Terms of the refined card per configured term (discretisation error).
     strips : dict, optional
@@ -131,6 +158,7 @@ def realisation(
         strip_values = judged["values"]
     return {
         "seed": int(seed),
+        "bootstrap_seed": int(bootstrap_seed),
         "replicates": int(replicates),
         "grid": grid.to_dict(),
         "temperature_C_segments": point["temperature_C"],
