@@ -168,3 +168,12 @@ def test_dispersion_pools_realisations_whose_noise_differs():
     loud = _fake_realisations(rng, K=400, error_sd=0.03, bootstrap_sd=0.03)
     for row in cv.dispersion_table(quiet + loud):
         assert row["ratio_median"] == pytest.approx(1.0, abs=0.07), row
+
+
+def test_each_realisation_draws_its_own_replicates():
+    # a shared bootstrap seed gives every realisation the same R draws: their bands share
+    # one sampling error and the K judgements are not independent
+    section = {"seed": 1000, "bootstrap_seed": 7}
+    seeds = [cv.realisation_seeds(section, k) for k in range(50)]
+    assert seeds[3] == (1003, 10)
+    assert len({noise for noise, _ in seeds}) == len({boot for _, boot in seeds}) == 50
