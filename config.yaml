@@ -48,10 +48,10 @@ uncertainty:
       replicates: 10          # replicate cards behind the map's bands
       levels: [0.9]
   coverage:                   # `snakemake coverage`: bands vs truth on new noise seeds
-    realisations: 20          # K independent noise realisations of the virtual specimen
+    realisations: 50          # K noise realisations (K = 20 fails a calibrated 90 % band 1 time in 6)
     replicates: 30            # R per realisation
     seed: 1000                # realisation k draws its raw-data noise with seed + k
-    bootstrap_seed: 7           # realisation k's replicate r draws from default_rng([bootstrap_seed + k, r])
+    bootstrap_seed: 7         # realisation k's replicate r draws from default_rng([bootstrap_seed + k, r])
     strip_replicates: 10      # of them, run through the temperature-memory protocols (T10)
 
 # --- Ingest: validation, trimming, resampling --------------------------------------------

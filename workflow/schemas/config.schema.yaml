@@ -133,7 +133,7 @@ properties:
         additionalProperties: false
         description: coverage of the bands on the virtual specimen (target `coverage`)
         properties:
-          realisations: {type: integer, minimum: 1, default: 20}
+          realisations: {type: integer, minimum: 1, default: 50, description: "K; the 80-97 % criterion passes a calibrated 90 % band with probability 0.84 at K = 20, 0.96 at K = 50"}
           replicates: {type: integer, minimum: 2, default: 30}
           seed: {type: integer, minimum: 0, default: 1000}
           bootstrap_seed: {type: integer, minimum: 0, default: 7, description: "realisation k's replicate r draws from default_rng([bootstrap_seed + k, r])"}
