@@ -138,7 +138,7 @@ def test_resolution_names_the_increment_and_the_mesh_bound():
     r = mb.resolution(steps, "heat", "mesh")
     assert r["heating_increment_C"] == 2.0
     assert r["quantised_to_increment"] == ["most_closed_C", "most_open_C"]
-    assert r["mesh_bound_C"] == 0.25
+    assert r["mesh_bound_C"] == 0.35
     assert mb.resolution(steps, "heat", "other")["mesh_bound_C"] is None
 
 

@@ -86,8 +86,9 @@ rule fig8:
 
 
 # --- Opt-in studies of claim 8 (not in the default run) ------------------------------------
-# `snakemake -j1 mesh_convergence`: the protocol on each mesh of membrane.convergence (1-1.5 h
-# of CPU, 40-75 min of it the 8,192-hexahedra mesh); `snakemake -j2 onset_sensitivity`: protocol
+# `snakemake -j1 mesh_convergence`: the protocol on each mesh of membrane.convergence (about
+# 1 h of CPU, 46 min of it the 8,192-hexahedra mesh as last measured, before the kernel's
+# inlining); `snakemake -j2 onset_sensitivity`: protocol
 # variants on the default mesh (smpvisco.analysis.onset_sensitivity).
 from smpvisco.analysis import onset_sensitivity
 

@@ -37,9 +37,9 @@ VERTEX = {key: key.replace("_C", "_vertex_C") for key in sorted(READ_AT_INCREMEN
 CASE = "membrane"  # the one case of the strip-band functions
 REFERENCES = ("refined", "least_squares")
 # max |T - T_finest| over the four claim temperatures against the finest completed mesh
-# (4,096 hexahedra, two layers), measured by `snakemake mesh_convergence` on the identified
+# (8,192 hexahedra), measured by `snakemake mesh_convergence` on the identified
 # card of the default configuration (table in docs/fe-membrane.md); per mesh key
-MESH_BOUND_C = {"mesh_ci": 0.80, "mesh": 0.25, "mesh_fine": 0.02}
+MESH_BOUND_C = {"mesh_ci": 0.90, "mesh": 0.35, "mesh_fine": 0.12}
 
 
 def extremum_vertex(T, y, index: int) -> float:
@@ -194,5 +194,5 @@ def resolution(steps, segment: str, mesh_key: str) -> dict:
         "mesh_key": mesh_key,
         "mesh_bound_C": MESH_BOUND_C.get(mesh_key),
         "mesh_bound_reference": "max |T - T_finest| of the four temperatures, finest "
-        "completed mesh 4,096 hexahedra (two layers), mesh-convergence study",
+        "completed mesh 8,192 hexahedra (one layer), mesh-convergence study",
     }
