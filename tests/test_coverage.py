@@ -177,3 +177,43 @@ def test_each_realisation_draws_its_own_replicates():
     seeds = [cv.realisation_seeds(section, k) for k in range(50)]
     assert seeds[3] == (1003, 10)
     assert len({noise for noise, _ in seeds}) == len({boot for _, boot in seeds}) == 50
+
+
+@pytest.mark.slow
+def test_coverage_of_a_least_squares_card_on_the_data_span(tmp_path):
+    # the virtual acrylate: least-squares card, dma range null (the data's span), no strips
+    import json
+    import subprocess
+    import sys
+
+    import pandas as pd
+
+    workdir = tmp_path / "run"
+    workdir.mkdir()
+    for name in ("Snakefile", "config.yaml", "profiles", "workflow", "scripts", "data", "tests"):
+        (workdir / name).symlink_to(ROOT / name)
+    small = workdir / "small.yaml"
+    small.write_text(
+        json.dumps({"uncertainty": {"coverage": {"realisations": 2, "replicates": 4}}})
+    )
+    snakemake = str(Path(sys.executable).with_name("snakemake"))
+    configs = ["tests/config.virtual_acrylate.yaml", str(small)]
+    run = subprocess.run(
+        [snakemake, "-j2", "coverage", "--configfile", *configs],
+        cwd=workdir,
+        capture_output=True,
+        text=True,
+        timeout=1200,
+    )
+    assert run.returncode == 0, run.stderr[-4000:]
+    grids = [
+        json.loads((workdir / f"results/coverage/realisation_{k}.json").read_text())["grid"]
+        for k in (0, 1)
+    ]
+    # one sweep grid for every realisation although each one's measured temperatures
+    # differ (the times follow each realisation's master-curve span, as for the Nafion)
+    assert grids[0]["temperatures_C"] == grids[1]["temperatures_C"]
+    assert grids[0]["temperatures_C"][0] == 40.0 and grids[0]["temperatures_C"][-1] == 130.0
+    table = pd.read_csv(workdir / "results/coverage/coverage.csv")
+    assert set(table["quantity"]) == {"log10_aT", "log10_E", "storage_MPa", "tan_delta"}
+    assert (table["K"] == 2).all() and table["coverage_mean"].between(0, 1).all()

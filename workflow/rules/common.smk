@@ -192,7 +192,8 @@ def strip_band_settings():
 def coverage_strip_settings():
     """The temperature-memory runs of the coverage study (None: not judged)."""
     replicates = config["uncertainty"]["coverage"]["strip_replicates"]
-    if not (config["stages"]["strips"] and replicates):
+    # as for the strip bands: the strips' total bands need the staircase's references
+    if not (STRIP_BANDS_RUN and replicates):
         return None
     family = config["recovery"]["claims"]["temperature_memory_family"]
     level = min(config["recovery"]["metrics"]["levels"])

@@ -23,7 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from smpvisco.analysis import bootstrap as bs
-from smpvisco.identification.chain import identify, master_curve_arrays
+from smpvisco.core.errors import InputError
+from smpvisco.identification.chain import identify, least_squares_route, master_curve_arrays
 from smpvisco.identification.ingest import load_dataset
 from smpvisco.synthetic import virtual
 
@@ -132,8 +133,13 @@ def realisation(
         segments, report = load_dataset(Path(tmp) / "relaxation", "segments", options)
     base = identify(segments, config, source=f"realisation {seed}")
     log10_t_master, _ = master_curve_arrays(base)
-    grid = bs.PredictionGrid.from_config(
-        config, (log10_t_master.min(), log10_t_master.max()), points=21
+    # a null dma range takes the data's span, here the set points: the measured segment
+    # temperatures scatter by mK about them and would move the span's rounding by one dT
+    # cell from one realisation to the next, and coverage needs the same grid in each
+    grid = bs.PredictionGrid.on_times(
+        config,
+        bs.reduced_times((log10_t_master.min(), log10_t_master.max()), points=21),
+        data_temperatures_C=np.asarray(spec.protocol.temperatures, dtype=float),
     )
     point = bs.predictions(base, grid)
     draws = bs.run_replicates(
@@ -142,17 +148,28 @@ def realisation(
     draws = [bs.with_sweep(d, grid) for d in draws]
     levels = (0.9, 0.95)
     master = (*master_curve_arrays(base), base.shift.shift_function, base.poly)
-    refined = bs.refined_card(*master, config, refined_terms_factor)
-    least_squares = bs.least_squares_card(*master, config)
-    errors = bs.card_errors(base.series, refined=refined, least_squares=least_squares, grid=grid)
+    references = bs.reference_cards(
+        master,
+        config,
+        refined_terms_factor,
+        least_squares=least_squares_route(config),
+        n_terms_grid=base.n_terms_grid,
+    )
+    errors = references.errors(base.series, grid)
     band = bs.with_total_bands(
-        bs.bands(draws, levels), errors["discretisation"], errors["model_form"]
+        bs.bands(draws, levels), errors["discretisation"], errors.get("model_form")
     )
     truth = truth_values(spec, grid, point["temperature_C"], config["mastercurve"]["T_ref"])
     covered = judge(band, truth, levels)
     strip_values = {}
     if strips:
-        cards = {"refined": refined, "least_squares": least_squares}
+        if references.model_form is None:
+            raise InputError(
+                "config.yaml:uncertainty.coverage.strip_replicates",
+                "the strips' total bands need the staircase card's references: "
+                "set it to 0 for a least-squares card",
+            )
+        cards = {"refined": references.refined, "least_squares": references.model_form}
         judged = strip_coverage(spec, base, cards, draws, {**strips, "levels": levels})
         covered.update(judged["covered"])
         strip_values = judged["values"]
