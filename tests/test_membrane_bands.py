@@ -195,13 +195,11 @@ def test_default_run_leaves_the_membrane_bands_out(tmp_path):
     # the target pulls one FE job per replicate card and one per reference card
     jobs = dry_run_jobs(workdir, "membrane_bands", "--configfile", CI_CONFIG)
     assert jobs["simulate_membrane_card"] == 8 + 2 and jobs["membrane_replicate_card"] == 8
-    # more membrane replicates than the bootstrap draws: refused before any work, key named
-    override = tmp_path / "too_many.yaml"
-    override.write_text("uncertainty:\n  membrane:\n    replicates: 51\n")
-    out = snakemake(workdir, "-n", "--configfile", CI_CONFIG, str(override), check=False)
-    assert out.returncode != 0
-    message = "InputError: config:uncertainty.membrane.replicates: 51 exceeds uncertainty.repl"
-    assert message in out.stdout + out.stderr
+    # more membrane replicates than the bootstrap draws: all the draws, as the strip bands
+    override = tmp_path / "few_draws.yaml"
+    override.write_text("uncertainty:\n  replicates: 4\n")
+    jobs = dry_run_jobs(workdir, "membrane_bands", "--configfile", CI_CONFIG, str(override))
+    assert jobs["membrane_replicate_card"] == 4
 
 
 @pytest.mark.slow

@@ -3,14 +3,12 @@
 # the refined and least-squares cards (smpvisco.analysis.membrane_bands); about 75 s of CPU
 # per card on the default mesh. Each card is its own job, so a cluster fans them out.
 
-MEMBRANE_REPLICATES = list(range(UNCERTAINTY["membrane"]["replicates"]))
+# at most the replicates the bootstrap draws, as for the strip bands (an opt-in study must
+# not refuse a default run that lowers uncertainty.replicates)
+MEMBRANE_REPLICATES = list(
+    range(min(UNCERTAINTY["membrane"]["replicates"], UNCERTAINTY["replicates"]))
+)
 MEMBRANE_REPLICATE_CARDS = [f"replicate_{r}" for r in MEMBRANE_REPLICATES]
-if len(MEMBRANE_REPLICATES) > UNCERTAINTY["replicates"]:
-    sys.exit(
-        "InputError: config:uncertainty.membrane.replicates: "
-        f"{len(MEMBRANE_REPLICATES)} exceeds uncertainty.replicates "
-        f"({UNCERTAINTY['replicates']})"
-    )
 PROVENANCE_EXPANSIONS.update(
     membrane_replicate_card=[],
     membrane_reference_cards=[],

@@ -133,7 +133,7 @@ properties:
         additionalProperties: false
         description: "bands on the membrane's claim-8 temperatures (opt-in target `membrane_bands`, ~75 s of CPU per replicate on the default mesh)"
         properties:
-          replicates: {type: integer, minimum: 2, default: 8, description: "the first replicates whose cards run the membrane protocol"}
+          replicates: {type: integer, minimum: 2, default: 8, description: "the first replicates whose cards run the membrane protocol (at most uncertainty.replicates)"}
       coverage:
         type: object
         default: {}
