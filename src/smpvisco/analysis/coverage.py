@@ -95,6 +95,42 @@ def judge(band: dict, truth: dict, levels) -> dict:
     return out
 
 
+def _grid(spec, base, config: dict) -> bs.PredictionGrid:
+    """E(t) on 21 times over the realisation's master curve; the DMA section's sweep."""
+    log10_t_master, _ = master_curve_arrays(base)
+    # a null dma range takes the data's span, here the set points: the measured segment
+    # temperatures scatter by mK about them and would move the span's rounding by one dT
+    # cell from one realisation to the next, and coverage needs the same grid in each
+    return bs.PredictionGrid.on_times(
+        config,
+        bs.reduced_times((log10_t_master.min(), log10_t_master.max()), points=21),
+        data_temperatures_C=np.asarray(spec.protocol.temperatures, dtype=float),
+    )
+
+
+def _references(base, config: dict, refined_terms_factor: int) -> bs.ReferenceCards:
+    """The reference cards of the configured route on the realisation's master curve."""
+    master = (*master_curve_arrays(base), base.shift.shift_function, base.poly)
+    return bs.reference_cards(
+        master,
+        config,
+        refined_terms_factor,
+        least_squares=least_squares_route(config),
+        n_terms_grid=base.n_terms_grid,
+    )
+
+
+def _strip_reference_cards(references: bs.ReferenceCards) -> dict:
+    """The staircase's two references, which the strips' total bands need."""
+    if references.model_form is None:
+        raise InputError(
+            "config.yaml:uncertainty.coverage.strip_replicates",
+            "the strips' total bands need the staircase card's references: "
+            "set it to 0 for a least-squares card",
+        )
+    return {"refined": references.refined, "least_squares": references.model_form}
+
+
 def realisation(
     truth_yaml,
     config: dict,
@@ -132,29 +168,14 @@ def realisation(
         options = {**config["dataset"], **config["ingest"]}
         segments, report = load_dataset(Path(tmp) / "relaxation", "segments", options)
     base = identify(segments, config, source=f"realisation {seed}")
-    log10_t_master, _ = master_curve_arrays(base)
-    # a null dma range takes the data's span, here the set points: the measured segment
-    # temperatures scatter by mK about them and would move the span's rounding by one dT
-    # cell from one realisation to the next, and coverage needs the same grid in each
-    grid = bs.PredictionGrid.on_times(
-        config,
-        bs.reduced_times((log10_t_master.min(), log10_t_master.max()), points=21),
-        data_temperatures_C=np.asarray(spec.protocol.temperatures, dtype=float),
-    )
+    grid = _grid(spec, base, config)
     point = bs.predictions(base, grid)
     draws = bs.run_replicates(
         segments, report, config, grid.log10_t, range(replicates), seed=bootstrap_seed
     )
     draws = [bs.with_sweep(d, grid) for d in draws]
     levels = (0.9, 0.95)
-    master = (*master_curve_arrays(base), base.shift.shift_function, base.poly)
-    references = bs.reference_cards(
-        master,
-        config,
-        refined_terms_factor,
-        least_squares=least_squares_route(config),
-        n_terms_grid=base.n_terms_grid,
-    )
+    references = _references(base, config, refined_terms_factor)
     errors = references.errors(base.series, grid)
     band = bs.with_total_bands(
         bs.bands(draws, levels), errors["discretisation"], errors.get("model_form")
@@ -163,13 +184,7 @@ def realisation(
     covered = judge(band, truth, levels)
     strip_values = {}
     if strips:
-        if references.model_form is None:
-            raise InputError(
-                "config.yaml:uncertainty.coverage.strip_replicates",
-                "the strips' total bands need the staircase card's references: "
-                "set it to 0 for a least-squares card",
-            )
-        cards = {"refined": references.refined, "least_squares": references.model_form}
+        cards = _strip_reference_cards(references)
         judged = strip_coverage(spec, base, cards, draws, {**strips, "levels": levels})
         covered.update(judged["covered"])
         strip_values = judged["values"]
