@@ -3,7 +3,9 @@ discretisation error, against hand-built cases and the virtual specimen's truth.
 
 from __future__ import annotations
 
+import tempfile
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pandas as pd
@@ -14,6 +16,9 @@ from smpvisco.analysis import bootstrap as bs
 from smpvisco.core.errors import InputError
 from smpvisco.identification.chain import identify, master_curve_arrays
 from smpvisco.identification.ingest import load_dataset
+from smpvisco.identification.noise_model import LN10, NoiseModel
+from smpvisco.identification.shift import ShiftFunction
+from smpvisco.identification.tts import shift_segments
 from smpvisco.synthetic import virtual
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -32,6 +37,11 @@ def shipped():
     return config, segments, report, base, grid
 
 
+def noise_entry(relative_sd, absolute_sd_MPa=0.0):
+    """A report's ``noise_log10E_model`` (the covariance is not used by the draws)."""
+    return NoiseModel(relative_sd, absolute_sd_MPa, np.zeros((2, 2)), 10, 100).to_dict()
+
+
 def hand_built():
     segments = pd.DataFrame(
         {
@@ -42,10 +52,11 @@ def hand_built():
             "n_samples": [1, 4, 9, 16],
         }
     )
+    # relative noise only: sigma of log10 E is relative_sd / ln 10 at every modulus
     report = {
         "segments": [
-            {"segment": 1, "file": "a.csv", "noise_log10E_sample": 0.02},
-            {"segment": 2, "file": "b.csv", "noise_log10E_sample": 0.03},
+            {"segment": 1, "file": "a.csv", "noise_log10E_model": noise_entry(0.02 * LN10)},
+            {"segment": 2, "file": "b.csv", "noise_log10E_model": noise_entry(0.03 * LN10)},
         ]
     }
     return segments, report
@@ -56,10 +67,22 @@ def test_point_noise_is_the_file_noise_over_root_samples():
     assert bs.sample_noise(segments, report) == pytest.approx([0.02, 0.01, 0.01, 0.0075])
 
 
+def test_point_noise_adds_the_absolute_part_at_the_points_modulus():
+    # sigma^2 (ln 10)^2 = s_rel^2 + (s_abs / E)^2: at E = 50 and 40 MPa with s_rel = 0.03,
+    # s_abs = 2 MPa the absolute part is 0.04 and 0.05
+    segments, report = hand_built()
+    report["segments"][1]["noise_log10E_model"] = noise_entry(0.03, 2.0)
+    expected = np.hypot(0.03, [0.04, 0.05]) / LN10 / np.sqrt([9, 16])
+    assert bs.sample_noise(segments, report)[2:] == pytest.approx(expected, rel=1e-12)
+
+
 def test_missing_noise_estimate_names_the_file():
     segments, report = hand_built()
-    report["segments"][1]["noise_log10E_sample"] = None
-    with pytest.raises(InputError, match="b.csv"):
+    report["segments"][1]["noise_log10E_model"] = None
+    with pytest.raises(InputError, match="b.csv.*no resampling bin"):
+        bs.sample_noise(segments, report)
+    del report["segments"][1]["noise_log10E_model"]
+    with pytest.raises(InputError, match="b.csv.*rerun the ingest step"):
         bs.sample_noise(segments, report)
 
 
@@ -82,6 +105,99 @@ def test_replicate_noise_has_the_stated_distribution():
     # variance within 5 standard errors of a sample variance (5 sqrt(2 / n) = 0.11)
     assert np.all(np.abs(z.mean(axis=0)) < 5 / np.sqrt(n))
     assert np.all(np.abs(z.var(axis=0) - 1) < 5 * np.sqrt(2 / n))
+
+
+def test_temperature_redraw_is_one_draw_per_segment_with_the_mean_readings_error():
+    # temperature_sd_C / sqrt(n_raw): the standard error of the mean of independent
+    # readings; one draw per segment, after the moduli (so the moduli's draws are those of
+    # a replicate without the temperature draw)
+    segments, report = hand_built()
+    report["segments"][0].update(temperature_sd_C=0.08, n_raw=256)
+    report["segments"][1].update(temperature_sd_C=0.05, n_raw=100)
+    se = bs.temperature_noise(segments, report)
+    assert se == pytest.approx([0.005, 0.005, 0.005, 0.005])
+    sigma = bs.sample_noise(segments, report)
+    n = 4000
+    rng, plain = np.random.default_rng(8), np.random.default_rng(8)
+    dT = []
+    for _ in range(n):
+        drawn = bs.replicate_segments(segments, sigma, rng, se)
+        without = bs.replicate_segments(segments, sigma, plain)
+        plain.standard_normal(2)  # keep the two streams aligned
+        np.testing.assert_array_equal(drawn["modulus_MPa"], without["modulus_MPa"])
+        dT.append(drawn["temperature_C"].to_numpy() - segments["temperature_C"].to_numpy())
+    dT = np.array(dT)
+    assert np.all(dT[:, 0] == dT[:, 1]) and np.all(dT[:, 2] == dT[:, 3])
+    # SD within 5 standard errors of a sample SD (5 / sqrt(2 n) = 5.6 %)
+    assert dT[:, [0, 2]].std(axis=0) == pytest.approx([0.005, 0.005], rel=5 / np.sqrt(2 * n))
+    assert abs(np.corrcoef(dT[:, 0], dT[:, 2])[0, 1]) < 5 / np.sqrt(n)
+
+
+def test_temperature_standard_error_is_the_spread_of_the_measured_temperature():
+    """The ingest's temperature_sd_C / sqrt(n_raw) against the spread of the measured segment
+    temperature over independent noise realisations of the virtual acrylate (19 segments,
+    read-out SD 0.08 degC): pooled over the segments, K = 12 realisations give the SD to a
+    relative standard error of 1 / sqrt(2 (K - 1) 19) = 5 %; 20 % is four of them."""
+    truth = ROOT / "data/reference/virtual_acrylate.yaml"
+    measured, predicted = [], []
+    for k in range(12):
+        with tempfile.TemporaryDirectory() as tmp:
+            virtual.generate(truth, tmp, seed=500 + k)
+            segments, report = load_dataset(Path(tmp) / "relaxation", "segments", {})
+        first = segments.drop_duplicates("segment")
+        measured.append(first["temperature_C"].to_numpy())
+        predicted.append(bs.temperature_noise(first, report))
+    spread = np.sqrt(np.mean(np.var(measured, axis=0, ddof=1)))
+    model = np.sqrt(np.mean(np.square(predicted)))
+    assert spread == pytest.approx(model, rel=0.2)
+
+
+def test_replicate_factors_are_carried_to_the_data_temperatures():
+    # a replicate whose segments were drawn 0.01 degC off: its factors move along its own
+    # shift function to the data's temperatures; the reference segment's 0 becomes
+    # f(T) - f(T*)
+    segments, report = hand_built()
+    for entry in report["segments"]:
+        entry.update(temperature_sd_C=0.1, n_raw=100)
+    model = bs.ReplicateModel.of(segments, report)
+    f = ShiftFunction.arrhenius(250e3, 40.0)
+    result = SimpleNamespace(shift=SimpleNamespace(shift_function=f))
+    prediction = {"segment": ["1", "2"], "temperature_C": [40.01, 59.99], "log10_aT": [0.0, -1.5]}
+    carried = model.at_data_temperatures(prediction, result)
+    assert carried["temperature_C"] == [40.0, 60.0]
+    expected = [f.log10a(40.0) - f.log10a(40.01), -1.5 + f.log10a(60.0) - f.log10a(59.99)]
+    assert carried["log10_aT"] == pytest.approx(expected, rel=1e-12)
+    assert carried["log10_aT"][0] > 0  # colder by 0.01 degC than drawn: a larger shift
+
+
+def test_replicates_start_from_the_data_shift_which_reproduces_the_data(shipped):
+    # the data's own chain factors as the start give the data's factors bit for bit (the
+    # scan only chooses Newton's start, and Newton converges to the same root)
+    config, segments, report, base, _ = shipped
+    start = bs.ReplicateModel.of(segments, report).replicate_config(config)["mastercurve"]
+    again = shift_segments(segments, **start)
+    pd.testing.assert_frame_equal(again.factors, base.shift.factors)
+
+
+def test_a_glassy_replicate_stays_in_the_data_minimum():
+    """Virtual acrylate, noise seed 1004: the 40 degC segment changes by 0.005 decades of
+    log10 E over its record. The data's scan puts its factor 0.07 decades below the truth
+    (5.24); a replicate's scan, with twice the data's noise variance about the truth,
+    finds the edge of the overlap range 1.5 decades off, and started from the data's
+    shifts it stays within the data's minimum (its spread there is a few hundredths)."""
+    truth = ROOT / "data/reference/virtual_acrylate.yaml"
+    with tempfile.TemporaryDirectory() as tmp:
+        virtual.generate(truth, tmp, seed=1004)
+        segments, report = load_dataset(Path(tmp) / "relaxation", "segments", {})
+    section = {"T_ref": 85.0, "selected_fit": "best"}
+    data = shift_segments(segments, **section).factors["log10_aT"].iloc[0]
+    model = bs.ReplicateModel.of(segments, report)
+    started = model.replicate_config({"mastercurve": section})["mastercurve"]
+    sample, _ = model.draw(np.random.default_rng([11, 2]))
+    scanned = shift_segments(sample, **section).factors["log10_aT"].iloc[0]
+    kept = shift_segments(sample, **started).factors["log10_aT"].iloc[0]
+    assert abs(scanned - data) > 1.0  # the failure this guards against
+    assert abs(kept - data) < 0.2
 
 
 def test_replicates_do_not_depend_on_batching(shipped):
@@ -111,17 +227,25 @@ def test_bands_need_two_replicates():
 
 def test_bootstrap_spread_of_shift_factors_matches_the_linearised_uncertainty(shipped):
     """Two routes to the noise-induced spread of log10 a(T): the shift step's own
-    linearised sigma (tts) and the bootstrap. With R = 40 the bootstrap standard deviation
-    has a relative standard error of 1/sqrt(2 R) = 11 %; the band 0.6..1.6 allows that four
-    times over plus the linearisation. Checked below T_ref: above it (the flow region) the
-    bootstrap spread is about twice the linearised sigma on the shipped data, a finding
-    reported with the coverage, not a tolerance to widen."""
+    linearised sigma (tts), with the temperature read-out's part (the slope of the shift
+    function times the standard error of the segment temperature) added in quadrature, and
+    the bootstrap. With R = 40 the bootstrap standard deviation has a relative standard
+    error of 1/sqrt(2 R) = 11 %; the band 0.6..1.6 allows that four times over plus the
+    linearisation. Checked below T_ref: above it (the flow region) the bootstrap spread is
+    about twice the linearised sigma on the shipped data, a finding reported with the
+    coverage, not a tolerance to widen."""
     config, segments, report, base, grid = shipped
     draws = bs.run_replicates(segments, report, config, grid.log10_t, range(40), seed=5)
     spread = np.std([d["log10_aT"] for d in draws], axis=0, ddof=1)
     factors = base.shift.factors
-    below = (factors["temperature_C"] < config["mastercurve"]["T_ref"] - 1).to_numpy()
-    ratio = spread[below] / factors["log10_aT_std"].to_numpy()[below]
+    T = factors["temperature_C"].to_numpy()
+    f = base.shift.shift_function
+    slope = (f.log10a(T + 0.01) - f.log10a(T - 0.01)) / 0.02
+    first = segments.drop_duplicates("segment").set_index(segments["segment"].unique())
+    se_T = bs.temperature_noise(first.loc[factors["segment"]], report)
+    sigma = np.hypot(factors["log10_aT_std"].to_numpy(), slope * se_T)
+    below = T < config["mastercurve"]["T_ref"] - 1
+    ratio = spread[below] / sigma[below]
     assert np.all((ratio > 0.6) & (ratio < 1.6)), ratio
 
 

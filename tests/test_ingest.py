@@ -203,6 +203,93 @@ def test_noise_estimate_and_averaging():
     assert abs(np.sqrt(np.mean(z**2)) - 1) < 3 * np.sqrt(1 / (2 * z.size))
 
 
+def _power_law_with_instrument_noise(rng, s_rel, s_abs, n=20_000):
+    """A power law in log-log (no curvature within a bin, so the bins' straight lines
+    leave noise only) with relative and absolute noise of known size."""
+    t = np.arange(1, n + 1) * 0.05
+    E = 200.0 * t**-0.8  # 2200 .. 0.8 MPa: s_abs / E from 5e-6 to 0.013
+    return t, E * (1.0 + s_rel * rng.standard_normal(n)) + s_abs * rng.standard_normal(n)
+
+
+def _fisher_standard_errors(t, E_true, points_per_decade, s_rel, s_abs):
+    """Standard errors of the two variances a = (s_rel / ln 10)^2, b = (s_abs / ln 10)^2
+    from the Fisher information at the truth: per bin of n >= 3 samples, SSR / (n - 2)
+    has variance 2 v^2 / (n - 2), v = a + b / E^2 (written out here, not taken from the
+    module)."""
+    bins = np.floor(np.log10(t) * points_per_decade + 1e-9)
+    _, inverse, counts = np.unique(bins, return_inverse=True, return_counts=True)
+    E_bin = 10 ** (np.bincount(inverse, weights=np.log10(E_true)) / counts)
+    use = counts >= 3
+    x = np.column_stack([np.ones(use.sum()), 1.0 / E_bin[use] ** 2])
+    v = (s_rel**2 + (s_abs / E_bin[use]) ** 2) / math.log(10) ** 2
+    information = (x * ((counts[use] - 2) / (2 * v**2))[:, None]).T @ x
+    return np.sqrt(np.diag(np.linalg.inv(information)))
+
+
+def test_noise_model_recovers_relative_and_absolute_noise():
+    # The maximum-likelihood estimate is unbiased to first order with the Fisher standard
+    # errors; 4 of them (a two-sided normal tail of 6e-5) bound the estimate of each
+    # variance. The estimate's own covariance is the same Fisher information at the
+    # estimate: within 10 % of the truth's (the estimate is within a few per cent).
+    rng = np.random.default_rng(11)
+    s_rel, s_abs = 0.003, 0.01
+    t, E = _power_law_with_instrument_noise(rng, s_rel, s_abs)
+    resampler = LogBins(20)
+    resampler.add(t, E)
+    model = resampler.noise_model()
+    se = _fisher_standard_errors(t, 200.0 * t**-0.8, 20, s_rel, s_abs)
+    truth = np.array([s_rel, s_abs]) ** 2 / math.log(10) ** 2
+    assert np.all(np.abs(model.variances - truth) < 4 * se), (model.variances, truth, se)
+    assert se[0] < 0.05 * truth[0] and se[1] < 0.05 * truth[1]  # the test can fail
+    np.testing.assert_allclose(np.sqrt(np.diag(model.covariance)), se, rtol=0.1)
+    # and the sigma of a sample at E follows: at the last bin (E ~ 0.8 MPa) the absolute
+    # part is four times the relative one, at the first (E ~ 2200 MPa) it is nothing
+    sd_true = np.hypot(s_rel, s_abs / np.array([2200.0, 0.8])) / math.log(10)
+    np.testing.assert_allclose(model.sd_log10E([2200.0, 0.8]), sd_true, rtol=0.05)
+
+
+def test_noise_model_of_relative_noise_alone_is_the_pooled_sigma():
+    # Without absolute noise, the estimate of b is 0 within its standard error and the
+    # model's sigma is the pooled one (noise_log10E_sample) to its standard error
+    # (relative sqrt(1 / (2 dof)) = 0.5 % at ~19000 dof): within 2 %.
+    rng = np.random.default_rng(12)
+    t, E = _power_law_with_instrument_noise(rng, 0.003, 0.0)
+    resampler = LogBins(20)
+    resampler.add(t, E)
+    pooled = resampler.result()[3]
+    model = resampler.noise_model()
+    se = _fisher_standard_errors(t, 200.0 * t**-0.8, 20, 0.003, 1e-12)
+    assert model.variances[1] < 4 * se[1]
+    np.testing.assert_allclose(model.sd_log10E([2200.0, 0.8]), pooled, rtol=0.02)
+
+
+def test_ingest_reports_the_noise_model_of_each_file(tmp_path):
+    # A segment CSV whose stress (a power law, 50 t^-1 MPa of modulus, so the bins see no
+    # curvature) carries relative noise 0.002 and absolute noise 2e-6 MPa (a force
+    # resolution over the cross-section, 1 % of the last stress): the report gives both,
+    # the absolute part as modulus (stress / hold strain) and as stress, each variance
+    # within 4 Fisher standard errors of this design (~1000 samples in 40 bins).
+    rng = np.random.default_rng(5)
+    t = instrument_times(1.0)
+    eps0, s_rel, s_stress = 0.004, 0.002, 2e-6
+    stress = eps0 * 50.0 / np.maximum(t - 0.5, 0.05)
+    noisy = stress * (1 + s_rel * rng.standard_normal(t.size))
+    noisy = noisy + s_stress * rng.standard_normal(t.size)
+    strain = ramp_strain(t, eps0, 1.0)
+    meta = {"segment": 1, "rise_time [s]": 1.0}
+    path = write_segment(tmp_path / "s.csv", t, np.full(t.size, 80.0), strain, noisy, meta=meta)
+    _, report = prepare_segments([read_segment_csv(path)])
+    model = report["segments"][0]["noise_log10E_model"]
+    kept = t[t >= 10.0] - 0.5
+    se = _fisher_standard_errors(kept, 50.0 / kept, 20, s_rel, s_stress / eps0)
+    got = np.array([model["relative_sd"], model["absolute_sd_MPa"]]) ** 2 / math.log(10) ** 2
+    truth = np.array([s_rel, s_stress / eps0]) ** 2 / math.log(10) ** 2
+    assert np.all(np.abs(got - truth) < 4 * se), (got, truth, se)
+    assert np.all(se < 0.3 * truth)  # informative enough that a wrong model fails
+    assert model["absolute_sd_stress_MPa"] == pytest.approx(model["absolute_sd_MPa"] * eps0)
+    assert model["dof"] > 0 and model["bins"] > 10
+
+
 def test_prepare_reports_temperature_mean_and_modulus(tmp_path):
     rng = np.random.default_rng(7)
     path = good_segment(tmp_path / "s.csv", T=120.0, rng=rng, temperature_noise=0.05)

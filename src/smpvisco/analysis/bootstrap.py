@@ -99,8 +99,10 @@ from smpvisco.identification.chain import (
     least_squares_card_of_route,
 )
 from smpvisco.identification.master_input import read_shift_factors, temperature_range
+from smpvisco.identification.noise_model import NoiseModel
 from smpvisco.identification.prony import PronySeries, prony_from_config
 from smpvisco.identification.prony_fit import least_squares_from_config
+from smpvisco.identification.tts import shift_segments
 
 # scalars read off the predicted sweep -> their keys in dma.transition_metrics
 SWEEP_SCALARS = {
@@ -169,14 +171,19 @@ class PredictionGrid:
 
 
 def sample_noise(segments: pd.DataFrame, ingest_report: dict) -> np.ndarray:
-    """Standard deviation of log10 E of each resampled point, sigma_f / sqrt(n_i).
+    """Standard deviation of log10 E of each resampled point, sigma(E_i) / sqrt(n_i).
+
+    sigma(E) is the file's noise model of one raw sample,
+    sqrt(s_rel^2 + (s_abs / E)^2) / ln 10 (``noise_log10E_model`` of the ingest report,
+    :mod:`smpvisco.identification.noise_model`), at the point's modulus E_i; n_i raw
+    samples are behind the point.
 
     Parameters
     ----------
     segments : DataFrame
-        The ingest step's table, with its ``n_samples`` column.
+        The ingest step's table, with its ``modulus_MPa`` and ``n_samples`` columns.
     ingest_report : dict
-        The ingest report (``segments[*].noise_log10E_sample`` per file).
+        The ingest report (``segments[*].noise_log10E_model`` per file).
 
     Returns
     -------
@@ -187,26 +194,90 @@ def sample_noise(segments: pd.DataFrame, ingest_report: dict) -> np.ndarray:
         raise InputError("segments", "no n_samples column: rerun the ingest step", "n_samples")
     per_file = {}
     for entry in ingest_report["segments"]:
-        sigma = entry.get("noise_log10E_sample")
-        if sigma is None or not np.isfinite(sigma):
-            raise InputError(
-                entry["file"],
-                "no noise estimate (no resampling bin with 3 samples): no bootstrap possible",
+        model = entry.get("noise_log10E_model")
+        if model is None:
+            reason = (
+                "no resampling bin with 3 samples"
+                if "noise_log10E_model" in entry
+                else "an ingest report without a noise model: rerun the ingest step"
             )
-        per_file[str(entry["segment"])] = float(sigma)
+            raise InputError(entry["file"], f"no noise estimate ({reason}): no bootstrap possible")
+        per_file[str(entry["segment"])] = NoiseModel.from_dict(model)
+    labels = segments["segment"].astype(str).to_numpy()
+    unknown = sorted(set(labels) - set(per_file))
+    if unknown:
+        raise InputError("ingest report", f"no entry for segments {unknown}", "segments")
+    modulus = segments["modulus_MPa"].to_numpy(dtype=float)
+    sigma = np.empty(modulus.size)
+    for label, model in per_file.items():
+        rows = labels == label
+        sigma[rows] = model.sd_log10E(modulus[rows])
+    return sigma / np.sqrt(segments["n_samples"].to_numpy(dtype=float))
+
+
+def temperature_noise(segments: pd.DataFrame, ingest_report: dict) -> np.ndarray:
+    """Standard error of each row's segment temperature, the mean of the segment's readings.
+
+    The readings scatter by ``temperature_sd_C`` about the specimen's temperature; their
+    mean, the temperature the shift factor is reported at, has the standard error
+    ``temperature_sd_C / sqrt(n_raw)`` (independent readings: a slow drift or a
+    thermocouple's offset, common to many readings, is not seen in their scatter and not
+    drawn).
+
+    Parameters
+    ----------
+    segments : DataFrame
+        The ingest step's table (``segment``).
+    ingest_report : dict
+        The ingest report (``segments[*].temperature_sd_C`` and ``n_raw``).
+
+    Returns
+    -------
+    ndarray
+        One standard error (degC) per row of ``segments``.
+    """
+    per_file = {
+        str(e["segment"]): float(e["temperature_sd_C"]) / np.sqrt(float(e["n_raw"]))
+        for e in ingest_report["segments"]
+    }
     labels = segments["segment"].astype(str)
     unknown = sorted(set(labels) - set(per_file))
     if unknown:
         raise InputError("ingest report", f"no entry for segments {unknown}", "segments")
-    sigma_f = labels.map(per_file).to_numpy(dtype=float)
-    return sigma_f / np.sqrt(segments["n_samples"].to_numpy(dtype=float))
+    return labels.map(per_file).to_numpy(dtype=float)
 
 
-def replicate_segments(segments: pd.DataFrame, noise: np.ndarray, rng) -> pd.DataFrame:
-    """One parametric replicate of the prepared segments (module docstring)."""
+def replicate_segments(
+    segments: pd.DataFrame, noise: np.ndarray, rng, temperature_se: np.ndarray | None = None
+) -> pd.DataFrame:
+    """One parametric replicate of the prepared segments (module docstring).
+
+    Parameters
+    ----------
+    segments : DataFrame
+        The ingested segments.
+    noise : ndarray
+        sigma of log10 E per row (:func:`sample_noise`).
+    rng : numpy.random.Generator
+        Draws log10 E first (one per row), then the temperatures (one per segment, in
+        the order the segments first appear).
+    temperature_se : ndarray, optional
+        Standard error of the segment temperature per row (:func:`temperature_noise`);
+        None keeps the temperatures.
+
+    Returns
+    -------
+    DataFrame
+    """
     out = segments.copy()
     log10_E = np.log10(out["modulus_MPa"].to_numpy()) + noise * rng.standard_normal(len(out))
     out["modulus_MPa"] = 10.0**log10_E
+    if temperature_se is not None:
+        codes, labels = pd.factorize(out["segment"])
+        z = rng.standard_normal(labels.size)
+        out["temperature_C"] = (
+            out["temperature_C"].to_numpy(dtype=float) + temperature_se * z[codes]
+        )
     return out
 
 
@@ -295,12 +366,19 @@ def replicate_factors(factors: pd.DataFrame | None, rng) -> pd.DataFrame | None:
 
 @dataclass(frozen=True, eq=False)
 class ReplicateModel:
-    """How replicates of the ingested data of one ``dataset.format`` are drawn."""
+    """How replicates of the ingested data of one ``dataset.format`` are drawn.
+
+    For raw segments (``segments``, ``long``), ``noise`` is sigma of log10 E per row and
+    ``temperature_se`` the standard error of each row's segment temperature: a replicate
+    redraws both, and its shift factors are carried back to the data's temperatures along
+    its own shift function (:meth:`at_data_temperatures`).
+    """
 
     dataset_format: str
     frame: pd.DataFrame
     noise: object
     factors: pd.DataFrame | None = None  # given shift factors (master_curve)
+    temperature_se: np.ndarray | None = None  # raw segments
 
     @classmethod
     def of(cls, frame, ingest_report, dataset_format="segments", shift_factors=None):
@@ -322,7 +400,12 @@ class ReplicateModel:
         ReplicateModel
         """
         if dataset_format in TIME_DOMAIN_FORMATS:
-            return cls(dataset_format, frame, sample_noise(frame, ingest_report))
+            return cls(
+                dataset_format,
+                frame,
+                sample_noise(frame, ingest_report),
+                temperature_se=temperature_noise(frame, ingest_report),
+            )
         if dataset_format == "frequency":
             return cls(dataset_format, frame, sweep_noise_per_point(frame, ingest_report))
         if dataset_format != "master_curve":
@@ -333,7 +416,7 @@ class ReplicateModel:
     def draw(self, rng) -> tuple[pd.DataFrame, pd.DataFrame | None]:
         """One replicate: the data and (``master_curve``) the shift factors."""
         if self.dataset_format in TIME_DOMAIN_FORMATS:
-            return replicate_segments(self.frame, self.noise, rng), None
+            return replicate_segments(self.frame, self.noise, rng, self.temperature_se), None
         if self.dataset_format == "frequency":
             return replicate_frequency(self.frame, self.noise, rng), None
         domain, noise = self.noise
@@ -342,6 +425,69 @@ class ReplicateModel:
         else:
             sample = replicate_frequency(self.frame, noise, rng)
         return sample, replicate_factors(self.factors, rng)
+
+    def replicate_config(self, config: dict) -> dict:
+        """The config a replicate is identified with: for raw segments, the data's own
+        chain shift factors as the start of each neighbour pair's Newton
+        (``mastercurve.start_log10_aT``, ``tts`` module docstring, "Start").
+
+        A replicate carries the data's noise and its own draw, twice the variance about
+        the truth, so the grid scan of a nearly flat (glassy) pair finds minima at the edge
+        of the overlap range that the data's scan does not; started from the data's
+        shifts, the replicate's pairs stay in the data's minimum and its spread is that of
+        the noise about it. On well-determined pairs Newton reaches the same root from
+        either start.
+
+        Parameters
+        ----------
+        config : dict
+            The workflow config (section ``mastercurve``).
+
+        Returns
+        -------
+        dict
+        """
+        if self.dataset_format not in TIME_DOMAIN_FORMATS:
+            return config
+        data = shift_segments(self.frame, source="data", **config["mastercurve"])
+        chain = data.factors_chain
+        start = dict(
+            zip(chain["segment"].astype(str), chain["log10_aT"].astype(float), strict=True)
+        )
+        return {**config, "mastercurve": {**config["mastercurve"], "start_log10_aT": start}}
+
+    def at_data_temperatures(self, prediction: dict, result: Identification) -> dict:
+        """A replicate's shift factors at the data's segment temperatures.
+
+        The replicate's factor of a segment belongs to its redrawn temperature T*; the
+        band is for the factor at the data's temperature T, where the truth is judged and
+        the factor reported. It is carried there along the replicate's own shift
+        function f*: log10 a*(T) = log10 a*(T*) + f*(T) - f*(T*). Without the carry the
+        temperature draw would not reach the factors, which the shift does not compute
+        from temperatures; the reference segment's factor, 0 at T*, gets the spread of
+        f* over the reference's temperature error.
+
+        Parameters
+        ----------
+        prediction : dict
+            :func:`identification_predictions` of the replicate.
+        result : Identification
+            The replicate's identification (its selected shift function).
+
+        Returns
+        -------
+        dict
+            ``prediction`` with ``log10_aT`` and ``temperature_C`` at the data's
+            temperatures (unchanged when the temperatures were not drawn).
+        """
+        if self.temperature_se is None:
+            return prediction
+        data_T = self.frame.groupby(self.frame["segment"].astype(str))["temperature_C"].mean()
+        drawn = np.asarray(prediction["temperature_C"], dtype=float)
+        data = data_T.loc[prediction["segment"]].to_numpy(dtype=float)
+        f = result.shift.shift_function
+        carried = np.asarray(prediction["log10_aT"], dtype=float) + f.log10a(data) - f.log10a(drawn)
+        return {**prediction, "log10_aT": carried.tolist(), "temperature_C": data.tolist()}
 
     def notes(self) -> dict:
         """What the bands' metadata say about the replicates (none for raw segments)."""
@@ -496,18 +642,19 @@ def run_replicates(
     list of dict
     """
     model = ReplicateModel.of(segments, ingest_report, dataset_format, shift_factors)
+    replicate_config = model.replicate_config(config)
     out = []
     for r in replicates:
         rng = np.random.default_rng([int(seed), int(r)])
         sample, factors = model.draw(rng)
         result = identify(
             sample,
-            config,
+            replicate_config,
             source=f"replicate {r}",
             dataset_format=dataset_format,
             shift_factors=factors,
         )
-        prediction = identification_predictions(result, log10_t)
+        prediction = model.at_data_temperatures(identification_predictions(result, log10_t), result)
         prediction["replicate"] = int(r)
         out.append(prediction)
     return out

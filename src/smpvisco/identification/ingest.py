@@ -81,6 +81,7 @@ import numpy as np
 import pandas as pd
 
 from smpvisco.core.errors import InputError
+from smpvisco.identification.noise_model import NoiseModel, fit_noise_model
 
 SEGMENT_FORMAT = "smpvisco-dma-segment/1"
 
@@ -1057,8 +1058,8 @@ def _bin_index(x, points_per_decade: int):
 
 
 def _bin_sums(x, y, inverse, counts):
-    """Bin means of x and y, and for the bins of >= 3 samples the squared residuals of y
-    about the bin's straight line and their degrees of freedom."""
+    """Bin means of x and y, and for the bins of >= 3 samples (``usable``) the squared
+    residuals of y about the bin's straight line and their degrees of freedom."""
     x_mean = np.bincount(inverse, weights=x) / counts
     y_mean = np.bincount(inverse, weights=y) / counts
     dx = x - x_mean[inverse]
@@ -1068,11 +1069,16 @@ def _bin_sums(x, y, inverse, counts):
     syy = np.bincount(inverse, weights=np.square(dy, out=dy))
     usable = (counts >= 3) & (sxx > 0)
     ssr = syy[usable] - sxy[usable] ** 2 / sxx[usable]
-    return x_mean, y_mean, ssr, int(np.sum(counts[usable] - 2))
+    return x_mean, y_mean, ssr, int(np.sum(counts[usable] - 2)), usable
 
 
 def _pooled_noise(ssr, dof: int) -> float:
     return math.sqrt(max(float(np.sum(ssr)), 0.0) / dof) if dof > 0 else float("nan")
+
+
+def _bins_noise_model(y_mean, counts, ssr, usable) -> NoiseModel | None:
+    """The relative + absolute noise model from the usable bins' residuals."""
+    return fit_noise_model(10.0 ** y_mean[usable], ssr, counts[usable] - 2)
 
 
 class LogBins:
@@ -1089,7 +1095,7 @@ class LogBins:
         self.points_per_decade = points_per_decade
         self._open = (np.empty(0), np.empty(0))  # log10 t, log10 E of the open bin
         self._open_bin = None
-        self._closed = []  # (x_mean, y_mean, counts, ssr) of reduced runs of bins
+        self._closed = []  # (x_mean, y_mean, counts, ssr, usable) of reduced runs of bins
         self._dof = 0
 
     def add(self, time_s, modulus_MPa) -> None:
@@ -1119,21 +1125,37 @@ class LogBins:
         starts = np.concatenate(([0], np.flatnonzero(bins[1:] != bins[:-1]) + 1))
         counts = np.diff(np.append(starts, bins.size))
         inverse = np.repeat(np.arange(counts.size), counts)
-        x_mean, y_mean, ssr, dof = _bin_sums(x, y, inverse, counts)
-        self._closed.append((x_mean, y_mean, counts, ssr))
+        x_mean, y_mean, ssr, dof, usable = _bin_sums(x, y, inverse, counts)
+        self._closed.append((x_mean, y_mean, counts, ssr, usable))
         self._dof += dof
 
-    def result(self):
-        """``(time_s, modulus_MPa, counts, noise)`` as :func:`log_resample` returns them."""
+    def _close(self):
+        """Reduce the open bin; the concatenated bin arrays (None without samples)."""
         if self._open_bin is not None:
             x, y = self._open
             self._reduce(x, y, np.full(x.size, self._open_bin))
             self._open, self._open_bin = (np.empty(0), np.empty(0)), None
         if not self._closed:
+            return None
+        return tuple(np.concatenate(c) for c in zip(*self._closed, strict=True))
+
+    def result(self):
+        """``(time_s, modulus_MPa, counts, noise)`` as :func:`log_resample` returns them."""
+        closed = self._close()
+        if closed is None:
             empty = np.empty(0)
             return empty, empty, np.empty(0, dtype=np.int64), float("nan")
-        x_mean, y_mean, counts, ssr = (np.concatenate(c) for c in zip(*self._closed, strict=True))
+        x_mean, y_mean, counts, ssr, _ = closed
         return 10.0**x_mean, 10.0**y_mean, counts, _pooled_noise(ssr, self._dof)
+
+    def noise_model(self) -> NoiseModel | None:
+        """The relative + absolute noise model of the samples added
+        (:mod:`smpvisco.identification.noise_model`; None without a usable bin)."""
+        closed = self._close()
+        if closed is None:
+            return None
+        _, y_mean, counts, ssr, usable = closed
+        return _bins_noise_model(y_mean, counts, ssr, usable)
 
 
 def log_resample(time_s, modulus_MPa, points_per_decade: int):
@@ -1144,16 +1166,22 @@ def log_resample(time_s, modulus_MPa, points_per_decade: int):
     (NaN if there is no such bin).  Samples in ascending time go through :class:`LogBins`;
     others are binned with a sort of the bin indices.
     """
+    return _log_resample_with_model(time_s, modulus_MPa, points_per_decade)[:4]
+
+
+def _log_resample_with_model(time_s, modulus_MPa, points_per_decade: int):
+    """:func:`log_resample` and, fifth, the samples' :class:`NoiseModel` (or None)."""
     x = np.log10(np.asarray(time_s, dtype=float))
     y = np.log10(np.asarray(modulus_MPa, dtype=float))
     bins = _bin_index(x, points_per_decade)
     if bins.size and np.all(bins[1:] >= bins[:-1]):
         resampler = LogBins(points_per_decade)
         resampler._add_binned(x, y, bins)
-        return resampler.result()
+        return (*resampler.result(), resampler.noise_model())
     _, inverse, counts = np.unique(bins, return_inverse=True, return_counts=True)
-    x_mean, y_mean, ssr, dof = _bin_sums(x, y, inverse, counts)
-    return 10.0**x_mean, 10.0**y_mean, counts, _pooled_noise(ssr, dof)
+    x_mean, y_mean, ssr, dof, usable = _bin_sums(x, y, inverse, counts)
+    model = _bins_noise_model(y_mean, counts, ssr, usable)
+    return 10.0**x_mean, 10.0**y_mean, counts, _pooled_noise(ssr, dof), model
 
 
 class _WholeRecord:
@@ -1166,9 +1194,15 @@ class _WholeRecord:
     def add(self, time_s, modulus_MPa) -> None:
         self._parts.append((time_s, modulus_MPa))
 
-    def result(self):
+    def _binned(self):
         time_s, modulus_MPa = (np.concatenate(c) for c in zip(*self._parts, strict=True))
-        return log_resample(time_s, modulus_MPa, self.points_per_decade)
+        return _log_resample_with_model(time_s, modulus_MPa, self.points_per_decade)
+
+    def result(self):
+        return self._binned()[:4]
+
+    def noise_model(self) -> NoiseModel | None:
+        return self._binned()[4]
 
 
 def _check_single_temperature(seg: RawSegment, opts: IngestOptions, chunk_rows: int) -> float:
@@ -1276,9 +1310,16 @@ def _resample_kept(seg: RawSegment, hold_strain, t_keep: float, opts, chunk_rows
     check.raise_first(seg)
     if not n_kept:
         empty = np.empty(0)
-        return {"time": empty, "modulus": empty, "counts": empty, "noise": float("nan")}, 0
+        return {
+            "time": empty,
+            "modulus": empty,
+            "counts": empty,
+            "noise": float("nan"),
+            "noise_model": None,
+        }, 0
     time_r, modulus_r, counts, noise = resampler.result()
-    return {"time": time_r, "modulus": modulus_r, "counts": counts, "noise": noise}, n_kept
+    resampled = {"time": time_r, "modulus": modulus_r, "counts": counts, "noise": noise}
+    return {**resampled, "noise_model": resampler.noise_model()}, n_kept
 
 
 def _prepare_one(seg: RawSegment, opts: IngestOptions, chunk_rows: int):
@@ -1326,11 +1367,23 @@ def _report_entry(seg: RawSegment, hold_strain, t_keep, n_kept, resampled) -> di
         "noise_log10E_resampled": (
             None if math.isnan(noise) else noise * math.sqrt(float(np.mean(1.0 / counts)))
         ),
+        "noise_log10E_model": _model_entry(resampled["noise_model"], hold_strain),
         "time_min_s": float(time_r[0]),
         "time_max_s": float(time_r[-1]),
         "modulus_min_MPa": float(np.min(modulus_r)),
         "modulus_max_MPa": float(np.max(modulus_r)),
     }
+
+
+def _model_entry(model: NoiseModel | None, hold_strain) -> dict | None:
+    """The report's ``noise_log10E_model``: the model and, for a segment CSV, its
+    absolute part as stress (the force resolution over the cross-section)."""
+    if model is None:
+        return None
+    entry = model.to_dict()
+    if hold_strain is not None:
+        entry["absolute_sd_stress_MPa"] = model.absolute_sd_MPa * abs(hold_strain)
+    return entry
 
 
 def _raise_collected(errors: list[InputError], source) -> None:

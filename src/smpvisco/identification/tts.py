@@ -39,6 +39,16 @@ derivative taken from the smooth models (W = p_j'(x_ik - d) / s_ij, -p_i'(x_jk +
 s_ij): Gauss-Newton with a smoothed Jacobian.  At noise-free data r = 0 at the true shift
 whatever W is, so the recovery stays exact.
 
+Start (bootstrap replicates).  Where a segment hardly relaxes (the glassy end), the
+mismatch is nearly flat in d, and the grid scan's minimum of the mean squared residual
+is decided by noise; at the smallest overlaps (``min_overlap_points`` of each) the mean of
+a handful of residuals is small by chance.  A bootstrap replicate carries its data's noise
+plus its own draw, twice the variance about the truth, and there the scan lands at the
+edge of the overlap range where the data's does not (virtual acrylate, 40/45 degC pair:
+the data's scan within 0.2 decades of the truth in 20 of 20 realisations, replicates 1.5
+decades off in up to half of them).  ``start_log10_aT`` (the data's chain factors) lets a
+replicate's pairs start Newton in the data's minimum instead.
+
 Chain and reference.  log10 a of the segment nearest T_ref is 0; the others are sums of
 the neighbour shifts d along the chain.  If T_ref is not a segment temperature (farther
 than ``reference_tolerance_C``), the data are re-referenced: a weighted polynomial of
@@ -525,8 +535,9 @@ def _sigma_vector(curves) -> np.ndarray:
     return np.concatenate([np.full(c.x.size, c.sigma) for c in curves])
 
 
-def _pairwise(curves, min_points, step, source):
-    """Neighbour shifts d_k = log10 a_k - log10 a_{k+1} and the rows of dd/dy."""
+def _pairwise(curves, min_points, step, source, start=None):
+    """Neighbour shifts d_k = log10 a_k - log10 a_{k+1} and the rows of dd/dy; each pair's
+    Newton starts from the grid scan, or from ``start`` (label -> log10 aT) when given."""
     n_data = sum(c.x.size for c in curves)
     d = np.empty(len(curves) - 1)
     G = np.zeros((d.size, n_data))
@@ -540,7 +551,10 @@ def _pairwise(curves, min_points, step, source):
                 f"({cj.temperature:.2f} degC) have no modulus in common: horizontal shifting "
                 "between them is impossible",
             )
-        d0 = _scan_pair(ci, cj, min_points, step, source)
+        if start is None:
+            d0 = _scan_pair(ci, cj, min_points, step, source)
+        else:
+            d0 = float(start[ci.label]) - float(start[cj.label])
         d[k], masks = _fit_pair(ci, cj, d0, step)
         r, jac, smooth, dy = _pair_eval(ci, cj, d[k], masks, data_jacobian=True)
         slope = float(smooth @ jac)
@@ -875,6 +889,7 @@ def shift_segments(
     reference_tolerance_C: float = 0.5,
     noise=None,
     source: str = "segments",
+    start_log10_aT=None,
 ) -> ShiftResult:
     """Shift the segments of ``df`` (``segment, temperature_C, time_s, modulus_MPa``) to T_ref.
 
@@ -883,6 +898,8 @@ def shift_segments(
     ``shift_segments(df, **section)`` works.
     ``noise``: optional mapping segment -> noise of log10 E per point (default: estimated,
     see module docstring).  ``source`` names the input in error messages.
+    ``start_log10_aT``: optional mapping segment -> log10 aT (any common offset) that the
+    neighbour pairs start from instead of the grid scan (module docstring, "Start").
     """
     _check_options(T_ref, selected_fit, min_overlap_points, grid_step_decades)
     T_ref = float(T_ref)
@@ -898,6 +915,7 @@ def shift_segments(
         min_points=int(min_overlap_points),
         step=float(grid_step_decades),
         source=source,
+        start=_start_shifts(start_log10_aT, curves, source),
     )
     if not on_grid:
         _rereference_estimate(est, T, T_ref)
@@ -943,6 +961,17 @@ def shift_segments(
     )
 
 
+def _start_shifts(start, curves, source: str) -> dict | None:
+    """``start_log10_aT`` keyed by the curves' labels (as strings in the mapping too)."""
+    if start is None:
+        return None
+    given = {str(k): float(v) for k, v in dict(start).items()}
+    missing = [c.label for c in curves if str(c.label) not in given]
+    if missing:
+        raise InputError(source, f"no start shift for segments {missing}", "start_log10_aT")
+    return {c.label: given[str(c.label)] for c in curves}
+
+
 def _check_options(T_ref, selected_fit, min_overlap_points, grid_step_decades) -> None:
     if selected_fit not in SELECTIONS:
         raise InputError(
@@ -981,9 +1010,11 @@ def _std(cov: np.ndarray) -> np.ndarray:
     return np.sqrt(np.clip(np.diag(cov), 0.0, None))
 
 
-def _estimate_shifts(curves, ref: int, *, refine: bool, min_points: int, step: float, source):
+def _estimate_shifts(
+    curves, ref: int, *, refine: bool, min_points: int, step: float, source, start=None
+):
     """Neighbour chain, then (``refine``, more than two segments) the global solution."""
-    d, cov_d, chain_chi2, pair_info = _pairwise(curves, min_points, step, source)
+    d, cov_d, chain_chi2, pair_info = _pairwise(curves, min_points, step, source, start)
     A_chain, cov_chain = _chain(d, cov_d, ref)
     A, cov, global_info = A_chain, cov_chain, None
     if refine and len(curves) > 2:
