@@ -98,10 +98,11 @@ def test_percentile_bands_on_known_samples():
         for v in range(101)
     ]
     band = bs.bands(replicates, levels=(0.9,))
-    # numpy's linear quantile of 0..100 is the percentile itself
+    # quantile p of the 101 values 0..100 at the position p (101 + 1) (1-based): the
+    # 5.1-th value is 4.1, the 96.9-th is 95.9
     assert band["log10_E"]["median"] == [50.0]
-    assert band["log10_E"]["lo_90"] == pytest.approx([5.0])
-    assert band["scalar:x"]["hi_90"] == pytest.approx([95.0])
+    assert band["log10_E"]["lo_90"] == pytest.approx([4.1])
+    assert band["scalar:x"]["hi_90"] == pytest.approx([95.9])
 
 
 def test_bands_need_two_replicates():

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
+from smpvisco.analysis import bootstrap as bs
 from smpvisco.analysis import coverage as cv
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -98,7 +99,8 @@ def _fake_realisations(rng, *, K, error_sd, bootstrap_sd):
         replicates = (1.0 + bootstrap_sd * rng.standard_normal(10)).tolist()
         # the 90 % half-width of 30 replicate draws at each of the 10 points
         draws = bootstrap_sd * rng.standard_normal((30, 10))
-        half = (np.quantile(draws, 0.95, axis=0) - np.quantile(draws, 0.05, axis=0)) / 2
+        lo, hi = np.quantile(draws, [0.05, 0.95], axis=0, method=bs.QUANTILE_METHOD)
+        half = (hi - lo) / 2
         out.append(
             {
                 "replicates": 30,
@@ -145,17 +147,20 @@ def test_one_realisation_runs_and_judges_every_quantity():
 
 
 def test_calibrated_percentile_coverage_matches_the_order_statistics():
-    # n = 21, 90 %: the linear quantiles fall on order statistics 2 and 20, and a new draw
-    # lies between the j-th and (n+1-j)-th of n with probability (n + 1 - 2j) / (n + 1),
-    # whatever the distribution; 0.004 is 4 Monte Carlo standard errors
-    assert cv.calibrated_percentile_coverage(21, 0.9) == pytest.approx(18 / 22, abs=0.004)
-    # n = 41, 95 %: order statistics 2 and 40
-    assert cv.calibrated_percentile_coverage(41, 0.95) == pytest.approx(38 / 42, abs=0.004)
-    # n = 201, 90 %: order statistics 11 and 191, close to the nominal level
-    assert cv.calibrated_percentile_coverage(201, 0.9, draws=20_000) == pytest.approx(
-        180 / 202,
+    # n = 19, 90 %: the quantiles at p (n + 1) fall on order statistics 1 and 19, and a new
+    # draw lies between the j-th and (n+1-j)-th of n with probability (n + 1 - 2j) / (n + 1),
+    # whatever the distribution: exactly 0.90; 0.004 is 4 Monte Carlo standard errors
+    assert cv.calibrated_percentile_coverage(19, 0.9) == pytest.approx(18 / 20, abs=0.004)
+    # n = 39, 95 %: order statistics 1 and 39, exactly 0.95
+    assert cv.calibrated_percentile_coverage(39, 0.95) == pytest.approx(38 / 40, abs=0.004)
+    # n = 199, 90 %: order statistics 10 and 190
+    assert cv.calibrated_percentile_coverage(199, 0.9, draws=20_000) == pytest.approx(
+        181 / 200,
         abs=0.009,  # 4 standard errors of 20,000 draws
     )
+    # n = 10, 90 %: the positions 0.55 and 10.45 lie outside the draws, the band stops at
+    # the extremes (order statistics 1 and 10): 9 / 11, the most 10 draws can give
+    assert cv.calibrated_percentile_coverage(10, 0.9) == pytest.approx(9 / 11, abs=0.004)
 
 
 def test_dispersion_pools_realisations_whose_noise_differs():

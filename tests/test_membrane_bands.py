@@ -42,8 +42,8 @@ def _replicate(k: int) -> dict:
 
 
 def test_band_assembly_on_known_numbers():
-    # 21 replicates 0..20 above a base: numpy's linear quantiles put the 90 % band at the
-    # 5th and 95th percentiles, positions 1.0 and 19.0 of the sorted values, exactly
+    # 21 replicates 0..20 above a base: quantile p at the position p (21 + 1) of the sorted
+    # values (1-based), 1.1 and 20.9 for the 90 % band, 5.5 and 16.5 for the 50 % band
     replicates = [_replicate(k) for k in range(21)]
     point = {"onset_C": 50.0, "most_open_vertex_C": 81.0, "aspect_open": 1.75}
     refined = {"onset_C": 50.5, "most_open_vertex_C": 81.2, "aspect_open": 1.70}
@@ -54,18 +54,18 @@ def test_band_assembly_on_known_numbers():
     assert bands["n_replicates"] == 21 and bands["levels"] == [0.9, 0.5]
     onset = bands["quantities"]["onset_C"]
     assert onset["median"] == 50.0
-    assert (onset["lo_90"], onset["hi_90"]) == (41.0, 59.0)
-    assert (onset["lo_50"], onset["hi_50"]) == (45.0, 55.0)
+    assert (onset["lo_90"], onset["hi_90"]) == pytest.approx((40.1, 59.9))
+    assert (onset["lo_50"], onset["hi_50"]) == pytest.approx((44.5, 55.5))
     assert onset["card"] == 50.0
     assert onset["discretisation_error"] == pytest.approx(0.5)
     assert onset["model_form_error"] == pytest.approx(2.0)
     # widened by the larger error on each side
     assert onset["total_error"] == pytest.approx(2.0)
-    assert (onset["total_lo_90"], onset["total_hi_90"]) == pytest.approx((39.0, 61.0))
+    assert (onset["total_lo_90"], onset["total_hi_90"]) == pytest.approx((38.1, 61.9))
     vertex = bands["quantities"]["most_open_vertex_C"]
-    assert (vertex["lo_90"], vertex["hi_90"]) == pytest.approx((80.1, 81.9))
+    assert (vertex["lo_90"], vertex["hi_90"]) == pytest.approx((80.01, 81.99))
     assert vertex["total_error"] == pytest.approx(0.2)  # discretisation the larger here
-    assert vertex["total_hi_90"] == pytest.approx(82.1)
+    assert vertex["total_hi_90"] == pytest.approx(82.19)
     aspect = bands["quantities"]["aspect_open"]
     assert aspect["lo_90"] == aspect["hi_90"] == pytest.approx(1.7)
     assert (aspect["total_lo_90"], aspect["total_hi_90"]) == pytest.approx((1.65, 1.75))

@@ -65,15 +65,15 @@ def replicate(shift: float) -> dict:
 def test_strip_bands_are_percentiles_over_replicates():
     bands = sb.strip_bands([replicate(float(s)) for s in range(101)], levels=(0.9,))
     a = bands["cases"]["a"]
-    # numpy's linear quantile of 50 + 0..100 is 50 + the percentile
-    assert a["T_recovery_10_C"]["lo_90"] == pytest.approx([55.0])
-    assert a["T_recovery_10_C"]["hi_90"] == pytest.approx([145.0])
+    # quantile p of 50 + 0..100 at the position p (101 + 1): 50 + 4.1 and 50 + 95.9
+    assert a["T_recovery_10_C"]["lo_90"] == pytest.approx([54.1])
+    assert a["T_recovery_10_C"]["hi_90"] == pytest.approx([145.9])
     assert a["curve_strain"]["median"] == pytest.approx([0.0, 0.4])
     assert a["curve_x"] == [40.0, 50.0]
     assert bands["separation_C"]["median"] == pytest.approx([130.0])
     metrics = sb.strip_band_metrics(bands)
     assert metrics["a_T_recovery_10_C"]["median"] == pytest.approx(100.0)
-    assert metrics["separation_C"]["hi_90"] == pytest.approx(175.0)
+    assert metrics["separation_C"]["hi_90"] == pytest.approx(175.9)
 
 
 def test_total_strip_bands_widen_by_the_larger_card_error():
@@ -85,8 +85,8 @@ def test_total_strip_bands_widen_by_the_larger_card_error():
     t10 = bands["cases"]["a"]["T_recovery_10_C"]
     # |point - refined| = 1, |point - least squares| = 3: widened by 3 on each side
     assert t10["discretisation_error"] == [1.0] and t10["model_form_error"] == [3.0]
-    assert t10["total_lo_90"] == pytest.approx([55.0 - 3.0])
-    assert t10["total_hi_90"] == pytest.approx([145.0 + 3.0])
+    assert t10["total_lo_90"] == pytest.approx([54.1 - 3.0])
+    assert t10["total_hi_90"] == pytest.approx([145.9 + 3.0])
     assert t10["card"] == [100.0]
     curve = bands["cases"]["a"]["curve_strain"]
     # per element: the first point by the least-squares 0.03 (refined: 0.02), the second by 0
@@ -95,7 +95,7 @@ def test_total_strip_bands_widen_by_the_larger_card_error():
     # the missing value leaves the other route's error, not zero
     assert sep["discretisation_error"] == [1.0] and np.isnan(sep["model_form_error"][0])
     assert sep["total_error"] == [1.0]
-    assert sb.strip_band_metrics(bands)["a_T_recovery_10_C"]["total_hi_90"] == 148.0
+    assert sb.strip_band_metrics(bands)["a_T_recovery_10_C"]["total_hi_90"] == pytest.approx(148.9)
 
 
 def test_map_with_bands_adds_interval_columns():
@@ -103,8 +103,10 @@ def test_map_with_bands_adds_interval_columns():
     replicates = [[{**point[0], "T_recovery_10_C": 40.0 + k}] for k in range(11)]
     (row,) = sb.map_with_bands(point, replicates, levels=(0.9,))
     assert row["T_recovery_10_C"] == 45.0  # the point estimate stays the value
-    assert row["T_recovery_10_C_lo_90"] == pytest.approx(40.5)
-    assert row["T_recovery_10_C_hi_90"] == pytest.approx(49.5)
+    # 11 values: the positions 0.6 and 11.4 of p (11 + 1) lie outside, the band stops at
+    # the extreme values
+    assert row["T_recovery_10_C_lo_90"] == pytest.approx(40.0)
+    assert row["T_recovery_10_C_hi_90"] == pytest.approx(50.0)
     assert "T_recovery_10_C_total_lo_90" not in row  # no other cards: noise band only
     refined = [{**point[0], "T_recovery_10_C": 44.0}]
     least_squares = [{**point[0], "T_recovery_10_C": 45.5}]
@@ -113,8 +115,8 @@ def test_map_with_bands_adds_interval_columns():
     )
     assert row["T_recovery_10_C_discretisation_error"] == pytest.approx(1.0)
     assert row["T_recovery_10_C_model_form_error"] == pytest.approx(0.5)
-    assert row["T_recovery_10_C_total_lo_90"] == pytest.approx(39.5)
-    assert row["T_recovery_10_C_total_hi_90"] == pytest.approx(50.5)
+    assert row["T_recovery_10_C_total_lo_90"] == pytest.approx(39.0)
+    assert row["T_recovery_10_C_total_hi_90"] == pytest.approx(51.0)
 
 
 def small_card(G: float) -> dict:

@@ -544,9 +544,19 @@ def bands(replicates: list[dict], levels=(0.9, 0.95)) -> dict:
     return out
 
 
+# Quantiles at the positions p (R + 1) of the R sorted replicates (numpy's "weibull"
+# method): the expected fraction of a distribution below the k-th of R draws is
+# k / (R + 1), so a band between these quantiles contains a new draw of a calibrated
+# noise with probability close to its level (0.91 at R = 30 for 90 %), where the linear
+# positions p (R - 1) + 1 give 0.85 at R = 30 and 0.76 at R = 10. Below the first or above
+# the last draw the band stops at the extreme replicate (R = 10: at most 0.82 for 90 %).
+QUANTILE_METHOD = "weibull"
+
+
 def percentile_band(values, levels) -> dict:
     """``median``, ``lo_<pct>``, ``hi_<pct>`` over the rows (replicates) of ``values``, per
-    column; NaN where fewer than half the replicates have a value."""
+    column (quantiles by :data:`QUANTILE_METHOD`); NaN where fewer than half the replicates
+    have a value."""
     values = np.asarray(values, dtype=float)
     enough = np.sum(np.isfinite(values), axis=0) >= 0.5 * values.shape[0]
     quantiles = {"median": 0.5}
@@ -556,7 +566,9 @@ def percentile_band(values, levels) -> dict:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns: masked below
         return {
-            name: np.where(enough, np.nanquantile(values, q, axis=0), np.nan).tolist()
+            name: np.where(
+                enough, np.nanquantile(values, q, axis=0, method=QUANTILE_METHOD), np.nan
+            ).tolist()
             for name, q in quantiles.items()
         }
 

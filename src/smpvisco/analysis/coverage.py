@@ -241,7 +241,9 @@ def strip_coverage(spec, base, cards: dict, draws, strips: dict) -> dict:
         widen = max(abs(point[case] - t[case]) for t in other.values())
         for level in strips["levels"]:
             pct = int(round(100 * level))
-            lo, hi = np.quantile(values, [0.5 - level / 2, 0.5 + level / 2])
+            lo, hi = np.quantile(
+                values, [0.5 - level / 2, 0.5 + level / 2], method=bs.QUANTILE_METHOD
+            )
             entry[f"noise_{pct}"] = [bool(lo <= truth[case] <= hi)]
             entry[f"total_{pct}"] = [bool(lo - widen <= truth[case] <= hi + widen)]
         covered[f"{strips['key']}:{case}"] = entry
@@ -407,12 +409,13 @@ def coverage_row(hits: np.ndarray, pct: int) -> dict:
 
 def calibrated_percentile_coverage(n: int, level: float, *, draws: int = 100_000) -> float:
     """Expected coverage of a central percentile band of ``n`` replicates whose spread is
-    exactly the estimate's noise (normal errors, the replicates' quantiles interpolated
-    linearly as in :func:`smpvisco.analysis.bootstrap.percentile_band`).
+    exactly the estimate's noise (normal errors, the replicates' quantiles as in
+    :func:`smpvisco.analysis.bootstrap.percentile_band`).
 
     The band contains the truth when the estimate's own error lies between the replicates'
-    quantiles: a new draw between the empirical quantiles of ``n``, which is less likely
-    than ``level`` at small ``n`` (about 0.76 at n = 10 and 0.85 at n = 30 for 90 %).
+    quantiles: a new draw between the empirical quantiles of ``n``, which with the
+    positions p (n + 1) is close to ``level`` (0.91 at n = 30 for 90 %) except where the
+    band stops at the extreme replicates (0.82 at n = 10).
     Monte Carlo with a fixed seed; its standard error is about 0.001.
 
     Parameters
@@ -430,7 +433,9 @@ def calibrated_percentile_coverage(n: int, level: float, *, draws: int = 100_000
     """
     rng = np.random.default_rng([BOOTSTRAP_SEED, int(n)])
     replicates = rng.standard_normal((int(draws), int(n)))
-    lo, hi = np.quantile(replicates, [0.5 - level / 2, 0.5 + level / 2], axis=1)
+    lo, hi = np.quantile(
+        replicates, [0.5 - level / 2, 0.5 + level / 2], axis=1, method=bs.QUANTILE_METHOD
+    )
     new = rng.standard_normal(int(draws))
     return float(np.mean((lo <= new) & (new <= hi)))
 
@@ -499,7 +504,7 @@ def coverage_metrics(rows: list[dict]) -> dict:
 
 def rms_spread_of_normal_draws(n: int, statistic: str, *, draws: int = 20_000) -> float:
     """Root mean square, over sets of ``n`` standard normal draws, of their 90 % half-width
-    (linear quantiles, as the bands) or of their standard deviation (``ddof=1``).
+    (quantiles as in the bands) or of their standard deviation (``ddof=1``).
 
     The half-width of 30 draws has an RMS of about 1.5, not 1.645; the SD's is 1 (its
     square is unbiased). Dividing an observed RMS spread by this scale gives an unbiased
@@ -520,7 +525,7 @@ def rms_spread_of_normal_draws(n: int, statistic: str, *, draws: int = 20_000) -
     """
     x = np.random.default_rng([BOOTSTRAP_SEED, int(n), 1]).standard_normal((int(draws), int(n)))
     if statistic == "halfwidth_90":
-        lo, hi = np.quantile(x, [0.05, 0.95], axis=1)
+        lo, hi = np.quantile(x, [0.05, 0.95], axis=1, method=bs.QUANTILE_METHOD)
         spread = (hi - lo) / 2
     elif statistic == "sd":
         spread = np.std(x, axis=1, ddof=1)
