@@ -12,6 +12,7 @@ import yaml
 
 from smpvisco.analysis import bootstrap as bs
 from smpvisco.core.errors import InputError
+from smpvisco.identification import spectrum as sp
 from smpvisco.identification.chain import identify, master_curve_arrays
 from smpvisco.identification.ingest import load_dataset
 from smpvisco.synthetic import virtual
@@ -214,3 +215,28 @@ def test_least_squares_card_is_the_model_form_reference_for_T10_at_155(shipped):
     assert errors["staircase"] < -0.5, errors
     assert abs(errors["least_squares"]) < 0.1, errors
     assert abs(errors["least_squares"]) < abs(errors["refined"]) < abs(errors["staircase"])
+
+
+def test_spectrum_band_brackets_the_pipelines_spectrum(shipped):
+    """Two routes to H(tau) of the shipped data: the bootstrap's replicates (each its own
+    polynomial) and the spectrum step's function on the data's polynomial. The noise moves
+    the polynomial little, so the data's H must lie inside the replicates' range where
+    both are defined; 12 replicates: a point outside all of them has probability about
+    2 / 13 for a calibrated spread, so the check asks for 80 % of the points."""
+    config, segments, report, base, grid = shipped
+    draws = bs.run_replicates(segments, report, config, grid.log10_t, range(12), seed=3)
+    stack = np.array([d["log10_H"] for d in draws], dtype=float)
+    cfg = config["spectrum"]
+    point = sp.log10_cumulative_on(
+        sp.schwarzl_staverman_spectrum(
+            base.poly, base.series.E_eq, cfg["grid_points_per_decade"], cfg["ss_method"]
+        ),
+        grid.log10_t,
+    )
+    defined = np.isfinite(point) & np.all(np.isfinite(stack), axis=0)
+    assert defined.mean() > 0.8  # t / b beyond the span's top only
+    lo, hi = stack[:, defined].min(axis=0), stack[:, defined].max(axis=0)
+    inside = (lo <= point[defined]) & (point[defined] <= hi)
+    assert inside.mean() > 0.8, inside.mean()
+    band = bs.bands(draws, levels=(0.9,))
+    assert "log10_H" in band and len(band["log10_H"]["median"]) == grid.log10_t.size

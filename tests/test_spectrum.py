@@ -279,3 +279,23 @@ def test_nnls_with_noise_fits_to_the_noise_level():
     assert choice.lam > choice0.lam  # GCV smooths more when the data are noisy
     with pytest.raises(ValueError, match="unknown regularisation rule"):
         sp.nnls_spectrum(log10_t, log10_E, E_eq, rule="magic")
+
+
+def test_log10_cumulative_on_interpolates_inside_the_grid_only():
+    # constant h over ln tau: the trapezoid is exact, H = E_eq + c (ln tau_top - ln tau)
+    tau = np.logspace(-2.0, 2.0, 41)
+    c, E_eq = 3.0, 2.0
+    spectrum = sp.Spectrum(
+        tau,
+        np.full(tau.size, c),
+        sp.cumulative_spectrum(tau, np.full(tau.size, c), E_eq),
+        E_eq,
+        "test",
+        sp.negative_report(tau, np.full(tau.size, c)),
+    )
+    x = np.array([-3.0, -1.5, 0.25, 2.0, 2.5])
+    got = sp.log10_cumulative_on(spectrum, x)
+    inside = np.log10(E_eq + c * np.log(10.0) * (2.0 - x[1:4]))
+    assert np.isnan(got[0]) and np.isnan(got[-1])  # beyond the span: not determined
+    # log-linear interpolation of a function linear in ln tau is exact
+    assert got[1:4] == pytest.approx(inside, rel=1e-12)

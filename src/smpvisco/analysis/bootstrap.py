@@ -92,6 +92,7 @@ import pandas as pd
 
 from smpvisco.core.errors import InputError
 from smpvisco.identification import dma
+from smpvisco.identification import spectrum as sp
 from smpvisco.identification.chain import (
     TIME_DOMAIN_FORMATS,
     Identification,
@@ -367,26 +368,41 @@ class ReplicateModel:
         return out
 
 
-def identification_predictions(result: Identification, log10_t) -> dict:
-    """What one identification gives before any sweep: shift factors, E(t), the card.
+def identification_predictions(result: Identification, log10_t, *, spectrum=None) -> dict:
+    """What one identification gives before any sweep: shift factors, E(t), the
+    spectrum, the card.
 
     Parameters
     ----------
     result : Identification
     log10_t : array_like
-        Reduced times (s) at T_ref for E(t).
+        Reduced times (s) at T_ref for E(t); also the relaxation times of the spectrum.
+    spectrum : dict, optional
+        The ``spectrum`` section (``grid_points_per_decade``, ``ss_method``): with it, the
+        Schwarzl-Staverman H(tau) of eq. 6 (with the card's E_eq) of the replicate's
+        polynomial, at tau = 10**log10_t (``log10_H``, NaN beyond the master curve's
+        span).
 
     Returns
     -------
     dict
         ``segment``, ``temperature_C``, ``log10_aT`` (per segment, in the shift table's
-        order), ``log10_E`` on the times, the Prony card (``card``: ``PronySeries.to_dict``;
-        and its ``tau``, ``E``) and the scalar moduli.
+        order), ``log10_E`` on the times, ``log10_H`` (with ``spectrum``), the Prony card
+        (``card``: ``PronySeries.to_dict``; and its ``tau``, ``E``) and the scalar moduli.
     """
     series = result.series
     factors = result.shift.factors
     t = 10.0 ** np.asarray(log10_t, dtype=float)
+    extra = {}
+    if spectrum is not None:
+        continuous = sp.schwarzl_staverman_spectrum(
+            result.poly, series.E_eq, spectrum["grid_points_per_decade"], spectrum["ss_method"]
+        )
+        H = sp.log10_cumulative_on(continuous, log10_t)
+        # None, not NaN, where H is undetermined: the predictions are JSON
+        extra["log10_H"] = [float(v) if np.isfinite(v) else None for v in H]
     return {
+        **extra,
         "segment": factors["segment"].astype(str).tolist(),
         "temperature_C": factors["temperature_C"].tolist(),
         "log10_aT": factors["log10_aT"].tolist(),
@@ -507,7 +523,7 @@ def run_replicates(
             dataset_format=dataset_format,
             shift_factors=factors,
         )
-        prediction = identification_predictions(result, log10_t)
+        prediction = identification_predictions(result, log10_t, spectrum=config["spectrum"])
         prediction["replicate"] = int(r)
         out.append(prediction)
     return out
@@ -520,7 +536,7 @@ def _stack(replicates: list[dict], key: str) -> np.ndarray:
     return np.vstack([np.pad(r, (0, width - r.size), constant_values=np.nan) for r in rows])
 
 
-ARRAY_KEYS = ("log10_aT", "log10_aT_fit", "log10_E", "storage_MPa", "tan_delta", "E")
+ARRAY_KEYS = ("log10_aT", "log10_aT_fit", "log10_E", "log10_H", "storage_MPa", "tan_delta", "E")
 
 
 def bands(replicates: list[dict], levels=(0.9, 0.95)) -> dict:
@@ -535,7 +551,7 @@ def bands(replicates: list[dict], levels=(0.9, 0.95)) -> dict:
     if len(replicates) < 2:
         raise InputError("bootstrap", f"{len(replicates)} replicates: at least 2 are needed")
     out = {"n_replicates": len(replicates), "levels": list(levels)}
-    stacks = {key: _stack(replicates, key) for key in ARRAY_KEYS}
+    stacks = {key: _stack(replicates, key) for key in ARRAY_KEYS if key in replicates[0]}
     names = sorted(replicates[0]["scalars"])
     stacks.update(
         {f"scalar:{name}": np.array([[p["scalars"][name] for p in replicates]]).T for name in names}
@@ -857,7 +873,10 @@ def with_total_bands(result: dict, discretisation: dict, model_form: dict | None
         ``result``, completed in place.
     """
     levels = [int(round(100 * level)) for level in result["levels"]]
-    keys = [*ARRAY_KEYS, *(k for k in result if k.startswith("scalar:"))]
+    keys = [
+        *(k for k in ARRAY_KEYS if k in result),
+        *(k for k in result if k.startswith("scalar:")),
+    ]
     model_form = model_form or {}
     for key in keys:
         entry = result[key]

@@ -288,6 +288,26 @@ def cumulative_spectrum(tau, h, E_eq):
     return E_eq + tail
 
 
+def log10_cumulative_on(spectrum: Spectrum, log10_tau) -> np.ndarray:
+    """log10 H at the relaxation times ``log10_tau``; NaN outside the spectrum's grid
+    (beyond the master curve's span H is not determined) and where H <= 0.
+
+    Parameters
+    ----------
+    spectrum : Spectrum
+    log10_tau : array_like
+        log10 of the relaxation times (s).
+
+    Returns
+    -------
+    ndarray
+    """
+    x = np.asarray(log10_tau, dtype=float)
+    H = np.interp(x, np.log10(spectrum.tau), spectrum.H, left=np.nan, right=np.nan)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(H > 0, np.log10(np.where(H > 0, H, 1.0)), np.nan)
+
+
 def schwarzl_staverman_spectrum(
     poly: LogPolynomial, E_eq: float, points_per_decade=50, method="paper"
 ) -> Spectrum:

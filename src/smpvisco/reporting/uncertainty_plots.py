@@ -75,19 +75,23 @@ PANELS = (
     ("log10_E", "time", r"$\Delta \log_{10} E$ [decades]", "(b) master curve of the card"),
     ("storage_MPa", "temperature", "E' / median - 1 [%]", "(c) storage modulus"),
     ("tan_delta", "temperature", r"$\Delta$ tan $\delta$", "(d) loss factor"),
+    ("log10_H", "tau", r"$\Delta \log_{10} H$ [decades]", "(e) cumulative spectrum H (eq. 6)"),
+    ("E", "term", "E_i / median - 1 [%]", "(f) Prony terms"),
 )
 
 
 def _deviation(key, entry, bound):
     median = np.asarray(entry["median"], dtype=float)
     value = np.asarray(entry[bound], dtype=float)
-    if key == "storage_MPa":
+    if key in ("storage_MPa", "E"):
         return 100.0 * (value / median - 1.0)
     return value - median
 
 
 def fig_uncertainty(bands: dict, *, dataset_label: str = ""):
-    """The bands of log10 a(T), E(t), E' and tan d, as deviations from their median.
+    """The bands of log10 a(T), E(t), E', tan d, the spectrum H(tau) and the card's
+    terms, as deviations from their median (panels without bands in ``bands`` stay
+    empty, e.g. H of bands made before it was banded).
 
     Parameters
     ----------
@@ -105,15 +109,20 @@ def fig_uncertainty(bands: dict, *, dataset_label: str = ""):
         "segment": (np.asarray(bands["temperature_C"]), "segment temperature [°C]"),
         "time": (np.asarray(bands["grid"]["log10_t"]), r"$\log_{10}\,t/a_T$ [s]"),
         "temperature": (np.asarray(bands["grid"]["temperatures_C"]), "temperature [°C]"),
+        "tau": (np.asarray(bands["grid"]["log10_t"]), r"$\log_{10}\,\tau$ [s]"),
+        "term": (np.arange(1, len(bands["E"]["median"]) + 1), "term i (tau descending)"),
     }
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7.5), constrained_layout=True)
+    fig, axes = plt.subplots(3, 2, figsize=(11, 10.5), constrained_layout=True)
     for ax, (key, axis, ylabel, title) in zip(axes.ravel(), PANELS, strict=True):
+        if key not in bands:
+            ax.set_axis_off()
+            continue
         x, xlabel = x_of[axis]
         entry = bands[key]
         for pct, alpha in zip(levels[::-1], (0.25, 0.5, 0.75), strict=False):
             lo = _deviation(key, entry, f"lo_{pct}")
             hi = _deviation(key, entry, f"hi_{pct}")
-            if axis == "segment":
+            if axis in ("segment", "term"):
                 ax.vlines(x, lo, hi, color="C0", alpha=alpha + 0.2, lw=3, label=f"{pct} %")
             else:
                 ax.fill_between(x, lo, hi, color="C0", alpha=alpha, lw=0, label=f"{pct} %")
