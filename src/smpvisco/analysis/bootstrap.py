@@ -1,18 +1,24 @@
 """Parametric bootstrap of the identification chain: bands on every identified quantity.
 
 Why parametric, and at which level. The ingest step resamples each raw segment on
-log-uniform bins and estimates, per file, the per-sample noise sigma_f of log10 E about a
-straight line within each bin (``noise_log10E_sample`` in the ingest report). Those
-straight-line fits are the local model of the raw data; drawing new raw samples from them
-with noise sigma_f and resampling again changes each resampled point by
-sigma_f / sqrt(n_i) z_i (n_i raw samples in the bin, z_i standard normal, independent).
-A replicate is therefore
+log-uniform bins and estimates, per file, the noise of one raw sample of log10 E from the
+scatter about a straight line within each bin, as the instrument makes it: a part relative
+to the stress and a part of fixed size, sigma(E)^2 = (s_rel^2 + (s_abs / E)^2) / ln(10)^2
+(``noise_log10E_model`` in the ingest report, :mod:`smpvisco.identification.noise_model`).
+Those straight-line fits are the local model of the raw data; drawing new raw samples from
+them and resampling again changes each resampled point by sigma(E_i) / sqrt(n_i) z_i (n_i
+raw samples in the bin, z_i standard normal, independent). The segment's temperature, the
+mean of its readings, is redrawn with its standard error, temperature_sd_C / sqrt(n_raw)
+(:func:`temperature_noise`). A replicate is therefore
 
-    log10 E*_i = log10 E_i + sigma_f / sqrt(n_i) z_i,
+    log10 E*_i = log10 E_i + sigma(E_i) / sqrt(n_i) z_i,   T*_k = T_k + se_T,k z'_k,
 
-and goes through the whole chain (shift, spectrum, staircase, sweep) with the same
-settings as the data. Residual resampling was not chosen because its residuals would come
-from a global model (shift + Prony) whose misfit is not noise and would be counted twice.
+and goes through the whole chain (shift, spectrum, card, sweep) with the same settings as
+the data, except that each neighbour pair's shift starts from the data's
+(:meth:`ReplicateModel.replicate_config`); its shift factors are carried back to the data's
+temperatures along its own shift function (:meth:`ReplicateModel.at_data_temperatures`).
+Residual resampling was not chosen because its residuals would come from a global model
+(shift + Prony) whose misfit is not noise and would be counted twice.
 
 Other input formats (:class:`ReplicateModel`). The same idea, at the level each format
 gives its data:

@@ -46,7 +46,10 @@ is linear in log-log) are one resampled point.  Averaging n raw samples reduces 
 by sqrt(n).  The per-sample noise of log10 E is estimated from the scatter about a straight
 line fitted in log-log within each bin holding >= 3 samples (pooled over the bins,
 n - 2 degrees of freedom each); the report gives it and the implied RMS noise of the
-resampled points.
+resampled points.  From the same bins' scatter, the report's ``noise_log10E_model`` gives
+the noise as the instrument makes it, a part relative to the stress and a part of fixed
+size (the force resolution), fitted per file by maximum likelihood
+(:mod:`smpvisco.identification.noise_model`): the bootstrap draws from it.
 
 Memory.  A regular file is never held as text: the header is read line by line, the
 data are scanned in blocks for blank and comment lines, and the cells are parsed in C
@@ -1536,7 +1539,8 @@ def _assemble(prepared, entries, opts: IngestOptions):
                     "time_s": time_r,
                     "modulus_MPa": modulus_r,
                     # raw samples behind each resampled point: its noise is the file's
-                    # per-sample noise / sqrt(n_samples) (the bootstrap draws from it)
+                    # per-sample noise at its modulus / sqrt(n_samples) (the bootstrap
+                    # draws from it)
                     "n_samples": entry.pop("_counts").astype(np.int64),
                 }
             )

@@ -940,13 +940,9 @@ def shift_segments(
         "chain_offset": est.chain_offset,
         "how": _reference_note(curves[ref], T_ref, on_grid=on_grid, offset=est.offset, n=T.size),
     }
-    fits = {
-        **{name: None if fit is None else fit.summary() for name, fit in laws.items()},
-        **{f"{name}_problem": why for name, why in problems.items()},
-        "selected": choice,
-        "selection_rule": selected_fit,
-    }
-    diagnostics = _diagnostics(curves, est, reference, fits)
+    diagnostics = _diagnostics(
+        curves, est, reference, _fits_record(laws, problems, choice, selected_fit)
+    )
     return ShiftResult(
         T_ref,
         factors,
@@ -959,6 +955,16 @@ def shift_segments(
         arrhenius=laws["arrhenius"],
         selected_fit=selected_fit,
     )
+
+
+def _fits_record(laws: dict, problems: dict, choice: str, selected_fit: str) -> dict:
+    """The ``fits`` block of the shift diagnostics: every law's summary and the choice."""
+    return {
+        **{name: None if fit is None else fit.summary() for name, fit in laws.items()},
+        **{f"{name}_problem": why for name, why in problems.items()},
+        "selected": choice,
+        "selection_rule": selected_fit,
+    }
 
 
 def _start_shifts(start, curves, source: str) -> dict | None:
