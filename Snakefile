@@ -95,14 +95,14 @@ if config["stages"]["membrane"]:
 
 
 # The bootstrap draws replicates from the measured noise of every input format
-# (docs/uncertainty.md); the strip bands only for a staircase card (common.smk).
+# (docs/uncertainty.md); the strip bands for every card route (common.smk).
 if UNCERTAINTY_RUNS:
 
     include: "workflow/rules/uncertainty.smk"
 
     # opt-in (`snakemake membrane_bands`): the membrane protocol on replicate cards, widened
-    # by the staircase's reference cards (as the strip bands: not for a least-squares card)
-    if config["stages"]["membrane"] and not config["prony_least_squares"]["card"]:
+    # by the reference cards of the card's route (as the strip bands)
+    if config["stages"]["membrane"]:
 
         include: "workflow/rules/membrane_bands.smk"
 

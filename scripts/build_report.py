@@ -31,6 +31,11 @@ with pipeline_step(snakemake) as log:
             "strip_uncertainty",
         )
     }
+    # what the report says about the noise model and the reference cards of the bands
+    bands = read_json(named.get("uncertainty_bands"))
+    metrics["uncertainty_notes"] = {
+        k: bands[k] for k in ("replicate_model", "references", "refined_terms") if k in bands
+    }
     figures = {int(k[3:]): Path(v) for k, v in named.items() if k.startswith("fig")}
     extra_figures = {
         k.removeprefix("extra_"): Path(v) for k, v in named.items() if k.startswith("extra_")

@@ -22,15 +22,17 @@ with pipeline_step(snakemake) as log:
         predictions(m, h, segment)
         for m, h in zip(inputs.replicate_metrics, inputs.replicate_holes, strict=True)
     ]
+    # no least-squares run: the card's route has no model-form reference
     runs = {
         name: predictions(inputs[f"{name}_metrics"], inputs[f"{name}_holes"], segment)
         for name in ("card", "refined", "least_squares")
+        if inputs[f"{name}_metrics"]
     }
     bands = membrane_bands(
         replicates,
         runs["card"],
         refined=runs["refined"],
-        least_squares=runs["least_squares"],
+        least_squares=runs.get("least_squares"),
         levels=snakemake.params.levels,
     )
     bands["resolution"] = resolution(

@@ -1,10 +1,10 @@
 """Snakemake adapter: replicate strip runs -> noise and total bands of the recovery curves
-and temperatures (total: widened by the card's differences from the refined and the
-least-squares card, run through the same protocols)."""
+and temperatures (total: widened by the card's differences from the reference cards of its
+route, run through the same protocols)."""
 
 import json
 
-from smpvisco.analysis.bootstrap import least_squares_card, refined_card
+from smpvisco.analysis.bootstrap import reference_cards_of_run
 from smpvisco.analysis.strip_bands import (
     strip_band_metrics,
     strip_bands,
@@ -13,7 +13,6 @@ from smpvisco.analysis.strip_bands import (
 )
 from smpvisco.core.io import atomic_write_json
 from smpvisco.core.provenance import pipeline_step
-from smpvisco.identification.prony import read_identification
 from smpvisco.mechanics.protocols import protocols_from_config
 
 with pipeline_step(snakemake) as log:
@@ -22,19 +21,21 @@ with pipeline_step(snakemake) as log:
         with open(path) as handle:
             replicates.extend(json.load(handle)["replicates"])
     bands = strip_bands(replicates, levels=snakemake.params.levels)
-    config, settings = snakemake.params.identification, snakemake.params.settings
+    settings = snakemake.params.settings
     protocols = protocols_from_config(snakemake.params.protocols)
-    master = read_identification(
-        snakemake.input.master_curve, snakemake.input.shift_fit, snakemake.input.fit
-    )
     with open(snakemake.input.prony) as handle:
         card = json.load(handle)
-    others = {
-        "refined": refined_card(*master, config, snakemake.params.refined_terms_factor),
-        "least_squares": least_squares_card(*master, config),
+    references = reference_cards_of_run(
+        snakemake.input, snakemake.params.identification, snakemake.params.refined_terms_factor
+    )
+    runs = {
+        name: None if c is None else strip_predictions(c, protocols, settings)
+        for name, c in references.as_dicts().items()
     }
-    runs = {name: strip_predictions(c.to_dict(), protocols, settings) for name, c in others.items()}
     bands = with_total_strip_bands(bands, strip_predictions(card, protocols, settings), **runs)
+    # as in bands.json: said only where the references are not the staircase's two
+    if references.notes:
+        bands["references"] = references.notes
     log.info("strip bands from %d replicates, with total bands", bands["n_replicates"])
     atomic_write_json(snakemake.output.bands, bands)
     atomic_write_json(snakemake.output.metrics, strip_band_metrics(bands))

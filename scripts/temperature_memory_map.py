@@ -1,16 +1,15 @@
 """Snakemake adapter: the temperature-memory map at one heating rate, with noise and total
-bands (total: widened by the refined and the least-squares card's maps)."""
+bands (total: widened by the maps of the reference cards of the card's route)."""
 
 import json
 
 import numpy as np
 import pandas as pd
 
-from smpvisco.analysis.bootstrap import least_squares_card, refined_card
+from smpvisco.analysis.bootstrap import reference_cards_of_run
 from smpvisco.analysis.strip_bands import map_protocols, map_table, map_with_bands
 from smpvisco.core.io import atomic_write_csv
 from smpvisco.core.provenance import pipeline_step
-from smpvisco.identification.prony import read_identification
 
 with pipeline_step(snakemake) as log:
     m = snakemake.params.map
@@ -34,17 +33,12 @@ with pipeline_step(snakemake) as log:
     replicate_tables = [
         map_table(r["card"], protocols, settings, parameter) for r in replicates[: m["replicates"]]
     ]
-    master = read_identification(
-        snakemake.input.master_curve, snakemake.input.shift_fit, snakemake.input.fit
+    references = reference_cards_of_run(
+        snakemake.input, snakemake.params.identification, snakemake.params.refined_terms_factor
     )
-    config = snakemake.params.identification
-    others = {
-        "refined": refined_card(*master, config, snakemake.params.refined_terms_factor),
-        "least_squares": least_squares_card(*master, config),
-    }
     other_tables = {
-        name: map_table(card.to_dict(), protocols, settings, parameter)
-        for name, card in others.items()
+        name: None if card is None else map_table(card, protocols, settings, parameter)
+        for name, card in references.as_dicts().items()
     }
     table = map_with_bands(point, replicate_tables, levels=m["levels"], **other_tables)
     log.info("map at %s degC/min:\n%s", snakemake.wildcards.rate, pd.DataFrame(table))

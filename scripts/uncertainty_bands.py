@@ -3,20 +3,17 @@ their metrics."""
 
 import json
 
-import pandas as pd
-
 from smpvisco.analysis.bootstrap import (
     PredictionGrid,
     band_metrics,
     bands,
-    reference_cards,
+    reference_cards_of_run,
     with_sweep,
     with_total_bands,
 )
 from smpvisco.core.io import atomic_write_json
 from smpvisco.core.provenance import pipeline_step
-from smpvisco.identification.chain import least_squares_route
-from smpvisco.identification.prony import PronySeries, read_identification
+from smpvisco.identification.prony import PronySeries
 
 with pipeline_step(snakemake) as log:
     replicates, log10_t, notes = [], None, {}
@@ -33,19 +30,7 @@ with pipeline_step(snakemake) as log:
     )
     replicates = [with_sweep(r, grid) for r in replicates]
     card = PronySeries.load_json(snakemake.input.prony)
-    master = read_identification(
-        snakemake.input.master_curve, snakemake.input.shift_fit, snakemake.input.fit
-    )
-    with open(snakemake.input.prony_metrics) as handle:
-        n_terms_grid = json.load(handle)["n_terms_requested"]
-    references = reference_cards(
-        master,
-        config,
-        u["refined_terms_factor"],
-        least_squares=least_squares_route(config),
-        n_terms_grid=n_terms_grid,
-        master_frequency=pd.read_csv(snakemake.input.master_frequency),
-    )
+    references = reference_cards_of_run(snakemake.input, config, u["refined_terms_factor"])
     errors = references.errors(card, grid)
     result = bands(replicates, levels=u["levels"])
     result = with_total_bands(result, errors["discretisation"], errors.get("model_form"))

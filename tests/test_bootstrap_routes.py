@@ -194,16 +194,23 @@ def test_references_of_a_staircase_card_on_sweeps_use_the_joint_least_squares_ca
 # --------------------------------------------------------------------------- end to end
 
 REPLICATES = {"uncertainty": {"replicates": 4, "replicates_per_job": 4}}
+# The strips on a least-squares card: the Nafion segments with that card, on the CI step
+# size and the small map of the SLURM test (2 strip replicates, 2 x 2 map from 2 replicate
+# cards), so that strip_bands and tm_map run with the route's references.
+LS_STRIPS = ("tests/config.ci.yaml", "tests/config.slurm.yaml")
+LS_CARD = {"prony_least_squares": {"card": True}}
+STRIP_TARGETS = ("results/uncertainty/strip_bands.json", "results/uncertainty/tm_map.csv")
 EXAMPLES = {
-    # name: (configfile or None for config.yaml alone, dataset.format, card route)
-    "staircase_segments": (None, "segments", "staircase"),
-    "acrylate": ("tests/config.virtual_acrylate.yaml", "segments", "least_squares"),
+    # name: (configfiles (none: config.yaml alone), dataset.format, card route)
+    "staircase_segments": ((), "segments", "staircase"),
+    "acrylate": (("tests/config.virtual_acrylate.yaml",), "segments", "least_squares"),
     "nafion_frequency": (
-        "tests/config.virtual_nafion_frequency.yaml",
+        ("tests/config.virtual_nafion_frequency.yaml",),
         "frequency",
         "least_squares",
     ),
-    "wlf_master": ("tests/config.virtual_wlf_master.yaml", "master_curve", "least_squares"),
+    "wlf_master": (("tests/config.virtual_wlf_master.yaml",), "master_curve", "least_squares"),
+    "least_squares_strips": (LS_STRIPS, "segments", "least_squares"),
 }
 
 
@@ -245,12 +252,16 @@ def run_config(workdir: Path) -> dict:
 @pytest.fixture(scope="module", params=sorted(EXAMPLES))
 def example(request, tmp_path_factory):
     name = request.param
-    configfile, dataset_format, route = EXAMPLES[name]
+    configfiles, dataset_format, route = EXAMPLES[name]
     workdir = make_workdir(tmp_path_factory.mktemp(name) / "run")
     override = workdir / "replicates.yaml"
-    override.write_text(json.dumps(REPLICATES))
-    files = [configfile] if configfile else []
-    snakemake(workdir, "results/uncertainty/bands.json", "--configfile", *files, str(override))
+    targets = ["results/uncertainty/bands.json"]
+    if configfiles == LS_STRIPS:
+        override.write_text(json.dumps({**LS_CARD, "uncertainty": {"replicates_per_job": 4}}))
+        targets += STRIP_TARGETS
+    else:
+        override.write_text(json.dumps(REPLICATES))
+    snakemake(workdir, *targets, "--configfile", *configfiles, str(override))
     return name, workdir, dataset_format, route
 
 
@@ -324,3 +335,31 @@ def test_replicates_do_not_depend_on_batching_for_frequency_sweeps(example, monk
     parts += bs.run_replicates(frame, report, config, log10_t, [2], **common)
     assert json.dumps(whole) == json.dumps(parts)
     assert whole[0]["card"] != whole[1]["card"]  # the replicates do differ
+
+
+@pytest.mark.slow
+def test_strip_bands_and_map_of_a_least_squares_card_use_its_references(example):
+    """strip_bands and tm_map on a least-squares card: the total band widens by the 4 N
+    least-squares card alone, the model-form error is absent (null), not zero."""
+    name, workdir, _, route = example
+    if EXAMPLES[name][0] != LS_STRIPS:
+        pytest.skip("the strips run on the Nafion segments with a least-squares card only")
+    bands = json.loads((workdir / "results/uncertainty/strip_bands.json").read_text())
+    assert bands["n_replicates"] == 2 and route == "least_squares"
+    assert bands["references"]["model_form_reference"].startswith("none")
+    n_card = json.loads((workdir / "results/prony/metrics.json").read_text())["n_terms_requested"]
+    assert f"on {4 * n_card} grid terms" in bands["references"]["discretisation_reference"]
+    t10 = bands["cases"]["tme_155"]["T_recovery_10_C"]
+    assert t10["model_form_error"] is None
+    assert t10["total_error"] == t10["discretisation_error"]
+    assert 0.0 < t10["discretisation_error"][0] < 5.0  # a measured, finite difference
+    for side, sign in (("lo", -1.0), ("hi", 1.0)):
+        widened = t10[f"{side}_90"][0] + sign * t10["discretisation_error"][0]
+        assert t10[f"total_{side}_90"][0] == pytest.approx(widened)
+    metrics = json.loads((workdir / "results/uncertainty/strip_metrics.json").read_text())
+    assert metrics["tme_155_T_recovery_10_C"]["model_form_error"] is None
+    table = pd.read_csv(workdir / "results/uncertainty/tm_map.csv")
+    assert len(table) == 4 and not any("model_form" in c for c in table.columns)
+    error, lo = table["T_recovery_10_C_discretisation_error"], table["T_recovery_10_C_lo_90"]
+    assert np.all(np.isfinite(error)) and np.all(error >= 0)
+    assert np.allclose(table["T_recovery_10_C_total_lo_90"], lo - error)

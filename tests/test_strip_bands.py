@@ -98,6 +98,31 @@ def test_total_strip_bands_widen_by_the_larger_card_error():
     assert sb.strip_band_metrics(bands)["a_T_recovery_10_C"]["total_hi_90"] == 148.0
 
 
+def test_without_a_model_form_reference_the_total_widens_by_the_discretisation_alone():
+    """A least-squares card has no model-form reference (bootstrap.reference_cards): its
+    total band is the noise band widened by |card - refined card| only, and the entries say
+    that the model-form error is absent rather than zero."""
+    bands = sb.strip_bands([replicate(float(s)) for s in range(101)], levels=(0.9,))
+    point, refined = replicate(50.0), replicate(48.0)
+    refined["cases"]["a"]["curve_strain"] = [0.5 - 50.0 / 100 + 0.02, 0.4]
+    sb.with_total_strip_bands(bands, point, refined=refined, least_squares=None)
+    t10 = bands["cases"]["a"]["T_recovery_10_C"]
+    assert t10["discretisation_error"] == [2.0] and t10["model_form_error"] is None
+    assert t10["total_error"] == [2.0]
+    assert t10["total_lo_90"] == pytest.approx([55.0 - 2.0])
+    assert t10["total_hi_90"] == pytest.approx([145.0 + 2.0])
+    curve = bands["cases"]["a"]["curve_strain"]
+    assert curve["total_error"] == pytest.approx([0.02, 0.0]) and curve["model_form_error"] is None
+    assert bands["separation_C"]["total_error"] == [2.0]
+    metrics = sb.strip_band_metrics(bands)["a_T_recovery_10_C"]
+    assert metrics["model_form_error"] is None and metrics["total_hi_90"] == 147.0
+    # the same numbers as a staircase whose model-form error is never the larger one
+    staircase = sb.strip_bands([replicate(float(s)) for s in range(101)], levels=(0.9,))
+    sb.with_total_strip_bands(staircase, point, refined=refined, least_squares=replicate(49.0))
+    for key in ("total_lo_90", "total_hi_90", "discretisation_error"):
+        assert staircase["cases"]["a"]["T_recovery_10_C"][key] == t10[key]
+
+
 def test_map_with_bands_adds_interval_columns():
     point = [{"programming_C": 60.0, "T_recovery_10_C": 45.0, "shape_fixity": 0.2}]
     replicates = [[{**point[0], "T_recovery_10_C": 40.0 + k}] for k in range(11)]
@@ -113,6 +138,13 @@ def test_map_with_bands_adds_interval_columns():
     )
     assert row["T_recovery_10_C_discretisation_error"] == pytest.approx(1.0)
     assert row["T_recovery_10_C_model_form_error"] == pytest.approx(0.5)
+    assert row["T_recovery_10_C_total_lo_90"] == pytest.approx(39.5)
+    assert row["T_recovery_10_C_total_hi_90"] == pytest.approx(50.5)
+    # no model-form reference (a least-squares card): no model-form column, the total band
+    # widened by the discretisation error alone
+    (row,) = sb.map_with_bands(point, replicates, levels=(0.9,), refined=refined)
+    assert "T_recovery_10_C_model_form_error" not in row
+    assert row["T_recovery_10_C_discretisation_error"] == pytest.approx(1.0)
     assert row["T_recovery_10_C_total_lo_90"] == pytest.approx(39.5)
     assert row["T_recovery_10_C_total_hi_90"] == pytest.approx(50.5)
 
@@ -175,3 +207,50 @@ def test_identical_cards_give_a_zero_width_band():
     # a stiffer viscous part fixes more strain: the curve of another card differs
     other = sb.strip_predictions(small_card(40.0), protocols, settings)
     assert other["cases"]["tme"]["shape_fixity"] > runs[0]["cases"]["tme"]["shape_fixity"]
+
+
+def test_least_squares_card_references_are_its_route_on_four_times_the_terms():
+    """The strip bands, the map and the membrane bands take the references of the card's
+    route (bootstrap.reference_cards_of_run -> reference_cards): for a least-squares card,
+    the least-squares card on a grid of 4 N terms (tau not refined) and no model-form
+    reference. Checked on a master curve of a known two-plateau relaxation: the reference
+    has 4 N log-uniform times and fits the curve better than the N-term card it refines
+    (a finer grid fits at least as well; its discretisation error is what it is for)."""
+    from smpvisco.analysis import bootstrap as bs
+    from smpvisco.identification.chain import least_squares_card_of_route
+    from smpvisco.identification.shift import ShiftFunction
+    from smpvisco.identification.spectrum import fit_log_polynomial
+
+    log10_t = np.linspace(-4.0, 6.0, 201)
+    t = 10.0**log10_t
+    # relaxation from 1000 to 3 MPa over a broad spectrum, with a second small step
+    tau = 10.0 ** np.linspace(-4.0, 6.0, 60)
+    weights = np.exp(-0.5 * ((np.log10(tau) - 1.0) / 1.5) ** 2)
+    weights += 0.05 * np.exp(-0.5 * ((np.log10(tau) - 4.5) / 0.4) ** 2)
+    E = 3.0 + 997.0 * (weights / weights.sum()) @ np.exp(-t[None, :] / tau[:, None])
+    log10_E = np.log10(E)
+    shift = ShiftFunction.from_dict({"kind": "wlf", "C1": 10.0, "C2": 50.0, "T_ref": 100.0})
+    master = (log10_t, log10_E, shift, fit_log_polynomial(log10_t, log10_E, 7))
+    config = {
+        **CONFIG,
+        "mastercurve": {**CONFIG["mastercurve"], "T_ref": 100.0},
+        "prony_least_squares": {**CONFIG["prony_least_squares"], "card": True, "n_terms": 6},
+    }
+    refs = bs.reference_cards(master, config, 4, least_squares=True, n_terms_grid=6)
+    assert refs.model_form is None and refs.as_dicts()["least_squares"] is None
+    assert refs.notes["card_route"] == "least_squares"
+    assert refs.notes["model_form_reference"].startswith("none")
+    refined = refs.refined
+    assert len(refined.tau) == 24
+    spacing = np.diff(np.log10(refined.tau))
+    assert np.allclose(spacing, spacing[0])  # the grid, not refined times
+    assert refs.as_dicts()["refined"] == refined.to_dict()
+    card, n_grid = least_squares_card_of_route(
+        (log10_t, log10_E), shift, config, poly=master[3], source="card"
+    )
+    assert n_grid == 6
+
+    def rms(series):
+        return np.sqrt(np.mean((np.log10(series.relaxation_modulus(t)) - log10_E) ** 2))
+
+    assert rms(refined) < rms(card)

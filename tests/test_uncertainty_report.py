@@ -74,6 +74,77 @@ def test_strip_rows_judge_separation_and_merge():
     assert "n_replicates" not in rows
 
 
+# --- the section says the run's noise model and references --------------------------------
+
+FREQUENCY = {
+    "data": "frequency sweeps: log10 E', log10 E'' + per-sweep, per-channel sigma z "
+    "(residual of the smooth polynomial), E'/E'' correlated as measured",
+    "correlation": 0.0142,
+}
+MASTER = {
+    "data": "given master curve (time domain): + sigma z per point, sigma from the "
+    "residuals of the local cubic through the neighbours",
+    "shift": "given shift factors drawn with their log10_aT_std",
+}
+LS_REFERENCES = {
+    "card_route": "least_squares",
+    "discretisation_reference": "least-squares card on 68 grid terms (4 x 17), tau not refined",
+    "model_form_reference": "none: no independent route fits the data better",
+}
+
+
+def test_the_section_names_the_noise_model_of_each_input_format():
+    # raw segments (and long tables): no replicate_model in bands.json
+    assert "sigma_f per file" in us.noise_model_text(None)
+    sweeps = us.noise_model_text(FREQUENCY)
+    assert "frequency sweeps" in sweeps and "correlated" in sweeps and "0.0142" in sweeps
+    assert "sigma_f" not in sweeps
+    master = us.noise_model_text(MASTER)
+    assert "given master curve" in master and "drawn with their log10_aT_std" in master
+    held = us.noise_model_text({**MASTER, "shift": "none given: a(T) = 1 held fixed"})
+    assert "a(T) = 1 held fixed" in held
+
+
+def test_the_section_names_the_references_of_the_total_band():
+    staircase = us.references_text(None, 112)
+    assert "staircase" in staircase and "least-squares card" in staircase
+    assert "112 terms" in staircase and "larger of two" in staircase
+    ls = us.references_text(LS_REFERENCES)
+    assert "discretisation error alone" in ls and "68 grid terms" in ls
+    assert "no model-form reference" in ls and "larger of" not in ls
+    html_text = us.uncertainty_section(
+        {"n_replicates": 4},
+        {"n_replicates": 2, "tme_155_T_recovery_10_C": {"median": 1.0}},
+        {},
+        None,
+        notes={"replicate_model": FREQUENCY, "references": LS_REFERENCES},
+    )
+    assert "frequency sweeps" in html_text and "discretisation error alone" in html_text
+    assert "sigma_f" not in html_text and us.TOTAL in html_text
+    assert "2 replicate cards" in html_text
+    # a staircase on raw segments, as bands.json of the default run says (nothing)
+    default = us.uncertainty_section({"n_replicates": 50}, {}, {}, None)
+    assert "sigma_f per file" in default and "larger of two" in default
+
+
+def test_modelling_choices_show_the_settings_of_the_card_route():
+    from smpvisco.reporting.report import modelling_choices
+
+    config = yaml.safe_load(open(REPO / "config.yaml"))
+    config.pop("membrane")  # its rows need the schema's defaults, and are not at issue
+    topics = {r["topic"]: r for r in modelling_choices(config)}
+    assert "source of H for the staircase" in topics and "material card" not in topics
+    assert topics["number of terms N"]["where"].endswith("prony.n_terms")
+    config["prony_least_squares"] = {**config["prony_least_squares"], "card": True}
+    topics = {r["topic"]: r for r in modelling_choices(config)}
+    assert "least squares" in topics["material card"]["choice"]
+    assert not {"source of H for the staircase", "negative staircase terms"} & set(topics)
+    n_terms = topics["number of terms N"]
+    assert n_terms["where"].endswith("prony_least_squares.n_terms")
+    assert "RMS log10 E <= 0.004" in n_terms["choice"]
+    assert "freed" in topics["relaxation times"]["choice"]
+
+
 # --- the claims table carries the bands ---------------------------------------------------
 
 

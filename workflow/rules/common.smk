@@ -71,6 +71,7 @@ def report_inputs(wildcards):
     if UNCERTAINTY_RUNS:
         named.update(
             uncertainty=rules.uncertainty_bands.output.metrics,
+            uncertainty_bands=rules.uncertainty_bands.output.bands,
             extra_uncertainty=rules.plot_uncertainty.output.figure,
         )
         if STRIP_BANDS_RUN:
@@ -92,15 +93,11 @@ def report_inputs(wildcards):
 # only the `case` wildcard get every strip case; rules files register the others here.
 PROVENANCE_EXPANSIONS = {}
 # The bootstrap has a noise model for every input format and replays the card of either
-# route (smpvisco.analysis.bootstrap). The strip bands widen by the staircase's reference
-# cards (scripts/strip_bands.py, temperature_memory_map.py): with a least-squares card
-# they would be the wrong references, so the strip bands run for the staircase only.
+# route (smpvisco.analysis.bootstrap). The strip bands and the temperature-memory map widen
+# by the reference cards of the card's route (bootstrap.reference_cards: a least-squares
+# card has no model-form reference), so they run for every route when the strips do.
 UNCERTAINTY_RUNS = config["stages"]["uncertainty"]
-STRIP_BANDS_RUN = (
-    UNCERTAINTY_RUNS
-    and config["stages"]["strips"]
-    and not config["prony_least_squares"]["card"]
-)
+STRIP_BANDS_RUN = UNCERTAINTY_RUNS and config["stages"]["strips"]
 
 
 def identification_bands(wildcards):
@@ -192,8 +189,9 @@ def strip_band_settings():
 def coverage_strip_settings():
     """The temperature-memory runs of the coverage study (None: not judged)."""
     replicates = config["uncertainty"]["coverage"]["strip_replicates"]
-    # as for the strip bands: the strips' total bands need the staircase's references
-    if not (STRIP_BANDS_RUN and replicates):
+    # the coverage study judges the strips with the staircase's two references only
+    # (smpvisco.analysis.coverage); the strip bands themselves run for every route
+    if not (STRIP_BANDS_RUN and replicates) or config["prony_least_squares"]["card"]:
         return None
     family = config["recovery"]["claims"]["temperature_memory_family"]
     level = min(config["recovery"]["metrics"]["levels"])

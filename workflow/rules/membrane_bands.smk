@@ -9,6 +9,10 @@ MEMBRANE_REPLICATES = list(
     range(min(UNCERTAINTY["membrane"]["replicates"], UNCERTAINTY["replicates"]))
 )
 MEMBRANE_REPLICATE_CARDS = [f"replicate_{r}" for r in MEMBRANE_REPLICATES]
+# the reference cards of the card's route (bootstrap.reference_cards): a least-squares card
+# has a refined one (discretisation) and no model-form reference
+MEMBRANE_MODEL_FORM = not config["prony_least_squares"]["card"]
+MEMBRANE_REFERENCES = ["refined"] + (["least_squares"] if MEMBRANE_MODEL_FORM else [])
 PROVENANCE_EXPANSIONS.update(
     membrane_replicate_card=[],
     membrane_reference_cards=[],
@@ -41,11 +45,14 @@ rule membrane_replicate_card:
 rule membrane_reference_cards:
     input:
         master_curve=rules.shift_mastercurve.output.master_curve,
+        master_frequency=rules.shift_mastercurve.output.master_frequency,
         shift_fit=rules.shift_mastercurve.output.shift_fit,
         fit=rules.compute_spectrum.output.fit,
+        prony_metrics=rules.discretise_prony.output.metrics,
     output:
-        refined="results/uncertainty/membrane/cards/refined.json",
-        least_squares="results/uncertainty/membrane/cards/least_squares.json",
+        cards=expand(
+            "results/uncertainty/membrane/cards/{name}.json", name=MEMBRANE_REFERENCES
+        ),
         provenance="results/provenance/membrane_reference_cards.json",
     log:
         "logs/membrane_reference_cards.log",
@@ -57,6 +64,7 @@ rule membrane_reference_cards:
             "mastercurve", "spectrum", "prony", "prony_least_squares"
         ),
         refined_terms_factor=UNCERTAINTY["refined_terms_factor"],
+        names=MEMBRANE_REFERENCES,
     script:
         "../../scripts/membrane_reference_cards.py"
 
@@ -98,11 +106,15 @@ rule collect_membrane_bands:
             card="refined"
         ),
         refined_holes=rules.simulate_membrane_card.output.holes.format(card="refined"),
-        least_squares_metrics=rules.simulate_membrane_card.output.metrics.format(
-            card="least_squares"
+        least_squares_metrics=(
+            rules.simulate_membrane_card.output.metrics.format(card="least_squares")
+            if MEMBRANE_MODEL_FORM
+            else []
         ),
-        least_squares_holes=rules.simulate_membrane_card.output.holes.format(
-            card="least_squares"
+        least_squares_holes=(
+            rules.simulate_membrane_card.output.holes.format(card="least_squares")
+            if MEMBRANE_MODEL_FORM
+            else []
         ),
         card_metrics=rules.simulate_membrane.output.metrics,
         card_holes=rules.simulate_membrane.output.holes,

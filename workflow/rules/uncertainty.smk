@@ -157,7 +157,7 @@ if config["evaluation"]["truth"]:
             rules.coverage_table.output.table,
 
 
-if STRIP_BANDS_RUN:  # common.smk: not for a least-squares card
+if STRIP_BANDS_RUN:  # common.smk: every card route, when the strips run
     STRIP_BATCHES = BOOTSTRAP_BATCHES[
         : -(-UNCERTAINTY["strips"]["replicates"] // UNCERTAINTY["replicates_per_job"])
     ]
@@ -193,7 +193,9 @@ if STRIP_BANDS_RUN:  # common.smk: not for a least-squares card
                 rules.simulate_replicate_strips.output.strips, batch=STRIP_BATCHES
             ),
             prony=rules.discretise_prony.output.prony,
+            prony_metrics=rules.discretise_prony.output.metrics,
             master_curve=rules.shift_mastercurve.output.master_curve,
+            master_frequency=rules.shift_mastercurve.output.master_frequency,
             shift_fit=rules.shift_mastercurve.output.shift_fit,
             fit=rules.compute_spectrum.output.fit,
         output:
@@ -225,7 +227,9 @@ if STRIP_BANDS_RUN:  # common.smk: not for a least-squares card
                     : -(-MAP["replicates"] // UNCERTAINTY["replicates_per_job"])
                 ],
             ),
+            prony_metrics=rules.discretise_prony.output.metrics,
             master_curve=rules.shift_mastercurve.output.master_curve,
+            master_frequency=rules.shift_mastercurve.output.master_frequency,
             shift_fit=rules.shift_mastercurve.output.shift_fit,
             fit=rules.compute_spectrum.output.fit,
         output:

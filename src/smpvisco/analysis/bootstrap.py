@@ -84,6 +84,7 @@ data) gets other references (:func:`reference_cards`):
 
 from __future__ import annotations
 
+import json
 import warnings
 from dataclasses import dataclass, replace
 
@@ -97,9 +98,10 @@ from smpvisco.identification.chain import (
     Identification,
     identify,
     least_squares_card_of_route,
+    least_squares_route,
 )
 from smpvisco.identification.master_input import read_shift_factors, temperature_range
-from smpvisco.identification.prony import PronySeries, prony_from_config
+from smpvisco.identification.prony import PronySeries, prony_from_config, read_identification
 from smpvisco.identification.prony_fit import least_squares_from_config
 
 # scalars read off the predicted sweep -> their keys in dma.transition_metrics
@@ -669,6 +671,14 @@ class ReferenceCards:
         """:func:`card_errors` of ``card`` against these references."""
         return card_errors(card, refined=self.refined, least_squares=self.model_form, grid=grid)
 
+    def as_dicts(self) -> dict:
+        """The cards as ``PronySeries.to_dict`` dicts, keyed as the strip bands take them
+        (``smpvisco.analysis.strip_bands.with_total_strip_bands``): ``refined`` (the
+        discretisation reference) and ``least_squares`` (the model-form reference; None
+        where the route has none)."""
+        model_form = None if self.model_form is None else self.model_form.to_dict()
+        return {"refined": self.refined.to_dict(), "least_squares": model_form}
+
 
 def reference_cards(master, config: dict, factor: int, **route) -> ReferenceCards:
     """The reference cards of the configured route.
@@ -737,6 +747,40 @@ def reference_cards(master, config: dict, factor: int, **route) -> ReferenceCard
         "the discretisation error only",
     }
     return ReferenceCards(refined, None, notes)
+
+
+def reference_cards_of_run(files, config: dict, factor: int) -> ReferenceCards:
+    """:func:`reference_cards` of the workflow's card, from the run's artifacts: the one
+    place the uncertainty steps (strip bands, temperature-memory map, membrane bands) get
+    their references from, so that every route gets its own.
+
+    Parameters
+    ----------
+    files : mapping
+        Paths ``master_curve``, ``shift_fit``, ``fit`` (``results/mastercurve``,
+        ``results/spectrum``), ``prony_metrics`` (``results/prony/metrics.json``: the N of
+        the card's grid) and ``master_frequency`` (shifted E', E''; header only for
+        time-domain inputs).
+    config : dict
+        Sections ``mastercurve``, ``spectrum``, ``prony``, ``prony_least_squares``.
+    factor : int
+        ``uncertainty.refined_terms_factor``.
+
+    Returns
+    -------
+    ReferenceCards
+    """
+    master = read_identification(files["master_curve"], files["shift_fit"], files["fit"])
+    with open(files["prony_metrics"]) as handle:
+        n_terms_grid = json.load(handle)["n_terms_requested"]
+    return reference_cards(
+        master,
+        config,
+        factor,
+        least_squares=least_squares_route(config),
+        n_terms_grid=n_terms_grid,
+        master_frequency=pd.read_csv(files["master_frequency"]),
+    )
 
 
 def _card_predictions(series, grid: PredictionGrid) -> dict:

@@ -2,12 +2,13 @@
 
 The FE membrane protocol (``smpvisco.fe.driver``) is run on the Prony card of each of the
 first ``uncertainty.membrane.replicates`` bootstrap replicates (``smpvisco.analysis.
-bootstrap``), on the workflow's card, and on the refined and the least-squares card of the
-same master curve. The bands are those of the strip predictions
-(``smpvisco.analysis.strip_bands``) with the membrane as one more case: percentile bands of
-the replicates (noise), and the total band, the noise band widened on each side by the
-larger of |card - refined card| (discretisation) and |card - least-squares card| (model
-form).
+bootstrap``), on the workflow's card, and on the reference cards of its route
+(``smpvisco.analysis.bootstrap.reference_cards``). The bands are those of the strip
+predictions (``smpvisco.analysis.strip_bands``) with the membrane as one more case:
+percentile bands of the replicates (noise), and the total band, the noise band widened on
+each side by the larger of |card - refined card| (discretisation) and |card -
+least-squares card| (model form; a least-squares card has no model-form reference and
+widens by the discretisation error alone).
 
 Resolution. The claim temperatures are read off the output increments of the heating
 segment (2 degC at the default 1 degC/min and ``max_temperature_increment_C``).
@@ -125,7 +126,7 @@ def _flat(entry: dict) -> dict:
 
 
 def membrane_bands(
-    replicates: list[dict], point: dict, *, refined: dict, least_squares: dict, levels
+    replicates: list[dict], point: dict, *, refined: dict, least_squares: dict | None, levels
 ) -> dict:
     """Noise and total bands of every :func:`membrane_predictions` quantity.
 
@@ -134,7 +135,11 @@ def membrane_bands(
     replicates : list of dict
         :func:`membrane_predictions` of each replicate card's run.
     point, refined, least_squares : dict
-        The same of the workflow's card, the refined card and the least-squares card.
+        The same of the workflow's card and of its reference cards
+        (``smpvisco.analysis.bootstrap.reference_cards``): the refined card
+        (discretisation) and the least-squares card (model form; None for a least-squares
+        card, which has no model-form reference: ``model_form_error`` is then None and the
+        total band widens by the discretisation error alone).
     levels : sequence of float
         Central band levels (0.9: the 5-95 % percentiles).
 
@@ -154,7 +159,7 @@ def membrane_bands(
         bands,
         {"cases": {CASE: point}},
         refined={"cases": {CASE: refined}},
-        least_squares={"cases": {CASE: least_squares}},
+        least_squares=None if least_squares is None else {"cases": {CASE: least_squares}},
     )
     return {
         "n_replicates": bands["n_replicates"],

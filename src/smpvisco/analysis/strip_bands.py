@@ -6,9 +6,13 @@ temperatures read off them (T at 10/50/90 % recovery, the separation and merge t
 of the dual-programming pairs) that the data's noise causes. Percentile bands as for the
 identification, and beside them the "total" band: the noise band widened by the card's
 deterministic errors, estimated as for the identification by running the same protocols on
-the refined card (discretisation) and on the least-squares card (model form) of the same
-master curve (:func:`with_total_strip_bands`). The strip simulation's own time-step error
-is reported beside them by the half-step convergence of the point estimate, not added.
+the reference cards of the card's route (``smpvisco.analysis.bootstrap.reference_cards``):
+for a staircase card the refined card (discretisation) and the least-squares card (model
+form) of the same master curve; for a least-squares card the least-squares card on four
+times the terms (discretisation) and no model-form reference, so that its total band
+widens by the discretisation error alone (:func:`with_total_strip_bands`). The strip
+simulation's own time-step error is reported beside them by the half-step convergence of
+the point estimate, not added.
 
 The temperature-memory map runs the temperature-memory template over a grid of
 programming temperatures and heating rates: the paper's claim 4 (recovery starts higher for
@@ -160,12 +164,13 @@ def _errors(point, reference, keys) -> dict:
 
 def _widen(entry: dict, errors: dict, point, levels) -> None:
     """``entry`` (a percentile band) completed with the point value, both errors and the
-    total band: the noise band widened by the larger error."""
+    total band: the noise band widened by the larger error (a model-form error of None,
+    no reference of that kind: by the discretisation error alone, and recorded as None)."""
     discretisation, model_form = errors["discretisation"], errors["model_form"]
-    widen = np.fmax(discretisation, model_form)
+    widen = discretisation if model_form is None else np.fmax(discretisation, model_form)
     entry["card"] = np.atleast_1d(np.asarray(point, dtype=float)).tolist()
     entry["discretisation_error"] = discretisation.tolist()
-    entry["model_form_error"] = model_form.tolist()
+    entry["model_form_error"] = None if model_form is None else model_form.tolist()
     entry["total_error"] = widen.tolist()
     for level in levels:
         pct = int(round(100 * level))
@@ -173,21 +178,28 @@ def _widen(entry: dict, errors: dict, point, levels) -> None:
         entry[f"total_hi_{pct}"] = (np.asarray(entry[f"hi_{pct}"]) + widen).tolist()
 
 
-def with_total_strip_bands(bands: dict, point: dict, *, refined: dict, least_squares: dict):
+def with_total_strip_bands(
+    bands: dict, point: dict, *, refined: dict, least_squares: dict | None = None
+) -> dict:
     """The strip bands with ``total_lo_<pct>`` / ``total_hi_<pct>`` beside the noise band.
 
     As for the identification (``smpvisco.analysis.bootstrap``): the card's deterministic
-    errors are its differences from the refined card (discretisation) and from the
-    least-squares card (model form) of the same master curve, run through the same
-    protocols; the noise band is widened on each side by the larger of the two.
+    errors are its differences from the reference cards of its route, run through the same
+    protocols: ``refined`` (discretisation) and ``least_squares`` (model form); the noise
+    band is widened on each side by the larger of the two. A route without a model-form
+    reference (a least-squares card, ``bootstrap.reference_cards``) widens by the
+    discretisation error alone, and its entries say ``model_form_error: None``.
 
     Parameters
     ----------
     bands : dict
         :func:`strip_bands`.
-    point, refined, least_squares : dict
-        :func:`strip_predictions` of the workflow's card, the refined card and the
-        least-squares card.
+    point, refined : dict
+        :func:`strip_predictions` of the workflow's card and of the discretisation
+        reference (the refined card of the route).
+    least_squares : dict or None
+        :func:`strip_predictions` of the model-form reference (the staircase's
+        least-squares card); None: the route has none.
 
     Returns
     -------
@@ -197,21 +209,25 @@ def with_total_strip_bands(bands: dict, point: dict, *, refined: dict, least_squ
         ``total_error``.
     """
     levels = bands["levels"]
+    others = {"discretisation": refined, "model_form": least_squares}
+
+    def errors_of(ours: dict, reference_of, keys) -> dict:
+        return {
+            kind: None if other is None else _errors(ours, reference_of(other), keys)
+            for kind, other in others.items()
+        }
+
     for case, entry in bands["cases"].items():
         keys = [k for k in entry if k not in ("curve_x", "curve_x_name")]
-        errors = {
-            kind: _errors(point["cases"][case], other["cases"].get(case, {}), keys)
-            for kind, other in (("discretisation", refined), ("model_form", least_squares))
-        }
+        ours = point["cases"][case]
+        errors = errors_of(ours, lambda other, c=case: other["cases"].get(c, {}), keys)
         for key in keys:
-            by_kind = {kind: errors[kind][key] for kind in errors}
-            _widen(entry[key], by_kind, point["cases"][case][key], levels)
+            by_kind = {kind: None if e is None else e[key] for kind, e in errors.items()}
+            _widen(entry[key], by_kind, ours[key], levels)
     for key in ("separation_C", "merge_C"):
         if key in bands:
-            by_kind = {
-                kind: _errors(point, other, [key])[key]
-                for kind, other in (("discretisation", refined), ("model_form", least_squares))
-            }
+            errors = errors_of(point, lambda other: other, [key])
+            by_kind = {kind: None if e is None else e[key] for kind, e in errors.items()}
             _widen(bands[key], by_kind, point.get(key, np.nan), levels)
     return bands
 
@@ -272,6 +288,16 @@ def map_table(card: dict, protocols: dict, settings: dict, parameter: str) -> li
     return rows
 
 
+def _map_errors(point: list[dict], key: str, others: dict) -> dict:
+    """|point - reference| of column ``key`` per row, for each reference kind given."""
+    ours = np.array([row[key] for row in point], dtype=float)
+    return {
+        kind: np.abs(ours - np.array([row[key] for row in other], dtype=float))
+        for kind, other in others.items()
+        if other is not None
+    }
+
+
 def map_with_bands(
     point: list[dict],
     replicates: list[list[dict]],
@@ -282,10 +308,13 @@ def map_with_bands(
 ) -> list[dict]:
     """The point map with percentile columns ``<T key>_lo_<pct>`` / ``_hi_<pct>`` per row.
 
-    Given the maps of the refined and the least-squares card (:func:`map_table` on the same
-    protocols), also ``<T key>_discretisation_error``, ``_model_form_error`` and the total
-    band ``<T key>_total_lo_<pct>`` / ``_total_hi_<pct>``: the noise band widened by the
-    larger error, as for the strip bands (:func:`with_total_strip_bands`).
+    Given the map of the discretisation reference (``refined``: :func:`map_table` of the
+    route's refined card on the same protocols), also ``<T key>_discretisation_error`` and
+    the total band ``<T key>_total_lo_<pct>`` / ``_total_hi_<pct>``: the noise band widened
+    by the larger error, as for the strip bands (:func:`with_total_strip_bands`). With the
+    map of the model-form reference (``least_squares``) also ``<T key>_model_form_error``;
+    a route without one (a least-squares card) has no such column, and its total band
+    widens by the discretisation error alone.
     """
     keys = [k for k in point[0] if k.startswith("T_recovery_") or k == "shape_fixity"]
     rows = [dict(row) for row in point]
@@ -299,17 +328,13 @@ def map_with_bands(
                 continue
             for row, value in zip(rows, column, strict=True):
                 row[f"{key}_{pct_key}"] = value
-        if refined is None or least_squares is None:
+        if refined is None:
             continue
-        ours = np.array([row[key] for row in point], dtype=float)
-        errors = {
-            kind: np.abs(ours - np.array([row[key] for row in other], dtype=float))
-            for kind, other in (("discretisation", refined), ("model_form", least_squares))
-        }
-        widen = np.fmax(errors["discretisation"], errors["model_form"])
+        errors = _map_errors(point, key, {"discretisation": refined, "model_form": least_squares})
+        widen = np.fmax.reduce(list(errors.values()))
         for i, row in enumerate(rows):
-            row[f"{key}_discretisation_error"] = float(errors["discretisation"][i])
-            row[f"{key}_model_form_error"] = float(errors["model_form"][i])
+            for kind, error in errors.items():
+                row[f"{key}_{kind}_error"] = float(error[i])
             for level in levels:
                 pct = int(round(100 * level))
                 row[f"{key}_total_lo_{pct}"] = row[f"{key}_lo_{pct}"] - float(widen[i])
@@ -322,7 +347,8 @@ def strip_band_metrics(bands: dict) -> dict:
     out = {"n_replicates": bands["n_replicates"]}
 
     def first(band):
-        return {k: v[0] for k, v in band.items()}
+        # a model-form error of None (no reference of that kind) stays None
+        return {k: None if v is None else v[0] for k, v in band.items()}
 
     for case, entry in bands["cases"].items():
         for key, band in entry.items():

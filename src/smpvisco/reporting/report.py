@@ -140,14 +140,58 @@ def _identification_choices(config: dict) -> list[dict]:
             f"(t = 2 tau in eq. 5), margin {pr['margin_decades']} decades",
             "prony",
         ),
-        _row("number of terms N", f"{pr['n_terms']} (about one per decade)", "prony.n_terms"),
-        _row("source of H for the staircase", pr["spectrum_route"], "prony.spectrum_route"),
-        _row("E_eq and E_glassy", f"{pr['E_eq_rule']} and {pr['E_glassy_rule']}", "prony"),
+        *_card_choices(config),
+    ]
+
+
+def _card_choices(config: dict) -> list[dict]:
+    """The settings of the card's route: the staircase (eqs. 8-9) or, with
+    ``prony_least_squares.card``, the least-squares card (``smpvisco.identification.prony_fit``)."""
+    pr = config["prony"]
+    ls = config.get("prony_least_squares") or {}
+    if not ls.get("card"):
+        return [
+            _row("number of terms N", f"{pr['n_terms']} (about one per decade)", "prony.n_terms"),
+            _row("source of H for the staircase", pr["spectrum_route"], "prony.spectrum_route"),
+            _row("E_eq and E_glassy", f"{pr['E_eq_rule']} and {pr['E_glassy_rule']}", "prony"),
+            _row(
+                "negative staircase terms",
+                f"{pr['on_negative']} (refused above "
+                f"{100 * pr['negative_tolerance']:g} % of E_neq)",
+                "prony.on_negative",
+            ),
+        ]
+    auto = ls.get("auto") or {}
+    if ls.get("n_terms", "auto") != "auto":
+        n_terms = f"{ls['n_terms']} terms"
+    elif auto.get("criterion", "target") == "target":
+        n_terms = (
+            f"auto: the smallest N whose fit has RMS log10 E <= {auto.get('target_rms_log10E')} "
+            f"(N >= {auto.get('n_min')}, at most {auto.get('max_per_decade')} per decade)"
+        )
+    else:
+        n_terms = (
+            f"auto: N by BIC (N >= {auto.get('n_min')}, at most "
+            f"{auto.get('max_per_decade')} per decade)"
+        )
+    E_eq = pr["E_eq_rule"] if ls.get("E_eq", "rule") == "rule" else "fitted"
+    return [
         _row(
-            "negative staircase terms",
-            f"{pr['on_negative']} (refused above {100 * pr['negative_tolerance']:g} % of E_neq)",
-            "prony.on_negative",
+            "material card",
+            "least squares: the moduli fitted to E(t) of the master curve (for frequency "
+            "inputs to E' and E'' jointly) on a log-uniform tau grid, not the staircase of "
+            "eqs. 8-9 (written beside it)",
+            "prony_least_squares.card",
         ),
+        _row("number of terms N", n_terms, "prony_least_squares.n_terms"),
+        _row(
+            "relaxation times",
+            "freed after the grid fit (bounded least squares)"
+            if ls.get("refine_tau", True)
+            else "the log-uniform grid",
+            "prony_least_squares.refine_tau",
+        ),
+        _row("E_eq", E_eq, "prony_least_squares.E_eq"),
     ]
 
 
@@ -797,6 +841,7 @@ def build_report(inputs: ReportInputs) -> str:
                     inputs.metrics.get("strip_uncertainty", {}),
                     inputs.extra_figures,
                     inputs.config.get("paper"),
+                    notes=inputs.metrics.get("uncertainty_notes"),
                 ),
             )
         )

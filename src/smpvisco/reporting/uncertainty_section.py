@@ -60,6 +60,83 @@ def paper_in_band(paper_value, entry: dict, prefix: str = "total_") -> str:
     return f"{OUTSIDE} (by {html.format_value(judged.distance)})"
 
 
+TOTAL = "90 % (total)"
+
+
+def noise_model_text(replicate_model: dict | None) -> str:
+    """What one replicate perturbs, from ``replicate_model`` of ``bands.json`` (absent for
+    raw segments, ``smpvisco.analysis.bootstrap.ReplicateModel.notes``).
+
+    Parameters
+    ----------
+    replicate_model : dict or None
+        ``data`` (and ``correlation`` for sweeps, ``shift`` for a given master curve).
+
+    Returns
+    -------
+    str
+    """
+    if not replicate_model:
+        return (
+            "perturbs every resampled point of the raw segments by the noise its file "
+            "shows (sigma_f per file, about a straight line in each resampling bin, over "
+            "the square root of the raw samples in the bin)"
+        )
+    data = str(replicate_model.get("data", ""))
+    if data.startswith("frequency sweeps"):
+        rho = replicate_model.get("correlation")
+        correlation = "" if rho is None else f" (correlation {html.format_value(rho)})"
+        return (
+            "perturbs log10 E' and log10 E'' of every point of the frequency sweeps by the "
+            "noise of its sweep and channel (the residual of the smooth polynomial the joint "
+            "shift weights with), the two channels correlated as their residuals are"
+            f"{correlation}, and shifts and converts them again"
+        )
+    if data.startswith("given master curve"):
+        shift = html.format_value(str(replicate_model.get("shift", "not stated")))
+        return (
+            "perturbs every point of the given master curve by the curve's noise (the "
+            "residuals of the local cubic through each point's neighbours); shift "
+            f"factors: {shift}"
+        )
+    return f"perturbs the data as follows: {html.format_value(data)}"
+
+
+def references_text(references: dict | None, refined_terms=None) -> str:
+    """Which reference cards the total band is widened against, from ``references`` of
+    ``bands.json`` (absent for a staircase card: its refined and least-squares cards).
+
+    Parameters
+    ----------
+    references : dict or None
+        ``card_route``, ``discretisation_reference``, ``model_form_reference``
+        (``smpvisco.analysis.bootstrap.reference_cards``).
+    refined_terms : int, optional
+        Terms of the refined card (``refined_terms`` of ``bands.json``).
+
+    Returns
+    -------
+    str
+    """
+    if not references:
+        terms = "" if refined_terms is None else f", {refined_terms} terms here"
+        return (
+            "The card is the staircase. Its total band widens the noise band on each side "
+            "by the larger of two deterministic errors of the card: the discretisation "
+            "error against a refined card (the staircase on the NNLS spectrum with "
+            f"uncertainty.refined_terms_factor times the terms{terms}) and the model-form "
+            "error against the least-squares card of the same master curve."
+        )
+    discretisation = references.get("discretisation_reference", "refined least-squares card")
+    model_form = references.get("model_form_reference", "none")
+    return (
+        "The card is the least-squares card. Its total band widens the noise band on each "
+        f"side by the discretisation error alone, against the {html.format_value(discretisation)}. "
+        "It has no model-form reference (model-form errors are shown as absent, not as "
+        f"zero): {html.format_value(model_form)}."
+    )
+
+
 def scalar_rows(metrics: dict, paper: dict | None) -> list[dict]:
     """One row per identified scalar: median, noise and total 90 % intervals, paper check."""
     rows = []
@@ -73,7 +150,7 @@ def scalar_rows(metrics: dict, paper: dict | None) -> list[dict]:
                 "quantity": label,
                 "median": entry["median"],
                 "90 % (noise)": _interval(entry, "", 90),
-                "90 % (noise + discretisation)": _interval(entry, "total_", 90),
+                TOTAL: _interval(entry, "total_", 90),
                 "paper": "" if value is None else value,
                 "verdict": paper_in_band(value, entry),
             }
@@ -97,6 +174,7 @@ def strip_rows(metrics: dict, paper: dict | None) -> list[dict]:
                 "quantity": key,
                 "median": entry["median"],
                 "90 % (noise)": _interval(entry, "", 90),
+                TOTAL: _interval(entry, "total_", 90),
                 "paper": "" if paper_value is None else paper_value,
                 "verdict": "" if paper_value is None else paper_in_band(paper_value, entry),
             }
@@ -104,7 +182,9 @@ def strip_rows(metrics: dict, paper: dict | None) -> list[dict]:
     return rows
 
 
-def uncertainty_section(metrics: dict, strip_metrics: dict, figures: dict, paper) -> str:
+def uncertainty_section(
+    metrics: dict, strip_metrics: dict, figures: dict, paper, notes: dict | None = None
+) -> str:
     """HTML of the section (``figures``: name -> PNG path, ``paper``: the config's section
     or None when the run makes no comparison with the paper).
 
@@ -118,25 +198,31 @@ def uncertainty_section(metrics: dict, strip_metrics: dict, figures: dict, paper
         ``uncertainty`` and ``uncertainty_strips`` figure paths, where made.
     paper : dict or None
         The paper's values.
+    notes : dict, optional
+        What ``results/uncertainty/bands.json`` says about the run: ``replicate_model``,
+        ``references`` (each absent for raw segments and a staircase card) and
+        ``refined_terms``.
 
     Returns
     -------
     str
     """
+    notes = notes or {}
     parts = [
-        "<p>Each of the "
-        f"{metrics.get('n_replicates', '?')} bootstrap replicates perturbs every resampled "
-        "point by the noise its raw file shows and runs the whole chain again "
-        "(docs/uncertainty.md). The noise band carries that noise; the total band adds the "
-        "card's discretisation error, estimated against a refined card. Whether the bands "
-        "contain the truth is measured on the virtual specimen by the coverage study "
-        "(`snakemake coverage`, docs/uncertainty.md). Figs. 1-6 draw the 90 % bands; the "
-        "claims table gives, beside each claim's own verdict, the 90/95 % intervals of its "
-        "quantities and whether the paper's value lies inside the 95 % band.</p>"
+        f"<p>Each of the {metrics.get('n_replicates', '?')} bootstrap replicates "
+        f"{noise_model_text(notes.get('replicate_model'))}, and runs the chain to the card "
+        "again with the data's settings (docs/uncertainty.md). The noise band carries that "
+        "noise. "
+        f"{references_text(notes.get('references'), notes.get('refined_terms'))} "
+        "Whether the bands contain the truth is measured on a virtual specimen by the "
+        "coverage study (`snakemake coverage`, docs/uncertainty.md). Figs. 1-6 draw the "
+        "90 % bands; the claims table gives, beside each claim's own verdict, the 90/95 % "
+        "intervals of its quantities and whether the paper's value lies inside the 95 % "
+        "band.</p>"
     ]
     if "uncertainty" in figures:
         parts.append(html.figure(figures["uncertainty"], "Bootstrap bands of the identification"))
-    columns = ["quantity", "median", "90 % (noise)", "90 % (noise + discretisation)"]
+    columns = ["quantity", "median", "90 % (noise)", TOTAL]
     if paper:
         columns += ["paper", "verdict"]
     parts.append(html.table(scalar_rows(metrics, paper), columns))
@@ -145,12 +231,16 @@ def uncertainty_section(metrics: dict, strip_metrics: dict, figures: dict, paper
             parts.append(
                 html.figure(figures["uncertainty_strips"], "Strip recovery with bootstrap bands")
             )
-        columns = ["quantity", "median", "90 % (noise)"] + (["paper", "verdict"] if paper else [])
+        columns = ["quantity", "median", "90 % (noise)", TOTAL]
+        columns += ["paper", "verdict"] if paper else []
         parts.append(html.table(strip_rows(strip_metrics, paper), columns))
         parts.append(
             html.note(
-                "The strip bands carry the data's noise only; the card's discretisation error "
-                "of the strip curves is measured by the N study (Fig. 4 numbers)."
+                "The strip bands run the strip protocols on "
+                f"{strip_metrics.get('n_replicates', '?')} replicate cards (noise) and on "
+                "the reference cards named above (total band). The strip simulation's own "
+                "time-step error is reported beside them (half-step convergence, strip "
+                "metrics), not added."
             )
         )
     return "".join(parts)
