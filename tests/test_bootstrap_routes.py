@@ -308,7 +308,9 @@ def test_bands_are_finite_and_contain_the_card(example):
     if route == "least_squares":
         assert bands["references"]["card_route"] == "least_squares"
         assert bands["references"]["model_form_reference"].startswith("none")
-        assert not np.any(bands["log10_E"]["model_form_error"])
+        # no model-form reference: absent, not a zero that was never measured
+        assert bands["log10_E"]["model_form_error"] is None
+        assert bands["log10_E"]["total_error"] == bands["log10_E"]["discretisation_error"]
         assert np.max(bands["log10_E"]["discretisation_error"]) > 0
     else:
         assert "references" not in bands and "replicate_model" not in bands

@@ -41,6 +41,20 @@ def _replicate(k: int) -> dict:
     return {"onset_C": 40.0 + k, "most_open_vertex_C": 80.0 + 0.1 * k, "aspect_open": 1.7}
 
 
+def test_bands_without_a_model_form_reference_widen_by_the_discretisation_alone():
+    """A least-squares card has no model-form reference (bootstrap.reference_cards): no
+    least-squares run, the total band widened by |card - refined| and the error absent."""
+    replicates = [_replicate(k) for k in range(21)]
+    point = {"onset_C": 50.0, "most_open_vertex_C": 81.0, "aspect_open": 1.75}
+    refined = {"onset_C": 50.5, "most_open_vertex_C": 81.2, "aspect_open": 1.70}
+    bands = mb.membrane_bands(replicates, point, refined=refined, least_squares=None, levels=[0.9])
+    onset = bands["quantities"]["onset_C"]
+    assert onset["model_form_error"] is None
+    assert onset["total_error"] == onset["discretisation_error"] == pytest.approx(0.5)
+    assert onset["total_lo_90"] == pytest.approx(onset["lo_90"] - 0.5)
+    assert onset["total_hi_90"] == pytest.approx(onset["hi_90"] + 0.5)
+
+
 def test_band_assembly_on_known_numbers():
     # 21 replicates 0..20 above a base: numpy's linear quantiles put the 90 % band at the
     # 5th and 95th percentiles, positions 1.0 and 19.0 of the sorted values, exactly
@@ -195,6 +209,11 @@ def test_default_run_leaves_the_membrane_bands_out(tmp_path):
     # the target pulls one FE job per replicate card and one per reference card
     jobs = dry_run_jobs(workdir, "membrane_bands", "--configfile", CI_CONFIG)
     assert jobs["simulate_membrane_card"] == 8 + 2 and jobs["membrane_replicate_card"] == 8
+    # a least-squares card: one reference card (discretisation), no model-form run
+    ls_card = tmp_path / "ls_card.yaml"
+    ls_card.write_text("prony_least_squares: {card: true}\n")
+    jobs = dry_run_jobs(workdir, "membrane_bands", "--configfile", CI_CONFIG, str(ls_card))
+    assert jobs["simulate_membrane_card"] == 8 + 1 and jobs["membrane_reference_cards"] == 1
     # more membrane replicates than the bootstrap draws: all the draws, as the strip bands
     override = tmp_path / "few_draws.yaml"
     override.write_text("uncertainty:\n  replicates: 4\n")

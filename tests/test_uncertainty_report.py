@@ -394,3 +394,45 @@ def test_figures_4_to_6_draw_the_strip_bands():
     )
     assert [p for p in _polygons(fig.axes[0]) if p.get_paths()]
     plt.close("all")
+
+
+def test_figures_say_when_the_total_band_has_no_model_form_reference():
+    """A least-squares card's bands carry ``model_form_error: None``: the legends of
+    Figs. 1 and 4 name its total band noise + discretisation, not noise + card error."""
+    from smpvisco.reporting.uncertainty_plots import BAND_NAMES, NO_MODEL_FORM
+
+    cases = {"tme_155": 155.0}
+
+    def legend_of_fig4(model_form_error):
+        entry = _strip_entry(125.0)
+        entry["curve_strain"]["model_form_error"] = model_form_error
+        bands = {"n_replicates": 4, "levels": [0.9, 0.95], "cases": {"tme_155": entry}}
+        spectrum = (np.logspace(3, -3, 7), np.ones(7))
+        fig = recovery_plots.fig4_temperature_memory(
+            {"tme_155": _history(125.0)},
+            None,
+            cases,
+            {"tme_155": spectrum},
+            None,
+            spectrum,
+            bands=bands,
+        )
+        return " ".join(t.get_text() for t in fig.axes[0].get_legend().texts)
+
+    assert NO_MODEL_FORM in legend_of_fig4(None)
+    staircase = legend_of_fig4([0.01] * 141)
+    assert BAND_NAMES["total"] in staircase and NO_MODEL_FORM not in staircase
+    bands, card = _identification_bands(), _card()
+    bands["log10_E"]["model_form_error"] = None
+    master = pd.DataFrame(
+        {
+            "segment": ["a"] * 5,
+            "temperature_C": [80.0] * 5,
+            "log10_t_reduced": np.linspace(-3, 3, 5),
+        }
+    )
+    master["log10_E"] = np.log10(card.relaxation_modulus(10.0 ** master["log10_t_reduced"]))
+    fig = plotting.fig1_master_curve(master, card, bands=bands)
+    below = next(ax for ax in fig.axes if ax.get_ylabel() == "minus card [decades]")
+    assert NO_MODEL_FORM in " ".join(t.get_text() for t in below.get_legend().texts)
+    plt.close("all")

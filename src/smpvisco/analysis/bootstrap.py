@@ -881,7 +881,9 @@ def with_total_bands(result: dict, discretisation: dict, model_form: dict | None
         :func:`bands`.
     discretisation, model_form : dict
         Array keys and ``scalar:<name>`` keys (scalars: one number each), as in
-        :func:`card_errors`. No ``model_form``: zero.
+        :func:`card_errors`. No ``model_form`` (the route has no model-form reference):
+        the total widens by the discretisation error alone and every entry says
+        ``model_form_error: None``, not a zero that was never measured.
 
     Returns
     -------
@@ -890,6 +892,7 @@ def with_total_bands(result: dict, discretisation: dict, model_form: dict | None
     """
     levels = [int(round(100 * level)) for level in result["levels"]]
     keys = [*ARRAY_KEYS, *(k for k in result if k.startswith("scalar:"))]
+    measured = model_form is not None
     model_form = model_form or {}
     for key in keys:
         entry = result[key]
@@ -900,7 +903,7 @@ def with_total_bands(result: dict, discretisation: dict, model_form: dict | None
         ]
         widen = np.fmax(*errors)
         entry["discretisation_error"] = errors[0].tolist()
-        entry["model_form_error"] = errors[1].tolist()
+        entry["model_form_error"] = errors[1].tolist() if measured else None
         entry["total_error"] = widen.tolist()
         for pct in levels:
             entry[f"total_lo_{pct}"] = (np.asarray(entry[f"lo_{pct}"]) - widen).tolist()

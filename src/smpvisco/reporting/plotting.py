@@ -15,7 +15,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from smpvisco.reporting.uncertainty_plots import BAND_NAMES, band_edges, fill_band  # noqa: E402
+from smpvisco.reporting.uncertainty_plots import (  # noqa: E402
+    BAND_NAMES,
+    band_edges,
+    band_name,
+    fill_band,
+)
 
 SYNTHETIC_NOTE = "virtual specimen (synthetic data)"
 
@@ -129,7 +134,7 @@ def _modulus_band_panel(ax, master_curve, series, bands: dict):
             color=colour,
             alpha=alpha,
             lw=0,
-            label=f"90 % band, {BAND_NAMES[kind]} (half-width <= {half:.1g})",
+            label=f"90 % band, {band_name(bands['log10_E'], kind)} (half-width <= {half:.1g})",
         )
     t = master_curve["log10_t_reduced"].to_numpy()
     residual = master_curve["log10_E"].to_numpy() - np.log10(series.relaxation_modulus(10.0**t))

@@ -28,7 +28,11 @@ import numpy as np  # noqa: E402
 from smpvisco.analysis.recovery import heating_curve, recovery_phase  # noqa: E402
 from smpvisco.analysis.recovery_claims import pair_comparison  # noqa: E402
 from smpvisco.core.labels import MODEL_LABEL, VIRTUAL_LABEL  # noqa: E402
-from smpvisco.reporting.uncertainty_plots import BAND_NAMES, band_edges, fill_band  # noqa: E402
+from smpvisco.reporting.uncertainty_plots import (  # noqa: E402
+    band_edges,
+    band_name,
+    fill_band,
+)
 
 
 def _colours(n, cmap="viridis"):
@@ -86,7 +90,8 @@ def _level_intervals(ax, entry: dict, colour) -> list[float]:
 
 def _band_legend_entries(ax, bands: dict, widths: list[float]):
     """Legend entries of the strain bands and the recovery-temperature intervals."""
-    _, _, kind = band_edges(next(iter(bands["cases"].values()))["curve_strain"])
+    curve = next(iter(bands["cases"].values()))["curve_strain"]
+    _, _, kind = band_edges(curve)
     ax.fill_between(
         [],
         [],
@@ -94,7 +99,7 @@ def _band_legend_entries(ax, bands: dict, widths: list[float]):
         color="0.6",
         alpha=0.4,
         lw=0,
-        label=f"90 % band, {BAND_NAMES[kind]}, {bands['n_replicates']} replicate cards",
+        label=f"90 % band, {band_name(curve, kind)}, {bands['n_replicates']} replicate cards",
     )
     if widths:
         ax.plot(

@@ -15,6 +15,28 @@ import numpy as np  # noqa: E402
 
 BAND_LEVEL = 90  # the level the figures of the paper draw (the report judges at 95 %)
 BAND_NAMES = {"total": "noise + card error", "noise": "noise only"}
+# a least-squares card has no model-form reference: its total band is noise + discretisation
+NO_MODEL_FORM = "noise + discretisation error (no model-form reference)"
+
+
+def band_name(entry: dict, kind: str) -> str:
+    """The legend's name of a band of ``entry``: :data:`BAND_NAMES`, and for a total band
+    without a model-form error (``model_form_error: None``) :data:`NO_MODEL_FORM`.
+
+    Parameters
+    ----------
+    entry : dict
+        A quantity of ``bands.json`` or ``strip_bands.json``.
+    kind : str
+        ``total`` or ``noise`` (as :func:`band_edges` returns it).
+
+    Returns
+    -------
+    str
+    """
+    if kind == "total" and "model_form_error" in entry and entry["model_form_error"] is None:
+        return NO_MODEL_FORM
+    return BAND_NAMES[kind]
 
 
 def band_edges(entry: dict, pct: int = BAND_LEVEL, *, kind: str = "total"):
@@ -66,7 +88,7 @@ def fill_band(ax, x, entry: dict, *, kind: str = "total", scale: float = 1.0, **
     """
     lo, hi, kind = band_edges(entry, kind=kind)
     if "label" in style:
-        style["label"] = style["label"].format(kind=BAND_NAMES[kind])
+        style["label"] = style["label"].format(kind=band_name(entry, kind))
     return ax.fill_between(np.asarray(x, dtype=float), scale * lo, scale * hi, lw=0, **style)
 
 
