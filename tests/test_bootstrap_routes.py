@@ -257,7 +257,7 @@ def example(request, tmp_path_factory):
     override = workdir / "replicates.yaml"
     targets = ["results/uncertainty/bands.json"]
     if configfiles == LS_STRIPS:
-        override.write_text(json.dumps({**LS_CARD, "uncertainty": {"replicates_per_job": 4}}))
+        override.write_text(json.dumps(LS_CARD))  # 4 replicates in 2 jobs, as config.slurm
         targets += STRIP_TARGETS
     else:
         override.write_text(json.dumps(REPLICATES))
