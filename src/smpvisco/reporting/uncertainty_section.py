@@ -128,7 +128,7 @@ def references_text(references: dict | None, refined_terms=None) -> str:
             "error against the least-squares card of the same master curve."
         )
     discretisation = references.get("discretisation_reference", "refined least-squares card")
-    model_form = references.get("model_form_reference", "none")
+    model_form = str(references.get("model_form_reference", "none")).removeprefix("none: ")
     return (
         "The card is the least-squares card. Its total band widens the noise band on each "
         f"side by the discretisation error alone, against the {html.format_value(discretisation)}. "
