@@ -174,7 +174,11 @@ def _card_choices(config: dict) -> list[dict]:
             f"auto: N by BIC (N >= {auto.get('n_min')}, at most "
             f"{auto.get('max_per_decade')} per decade)"
         )
-    E_eq = pr["E_eq_rule"] if ls.get("E_eq", "rule") == "rule" else "fitted"
+    E_eq = (
+        f"rule {pr['E_eq_rule']} (prony.E_eq_rule)"
+        if ls.get("E_eq", "rule") == "rule"
+        else "fitted"
+    )
     return [
         _row(
             "material card",
