@@ -53,6 +53,29 @@ uncertainty:
     seed: 1000                # realisation k draws its raw-data noise with seed + k
     bootstrap_seed: 7         # realisation k's replicate r draws from default_rng([bootstrap_seed + k, r])
     strip_replicates: 10      # of them, run through the temperature-memory protocols (T10)
+    truths: fixed             # fixed: every realisation the shipped truth (new noise) | ensemble: its own truth
+    # ensemble only: realisation k's truth drawn around the shipped one from
+    # default_rng([seed, k]) (smpvisco.synthetic.virtual.perturbed_truth). Spreads of one
+    # specimen-to-specimen scatter, chosen before any run, small enough that every member
+    # stays a Nafion-like specimen of this protocol: the alpha centre moves by 0.5 decade
+    # SD, about 3 degC of glass transition at the shift's -0.18 decade/degC near 100 degC,
+    # against +-7 decades (2 widths) of the alpha process inside a ~25-decade window of
+    # reduced time, so the transition stays inside the measured window and the tan d peak
+    # inside the sweep; widths +-10 % (breadth of the transition); weights +-20 % before
+    # renormalising (the cluster/flow share 0.10 -> 0.07-0.15 at 2 SD); the rubbery
+    # modulus E_inf +-10 %; the shift's span relative to T_ref +-5 % (about 1 of its 21
+    # decades between 40 and 160 degC), which keeps it decreasing and the T10 of the
+    # temperature-memory cases (56-116 degC) well inside their 40-180 degC recovery. A draw
+    # whose shift is not decreasing, or whose sweep shows no distinct tan d transition peak
+    # (the transition merged into the flow's rise: 14 of the first 64 draws, mostly a wide
+    # alpha process), is redrawn: that specimen is not the material the study identifies.
+    truth_perturbation:
+      seed: 2015
+      centre_sd_decades: 0.5
+      width_log_sd: 0.1
+      weight_log_sd: 0.2
+      E_inf_log_sd: 0.1
+      shift_relative_sd: 0.05
 
 # --- Ingest: validation, trimming, resampling --------------------------------------------
 ingest:

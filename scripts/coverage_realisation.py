@@ -1,6 +1,6 @@
 """Snakemake adapter: one noise realisation of the virtual specimen, its bands vs the truth."""
 
-from smpvisco.analysis.coverage import realisation, realisation_seeds
+from smpvisco.analysis.coverage import realisation, realisation_seeds, realisation_truth
 from smpvisco.core.io import atomic_write_json
 from smpvisco.core.provenance import pipeline_step
 from smpvisco.mechanics.protocols import protocols_from_config
@@ -10,15 +10,22 @@ with pipeline_step(snakemake) as log:
     strips = snakemake.params.strips
     if strips:
         strips = {**strips, "protocols": protocols_from_config(strips["family"])}
-    noise_seed, bootstrap_seed = realisation_seeds(c, int(snakemake.wildcards.realisation))
+    k = int(snakemake.wildcards.realisation)
+    noise_seed, bootstrap_seed = realisation_seeds(c, k)
     result = realisation(
-        snakemake.input.truth,
+        realisation_truth(snakemake.input.truth, c, k),
         snakemake.params.identification,
         noise_seed,
         replicates=c["replicates"],
         bootstrap_seed=bootstrap_seed,
         refined_terms_factor=snakemake.params.refined_terms_factor,
         strips=strips,
+        truths=c["truths"],
     )
-    log.info("noise seed %d, bootstrap seed %d: judged", noise_seed, bootstrap_seed)
+    log.info(
+        "truths %s, noise seed %d, bootstrap seed %d: judged",
+        result["truths"],
+        noise_seed,
+        bootstrap_seed,
+    )
     atomic_write_json(snakemake.output.realisation, result)

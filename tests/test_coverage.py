@@ -36,6 +36,9 @@ def test_coverage_table_is_the_fraction_over_realisations():
         {"replicates": 5, "covered": {"q": {"noise_90": [False, None, False]}}},
         {"replicates": 5, "covered": {"q": {"noise_90": [True, None, True]}}},
     ]
+    errors = ([0.1, 0, -0.2], [-0.3, 0, 0.4], [0.0, 0, 0.1])
+    for r, error in zip(realisations, errors, strict=True):
+        r["point_error"] = {"q": error}
     (row,) = cv.coverage_table(realisations)
     assert row["K"] == 3 and row["R"] == 5 and row["points"] == 2
     assert row["coverage_mean"] == pytest.approx((2 / 3 + 1 / 3) / 2)
@@ -217,3 +220,242 @@ def test_coverage_of_a_least_squares_card_on_the_data_span(tmp_path):
     table = pd.read_csv(workdir / "results/coverage/coverage.csv")
     assert set(table["quantity"]) == {"log10_aT", "log10_E", "storage_MPa", "tan_delta"}
     assert (table["K"] == 2).all() and table["coverage_mean"].between(0, 1).all()
+
+
+def _bias_records(rng, *, K, bias, widen, truths="fixed"):
+    """Realisations of a card whose error is a constant bias plus unit normal noise.
+
+    Per point: card - truth = bias + z (z standard normal, independent), the noise band
+    card +- 1.645 (the calibrated 90 % band of unit noise), the total band widened by
+    ``widen``. Built through :func:`cv.judge` and :func:`cv.band_margins`, as a
+    realisation is.
+    """
+    bias, widen = np.asarray(bias, dtype=float), np.asarray(widen, dtype=float)
+    out = []
+    for _ in range(K):
+        error = bias + rng.standard_normal(bias.size)
+        band_ = band(error - 1.645, error + 1.645, error - 1.645 - widen, error + 1.645 + widen)
+        truth = {"q": np.zeros(bias.size)}
+        out.append(
+            {
+                "truths": truths,
+                "replicates": 30,
+                "covered": cv.judge({"q": band_}, truth, levels=(0.9,)),
+                "margin": cv.band_margins({"q": band_}, truth, levels=(0.9,)),
+                "point_error": {"q": error.tolist()},
+                "total_error": {"q": widen.tolist()},
+            }
+        )
+    return out
+
+
+def test_bias_in_noise_sds_classifies_a_constant_bias_and_pure_noise():
+    rng = np.random.default_rng(11)
+    errors = np.array([0.0, 1.0, 5.0]) + rng.standard_normal((2000, 3))
+    bias = cv.bias_in_noise_sds(errors)
+    # |median| / SD: 0, 1 and 5 with standard errors below 0.03 at K = 2000
+    assert bias == pytest.approx([0.0, 1.0, 5.0], abs=0.1)
+    assert list(bias > cv.BIAS_DOMINATED_SD) == [False, False, True]
+    # a point fixed by construction (the reference segment's shift) is not classified
+    assert np.isnan(cv.bias_in_noise_sds(np.zeros((5, 1))))[0]
+
+
+def test_margin_is_the_bounds_slack_and_zero_exactly_where_covered():
+    # a total band centred on the card: margin = total_error + half-width - |error|
+    error, widen = np.array([0.5, -3.0, 4.0]), np.array([1.0, 1.0, 1.0])
+    band_ = band(error - 1.645, error + 1.645, error - 1.645 - widen, error + 1.645 + widen)
+    truth = {"q": np.zeros(3)}
+    margin = cv.band_margins({"q": band_}, truth, levels=(0.9,))["q"]["total_90"]
+    assert margin == pytest.approx(widen + 1.645 - np.abs(error))
+    covered = cv.judge({"q": band_}, truth, levels=(0.9,))["q"]["total_90"]
+    assert covered == [m >= 0 for m in margin] == [True, False, False]
+
+
+def test_bound_columns_of_a_constant_bias_plus_noise_match_the_normal_distribution():
+    from scipy.stats import norm
+
+    K = 2000
+    rng = np.random.default_rng(12)
+    # point 0: no bias, no widening (noise-dominated: a coverage); points 1, 2: bias 5 SD,
+    # widened by 6 (the bound holds when 5 + z <= 7.645: Phi(2.645) = 0.996 each)
+    curve = _bias_records(rng, K=K, bias=[0.0, 5.0, 5.0], widen=[0.0, 6.0, 6.0])
+    rows = {row["band"]: row for row in cv.coverage_table(curve)}
+    total, noise = rows["total_90"], rows["noise_90"]
+    assert total["bias_dominated_points"] == 2 and total["regime"] == "bias-dominated"
+    # binomial standard errors at K = 2000: 0.0067 at 0.90, 0.0014 at 0.996; 4 of them
+    assert total["noise_dominated_coverage"] == pytest.approx(0.90, abs=0.027)
+    assert total["bound_holds"] / K == pytest.approx(norm.cdf(2.645), abs=0.006)
+    # both bias points at once (independent noise): Phi(2.645)^2
+    assert total["bound_holds_everywhere"] / K == pytest.approx(norm.cdf(2.645) ** 2, abs=0.008)
+    # median |5 + z| / 6 = 5 / 6 (z symmetric, 5 + z > 0); its standard error is 0.005
+    assert total["tightness_median"] == pytest.approx(5 / 6, abs=0.02)
+    worst = max(np.max(np.abs(r["point_error"]["q"][1:])) for r in curve)
+    assert total["margin_min"] == pytest.approx(7.645 - worst)
+    assert total["verdict"].startswith(f"bound holds in {total['bound_holds']:.1f}/{K}")
+    assert noise["verdict"] == cv.NO_BOUND_VERDICT
+    assert np.isnan(noise["bound_holds"])
+
+
+def test_a_tight_bound_holds_as_often_as_the_noise_lets_it():
+    from scipy.stats import norm
+
+    K = 2000
+    # one point, bias 5 SD, widened by 4: covered when 5 + z <= 5.645, Phi(0.645) = 0.74
+    records = _bias_records(np.random.default_rng(13), K=K, bias=[5.0], widen=[4.0])
+    row = {r["band"]: r for r in cv.coverage_table(records)}["total_90"]
+    assert row["bound_holds"] == row["covered"]  # one point: the count of covering realisations
+    assert row["bound_holds"] / K == pytest.approx(norm.cdf(0.645), abs=0.04)  # 4 SE
+    assert row["tightness_median"] == pytest.approx(5 / 4, abs=0.03)  # SE 0.007
+    assert row["margin_min"] < 0
+    assert row["verdict"] == (
+        f"bound holds in {row['bound_holds']}/{K} (tightness {row['tightness_median']:.2f})"
+    )
+    metrics = cv.coverage_metrics(cv.coverage_table(records))
+    assert metrics["q_total_90_bound_holds"] == row["bound_holds"]
+    assert metrics["q_bias_dominated_points"] == 1
+
+
+def test_an_ensemble_of_truths_keeps_the_coverage_verdict():
+    # the same judgements over an ensemble of truths are frequencies: no bound verdict
+    records = _bias_records(np.random.default_rng(14), K=50, bias=[5.0], widen=[4.0])
+    for record in records:
+        record["truths"] = "ensemble"
+    rows = {r["band"]: r for r in cv.coverage_table(records)}
+    assert rows["total_90"]["truths"] == "ensemble"
+    for row in rows.values():
+        assert row["verdict"] == cv.verdict(
+            row["coverage_mean"], (row["interval_lo"], row["interval_hi"]), 90
+        )
+    # a noise-dominated row of one truth keeps it too
+    noisy = _bias_records(np.random.default_rng(15), K=50, bias=[0.0], widen=[0.0])
+    row = {r["band"]: r for r in cv.coverage_table(noisy)}["noise_90"]
+    assert row["regime"] == "noise-dominated" and not row["verdict"].startswith("bound")
+
+
+PERTURBATION = {
+    "seed": 2015,
+    "centre_sd_decades": 0.5,
+    "width_log_sd": 0.1,
+    "weight_log_sd": 0.2,
+    "E_inf_log_sd": 0.1,
+    "shift_relative_sd": 0.05,
+}
+
+
+@pytest.mark.parametrize("name", ["virtual_nafion", "virtual_acrylate", "virtual_wlf"])
+def test_perturbed_truth_is_deterministic_decreasing_and_keeps_a_positive_spectrum(name):
+    from smpvisco.synthetic import virtual
+
+    spec = virtual.load_truth(ROOT / f"data/reference/{name}.yaml")
+    draws = [virtual.perturbed_truth(spec, PERTURBATION, k) for k in range(4)]
+    again = virtual.perturbed_truth(spec, PERTURBATION, 2)
+    assert virtual.truth_parameters(again) == virtual.truth_parameters(draws[2])
+    assert virtual.truth_parameters(draws[0]) != virtual.truth_parameters(draws[1])
+    T = virtual._visited_temperatures(spec)
+    tau = np.logspace(-25, 15, 81)
+    for drawn in draws:
+        weights = [p.weight for p in drawn.processes]
+        assert sum(weights) == pytest.approx(1.0, abs=1e-12) and min(weights) > 0
+        assert min(p.width_decades for p in drawn.processes) > 0 and drawn.E_inf > 0
+        assert np.all(np.diff(virtual.cumulative_spectrum(drawn, tau)) <= 0)
+        assert np.all(drawn.shift.dlog10a_dT(T) < 0)
+        # the shift is scaled relative to T_ref: one factor at every temperature
+        away = np.abs(T - spec.T_ref) > 1
+        ratio = (drawn.shift.log10a(T[away]) - drawn.shift.log10a(spec.T_ref)) / (
+            spec.shift.log10a(T[away]) - spec.shift.log10a(spec.T_ref)
+        )
+        assert np.ptp(ratio) < 1e-9
+        # protocol, noise and E_neq_total are the shipped specimen's
+        assert (drawn.protocol, drawn.noise, drawn.E_neq_total) == (
+            spec.protocol,
+            spec.noise,
+            spec.E_neq_total,
+        )
+    if spec.shift.kind == "polynomial":  # the cubic keeps a(T_ref) itself
+        assert draws[0].shift.log10a(spec.T_ref) == pytest.approx(spec.shift.log10a(spec.T_ref))
+
+
+def test_perturbed_truth_without_spread_is_the_truth_and_rejects_rising_shifts():
+    from dataclasses import replace
+
+    from smpvisco.identification.shift import ShiftFunction
+    from smpvisco.synthetic import virtual
+
+    spec = virtual.load_truth(ROOT / "data/reference/virtual_nafion.yaml")
+    still = dict.fromkeys(PERTURBATION, 0.0) | {"seed": 1}
+    same = virtual.perturbed_truth(spec, still, 0)
+    assert (
+        virtual.truth_parameters(same)["processes"] == virtual.truth_parameters(spec)["processes"]
+    )
+    assert same.E_inf == spec.E_inf
+    assert same.shift.log10a(100.0) == pytest.approx(spec.shift.log10a(100.0), abs=1e-12)
+    # a shift spread of 2: 1 + 2 z <= 0 for z <= -0.5, 31 % of draws, all redrawn
+    wild = still | {"shift_relative_sd": 2.0}
+    T = virtual._visited_temperatures(spec)
+    factors = []
+    for k in range(20):
+        drawn = virtual.perturbed_truth(spec, wild, k)
+        assert np.all(drawn.shift.dlog10a_dT(T) < 0)
+        factors.append(drawn.shift.coefficients[0] / spec.shift.coefficients[0])
+    assert min(factors) > 0
+    # a shift that rises somewhere over the visited temperatures is never accepted
+    rising = replace(spec, shift=ShiftFunction.polynomial([0.001, -0.25, 10.0]))
+    with pytest.raises(ValueError, match="no draw"):
+        virtual.perturbed_truth(rising, still, 0, max_draws=3)
+
+
+def test_realisation_truth_fixed_is_the_file_and_ensemble_draws_per_realisation():
+    from smpvisco.synthetic import virtual
+
+    path = ROOT / "data/reference/virtual_nafion.yaml"
+    fixed = {"truths": "fixed", "truth_perturbation": PERTURBATION}
+    assert cv.realisation_truth(path, fixed, 3) == virtual.load_truth(path)
+    ensemble = {**fixed, "truths": "ensemble"}
+    assert cv.realisation_truth(path, ensemble, 3) == virtual.perturbed_truth(
+        virtual.load_truth(path), PERTURBATION, 3
+    )
+
+
+@pytest.mark.slow
+def test_an_ensemble_of_truths_runs_through_the_rules(tmp_path):
+    # the virtual acrylate (least-squares card, no strips, about 10 s per realisation):
+    # each realisation draws its own truth, recorded beside its judgements
+    import json
+    import subprocess
+    import sys
+
+    import pandas as pd
+
+    from smpvisco.synthetic import virtual
+
+    workdir = tmp_path / "run"
+    workdir.mkdir()
+    for name in ("Snakefile", "config.yaml", "profiles", "workflow", "scripts", "data", "tests"):
+        (workdir / name).symlink_to(ROOT / name)
+    small = workdir / "small.yaml"
+    section = {"realisations": 2, "replicates": 3, "truths": "ensemble"}
+    small.write_text(json.dumps({"uncertainty": {"coverage": section}}))
+    snakemake = str(Path(sys.executable).with_name("snakemake"))
+    run = subprocess.run(
+        [snakemake, "-j2", "coverage", "--configfile", "tests/config.virtual_acrylate.yaml"]
+        + [str(small)],
+        cwd=workdir,
+        capture_output=True,
+        text=True,
+        timeout=1200,
+    )
+    assert run.returncode == 0, run.stderr[-4000:]
+    config = yaml.safe_load((ROOT / "workflow/schemas/config.schema.yaml").read_text())
+    schema = config["properties"]["uncertainty"]["properties"]["coverage"]["properties"]
+    defaults = {k: v["default"] for k, v in schema["truth_perturbation"]["properties"].items()}
+    spec = virtual.load_truth(ROOT / "data/reference/virtual_acrylate.yaml")
+    for k in (0, 1):
+        record = json.loads((workdir / f"results/coverage/realisation_{k}.json").read_text())
+        assert record["truths"] == "ensemble"
+        drawn = virtual.perturbed_truth(spec, defaults, k)
+        assert record["truth"] == json.loads(json.dumps(virtual.truth_parameters(drawn)))
+    table = pd.read_csv(workdir / "results/coverage/coverage.csv")
+    assert (table["truths"] == "ensemble").all()
+    assert {"regime", "bias_dominated_points", "bound_holds", "tightness_median"} <= set(table)
+    # an ensemble's rows keep the coverage verdicts
+    assert not table["verdict"].str.startswith("bound holds").any()

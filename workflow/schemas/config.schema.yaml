@@ -145,6 +145,23 @@ properties:
           seed: {type: integer, minimum: 0, default: 1000}
           bootstrap_seed: {type: integer, minimum: 0, default: 7, description: "realisation k's replicate r draws from default_rng([bootstrap_seed + k, r])"}
           strip_replicates: {type: integer, minimum: 0, default: 10, description: "replicates whose temperature-memory runs judge the activation temperature (0: not judged)"}
+          truths:
+            type: string
+            enum: [fixed, ensemble]
+            default: fixed
+            description: "fixed: every realisation is the truth file's specimen with new noise (bands judged on one material: bias-dominated rows are bounds, not coverages); ensemble: realisation k draws its own truth (truth_perturbation), so the coverage is a frequency over materials (docs/uncertainty.md)"
+          truth_perturbation:
+            type: object
+            default: {}
+            additionalProperties: false
+            description: "ensemble mode: realisation k's truth from default_rng([seed, k]) around the truth file's (smpvisco.synthetic.virtual.perturbed_truth)"
+            properties:
+              seed: {type: integer, minimum: 0, default: 2015}
+              centre_sd_decades: {type: number, minimum: 0, default: 0.5, description: "SD of each process centre's shift, decades of tau"}
+              width_log_sd: {type: number, minimum: 0, default: 0.1, description: "widths scaled by exp(N(0, s))"}
+              weight_log_sd: {type: number, minimum: 0, default: 0.2, description: "weights scaled by exp(N(0, s)), then renormalised"}
+              E_inf_log_sd: {type: number, minimum: 0, default: 0.1, description: "E_inf scaled by exp(N(0, s))"}
+              shift_relative_sd: {type: number, minimum: 0, default: 0.05, description: "log10 a(T) - log10 a(T_ref) scaled by 1 + N(0, s); a draw not decreasing over the visited temperatures is redrawn"}
 
   ingest:
     type: object

@@ -13,6 +13,17 @@ the replicates, and ``total``, the noise band widened by the card's discretisati
 estimated against a refined card or its model-form error estimated against the
 least-squares card, whichever is larger. A point whose band has zero width by construction (the
 reference segment's shift factor, 0 in every replicate) is left out of the coverage.
+
+What a row measures. With one truth (``uncertainty.coverage.truths: fixed``) the card's
+deterministic error is the same in every realisation. Where it is large against the noise
+(:data:`BIAS_DOMINATED_SD`), the total band is a deterministic bound on it, and whether
+the band contains the truth is decided by whether the bound holds, nearly alike in every
+realisation: a coverage of such a row is the fraction of points where the bound happens to
+hold, not a frequency. Those rows report the bound instead (:func:`bound_columns`: in how
+many realisations it holds, how tight it is, its smallest margin). Over an ensemble of
+truths (``truths: ensemble``, :func:`realisation_truth`) the card's error and the error
+estimate's own error vary from one realisation to the next, and the fraction of
+realisations whose band contains the truth is a coverage again.
 """
 
 from __future__ import annotations
@@ -55,6 +66,35 @@ def realisation_seeds(coverage: dict, k: int) -> tuple[int, int]:
     return int(coverage["seed"]) + int(k), int(coverage["bootstrap_seed"]) + int(k)
 
 
+def realisation_truth(truth_yaml, coverage: dict, k: int) -> virtual.VirtualSpecimen:
+    """The truth behind realisation ``k``: the shipped one, or a member of an ensemble.
+
+    ``coverage["truths"]``: ``fixed`` (every realisation the truth of ``truth_yaml``, new
+    noise only: the study measures the bands on one material) or ``ensemble`` (realisation
+    k's own truth, :func:`smpvisco.synthetic.virtual.perturbed_truth` with
+    ``truth_perturbation`` and index k: over materials, the card's deterministic error and
+    the error estimate's own error vary, so how often "noise + bound" contains the truth
+    is a frequency; docs/uncertainty.md).
+
+    Parameters
+    ----------
+    truth_yaml : str or Path
+        The virtual specimen's truth file.
+    coverage : dict
+        The ``uncertainty.coverage`` section.
+    k : int
+        Realisation index.
+
+    Returns
+    -------
+    VirtualSpecimen
+    """
+    spec = virtual.load_truth(truth_yaml)
+    if coverage.get("truths", "fixed") == "fixed":
+        return spec
+    return virtual.perturbed_truth(spec, coverage["truth_perturbation"], int(k))
+
+
 def truth_values(spec, grid: bs.PredictionGrid, temperatures_segments, T_ref) -> dict:
     """The truth of each banded quantity on the prediction grid."""
     offset = float(spec.shift.log10a(T_ref))
@@ -90,6 +130,32 @@ def judge(band: dict, truth: dict, levels) -> dict:
                 entry[f"{kind}_{pct}"] = [
                     None if width == 0 else bool(hit)
                     for hit, width in zip(inside, hi - lo, strict=True)
+                ]
+        out[key] = entry
+    return out
+
+
+def band_margins(band: dict, truth: dict, levels) -> dict:
+    """Per quantity, band kind and level: how far inside its band the truth lies.
+
+    The signed distance min(truth - lo, hi - truth), in the quantity's units: >= 0 exactly
+    where :func:`judge` says covered, negative by how much the band misses; None where the
+    band has zero width by construction. For a total band centred on the card it is
+    total_error + noise half-width - |card - truth|: the margin by which the bound holds.
+    """
+    out = {}
+    for key, values in truth.items():
+        values = np.asarray(values, dtype=float)
+        entry = {}
+        for level in levels:
+            pct = int(round(100 * level))
+            for kind, prefix in (("noise", ""), ("total", "total_")):
+                lo = np.asarray(band[key][f"{prefix}lo_{pct}"], dtype=float)
+                hi = np.asarray(band[key][f"{prefix}hi_{pct}"], dtype=float)
+                margin = np.minimum(values - lo, hi - values)
+                entry[f"{kind}_{pct}"] = [
+                    None if width == 0 else float(m)
+                    for m, width in zip(margin, hi - lo, strict=True)
                 ]
         out[key] = entry
     return out
@@ -140,14 +206,15 @@ def realisation(
     bootstrap_seed: int,
     refined_terms_factor: int = 4,
     strips: dict | None = None,
+    truths: str = "fixed",
 ):
     """One coverage realisation (module docstring); returns a JSON-ready dict.
 
     Parameters
     ----------
     truth_yaml, config
-        The virtual specimen's truth file; the workflow config (dataset, ingest,
-        mastercurve, spectrum, prony, dma).
+        The virtual specimen's truth file, or its truth (:func:`realisation_truth`); the
+        workflow config (dataset, ingest, mastercurve, spectrum, prony, dma).
     seed, replicates, bootstrap_seed : int
         Noise seed of the realisation's raw data; bootstrap replicates R; their seed (its
         own for each realisation: :func:`realisation_seeds`).
@@ -156,15 +223,24 @@ def realisation(
     strips : dict, optional
         When given, also the activation temperatures of the temperature-memory cases
         (:func:`strip_coverage`).
+    truths : str
+        ``fixed`` or ``ensemble`` (``uncertainty.coverage.truths``): recorded, and for an
+        ensemble the drawn truth's parameters with it
+        (:func:`smpvisco.synthetic.virtual.truth_parameters`).
 
     Returns
     -------
     dict
-        ``covered`` (per quantity, band kind and level, per point), the grid and the bands.
+        ``covered`` and ``margin`` (:func:`judge`, :func:`band_margins`: per quantity, band
+        kind and level, per point), ``point_error`` (card - truth), ``total_error`` (the
+        widening of the total band), the noise band's half-width and the grid.
     """
-    spec = virtual.load_truth(truth_yaml)
+    drawn = truths == "ensemble"
+    spec = truth_yaml
+    if not isinstance(spec, virtual.VirtualSpecimen):
+        spec = virtual.load_truth(truth_yaml)
     with tempfile.TemporaryDirectory(prefix="smpvisco-coverage-") as tmp:
-        virtual.generate(truth_yaml, tmp, seed=seed)
+        virtual.generate(spec, tmp, seed=seed)
         options = {**config["dataset"], **config["ingest"]}
         segments, report = load_dataset(Path(tmp) / "relaxation", "segments", options)
     base = identify(segments, config, source=f"realisation {seed}")
@@ -182,13 +258,17 @@ def realisation(
     )
     truth = truth_values(spec, grid, point["temperature_C"], config["mastercurve"]["T_ref"])
     covered = judge(band, truth, levels)
+    margin = band_margins(band, truth, levels)
     strip_values = {}
     if strips:
         cards = _strip_reference_cards(references)
         judged = strip_coverage(spec, base, cards, draws, {**strips, "levels": levels})
         covered.update(judged["covered"])
+        margin.update(judged["margin"])
         strip_values = judged["values"]
     return {
+        "truths": truths,
+        **({"truth": virtual.truth_parameters(spec)} if drawn else {}),
         "seed": int(seed),
         "bootstrap_seed": int(bootstrap_seed),
         "replicates": int(replicates),
@@ -204,6 +284,8 @@ def realisation(
             key: ((np.asarray(band[key]["hi_90"]) - np.asarray(band[key]["lo_90"])) / 2).tolist()
             for key in truth
         },
+        "total_error": {key: band[key]["total_error"] for key in truth},
+        "margin": margin,
     }
 
 
@@ -221,8 +303,9 @@ def strip_coverage(spec, base, cards: dict, draws, strips: dict) -> dict:
     Returns
     -------
     dict
-        ``covered`` (as :func:`judge`, one point per case) and ``values`` (per case the
-        truth's, the card's, the other cards' and the replicates' temperatures).
+        ``covered`` and ``margin`` (as :func:`judge` and :func:`band_margins`, one point
+        per case) and ``values`` (per case the truth's, the card's, the other cards' and
+        the replicates' temperatures, and the total band's widening ``total_error``).
     """
     from smpvisco.analysis.strip_bands import strip_predictions
 
@@ -234,24 +317,28 @@ def strip_coverage(spec, base, cards: dict, draws, strips: dict) -> dict:
     other = {name: temperatures(card.to_dict()) for name, card in cards.items()}
     truth = temperatures(virtual.dense_prony(spec, strips["n_branches"]))
     runs = [temperatures(d["card"]) for d in draws[: strips["replicates"]]]
-    covered, recorded = {}, {}
+    covered, margins, recorded = {}, {}, {}
     for case in strips["protocols"]:
         values = np.array([r[case] for r in runs], dtype=float)
-        entry = {}
+        entry, margin = {}, {}
         widen = max(abs(point[case] - t[case]) for t in other.values())
         for level in strips["levels"]:
             pct = int(round(100 * level))
             lo, hi = np.quantile(values, [0.5 - level / 2, 0.5 + level / 2])
             entry[f"noise_{pct}"] = [bool(lo <= truth[case] <= hi)]
             entry[f"total_{pct}"] = [bool(lo - widen <= truth[case] <= hi + widen)]
+            margin[f"noise_{pct}"] = [float(min(truth[case] - lo, hi - truth[case]))]
+            margin[f"total_{pct}"] = [float(min(truth[case] - lo, hi - truth[case]) + widen)]
         covered[f"{strips['key']}:{case}"] = entry
+        margins[f"{strips['key']}:{case}"] = margin
         recorded[case] = {
             "truth": truth[case],
             "card": point[case],
             **{name: t[case] for name, t in other.items()},
             "replicates": values.tolist(),
+            "total_error": float(widen),
         }
-    return {"covered": covered, "values": recorded}
+    return {"covered": covered, "margin": margins, "values": recorded}
 
 
 # the issue's acceptance range for a 90 % band; other levels are judged against their
@@ -435,6 +522,178 @@ def calibrated_percentile_coverage(n: int, level: float, *, draws: int = 100_000
     return float(np.mean((lo <= new) & (new <= hi)))
 
 
+# A point is bias-dominated when |median over realisations of (estimate - truth)| exceeds
+# BIAS_DOMINATED_SD standard deviations of the estimate over realisations. Why 2: a
+# calibrated 90 % noise band is the estimate +- 1.645 SD, and with a bias of b SD it
+# contains the truth with probability Phi(1.645 - b) - Phi(-1.645 - b): 0.90 at b = 0,
+# 0.50 at b = 1.645, 0.36 at b = 2, 0.13 at b = 2.5. Beyond 2 SD a noise band's coverage
+# has collapsed below one half, and the error has the bias's sign in Phi(2) = 97.7 % of
+# realisations, so whether the total band contains the truth is decided by whether its
+# deterministic widening bounds the bias, the same way in nearly every realisation of one
+# truth: a bound that holds or fails, not a coverage frequency.
+BIAS_DOMINATED_SD = 2.0
+
+
+def bias_in_noise_sds(errors) -> np.ndarray:
+    """Per point, the estimate's bias in units of its noise.
+
+    Parameters
+    ----------
+    errors : array_like
+        Realisations x points: estimate - truth.
+
+    Returns
+    -------
+    ndarray
+        |median over realisations| / SD over realisations (``ddof=1``); NaN where both
+        are 0 (a point fixed by construction) or there is one realisation.
+    """
+    errors = np.asarray(errors, dtype=float)
+    if errors.shape[0] < 2:
+        return np.full(errors.shape[1], np.nan)
+    sd = np.std(errors, axis=0, ddof=1)
+    median = np.abs(np.median(errors, axis=0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where((sd == 0) & (median == 0), np.nan, median / sd)
+
+
+def _strip_case(key: str) -> str | None:
+    return key.split(":", 1)[1] if ":" in key else None
+
+
+def _errors(realisations: list[dict], key: str) -> np.ndarray:
+    """Realisations x points: the card's estimate - truth."""
+    case = _strip_case(key)
+    if case is None:
+        return np.array([r["point_error"][key] for r in realisations], dtype=float)
+    return np.array(
+        [[r["strip_values"][case]["card"] - r["strip_values"][case]["truth"]] for r in realisations]
+    )
+
+
+def _total_errors(realisations: list[dict], key: str, points: int) -> np.ndarray:
+    """Realisations x points: the total band's widening (NaN in records without it)."""
+    case = _strip_case(key)
+    rows = []
+    for r in realisations:
+        if case is None:
+            rows.append(r.get("total_error", {}).get(key, [np.nan] * points))
+            continue
+        v = r["strip_values"][case]
+        widen = max(abs(v["card"] - v[name]) for name in ("refined", "least_squares"))
+        rows.append([v.get("total_error", widen)])
+    return np.array(rows, dtype=float)
+
+
+def _margins(realisations: list[dict], key: str, kind: str, points: int) -> np.ndarray:
+    """Realisations x points: :func:`band_margins` (NaN: left out, or not recorded)."""
+    rows = [r.get("margin", {}).get(key, {}).get(kind, [None] * points) for r in realisations]
+    return np.array([[np.nan if m is None else m for m in row] for row in rows], dtype=float)
+
+
+def bound_columns(hits, errors, total_error, margins, bias_dominated) -> dict:
+    """How a total band bounds a deterministic error at its bias-dominated points.
+
+    Parameters
+    ----------
+    hits, errors, total_error, margins : ndarray
+        Realisations x points (judged points only): covered (1/0), card - truth, the total
+        band's widening, :func:`band_margins` of the total band.
+    bias_dominated : ndarray of bool
+        Per point (:data:`BIAS_DOMINATED_SD`).
+
+    Returns
+    -------
+    dict
+        ``bound_holds`` (realisations whose total band contains the truth: the count for
+        one point, K times the mean fraction over the bias-dominated points for a curve),
+        ``bound_holds_everywhere`` (realisations in which it holds at every bias-dominated
+        point), ``tightness_median`` (median of |card - truth| / total_error: 1 is a bound
+        as tight as it can be without the noise band, above 1 the noise band has to make
+        up the rest) and ``margin_min`` (smallest margin, in the quantity's units; < 0:
+        the bound failed by that much). NaN without bias-dominated points.
+    """
+    b = np.asarray(bias_dominated, dtype=bool)
+    if not b.any():
+        return dict.fromkeys(
+            ("bound_holds", "bound_holds_everywhere", "tightness_median", "margin_min"), np.nan
+        )
+    h = hits[:, b]
+    holds = np.nansum(np.nanmean(h, axis=1))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.abs(errors[:, b]) / np.where(total_error[:, b] > 0, total_error[:, b], np.nan)
+    finite = ratio[np.isfinite(ratio)]
+    margin = margins[:, b][np.isfinite(margins[:, b])]
+    return {
+        "bound_holds": int(holds) if b.sum() == 1 else float(holds),
+        "bound_holds_everywhere": int(np.sum(np.all(h == 1, axis=1))),
+        "tightness_median": float(np.median(finite)) if finite.size else np.nan,
+        "margin_min": float(margin.min()) if margin.size else np.nan,
+    }
+
+
+def bound_verdict(columns: dict, K: int, points: int) -> str:
+    """``bound holds in k/K (tightness x)``: the verdict of a bias-dominated total band.
+
+    Parameters
+    ----------
+    columns : dict
+        :func:`bound_columns`.
+    K, points : int
+        Realisations; bias-dominated points of the row.
+
+    Returns
+    -------
+    str
+    """
+    tight = columns["tightness_median"]
+    if points == 1:
+        return f"bound holds in {columns['bound_holds']}/{K} (tightness {tight:.2f})"
+    return (
+        f"bound holds in {columns['bound_holds']:.1f}/{K} (tightness {tight:.2f}; at all "
+        f"{points} bias-dominated points in {columns['bound_holds_everywhere']}/{K})"
+    )
+
+
+NO_BOUND_VERDICT = "bias-dominated: a noise band carries no bound (not a coverage)"
+
+
+def regime_columns(realisations: list[dict], key: str, kind: str, hits: np.ndarray) -> dict:
+    """The regime of a row and, for a total band, its bound columns (:func:`bound_columns`).
+
+    ``regime`` is ``bias-dominated`` when more than half the judged points are; the
+    coverage of the noise-dominated points alone is ``noise_dominated_coverage``.
+    """
+    errors = _errors(realisations, key)
+    judged = ~np.all(np.isnan(hits), axis=0)
+    bias = bias_in_noise_sds(errors)[judged]
+    dominated = bias > BIAS_DOMINATED_SD
+    hits = hits[:, judged]
+    noise_points = ~dominated
+    out = {
+        "truths": realisations[0].get("truths", "fixed"),
+        "bias_sd_median": float(np.nanmedian(bias)) if np.isfinite(bias).any() else np.nan,
+        "bias_dominated_points": int(dominated.sum()),
+        "regime": "bias-dominated" if dominated.sum() > 0.5 * judged.sum() else "noise-dominated",
+        "noise_dominated_coverage": (
+            float(np.nanmean(hits[:, noise_points])) if noise_points.any() else np.nan
+        ),
+    }
+    if kind.startswith("total"):
+        points = errors.shape[1]
+        total = _total_errors(realisations, key, points)[:, judged]
+        margins = _margins(realisations, key, kind, points)[:, judged]
+        out.update(bound_columns(hits, errors[:, judged], total, margins, dominated))
+    else:
+        out.update(
+            dict.fromkeys(
+                ("bound_holds", "bound_holds_everywhere", "tightness_median", "margin_min"),
+                np.nan,
+            )
+        )
+    return out
+
+
 def _band_replicates(realisation: dict, key: str) -> int:
     """Replicates behind the noise band of ``key``: R, or the strip runs' replicates."""
     if ":" in key:
@@ -455,6 +714,15 @@ def coverage_table(realisations: list[dict]) -> list[dict]:
     realisations : list of dict
         :func:`realisation` results.
 
+    Each row also says what it measures (:func:`regime_columns`): ``truths`` (fixed or
+    ensemble), ``bias_sd_median`` and ``bias_dominated_points`` (points whose card error
+    exceeds :data:`BIAS_DOMINATED_SD` noise SDs), ``regime``, ``noise_dominated_coverage``,
+    and for the total bands the bound columns (:func:`bound_columns`). In a fixed-truth
+    study the verdict of a bias-dominated row is the bound's (:func:`bound_verdict`), or
+    :data:`NO_BOUND_VERDICT` for its noise band; every other row keeps the coverage
+    verdict (:func:`verdict`), as does every row of an ensemble of truths, where the
+    card's error varies from one realisation to the next.
+
     Returns
     -------
     list of dict
@@ -470,23 +738,37 @@ def coverage_table(realisations: list[dict]) -> list[dict]:
             pct = int(kind.rsplit("_", 1)[1])
             if (n, pct) not in expected:
                 expected[n, pct] = calibrated_percentile_coverage(n, pct / 100.0)
-            rows.append(
-                {
-                    "quantity": key,
-                    "band": kind,
-                    "K": len(realisations),
-                    "R": realisations[0]["replicates"],
-                    **coverage_row(_hits(realisations, key, kind), pct),
-                    "band_replicates": n,
-                    "calibrated_noise_coverage": expected[n, pct],
-                }
-            )
+            hits = _hits(realisations, key, kind)
+            row = {
+                "quantity": key,
+                "band": kind,
+                "K": len(realisations),
+                "R": realisations[0]["replicates"],
+                **coverage_row(hits, pct),
+                "band_replicates": n,
+                "calibrated_noise_coverage": expected[n, pct],
+                **regime_columns(realisations, key, kind, hits),
+            }
+            row["verdict"] = _row_verdict(row)
+            rows.append(row)
     return rows
+
+
+def _row_verdict(row: dict) -> str:
+    """A coverage verdict, except for a bias-dominated row of one fixed truth, whose
+    judgements are a bound that holds or fails (:data:`BIAS_DOMINATED_SD`)."""
+    if row["truths"] != "fixed" or row["regime"] != "bias-dominated":
+        return row["verdict"]
+    if not row["band"].startswith("total"):
+        return NO_BOUND_VERDICT
+    return bound_verdict(row, row["K"], row["bias_dominated_points"])
 
 
 def coverage_metrics(rows: list[dict]) -> dict:
     """Flat metrics for the checks and the report: ``<quantity>_<band>_mean`` / ``_min``
-    and the interval ``_lo`` / ``_hi`` of each coverage."""
+    and the interval ``_lo`` / ``_hi`` of each coverage; ``<quantity>_bias_dominated_points``
+    and, where a total band has bias-dominated points, ``<quantity>_<band>_bound_holds``,
+    ``_bound_holds_everywhere``, ``_tightness_median``, ``_margin_min``."""
     out = {"K": rows[0]["K"], "R": rows[0]["R"]}
     for row in rows:
         name = f"{row['quantity']}_{row['band']}"
@@ -494,6 +776,13 @@ def coverage_metrics(rows: list[dict]) -> dict:
         out[f"{name}_min"] = row["coverage_min"]
         out[f"{name}_lo"] = row["interval_lo"]
         out[f"{name}_hi"] = row["interval_hi"]
+        if "bias_dominated_points" not in row:
+            continue
+        out[f"{row['quantity']}_bias_dominated_points"] = row["bias_dominated_points"]
+        for column in ("bound_holds", "bound_holds_everywhere", "tightness_median", "margin_min"):
+            value = row.get(column)
+            if value is not None and np.isfinite(value):
+                out[f"{name}_{column}"] = value
     return out
 
 
