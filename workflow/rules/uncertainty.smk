@@ -13,6 +13,13 @@ BOOTSTRAP_BATCHES = list(
     range(-(-UNCERTAINTY["replicates"] // UNCERTAINTY["replicates_per_job"]))
 )
 COVERAGE_REALISATIONS = list(range(UNCERTAINTY["coverage"]["realisations"]))
+# one truth (fixed) or one per realisation (ensemble); the truth's perturbation only
+# matters, and only reruns the realisations, in ensemble mode
+COVERAGE = {
+    key: value
+    for key, value in UNCERTAINTY["coverage"].items()
+    if key != "truth_perturbation" or UNCERTAINTY["coverage"]["truths"] == "ensemble"
+}
 # the report describes the replicates of the default run, not the opt-in studies
 PROVENANCE_EXPANSIONS.update(
     bootstrap_identification=[{"batch": b} for b in BOOTSTRAP_BATCHES],
@@ -122,7 +129,7 @@ if config["evaluation"]["truth"]:
                 "prony_least_squares",
                 "dma",
             ),
-            coverage=UNCERTAINTY["coverage"],
+            coverage=COVERAGE,
             refined_terms_factor=UNCERTAINTY["refined_terms_factor"],
             strips=coverage_strip_settings(),
         script:

@@ -235,14 +235,10 @@ def realisation(
         kind and level, per point), ``point_error`` (card - truth), ``total_error`` (the
         widening of the total band), the noise band's half-width and the grid.
     """
-    drawn = truths == "ensemble"
     spec = truth_yaml
     if not isinstance(spec, virtual.VirtualSpecimen):
         spec = virtual.load_truth(truth_yaml)
-    with tempfile.TemporaryDirectory(prefix="smpvisco-coverage-") as tmp:
-        virtual.generate(spec, tmp, seed=seed)
-        options = {**config["dataset"], **config["ingest"]}
-        segments, report = load_dataset(Path(tmp) / "relaxation", "segments", options)
+    segments, report = _raw_data(spec, config, seed)
     base = identify(segments, config, source=f"realisation {seed}")
     grid = _grid(spec, base, config)
     point = bs.predictions(base, grid)
@@ -268,7 +264,7 @@ def realisation(
         strip_values = judged["values"]
     return {
         "truths": truths,
-        **({"truth": virtual.truth_parameters(spec)} if drawn else {}),
+        **({"truth": virtual.truth_parameters(spec)} if truths == "ensemble" else {}),
         "seed": int(seed),
         "bootstrap_seed": int(bootstrap_seed),
         "replicates": int(replicates),
@@ -276,6 +272,22 @@ def realisation(
         "temperature_C_segments": point["temperature_C"],
         "covered": covered,
         "strip_values": strip_values,
+        **_errors_and_widths(point, band, truth),
+        "margin": margin,
+    }
+
+
+def _raw_data(spec, config: dict, seed: int):
+    """New raw data of ``spec`` with noise seed ``seed``, ingested as the workflow does."""
+    with tempfile.TemporaryDirectory(prefix="smpvisco-coverage-") as tmp:
+        virtual.generate(spec, tmp, seed=seed)
+        options = {**config["dataset"], **config["ingest"]}
+        return load_dataset(Path(tmp) / "relaxation", "segments", options)
+
+
+def _errors_and_widths(point: dict, band: dict, truth: dict) -> dict:
+    """Per quantity: card - truth, the noise band's 90 % half-width, the total widening."""
+    return {
         "point_error": {
             key: (np.asarray(point[key], dtype=float) - np.asarray(value)).tolist()
             for key, value in truth.items()
@@ -285,7 +297,6 @@ def realisation(
             for key in truth
         },
         "total_error": {key: band[key]["total_error"] for key in truth},
-        "margin": margin,
     }
 
 
