@@ -464,3 +464,28 @@ def test_an_ensemble_of_truths_runs_through_the_rules(tmp_path):
     assert {"regime", "bias_dominated_points", "bound_holds", "tightness_median"} <= set(table)
     # an ensemble's rows keep the coverage verdicts
     assert not table["verdict"].str.startswith("bound holds").any()
+
+
+def test_a_truth_the_chain_stops_on_is_counted_not_judged(monkeypatch):
+    from smpvisco.core.errors import InputError
+
+    def stop(*args, **kwargs):
+        raise InputError("realisation", "1 negative Prony moduli")
+
+    monkeypatch.setattr(cv, "_raw_data", lambda *args: (None, None))  # no data needed
+    monkeypatch.setattr(cv, "identify", stop)
+    config = yaml.safe_load((ROOT / "config.yaml").read_text())
+    path = ROOT / "data/reference/virtual_nafion.yaml"
+    ensemble = {"truths": "ensemble", "truth_perturbation": PERTURBATION}
+    spec = cv.realisation_truth(path, ensemble, 0)
+    record = cv.realisation(spec, config, 5, replicates=2, bootstrap_seed=1, truths="ensemble")
+    assert "negative Prony moduli" in record["failed"] and record["truth"]["processes"]
+    # the shipped truth must identify: there the error stops the study
+    with pytest.raises(InputError):
+        cv.realisation(path, config, 5, replicates=2, bootstrap_seed=1)
+    judged = _bias_records(np.random.default_rng(16), K=9, bias=[0.0], widen=[0.0])
+    rows = cv.coverage_table([*judged, record])
+    assert {(row["K"], row["failed"]) for row in rows} == {(9, 1)}
+    assert cv.coverage_metrics(rows)["failed"] == 1
+    with pytest.raises(InputError, match="all 1 realisations"):
+        cv.coverage_table([record])

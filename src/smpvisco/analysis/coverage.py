@@ -233,11 +233,43 @@ def realisation(
     dict
         ``covered`` and ``margin`` (:func:`judge`, :func:`band_margins`: per quantity, band
         kind and level, per point), ``point_error`` (card - truth), ``total_error`` (the
-        widening of the total band), the noise band's half-width and the grid.
+        widening of the total band), the noise band's half-width and the grid. For a drawn
+        truth on whose data the chain stops with an ``InputError``: the seeds, the truth
+        and ``failed`` (the message) only.
     """
     spec = truth_yaml
     if not isinstance(spec, virtual.VirtualSpecimen):
         spec = virtual.load_truth(truth_yaml)
+    head = {
+        "truths": truths,
+        **({"truth": virtual.truth_parameters(spec)} if truths == "ensemble" else {}),
+        "seed": int(seed),
+        "bootstrap_seed": int(bootstrap_seed),
+        "replicates": int(replicates),
+    }
+    try:
+        judged = _judged(
+            spec,
+            config,
+            seed,
+            replicates=replicates,
+            bootstrap_seed=bootstrap_seed,
+            refined_terms_factor=refined_terms_factor,
+            strips=strips,
+        )
+    except InputError as exc:
+        # a drawn truth whose data the identification stops on (the chain's own checks,
+        # e.g. negative Prony moduli): an outcome of the ensemble, counted in the table;
+        # the shipped truth must identify, so there it stops the study as before
+        if truths != "ensemble":
+            raise
+        return {**head, "failed": str(exc)}
+    return {**head, **judged}
+
+
+def _judged(spec, config: dict, seed: int, **options) -> dict:
+    """The body of :func:`realisation`: data, identification, bands, judgements."""
+    replicates, bootstrap_seed = options["replicates"], options["bootstrap_seed"]
     segments, report = _raw_data(spec, config, seed)
     base = identify(segments, config, source=f"realisation {seed}")
     grid = _grid(spec, base, config)
@@ -247,7 +279,7 @@ def realisation(
     )
     draws = [bs.with_sweep(d, grid) for d in draws]
     levels = (0.9, 0.95)
-    references = _references(base, config, refined_terms_factor)
+    references = _references(base, config, options["refined_terms_factor"])
     errors = references.errors(base.series, grid)
     band = bs.with_total_bands(
         bs.bands(draws, levels), errors["discretisation"], errors.get("model_form")
@@ -256,18 +288,13 @@ def realisation(
     covered = judge(band, truth, levels)
     margin = band_margins(band, truth, levels)
     strip_values = {}
-    if strips:
+    if options["strips"]:
         cards = _strip_reference_cards(references)
-        judged = strip_coverage(spec, base, cards, draws, {**strips, "levels": levels})
+        judged = strip_coverage(spec, base, cards, draws, {**options["strips"], "levels": levels})
         covered.update(judged["covered"])
         margin.update(judged["margin"])
         strip_values = judged["values"]
     return {
-        "truths": truths,
-        **({"truth": virtual.truth_parameters(spec)} if truths == "ensemble" else {}),
-        "seed": int(seed),
-        "bootstrap_seed": int(bootstrap_seed),
-        "replicates": int(replicates),
         "grid": grid.to_dict(),
         "temperature_C_segments": point["temperature_C"],
         "covered": covered,
@@ -742,9 +769,13 @@ def coverage_table(realisations: list[dict]) -> list[dict]:
     Returns
     -------
     list of dict
-        One row per quantity and band (``noise_90``, ``total_90``, ...), with ``K`` and
-        ``R``.
+        One row per quantity and band (``noise_90``, ``total_90``, ...), with ``K`` (the
+        judged realisations), ``R`` and ``failed`` (realisations of an ensemble whose
+        identification stopped: :func:`identified`).
     """
+    judged = identified(realisations)
+    failed = len(realisations) - len(judged)
+    realisations = judged
     rows = []
     first = realisations[0]["covered"]
     expected = {}
@@ -760,6 +791,7 @@ def coverage_table(realisations: list[dict]) -> list[dict]:
                 "band": kind,
                 "K": len(realisations),
                 "R": realisations[0]["replicates"],
+                "failed": failed,
                 **coverage_row(hits, pct),
                 "band_replicates": n,
                 "calibrated_noise_coverage": expected[n, pct],
@@ -768,6 +800,28 @@ def coverage_table(realisations: list[dict]) -> list[dict]:
             row["verdict"] = _row_verdict(row)
             rows.append(row)
     return rows
+
+
+def identified(realisations: list[dict]) -> list[dict]:
+    """The realisations that were judged: without ``failed`` (:func:`realisation`).
+
+    Parameters
+    ----------
+    realisations : list of dict
+
+    Returns
+    -------
+    list of dict
+        An ``InputError`` when none was (the study measured nothing).
+    """
+    judged = [r for r in realisations if "failed" not in r]
+    if not judged:
+        raise InputError(
+            "coverage",
+            f"the identification stopped on all {len(realisations)} realisations; the first: "
+            + str(realisations[0]["failed"]),
+        )
+    return judged
 
 
 def _row_verdict(row: dict) -> str:
@@ -785,7 +839,7 @@ def coverage_metrics(rows: list[dict]) -> dict:
     and the interval ``_lo`` / ``_hi`` of each coverage; ``<quantity>_bias_dominated_points``
     and, where a total band has bias-dominated points, ``<quantity>_<band>_bound_holds``,
     ``_bound_holds_everywhere``, ``_tightness_median``, ``_margin_min``."""
-    out = {"K": rows[0]["K"], "R": rows[0]["R"]}
+    out = {"K": rows[0]["K"], "R": rows[0]["R"], "failed": rows[0].get("failed", 0)}
     for row in rows:
         name = f"{row['quantity']}_{row['band']}"
         out[f"{name}_mean"] = row["coverage_mean"]
@@ -879,6 +933,7 @@ def dispersion_table(realisations: list[dict]) -> list[dict]:
         ``bias_median`` (median over the points of |mean error| / across SD: the card's
         deterministic error in units of its noise), ``points``, ``K``.
     """
+    realisations = identified(realisations)
     rows = []
     K = len(realisations)
     for key in realisations[0]["point_error"]:
