@@ -69,6 +69,8 @@ uncertainty:
     # whose shift is not decreasing, or whose sweep shows no distinct tan d transition peak
     # (the transition merged into the flow's rise: 14 of the first 64 draws, mostly a wide
     # alpha process), is redrawn: that specimen is not the material the study identifies.
+    # The identification itself stops on 18 of the 50 default draws (narrow alpha: the
+    # staircase's negative closing term); they are counted as failed, not judged.
     truth_perturbation:
       seed: 2015
       centre_sd_decades: 0.5

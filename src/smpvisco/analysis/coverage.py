@@ -919,6 +919,10 @@ def dispersion_table(realisations: list[dict]) -> list[dict]:
     K realisations the across-realisation SD has a relative standard error of about
     1 / sqrt(2 (K - 1)).
 
+    Realisations recorded as ``failed`` are left out (:func:`identified`). Over an
+    ensemble of truths the SD over realisations includes the truths' spread, and the
+    ratio is no test of the noise model.
+
     Parameters
     ----------
     realisations : list of dict
