@@ -142,6 +142,21 @@ def band_margins(band: dict, truth: dict, levels) -> dict:
     where :func:`judge` says covered, negative by how much the band misses; None where the
     band has zero width by construction. For a total band centred on the card it is
     total_error + noise half-width - |card - truth|: the margin by which the bound holds.
+
+    Parameters
+    ----------
+    band : dict
+        Per quantity ``lo_<pct>``, ``hi_<pct>``, ``total_lo_<pct>``, ``total_hi_<pct>``
+        (``bootstrap.with_total_bands``).
+    truth : dict
+        Per quantity, the truth on the same points (:func:`truth_values`).
+    levels : sequence of float
+        Band levels.
+
+    Returns
+    -------
+    dict
+        As :func:`judge`, with the margins (float or None) instead of booleans.
     """
     out = {}
     for key, values in truth.items():
@@ -706,6 +721,21 @@ def regime_columns(realisations: list[dict], key: str, kind: str, hits: np.ndarr
 
     ``regime`` is ``bias-dominated`` when more than half the judged points are; the
     coverage of the noise-dominated points alone is ``noise_dominated_coverage``.
+
+    Parameters
+    ----------
+    realisations : list of dict
+        Judged :func:`realisation` results.
+    key, kind : str
+        Quantity and band (``noise_90``, ``total_90``, ...).
+    hits : ndarray
+        :func:`_hits` of that quantity and band.
+
+    Returns
+    -------
+    dict
+        ``truths``, ``bias_sd_median``, ``bias_dominated_points``, ``regime``,
+        ``noise_dominated_coverage`` and the :func:`bound_columns` (NaN for a noise band).
     """
     errors = _errors(realisations, key)
     judged = ~np.all(np.isnan(hits), axis=0)
