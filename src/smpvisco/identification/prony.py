@@ -300,7 +300,9 @@ def resolve_negative_moduli(tau, E, E_neq, rule="merge", tolerance=0.05, source=
     hint = (
         "the cumulative spectrum is not monotone there (negative h at the ends of the "
         "polynomial fit, or H(tau_min) above E_glassy); try fewer terms, a smaller "
-        "margin, another polynomial order or the polynomial_at_tmin glassy rule"
+        "margin, another polynomial order or the polynomial_at_tmin glassy rule, or the "
+        "least-squares card (prony_least_squares.card: true), which fits E(t) itself and "
+        "has no negative moduli"
     )
     if rule == "keep":
         return (
