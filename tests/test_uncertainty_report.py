@@ -74,6 +74,77 @@ def test_strip_rows_judge_separation_and_merge():
     assert "n_replicates" not in rows
 
 
+# --- the section says the run's noise model and references --------------------------------
+
+FREQUENCY = {
+    "data": "frequency sweeps: log10 E', log10 E'' + per-sweep, per-channel sigma z "
+    "(residual of the smooth polynomial), E'/E'' correlated as measured",
+    "correlation": 0.0142,
+}
+MASTER = {
+    "data": "given master curve (time domain): + sigma z per point, sigma from the "
+    "residuals of the local cubic through the neighbours",
+    "shift": "given shift factors drawn with their log10_aT_std",
+}
+LS_REFERENCES = {
+    "card_route": "least_squares",
+    "discretisation_reference": "least-squares card on 68 grid terms (4 x 17), tau not refined",
+    "model_form_reference": "none: no independent route fits the data better",
+}
+
+
+def test_the_section_names_the_noise_model_of_each_input_format():
+    # raw segments (and long tables): no replicate_model in bands.json
+    assert "sigma_f per file" in us.noise_model_text(None)
+    sweeps = us.noise_model_text(FREQUENCY)
+    assert "frequency sweeps" in sweeps and "correlated" in sweeps and "0.0142" in sweeps
+    assert "sigma_f" not in sweeps
+    master = us.noise_model_text(MASTER)
+    assert "given master curve" in master and "drawn with their log10_aT_std" in master
+    held = us.noise_model_text({**MASTER, "shift": "none given: a(T) = 1 held fixed"})
+    assert "a(T) = 1 held fixed" in held
+
+
+def test_the_section_names_the_references_of_the_total_band():
+    staircase = us.references_text(None, 112)
+    assert "staircase" in staircase and "least-squares card" in staircase
+    assert "112 terms" in staircase and "larger of two" in staircase
+    ls = us.references_text(LS_REFERENCES)
+    assert "discretisation error alone" in ls and "68 grid terms" in ls
+    assert "no model-form reference" in ls and "larger of" not in ls
+    html_text = us.uncertainty_section(
+        {"n_replicates": 4},
+        {"n_replicates": 2, "tme_155_T_recovery_10_C": {"median": 1.0}},
+        {},
+        None,
+        notes={"replicate_model": FREQUENCY, "references": LS_REFERENCES},
+    )
+    assert "frequency sweeps" in html_text and "discretisation error alone" in html_text
+    assert "sigma_f" not in html_text and us.TOTAL in html_text
+    assert "2 replicate cards" in html_text
+    # a staircase on raw segments, as bands.json of the default run says (nothing)
+    default = us.uncertainty_section({"n_replicates": 50}, {}, {}, None)
+    assert "sigma_f per file" in default and "larger of two" in default
+
+
+def test_modelling_choices_show_the_settings_of_the_card_route():
+    from smpvisco.reporting.report import modelling_choices
+
+    config = yaml.safe_load(open(REPO / "config.yaml"))
+    config.pop("membrane")  # its rows need the schema's defaults, and are not at issue
+    topics = {r["topic"]: r for r in modelling_choices(config)}
+    assert "source of H for the staircase" in topics and "material card" not in topics
+    assert topics["number of terms N"]["where"].endswith("prony.n_terms")
+    config["prony_least_squares"] = {**config["prony_least_squares"], "card": True}
+    topics = {r["topic"]: r for r in modelling_choices(config)}
+    assert "least squares" in topics["material card"]["choice"]
+    assert not {"source of H for the staircase", "negative staircase terms"} & set(topics)
+    n_terms = topics["number of terms N"]
+    assert n_terms["where"].endswith("prony_least_squares.n_terms")
+    assert "RMS log10 E <= 0.004" in n_terms["choice"]
+    assert "freed" in topics["relaxation times"]["choice"]
+
+
 # --- the claims table carries the bands ---------------------------------------------------
 
 
@@ -322,4 +393,46 @@ def test_figures_4_to_6_draw_the_strip_bands():
         case="multi_stage",
     )
     assert [p for p in _polygons(fig.axes[0]) if p.get_paths()]
+    plt.close("all")
+
+
+def test_figures_say_when_the_total_band_has_no_model_form_reference():
+    """A least-squares card's bands carry ``model_form_error: None``: the legends of
+    Figs. 1 and 4 name its total band noise + discretisation, not noise + card error."""
+    from smpvisco.reporting.uncertainty_plots import BAND_NAMES, NO_MODEL_FORM
+
+    cases = {"tme_155": 155.0}
+
+    def legend_of_fig4(model_form_error):
+        entry = _strip_entry(125.0)
+        entry["curve_strain"]["model_form_error"] = model_form_error
+        bands = {"n_replicates": 4, "levels": [0.9, 0.95], "cases": {"tme_155": entry}}
+        spectrum = (np.logspace(3, -3, 7), np.ones(7))
+        fig = recovery_plots.fig4_temperature_memory(
+            {"tme_155": _history(125.0)},
+            None,
+            cases,
+            {"tme_155": spectrum},
+            None,
+            spectrum,
+            bands=bands,
+        )
+        return " ".join(t.get_text() for t in fig.axes[0].get_legend().texts)
+
+    assert NO_MODEL_FORM in legend_of_fig4(None)
+    staircase = legend_of_fig4([0.01] * 141)
+    assert BAND_NAMES["total"] in staircase and NO_MODEL_FORM not in staircase
+    bands, card = _identification_bands(), _card()
+    bands["log10_E"]["model_form_error"] = None
+    master = pd.DataFrame(
+        {
+            "segment": ["a"] * 5,
+            "temperature_C": [80.0] * 5,
+            "log10_t_reduced": np.linspace(-3, 3, 5),
+        }
+    )
+    master["log10_E"] = np.log10(card.relaxation_modulus(10.0 ** master["log10_t_reduced"]))
+    fig = plotting.fig1_master_curve(master, card, bands=bands)
+    below = next(ax for ax in fig.axes if ax.get_ylabel() == "minus card [decades]")
+    assert NO_MODEL_FORM in " ".join(t.get_text() for t in below.get_legend().texts)
     plt.close("all")

@@ -13,6 +13,13 @@ BOOTSTRAP_BATCHES = list(
     range(-(-UNCERTAINTY["replicates"] // UNCERTAINTY["replicates_per_job"]))
 )
 COVERAGE_REALISATIONS = list(range(UNCERTAINTY["coverage"]["realisations"]))
+# one truth (fixed) or one per realisation (ensemble); the truth's perturbation only
+# matters, and only reruns the realisations, in ensemble mode
+COVERAGE = {
+    key: value
+    for key, value in UNCERTAINTY["coverage"].items()
+    if key != "truth_perturbation" or UNCERTAINTY["coverage"]["truths"] == "ensemble"
+}
 # the report describes the replicates of the default run, not the opt-in studies
 PROVENANCE_EXPANSIONS.update(
     bootstrap_identification=[{"batch": b} for b in BOOTSTRAP_BATCHES],
@@ -122,7 +129,7 @@ if config["evaluation"]["truth"]:
                 "prony_least_squares",
                 "dma",
             ),
-            coverage=UNCERTAINTY["coverage"],
+            coverage=COVERAGE,
             refined_terms_factor=UNCERTAINTY["refined_terms_factor"],
             strips=coverage_strip_settings(),
         script:
@@ -157,7 +164,7 @@ if config["evaluation"]["truth"]:
             rules.coverage_table.output.table,
 
 
-if STRIP_BANDS_RUN:  # common.smk: not for a least-squares card
+if STRIP_BANDS_RUN:  # common.smk: every card route, when the strips run
     STRIP_BATCHES = BOOTSTRAP_BATCHES[
         : -(-UNCERTAINTY["strips"]["replicates"] // UNCERTAINTY["replicates_per_job"])
     ]
@@ -193,7 +200,9 @@ if STRIP_BANDS_RUN:  # common.smk: not for a least-squares card
                 rules.simulate_replicate_strips.output.strips, batch=STRIP_BATCHES
             ),
             prony=rules.discretise_prony.output.prony,
+            prony_metrics=rules.discretise_prony.output.metrics,
             master_curve=rules.shift_mastercurve.output.master_curve,
+            master_frequency=rules.shift_mastercurve.output.master_frequency,
             shift_fit=rules.shift_mastercurve.output.shift_fit,
             fit=rules.compute_spectrum.output.fit,
         output:
@@ -225,7 +234,9 @@ if STRIP_BANDS_RUN:  # common.smk: not for a least-squares card
                     : -(-MAP["replicates"] // UNCERTAINTY["replicates_per_job"])
                 ],
             ),
+            prony_metrics=rules.discretise_prony.output.metrics,
             master_curve=rules.shift_mastercurve.output.master_curve,
+            master_frequency=rules.shift_mastercurve.output.master_frequency,
             shift_fit=rules.shift_mastercurve.output.shift_fit,
             fit=rules.compute_spectrum.output.fit,
         output:
