@@ -95,7 +95,7 @@ LS_REFERENCES = {
 
 def test_the_section_names_the_noise_model_of_each_input_format():
     # raw segments (and long tables): no replicate_model in bands.json
-    assert "sigma_f per file" in us.noise_model_text(None)
+    assert "force-resolution part per file" in us.noise_model_text(None)
     sweeps = us.noise_model_text(FREQUENCY)
     assert "frequency sweeps" in sweeps and "correlated" in sweeps and "0.0142" in sweeps
     assert "sigma_f" not in sweeps
@@ -124,7 +124,7 @@ def test_the_section_names_the_references_of_the_total_band():
     assert "2 replicate cards" in html_text
     # a staircase on raw segments, as bands.json of the default run says (nothing)
     default = us.uncertainty_section({"n_replicates": 50}, {}, {}, None)
-    assert "sigma_f per file" in default and "larger of two" in default
+    assert "force-resolution part per file" in default and "larger of two" in default
 
 
 def test_modelling_choices_show_the_settings_of_the_card_route():

@@ -11,8 +11,10 @@ log10 a_truth(T) - log10 a_truth(T_ref); E(t) and E' are the truth at T_ref and 
 Two bands are judged (``smpvisco.analysis.bootstrap``): ``noise``, the percentile band of
 the replicates, and ``total``, the noise band widened by the card's discretisation error
 estimated against a refined card or its model-form error estimated against the
-least-squares card, whichever is larger. A point whose band has zero width by construction (the
-reference segment's shift factor, 0 in every replicate) is left out of the coverage.
+least-squares card, whichever is larger. A point whose band has zero width by construction is
+left out of the coverage (the reference segment's shift factor, when the replicates keep
+its temperature: 0 in every replicate; with the read-out redrawn it has a band and is
+judged).
 
 What a row measures. With one truth (``uncertainty.coverage.truths: fixed``) the card's
 deterministic error is the same in every realisation. Where it is large against the noise

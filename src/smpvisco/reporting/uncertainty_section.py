@@ -79,8 +79,10 @@ def noise_model_text(replicate_model: dict | None) -> str:
     if not replicate_model:
         return (
             "perturbs every resampled point of the raw segments by the noise its file "
-            "shows (sigma_f per file, about a straight line in each resampling bin, over "
-            "the square root of the raw samples in the bin)"
+            "shows (a relative and an absolute, force-resolution part per file, fitted to "
+            "the scatter about a straight line in each resampling bin, over the square "
+            "root of the raw samples in the bin) and redraws each segment's temperature "
+            "read-out"
         )
     data = str(replicate_model.get("data", ""))
     if data.startswith("frequency sweeps"):
