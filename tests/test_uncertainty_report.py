@@ -436,3 +436,29 @@ def test_figures_say_when_the_total_band_has_no_model_form_reference():
     below = next(ax for ax in fig.axes if ax.get_ylabel() == "minus card [decades]")
     assert NO_MODEL_FORM in " ".join(t.get_text() for t in below.get_legend().texts)
     plt.close("all")
+
+
+def test_tm_map_draws_total_and_noise_bands_about_the_card():
+    from smpvisco.reporting.uncertainty_plots import fig_tm_map
+
+    x = np.array([60.0, 90.0, 120.0])
+    columns = {"programming_C": x, "heating_rate_C_per_min": [1.0] * 3}
+    for key in ("T_recovery_10_C", "T_recovery_50_C", "T_recovery_90_C"):
+        columns |= {
+            key: x - 10,
+            f"{key}_lo_90": x - 10.1,
+            f"{key}_hi_90": x - 9.9,
+            f"{key}_total_lo_90": x - 11,
+            f"{key}_total_hi_90": x - 9,
+        }
+    fig = fig_tm_map([pd.DataFrame(columns)])
+    top, bottom = fig.axes[:3], fig.axes[3:]
+    assert len(fig.axes) == 6 and "light: total" in fig._suptitle.get_text()
+    # each lower panel: the total band (+-1 about the card) and the noise band (+-0.1)
+    for ax in bottom:
+        spans = [np.ptp(c.get_paths()[0].vertices[:, 1]) for c in ax.collections]
+        assert spans == pytest.approx([2.0, 0.2])
+    assert all(not ax.collections for ax in top)
+    noise_only = pd.DataFrame({k: v for k, v in columns.items() if "total" not in k})
+    assert "light: total" not in fig_tm_map([noise_only])._suptitle.get_text()
+    plt.close("all")

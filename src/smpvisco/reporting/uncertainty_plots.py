@@ -205,7 +205,10 @@ def fig_strip_bands(bands: dict, *, dataset_label: str = ""):
 
 def fig_tm_map(tables, *, level_keys=("T_recovery_10_C", "T_recovery_50_C", "T_recovery_90_C")):
     """T at 10/50/90 % recovery against the programming temperature, one line per heating
-    rate, with the 90 % band where the table carries one.
+    rate (top row), and below each panel the 90 % bands about the card's value, where the
+    table carries them: the total band (noise widened by the card's error against its
+    references), light, and the noise band inside it. On the scale of the map (100 degC)
+    bands of 0.05-2 degC would not be visible, hence the second row.
 
     Parameters
     ----------
@@ -218,19 +221,35 @@ def fig_tm_map(tables, *, level_keys=("T_recovery_10_C", "T_recovery_50_C", "T_r
     -------
     matplotlib.figure.Figure
     """
-    fig, axes = plt.subplots(1, len(level_keys), figsize=(13, 4.2), constrained_layout=True)
-    for ax, key in zip(np.atleast_1d(axes), level_keys, strict=True):
+    n = len(level_keys)
+    fig, axes = plt.subplots(
+        2, n, figsize=(13, 7.0), sharex="col", height_ratios=(3, 2), constrained_layout=True
+    )
+    axes = np.asarray(axes).reshape(2, n)
+    for ax, band_ax, key in zip(axes[0], axes[1], level_keys, strict=True):
         for i, table in enumerate(tables):
             rate = float(table["heating_rate_C_per_min"].iloc[0])
             x = table["programming_C"].to_numpy()
-            if f"{key}_lo_90" in table:
-                ax.fill_between(
-                    x, table[f"{key}_lo_90"], table[f"{key}_hi_90"], color=f"C{i}", alpha=0.3, lw=0
-                )
-            ax.plot(x, table[key], "o-", ms=3, color=f"C{i}", label=f"{rate:g} °C/min")
+            value = table[key].to_numpy()
+            for prefix, alpha in (("total_", 0.25), ("", 0.6)):
+                if f"{key}_{prefix}lo_90" in table:
+                    band_ax.fill_between(
+                        x,
+                        table[f"{key}_{prefix}lo_90"] - value,
+                        table[f"{key}_{prefix}hi_90"] - value,
+                        color=f"C{i}",
+                        alpha=alpha,
+                        lw=0,
+                    )
+            ax.plot(x, value, "o-", ms=3, color=f"C{i}", label=f"{rate:g} °C/min")
         ax.plot(x, x, "k:", lw=0.8, label="T = programming temperature")
-        ax.set_xlabel("programming temperature [°C]")
         ax.set_ylabel(f"T at {key.split('_')[2]} % recovery [°C]")
         ax.legend(fontsize=7)
-    fig.suptitle("Temperature-memory map (bands: 90 % bootstrap interval)")
+        band_ax.axhline(0.0, color="k", lw=0.6)
+        band_ax.set_xlabel("programming temperature [°C]")
+        band_ax.set_ylabel("90 % band - card [°C]")
+    kinds = "90 % bootstrap interval"
+    if any(f"{level_keys[0]}_total_lo_90" in table for table in tables):
+        kinds = "90 %, light: total (noise + card error), dark: noise"
+    fig.suptitle(f"Temperature-memory map (bands: {kinds})")
     return fig
