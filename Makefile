@@ -24,11 +24,17 @@ reproduce: $(STAMP)
 	$(SNAKEMAKE)
 	$(SNAKEMAKE) --report reports/snakemake-report.html
 
+# One BLAS thread per test process, as the Snakefile sets for every job: the tests that
+# compare in-memory results with the workflow's digit for digit need the same summation
+# order (a multithreaded BLAS changes the last bits of the least-squares card), and the
+# -n $(JOBS) workers already use the cores.
+BLAS_ENV := OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
+
 test: $(STAMP)
-	$(BIN)/pytest -n $(JOBS) --dist loadgroup -q
+	$(BLAS_ENV) $(BIN)/pytest -n $(JOBS) --dist loadgroup -q
 
 test-fast: $(STAMP)
-	$(BIN)/pytest -n $(JOBS) -q -m "not slow"
+	$(BLAS_ENV) $(BIN)/pytest -n $(JOBS) -q -m "not slow"
 
 lint: $(STAMP)
 	$(BIN)/ruff check src scripts tests benchmarks

@@ -279,7 +279,9 @@ def test_in_memory_chain_gives_the_workflow_card(example, monkeypatch):
     )
     assert result.route == route
     card = json.loads((workdir / "results/prony/prony.json").read_text())
-    # the card as printed: the same JSON, digit for digit
+    # the card as printed: the same JSON, digit for digit (with one BLAS thread, as the
+    # workflow's jobs have and `make test` sets: more threads change the last bits of the
+    # least-squares card on the Nafion segments)
     assert json.loads(json.dumps(result.series.to_dict())) == card, name
 
 

@@ -142,8 +142,9 @@ def test_one_realisation_runs_and_judges_every_quantity():
         ROOT / "data/reference/virtual_nafion.yaml", config, 123, replicates=3, bootstrap_seed=1
     )
     assert set(result["covered"]) == {"log10_aT", "log10_E", "storage_MPa", "tan_delta"}
-    # the reference segment's shift factor is 0 in every replicate: left out
-    assert result["covered"]["log10_aT"]["noise_90"].count(None) == 1
+    # the replicates redraw the segments' temperatures, so even the reference segment's
+    # shift factor has a band and is judged: no point is left out
+    assert result["covered"]["log10_aT"]["noise_90"].count(None) == 0
     # the truth of a new realisation differs from the shipped data's identification by
     # the identification error, which is of the order of the shipped one (0.1 decade)
     assert np.max(np.abs(result["point_error"]["log10_aT"])) < 0.1
