@@ -118,23 +118,15 @@ def _inside(lo, hi, truth) -> list[bool]:
 
 def judge(band: dict, truth: dict, levels) -> dict:
     """Per quantity, band kind and level: is the truth inside (per point; None if the band
-    has zero width by construction)?"""
-    out = {}
-    for key, values in truth.items():
-        values = np.asarray(values, dtype=float)
-        entry = {}
-        for level in levels:
-            pct = int(round(100 * level))
-            for kind, prefix in (("noise", ""), ("total", "total_")):
-                lo = np.asarray(band[key][f"{prefix}lo_{pct}"], dtype=float)
-                hi = np.asarray(band[key][f"{prefix}hi_{pct}"], dtype=float)
-                inside = (lo <= values) & (values <= hi)
-                entry[f"{kind}_{pct}"] = [
-                    None if width == 0 else bool(hit)
-                    for hit, width in zip(inside, hi - lo, strict=True)
-                ]
-        out[key] = entry
-    return out
+    has zero width by construction)? Inside exactly where :func:`band_margins` is >= 0
+    (a NaN margin, from a NaN edge or truth, is not inside)."""
+    return {
+        key: {
+            name: [None if m is None else bool(m >= 0) for m in margins]
+            for name, margins in entry.items()
+        }
+        for key, entry in band_margins(band, truth, levels).items()
+    }
 
 
 def band_margins(band: dict, truth: dict, levels) -> dict:
