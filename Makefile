@@ -9,7 +9,7 @@ JOBS ?= 2
 # profiles/default (cores, rerun-incomplete) is found by Snakemake itself, as for a bare run.
 SNAKEMAKE := $(BIN)/snakemake -j$(JOBS)
 
-.PHONY: venv reproduce test test-fast lint bench bench-membrane clean
+.PHONY: venv reproduce run check-config test test-fast lint bench bench-membrane clean
 
 $(STAMP): requirements.txt pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -23,6 +23,15 @@ venv: $(STAMP)
 reproduce: $(STAMP)
 	$(SNAKEMAKE)
 	$(SNAKEMAKE) --report reports/snakemake-report.html
+
+# Own data: `make run CONFIG=my.yaml`. Snakemake parses --configfile before the Snakefile
+# runs and names no line for a YAML error; the package's reader checks the file first.
+check-config: $(STAMP)
+	@test -n "$(CONFIG)" || { echo "InputError: give the config file, CONFIG=my.yaml"; exit 2; }
+	$(BIN)/python -m smpvisco.core.config_file $(CONFIG)
+
+run: check-config
+	$(SNAKEMAKE) --configfile $(CONFIG)
 
 # One BLAS thread per test process, as the Snakefile sets for every job: the tests that
 # compare in-memory results with the workflow's digit for digit need the same summation

@@ -704,6 +704,7 @@ def test_legitimate_variant_gives_the_same_segments(tmp_path, case, reference):
 
 def test_corpus_table_lists_every_case():
     table = (Path(__file__).parent / "corpus" / "README.md").read_text()
+    table = table.split("## Table formats", 1)[0]  # the rest: tests/test_corpus_formats.py
     listed = re.findall(r"^\| (bad|good) \| (\w+) \| (.+?) \|", table, flags=re.M)
     assert [(k, n) for k, _, n in listed] == [("bad", c.name) for c in BAD] + [
         ("good", c.name) for c in GOOD

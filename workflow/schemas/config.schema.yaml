@@ -28,45 +28,58 @@ properties:
         pattern: "^[A-Za-z0-9_$][A-Za-z0-9 _.,:()\\[\\]{}$^+-]*$"
         maxLength: 80
       format: {type: string, enum: [segments, long, master_curve, frequency]}
-      path: {type: string, minLength: 1, description: folder of segment CSVs or one long table}
-      pattern: {type: string, default: "*.csv"}
+      # Free text that reaches the rules' params, hence the Snakemake report's <script>
+      # element: no angle brackets in paths, patterns, column names or units.
+      path: {type: string, minLength: 1, pattern: "^[^<>]*$", description: folder of segment CSVs or one long table}
+      pattern: {type: string, default: "*.csv", pattern: "^[^<>]*$"}
       long_columns:
         type: object
         default: {}
         additionalProperties: false
         properties:
-          time: {type: string, default: time}
-          modulus: {type: string, default: modulus}
-          temperature: {type: string, default: temperature}
-          segment: {type: string, default: segment}
+          time: {type: string, default: time, pattern: "^[^<>]*$"}
+          modulus: {type: string, default: modulus, pattern: "^[^<>]*$"}
+          temperature: {type: string, default: temperature, pattern: "^[^<>]*$"}
+          segment: {type: string, default: segment, pattern: "^[^<>]*$"}
       long_units:
         type: object
         description: units of the long table's columns when its header has none
         additionalProperties: false
         properties:
-          time: {type: string}
-          modulus: {type: string}
-          temperature: {type: string}
+          time: {type: string, pattern: "^[^<>]*$"}
+          modulus: {type: string, pattern: "^[^<>]*$"}
+          temperature: {type: string, pattern: "^[^<>]*$"}
       temperature_sweep:
         type: [string, "null"]
         default: null
+        pattern: "^[^<>]*$"
         description: measured DMA temperature sweep to compare with (Fig. 3), or null
       # master_curve / frequency inputs (smpvisco.identification.tables, master_input,
       # frequency). No defaults: absent keys stay absent, as the segment reader refuses them.
       shift_factors:
         type: [string, "null"]
+        pattern: "^[^<>]*$"
         description: "master_curve only: shift factors the curve was built with (or null)"
       columns:
         type: object
         description: "role -> column name. Segment CSVs: time, temperature, strain, stress (the reader refuses other roles); master_curve / frequency: time, frequency, modulus, storage, loss, complex, tan_delta, temperature, segment"
-        additionalProperties: {type: string}
+        additionalProperties: {type: string, pattern: "^[^<>]*$"}
       units:
         type: object
         description: "role -> unit for headers without one (segment CSVs, master_curve, frequency)"
-        additionalProperties: {type: string}
+        additionalProperties: {type: string, pattern: "^[^<>]*$"}
       sheet:
         type: [string, integer, "null"]
+        pattern: "^[^<>]*$"
         description: spreadsheet sheet (default the first)
+      header_rows:
+        type: integer
+        minimum: 1
+        maximum: 2
+        description: "master_curve / frequency: rows of the header, 1 (names, units in them) or 2 (names, then a row of units); default detected"
+      temperature_column:
+        enum: [measured, setpoint]
+        description: "frequency: which temperature column to use when a file has both a measured and a set-point column (default measured; both are recorded in the ingest report)"
 
   stages:
     type: object
@@ -258,6 +271,7 @@ properties:
       truth:
         type: [string, "null"]
         default: null
+        pattern: "^[^<>]*$"
         description: truth YAML of a synthetic specimen (report and checks only), or null
 
   paper:
@@ -369,5 +383,12 @@ properties:
     default: {}
     additionalProperties: false
     properties:
-      configuration: {type: [string, "null"], default: null, description: "name used to select tolerance checks (null: the dataset's name)"}
-      tolerances: {type: string, default: tests/tolerances.yaml}
+      # Embedded in the Snakemake report's <script> element (a rule's params): text only,
+      # the dataset name's pattern.
+      configuration:
+        type: [string, "null"]
+        default: null
+        pattern: "^[A-Za-z0-9_$][A-Za-z0-9 _.,:()\\[\\]{}$^+-]*$"
+        maxLength: 80
+        description: "name used to select tolerance checks (null: the dataset's name)"
+      tolerances: {type: string, default: tests/tolerances.yaml, pattern: "^[^<>]*$"}

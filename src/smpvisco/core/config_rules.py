@@ -18,15 +18,16 @@ def _check_paths(config: dict, source: str) -> None:
     path = Path(dataset["path"])
     if not path.exists():
         raise InputError(source, f"no such file or folder {str(path)!r}", where="dataset.path")
-    if dataset["format"] == "long" and not path.is_file():
+    fmt = dataset["format"]
+    if fmt in ("long", "master_curve") and not path.is_file():
         raise InputError(
-            source, f"format 'long' needs one table, {str(path)!r} is a folder", "dataset.path"
+            source, f"format {fmt!r} needs one table, {str(path)!r} is a folder", "dataset.path"
         )
-    if dataset["format"] == "segments":
-        if not path.is_dir():
-            raise InputError(
-                source, f"format 'segments' needs a folder, {str(path)!r} is a file", "dataset.path"
-            )
+    if fmt == "segments" and not path.is_dir():
+        raise InputError(
+            source, f"format 'segments' needs a folder, {str(path)!r} is a file", "dataset.path"
+        )
+    if fmt in ("segments", "frequency") and path.is_dir():
         if not any(p.is_file() for p in path.glob(dataset.get("pattern", "*.csv"))):
             raise InputError(
                 source,
@@ -35,10 +36,21 @@ def _check_paths(config: dict, source: str) -> None:
             )
     for key, value in (
         ("dataset.temperature_sweep", dataset.get("temperature_sweep")),
+        ("dataset.shift_factors", dataset.get("shift_factors")),
         ("evaluation.truth", (config.get("evaluation") or {}).get("truth")),
     ):
-        if value and not Path(value).is_file():
-            raise InputError(source, f"no such file {str(value)!r}", where=key)
+        _check_input_file(source, key, value)
+
+
+def _check_input_file(source: str, key: str, value) -> None:
+    """An input file named by ``key``: absent or a folder is refused naming the key (before
+    the DAG, where Snakemake would name only the missing path)."""
+    if not value:
+        return
+    if Path(value).is_dir():
+        raise InputError(source, f"{str(value)!r} is a folder, not a file", where=key)
+    if not Path(value).is_file():
+        raise InputError(source, f"no such file {str(value)!r}", where=key)
 
 
 def _check_dma(config: dict, source: str) -> None:

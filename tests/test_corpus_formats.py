@@ -1,0 +1,1222 @@
+"""The bad-input corpus of the table formats, the instrument layouts and the config file.
+
+The companion of ``tests/test_corpus.py`` (segments and long tables) for the other readers:
+frequency sweeps (four shipped sweeps, 190..172 degC), a master curve with its shift factors
+(the shipped virtual WLF master curve), instrument exports written from the same sweeps by
+``tests/instrument_fixtures.py``, and the config file itself.  Each case changes one thing
+and states one outcome: a bad case is refused by what a run checks before its first job,
+with the file (its raw path) or the config key, the row or column, and the problem on the
+first line of the error; a legitimate case gives the same ingested data as the clean base,
+hence the same card.  The table is ``tests/corpus/README.md`` (second part).
+"""
+
+from __future__ import annotations
+
+import copy
+import re
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from snakemake.exceptions import WorkflowError
+from snakemake.utils import validate
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+import instrument_fixtures as fx  # noqa: E402
+import test_corpus as seg_corpus  # noqa: E402
+from test_corpus import Case, cell, chain, edit, meta, remove, set_config  # noqa: E402
+
+from smpvisco.core.config_rules import schema_error_line  # noqa: E402
+from smpvisco.core.errors import InputError  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+SCHEMA = REPO / "workflow/schemas/config.schema.yaml"
+SWEEPS = REPO / "data/raw/virtual_nafion_sweeps"
+SWEEP_FILES = ("sweep_01_190C.csv", "sweep_02_184C.csv", "sweep_03_178C.csv", "sweep_04_172C.csv")
+MASTER = REPO / "data/raw/virtual_wlf_master"
+
+FREQ = Path("sweeps") / "sweep_02_184C.csv"
+FREQ_HEADER_LINE = 7  # editor line of the header in the shipped sweep files
+FREQ_HEADER = (
+    "frequency [Hz],temperature [degC],storage_modulus [MPa],loss_modulus [MPa],tan_delta [-]"
+)
+FREQ_ROW = 15  # a data row (lines 8..23)
+MASTER_FILE = Path("master.csv")
+MASTER_HEADER_LINE = 4
+MASTER_HEADER = "Time (min),E(t) (Pa)"
+MASTER_ROW = 100
+SHIFT_FILE = Path("shift.csv")
+SHIFT_HEADER_LINE = 4
+SHIFT_HEADER = "temperature [degC],log10_aT,log10_aT_std"
+SHIFT_ROW = 10
+
+
+def header_at(line, text):
+    def fn(lines):
+        lines[line - 1] = text
+
+    return fn
+
+
+def use(kind):
+    """The config of the base of a kind (frequency or master)."""
+
+    def mutate(work, config):
+        if kind == "frequency":
+            config["dataset"].update(format="frequency", path=str(work / "sweeps"), pattern="*.csv")
+            config["mastercurve"]["T_ref"] = 184.0
+        else:
+            config["dataset"].update(
+                format="master_curve",
+                path=str(work / MASTER_FILE),
+                shift_factors=str(work / SHIFT_FILE),
+            )
+            config["mastercurve"]["T_ref"] = 117.5
+
+    return mutate
+
+
+def on(kind, *mutations):
+    return chain(use(kind), *mutations)
+
+
+def scale_cells(line_range, columns, factor):
+    def fn(lines):
+        for k in line_range:
+            cells = lines[k - 1].split(",")
+            for c in columns:
+                cells[c] = repr(float(cells[c]) * factor)
+            lines[k - 1] = ",".join(cells)
+
+    return fn
+
+
+def write_bytes(rel, data: bytes):
+    def mutate(work, config):
+        (work / rel).write_bytes(data)
+
+    return mutate
+
+
+def replace_bytes(rel, old: bytes, new: bytes):
+    def mutate(work, config):
+        path = work / rel
+        path.write_bytes(path.read_bytes().replace(old, new))
+
+    return mutate
+
+
+# --------------------------------------------------------------------------- generic defects
+# The same defect in every table format, expected with the same words as the segment reader.
+
+
+def _generic(kind, rel, header_line, header, row, axis, value_column, unit_column):
+    """Bad cases of one table file: (name, mutation, where, problem)."""
+    first_data = header_line + 1
+    names = [c.split("[")[0].split("(")[0].strip() for c in header.split(",")]
+    n = len(names)
+    label = {"frequency": "freq", "master": "master", "shift": "shift"}[kind]
+    fmt = "frequency" if kind == "frequency" else "master"
+    return [
+        Case(
+            f"{label}: text cell",
+            fmt,
+            on(fmt, edit(rel, cell(row, value_column, "abc"))),
+            f"row {row}",
+            "non-numeric",
+        ),
+        Case(
+            f"{label}: empty cell",
+            fmt,
+            on(fmt, edit(rel, cell(row, value_column, ""))),
+            f"row {row}",
+            "missing value",
+        ),
+        Case(
+            f"{label}: nan cell",
+            fmt,
+            on(fmt, edit(rel, cell(row, value_column, "nan"))),
+            f"row {row}",
+            "missing value",
+        ),
+        Case(
+            f"{label}: inf cell",
+            fmt,
+            on(fmt, edit(rel, cell(row, value_column, "inf"))),
+            f"row {row}",
+            "missing value|not finite",
+        ),
+        Case(
+            f"{label}: 5M-character cell",
+            fmt,
+            on(fmt, edit(rel, cell(row, value_column, "9" * 5 + "x" * 5_000_000))),
+            f"row {row}",
+            r"\(5000005 characters\)",
+        ),
+        Case(
+            f"{label}: short row",
+            fmt,
+            on(fmt, edit(rel, lambda ls: ls.__setitem__(row - 1, "1,2" if n > 2 else "1"))),
+            f"row {row}",
+            "fields where the header has",
+        ),
+        Case(
+            f"{label}: long row",
+            fmt,
+            on(fmt, edit(rel, lambda ls: ls.__setitem__(row - 1, ls[row - 1] + ",1"))),
+            f"row {row}",
+            f"{n + 1} fields",
+        ),
+        Case(
+            f"{label}: header only",
+            fmt,
+            on(fmt, edit(rel, lambda ls: ls.__delitem__(slice(first_data - 1, None)))),
+            f"row {header_line}",
+            "no data rows",
+        ),
+        Case(f"{label}: empty file", fmt, on(fmt, write_bytes(rel, b"")), "", "empty file"),
+        Case(
+            f"{label}: unknown unit",
+            fmt,
+            on(
+                fmt,
+                edit(
+                    rel,
+                    header_at(
+                        header_line,
+                        header.replace(
+                            header.split(",")[unit_column], f"{names[unit_column]} [furlong]"
+                        ),
+                    ),
+                ),
+            ),
+            f"column '{names[unit_column].lower()}'",
+            "unknown unit 'furlong'",
+        ),
+        Case(
+            f"{label}: duplicate column",
+            fmt,
+            on(
+                fmt,
+                edit(
+                    rel,
+                    lambda ls: (
+                        header_at(header_line, header + "," + header.split(",")[axis])(ls),
+                        [
+                            ls.__setitem__(k, ls[k] + "," + ls[k].split(",")[axis])
+                            for k in range(first_data - 1, len(ls))
+                        ],
+                    ),
+                ),
+            ),
+            f"column '{names[axis].lower()}'",
+            "duplicate column",
+        ),
+        Case(
+            f"{label}: repeated axis value",
+            fmt,
+            on(fmt, edit(rel, lambda ls: cell(row, axis, ls[row - 2].split(",")[axis])(ls))),
+            f"row {row}",
+            "appears twice",
+        ),
+        Case(
+            f"{label}: not UTF-8, latin-1 or UTF-16 text",
+            fmt,
+            on(fmt, write_bytes(rel, b"\x00\x01\x02\x03binary\x00\x9d")),
+            "",
+            "not a text table",
+        ),
+    ]
+
+
+def _sweep_temperatures(shift):
+    """Every measured temperature of a sweep moved by ``shift`` degC."""
+
+    def fn(lines):
+        for k in range(FREQ_HEADER_LINE, len(lines)):
+            cells = lines[k].split(",")
+            cells[1] = f"{float(cells[1]) + shift:.3f}"
+            lines[k] = ",".join(cells)
+
+    return fn
+
+
+FREQ_BAD = [
+    *_generic("frequency", FREQ, FREQ_HEADER_LINE, FREQ_HEADER, FREQ_ROW, 0, 2, 2),
+    Case(
+        "freq: millipascal",
+        "frequency",
+        on(
+            "frequency",
+            edit(
+                FREQ,
+                header_at(
+                    FREQ_HEADER_LINE,
+                    FREQ_HEADER.replace("storage_modulus [MPa]", "storage_modulus [mPa]"),
+                ),
+            ),
+        ),
+        "column 'storage_modulus'",
+        "ambiguous unit 'mPa'",
+    ),
+    Case(
+        "freq: lower-case mpa",
+        "frequency",
+        on(
+            "frequency",
+            edit(FREQ, header_at(FREQ_HEADER_LINE, FREQ_HEADER.replace("[MPa]", "[mpa]"))),
+        ),
+        "column 'storage_modulus'",
+        "ambiguous unit 'mpa'",
+    ),
+    Case(
+        "freq: sweep scaled x1e-3 overlaps no neighbour",
+        "frequency",
+        on("frequency", edit(FREQ, scale_cells(range(8, 24), (2, 3), 1e-3))),
+        str(FREQ.name),
+        "overlap",
+    ),
+    Case(
+        "freq: two sweeps at the same temperature",
+        "frequency",
+        on(
+            "frequency",
+            edit(
+                Path("sweeps") / "sweep_03_178C.csv",
+                lambda ls: (
+                    _sweep_temperatures(6.0)(ls),
+                    meta("# temperature_setpoint", "# temperature_setpoint [degC]: 184")(ls),
+                ),
+            ),
+        ),
+        "sweep_0",
+        "same temperature",
+    ),
+    Case(
+        "freq: measured temperature 20 degC from the set point",
+        "frequency",
+        on(
+            "frequency",
+            edit(FREQ, meta("# temperature_setpoint", "# temperature_setpoint [degC]: 204")),
+        ),
+        "metadata 'temperature_setpoint'",
+        "set point 204",
+    ),
+    Case(
+        "freq: negative storage",
+        "frequency",
+        on("frequency", edit(FREQ, cell(FREQ_ROW, 2, "-5"))),
+        f"row {FREQ_ROW}",
+        "non-positive|must be positive",
+    ),
+    Case(
+        "freq: negative loss",
+        "frequency",
+        on("frequency", edit(FREQ, cell(FREQ_ROW, 3, "-0.1"))),
+        f"row {FREQ_ROW}",
+        "non-positive|must be positive",
+    ),
+    Case(
+        "freq: zero frequency",
+        "frequency",
+        on("frequency", edit(FREQ, cell(8, 0, "0"))),
+        "row 8",
+        "positive",
+    ),
+    Case(
+        "freq: no modulus column",
+        "frequency",
+        on(
+            "frequency",
+            edit(
+                FREQ,
+                lambda ls: header_at(FREQ_HEADER_LINE, "frequency [Hz],temperature [degC],x,y,z")(
+                    ls
+                ),
+            ),
+        ),
+        str(FREQ.name),
+        "no modulus column",
+    ),
+    Case(
+        "freq: no frequency column",
+        "frequency",
+        on(
+            "frequency",
+            edit(
+                FREQ,
+                header_at(FREQ_HEADER_LINE, FREQ_HEADER.replace("frequency [Hz]", "rate [Hz]")),
+            ),
+        ),
+        str(FREQ.name),
+        "frequency",
+    ),
+    Case(
+        "freq: not isothermal",
+        "frequency",
+        on("frequency", edit(FREQ, cell(FREQ_ROW, 1, "189.5"))),
+        "column 'temperature'",
+        "not isothermal",
+    ),
+    Case(
+        "freq: three frequencies",
+        "frequency",
+        on("frequency", edit(FREQ, lambda ls: ls.__delitem__(slice(10, None)))),
+        str(FREQ.name),
+        "at least 4|>= 4",
+    ),
+    Case(
+        "freq: only one sweep",
+        "frequency",
+        on("frequency", *(remove(Path("sweeps") / n) for n in SWEEP_FILES[1:])),
+        "",
+        "only one",
+    ),
+    Case(
+        "freq: ms time column only",
+        "frequency",
+        on(
+            "frequency",
+            edit(
+                FREQ,
+                header_at(FREQ_HEADER_LINE, FREQ_HEADER.replace("frequency [Hz]", "time [ms]")),
+            ),
+        ),
+        str(FREQ.name),
+        "relaxation data",
+    ),
+    Case(
+        "freq: storage 1e308",
+        "frequency",
+        on("frequency", edit(FREQ, cell(FREQ_ROW, 2, "1e308"))),
+        f"row {FREQ_ROW}",
+        "not finite|out of range",
+    ),
+]
+
+MASTER_BAD = [
+    *_generic("master", MASTER_FILE, MASTER_HEADER_LINE, MASTER_HEADER, MASTER_ROW, 0, 1, 1),
+    Case(
+        "master: millipascal",
+        "master",
+        on("master", edit(MASTER_FILE, header_at(MASTER_HEADER_LINE, "Time (min),E(t) (mPa)"))),
+        "column 'e(t)'",
+        "ambiguous unit 'mPa'",
+    ),
+    Case(
+        "master: duplicated time",
+        "master",
+        on(
+            "master",
+            edit(MASTER_FILE, lambda ls: ls.__setitem__(MASTER_ROW - 1, ls[MASTER_ROW - 2])),
+        ),
+        f"row {MASTER_ROW}",
+        "appears twice",
+    ),
+    Case(
+        "master: negative modulus",
+        "master",
+        on("master", edit(MASTER_FILE, cell(MASTER_ROW, 1, "-3"))),
+        f"row {MASTER_ROW}",
+        "non-positive|must be positive",
+    ),
+    Case(
+        "master: missing modulus column",
+        "master",
+        on("master", edit(MASTER_FILE, header_at(MASTER_HEADER_LINE, "Time (min),x"))),
+        str(MASTER_FILE),
+        "modulus",
+    ),
+    Case(
+        "master: time and frequency columns",
+        "master",
+        on("master", edit(MASTER_FILE, header_at(MASTER_HEADER_LINE, "Time (min),f (Hz)"))),
+        str(MASTER_FILE),
+        "exactly one",
+    ),
+    Case(
+        "master: modulus 1e308 Pa",
+        "master",
+        on("master", edit(MASTER_FILE, cell(MASTER_ROW, 1, "1e308"))),
+        f"row {MASTER_ROW}",
+        "not finite|out of range",
+    ),
+    *[
+        Case(c.name.replace("master:", "shift:"), "master", c.mutate, c.where, c.problem)
+        for c in _generic("shift", SHIFT_FILE, SHIFT_HEADER_LINE, SHIFT_HEADER, SHIFT_ROW, 0, 1, 0)
+        if not c.name.endswith(("5M-character cell", "not UTF-8, latin-1 or UTF-16 text"))
+    ],
+    Case(
+        "shift: factors with a jump (not decreasing with T)",
+        "master",
+        on("master", edit(SHIFT_FILE, cell(SHIFT_ROW, 1, "-9"))),
+        f"row {SHIFT_ROW}",
+        "decreas",
+    ),
+    Case(
+        "shift: no log10_aT column",
+        "master",
+        on("master", edit(SHIFT_FILE, header_at(SHIFT_HEADER_LINE, "temperature [degC],x,y"))),
+        str(SHIFT_FILE),
+        "log10_aT",
+    ),
+    Case(
+        "shift: one factor",
+        "master",
+        on(
+            "master",
+            edit(SHIFT_FILE, lambda ls: ls.__delitem__(slice(SHIFT_HEADER_LINE + 1, None))),
+        ),
+        str(SHIFT_FILE),
+        "at least two",
+    ),
+]
+
+
+def _bad_config_text(text):
+    def mutate(work, config):
+        (work / "run.yaml").write_text(text)
+
+    return mutate
+
+
+CONFIG_BAD = [
+    Case(
+        "config: missing shift_factors file",
+        "config",
+        on("master", set_config("dataset.shift_factors", "nowhere.csv")),
+        "dataset.shift_factors",
+        "no such file",
+    ),
+    Case(
+        "config: temperature_sweep is a folder",
+        "config",
+        lambda w, c: c["dataset"].update(temperature_sweep=str(w)),
+        "dataset.temperature_sweep",
+        "is a folder",
+    ),
+    Case(
+        "config: shift_factors is a folder",
+        "config",
+        on("master", lambda w, c: c["dataset"].update(shift_factors=str(w))),
+        "dataset.shift_factors",
+        "is a folder",
+    ),
+    Case(
+        "config: master curve path is a folder",
+        "config",
+        on("master", lambda w, c: c["dataset"].update(path=str(w))),
+        "dataset.path",
+        "needs one",
+    ),
+    Case(
+        "config: frequency folder matches nothing",
+        "config",
+        on("frequency", set_config("dataset.pattern", "*.dat")),
+        "dataset.pattern",
+        "no files matching",
+    ),
+    Case(
+        "config: script in report.configuration",
+        "config",
+        set_config("report.configuration", "</script><img src=x onerror=alert(1)>"),
+        "configuration",
+        "does not match",
+    ),
+    Case(
+        "config: markup in a column name",
+        "config",
+        set_config("dataset.columns", {"time": "<img src=x onerror=alert(1)>"}),
+        "columns",
+        "does not match",
+    ),
+    Case(
+        "config: markup in the data path",
+        "config",
+        set_config("dataset.path", "data/<script>"),
+        "dataset.path",
+        "does not match",
+    ),
+    Case(
+        "config: header_rows zero",
+        "config",
+        set_config("dataset.header_rows", 0),
+        "header_rows",
+        "less than the minimum",
+    ),
+    Case(
+        "config: unknown temperature choice",
+        "config",
+        set_config("dataset.temperature_column", "oven"),
+        "temperature_column",
+        "is not one of",
+    ),
+]
+
+CONFIG_FILE_BAD = [
+    Case(
+        "config file: YAML syntax error",
+        "config_file",
+        _bad_config_text("dataset:\n  name: x\n  format segments\n  path: [\n"),
+        "line 4",
+        "not valid YAML",
+    ),
+    Case(
+        "config file: tab indentation",
+        "config_file",
+        _bad_config_text("dataset:\n\tname: x\n"),
+        "line 2",
+        "not valid YAML",
+    ),
+    Case(
+        "config file: a list, not a mapping",
+        "config_file",
+        _bad_config_text("- dataset\n- mastercurve\n"),
+        "",
+        "must be a mapping",
+    ),
+    Case(
+        "config file: a bare string",
+        "config_file",
+        _bad_config_text("just text\n"),
+        "",
+        "must be a mapping",
+    ),
+    Case("config file: empty", "config_file", _bad_config_text(""), "", "is empty"),
+]
+
+# --------------------------------------------------------------------------- legitimate
+
+
+def layout(writer, suffix=".txt", pattern=None, grouped=False, config=None, **options):
+    """Replace the four base sweeps by instrument files of one layout."""
+
+    def mutate(work, cfg):
+        use("frequency")(work, cfg)
+        folder = work / "sweeps"
+        sweeps = [fx.read_project_sweep(folder / n) for n in SWEEP_FILES]
+        for n in SWEEP_FILES:
+            (folder / n).unlink()
+        if grouped:
+            (folder / f"all{suffix}").write_bytes(writer(sweeps, **options))
+        else:
+            fx.write_per_temperature(folder, sweeps, writer, suffix=suffix, **options)
+        cfg["dataset"]["pattern"] = pattern or f"*{suffix}"
+        for key, value in (config or {}).items():
+            set_config(key, value)(work, cfg)
+
+    return mutate
+
+
+NZ = fx.netzsch_text
+UR = fx.units_row_csv
+FREQ_GOOD = [
+    Case("netzsch text, latin-1, aligned, one file per temperature", "frequency", layout(NZ)),
+    Case("netzsch text, cp1252", "frequency", layout(NZ, encoding="cp1252")),
+    Case("netzsch text, UTF-16 with BOM", "frequency", layout(NZ, encoding="utf-16")),
+    Case("netzsch text, UTF-8 with BOM", "frequency", layout(NZ, encoding="utf-8-sig")),
+    Case("netzsch text, tab-separated", "frequency", layout(NZ, sep="\t")),
+    Case("netzsch text, CR-only line ends", "frequency", layout(NZ, newline="\r")),
+    Case("netzsch text, CRLF line ends", "frequency", layout(NZ, newline="\r\n")),
+    Case("netzsch text, quoted fields", "frequency", layout(NZ, sep="\t", quote=True)),
+    Case(
+        "netzsch text, comment lines above",
+        "frequency",
+        layout(NZ, comments=("# instrument: Eplexor", "# operator: anna")),
+    ),
+    Case("netzsch text, no trailer", "frequency", layout(NZ, trailer=False)),
+    Case("netzsch text, one table grouped by set point", "frequency", layout(NZ, grouped=True)),
+    Case(
+        "netzsch text, header_rows given",
+        "frequency",
+        layout(NZ, config={"dataset.header_rows": 2}),
+    ),
+    Case(
+        "netzsch text, degree sign spelled deg C",
+        "frequency",
+        layout(NZ, units=tuple("deg C" if u == "°C" else u for u in fx.NETZSCH_UNITS)),
+    ),
+    Case(
+        "netzsch text, degree sign spelled ºC (ordinal indicator)",
+        "frequency",
+        layout(
+            NZ, encoding="utf-8", units=tuple("ºC" if u == "°C" else u for u in fx.NETZSCH_UNITS)
+        ),
+    ),
+    Case(
+        "netzsch text, measured column chosen in config",
+        "frequency",
+        layout(NZ, config={"dataset.temperature_column": "measured"}),
+    ),
+    Case(
+        "units row CSV, one table grouped by Set (pyvisco layout)",
+        "frequency",
+        layout(UR, suffix=".csv", grouped=True),
+    ),
+    Case(
+        "units row CSV, one file per temperature",
+        "frequency",
+        layout(UR, suffix=".csv", with_set_column=False),
+    ),
+    Case(
+        "units row CSV, degC spelled °C",
+        "frequency",
+        layout(UR, suffix=".csv", grouped=True, temperature_unit="°C"),
+    ),
+    Case(
+        "units row CSV, tab-separated",
+        "frequency",
+        layout(UR, suffix=".tsv", grouped=True, sep="\t"),
+    ),
+    Case(
+        "units row CSV, latin-1",
+        "frequency",
+        layout(UR, suffix=".csv", grouped=True, encoding="latin-1", temperature_unit="°C"),
+    ),
+    Case(
+        "freq CSV, quoted fields",
+        "frequency",
+        on(
+            "frequency",
+            edit(
+                FREQ,
+                lambda ls: [
+                    ls.__setitem__(k, ",".join(f'"{c}"' for c in ls[k].split(",")))
+                    for k in range(FREQ_HEADER_LINE - 1, len(ls))
+                ],
+            ),
+        ),
+    ),
+    Case(
+        "freq CSV, comment and blank lines among the data",
+        "frequency",
+        on(
+            "frequency",
+            edit(FREQ, lambda ls: ls.insert(FREQ_ROW, "# door opened") or ls.insert(FREQ_ROW, "")),
+        ),
+    ),
+    Case(
+        "freq CSV, CR-only line ends",
+        "frequency",
+        on("frequency", replace_bytes(FREQ, b"\n", b"\r")),
+    ),
+    Case(
+        "freq CSV, CRLF line ends",
+        "frequency",
+        on("frequency", replace_bytes(FREQ, b"\n", b"\r\n")),
+    ),
+    Case(
+        "freq CSV, UTF-8 byte order mark",
+        "frequency",
+        on(
+            "frequency",
+            lambda w, c: (w / FREQ).write_bytes(b"\xef\xbb\xbf" + (w / FREQ).read_bytes()),
+        ),
+    ),
+    Case(
+        "freq CSV, units in parentheses",
+        "frequency",
+        on(
+            "frequency",
+            edit(
+                FREQ, header_at(FREQ_HEADER_LINE, FREQ_HEADER.replace("[", "(").replace("]", ")"))
+            ),
+        ),
+    ),
+    Case(
+        "freq CSV, storage and loss in Pa",
+        "frequency",
+        on(
+            "frequency",
+            edit(
+                FREQ,
+                lambda ls: (
+                    scale_cells(range(8, 24), (2, 3), 1e6)(ls),
+                    header_at(FREQ_HEADER_LINE, FREQ_HEADER.replace("[MPa]", "[Pa]"))(ls),
+                ),
+            ),
+        ),
+    ),
+    Case(
+        "freq CSV, frequency in rad/s",
+        "frequency",
+        on(
+            "frequency",
+            edit(
+                FREQ,
+                lambda ls: (
+                    scale_cells(range(8, 24), (0,), 2 * np.pi)(ls),
+                    header_at(FREQ_HEADER_LINE, FREQ_HEADER.replace("[Hz]", "[rad/s]"))(ls),
+                ),
+            ),
+        ),
+    ),
+    Case(
+        "freq CSV, temperature in K",
+        "frequency",
+        on(
+            "frequency",
+            edit(
+                FREQ,
+                lambda ls: (
+                    [
+                        ls.__setitem__(
+                            k,
+                            ",".join(
+                                [
+                                    c if j != 1 else repr(float(c) + 273.15)
+                                    for j, c in enumerate(ls[k].split(","))
+                                ]
+                            ),
+                        )
+                        for k in range(7, 23)
+                    ],
+                    meta("# temperature_setpoint", "# temperature_setpoint [K]: 457.15")(ls),
+                    header_at(FREQ_HEADER_LINE, FREQ_HEADER.replace("[degC]", "[K]"))(ls),
+                ),
+            ),
+        ),
+    ),
+    Case(
+        "freq CSV, temperature spelled °C",
+        "frequency",
+        on("frequency", edit(FREQ, header_at(FREQ_HEADER_LINE, FREQ_HEADER.replace("degC", "°C")))),
+    ),
+    Case(
+        "freq CSV, temperature spelled deg. C",
+        "frequency",
+        on(
+            "frequency",
+            edit(FREQ, header_at(FREQ_HEADER_LINE, FREQ_HEADER.replace("degC", "deg. C"))),
+        ),
+    ),
+    Case(
+        "freq CSV, extra columns",
+        "frequency",
+        on(
+            "frequency",
+            edit(
+                FREQ,
+                lambda ls: [
+                    ls.__setitem__(
+                        k, ls[k] + (",force [N],note" if k == FREQ_HEADER_LINE - 1 else ",1.5,x")
+                    )
+                    for k in range(FREQ_HEADER_LINE - 1, len(ls))
+                ],
+            ),
+        ),
+    ),
+    Case(
+        "freq CSV, rows shuffled",
+        "frequency",
+        on("frequency", edit(FREQ, lambda ls: ls.__setitem__(slice(7, None), ls[7:][::-1]))),
+    ),
+]
+
+MASTER_GOOD = [
+    Case(
+        "master, units row under the names",
+        "master",
+        on(
+            "master",
+            edit(
+                MASTER_FILE,
+                lambda ls: (
+                    header_at(MASTER_HEADER_LINE, "Time,E(t)")(ls),
+                    ls.insert(MASTER_HEADER_LINE, "min,Pa"),
+                ),
+            ),
+        ),
+    ),
+    Case(
+        "master, quoted fields",
+        "master",
+        on(
+            "master",
+            edit(
+                MASTER_FILE,
+                lambda ls: [
+                    ls.__setitem__(k, ",".join(f'"{c}"' for c in ls[k].split(",")))
+                    for k in range(MASTER_HEADER_LINE - 1, len(ls))
+                ],
+            ),
+        ),
+    ),
+    Case(
+        "master, comment line among the data",
+        "master",
+        on("master", edit(MASTER_FILE, lambda ls: ls.insert(MASTER_ROW, "# pause"))),
+    ),
+    Case(
+        "master, CR-only line ends",
+        "master",
+        on("master", replace_bytes(MASTER_FILE, b"\n", b"\r")),
+    ),
+    Case(
+        "master, units in brackets",
+        "master",
+        on("master", edit(MASTER_FILE, header_at(MASTER_HEADER_LINE, "Time [min],E(t) [Pa]"))),
+    ),
+    Case(
+        "master, time in s",
+        "master",
+        on(
+            "master",
+            edit(
+                MASTER_FILE,
+                lambda ls: (
+                    scale_cells(range(MASTER_HEADER_LINE + 1, len(ls) + 1), (0,), 60.0)(ls),
+                    header_at(MASTER_HEADER_LINE, "Time (s),E(t) (Pa)")(ls),
+                ),
+            ),
+        ),
+    ),
+    Case(
+        "master, UTF-8 byte order mark",
+        "master",
+        on(
+            "master",
+            lambda w, c: (w / MASTER_FILE).write_bytes(
+                b"\xef\xbb\xbf" + (w / MASTER_FILE).read_bytes()
+            ),
+        ),
+    ),
+    Case(
+        "shift factors, units row under the names",
+        "master",
+        on(
+            "master",
+            edit(
+                SHIFT_FILE,
+                lambda ls: (
+                    header_at(SHIFT_HEADER_LINE, "temperature,log10_aT,log10_aT_std")(ls),
+                    ls.insert(SHIFT_HEADER_LINE, "C, -, -"),
+                ),
+            ),
+        ),
+    ),
+    Case(
+        "shift factors, CR-only line ends",
+        "master",
+        on("master", replace_bytes(SHIFT_FILE, b"\n", b"\r")),
+    ),
+]
+
+
+# Cases the readers do not meet yet (the work list while the readers are rebuilt).
+TODO = {
+    "seg: time in ms under an s header",
+    "seg: half its rows in Pa under an MPa header",
+    "seg: CR-only line ends",
+    "seg: time in ms",
+    "seg: time in h",
+    "seg: units in parentheses, time (s)",
+    "seg: pre-trigger rows with negative time",
+    "long: units in parentheses",
+    "freq: text cell",
+    "freq: empty cell",
+    "freq: nan cell",
+    "freq: inf cell",
+    "freq: 5M-character cell",
+    "freq: short row",
+    "freq: long row",
+    "freq: header only",
+    "freq: empty file",
+    "freq: duplicate column",
+    "freq: repeated axis value",
+    "freq: not UTF-8, latin-1 or UTF-16 text",
+    "freq: millipascal",
+    "freq: lower-case mpa",
+    "freq: sweep scaled x1e-3 overlaps no neighbour",
+    "freq: two sweeps at the same temperature",
+    "freq: measured temperature 20 degC from the set point",
+    "freq: zero frequency",
+    "freq: no modulus column",
+    "freq: not isothermal",
+    "freq: only one sweep",
+    "freq: storage 1e308",
+    "master: text cell",
+    "master: empty cell",
+    "master: nan cell",
+    "master: inf cell",
+    "master: 5M-character cell",
+    "master: short row",
+    "master: long row",
+    "master: header only",
+    "master: empty file",
+    "master: duplicate column",
+    "master: repeated axis value",
+    "master: not UTF-8, latin-1 or UTF-16 text",
+    "master: millipascal",
+    "master: duplicated time",
+    "master: modulus 1e308 Pa",
+    "shift: text cell",
+    "shift: empty cell",
+    "shift: nan cell",
+    "shift: inf cell",
+    "shift: short row",
+    "shift: long row",
+    "shift: header only",
+    "shift: empty file",
+    "shift: duplicate column",
+    "shift: repeated axis value",
+    "shift: factors with a jump (not decreasing with T)",
+    "netzsch text, latin-1, aligned, one file per temperature",
+    "netzsch text, cp1252",
+    "netzsch text, UTF-16 with BOM",
+    "netzsch text, UTF-8 with BOM",
+    "netzsch text, tab-separated",
+    "netzsch text, CR-only line ends",
+    "netzsch text, CRLF line ends",
+    "netzsch text, quoted fields",
+    "netzsch text, comment lines above",
+    "netzsch text, no trailer",
+    "netzsch text, one table grouped by set point",
+    "netzsch text, header_rows given",
+    "netzsch text, degree sign spelled deg C",
+    "netzsch text, degree sign spelled ºC (ordinal indicator)",
+    "netzsch text, measured column chosen in config",
+    "units row CSV, one table grouped by Set (pyvisco layout)",
+    "units row CSV, one file per temperature",
+    "units row CSV, degC spelled °C",
+    "units row CSV, tab-separated",
+    "units row CSV, latin-1",
+    "freq CSV, quoted fields",
+    "freq CSV, comment and blank lines among the data",
+    "freq CSV, temperature spelled deg. C",
+    "master, units row under the names",
+    "master, quoted fields",
+    "master, comment line among the data",
+    "shift factors, units row under the names",
+}
+
+
+def _params(cases):
+    return [
+        pytest.param(
+            c,
+            id=c.name,
+            marks=[pytest.mark.xfail(strict=True, reason="to do")] if c.name in TODO else [],
+        )
+        for c in cases
+    ]
+
+
+# --------------------------------------------------------------------------- segments
+# Read by the segment reader through tests/test_corpus.py's harness (same base, same run).
+SEG = seg_corpus.seg()
+SEG_HEADER = seg_corpus.HEADER
+SEG_FIRST = seg_corpus.FIRST_DATA
+
+
+def _half_in_pa(lines):
+    half = (SEG_FIRST + len(lines)) // 2
+    for k in range(half - 1, len(lines)):
+        cells = lines[k].split(",")
+        cells[3] = repr(float(cells[3]) * 1e6)
+        lines[k] = ",".join(cells)
+
+
+def _pre_trigger(lines):
+    rows = [f"{-0.2 * k:.1f},183.95,0,0" for k in range(5, 0, -1)]
+    lines[SEG_FIRST - 1 : SEG_FIRST - 1] = rows
+
+
+SEG_BAD = [
+    Case(
+        "seg: time in ms under an s header",
+        "segment",
+        edit(SEG, seg_corpus.scale_column(0, 1e3, SEG_HEADER)),
+        "column 'time'",
+        "rise time",
+    ),
+    Case(
+        "seg: half its rows in Pa under an MPa header",
+        "segment",
+        edit(SEG, _half_in_pa),
+        "row ",
+        "jumps",
+    ),
+]
+SEG_GOOD = [
+    Case("seg: CR-only line ends", "segment", replace_bytes(SEG, b"\n", b"\r")),
+    Case(
+        "seg: time in ms",
+        "segment",
+        edit(SEG, seg_corpus.scale_column(0, 1e3, SEG_HEADER.replace("[s]", "[ms]"))),
+    ),
+    Case(
+        "seg: time in h",
+        "segment",
+        edit(SEG, seg_corpus.scale_column(0, 1 / 3600, SEG_HEADER.replace("[s]", "[h]"))),
+    ),
+    Case(
+        "seg: units in parentheses, time (s)",
+        "segment",
+        edit(SEG, seg_corpus.header(SEG_HEADER.replace("[", "(").replace("]", ")"))),
+    ),
+    Case("seg: pre-trigger rows with negative time", "segment", edit(SEG, _pre_trigger)),
+    Case(
+        "long: units in parentheses",
+        "long",
+        seg_corpus.long_edit(
+            seg_corpus.long_header("segment,time (s),modulus (MPa),temperature (degC)")
+        ),
+    ),
+]
+
+
+@pytest.fixture(scope="module")
+def seg_reference(tmp_path_factory):
+    work, config = seg_corpus._base(tmp_path_factory.mktemp("seg"))
+    return seg_corpus._run(work, config)[1]
+
+
+@pytest.mark.parametrize("case", _params(SEG_BAD))
+def test_bad_segment_input_is_refused_on_the_first_line(tmp_path, case):
+    work, config = seg_corpus._base(tmp_path)
+    case.mutate(work, config)
+    with pytest.raises(InputError) as err:
+        seg_corpus._run(work, config, config_changed=False)
+    first = str(err.value).splitlines()[0]
+    assert re.search(case.problem, first) and case.where in first, first
+    assert str(work / SEG) in first, first  # the raw file, not results/segments/segments.csv
+
+
+@pytest.mark.parametrize("case", _params(SEG_GOOD))
+def test_legitimate_segment_variant_gives_the_same_segments(tmp_path, case, seg_reference):
+    work, config = seg_corpus._base(tmp_path)
+    case.mutate(work, config)
+    _, frame = seg_corpus._run(work, config, config_changed=False)
+    a, b = seg_corpus._segment_only(frame), seg_corpus._segment_only(seg_reference)
+    assert list(a["segment"]) == list(b["segment"])
+    for column in ("temperature_C", "time_s", "modulus_MPa"):
+        np.testing.assert_allclose(a[column], b[column], rtol=1e-12)  # as tests/test_corpus.py
+
+
+BAD = FREQ_BAD + MASTER_BAD + CONFIG_BAD + CONFIG_FILE_BAD
+GOOD = FREQ_GOOD + MASTER_GOOD
+
+# --------------------------------------------------------------------------- harness
+
+_BASE: dict = {}
+
+
+def _base(tmp_path: Path) -> tuple[Path, dict]:
+    if "dir" not in _BASE:
+        base = Path(tempfile.mkdtemp(prefix="corpus-formats-")) / "work"
+        (base / "sweeps").mkdir(parents=True)
+        for name in SWEEP_FILES:
+            shutil.copy(SWEEPS / name, base / "sweeps" / name)
+        shutil.copy(MASTER / "master_curve.csv", base / MASTER_FILE)
+        shutil.copy(MASTER / "shift_factors.csv", base / SHIFT_FILE)
+        shutil.copy(REPO / "data/raw/virtual_nafion/temperature_sweep.csv", base / "sweep.csv")
+        _BASE["dir"] = base
+        config = yaml.safe_load((REPO / "config.yaml").read_text())
+        config["stages"].update(strips=False, membrane=False)
+        config["evaluation"]["truth"] = None
+        config["dataset"].update(format="frequency", temperature_sweep=None)
+        _BASE["config"] = config
+    work = tmp_path / "work"
+    shutil.copytree(_BASE["dir"], work)
+    config = copy.deepcopy(_BASE["config"])
+    use("frequency")(work, config)
+    config["dataset"]["temperature_sweep"] = str(work / "sweep.csv")
+    return work, config
+
+
+def _read(config) -> dict:
+    """What a run checks before its first job, and the data it ingests."""
+    from smpvisco.analysis.inputs import validate_run_inputs
+    from smpvisco.core.config_rules import check_config
+    from smpvisco.identification.master_input import ingest_by_format, read_shift_factors
+
+    check_config(config)  # the paths, before the files are listed as inputs.smk lists them
+    dataset = config["dataset"]
+    source = Path(dataset["path"])
+    files = [source] if source.is_file() else sorted(source.glob(dataset.get("pattern", "*")))
+    validate_run_inputs(config, [str(f) for f in files])
+    frame, report = ingest_by_format([str(f) for f in files], dataset, config["ingest"])
+    out = {"frame": frame, "report": report}
+    if dataset.get("shift_factors"):
+        out["shift"] = read_shift_factors(dataset["shift_factors"], dataset.get("columns"))
+    return out
+
+
+def _run(work, config, kind, changed=True):
+    if kind == "config_file":
+        from smpvisco.core.config_file import read_config_file
+
+        config = read_config_file(work / "run.yaml")
+    if changed:
+        validate(config, schema=str(SCHEMA))
+    return _read(config)
+
+
+@pytest.fixture(scope="module")
+def references(tmp_path_factory):
+    out = {}
+    for kind in ("frequency", "master"):
+        work, config = _base(tmp_path_factory.mktemp(kind))
+        use(kind)(work, config)
+        out[kind] = _read(config)
+    return out
+
+
+@pytest.mark.parametrize("case", _params(BAD))
+def test_bad_input_is_refused_on_the_first_line(tmp_path, case):
+    work, config = _base(tmp_path)
+    original = copy.deepcopy(config)
+    case.mutate(work, config)
+    with pytest.raises((InputError, WorkflowError)) as err:
+        _run(work, config, case.kind, config != original)
+    if isinstance(err.value, WorkflowError):
+        first = schema_error_line(err.value)
+    else:
+        first = str(err.value).splitlines()[0]
+    assert len(first) < 400, first
+    assert re.search(case.problem, first), first
+    assert case.where in first, first
+    if isinstance(err.value, InputError):
+        assert str(work) in first or first.startswith("config"), first
+
+
+def _values(data, kind):
+    frame = data["frame"]
+    if kind == "frequency":
+        frame = frame.sort_values(["temperature_C", "omega_rad_s"], ignore_index=True)
+        return {
+            c: frame[c].to_numpy()
+            for c in ("temperature_C", "omega_rad_s", "storage_MPa", "loss_MPa")
+        }
+    out = {c: frame[c].to_numpy() for c in ("time_s", "modulus_MPa")}
+    shift = data["shift"]
+    out.update({c: shift[c].to_numpy() for c in ("temperature_C", "log10_aT")})
+    return out
+
+
+@pytest.mark.parametrize("case", _params(GOOD))
+def test_legitimate_variant_gives_the_same_data(tmp_path, case, references):
+    work, config = _base(tmp_path)
+    original = copy.deepcopy(config)
+    case.mutate(work, config)
+    data = _run(work, config, case.kind, config != original)
+    got, want = _values(data, case.kind), _values(references[case.kind], case.kind)
+    for column, expected in want.items():
+        # unit conversions (x 2 pi, x 1e-6, + 273.15, |E*| from E' and E'') round at the
+        # last digits; 1e-12 is far above that and far below any physical change
+        np.testing.assert_allclose(got[column], expected, rtol=1e-12, atol=1e-12, err_msg=column)
+
+
+def test_corpus_table_lists_every_case():
+    table = (Path(__file__).parent / "corpus" / "README.md").read_text()
+    part = table.split("## Table formats, instrument layouts and the config file", 1)[1]
+    listed = re.findall(r"^\| (bad|good) \| (\w+) \| (.+?) \|", part, flags=re.M)
+    assert [(k, n) for k, _, n in listed] == [("bad", c.name) for c in SEG_BAD + BAD] + [
+        ("good", c.name) for c in SEG_GOOD + GOOD
+    ]
