@@ -102,9 +102,13 @@ def netzsch_text(
     body = []
     for sweep in sweeps:
         body += _netzsch_rows(sweep, start_index=len(body) + 1)
-    if quote:
-        header = [tuple(f'"{c}"' for c in r) for r in header]
-        body = [tuple(f'"{c}"' for c in r) for r in body]
+    if quote:  # as a spreadsheet quotes: the field in quotes, a quote inside doubled
+
+        def q(c):
+            return '"' + c.replace('"', '""') + '"'
+
+        header = [tuple(q(c) for c in r) for r in header]
+        body = [tuple(q(c) for c in r) for r in body]
     lines = [*comments, *_align(header + body, sep)]
     if trailer:
         lines.append("]11[SAMPLE-ID_Freq0.1-100_")
