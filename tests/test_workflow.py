@@ -352,6 +352,19 @@ def test_snakemake_report_builds(ci_run):
     assert (ci_run / "reports/snakemake-report.html").stat().st_size > 100_000
 
 
+def test_reports_have_no_element_from_config_or_data(ci_run):
+    """Both reports parsed with an HTML parser (tests/test_markup.py): Snakemake's holds only
+    its template's elements (the rest is built by its scripts from the embedded JSON, where
+    the config's free text lands), the project's no event handler and no outside image."""
+    from test_markup import SNAKEMAKE_TEMPLATE_TAGS, assert_no_injected_element
+
+    snakemake_report = ci_run / "reports/snakemake-report.html"
+    if not snakemake_report.exists():
+        snakemake(ci_run, "--report", "reports/snakemake-report.html", "--configfile", CI_CONFIG)
+    assert_no_injected_element(snakemake_report.read_text(), SNAKEMAKE_TEMPLATE_TAGS)
+    assert_no_injected_element((ci_run / "reports/report.html").read_text())
+
+
 def _with_touched_module(tmp_path: Path, module: str) -> dict:
     """Environment in which the package is a copy with one module edited (a comment)."""
     import os
