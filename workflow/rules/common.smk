@@ -35,14 +35,14 @@ def checked_metrics(wildcards):
         rules.discretise_prony.output.metrics,
         rules.predict_dma_sweep.output.metrics,
     ]
-    if config["evaluation"]["truth"]:
+    if RUN.truth:
         files.append(rules.compare_with_truth.output.metrics)
-    if config["stages"]["strips"]:
+    if RUN.strips:
         files += [
             rules.recovery_claims.output.metrics,
             rules.study_prony_terms.output.metrics,
         ]
-    if config["stages"]["membrane"]:
+    if RUN.membrane:
         files.append(rules.simulate_membrane.output.metrics)
     return files
 
@@ -58,9 +58,9 @@ def report_inputs(wildcards):
         "dma": rules.predict_dma_sweep.output.metrics,
         "tolerances": rules.evaluate_tolerances.output.table,
     }
-    if config["evaluation"]["truth"]:
+    if RUN.truth:
         named["truth"] = rules.compare_with_truth.output.metrics
-    if config["stages"]["strips"]:
+    if RUN.strips:
         named.update(
             fig4=rules.plot_fig4.output.figure,
             fig5=rules.plot_fig5.output.figure,
@@ -68,18 +68,18 @@ def report_inputs(wildcards):
             recovery_claims=rules.recovery_claims.output.claims,
             n_study=rules.study_prony_terms.output.metrics,
         )
-    if UNCERTAINTY_RUNS:
+    if RUN.uncertainty:
         named.update(
             uncertainty=rules.uncertainty_bands.output.metrics,
             uncertainty_bands=rules.uncertainty_bands.output.bands,
             extra_uncertainty=rules.plot_uncertainty.output.figure,
         )
-        if STRIP_BANDS_RUN:
+        if RUN.strip_bands:
             named.update(
                 strip_uncertainty=rules.strip_bands.output.metrics,
                 extra_uncertainty_strips=rules.plot_strip_bands.output.figure,
             )
-    if config["stages"]["membrane"]:
+    if RUN.membrane:
         named.update(
             fig7=rules.plot_fig7.output.figure,
             fig8=rules.plot_fig8.output.figure,
@@ -92,22 +92,66 @@ def report_inputs(wildcards):
 # rules: a list of wildcard dicts (an empty list leaves an opt-in study out). Rules with
 # only the `case` wildcard get every strip case; rules files register the others here.
 PROVENANCE_EXPANSIONS = {}
-# The bootstrap has a noise model for every input format and replays the card of either
-# route (smpvisco.analysis.bootstrap). The strip bands and the temperature-memory map widen
-# by the reference cards of the card's route (bootstrap.reference_cards: a least-squares
-# card has no model-form reference), so they run for every route when the strips do.
-UNCERTAINTY_RUNS = config["stages"]["uncertainty"]
-STRIP_BANDS_RUN = UNCERTAINTY_RUNS and config["stages"]["strips"]
+# Every rule is defined in every run; a rule belongs to the part of the workflow of its
+# rules file (RUN, smpvisco.analysis.run_config.RunPlan), or of RULE_PART where one rule of
+# a file needs more. Rules of a part this run does not build are neither requested nor
+# described in the report.
+RULES_FILE_PART = {
+    "recovery.smk": "strips",
+    "evaluation.smk": "truth",
+    "membrane.smk": "membrane",
+    "uncertainty.smk": "uncertainty",
+    "membrane_bands.smk": "membrane_bands",
+}
+RULE_PART = {}
+
+
+def runs_in_this_run(rule):
+    """Whether ``rule`` belongs to a part of the workflow this run builds."""
+    part = RULES_FILE_PART.get(Path(rule.snakefile).name, "identification")
+    return RUN.runs(part) and RUN.runs(RULE_PART.get(rule.name, "identification"))
+
+
+def truth_file(wildcards):
+    """The truth file of a virtual specimen, for the rules that compare with it or run on it."""
+    if not RUN.truth:
+        raise InputError(
+            "config", "this target needs a virtual specimen's truth", "evaluation.truth"
+        )
+    return config["evaluation"]["truth"]
+
+
+PART_SWITCH = {
+    "strips": "stages.strips",
+    "membrane": "stages.membrane",
+    "uncertainty": "stages.uncertainty",
+    "strip_bands": "stages.uncertainty and stages.strips",
+    "membrane_bands": "stages.uncertainty and stages.membrane",
+    "truth": "evaluation.truth",
+}
+
+
+def files_of_part(part, *files):
+    """Input of a target rule: ``files`` when this run builds ``part``, else one line naming
+    the config keys that switch it on."""
+
+    def files_if_built(wildcards):
+        if not RUN.runs(part):
+            switch = PART_SWITCH[part]
+            raise InputError("config", f"this target is built only with {switch}", switch)
+        return list(files)
+
+    return files_if_built
 
 
 def identification_bands(wildcards):
     """The bands Figs. 1-3 draw; none when the uncertainty stage does not run."""
-    return rules.uncertainty_bands.output.bands if UNCERTAINTY_RUNS else []
+    return rules.uncertainty_bands.output.bands if RUN.uncertainty else []
 
 
 def strip_bands_of_figures(wildcards):
     """The bands Figs. 4-6 draw; none when the uncertainty stage does not run."""
-    return rules.strip_bands.output.bands if STRIP_BANDS_RUN else []
+    return rules.strip_bands.output.bands if RUN.strip_bands else []
 
 
 def provenance_of_run(wildcards):
@@ -118,6 +162,7 @@ def provenance_of_run(wildcards):
         if (
             candidate.name == "build_report"
             or "provenance" not in candidate.output.keys()
+            or not runs_in_this_run(candidate)
         ):
             continue
         # the proxy gives the path without the wildcard constraints
@@ -148,16 +193,17 @@ def enabled_stages():
 
 
 def final_targets(wildcards):
-    """What `snakemake -j2` builds: every figure of the enabled stages, checks, the report."""
+    """What `snakemake -j2` builds: every figure of the parts this run builds, the checks
+    and the report (the one place where a run's targets are chosen)."""
     figures = [rules.plot_fig1, rules.plot_fig2, rules.plot_fig3]
-    if config["stages"]["strips"]:
+    if RUN.strips:
         figures += [rules.plot_fig4, rules.plot_fig5, rules.plot_fig6]
-    if config["stages"]["membrane"]:
+    if RUN.membrane:
         figures += [rules.plot_fig7, rules.plot_fig8]
-    if UNCERTAINTY_RUNS:
+    if RUN.uncertainty:
         figures.append(rules.plot_uncertainty)
-        if STRIP_BANDS_RUN:
-            figures.append(rules.plot_strip_bands)
+    if RUN.strip_bands:
+        figures.append(rules.plot_strip_bands)
     return [rule.output.figure for rule in figures] + [
         rules.evaluate_tolerances.output.table,
         rules.build_report.output.report,
@@ -191,7 +237,7 @@ def coverage_strip_settings():
     replicates = config["uncertainty"]["coverage"]["strip_replicates"]
     # the coverage study judges the strips with the staircase's two references only
     # (smpvisco.analysis.coverage); the strip bands themselves run for every route
-    if not (STRIP_BANDS_RUN and replicates) or config["prony_least_squares"]["card"]:
+    if not (RUN.strip_bands and replicates) or config["prony_least_squares"]["card"]:
         return None
     family = config["recovery"]["claims"]["temperature_memory_family"]
     level = min(config["recovery"]["metrics"]["levels"])

@@ -3,7 +3,7 @@
 
 rule compare_with_truth:
     input:
-        truth=config["evaluation"]["truth"],
+        truth=truth_file,
         shift_factors=rules.shift_mastercurve.output.shift_factors,
         shift_fit=rules.shift_mastercurve.output.shift_fit,
         master_curve=rules.shift_mastercurve.output.master_curve,

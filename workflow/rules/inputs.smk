@@ -1,30 +1,7 @@
-# Input formats and paths of the dataset (own DMA data): which reader ingests it, its raw
-# files, and the config's relative paths resolved against the project for --directory runs.
+# Input formats of the dataset (own DMA data): which reader ingests it and its raw files
+# (the config's paths are resolved against the project by smpvisco.analysis.run_config).
 
 from pathlib import Path
-
-
-def project_path(path):
-    """A relative path of the config that does not exist from the working directory is
-    taken relative to the project, so `snakemake --directory DIR` runs a specimen into DIR.
-    """
-    if not path or Path(path).is_absolute() or Path(path).exists():
-        return path
-    candidate = Path(workflow.basedir) / path
-    return str(candidate) if candidate.exists() else path
-
-
-CONFIG_PATHS = (
-    ("dataset", "path"),
-    ("dataset", "temperature_sweep"),
-    ("dataset", "shift_factors"),
-    ("evaluation", "truth"),
-    ("report", "tolerances"),
-)
-for section, key in CONFIG_PATHS:
-    if isinstance(config.get(section), dict) and config[section].get(key):
-        config[section][key] = project_path(config[section][key])
-
 
 # Segment CSVs and long tables are read by smpvisco.identification.ingest; an already
 # shifted master curve and frequency sweeps (CSV / xlsx / xls) by ingest_tables.

@@ -77,12 +77,12 @@ rule plot_fig8:
 
 rule fig7:
     input:
-        rules.plot_fig7.output.figure,
+        files_of_part("membrane", rules.plot_fig7.output.figure),
 
 
 rule fig8:
     input:
-        rules.plot_fig8.output.figure,
+        files_of_part("membrane", rules.plot_fig8.output.figure),
 
 
 # --- Opt-in studies of claim 8 (not in the default run) ------------------------------------
@@ -163,8 +163,11 @@ rule membrane_convergence:
 
 rule mesh_convergence:
     input:
-        rules.membrane_convergence.output.table,
-        rules.membrane_convergence.output.figure,
+        files_of_part(
+            "membrane",
+            rules.membrane_convergence.output.table,
+            rules.membrane_convergence.output.figure,
+        ),
 
 
 rule simulate_membrane_variant:
@@ -217,4 +220,4 @@ rule membrane_onset_sensitivity:
 
 rule onset_sensitivity:
     input:
-        rules.membrane_onset_sensitivity.output.table,
+        files_of_part("membrane", rules.membrane_onset_sensitivity.output.table),

@@ -138,4 +138,4 @@ rule collect_membrane_bands:
 
 rule membrane_bands:
     input:
-        rules.collect_membrane_bands.output.bands,
+        files_of_part("membrane_bands", rules.collect_membrane_bands.output.bands),

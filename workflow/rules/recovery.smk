@@ -4,15 +4,17 @@
 
 import re
 
-from smpvisco.analysis.cases import case_groups
+from smpvisco.analysis.cases import NO_CASES, case_groups
 
-RECOVERY = case_groups(config["protocols"], config["recovery"])
+RECOVERY = (
+    case_groups(config["protocols"], config["recovery"]) if RUN.strips else NO_CASES
+)
 RECOVERY_PROTOCOLS = RECOVERY.protocols
 RECOVERY_GROUPS = RECOVERY.groups
 RECOVERY_PROGRAMMING = RECOVERY.programming
 RECOVERY_DUAL_PAIRS = RECOVERY.dual_pairs
 RECOVERY_CASE_PATTERN = "|".join(re.escape(c) for c in RECOVERY_GROUPS["all"])
-RECOVERY_TRUTH = bool(config["evaluation"]["truth"])
+RULE_PART["simulate_virtual_experiment"] = "truth"
 
 
 rule simulate_protocol:
@@ -41,41 +43,39 @@ rule simulate_protocol:
         "../../scripts/simulate_protocol.py"
 
 
-if RECOVERY_TRUTH:
-
-    rule simulate_virtual_experiment:
-        input:
-            truth=config["evaluation"]["truth"],
-            validated=rules.validate_inputs.output.stamp,
-        output:
-            history="results/recovery/virtual/{case}/history.csv",
-            metrics="results/recovery/virtual/{case}/metrics.json",
-            snapshots="results/recovery/virtual/{case}/snapshots.json",
-            provenance="results/provenance/simulate_virtual_experiment_{case}.json",
-        log:
-            "logs/simulate_virtual_experiment_{case}.log",
-        benchmark:
-            "logs/benchmarks/simulate_virtual_experiment_{case}.tsv"
-        wildcard_constraints:
-            case=RECOVERY_CASE_PATTERN,
-        conda:
-            "../envs/smpvisco.yaml"
-        params:
-            code=script_code("simulate_protocol"),
-            protocols=protocol_family_of_case,
-            step_control=config["recovery"]["step_control"],
-            convergence_step_factor=config["recovery"]["convergence_step_factor"],
-            metrics=config["recovery"]["metrics"],
-            n_branches=config["recovery"]["virtual"]["n_branches"],
-        script:
-            "../../scripts/simulate_protocol.py"
+rule simulate_virtual_experiment:
+    input:
+        truth=truth_file,
+        validated=rules.validate_inputs.output.stamp,
+    output:
+        history="results/recovery/virtual/{case}/history.csv",
+        metrics="results/recovery/virtual/{case}/metrics.json",
+        snapshots="results/recovery/virtual/{case}/snapshots.json",
+        provenance="results/provenance/simulate_virtual_experiment_{case}.json",
+    log:
+        "logs/simulate_virtual_experiment_{case}.log",
+    benchmark:
+        "logs/benchmarks/simulate_virtual_experiment_{case}.tsv"
+    wildcard_constraints:
+        case=RECOVERY_CASE_PATTERN,
+    conda:
+        "../envs/smpvisco.yaml"
+    params:
+        code=script_code("simulate_protocol"),
+        protocols=protocol_family_of_case,
+        step_control=config["recovery"]["step_control"],
+        convergence_step_factor=config["recovery"]["convergence_step_factor"],
+        metrics=config["recovery"]["metrics"],
+        n_branches=config["recovery"]["virtual"]["n_branches"],
+    script:
+        "../../scripts/simulate_protocol.py"
 
 
 # virtual-experiment files of each group of cases; none without a truth
 RECOVERY_VIRTUAL = {
     (artifact, group): (
         expand(getattr(rules.simulate_virtual_experiment.output, artifact), case=cases)
-        if RECOVERY_TRUTH
+        if RUN.truth
         else []
     )
     for artifact in ("history", "metrics", "snapshots")
@@ -240,14 +240,14 @@ rule plot_fig6:
 
 rule fig4:
     input:
-        rules.plot_fig4.output.figure,
+        files_of_part("strips", rules.plot_fig4.output.figure),
 
 
 rule fig5:
     input:
-        rules.plot_fig5.output.figure,
+        files_of_part("strips", rules.plot_fig5.output.figure),
 
 
 rule fig6:
     input:
-        rules.plot_fig6.output.figure,
+        files_of_part("strips", rules.plot_fig6.output.figure),

@@ -103,210 +103,223 @@ rule plot_uncertainty:
         "../../scripts/plot_uncertainty.py"
 
 
-if config["evaluation"]["truth"]:
-
-    rule coverage_realisation:
-        input:
-            truth=config["evaluation"]["truth"],
-            validated=rules.validate_inputs.output.stamp,
-        output:
-            realisation="results/coverage/realisation_{realisation}.json",
-            provenance="results/provenance/coverage_realisation_{realisation}.json",
-        log:
-            "logs/coverage_realisation_{realisation}.log",
-        wildcard_constraints:
-            realisation=r"\d+",
-        conda:
-            "../envs/smpvisco.yaml"
-        params:
-            code=script_code("coverage_realisation"),
-            identification=config_sections(
-                "dataset",
-                "ingest",
-                "mastercurve",
-                "spectrum",
-                "prony",
-                "prony_least_squares",
-                "dma",
-            ),
-            coverage=COVERAGE,
-            refined_terms_factor=UNCERTAINTY["refined_terms_factor"],
-            strips=coverage_strip_settings(),
-        script:
-            "../../scripts/coverage_realisation.py"
-
-    rule coverage_table:
-        input:
-            realisations=expand(
-                rules.coverage_realisation.output.realisation,
-                realisation=COVERAGE_REALISATIONS,
-            ),
-        output:
-            table=report(
-                "results/coverage/coverage.csv",
-                caption="../report/coverage.rst",
-                category="Uncertainty",
-            ),
-            dispersion="results/coverage/dispersion.csv",
-            metrics="results/coverage/metrics.json",
-            provenance="results/provenance/coverage_table.json",
-        log:
-            "logs/coverage_table.log",
-        conda:
-            "../envs/smpvisco.yaml"
-        params:
-            code=script_code("coverage_table"),
-        script:
-            "../../scripts/coverage_table.py"
-
-    rule coverage:
-        input:
-            rules.coverage_table.output.table,
+rule coverage_realisation:
+    input:
+        truth=truth_file,
+        validated=rules.validate_inputs.output.stamp,
+    output:
+        realisation="results/coverage/realisation_{realisation}.json",
+        provenance="results/provenance/coverage_realisation_{realisation}.json",
+    log:
+        "logs/coverage_realisation_{realisation}.log",
+    wildcard_constraints:
+        realisation=r"\d+",
+    conda:
+        "../envs/smpvisco.yaml"
+    params:
+        code=script_code("coverage_realisation"),
+        identification=config_sections(
+            "dataset",
+            "ingest",
+            "mastercurve",
+            "spectrum",
+            "prony",
+            "prony_least_squares",
+            "dma",
+        ),
+        coverage=COVERAGE,
+        refined_terms_factor=UNCERTAINTY["refined_terms_factor"],
+        strips=coverage_strip_settings(),
+    script:
+        "../../scripts/coverage_realisation.py"
 
 
-if STRIP_BANDS_RUN:  # common.smk: every card route, when the strips run
-    STRIP_BATCHES = BOOTSTRAP_BATCHES[
-        : -(-UNCERTAINTY["strips"]["replicates"] // UNCERTAINTY["replicates_per_job"])
-    ]
-    MAP = UNCERTAINTY["strips"]["map"]
-    PROVENANCE_EXPANSIONS.update(
-        simulate_replicate_strips=[{"batch": b} for b in STRIP_BATCHES],
-        temperature_memory_map=[],
-        plot_tm_map=[],
-    )
+rule coverage_table:
+    input:
+        realisations=expand(
+            rules.coverage_realisation.output.realisation,
+            realisation=COVERAGE_REALISATIONS,
+        ),
+    output:
+        table=report(
+            "results/coverage/coverage.csv",
+            caption="../report/coverage.rst",
+            category="Uncertainty",
+        ),
+        dispersion="results/coverage/dispersion.csv",
+        metrics="results/coverage/metrics.json",
+        provenance="results/provenance/coverage_table.json",
+    log:
+        "logs/coverage_table.log",
+    conda:
+        "../envs/smpvisco.yaml"
+    params:
+        code=script_code("coverage_table"),
+    script:
+        "../../scripts/coverage_table.py"
 
-    rule simulate_replicate_strips:
-        input:
-            replicates=rules.bootstrap_identification.output.replicates,
-        output:
-            strips="results/uncertainty/strips/batch_{batch}.json",
-            provenance="results/provenance/simulate_replicate_strips_{batch}.json",
-        log:
-            "logs/simulate_replicate_strips_{batch}.log",
-        wildcard_constraints:
-            batch=r"\d+",
-        conda:
-            "../envs/smpvisco.yaml"
-        params:
-            code=script_code("simulate_replicate_strips"),
-            protocols=config["protocols"],
-            settings=strip_band_settings(),
-        script:
-            "../../scripts/simulate_replicate_strips.py"
 
-    rule strip_bands:
-        input:
-            batches=expand(
-                rules.simulate_replicate_strips.output.strips, batch=STRIP_BATCHES
-            ),
-            prony=rules.discretise_prony.output.prony,
-            prony_metrics=rules.discretise_prony.output.metrics,
-            master_curve=rules.shift_mastercurve.output.master_curve,
-            master_frequency=rules.shift_mastercurve.output.master_frequency,
-            shift_fit=rules.shift_mastercurve.output.shift_fit,
-            fit=rules.compute_spectrum.output.fit,
-        output:
-            bands="results/uncertainty/strip_bands.json",
-            metrics="results/uncertainty/strip_metrics.json",
-            provenance="results/provenance/strip_bands.json",
-        log:
-            "logs/strip_bands.log",
-        conda:
-            "../envs/smpvisco.yaml"
-        params:
-            code=script_code("strip_bands"),
-            levels=UNCERTAINTY["levels"],
-            identification=config_sections(
-                "mastercurve", "spectrum", "prony", "prony_least_squares"
-            ),
-            refined_terms_factor=UNCERTAINTY["refined_terms_factor"],
-            protocols=config["protocols"],
-            settings=strip_band_settings(),
-        script:
-            "../../scripts/strip_bands.py"
+rule coverage:
+    input:
+        files_of_part("truth", rules.coverage_table.output.table),
 
-    rule temperature_memory_map:
-        input:
-            prony=rules.discretise_prony.output.prony,
-            replicates=expand(
-                rules.bootstrap_identification.output.replicates,
-                batch=BOOTSTRAP_BATCHES[
-                    : -(-MAP["replicates"] // UNCERTAINTY["replicates_per_job"])
-                ],
-            ),
-            prony_metrics=rules.discretise_prony.output.metrics,
-            master_curve=rules.shift_mastercurve.output.master_curve,
-            master_frequency=rules.shift_mastercurve.output.master_frequency,
-            shift_fit=rules.shift_mastercurve.output.shift_fit,
-            fit=rules.compute_spectrum.output.fit,
-        output:
-            table="results/uncertainty/tm_map_{rate}.csv",
-            provenance="results/provenance/temperature_memory_map_{rate}.json",
-        log:
-            "logs/temperature_memory_map_{rate}.log",
-        wildcard_constraints:
-            rate=r"[0-9.]+",
-        conda:
-            "../envs/smpvisco.yaml"
-        params:
-            code=script_code("temperature_memory_map"),
-            family=config["protocols"][
-                config["recovery"]["claims"]["temperature_memory_family"]
+
+# The strip bands and the map run for every card route when the strips do.
+STRIP_BATCHES = BOOTSTRAP_BATCHES[
+    : -(-UNCERTAINTY["strips"]["replicates"] // UNCERTAINTY["replicates_per_job"])
+]
+MAP = UNCERTAINTY["strips"]["map"]
+RULE_PART.update(
+    simulate_replicate_strips="strip_bands",
+    strip_bands="strip_bands",
+    plot_strip_bands="strip_bands",
+    coverage_realisation="truth",
+    coverage_table="truth",
+)
+PROVENANCE_EXPANSIONS.update(
+    simulate_replicate_strips=[{"batch": b} for b in STRIP_BATCHES],
+    temperature_memory_map=[],
+    plot_tm_map=[],
+)
+
+
+rule simulate_replicate_strips:
+    input:
+        replicates=rules.bootstrap_identification.output.replicates,
+    output:
+        strips="results/uncertainty/strips/batch_{batch}.json",
+        provenance="results/provenance/simulate_replicate_strips_{batch}.json",
+    log:
+        "logs/simulate_replicate_strips_{batch}.log",
+    wildcard_constraints:
+        batch=r"\d+",
+    conda:
+        "../envs/smpvisco.yaml"
+    params:
+        code=script_code("simulate_replicate_strips"),
+        protocols=config["protocols"],
+        settings=strip_band_settings(),
+    script:
+        "../../scripts/simulate_replicate_strips.py"
+
+
+rule strip_bands:
+    input:
+        batches=expand(
+            rules.simulate_replicate_strips.output.strips, batch=STRIP_BATCHES
+        ),
+        prony=rules.discretise_prony.output.prony,
+        prony_metrics=rules.discretise_prony.output.metrics,
+        master_curve=rules.shift_mastercurve.output.master_curve,
+        master_frequency=rules.shift_mastercurve.output.master_frequency,
+        shift_fit=rules.shift_mastercurve.output.shift_fit,
+        fit=rules.compute_spectrum.output.fit,
+    output:
+        bands="results/uncertainty/strip_bands.json",
+        metrics="results/uncertainty/strip_metrics.json",
+        provenance="results/provenance/strip_bands.json",
+    log:
+        "logs/strip_bands.log",
+    conda:
+        "../envs/smpvisco.yaml"
+    params:
+        code=script_code("strip_bands"),
+        levels=UNCERTAINTY["levels"],
+        identification=config_sections(
+            "mastercurve", "spectrum", "prony", "prony_least_squares"
+        ),
+        refined_terms_factor=UNCERTAINTY["refined_terms_factor"],
+        protocols=config["protocols"],
+        settings=strip_band_settings(),
+    script:
+        "../../scripts/strip_bands.py"
+
+
+rule temperature_memory_map:
+    input:
+        prony=rules.discretise_prony.output.prony,
+        replicates=expand(
+            rules.bootstrap_identification.output.replicates,
+            batch=BOOTSTRAP_BATCHES[
+                : -(-MAP["replicates"] // UNCERTAINTY["replicates_per_job"])
             ],
-            family_name=config["recovery"]["claims"]["temperature_memory_family"],
-            parameter=config["recovery"]["claims"]["programming_parameter"],
-            map=MAP,
-            settings=strip_band_settings(),
-            identification=config_sections(
-                "mastercurve", "spectrum", "prony", "prony_least_squares"
-            ),
-            refined_terms_factor=UNCERTAINTY["refined_terms_factor"],
-        script:
-            "../../scripts/temperature_memory_map.py"
+        ),
+        prony_metrics=rules.discretise_prony.output.metrics,
+        master_curve=rules.shift_mastercurve.output.master_curve,
+        master_frequency=rules.shift_mastercurve.output.master_frequency,
+        shift_fit=rules.shift_mastercurve.output.shift_fit,
+        fit=rules.compute_spectrum.output.fit,
+    output:
+        table="results/uncertainty/tm_map_{rate}.csv",
+        provenance="results/provenance/temperature_memory_map_{rate}.json",
+    log:
+        "logs/temperature_memory_map_{rate}.log",
+    wildcard_constraints:
+        rate=r"[0-9.]+",
+    conda:
+        "../envs/smpvisco.yaml"
+    params:
+        code=script_code("temperature_memory_map"),
+        family=config["protocols"].get(
+            config["recovery"]["claims"]["temperature_memory_family"]
+        ),
+        family_name=config["recovery"]["claims"]["temperature_memory_family"],
+        parameter=config["recovery"]["claims"]["programming_parameter"],
+        map=MAP,
+        settings=strip_band_settings(),
+        identification=config_sections(
+            "mastercurve", "spectrum", "prony", "prony_least_squares"
+        ),
+        refined_terms_factor=UNCERTAINTY["refined_terms_factor"],
+    script:
+        "../../scripts/temperature_memory_map.py"
 
-    rule plot_strip_bands:
-        input:
-            bands=rules.strip_bands.output.bands,
-        output:
-            figure=report(
-                "reports/figures/uncertainty_strips.png",
-                caption="../report/uncertainty_strips.rst",
-                category="Uncertainty",
-            ),
-            provenance="results/provenance/plot_strip_bands.json",
-        log:
-            "logs/plot_strip_bands.log",
-        conda:
-            "../envs/smpvisco.yaml"
-        params:
-            code=script_code("plot_strip_bands"),
-            name=config["dataset"]["name"],
-        script:
-            "../../scripts/plot_strip_bands.py"
 
-    rule plot_tm_map:
-        input:
-            tables=expand(
-                rules.temperature_memory_map.output.table,
-                rate=MAP["heating_rates_C_per_min"],
-            ),
-        output:
-            table="results/uncertainty/tm_map.csv",
-            figure=report(
-                "reports/figures/tm_map.png",
-                caption="../report/tm_map.rst",
-                category="Uncertainty",
-            ),
-            provenance="results/provenance/plot_tm_map.json",
-        log:
-            "logs/plot_tm_map.log",
-        conda:
-            "../envs/smpvisco.yaml"
-        params:
-            code=script_code("plot_tm_map"),
-        script:
-            "../../scripts/plot_tm_map.py"
+rule plot_strip_bands:
+    input:
+        bands=rules.strip_bands.output.bands,
+    output:
+        figure=report(
+            "reports/figures/uncertainty_strips.png",
+            caption="../report/uncertainty_strips.rst",
+            category="Uncertainty",
+        ),
+        provenance="results/provenance/plot_strip_bands.json",
+    log:
+        "logs/plot_strip_bands.log",
+    conda:
+        "../envs/smpvisco.yaml"
+    params:
+        code=script_code("plot_strip_bands"),
+        name=config["dataset"]["name"],
+    script:
+        "../../scripts/plot_strip_bands.py"
 
-    rule tm_map:
-        input:
-            rules.plot_tm_map.output.figure,
+
+rule plot_tm_map:
+    input:
+        tables=expand(
+            rules.temperature_memory_map.output.table,
+            rate=MAP["heating_rates_C_per_min"],
+        ),
+    output:
+        table="results/uncertainty/tm_map.csv",
+        figure=report(
+            "reports/figures/tm_map.png",
+            caption="../report/tm_map.rst",
+            category="Uncertainty",
+        ),
+        provenance="results/provenance/plot_tm_map.json",
+    log:
+        "logs/plot_tm_map.log",
+    conda:
+        "../envs/smpvisco.yaml"
+    params:
+        code=script_code("plot_tm_map"),
+    script:
+        "../../scripts/plot_tm_map.py"
+
+
+rule tm_map:
+    input:
+        files_of_part("strip_bands", rules.plot_tm_map.output.figure),

@@ -19,6 +19,15 @@ class CaseGroups:
     dual_pairs: dict  # dual case -> [T1, T2]
 
 
+NO_CASES = CaseGroups(
+    protocols={},
+    groups={group: [] for group in ("all", "tme", "dual", "multi_stage", "n_study")},
+    programming={},
+    dual_pairs={},
+)
+"""The case groups of a run without strip protocols."""
+
+
 def case_groups(protocols_section: dict, recovery_section: dict) -> CaseGroups:
     """The case groups of the ``recovery.claims`` settings, checked against the protocols."""
     protocols = protocols_from_config(protocols_section)

@@ -265,6 +265,14 @@ def defaults(name: str, pointer: str = "") -> dict:
     return {k: copy.deepcopy(v["default"]) for k, v in node["properties"].items() if "default" in v}
 
 
+def filled_defaults(name: str, pointer: str = "") -> dict:
+    """Every default of the schema at ``pointer``, filled into an empty object at every
+    depth (nothing is validated: a required key without a default stays absent)."""
+    instance: dict = {}
+    _set_defaults(instance, _subschema(name, pointer), name)
+    return instance
+
+
 def schema_defaults(name: str, *pointers: str):
     """Class decorator (apply under ``@dataclass``): every annotated field takes its default
     from the ``properties`` of the schema ``name`` at ``pointers``; a field without one is an
