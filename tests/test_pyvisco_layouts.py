@@ -1,0 +1,52 @@
+"""pyvisco's real example files run end to end by config alone, loaded as exported.
+
+One config per layout (tests/config.pyvisco_*.yaml: the Eplexor spreadsheet, the user CSV of
+raw sweeps, the user master curve with its shift factors); each runs the identification to
+the Prony card in a scratch workdir, with no edit of the files (their bytes are checked
+against the copies' digests first)."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+from test_workflow import make_workdir, snakemake  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+PYVISCO = REPO / "tests/data/pyvisco"
+
+pytestmark = pytest.mark.slow
+
+# sha256 of the files as copied from pyvisco 2.1.3 (tests/data/pyvisco/README.md): the
+# tests read them as exported, never an edited copy
+DIGESTS = {
+    "freq_Eplexor_raw.xls": "60ce5205c820699ef1f7ecdb03d31cb0f58ff105495a728ed2292ffe259b995c",
+    "freq_user_master.csv": "bd8d877ba95bba874ec927afcc5ddc64373688738acb03b6ae661497dc764810",
+    "freq_user_master__shift_factors.csv": (
+        "61347b02bf8ea0f77c8fc110487c7fa8627d851c5eddb4073cb49677ab2fc3d5"
+    ),
+    "freq_user_raw.csv": "313a663bcb8c0602773902f06cddf8e5150028d29577e717d70ea932bb708a1d",
+}
+
+
+def test_the_files_are_pyviscos_as_exported():
+    for name, digest in DIGESTS.items():
+        assert hashlib.sha256((PYVISCO / name).read_bytes()).hexdigest() == digest, name
+
+
+@pytest.mark.xfail(strict=True, reason="to do: units rows")
+@pytest.mark.parametrize("layout", ["eplexor", "user_raw", "user_master"])
+def test_pyvisco_layout_runs_to_a_card_by_config_alone(tmp_path, layout):
+    workdir = make_workdir(tmp_path / layout)
+    config = f"tests/config.pyvisco_{layout}.yaml"
+    snakemake(workdir, "-j1", "results/prony/metrics.json", "--configfile", config)
+    card = json.loads((workdir / "results/prony/metrics.json").read_text())
+    assert card["G_eq"] > 0 and card["prony_rms_log10E"] < 0.1, card
+    report = json.loads((workdir / "results/segments/ingest_report.json").read_text())
+    assert report["n_segments"] == (1 if layout == "user_master" else 21)
