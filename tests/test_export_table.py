@@ -1,5 +1,5 @@
-"""The text-table layer: encodings, line ends, delimiters, units rows and trailers detected,
-and each refusal naming the file line (smpvisco.identification.text_table)."""
+"""The export-table layer: encodings, line ends, delimiters, units rows and trailers detected,
+and each refusal naming the file line (smpvisco.identification.export_table)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 import instrument_fixtures as fx  # noqa: E402
 
 from smpvisco.core.errors import InputError  # noqa: E402
-from smpvisco.identification.text_table import read_text_table  # noqa: E402
+from smpvisco.identification.export_table import read_export_table  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 SWEEPS = sorted((REPO / "data/raw/virtual_nafion_sweeps").glob("*.csv"))[:2]
@@ -39,7 +39,7 @@ def sweeps():
 def test_netzsch_layouts_give_the_same_fields(tmp_path, sweeps, options, encoding, delimiter):
     path = tmp_path / "export.txt"
     path.write_bytes(fx.netzsch_text(sweeps, **options))
-    table = read_text_table(path)
+    table = read_export_table(path)
     assert table.names == list(fx.NETZSCH_NAMES)
     assert table.units_row == list(fx.NETZSCH_UNITS)
     assert len(table.cells) == sum(s.frequency_Hz.size for s in sweeps)
@@ -50,7 +50,7 @@ def test_netzsch_layouts_give_the_same_fields(tmp_path, sweeps, options, encodin
 
 
 def test_pyvisco_user_layout_has_a_units_row_and_a_bom():
-    table = read_text_table(PYVISCO / "freq_user_raw.csv")
+    table = read_export_table(PYVISCO / "freq_user_raw.csv")
     assert table.names == ["f", "E_stor", "E_loss", "T", "Set"]
     assert table.units_row == ["Hz", "MPa", "MPa", "C", "-"]
     assert table.layout["encoding"] == "utf-8 with BOM" and table.rows[0] == 3
@@ -60,8 +60,8 @@ def test_pyvisco_user_layout_has_a_units_row_and_a_bom():
 def test_header_rows_given_overrides_the_detection(tmp_path):
     path = tmp_path / "t.csv"
     path.write_text("time,E\nmin,Pa\n1,2\n2,3\n")
-    assert read_text_table(path).units_row == ["min", "Pa"]
-    table = read_text_table(path, header_rows=1)  # then the units row is a data row
+    assert read_export_table(path).units_row == ["min", "Pa"]
+    table = read_export_table(path, header_rows=1)  # then the units row is a data row
     assert table.units_row is None and table.cells[0] == ["min", "Pa"] and table.rows[0] == 2
 
 
@@ -80,7 +80,7 @@ def test_refusals_name_the_row(tmp_path, data, where, problem):
     path = tmp_path / "t.csv"
     path.write_bytes(data)
     with pytest.raises(InputError) as err:
-        read_text_table(path)
+        read_export_table(path)
     first = str(err.value).splitlines()[0]
     assert first.startswith(str(path)) and where in first and problem in first, first
 
@@ -88,7 +88,7 @@ def test_refusals_name_the_row(tmp_path, data, where, problem):
 def test_a_trailer_ends_the_table_but_a_bad_row_inside_does_not(tmp_path):
     path = tmp_path / "t.txt"
     path.write_text("a b\n1 2\n3 4\n]11[SAMPLE-ID_Freq0.1-100_\n")
-    assert len(read_text_table(path).cells) == 2
+    assert len(read_export_table(path).cells) == 2
     path.write_text("a b\n1 2\nnote here now\n3 4\n")
     with pytest.raises(InputError, match="row 3"):
-        read_text_table(path)
+        read_export_table(path)

@@ -43,7 +43,7 @@ _MAX_ECHO = 40
 
 
 @dataclass(frozen=True)
-class TextTable:
+class ExportTable:
     """The fields of a text table as read: names, units, data cells and their file lines."""
 
     source: str
@@ -157,7 +157,7 @@ def _is_trailer(lines, k, n_fields, delimiter) -> bool:
     return True
 
 
-def read_text_table(path, header_rows: int | None = None) -> TextTable:
+def read_export_table(path, header_rows: int | None = None) -> ExportTable:
     """The fields of a text table file.
 
     Parameters
@@ -169,7 +169,7 @@ def read_text_table(path, header_rows: int | None = None) -> TextTable:
 
     Returns
     -------
-    TextTable
+    ExportTable
     """
     path = Path(path)
     try:
@@ -227,4 +227,4 @@ def read_text_table(path, header_rows: int | None = None) -> TextTable:
         "skipped_lines": skipped,
         "trailer_lines": trailer,
     }
-    return TextTable(str(path), names, units, cells, np.asarray(rows), metadata, layout)
+    return ExportTable(str(path), names, units, cells, np.asarray(rows), metadata, layout)
