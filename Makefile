@@ -9,7 +9,7 @@ JOBS ?= 2
 # profiles/default (cores, rerun-incomplete) is found by Snakemake itself, as for a bare run.
 SNAKEMAKE := $(BIN)/snakemake -j$(JOBS)
 
-.PHONY: venv reproduce test test-fast lint bench bench-membrane clean
+.PHONY: venv reproduce test test-fast lint docs bench bench-membrane clean
 
 $(STAMP): requirements.txt pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -41,6 +41,11 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check src scripts tests benchmarks
 	$(BIN)/snakefmt --check Snakefile workflow/rules
 	$(BIN)/snakemake --lint
+
+# docs/configuration.md: every configuration key, rendered from the schemas' descriptions
+# (tests/test_config_guide.py fails when the committed file is stale)
+docs: $(STAMP)
+	$(BIN)/python -m smpvisco.core.config_guide docs/configuration.md
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_identification.py

@@ -132,9 +132,13 @@ def _problem(error: ValidationError) -> tuple[list, str]:
         description = schema.get("description", "")
         what = f"{description}; " if description and len(description) <= 100 else ""
         return path, f"{what}must be a mapping of keys to values, got {value!r}"
+    limit = error.validator_value
+    if kind == "type":
+        # a scalar key's description says what the key means (docs/configuration.md is
+        # rendered from it), not what went wrong: name the expected type
+        return path, f"expected {limit}, got {value!r}"
     if isinstance(schema, dict) and "description" in schema and kind in _DESCRIBED:
         return path, f"{schema['description']}; got {value!r}"
-    limit = error.validator_value
     words = {
         "minimum": f"must be >= {limit}",
         "exclusiveMinimum": f"must be > {limit}",

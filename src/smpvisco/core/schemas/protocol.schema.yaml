@@ -13,6 +13,7 @@ $defs:
       - {type: number}
       - {$ref: "#/$defs/placeholder"}
   placeholder:
+    title: '"{parameter}" placeholder'
     type: string
     pattern: "^\\{[A-Za-z_][A-Za-z0-9_]*\\}$"
   duration:
@@ -49,7 +50,7 @@ $defs:
       name: {$ref: "#/$defs/name"}
       kind: {const: hold}
       control: {$ref: "#/$defs/control"}
-      duration_s: {$ref: "#/$defs/duration"}
+      duration_s: {$ref: "#/$defs/duration", description: "length of the hold (s)"}
   strain_ramp:
     title: strain_ramp segment
     type: object
@@ -63,8 +64,8 @@ $defs:
         description: engineering strain > -1
         allOf: [{$ref: "#/$defs/number"}]
         exclusiveMinimum: -1
-      duration_s: {$ref: "#/$defs/duration"}
-      strain_rate_per_s: {$ref: "#/$defs/positive"}
+      duration_s: {$ref: "#/$defs/duration", description: "time of the ramp (s)"}
+      strain_rate_per_s: {$ref: "#/$defs/positive", description: "engineering strain rate of the ramp (1/s)"}
     # the strain goes linearly to strain_target at constant temperature, in duration_s or
     # at strain_rate_per_s
     oneOf:
@@ -81,8 +82,8 @@ $defs:
       name: {$ref: "#/$defs/name"}
       kind: {const: temperature_ramp}
       control: {$ref: "#/$defs/control"}
-      temperature_target_C: {$ref: "#/$defs/number"}
-      rate_C_per_min: {$ref: "#/$defs/positive"}
+      temperature_target_C: {$ref: "#/$defs/number", description: "temperature at the end of the ramp (degC)"}
+      rate_C_per_min: {$ref: "#/$defs/positive", description: "heating or cooling rate (degC/min)"}
   release:
     title: release segment
     description: the axial force goes linearly to zero in duration_s (unloading)
@@ -93,7 +94,7 @@ $defs:
       name: {$ref: "#/$defs/name"}
       kind: {const: release}
       control: {const: force, description: a release ends at zero force (control force)}
-      duration_s: {$ref: "#/$defs/duration"}
+      duration_s: {$ref: "#/$defs/duration", description: "time in which the force goes to zero (s)"}
 
   segments:
     type: array
@@ -110,21 +111,23 @@ $defs:
     additionalProperties: false
     required: [initial_temperature_C, segments]
     properties:
-      description: {type: string}
-      initial_temperature_C: {$ref: "#/$defs/number"}
-      segments: {$ref: "#/$defs/segments"}
+      description: {type: string, description: "what the protocol stands for (shown in the report)"}
+      initial_temperature_C: {$ref: "#/$defs/number", description: "temperature at the start (degC)"}
+      segments: {$ref: "#/$defs/segments", description: "the segments, run one after the other"}
       choices: {$ref: "#/$defs/choices"}
   family:
+    description: "a protocol, or a template of protocols with cases"
     title: protocol family
     type: object
     additionalProperties: false
     required: [initial_temperature_C, segments]
     properties:
-      description: {type: string}
-      initial_temperature_C: {$ref: "#/$defs/number"}
-      segments: {$ref: "#/$defs/segments"}
+      description: {type: string, description: "what the protocol stands for (shown in the report)"}
+      initial_temperature_C: {$ref: "#/$defs/number", description: "temperature at the start (degC)"}
+      segments: {$ref: "#/$defs/segments", description: "the segments, run one after the other"}
       choices: {$ref: "#/$defs/choices"}
       cases:
+        description: "a template's cases: each names one protocol and gives the values of its \"{parameter}\" placeholders"
         type: array
         minItems: 1
         items:
@@ -132,8 +135,8 @@ $defs:
           type: object
           required: [name]
           properties:
-            name: {type: string, minLength: 1}
-          additionalProperties: {type: [number, string]}
+            name: {type: string, minLength: 1, description: "name of the case's protocol (e.g. tme_120)"}
+          additionalProperties: {type: [number, string], description: "the value that replaces \"{parameter}\" in this case"}
   families:
     title: protocols section
     type: object
