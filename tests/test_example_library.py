@@ -26,13 +26,13 @@ def test_example_runs_from_raw_segments_to_a_strip_simulation(capsys):
     assert metrics["recovery_final"] > 0.95  # free recovery to 180 degC is complete
 
 
-def test_readme_library_snippet_runs():
-    """The README's "Use as a library" block, executed as written."""
-    readme = (EXAMPLE.parents[1] / "README.md").read_text()
-    section = readme.split("## Use as a library", 1)[1]
+def test_usage_library_snippet_runs():
+    """The "As a library" block of docs/usage.md, executed as written."""
+    usage = (EXAMPLE.parents[1] / "docs/usage.md").read_text()
+    section = usage.split("## As a library", 1)[1]
     code = section.split("```python\n", 1)[1].split("```", 1)[0]
     namespace = {}
-    exec(compile(code, "README.md", "exec"), namespace)  # noqa: S102
+    exec(compile(code, "docs/usage.md", "exec"), namespace)  # noqa: S102
     frame = namespace["result"].frame
     assert frame["segment"].iloc[-1] == "recover"
     assert namespace["card"]["kappa"] > 0

@@ -123,10 +123,10 @@ def test_material_without_paper_claims(tmp_path):
 
 
 def test_two_specimens_side_by_side_from_one_checkout(tmp_path):
-    """`snakemake --directory DIR` (README "Your own DMA data"): each specimen's results,
-    logs and Snakemake state live in its own directory; the config's relative data paths are
-    found in the project. Specimen A runs its shifting step; then B's dry run still plans
-    that job (A's outputs are not B's) and A's plans nothing."""
+    """`snakemake --directory DIR` (docs/usage.md, "Two specimens from one checkout"): each
+    specimen's results, logs and Snakemake state live in its own directory; the config's
+    relative data paths are found in the project. Specimen A runs its shifting step; then
+    B's dry run still plans that job (A's outputs are not B's) and A's plans nothing."""
     runs = {name: tmp_path / name for name in ("a", "b")}
     configs = {
         "a": REPO / "tests/config.virtual_acrylate.yaml",
@@ -153,7 +153,7 @@ def test_two_specimens_side_by_side_from_one_checkout(tmp_path):
 
 
 def readme_config() -> str:
-    """The `my_specimen.yaml` block of README.md's "Your own DMA data"."""
+    """The `my_specimen.yaml` block of README.md's "Your own data in five lines"."""
     text = (REPO / "README.md").read_text()
     start = text.index("```yaml\n# my_specimen.yaml")
     return text[start + len("```yaml\n") : text.index("```", start + 7)]

@@ -111,7 +111,7 @@ def test_killed_run_resumes_and_matches_a_clean_run_byte_for_byte(clean_run, tmp
     # what a SIGKILL inside atomic_write_* leaves behind
     partial = workdir / "results/prony/.prony.json.k1ll3d.part.json"
     partial.write_text("{half")
-    # a plain rerun, as the README says: no --unlock, no --rerun-incomplete
+    # a plain rerun, as docs/usage.md says: no --unlock, no --rerun-incomplete
     subprocess.run(
         [SNAKEMAKE, "-j2", "--configfile", CI_CONFIG],
         cwd=workdir,

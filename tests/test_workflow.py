@@ -220,7 +220,7 @@ WLF_CONFIG = "tests/config.virtual_wlf.yaml"
 
 def test_unseen_specimen_with_every_default_is_refused(tmp_path):
     """The second specimen with nothing but its data, units, T_ref and truth configured (what
-    a user writes first, README "Your own DMA data"): the paper's route (7th-order polynomial,
+    a user writes first, docs/usage.md "Your own data"): the paper's route (7th-order polynomial,
     eq. 5, 28 terms) cannot follow its two plateaus and the staircase is refused, naming the
     master curve and the negative moduli, with no material card written."""
     workdir = make_workdir(tmp_path / "wlf_defaults")
