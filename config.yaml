@@ -1,35 +1,32 @@
-# Science parameters of the reproduction of Xiao, Guo & Nguyen (2015): the paper's layer
-# (its values under `paper:`, its cubic shift, its 40-172 degC sweep, its strip and membrane
-# protocols) set explicitly on top of the schema's generic defaults. A config given with
-# `--configfile` is merged over this file, unless it says `base: null` (README "Your own
-# DMA data"). Cores and executor settings live in workflow/profiles/, not here.
-# Validated against workflow/schemas/config.schema.yaml before any rule runs; defaults of the
-# sections the package reads itself (protocols, recovery.step_control, membrane) live in
-# src/smpvisco/core/schemas/ and are not repeated here.
+# Science parameters of the reproduction of Xiao, Guo & Nguyen (2015): the paper's values
+# (`paper:`), its cubic shift, its 40-172 degC sweep and its strip and membrane protocols, set
+# on top of the schema's generic defaults. A config given with `--configfile` is merged over
+# this file unless it says `base: null` (docs/usage.md, "Your own data"). Every key with its
+# type, default and meaning: docs/configuration.md. Cores and executor settings live in the
+# profiles, not here. The defaults of the sections the package reads itself (protocols,
+# recovery.step_control, membrane) live in src/smpvisco/core/schemas/ and are not repeated.
 
 # --- Input data --------------------------------------------------------------------------
-# The shipped data are SYNTHETIC (a virtual Nafion specimen, see data/README.md).
-# To analyse your own DMA exports, point `path` at a folder of segment CSVs (format
-# "segments") or at one long table (format "long"), and `temperature_sweep` at a measured
-# sweep (or null).
+# The shipped data are SYNTHETIC (a virtual Nafion specimen, see data/README.md). For your
+# own DMA exports see docs/usage.md: `path` is a folder or a file, relative to the project.
 dataset:
   name: virtual_nafion
-  format: segments            # segments | long
+  format: segments            # segments | long | frequency | master_curve
   path: data/raw/virtual_nafion/relaxation
-  pattern: "*.csv"
+  pattern: "*.csv"            # files read from the path folder
   long_columns:               # only for format: long
     time: time
     modulus: modulus
     temperature: temperature
     segment: segment
-  temperature_sweep: data/raw/virtual_nafion/temperature_sweep.csv
+  temperature_sweep: data/raw/virtual_nafion/temperature_sweep.csv   # measured sweep for Fig. 3 (null: none)
 
 # --- Optional stages (the identification chain, Figs. 1-3, always runs) -------------------
 # The strip protocols and the membrane are the paper's Nafion experiments; switch them off
 # for a material they do not fit, or write protocols for it below.
 stages:
   strips: true                # Figs. 4-6: temperature memory, multi-stage, dual programming (default off)
-  membrane: true              # Figs. 7-8: FE membrane (about 4 minutes on the default mesh; default off)
+  membrane: true              # Figs. 7-8: the finite-element membrane (default off)
   uncertainty: true           # bootstrap bands on the identification (results/uncertainty)
 
 # --- Uncertainty: parametric bootstrap from each file's measured noise -------------------
@@ -37,16 +34,16 @@ uncertainty:
   replicates: 50              # R: each replicate runs the whole identification chain
   replicates_per_job: 10      # replicates per job (the unit a cluster run fans out)
   seed: 20261215              # replicate r draws from default_rng([seed, r])
-  levels: [0.9, 0.95]         # central percentile bands
-  refined_terms_factor: 4     # discretisation error: card vs NNLS staircase with 4x the terms
+  levels: [0.9, 0.95]         # central probability of each band
+  refined_terms_factor: 4     # terms of the refined reference card per term of the card
   strips:                     # bands on Figs. 4-6 (the strip protocols on replicate cards)
-    replicates: 20
+    replicates: 20            # replicate cards that run the strip protocols
     map:                      # `snakemake tm_map`: T at 10/50/90 % recovery over a grid
-      programming_C: {start: 60.0, stop: 170.0, step: 5.0}
-      heating_rates_C_per_min: [0.5, 1.0, 2.0, 5.0]
+      programming_C: {start: 60.0, stop: 170.0, step: 5.0}   # degC
+      heating_rates_C_per_min: [0.5, 1.0, 2.0, 5.0]        # degC/min
       rate_segment: recover   # the heating segment of the temperature-memory template
       replicates: 10          # replicate cards behind the map's bands
-      levels: [0.9]
+      levels: [0.9]           # central probability of the map's bands
   coverage:                   # `snakemake coverage`: bands vs truth on new noise seeds
     realisations: 50          # K noise realisations (K = 20 fails a calibrated 90 % band 1 time in 6)
     replicates: 30            # R per realisation
@@ -55,37 +52,23 @@ uncertainty:
     strip_replicates: 10      # of them, run through the temperature-memory protocols (T10)
     truths: fixed             # fixed: every realisation the shipped truth (new noise) | ensemble: its own truth
     # ensemble only: realisation k's truth drawn around the shipped one from
-    # default_rng([seed, k]) (smpvisco.synthetic.virtual.perturbed_truth). Spreads of one
-    # specimen-to-specimen scatter, chosen before any run, small enough that every member
-    # stays a Nafion-like specimen of this protocol: the alpha centre moves by 0.5 decade
-    # SD, about 3 degC of glass transition at the shift's -0.18 decade/degC near 100 degC,
-    # against +-7 decades (2 widths) of the alpha process inside a ~25-decade window of
-    # reduced time, so the transition stays inside the measured window and the tan d peak
-    # inside the sweep; widths +-10 % (breadth of the transition); weights +-20 % before
-    # renormalising (the cluster/flow share 0.10 -> 0.07-0.15 at 2 SD); the rubbery
-    # modulus E_inf +-10 %; the shift's span relative to T_ref +-5 % (about 1 of its 21
-    # decades between 40 and 160 degC), which keeps it decreasing and the T10 of the
-    # temperature-memory cases (56-116 degC) well inside their 40-180 degC recovery. A draw
-    # whose shift is not decreasing, or whose sweep shows no distinct tan d transition peak
-    # (the transition merged into the flow's rise: 14 of the first 64 draws, mostly a wide
-    # alpha process), is redrawn: that specimen is not the material the study identifies.
-    # The identification itself stops on 18 of the 50 default draws (narrow alpha: the
-    # staircase's negative closing term); they are counted as failed, not judged.
+    # default_rng([seed, k]) (smpvisco.synthetic.virtual.perturbed_truth). Why these spreads
+    # keep every member a Nafion-like specimen of this protocol: docs/uncertainty.md.
     truth_perturbation:
       seed: 2015
-      centre_sd_decades: 0.5
-      width_log_sd: 0.1
-      weight_log_sd: 0.2
-      E_inf_log_sd: 0.1
-      shift_relative_sd: 0.05
+      centre_sd_decades: 0.5    # SD of each process centre's shift (decades of tau)
+      width_log_sd: 0.1         # process widths scaled by exp(N(0, s))
+      weight_log_sd: 0.2        # process weights scaled by exp(N(0, s)), then renormalised
+      E_inf_log_sd: 0.1         # rubbery modulus E_inf scaled by exp(N(0, s))
+      shift_relative_sd: 0.05   # log10 a(T) - log10 a(T_ref) scaled by 1 + N(0, s)
 
 # --- Ingest: validation, trimming, resampling --------------------------------------------
 ingest:
   trim_rise_times: 10         # drop t < trim_rise_times * rise time (strain-rise transient)
-  min_time_s: 0.0             # extra lower cut (long format has no rise-time information)
+  min_time_s: 0.0             # s; extra lower cut (a long table has no rise-time information)
   points_per_decade: 20       # log-uniform resampling density
   min_points: 10              # fewer points after trimming is an error
-  temperature_tolerance_C: 1.0  # readings farther than this from the segment median: error
+  temperature_tolerance_C: 1.0  # degC; a reading farther from its segment's median is an error
 
 # --- Time-temperature superposition -----------------------------------------------------
 mastercurve:
@@ -97,7 +80,7 @@ mastercurve:
 # --- Continuous spectrum (eqs. 4-6) ------------------------------------------------------
 spectrum:
   polynomial_order: 7         # paper: 7th-order fit of log E vs log t
-  grid_points_per_decade: 50
+  grid_points_per_decade: 50  # points per decade of tau at which h and H are evaluated
   ss_method: paper            # paper: eq. 5 as printed | moment_matched: third-order variant
   nnls_points_per_decade: 4   # independent cross-check route (regularised NNLS)
   nnls_rule: gcv              # regularisation parameter by generalised cross-validation
@@ -108,13 +91,13 @@ prony:
   spectrum_route: schwarzl_staverman  # H for the staircase: schwarzl_staverman (paper) | nnls
   E_eq_rule: min_measured     # paper: smallest measured relaxation modulus
   E_glassy_rule: max_measured # paper: E_neq = E_glassy - E_eq from the measured range
-  nu_rubbery: 0.5
-  nu_glassy: 0.35
-  margin_decades: 0.0         # extend [tau_min, tau_max] beyond t/2 of the data span
+  nu_rubbery: 0.5             # Poisson's ratio of the equilibrium branch (paper)
+  nu_glassy: 0.35             # Poisson's ratio of the non-equilibrium branches (paper)
+  margin_decades: 0.0         # decades by which [tau_min, tau_max] extends beyond t/2 of the data
   on_negative: merge          # negative staircase terms: merge into neighbour | raise | keep
   negative_tolerance: 0.05    # refuse when negative terms exceed this fraction of E_neq
 
-# --- Prony series by least squares (beside the staircase; smpvisco.identification.prony_fit)
+# --- Prony series by least squares (beside the staircase; docs/method.md) ---------------
 # Non-negative moduli fitted to log10 E of the master curve on the same tau grid; both
 # routes' RMS log10 E against N is written to results/prony/rms_vs_n.csv.
 prony_least_squares:
@@ -126,10 +109,10 @@ prony_least_squares:
 
 # --- DMA temperature sweep prediction (eq. 11) -----------------------------------------
 dma:
-  frequency_hz: 1.0
+  frequency_hz: 1.0           # Hz
   T_min: 40.0                 # paper Fig. 3 (default null: the measured temperatures)
-  T_max: 172.0
-  dT: 0.5
+  T_max: 172.0                # degC, paper Fig. 3
+  dT: 0.5                     # degC, temperature step of the predicted sweep
   cell_average: true          # transition metrics on eq. 11 averaged over one tau spacing
   transition_fraction: 0.1    # onset/end: tan d above baseline + 10 % of the peak height
   min_prominence: 0.02        # a tan d peak must stand out by 2 % of the tan d range
@@ -144,11 +127,11 @@ paper:
   G_eq: 0.087                 # MPa
   kappa: 744.4                # MPa
   shift_polynomial: [2.76e-6, -4.78e-4, -0.171, 28.2]   # eq. 10, T in degC
-  transition_span_C: [50.0, 140.0]
-  tme_programming_C: [85.0, 120.0, 155.0]
-  dual_separation_C: 80.0
-  dual_merge_C: 130.0
-  membrane_sequence_C: [70.0, 85.0, 125.0, 170.0]
+  transition_span_C: [50.0, 140.0]            # degC, onset and end of the glass transition
+  tme_programming_C: [85.0, 120.0, 155.0]     # degC, temperature-memory programming temperatures
+  dual_separation_C: 80.0                     # degC, where the dual-programming curves separate
+  dual_merge_C: 130.0                         # degC, where they merge
+  membrane_sequence_C: [70.0, 85.0, 125.0, 170.0]   # degC, the membrane's recovery sequence
 
 # --- Strip protocols (Sec. 2.2; docs/protocols.md) ---------------------------------------
 # A family with `cases` is a template: "{name}" strings take each case's value.
@@ -223,12 +206,12 @@ protocols:
 recovery:
   # step_control: steps of the strip simulations (smpvisco.mechanics.uniaxial.StepControl).
   #   Defaults: src/smpvisco/core/schemas/step_control.schema.yaml; override keys here.
-  convergence_step_factor: 0.5   # each run is repeated with halved steps; max strain change reported
+  convergence_step_factor: 0.5   # each run is repeated with steps times this; the change is reported
   metrics:
-    unload_segment: unload
+    unload_segment: unload       # the strain after this segment is the fixed strain
     recovery_segment: recover    # heating segment compared between protocols
     levels: [0.1, 0.5, 0.9]      # recovery ratios whose temperatures are reported
-    rate_smoothing_C: 3.0        # moving-average window of dR/dT
+    rate_smoothing_C: 3.0        # degC, moving-average window of dR/dT
   snapshot_segment: cool         # Fig. 4b: branch stresses at the end of cooling (TME runs)
   dual_threshold_strain: 0.01    # |difference| that counts as "separated" (claim 7)
   dual_measure: strain           # strain | recovered_strain (eps_fixed - eps) | recovery_ratio
@@ -273,7 +256,7 @@ membrane:
       - {name: heat, kind: temperature_ramp, temperature_target_C: 170.0, rate_C_per_min: 1.0, control: force}
   output:
     recovery_snapshots_C: [70.0, 85.0, 100.0, 125.0, 150.0]   # Fig. 8 (plus 40 and 170)
-    snapshot_every: 10
+    snapshot_every: 10        # a snapshot every 10 steps besides the named ones
     tile: 3                   # Fig. 8: cells tiled 3 x 3
 
 # --- Report and tolerance checks ----------------------------------------------------------
