@@ -103,3 +103,15 @@ def test_mentioned_package_names_exist(path):
     names = {n for n in names if n.rsplit(".", 1)[1] not in FILE_SUFFIXES}
     missing = sorted(n for n in names if not _resolves(n))
     assert not missing, f"{path.relative_to(REPO)} names what the package lacks: {missing}"
+
+
+def test_readme_is_short_and_links_every_docs_page():
+    """The README says what the project is, the two commands and the shortest own-data
+    config; the details live on the docs pages, each linked from the README and the index."""
+    readme = (REPO / "README.md").read_text()
+    assert len(readme.split()) <= 1200, "README.md grew: move details to a docs/ page"
+    index = (REPO / "docs" / "index.md").read_text()
+    for page in sorted((REPO / "docs").glob("*.md")):
+        if page.name != "index.md":
+            assert f"](docs/{page.name})" in readme, f"README.md does not link docs/{page.name}"
+            assert f"]({page.name})" in index, f"docs/index.md does not link {page.name}"
