@@ -1,9 +1,10 @@
 """pyvisco's real example files run end to end by config alone, loaded as exported.
 
-One config per layout (tests/config.pyvisco_*.yaml: the Eplexor spreadsheet, the user CSV of
-raw sweeps, the user master curve with its shift factors); each runs the identification to
-the Prony card in a scratch workdir, with no edit of the files (their bytes are checked
-against the copies' digests first)."""
+One config per layout: tests/config.pyvisco_eplexor.yaml (the Eplexor spreadsheet),
+tests/config.pyvisco_user_raw.yaml (the user CSV of raw sweeps) and
+tests/config.pyvisco_user_master.yaml (the user master curve with its shift factors). Each
+runs the identification to the Prony card in a scratch workdir, with no edit of the files
+(their bytes are checked against the copies' digests)."""
 
 from __future__ import annotations
 
@@ -40,11 +41,18 @@ def test_the_files_are_pyviscos_as_exported():
         assert hashlib.sha256((PYVISCO / name).read_bytes()).hexdigest() == digest, name
 
 
+CONFIGS = {
+    "eplexor": "tests/config.pyvisco_eplexor.yaml",
+    "user_raw": "tests/config.pyvisco_user_raw.yaml",
+    "user_master": "tests/config.pyvisco_user_master.yaml",
+}
+
+
 @pytest.mark.xfail(strict=True, reason="to do: units rows")
-@pytest.mark.parametrize("layout", ["eplexor", "user_raw", "user_master"])
+@pytest.mark.parametrize("layout", list(CONFIGS))
 def test_pyvisco_layout_runs_to_a_card_by_config_alone(tmp_path, layout):
     workdir = make_workdir(tmp_path / layout)
-    config = f"tests/config.pyvisco_{layout}.yaml"
+    config = CONFIGS[layout]
     snakemake(workdir, "-j1", "results/prony/metrics.json", "--configfile", config)
     card = json.loads((workdir / "results/prony/metrics.json").read_text())
     assert card["G_eq"] > 0 and card["prony_rms_log10E"] < 0.1, card
