@@ -24,15 +24,13 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import yaml  # noqa: E402
 
 from smpvisco.identification import dma, spectrum  # noqa: E402
-from smpvisco.identification.ingest import load_dataset, read_temperature_sweep  # noqa: E402
-from smpvisco.identification.master_input import (  # noqa: E402
-    ingest_by_format,
-    shift_by_format,
-    temperature_range,
-)
+from smpvisco.identification.by_format import ingest_by_format, shift_by_format
+from smpvisco.identification.dataset import load_dataset  # noqa: E402
+from smpvisco.identification.dma import temperature_range
+from smpvisco.identification.formats.temperature_sweep import read_temperature_sweep  # noqa: E402
 from smpvisco.identification.prony import equilibrium_modulus  # noqa: E402
 from smpvisco.identification.prony_fit import card_from_config  # noqa: E402
-from smpvisco.identification.shift import ShiftFunction  # noqa: E402
+from smpvisco.identification.shift.function import ShiftFunction  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -30,9 +30,9 @@ import numpy as np
 CHILD = textwrap.dedent(
     """
     import sys, time
-    from smpvisco.identification.ingest import (
-        prepare_segments, read_long_table, read_segment_csv,
-    )
+    from smpvisco.identification.formats.long_table import read_long_table
+    from smpvisco.identification.formats.segments import read_segment_csv
+    from smpvisco.identification.segments import prepare_segments
 
     def status_mb(key):
         with open("/proc/self/status") as handle:

@@ -29,7 +29,7 @@ import yaml  # noqa: E402
 from smpvisco.analysis import bootstrap as bs  # noqa: E402
 from smpvisco.analysis.strip_bands import strip_predictions  # noqa: E402
 from smpvisco.identification.chain import identify, master_curve_arrays  # noqa: E402
-from smpvisco.identification.ingest import load_dataset  # noqa: E402
+from smpvisco.identification.dataset import load_dataset  # noqa: E402
 from smpvisco.mechanics.protocols import protocols_from_config  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -31,7 +31,7 @@ from smpvisco.analysis.recovery import (
     recovery_metrics,
     separation_temperature,
 )
-from smpvisco.identification.shift import ShiftFunction
+from smpvisco.identification.shift.function import ShiftFunction
 from smpvisco.mechanics import kernel
 from smpvisco.mechanics.material import ViscoelasticMaterial, evaluate, initial_state
 from smpvisco.mechanics.protocols import protocols_from_config

@@ -8,7 +8,7 @@ from smpvisco.analysis import evaluation
 from smpvisco.core.io import atomic_write_json
 from smpvisco.core.provenance import pipeline_step
 from smpvisco.identification.prony import PronySeries
-from smpvisco.identification.shift import ShiftFunction
+from smpvisco.identification.shift.function import ShiftFunction
 from smpvisco.synthetic import virtual
 
 with pipeline_step(snakemake) as log:

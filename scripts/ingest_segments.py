@@ -2,7 +2,7 @@
 
 from smpvisco.core.io import atomic_write_csv, atomic_write_json
 from smpvisco.core.provenance import pipeline_step
-from smpvisco.identification.ingest import load_dataset
+from smpvisco.identification.dataset import load_dataset
 
 with pipeline_step(snakemake) as log:
     dataset, ingest = snakemake.params.dataset, snakemake.params.ingest

@@ -3,7 +3,7 @@ results/segments/segments.csv holds for these formats, with the ingest report.""
 
 from smpvisco.core.io import atomic_write_csv, atomic_write_json
 from smpvisco.core.provenance import pipeline_step
-from smpvisco.identification.master_input import ingest_by_format
+from smpvisco.identification.by_format import ingest_by_format
 
 with pipeline_step(snakemake) as log:
     frame, report = ingest_by_format(

@@ -6,7 +6,7 @@ import matplotlib.pyplot as plt
 import pandas as pd
 
 from smpvisco.core.provenance import pipeline_step
-from smpvisco.identification.shift import ShiftFunction
+from smpvisco.identification.shift.function import ShiftFunction
 from smpvisco.reporting.plotting import fig2_shift_factors
 
 with pipeline_step(snakemake):

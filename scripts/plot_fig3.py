@@ -6,7 +6,7 @@ import matplotlib.pyplot as plt
 import pandas as pd
 
 from smpvisco.core.provenance import pipeline_step
-from smpvisco.identification.ingest import read_temperature_sweep
+from smpvisco.identification.formats.temperature_sweep import read_temperature_sweep
 from smpvisco.reporting.plotting import fig3_dma_sweep
 
 with pipeline_step(snakemake):

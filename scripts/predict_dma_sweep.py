@@ -5,8 +5,8 @@ import pandas as pd
 from smpvisco.core.io import atomic_write_csv, atomic_write_json
 from smpvisco.core.provenance import pipeline_step
 from smpvisco.identification import dma
-from smpvisco.identification.ingest import read_temperature_sweep
-from smpvisco.identification.master_input import temperature_range
+from smpvisco.identification.dma import temperature_range
+from smpvisco.identification.formats.temperature_sweep import read_temperature_sweep
 from smpvisco.identification.prony import PronySeries
 
 with pipeline_step(snakemake) as log:

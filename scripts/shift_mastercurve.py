@@ -5,7 +5,7 @@ import pandas as pd
 
 from smpvisco.core.io import atomic_write_csv, atomic_write_json
 from smpvisco.core.provenance import pipeline_step
-from smpvisco.identification.master_input import shift_by_format
+from smpvisco.identification.by_format import shift_by_format
 
 with pipeline_step(snakemake) as log:
     segments = pd.read_csv(snakemake.input.segments)

@@ -16,10 +16,10 @@ from smpvisco.analysis import bootstrap as bs
 from smpvisco.core.errors import InputError
 from smpvisco.identification import spectrum as sp
 from smpvisco.identification.chain import identify, master_curve_arrays
-from smpvisco.identification.ingest import load_dataset
+from smpvisco.identification.dataset import load_dataset
 from smpvisco.identification.noise_model import LN10, NoiseModel
-from smpvisco.identification.shift import ShiftFunction
-from smpvisco.identification.tts import shift_segments
+from smpvisco.identification.shift.function import ShiftFunction
+from smpvisco.identification.shift.time_domain import shift_segments
 from smpvisco.synthetic import virtual
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -229,7 +229,7 @@ def test_bands_need_two_replicates():
 
 def test_bootstrap_spread_of_shift_factors_matches_the_linearised_uncertainty(shipped):
     """Two routes to the noise-induced spread of log10 a(T): the shift step's own
-    linearised sigma (tts), with the temperature read-out's part (the slope of the shift
+    linearised sigma (shift), with the temperature read-out's part (the slope of the shift
     function times the standard error of the segment temperature) added in quadrature, and
     the bootstrap. With R = 40 the bootstrap standard deviation has a relative standard
     error of 1/sqrt(2 R) = 11 %; the band 0.6..1.6 allows that four times over plus the
@@ -305,7 +305,7 @@ def test_least_squares_card_is_the_model_form_reference_for_T10_at_155(shipped):
     (5x its measured error, far below the staircase's); the refined card between them."""
     from smpvisco.analysis.strip_bands import strip_predictions
     from smpvisco.identification.prony import prony_from_config
-    from smpvisco.identification.shift import ShiftFunction
+    from smpvisco.identification.shift.function import ShiftFunction
     from smpvisco.identification.spectrum import fit_log_polynomial
     from smpvisco.mechanics.protocols import protocols_from_config
 

@@ -16,12 +16,9 @@ import pandas as pd
 import pytest
 
 from smpvisco.analysis import bootstrap as bs
+from smpvisco.identification.by_format import ingest_by_format
 from smpvisco.identification.chain import identify
-from smpvisco.identification.master_input import (
-    curve_noise,
-    ingest_by_format,
-    local_cubic_residuals,
-)
+from smpvisco.identification.curve_noise import curve_noise, local_cubic_residuals
 from smpvisco.identification.prony import PronySeries
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -12,7 +12,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_package_root_is_the_package():
-    assert (provenance._package_root() / "identification" / "tts.py").is_file()
+    assert (provenance._package_root() / "identification" / "shift" / "time_domain.py").is_file()
 
 
 def test_digest_changes_with_an_imported_module(tmp_path):
@@ -23,6 +23,6 @@ def test_digest_changes_with_an_imported_module(tmp_path):
         target.parent.mkdir(parents=True, exist_ok=True)
         target.write_text(path.read_text())
     before = provenance.code_digest(script, package_root=package)
-    frequency = package / "identification" / "frequency.py"
+    frequency = package / "identification" / "shift" / "frequency.py"
     frequency.write_text(frequency.read_text() + "\n# edited\n")
     assert provenance.code_digest(script, package_root=package) != before

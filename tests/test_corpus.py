@@ -28,8 +28,11 @@ from snakemake.utils import validate
 from smpvisco.analysis.inputs import validate_run_inputs
 from smpvisco.core.config_rules import schema_error_line
 from smpvisco.core.errors import InputError
-from smpvisco.identification import ingest
-from smpvisco.identification.ingest import load_dataset
+from smpvisco.identification import dataset, segments
+from smpvisco.identification.dataset import load_dataset
+from smpvisco.identification.formats import long_table
+from smpvisco.identification.formats import segments as segment_csv
+from smpvisco.identification.formats import table as text_table
 
 REPO = Path(__file__).resolve().parents[1]
 SHIPPED = REPO / "data/raw/virtual_nafion"
@@ -681,8 +684,9 @@ def test_file_cases_are_refused_alike_with_small_chunks(tmp_path, monkeypatch, c
     case.mutate(work, config)
     with pytest.raises(InputError) as whole:
         _run(work, config, config_changed=False)
-    monkeypatch.setattr(ingest, "CHUNK_ROWS", 29)
-    monkeypatch.setattr(ingest, "_SCAN_BYTES", 4093)
+    for module in (text_table, segment_csv, long_table, segments, dataset):
+        monkeypatch.setattr(module, "CHUNK_ROWS", 29)
+    monkeypatch.setattr(text_table, "_SCAN_BYTES", 4093)
     with pytest.raises(InputError) as chunked:
         _run(work, config, config_changed=False)
     assert str(chunked.value) == str(whole.value)

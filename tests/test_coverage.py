@@ -384,7 +384,7 @@ def test_perturbed_truth_is_deterministic_decreasing_and_keeps_a_positive_spectr
 def test_perturbed_truth_without_spread_is_the_truth_and_rejects_rising_shifts():
     from dataclasses import replace
 
-    from smpvisco.identification.shift import ShiftFunction
+    from smpvisco.identification.shift.function import ShiftFunction
     from smpvisco.synthetic import virtual
 
     spec = virtual.load_truth(ROOT / "data/reference/virtual_nafion.yaml")

@@ -12,7 +12,7 @@ from scipy.optimize import brentq, minimize_scalar
 from smpvisco.core.errors import InputError
 from smpvisco.identification import dma
 from smpvisco.identification.prony import PronySeries
-from smpvisco.identification.shift import ShiftFunction
+from smpvisco.identification.shift.function import ShiftFunction
 
 LINEAR_SHIFT = ShiftFunction.polynomial([-0.2, 32.0])  # log10 a = -0.2 (T - 160)
 

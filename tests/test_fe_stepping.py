@@ -23,7 +23,7 @@ from smpvisco.fe.stepping import (
     reduced_time_increment,
     run_protocol,
 )
-from smpvisco.identification.shift import ShiftFunction
+from smpvisco.identification.shift.function import ShiftFunction
 from smpvisco.mechanics.material import ViscoelasticMaterial, evaluate, initial_state
 from smpvisco.mechanics.protocols import build_protocol
 

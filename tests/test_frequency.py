@@ -12,11 +12,14 @@ import pandas as pd
 import pytest
 
 from smpvisco.core.errors import InputError
-from smpvisco.identification import frequency as fq
-from smpvisco.identification import master_input as mi
 from smpvisco.identification import prony_fit as pf
-from smpvisco.identification import tables
-from smpvisco.identification.shift import ShiftFunction
+from smpvisco.identification.by_format import ingest_by_format, shift_by_format
+from smpvisco.identification.formats.domain import check_frequency
+from smpvisco.identification.formats.master_curve import read_master_curve
+from smpvisco.identification.formats.role_table import find_column, numeric, read_table
+from smpvisco.identification.formats.sweeps import read_frequency_sweeps
+from smpvisco.identification.frequency_prony import fit_frequency_prony
+from smpvisco.identification.shift.function import ShiftFunction
 from smpvisco.synthetic import virtual
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -46,21 +49,21 @@ def test_units_and_roles_from_instrument_headers(tmp_path):
         "# instrument: DMA\nFreq (rad/s),Temp. (K),Storage modulus (GPa),Loss modulus (kPa)\n"
         "1,300,1.5,200\n10,300,1.6,210\n"
     )
-    t = tables.read_table(path)
-    assert tables.find_column(t, "frequency") == "freq"
-    assert tables.numeric(t, "temp.", "temperature")[0] == pytest.approx(26.85)
-    assert tables.numeric(t, "storage modulus", "storage")[1] == pytest.approx(1600.0)
-    assert tables.numeric(t, "loss modulus", "loss")[0] == pytest.approx(0.2)
+    t = read_table(path)
+    assert find_column(t, "frequency") == "freq"
+    assert numeric(t, "temp.", "temperature")[0] == pytest.approx(26.85)
+    assert numeric(t, "storage modulus", "storage")[1] == pytest.approx(1600.0)
+    assert numeric(t, "loss modulus", "loss")[0] == pytest.approx(0.2)
     path.write_text("frequency,E'\n1,2\n")
     with pytest.raises(InputError, match="no unit for the frequency column"):
-        tables.numeric(tables.read_table(path), "frequency", "frequency")
-    assert tables.numeric(tables.read_table(path), "frequency", "frequency", {"frequency": "Hz"})[
+        numeric(read_table(path), "frequency", "frequency")
+    assert numeric(read_table(path), "frequency", "frequency", {"frequency": "Hz"})[
         0
     ] == pytest.approx(2 * np.pi)
 
 
 def test_spreadsheet_with_a_title_block_reads_like_the_csv(tmp_path):
-    csv = tables.read_table(SWEEPS / "sweep_06_160C.csv")
+    csv = read_table(SWEEPS / "sweep_06_160C.csv")
     body = pd.DataFrame({c: pd.to_numeric(v) for c, v in csv.columns.items()})
     header = [f"{c} [{csv.units[c]}]" for c in csv.columns]
     path = tmp_path / "sweep.xlsx"
@@ -70,8 +73,8 @@ def test_spreadsheet_with_a_title_block_reads_like_the_csv(tmp_path):
         )
         pd.DataFrame([header]).to_excel(writer, header=False, index=False, startrow=3)
         body.to_excel(writer, header=False, index=False, startrow=4)
-    from_xlsx = fq.read_frequency_sweeps([path])
-    from_csv = fq.read_frequency_sweeps([SWEEPS / "sweep_06_160C.csv"])
+    from_xlsx = read_frequency_sweeps([path])
+    from_csv = read_frequency_sweeps([SWEEPS / "sweep_06_160C.csv"])
     np.testing.assert_allclose(from_xlsx["storage_MPa"], from_csv["storage_MPa"], rtol=1e-12)
     np.testing.assert_allclose(from_xlsx["omega_rad_s"], from_csv["omega_rad_s"], rtol=1e-12)
 
@@ -85,10 +88,10 @@ def test_frequency_data_read_as_time_are_refused(tmp_path):
         + "".join(f"{f},{e}\n" for f, e in zip(sweep.iloc[:, 0], sweep.iloc[:, 2], strict=True))
     )
     with pytest.raises(InputError, match="rises with 'time'.*whole decades.*format: frequency"):
-        mi.read_master_curve(path)
+        read_master_curve(path)
     relaxation = pd.DataFrame({"time": sweep.iloc[:, 0], "storage": sweep.iloc[::-1, 2].values})
     with pytest.raises(InputError, match="falls with frequency"):
-        tables.check_frequency("x.csv", relaxation["time"] * 2 * np.pi, relaxation["storage"])
+        check_frequency("x.csv", relaxation["time"] * 2 * np.pi, relaxation["storage"])
 
 
 def test_mislabelled_segments_stop_before_shifting():
@@ -102,7 +105,7 @@ def test_mislabelled_segments_stop_before_shifting():
         }
     )
     with pytest.raises(InputError, match="segment '1': the modulus rises"):
-        mi.shift_by_format(frame, "segments", {"T_ref": 136.0})
+        shift_by_format(frame, "segments", {"T_ref": 136.0})
 
 
 # --------------------------------------------------------------------------- master curve
@@ -110,11 +113,11 @@ def test_mislabelled_segments_stop_before_shifting():
 
 def test_master_curve_input_recovers_the_wlf_truth():
     spec = virtual.load_truth(WLF)
-    frame, report = mi.ingest_by_format(
+    frame, report = ingest_by_format(
         [str(MASTER / "master_curve.csv")], {"format": "master_curve"}, {}
     )
     assert report["domain"] == "time" and report["n_points"] == 151
-    out = mi.shift_by_format(
+    out = shift_by_format(
         frame,
         "master_curve",
         {"T_ref": 117.5, "polynomial_order": 3, "selected_fit": "best"},
@@ -133,10 +136,8 @@ def test_master_curve_input_recovers_the_wlf_truth():
 
 
 def test_master_curve_without_shift_factors_holds_at_T_ref_only():
-    frame, _ = mi.ingest_by_format(
-        [str(MASTER / "master_curve.csv")], {"format": "master_curve"}, {}
-    )
-    out = mi.shift_by_format(frame, "master_curve", {"T_ref": 117.5})
+    frame, _ = ingest_by_format([str(MASTER / "master_curve.csv")], {"format": "master_curve"}, {})
+    out = shift_by_format(frame, "master_curve", {"T_ref": 117.5})
     assert out["metrics"]["shift_known"] is False
     assert ShiftFunction.from_dict(out["shift_fit"]["polynomial"]).log10a(50.0) == 0.0
 
@@ -156,7 +157,7 @@ def test_joint_fit_recovers_an_exact_series():
     E = np.array([1.0, 4.0, 10.0, 30.0, 60.0, 80.0, 20.0])
     lw = np.linspace(-4.0, 4.0, 81)
     storage, loss = _exact_frequency_master(tau, E, 0.5, lw)
-    fit = fq.fit_frequency_prony(lw, storage, loss, tau)
+    fit = fit_frequency_prony(lw, storage, loss, tau)
     # exact data on the grid: recovered to round-off of the NNLS solution
     np.testing.assert_allclose(fit.E, E, rtol=1e-7)
     assert fit.E_eq == pytest.approx(0.5, rel=1e-7)
@@ -164,11 +165,11 @@ def test_joint_fit_recovers_an_exact_series():
 
 @pytest.fixture(scope="module")
 def nafion_both_domains():
-    from smpvisco.identification.ingest import load_dataset
-    from smpvisco.identification.tts import shift_segments
+    from smpvisco.identification.dataset import load_dataset
+    from smpvisco.identification.shift.time_domain import shift_segments
 
-    sweeps = fq.read_frequency_sweeps(sorted(SWEEPS.glob("*.csv")))
-    out = mi.shift_by_format(sweeps, "frequency", {"T_ref": 160.0, "selected_fit": "polynomial"})
+    sweeps = read_frequency_sweeps(sorted(SWEEPS.glob("*.csv")))
+    out = shift_by_format(sweeps, "frequency", {"T_ref": 160.0, "selected_fit": "polynomial"})
     segments, _ = load_dataset(ROOT / "data" / "raw" / "virtual_nafion" / "relaxation")
     timed = shift_segments(segments, T_ref=160.0)
     return out, timed
@@ -246,10 +247,10 @@ def test_frequency_master_curve_input_as_complex_modulus_and_tan_delta(tmp_path)
             for w, a, b in zip(omega, storage, loss, strict=True)
         )
     )
-    frame, report = mi.ingest_by_format([str(path)], {"format": "master_curve"}, {})
+    frame, report = ingest_by_format([str(path)], {"format": "master_curve"}, {})
     assert report["domain"] == "frequency"
     np.testing.assert_allclose(frame["storage_MPa"], storage, rtol=1e-8)
-    out = mi.shift_by_format(frame, "master_curve", {"T_ref": 117.5})
+    out = shift_by_format(frame, "master_curve", {"T_ref": 117.5})
     curve = out["master_curve"]
     inner = curve["log10_t_reduced"].between(-7.0, 5.0)  # a decade in from the data's ends
     t = 10.0 ** curve.loc[inner, "log10_t_reduced"].to_numpy()

@@ -1,4 +1,5 @@
-"""Tests of smpvisco.identification.ingest: readers, unit handling, rise correction,
+"""Tests of the relaxation readers and segment preparation (smpvisco.identification.formats,
+.segments, .resample, .dataset): readers, unit handling, rise correction,
 resampling, validation.
 
 The files are written here by an independent writer of the documented formats; expected
@@ -13,15 +14,15 @@ import numpy as np
 import pytest
 
 from smpvisco.core.errors import InputError
-from smpvisco.identification import ingest
-from smpvisco.identification.ingest import (
-    LogBins,
-    load_dataset,
-    log_resample,
-    prepare_segments,
-    read_long_table,
-    read_segment_csv,
-)
+from smpvisco.identification import dataset, segments
+from smpvisco.identification.dataset import load_dataset
+from smpvisco.identification.formats import long_table
+from smpvisco.identification.formats import segments as segment_csv
+from smpvisco.identification.formats import table as text_table
+from smpvisco.identification.formats.long_table import read_long_table
+from smpvisco.identification.formats.segments import read_segment_csv
+from smpvisco.identification.resample import LogBins, log_resample
+from smpvisco.identification.segments import prepare_segments
 
 # Conversions from package units, written out independently of the module's tables.
 TIME_FACTOR = {"s": 1.0, "min": 1.0 / 60.0}
@@ -742,7 +743,7 @@ def test_fast_and_line_by_line_readers_agree(tmp_path, monkeypatch):
     path = good_segment(tmp_path / "s.csv")
     fast = read_segment_csv(path)
     _rewrite(path, lambda ls: ls.insert(len(ls), "# end of record"))
-    monkeypatch.setattr(ingest, "_fast_cells", lambda *args, **kwargs: None)
+    monkeypatch.setattr(text_table, "_fast_cells", lambda *args, **kwargs: None)
     slow = read_segment_csv(path)
     np.testing.assert_array_equal(fast.stress_MPa, slow.stress_MPa)
     np.testing.assert_array_equal(fast.rows, slow.rows)
@@ -807,11 +808,16 @@ def test_streamed_binning_refuses_time_going_back():
         resampler.add([1.5], [1.0])
 
 
+# the modules whose chunked loops default to CHUNK_ROWS
+CHUNKED_MODULES = (text_table, segment_csv, long_table, segments, dataset)
+
+
 def _small_chunks(monkeypatch, rows=7, scan_bytes=61):
     # every chunked loop of the module, and the block scan of the file for blank and
     # comment lines, at sizes that put boundaries everywhere (also inside lines)
-    monkeypatch.setattr(ingest, "CHUNK_ROWS", rows)
-    monkeypatch.setattr(ingest, "_SCAN_BYTES", scan_bytes)
+    for module in CHUNKED_MODULES:
+        monkeypatch.setattr(module, "CHUNK_ROWS", rows)
+    monkeypatch.setattr(text_table, "_SCAN_BYTES", scan_bytes)
 
 
 def _same_segment(a, b):
@@ -830,7 +836,7 @@ def test_chunked_reader_equals_whole_file_reader(tmp_path, monkeypatch):
     whole = read_segment_csv(path, chunk_rows=10**9)
     frame, report = prepare_segments([whole], chunk_rows=10**9)
     _small_chunks(monkeypatch)
-    assert n_rows > 100 * ingest.CHUNK_ROWS
+    assert n_rows > 100 * text_table.CHUNK_ROWS
     chunked = read_segment_csv(path)
     _same_segment(chunked, whole)
     frame_c, report_c = prepare_segments([chunked])
@@ -889,16 +895,16 @@ def test_blank_and_comment_lines_found_across_scan_blocks(tmp_path, monkeypatch)
     _rewrite(path, lambda ls: ls.insert(ROW, "   # note, with, commas") or ls.insert(ROW + 9, "  "))
     _rewrite(path, lambda ls: ls.insert(ROW + 9, "") or ls.append("# end of record"))
     with monkeypatch.context() as m:
-        m.setattr(ingest, "_data_layout", lambda *args: None)
+        m.setattr(text_table, "_data_layout", lambda *args: None)
         expected = read_segment_csv(path)  # the line-by-line reader
     np.testing.assert_array_equal(expected.stress_MPa, regular.stress_MPa)
     assert expected.rows[ROW - FIRST_DATA_LINE + 1] == ROW + 2  # the row after the note
     assert expected.rows[-1] == regular.rows[-1] + 3
     body = [ROW + 1, ROW + 10, ROW + 11, len(path.read_text().splitlines())]  # editor lines
-    monkeypatch.setattr(ingest, "_slow_cells", _line_by_line_refused)
+    monkeypatch.setattr(text_table, "_slow_cells", _line_by_line_refused)
     for scan_bytes in (1, 2, 3, 5, 64, 1 << 22):
-        monkeypatch.setattr(ingest, "_SCAN_BYTES", scan_bytes)
-        layout = ingest._data_layout(path, ingest._read_head(path), 4, ",")
+        monkeypatch.setattr(text_table, "_SCAN_BYTES", scan_bytes)
+        layout = text_table._data_layout(path, text_table._read_head(path), 4, ",")
         assert layout.skipped == [line - FIRST_DATA_LINE for line in body], scan_bytes
         _same_segment(read_segment_csv(path), expected)
 
@@ -907,6 +913,6 @@ def test_many_blank_lines_go_to_the_line_by_line_reader(tmp_path, monkeypatch):
     path = good_segment(tmp_path / "s.csv")
     _rewrite(path, lambda ls: ls.insert(ROW, "") or ls.insert(ROW, ""))
     expected = read_segment_csv(path)  # the C reader, skipping the two lines
-    monkeypatch.setattr(ingest, "_MAX_SKIPPED_LINES", 1)
-    assert ingest._data_layout(path, ingest._read_head(path), 4, ",") is None
+    monkeypatch.setattr(text_table, "_MAX_SKIPPED_LINES", 1)
+    assert text_table._data_layout(path, text_table._read_head(path), 4, ",") is None
     _same_segment(read_segment_csv(path), expected)

@@ -8,7 +8,7 @@ import pytest
 from smpvisco.analysis.n_study import Identification, StudyRuns, n_study
 from smpvisco.analysis.recovery import recovery_metrics
 from smpvisco.identification.prony import prony_from_config
-from smpvisco.identification.shift import ShiftFunction
+from smpvisco.identification.shift.function import ShiftFunction
 from smpvisco.mechanics.material import ViscoelasticMaterial
 from smpvisco.mechanics.protocols import build_protocol
 from smpvisco.mechanics.uniaxial import StepControl, run_protocol

@@ -12,7 +12,7 @@ from scipy.special import gamma, ndtr
 from smpvisco.core.errors import InputError
 from smpvisco.identification import prony as pr
 from smpvisco.identification import spectrum as sp
-from smpvisco.identification.shift import ShiftFunction
+from smpvisco.identification.shift.function import ShiftFunction
 
 LN10 = np.log(10.0)
 SHIFT = ShiftFunction.polynomial([2.76e-6, -4.78e-4, -0.171, 28.2])

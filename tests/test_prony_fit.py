@@ -12,7 +12,7 @@ from scipy.optimize import least_squares
 from smpvisco.core.errors import InputError
 from smpvisco.identification import prony as pr
 from smpvisco.identification import prony_fit as pf
-from smpvisco.identification.shift import ShiftFunction
+from smpvisco.identification.shift.function import ShiftFunction
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIFT = ShiftFunction.polynomial([0.0])
@@ -104,8 +104,8 @@ def test_card_is_consistent_and_bad_input_refused():
 @pytest.fixture(scope="module")
 def shipped_master_curves():
     """Master curves of both shipped virtual specimens, as the workflow builds them."""
-    from smpvisco.identification.ingest import load_dataset
-    from smpvisco.identification.tts import shift_segments
+    from smpvisco.identification.dataset import load_dataset
+    from smpvisco.identification.shift.time_domain import shift_segments
 
     out = {}
     specimens = (("virtual_nafion", 160.0, "polynomial"), ("virtual_wlf", 117.5, "best"))

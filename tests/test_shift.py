@@ -2,8 +2,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from smpvisco.identification.master_input import fit_given_factors
-from smpvisco.identification.shift import GAS_CONSTANT, ShiftFunction
+from smpvisco.identification.shift.function import GAS_CONSTANT, ShiftFunction
+from smpvisco.identification.shift.given import fit_given_factors
 
 
 def test_polynomial_matches_direct_evaluation():
@@ -153,7 +153,7 @@ def test_best_over_noise_seeds(law, at_least):
     """Over 50 noise draws at the reported sigma the generating law wins every time, except
     Arrhenius: it is WLF with C2 = T_ref + 273.15 K (test above), so the nested 2-parameter
     WLF wins whenever the noise lowers chi^2 by more than the AICc penalty of one parameter
-    plus the parsimony margin of 2 (tts.PARSIMONY_AICC; chi^2 with one degree of freedom
+    plus the parsimony margin of 2 (shift.laws.PARSIMONY_AICC; chi^2 with one degree of freedom
     above ~4.6: 3 %; measured 49 of 50).  Then the chosen WLF is the Arrhenius law again:
     the shift it gives agrees with the truth within 3 x the largest sigma."""
     picks = 0

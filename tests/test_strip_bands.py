@@ -221,7 +221,7 @@ def test_least_squares_card_references_are_its_route_on_four_times_the_terms():
     (a finer grid fits at least as well; its discretisation error is what it is for)."""
     from smpvisco.analysis import bootstrap as bs
     from smpvisco.identification.chain import least_squares_card_of_route
-    from smpvisco.identification.shift import ShiftFunction
+    from smpvisco.identification.shift.function import ShiftFunction
     from smpvisco.identification.spectrum import fit_log_polynomial
 
     log10_t = np.linspace(-4.0, 6.0, 201)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from smpvisco.core.errors import InputError
-from smpvisco.identification.ingest import read_temperature_sweep
+from smpvisco.identification.formats.temperature_sweep import read_temperature_sweep
 
 HEADER = "# format: smpvisco-dma-sweep/1\n# frequency [Hz]: 1\n"
 

@@ -1,5 +1,5 @@
-"""Tests of smpvisco.identification.tts against segments built from a closed-form E(t) at
-known shifts.
+"""Tests of smpvisco.identification.shift (time domain) against segments built from a
+closed-form E(t) at known shifts.
 
 Truth: E(t) = E_inf + sum_k E_k exp(-t / tau_k), tau_k every half decade from 1e-16 to
 1e6 s with log-normal weights (a relaxation over ~15 decades), shifted by a known
@@ -15,9 +15,10 @@ import pandas as pd
 import pytest
 
 from smpvisco.core.errors import InputError
-from smpvisco.identification.ingest import load_dataset
-from smpvisco.identification.shift import ShiftFunction
-from smpvisco.identification.tts import fit_polynomial_shift, fit_wlf_shift, shift_segments
+from smpvisco.identification.dataset import load_dataset
+from smpvisco.identification.shift.function import ShiftFunction
+from smpvisco.identification.shift.laws import fit_polynomial_shift, fit_wlf_shift
+from smpvisco.identification.shift.time_domain import shift_segments
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -264,7 +265,7 @@ def test_end_to_end_from_raw_files(tmp_path):
     # Raw files with the rise transient (exact ramp response), 0.2 % stress noise and
     # temperature scatter, read by ingest and shifted.  Tolerance: 4 reported std plus
     # the rise-correction bias (< 2.5e-4 relative in E, i.e. < 1.1e-4 decade, over a slope
-    # >= 0.05 -> 2e-3 decade) -- see smpvisco.identification.ingest.
+    # >= 0.05 -> 2e-3 decade) -- see smpvisco.identification.segments.
     rng = np.random.default_rng(11)
     T = np.arange(90.0, 151.0, 10.0)
     la = truth_poly(T, 120.0)

@@ -18,7 +18,7 @@ from matplotlib.collections import LineCollection, PolyCollection  # noqa: E402
 
 from smpvisco.analysis.recovery import heating_curve  # noqa: E402
 from smpvisco.identification.prony import PronySeries  # noqa: E402
-from smpvisco.identification.shift import ShiftFunction  # noqa: E402
+from smpvisco.identification.shift.function import ShiftFunction  # noqa: E402
 from smpvisco.reporting import plotting, recovery_plots  # noqa: E402
 from smpvisco.reporting import uncertainty_section as us  # noqa: E402
 from smpvisco.reporting.report import ReportInputs, build_report  # noqa: E402

@@ -310,7 +310,7 @@ def test_long_table_input_gives_the_same_material_card(ci_run, tmp_path):
     input route to the identification. Without rise-time information the table is cut at
     10 s (= 10 rise times, the segment route's trim), and its times are not corrected for
     the finite rise, so the two cards agree to about the rise correction (~1 %)."""
-    from smpvisco.identification.ingest import read_segment_csv
+    from smpvisco.identification.formats.segments import read_segment_csv
 
     rows = []
     for path in sorted((REPO / "data/raw/virtual_nafion/relaxation").glob("*.csv")):

@@ -1,6 +1,6 @@
 """Legacy Excel (.xls) instrument exports: written here with xlwt (a test-only pin in
 requirements.txt; the workflow reads .xls with python-calamine), read through
-smpvisco.identification.tables.read_table and through a frequency-sweep dataset config,
+smpvisco.identification.formats.role_table.read_table and through a frequency-sweep dataset config,
 against the same sweeps read from their CSV files."""
 
 from pathlib import Path
@@ -8,7 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from smpvisco.identification import master_input, tables
+from smpvisco.core.errors import InputError
+from smpvisco.identification.by_format import ingest_by_format, shift_by_format
+from smpvisco.identification.formats.role_table import read_table
 
 xlwt = pytest.importorskip("xlwt")
 
@@ -20,7 +22,7 @@ INGEST = {"temperature_tolerance_C": 1.0}
 def write_xls(csv_path: Path, xls_path: Path) -> None:
     """The CSV's table on sheet "Data" under a title block, as instrument software writes
     it, with an "Info" sheet first (so the reader must be told the sheet)."""
-    table = tables.read_table(csv_path)
+    table = read_table(csv_path)
     book = xlwt.Workbook()
     info = book.add_sheet("Info")
     info.write(0, 0, "instrument")
@@ -39,8 +41,8 @@ def test_read_table_reads_an_xls_like_its_csv(tmp_path):
     csv = SWEEPS / "sweep_06_160C.csv"
     path = tmp_path / "sweep.xls"
     write_xls(csv, path)
-    from_xls = tables.read_table(path, sheet="Data")
-    from_csv = tables.read_table(csv)
+    from_xls = read_table(path, sheet="Data")
+    from_csv = read_table(csv)
     assert list(from_xls.columns) == list(from_csv.columns)
     assert from_xls.units == from_csv.units
     for name in from_csv.columns:
@@ -56,14 +58,14 @@ def test_frequency_dataset_of_xls_files_shifts_like_the_csvs(tmp_path):
         write_xls(csv, tmp_path / f"{csv.stem}.xls")
     dataset = {"format": "frequency", "path": str(tmp_path), "pattern": "*.xls", "sheet": "Data"}
     xls_files = sorted(str(p) for p in tmp_path.glob("*.xls"))
-    from_xls, _ = master_input.ingest_by_format(xls_files, dataset, INGEST)
-    from_csv, _ = master_input.ingest_by_format(
+    from_xls, _ = ingest_by_format(xls_files, dataset, INGEST)
+    from_csv, _ = ingest_by_format(
         [str(p) for p in csv_files], {**dataset, "pattern": "*.csv", "sheet": None}, INGEST
     )
     np.testing.assert_array_equal(from_xls["storage_MPa"], from_csv["storage_MPa"])
     options = {"T_ref": 160.0, "selected_fit": "best"}
-    shifted_xls = master_input.shift_by_format(from_xls, "frequency", options)
-    shifted_csv = master_input.shift_by_format(from_csv, "frequency", options)
+    shifted_xls = shift_by_format(from_xls, "frequency", options)
+    shifted_csv = shift_by_format(from_csv, "frequency", options)
     # the same numbers in, the same arithmetic: identical shift factors
     np.testing.assert_array_equal(
         shifted_xls["factors"]["log10_aT"], shifted_csv["factors"]["log10_aT"]
@@ -74,8 +76,8 @@ def test_frequency_dataset_of_xls_files_shifts_like_the_csvs(tmp_path):
 def test_an_xls_without_the_named_sheet_is_refused(tmp_path):
     path = tmp_path / "sweep.xls"
     write_xls(SWEEPS / "sweep_06_160C.csv", path)
-    with pytest.raises(tables.InputError, match="cannot read the spreadsheet"):
-        tables.read_table(path, sheet="Results")
+    with pytest.raises(InputError, match="cannot read the spreadsheet"):
+        read_table(path, sheet="Results")
 
 
 @pytest.mark.parametrize("suffix", [".xls", ".xlsx"])
@@ -83,5 +85,5 @@ def test_a_file_that_is_no_spreadsheet_is_refused_by_name(tmp_path, suffix):
     # a CSV saved under a spreadsheet suffix: each engine has its own exception type
     path = tmp_path / f"sweep{suffix}"
     path.write_text("frequency [Hz],storage [MPa]\n1,2\n")
-    with pytest.raises(tables.InputError, match=f"sweep\\{suffix}.*cannot read the spreadsheet"):
-        tables.read_table(path)
+    with pytest.raises(InputError, match=f"sweep\\{suffix}.*cannot read the spreadsheet"):
+        read_table(path)

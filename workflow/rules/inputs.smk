@@ -26,7 +26,7 @@ for section, key in CONFIG_PATHS:
         config[section][key] = project_path(config[section][key])
 
 
-# Segment CSVs and long tables are read by smpvisco.identification.ingest; an already
+# Segment CSVs and long tables are read by smpvisco.identification.dataset; an already
 # shifted master curve and frequency sweeps (CSV / xlsx / xls) by ingest_tables.
 TABLE_FORMATS = ("master_curve", "frequency")
 INGEST_SCRIPT = (

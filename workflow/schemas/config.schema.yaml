@@ -51,8 +51,8 @@ properties:
         type: [string, "null"]
         default: null
         description: measured DMA temperature sweep to compare with (Fig. 3), or null
-      # master_curve / frequency inputs (smpvisco.identification.tables, master_input,
-      # frequency). No defaults: absent keys stay absent, as the segment reader refuses them.
+      # master_curve / frequency inputs (smpvisco.identification.formats: role_table,
+      # master_curve, shift_factors, sweeps). No defaults: absent keys stay absent, as the segment reader refuses them.
       shift_factors:
         type: [string, "null"]
         description: "master_curve only: shift factors the curve was built with (or null)"

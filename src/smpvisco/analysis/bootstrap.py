@@ -23,7 +23,7 @@ Residual resampling was not chosen because its residuals would come from a globa
 Other input formats (:class:`ReplicateModel`). The same idea, at the level each format
 gives its data:
 
-* frequency sweeps: ``smpvisco.identification.frequency.sweep_noise`` estimates, per sweep
+* frequency sweeps: ``smpvisco.identification.shift.frequency.sweep_noise`` estimates, per sweep
   and channel, sigma of log10 E' and log10 E'' from the residual of the smooth polynomial
   the shift weights its pairs with (in the ingest report). A replicate is
   log10 E'* = log10 E' + sigma' z', log10 E''* = log10 E'' + sigma'' z'', with z', z''
@@ -37,7 +37,7 @@ gives its data:
   through the joint shift, ``time_domain_master`` and the card, as the data do.
 * a given master curve: sigma of log10 E (time domain) or of log10 E', log10 E'' and their
   correlation (frequency domain) from the residuals of the local cubic through each
-  point's neighbours (``smpvisco.identification.master_input.curve_noise``); replicates as
+  point's neighbours (``smpvisco.identification.curve_noise.curve_noise``); replicates as
   above, one sigma for the whole curve. Given shift factors with ``log10_aT_std`` are drawn
   as log10 a* = log10 a + std z, independently per temperature (only their marginal
   spread is given); without a std they are held fixed, and without shift factors a(T) = 1
@@ -107,11 +107,12 @@ from smpvisco.identification.chain import (
     least_squares_card_of_route,
     least_squares_route,
 )
-from smpvisco.identification.master_input import read_shift_factors, temperature_range
+from smpvisco.identification.dma import temperature_range
+from smpvisco.identification.formats.shift_factors import read_shift_factors
 from smpvisco.identification.noise_model import NoiseModel
 from smpvisco.identification.prony import PronySeries, prony_from_config, read_identification
 from smpvisco.identification.prony_fit import least_squares_from_config
-from smpvisco.identification.tts import shift_segments
+from smpvisco.identification.shift.time_domain import shift_segments
 
 # scalars read off the predicted sweep -> their keys in dma.transition_metrics
 SWEEP_SCALARS = {
@@ -306,7 +307,7 @@ def sweep_noise_per_point(frame: pd.DataFrame, ingest_report: dict) -> tuple:
     frame : DataFrame
         The ingested sweeps (``segment``, ...).
     ingest_report : dict
-        With ``noise`` (``smpvisco.identification.frequency.sweep_noise``).
+        With ``noise`` (``smpvisco.identification.shift.frequency.sweep_noise``).
 
     Returns
     -------
@@ -438,7 +439,7 @@ class ReplicateModel:
     def replicate_config(self, config: dict) -> dict:
         """The config a replicate is identified with: for raw segments, the data's own
         chain shift factors as the start of each neighbour pair's Newton
-        (``mastercurve.start_log10_aT``, ``tts`` module docstring, "Start").
+        (``mastercurve.start_log10_aT``, ``shift.time_domain`` module docstring, "Start").
 
         A replicate carries the data's noise and its own draw, twice the variance about
         the truth, so the grid scan of a nearly flat (glassy) pair finds minima at the edge

@@ -38,7 +38,7 @@ import numpy as np
 from smpvisco.analysis import bootstrap as bs
 from smpvisco.core.errors import InputError
 from smpvisco.identification.chain import identify, least_squares_route, master_curve_arrays
-from smpvisco.identification.ingest import load_dataset
+from smpvisco.identification.dataset import load_dataset
 from smpvisco.synthetic import virtual
 
 

@@ -12,15 +12,13 @@ from pathlib import Path
 
 from smpvisco.core.config_rules import check_config
 from smpvisco.core.provenance import sha256_file
-from smpvisco.identification.ingest import (
-    check_reference_temperature,
-    load_dataset,
-    read_temperature_sweep,
-)
-from smpvisco.identification.master_input import ingest_by_format
+from smpvisco.identification.by_format import ingest_by_format
+from smpvisco.identification.dataset import check_reference_temperature, load_dataset
+from smpvisco.identification.formats.temperature_sweep import read_temperature_sweep
 from smpvisco.synthetic.virtual import load_truth
 
-# Read by their own readers (smpvisco.identification.master_input), not by ingest.
+# Read by their own readers (smpvisco.identification.by_format), not by
+# smpvisco.identification.dataset.
 TABLE_FORMATS = ("master_curve", "frequency")
 
 # The shifting accepts a reference temperature this close to the nearest segment even

@@ -21,7 +21,7 @@ import pandas as pd
 from smpvisco.analysis.recovery import recovery_metrics
 from smpvisco.analysis.recovery_claims import run_comparison
 from smpvisco.identification.prony import PronyFit, fit_error, prony_from_config
-from smpvisco.identification.shift import ShiftFunction
+from smpvisco.identification.shift.function import ShiftFunction
 from smpvisco.mechanics.material import ViscoelasticMaterial
 from smpvisco.mechanics.protocols import Protocol
 from smpvisco.mechanics.uniaxial import StepControl, UniaxialResult, run_protocol

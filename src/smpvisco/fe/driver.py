@@ -27,7 +27,7 @@ from smpvisco.fe.newton import SolverOptions
 from smpvisco.fe.output import holes_frame, steps_frame, write_run
 from smpvisco.fe.problem import Problem
 from smpvisco.fe.stepping import FESolveError, SteppingOptions, run_protocol
-from smpvisco.identification.shift import ShiftFunction
+from smpvisco.identification.shift.function import ShiftFunction
 from smpvisco.mechanics.material import ViscoelasticMaterial
 from smpvisco.mechanics.protocols import build_protocol
 

@@ -13,7 +13,7 @@ simulations, reused as they are), read for the membrane as follows:
 
 Temperature enters the material only through the reduced-time increment of every step,
 dt_r = int_{t_n}^{t_n+1} dt / a(T(t)) (T linear in t within a step), by the same quadrature
-as the strip driver: ``smpvisco.identification.shift.reduced_time_increment``, composite
+as the strip driver: ``smpvisco.identification.shift.function.reduced_time_increment``, composite
 6-point Gauss-Legendre on sub-intervals over which log10 a changes by at most 0.25.
 
 Step control: each step's size is bounded by ``max_strain_increment``,
@@ -47,7 +47,7 @@ from smpvisco.fe.buckling import BranchStart, BucklingOptions, switch_branch, un
 from smpvisco.fe.holes import hole_shapes
 from smpvisco.fe.newton import Factorization, SolverOptions, newton
 from smpvisco.fe.problem import Problem
-from smpvisco.identification.shift import reduced_time_increment
+from smpvisco.identification.shift.function import reduced_time_increment
 from smpvisco.mechanics.segments import SegmentTargets
 
 log = logging.getLogger(__name__)

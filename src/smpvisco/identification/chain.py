@@ -6,9 +6,10 @@ replicates (``smpvisco.analysis.bootstrap``) and library users need the same cha
 without files. Both call the same package functions with the same config sections, so a
 replicate is identified exactly as the data are:
 
-* shifting by the dataset's format (:func:`smpvisco.identification.master_input.
-  shift_by_format`: segments and long tables by ``tts.shift_segments``, frequency sweeps
-  jointly on E' and E'' and carried to the time domain, a given master curve not at all);
+* shifting by the dataset's format (:func:`smpvisco.identification.by_format.
+  shift_by_format`: segments and long tables by ``shift.time_domain.shift_segments``,
+  frequency sweeps jointly on E' and E'' and carried to the time domain, a given master
+  curve not at all);
 * the log-log polynomial of the master curve (``compute_spectrum``);
 * the card of the configured route (``prony_least_squares.card``), as
   :func:`smpvisco.identification.prony_fit.card_from_config` chooses it: the staircase
@@ -26,8 +27,11 @@ import numpy as np
 import pandas as pd
 
 from smpvisco.identification import spectrum as sp
+from smpvisco.identification.by_format import shift_by_format
 from smpvisco.identification.prony import PronyFit, PronySeries, prony_from_config
-from smpvisco.identification.shift import ShiftFunction
+from smpvisco.identification.prony_fit import frequency_card, least_squares_from_config
+from smpvisco.identification.shift.function import ShiftFunction
+from smpvisco.identification.shift.time_domain import shift_segments
 
 TIME_DOMAIN_FORMATS = ("segments", "long")
 
@@ -55,7 +59,7 @@ class ShiftedData:
 class Identification:
     """What one pass of the chain gives: the shift result, the polynomial and the card.
 
-    ``shift`` is a ``tts.ShiftResult`` for segments and long tables, else a
+    ``shift`` is a ``shift.time_domain.ShiftResult`` for segments and long tables, else a
     :class:`ShiftedData`; both have ``factors``, ``master_curve`` and ``shift_function``.
     ``prony`` is the staircase fit when the card is the staircase (None for a
     least-squares card); ``route`` names the card's route and ``n_terms_grid`` the N of
@@ -97,16 +101,14 @@ def shift_data(frame, config: dict, *, dataset_format="segments", shift_factors=
         ``segments`` | ``long`` | ``frequency`` | ``master_curve``.
     shift_factors : str, Path or DataFrame, optional
         ``master_curve`` only: the given shift factors (a file, or the frame
-        :func:`smpvisco.identification.master_input.read_shift_factors` reads from it).
+        :func:`smpvisco.identification.formats.shift_factors.read_shift_factors` reads from it).
     source : str
         Name of the input in error messages.
 
     Returns
     -------
-    tts.ShiftResult or ShiftedData
+    ShiftResult or ShiftedData
     """
-    from smpvisco.identification.master_input import shift_by_format
-    from smpvisco.identification.tts import shift_segments
 
     if dataset_format in TIME_DOMAIN_FORMATS:
         return shift_segments(frame, source=source, **config["mastercurve"])
@@ -218,7 +220,6 @@ def least_squares_card_of_route(
     (PronySeries, int)
         The card and the N of its tau grid.
     """
-    from smpvisco.identification.prony_fit import frequency_card, least_squares_from_config
 
     log10_t, log10_E = master
     section = dict(config["prony_least_squares"])

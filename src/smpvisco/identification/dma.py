@@ -225,3 +225,37 @@ def compare_to_measured(pred_frame, measured_frame, T_range=None, source="measur
     if "tan_delta" in measured_frame.columns:
         out["measured_tan_delta_peak_C"] = tan_delta_peak(measured_frame, source=source)[0]
     return out
+
+
+def temperature_range(dma: dict, temperatures) -> tuple[float, float]:
+    """(T_min, T_max) of the DMA sweep prediction: the config's, or the data's span.
+
+    Parameters
+    ----------
+    dma : dict
+        The ``dma`` config section; ``T_min`` / ``T_max`` null take the data's span (the
+        measured segment or sweep temperatures), rounded inwards to the ``dT`` grid (a
+        multiple of dT from a multiple of dT, so the sweep grid fits it exactly).
+    temperatures : array_like
+        Temperatures of the shift factors (degC).
+
+    Returns
+    -------
+    (float, float)
+    """
+    T = np.asarray(temperatures, dtype=float)
+    dT = float(dma.get("dT") or 0.5)
+    lo = float(np.ceil(T.min() / dT - 1e-9) * dT) if dma.get("T_min") is None else dma["T_min"]
+    lo = float(lo)
+    if dma.get("T_max") is not None:
+        hi = float(dma["T_max"])
+    else:
+        hi = lo + float(np.floor((T.max() - lo) / dT + 1e-9) * dT)
+    if not hi > lo:
+        raise InputError(
+            "dma options",
+            f"no temperature range ({lo:g}..{hi:g} degC): a master curve without shift "
+            "factors holds at T_ref only; give dma.T_min and dma.T_max or the shift factors",
+            "T_min",
+        )
+    return lo, hi

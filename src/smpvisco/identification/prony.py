@@ -60,7 +60,9 @@ import pandas as pd
 
 from smpvisco.core.errors import InputError
 from smpvisco.core.io import atomic_write_csv, atomic_write_json
-from smpvisco.identification.shift import ShiftFunction
+from smpvisco.identification import spectrum as sp
+from smpvisco.identification.shift.function import ShiftFunction
+from smpvisco.identification.spectrum import LogPolynomial
 
 SPECTRUM_ROUTES = ("schwarzl_staverman", "nnls")
 E_EQ_RULES = ("min_measured", "polynomial_at_tmax")
@@ -480,7 +482,6 @@ def prony_from_master_curve(
     follow a master curve with a sharp transition between two plateaus (it oscillates, h turns
     negative and the staircase breaks down); the NNLS route has no such limit.
     """
-    from smpvisco.identification import spectrum as sp
 
     log10_t = np.asarray(log10_t, dtype=float)
     log10_E = np.asarray(log10_E, dtype=float)
@@ -526,7 +527,6 @@ def read_identification(master_curve_csv, shift_fit_json, log_polynomial_json):
     """The identification artifacts the staircase starts from: ``(log10_t, log10_E, shift,
     poly)`` from ``master_curve.csv``, the selected function of ``shift_fit.json`` and
     ``log_polynomial.json``."""
-    from smpvisco.identification.spectrum import LogPolynomial
 
     master = pd.read_csv(master_curve_csv)
     with open(shift_fit_json) as handle:

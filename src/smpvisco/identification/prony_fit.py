@@ -46,15 +46,17 @@ import numpy as np
 from scipy.optimize import least_squares, nnls
 
 from smpvisco.core.errors import InputError
+from smpvisco.identification.frequency_prony import fit_frequency_prony
 from smpvisco.identification.prony import (
     PronySeries,
     card_metrics,
     equilibrium_modulus,
     fit_error,
+    prony_from_config,
     relaxation_times,
     tau_bounds,
 )
-from smpvisco.identification.shift import ShiftFunction
+from smpvisco.identification.shift.function import ShiftFunction
 
 LN10 = math.log(10.0)
 CRITERIA = ("target", "bic")
@@ -559,7 +561,6 @@ def card_from_config(
     -------
     CardChoice
     """
-    from smpvisco.identification.prony import prony_from_config
 
     prony, spectrum = config["prony"], config["spectrum"]
     section = config["prony_least_squares"]
@@ -679,7 +680,6 @@ def frequency_card(
     (PronySeries, FrequencyFit, list of (int, float), int)
         The card, its fit, the joint RMS against N and the N chosen.
     """
-    from smpvisco.identification.frequency import fit_frequency_prony
 
     s = lsq.series
     log10_t = np.asarray(log10_t, dtype=float)

@@ -45,8 +45,8 @@ import pandas as pd
 
 from smpvisco.core.options import options_from_mapping
 from smpvisco.core.schema import schema_defaults
-from smpvisco.identification.shift import ShiftFunction
-from smpvisco.identification.shift import reduced_time_increment as shift_reduced_time
+from smpvisco.identification.shift.function import ShiftFunction
+from smpvisco.identification.shift.function import reduced_time_increment as shift_reduced_time
 from smpvisco.mechanics.material import PointEvaluator, ViscoelasticMaterial, initial_state
 from smpvisco.mechanics.protocols import Protocol, Segment
 from smpvisco.mechanics.segments import SegmentTargets
@@ -118,7 +118,7 @@ class UniaxialResult:
 
 
 def reduced_time_increment(shift: ShiftFunction, T0, T1, dt, control: StepControl = None):
-    """:func:`smpvisco.identification.shift.reduced_time_increment` with the step control's
+    """:func:`smpvisco.identification.shift.function.reduced_time_increment` with the step control's
     quadrature."""
     control = control or StepControl()
     return shift_reduced_time(

@@ -66,7 +66,7 @@ from scipy.special import ndtr
 from smpvisco.core.errors import InputError
 from smpvisco.core.io import atomic_write_text
 from smpvisco.core.schema import load_yaml
-from smpvisco.identification.shift import ShiftFunction
+from smpvisco.identification.shift.function import ShiftFunction
 
 LN10 = math.log(10.0)
 

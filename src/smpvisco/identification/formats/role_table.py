@@ -11,19 +11,13 @@ without case and unit. Each quantity the analysis needs is a *role* (``time``,
 (``dataset.columns``) or else under the usual names of instrument exports
 (:data:`ROLE_NAMES`); a header without unit takes the one given in ``dataset.units``.
 
-Units are converted to the package's: s, rad/s, MPa, degC. A unit that is neither in the
+Units are converted to the package's: s, rad/s, MPa, degC
+(:data:`smpvisco.identification.formats.units.TABLE_UNITS`). A unit that is neither in the
 header nor given, or an unknown one, is an InputError naming file and column.
-
-Wrong domain. Relaxation data relax: a "time" column along which the modulus rises
-markedly, or that runs over whole decades on a log grid as frequency sweeps do, is
-refused (:func:`check_relaxation`), and a frequency sweep whose storage modulus falls with
-frequency likewise (:func:`check_frequency`), with a message that says which way round the
-data look, before any shifting is attempted.
 """
 
 from __future__ import annotations
 
-import math
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -35,25 +29,8 @@ import pandas as pd
 from python_calamine import CalamineError
 
 from smpvisco.core.errors import InputError
+from smpvisco.identification.formats.units import ROLE_KIND, TABLE_UNITS
 
-TWO_PI = 2.0 * math.pi
-UNITS = {
-    "time": {"s": 1.0, "ms": 1e-3, "min": 60.0, "h": 3600.0},
-    "frequency": {"rad/s": 1.0, "hz": TWO_PI, "1/s": TWO_PI},
-    "modulus": {"pa": 1e-6, "kpa": 1e-3, "mpa": 1.0, "gpa": 1e3},
-    "temperature": {"degc": 0.0, "°c": 0.0, "c": 0.0, "k": -273.15},
-    "tan_delta": {"-": 1.0, "": 1.0, "1": 1.0},
-}
-ROLE_KIND = {
-    "time": "time",
-    "frequency": "frequency",
-    "modulus": "modulus",
-    "storage": "modulus",
-    "loss": "modulus",
-    "complex": "modulus",
-    "tan_delta": "tan_delta",
-    "temperature": "temperature",
-}
 # Column names as common DMA software writes them (lower case, without unit).
 ROLE_NAMES = {
     "time": ("time", "t", "step time", "reduced time"),
@@ -66,7 +43,11 @@ ROLE_NAMES = {
     "temperature": ("temperature", "temp", "temp.", "t_set", "temperature setpoint"),
     "segment": ("segment", "sweep", "step", "segment id"),
 }
+
+
 _HEADER = re.compile(r"^\s*(?P<name>.*?)\s*(?:[\[(](?P<unit>[^\[\]()]*)[\])])?\s*$")
+
+
 _METADATA = re.compile(r"^#\s*(?P<key>[^:\[\]]+?)\s*(?:\[(?P<unit>[^\]]*)\])?\s*:\s*(?P<value>.*)$")
 
 
@@ -243,7 +224,7 @@ def numeric(table: Table, name: str, role: str, units: Mapping | None = None) ->
     unit = header_unit if header_unit is not None else given
     if unit is None and kind == "tan_delta":
         unit = "-"
-    known = UNITS[kind]
+    known = TABLE_UNITS[kind]
     if unit is None or unit.lower() not in known:
         raise InputError(
             table.source,
@@ -255,87 +236,19 @@ def numeric(table: Table, name: str, role: str, units: Mapping | None = None) ->
     return values + factor if kind == "temperature" else values * factor
 
 
-# --------------------------------------------------------------------------- wrong domain
-
-
-def _decade_grid(x) -> bool:
-    """True for a log-uniform grid with a whole number of points per decade that starts and
-    ends on decades (how frequency sweeps are programmed: 0.1, 0.1468, ... 100)."""
-    x = np.sort(np.asarray(x, dtype=float))
-    if x.size < 4 or np.any(x <= 0):
-        return False
-    lx = np.log10(x)
-    steps = np.diff(lx)
-    if not np.allclose(steps, steps.mean(), rtol=1e-3, atol=1e-6) or steps.mean() <= 0:
-        return False
-    per_decade = 1.0 / steps.mean()
-    on_decades = all(abs(v - round(v)) < 1e-3 for v in (lx[0], lx[-1]))
-    return abs(per_decade - round(per_decade)) < 1e-2 and on_decades
-
-
-def _rise(log10_x, log10_y) -> tuple[float, float]:
-    """Least-squares slope of log10 y on log10 x and its t statistic."""
-    x, y = np.asarray(log10_x, dtype=float), np.asarray(log10_y, dtype=float)
-    A = np.column_stack([np.ones_like(x), x - x.mean()])
-    coef, *_ = np.linalg.lstsq(A, y, rcond=None)
-    dof = max(x.size - 2, 1)
-    s2 = float(np.sum((y - A @ coef) ** 2)) / dof
-    se = math.sqrt(s2 / max(float(np.sum((x - x.mean()) ** 2)), 1e-300))
-    return float(coef[1]), float(coef[1] / se) if se > 0 else math.inf
-
-
-def check_relaxation(source, time_s, modulus_MPa, label="") -> None:
-    """Refuse relaxation data that look like a frequency sweep (module docstring).
-
-    Parameters
-    ----------
-    source : str
-        File named in the message.
-    time_s, modulus_MPa : array_like
-        One segment (or the master curve).
-    label : str
-        Segment named in the message.
-    """
-    t, E = np.asarray(time_s, dtype=float), np.asarray(modulus_MPa, dtype=float)
-    if t.size < 4 or np.any(t <= 0) or np.any(E <= 0):
-        return
-    slope, tstat = _rise(np.log10(t), np.log10(E))
-    rise = float(np.log10(E[np.argmax(t)]) - np.log10(E[np.argmin(t)]))
-    where = f"segment {label!r}: " if label else ""
-    if slope > 0 and tstat > 5.0 and rise > 0.01:
-        grid = " and its times run over whole decades on a log grid" if _decade_grid(t) else ""
+def required_column(table, role, columns) -> str:
+    name = find_column(table, role, columns)
+    if name is None:
         raise InputError(
-            source,
-            f"{where}the modulus rises with 'time' (by {rise:.3g} decades){grid}: relaxation "
-            "data relax. This looks like a frequency sweep with the frequency column read "
-            "as time; set dataset.format: frequency (or fix the column mapping)",
-            where="column 'time'",
+            table.source,
+            f"no {role} column (columns: {sorted(table.columns)}; map it in dataset.columns)",
         )
+    return name
 
 
-def check_frequency(source, omega, storage_MPa, label="") -> None:
-    """Refuse a frequency sweep whose storage modulus falls with frequency.
-
-    Parameters
-    ----------
-    source : str
-        File named in the message.
-    omega, storage_MPa : array_like
-        One isothermal sweep.
-    label : str
-        Sweep named in the message.
-    """
-    w, E = np.asarray(omega, dtype=float), np.asarray(storage_MPa, dtype=float)
-    if w.size < 4 or np.any(w <= 0) or np.any(E <= 0):
-        return
-    slope, tstat = _rise(np.log10(w), np.log10(E))
-    fall = float(np.log10(E[np.argmin(w)]) - np.log10(E[np.argmax(w)]))
-    if slope < 0 and tstat < -5.0 and fall > 0.01:
-        where = f"sweep {label!r}: " if label else ""
+def check_positive(table, name, values) -> None:
+    bad = np.flatnonzero(values <= 0)
+    if bad.size:
         raise InputError(
-            source,
-            f"{where}the storage modulus falls with frequency (by {fall:.3g} decades): it "
-            "rises in any viscoelastic solid. This looks like relaxation data (a time "
-            "column read as frequency); use dataset.format: segments, long or master_curve",
-            where="column 'frequency'",
+            table.source, "must be positive", where=f"row {table.rows[bad[0]]}, column {name!r}"
         )

@@ -24,7 +24,11 @@ from functools import lru_cache
 import numpy as np
 
 GAS_CONSTANT = 8.314462618  # J / (mol K), CODATA 2018 (exact since the 2019 SI)
+
+
 KELVIN_OFFSET = 273.15
+
+
 KINDS = ("polynomial", "wlf", "arrhenius")
 
 

@@ -1,0 +1,307 @@
+"""Shifting isothermal frequency sweeps: E' and E'' jointly, on the chain of the time domain.
+
+With a(T) as in the time domain (tau -> tau a(T)), E*(omega, T) = E*_ref(omega a(T)); on
+x = log10(1/omega) the convention of :mod:`smpvisco.identification.shift.curves` holds
+unchanged: x_r = x - log10 aT. E' and E'' are shifted *jointly*: the pair mismatch of
+sweeps i, j at d = log10 a_i - log10 a_j stacks, for both channels c, the vertical log-log
+distances of each sweep's points from the other sweep's not-a-knot cubic spline,
+r = (y_ic - f_jc(x_i - d)) / s_c (and the mirror term), s_c = sqrt(sigma_ic^2 +
+sigma_jc^2), sigma the per-sweep, per-channel noise from the residual of a smooth
+polynomial (as for segments). Neighbour pairs: grid scan (every shift with at least
+``min_overlap_points`` points of each sweep in the overlap), then Gauss-Newton on the fixed
+overlap set until the set is stable. Uncertainty as in the time domain: linear propagation
+of the point noise through the estimating equation W^T r = 0, W the residual derivative
+taken from each channel's smooth polynomial model (degree <= 5) (sandwich; the splines are
+linear in the points, so each point counts as data and through its neighbour's
+interpolant), scaled by the reduced chi^2, then through the chain sums and, for an
+off-grid T_ref, through the local cubic re-referencing
+(:mod:`smpvisco.identification.shift.pairs`). No global all-pairs refinement (the time
+domain's ``refine``) is done.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+from scipy.interpolate import CubicSpline
+
+from smpvisco.core.errors import InputError
+from smpvisco.identification.formats.sweeps import SWEEP_COLUMNS
+from smpvisco.identification.shift.given import fit_given_factors
+from smpvisco.identification.shift.laws import SELECTIONS, fit_metrics
+from smpvisco.identification.shift.pairs import chain_sums, fit_sigma, rereference, solve_on_overlap
+
+
+@dataclass(frozen=True, eq=False)
+class _Sweep:
+    label: str
+    temperature: float
+    x: np.ndarray  # log10(1/omega), increasing
+    y: np.ndarray  # (2, n): log10 E', log10 E''
+    sigma: np.ndarray  # (2,) noise per channel
+    offset: int  # first index in the stacked data vector (channel-major within a sweep)
+    splines: tuple
+    bases: tuple
+    slopes: tuple  # derivative of each channel's smooth polynomial: weights W
+
+
+def _smooth(x, y):
+    return np.polynomial.Polynomial.fit(x, y, min(5, x.size - 2))
+
+
+def _noise(x, y) -> float:
+    fit = _smooth(x, y)
+    return math.sqrt(float(np.sum((y - fit(x)) ** 2)) / max(x.size - fit.degree() - 1, 1))
+
+
+def sweep_noise(frame: pd.DataFrame) -> dict:
+    """Per-sweep, per-channel noise of log10 E' and log10 E'' (the shift's own estimate).
+
+    sigma of each channel is the residual standard deviation about the smooth polynomial
+    in log10(1/omega) that the shift uses (degree <= 5, :func:`shift_sweeps`); the
+    correlation of the two channels' residuals at the same points is pooled over all
+    sweeps (E' and E'' come from one amplitude ratio and one phase angle, so their errors
+    need not be independent).
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        ``segment, omega_rad_s, storage_MPa, loss_MPa``.
+
+    Returns
+    -------
+    dict
+        ``sweeps``: per sweep ``segment``, ``noise_log10_storage``, ``noise_log10_loss``;
+        ``correlation``: the pooled residual correlation of the two channels.
+    """
+    sweeps, residuals = [], []
+    for label, g in frame.groupby("segment", sort=False):
+        x = -np.log10(g["omega_rad_s"].to_numpy(float))
+        y = [np.log10(g[c].to_numpy(float)) for c in ("storage_MPa", "loss_MPa")]
+        fits = [_smooth(x, channel) for channel in y]
+        r = [channel - fit(x) for channel, fit in zip(y, fits, strict=True)]
+        residuals.append(np.vstack(r))
+        sweeps.append(
+            {
+                "segment": str(label),
+                "noise_log10_storage": _noise(x, y[0]),
+                "noise_log10_loss": _noise(x, y[1]),
+            }
+        )
+    r = np.hstack(residuals)
+    scale = math.sqrt(float(r[0] @ r[0]) * float(r[1] @ r[1]))
+    return {"sweeps": sweeps, "correlation": float(r[0] @ r[1]) / scale if scale > 0 else 0.0}
+
+
+def _sweeps(frame: pd.DataFrame, source) -> list[_Sweep]:
+    for name in SWEEP_COLUMNS:
+        if name not in frame.columns:
+            raise InputError(source, "missing column", where=f"column {name!r}")
+    raw = []
+    for label, g in frame.groupby("segment", sort=False):
+        g = g.sort_values("omega_rad_s", ascending=False)  # x = -log10 omega increasing
+        x = -np.log10(g["omega_rad_s"].to_numpy(float))
+        y = np.vstack(
+            [np.log10(g["storage_MPa"].to_numpy(float)), np.log10(g["loss_MPa"].to_numpy(float))]
+        )
+        raw.append((str(label), float(g["temperature_C"].mean()), x, y))
+    if len(raw) < 2:
+        raise InputError(
+            source,
+            "at least two isothermal sweeps are needed for shifting "
+            "(one curve at T_ref is a master curve: dataset.format: master_curve)",
+        )
+    raw.sort(key=lambda r: r[1])
+    sig = np.array([[_noise(x, y[c]) for c in (0, 1)] for _, _, x, y in raw])
+    floor = 0.1 * np.median(sig, axis=0)
+    sig = np.maximum(sig, np.maximum(floor, 1e-12))
+    sweeps, offset = [], 0
+    for (label, T, x, y), s in zip(raw, sig, strict=True):
+        splines = tuple(CubicSpline(x, y[c]) for c in (0, 1))
+        bases = (CubicSpline(x, np.eye(x.size)),) * 2
+        slopes = tuple(_smooth(x, y[c]).deriv() for c in (0, 1))
+        sweeps.append(_Sweep(label, T, x, y, s, offset, splines, bases, slopes))
+        offset += 2 * x.size
+    return sweeps
+
+
+def _masks(a: _Sweep, b: _Sweep, d):
+    u, v = a.x - d, b.x + d
+    return (u >= b.x[0]) & (u <= b.x[-1]), (v >= a.x[0]) & (v <= a.x[-1])
+
+
+def _pair(a: _Sweep, b: _Sweep, d, masks, with_data=False):
+    """Residuals, dr/dd, the smoothed dr/dd (W) and (optionally) dr/dy."""
+    ma, mb = masks
+    na = a.x.size
+    r, J, W, rows = [], [], [], []
+    for c in (0, 1):
+        s = math.hypot(a.sigma[c], b.sigma[c])
+        u, v = a.x[ma] - d, b.x[mb] + d
+        r += [(a.y[c][ma] - b.splines[c](u)) / s, (b.y[c][mb] - a.splines[c](v)) / s]
+        J += [b.splines[c](u, 1) / s, -a.splines[c](v, 1) / s]
+        W += [b.slopes[c](u) / s, -a.slopes[c](v) / s]
+        if with_data:
+            block = np.zeros((u.size + v.size, 2 * na + 2 * b.x.size))
+            ia, ib = c * na, 2 * na + c * b.x.size
+            block[np.arange(u.size), ia + np.flatnonzero(ma)] = 1.0 / s
+            block[: u.size, ib : ib + b.x.size] = -b.bases[c](u) / s
+            block[u.size + np.arange(v.size), ib + np.flatnonzero(mb)] = 1.0 / s
+            block[u.size :, ia : ia + na] = -a.bases[c](v) / s
+            rows.append(block)
+    r, J, W = np.concatenate(r), np.concatenate(J), np.concatenate(W)
+    return r, J, W, (np.vstack(rows) if with_data else None)
+
+
+def _scan(a: _Sweep, b: _Sweep, min_points, step, source) -> float:
+    grid = np.arange(a.x[0] - b.x[-1], a.x[-1] - b.x[0] + 0.5 * step, step)
+    best, best_d = math.inf, None
+    for d in grid:
+        masks = _masks(a, b, d)
+        if min(np.count_nonzero(masks[0]), np.count_nonzero(masks[1])) < min_points:
+            continue
+        r = _pair(a, b, d, masks)[0]
+        value = float(r @ r) / r.size
+        if value < best:
+            best, best_d = value, float(d)
+    if best_d is None:
+        raise InputError(
+            source,
+            f"sweeps {a.label!r} ({a.temperature:.2f} degC) and {b.label!r} "
+            f"({b.temperature:.2f} degC) overlap by fewer than {min_points} points of each "
+            "at every shift: shifting between them is impossible",
+        )
+    return best_d
+
+
+def _solve_pair(a, b, d, step):
+    return solve_on_overlap(lambda d_: _masks(a, b, d_), lambda d_, m: _pair(a, b, d_, m), d, step)
+
+
+def _neighbour_shifts(sweeps, min_points, step, source):
+    n_data = sum(2 * s.x.size for s in sweeps)
+    d = np.empty(len(sweeps) - 1)
+    G = np.zeros((d.size, n_data))
+    sig2 = np.concatenate([np.repeat(s.sigma, s.x.size) for s in sweeps]) ** 2
+    chi2, n_res = 0.0, 0
+    for k in range(d.size):
+        a, b = sweeps[k], sweeps[k + 1]
+        d[k], masks = _solve_pair(a, b, _scan(a, b, min_points, step, source), step)
+        r, J, W, dy = _pair(a, b, d[k], masks, with_data=True)
+        g = -(W @ dy) / float(W @ J)
+        na = 2 * a.x.size
+        G[k, a.offset : a.offset + na] = g[:na]
+        G[k, b.offset : b.offset + 2 * b.x.size] = g[na:]
+        chi2 += float(r @ r)
+        n_res += r.size
+    chi2_red = chi2 / max(n_res - d.size, 1)
+    return d, (G * sig2) @ G.T * chi2_red, chi2_red
+
+
+def shift_sweeps(
+    frame,
+    T_ref,
+    *,
+    polynomial_order=3,
+    selected_fit="best",
+    min_overlap_points=2,
+    grid_step_decades=0.01,
+    reference_tolerance_C=0.5,
+    source="frequency sweeps",
+    **_ignored,
+) -> dict:
+    """Shift isothermal sweeps jointly on E' and E'' to T_ref (module docstring).
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        ``segment, temperature_C, omega_rad_s, storage_MPa, loss_MPa``.
+    T_ref : float
+        Reference temperature (degC), inside the sweep temperatures.
+    polynomial_order, selected_fit
+        As for the time domain (``mastercurve`` config).
+    min_overlap_points, grid_step_decades, reference_tolerance_C
+        As for :func:`smpvisco.identification.shift.time_domain.shift_segments`.
+    source : str
+        Names the input in error messages.
+
+    Returns
+    -------
+    dict
+        ``factors`` (segment, temperature_C, log10_aT, log10_aT_std), ``shift_fit`` dict,
+        ``master_frequency`` (segment, temperature_C, log10_omega_reduced, log10_storage,
+        log10_loss) and ``metrics``.
+    """
+
+    if selected_fit not in SELECTIONS:
+        raise InputError("mastercurve options", f"unknown selection {selected_fit!r}")
+    sweeps = _sweeps(frame, source)
+    T = np.array([s.temperature for s in sweeps])
+    if not (T.min() - reference_tolerance_C <= T_ref <= T.max() + reference_tolerance_C):
+        raise InputError(
+            "mastercurve options",
+            f"T_ref = {T_ref} degC lies outside the sweep "
+            f"temperatures {T.min():.2f}..{T.max():.2f} degC",
+            "T_ref",
+        )
+    d, cov_d, chi2_red = _neighbour_shifts(
+        sweeps, int(min_overlap_points), float(grid_step_decades), source
+    )
+    ref = int(np.argmin(np.abs(T - T_ref)))
+    A, cov = chain_sums(d, cov_d, ref)
+    on_grid = abs(T[ref] - T_ref) <= reference_tolerance_C
+    if not on_grid:
+        sigma = fit_sigma(np.sqrt(np.clip(np.diag(cov), 0, None)))
+        A, cov, _ = rereference(T, A, cov, T_ref=T_ref, sigma=sigma)
+    std = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    factors = pd.DataFrame(
+        {
+            "segment": [s.label for s in sweeps],
+            "temperature_C": T,
+            "log10_aT": A,
+            "log10_aT_std": std,
+        }
+    )
+    shift_fit = fit_given_factors(factors, T_ref, polynomial_order, selected_fit)
+    shift_fit["source"] = "frequency sweeps, E' and E'' shifted jointly"
+    metrics, master = _sweep_outputs(sweeps, A, shift_fit, T_ref=T_ref)
+    metrics.update(
+        log10_aT_std_max=float(std.max()),
+        chain_chi2_reduced=chi2_red,
+        reference_on_grid=bool(on_grid),
+    )
+    return {
+        "factors": factors,
+        "shift_fit": shift_fit,
+        "master_frequency": master,
+        "metrics": metrics,
+    }
+
+
+def _sweep_outputs(sweeps, A, shift_fit, *, T_ref):
+    """Metrics of the shift fits and the shifted sweeps frame of :func:`shift_sweeps`."""
+    metrics = {
+        "input": "frequency",
+        "n_segments": len(sweeps),
+        "T_ref": float(T_ref),
+        **fit_metrics(shift_fit),
+    }
+    master = pd.concat(
+        [
+            pd.DataFrame(
+                {
+                    "segment": s.label,
+                    "temperature_C": s.temperature,
+                    "log10_omega_reduced": -(s.x - a),
+                    "log10_storage": s.y[0],
+                    "log10_loss": s.y[1],
+                }
+            )
+            for s, a in zip(sweeps, A, strict=True)
+        ],
+        ignore_index=True,
+    )
+    return metrics, master
