@@ -16,9 +16,9 @@ from __future__ import annotations
 
 import numpy as np
 
+# Floor of the fit sigma, as a fraction of the median positive std (see fit_sigma): the
+# zero-std reference point keeps a finite weight.
 _WEIGHT_FLOOR = 0.1
-
-
 # Segments used to interpolate log10 aT at an off-grid T_ref (see rereference).
 REREFERENCE_POINTS = 4
 
@@ -71,6 +71,8 @@ def chain_sums(d, cov_d, ref):
 
 
 def fit_sigma(std: np.ndarray) -> np.ndarray:
+    """sqrt(std^2 + floor^2), floor = ``_WEIGHT_FLOOR`` x the median positive finite std; a
+    non-finite std counts as 0 (only the floor is left)."""
     positive = std[np.isfinite(std) & (std > 0)]
     floor = _WEIGHT_FLOOR * np.median(positive) if positive.size else 1.0
     return np.sqrt(np.where(np.isfinite(std), std, 0.0) ** 2 + max(floor, 1e-12) ** 2)
