@@ -7,7 +7,12 @@ import sys
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import min_version, validate
 
-from smpvisco.core.config_rules import check_config, complete_config, schema_error_line
+from smpvisco.core.config_rules import (
+    check_config,
+    complete_config,
+    has_paper_layer,
+    schema_error_line,
+)
 from smpvisco.core.errors import InputError
 from smpvisco.core.provenance import mark_manifest_stale
 from smpvisco.core.workdir import claim_workdir, clear_stale_state

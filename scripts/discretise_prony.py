@@ -3,9 +3,10 @@ or least squares) with both routes' RMS against N, and the FE exports."""
 
 import pandas as pd
 
-from smpvisco.core.io import atomic_write_csv, atomic_write_json, atomic_write_text
+from smpvisco.core.io import atomic_write_csv, atomic_write_json
 from smpvisco.core.provenance import pipeline_step
-from smpvisco.identification.prony import abaqus_block, ansys_block, read_identification
+from smpvisco.identification.card_exports.write import context_from_run, write_cards
+from smpvisco.identification.prony import read_identification
 from smpvisco.identification.prony_fit import card_from_config
 
 with pipeline_step(snakemake) as log:
@@ -32,7 +33,13 @@ with pipeline_step(snakemake) as log:
     log.info("card route %s, RMS log10 E %.4g", m["route"], m["prony_rms_log10E"])
     choice.series.save_json(snakemake.output.prony)
     choice.series.to_csv(snakemake.output.table)
-    atomic_write_text(snakemake.output.abaqus, abaqus_block(choice.series))
-    atomic_write_text(snakemake.output.ansys, ansys_block(choice.series))
+    context = context_from_run(
+        snakemake.input.shift_factors,
+        snakemake.input.shift_fit,
+        dataset=snakemake.params.dataset,
+        card_route=m["route"],
+        paper=snakemake.params.paper,
+    )
+    write_cards(choice.series, context, snakemake.output)
     atomic_write_csv(snakemake.output.rms_vs_n, choice.rms_curve)
     atomic_write_json(snakemake.output.metrics, choice.metrics)

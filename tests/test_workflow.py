@@ -109,7 +109,13 @@ def test_artifacts_carry_the_expected_tables(ci_run):
     assert abs(sum(prony["E"]) + prony["E_eq"] - prony["E_glassy"]) < 1e-9 * prony["E_glassy"]
     abaqus = (ci_run / "results/prony/abaqus_viscoelastic.inp").read_text()
     assert "*VISCOELASTIC, TIME=PRONY" in abaqus.upper()
-    assert "TB,PRONY" in (ci_run / "results/prony/ansys_prony.mac").read_text()
+    assert "*TRS, DEFINITION=" in abaqus.upper()  # the shift law travels with the card
+    ansys = (ci_run / "results/prony/ansys_prony.mac").read_text()
+    assert "TB,PRONY" in ansys and "TB,SHIFT" in ansys
+    assert "SUBROUTINE UTRS" in (ci_run / "results/prony/abaqus_utrs.f").read_text()
+    assert "*MAT_GENERAL_VISCOELASTIC" in (ci_run / "results/prony/lsdyna_mat076.k").read_text()
+    card = json.loads((ci_run / "results/prony/card.json").read_text())
+    assert card["prony"]["tau_s"] == prony["tau"]
 
 
 def test_changed_parameter_reruns_only_downstream_jobs(ci_run, tmp_path):

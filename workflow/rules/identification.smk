@@ -106,6 +106,7 @@ rule discretise_prony:
     input:
         master_curve=rules.shift_mastercurve.output.master_curve,
         shift_fit=rules.shift_mastercurve.output.shift_fit,
+        shift_factors=rules.shift_mastercurve.output.shift_factors,
         master_frequency=rules.shift_mastercurve.output.master_frequency,
         fit=rules.compute_spectrum.output.fit,
         validated=rules.validate_inputs.output.stamp,
@@ -117,7 +118,11 @@ rule discretise_prony:
             category="Identification",
         ),
         abaqus="results/prony/abaqus_viscoelastic.inp",
+        abaqus_utrs="results/prony/abaqus_utrs.f",
         ansys="results/prony/ansys_prony.mac",
+        lsdyna="results/prony/lsdyna_mat076.k",
+        card_json="results/prony/card.json",
+        shift_table="results/prony/shift_table.csv",
         rms_vs_n="results/prony/rms_vs_n.csv",
         metrics="results/prony/metrics.json",
         provenance="results/provenance/discretise_prony.json",
@@ -132,6 +137,8 @@ rule discretise_prony:
         spectrum=config["spectrum"],
         T_ref=config["mastercurve"]["T_ref"],
         selected_fit=config["mastercurve"]["selected_fit"],
+        dataset=config["dataset"]["name"],
+        paper=has_paper_layer(config),
     script:
         "../../scripts/discretise_prony.py"
 

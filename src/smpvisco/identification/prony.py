@@ -1,4 +1,4 @@
-"""Discrete Prony series from the cumulative spectrum (paper eqs. 3, 7-9) and FE exports.
+"""Discrete Prony series from the cumulative spectrum (paper eqs. 3, 7-9).
 
     E(t) = E_eq + sum_i E_i exp(-t / tau_i)                                      (eq. 3)
     H_disc(tau) = E_eq + sum_i E_i [tau < tau_i]                                 (eq. 7)
@@ -41,12 +41,7 @@ the glassy modulus disagree and the identification is refused; ``raise`` refuses
 negative modulus; ``keep`` leaves them. Every merge is recorded
 (``PronyFit.negative_moduli``) for the metrics and the report.
 
-Exports (``abaqus_block``, ``ansys_block``): normalised shear moduli g_i = G_i/G_0 with
-G_0 = G_eq + sum G_i the instantaneous shear modulus, bulk k_i = 0 (the paper's volumetric
-response is purely elastic), neo-Hookean C10 = G_0/2 (Abaqus) or mu = G_0 (ANSYS) and
-D1 = d = 2/kappa, all defined as *instantaneous* moduli. A WLF shift becomes Abaqus
-*TRS, DEFINITION=WLF; a polynomial shift (and any shift in the ANSYS block) is written as
-comment lines, to be supplied by a user subroutine (UTRS) or a table.
+FE exports of the card (with its shift law): ``smpvisco.identification.card_exports``.
 """
 
 from __future__ import annotations
@@ -565,104 +560,3 @@ def fit_error(series: PronySeries, log10_t, log10_E) -> dict:
     log10_t = np.asarray(log10_t, dtype=float)
     d = np.log10(series.relaxation_modulus(10.0**log10_t)) - np.asarray(log10_E, dtype=float)
     return {"rms_log10E": float(np.sqrt(np.mean(d**2))), "max_log10E": float(np.max(np.abs(d)))}
-
-
-# --- FE exports --------------------------------------------------------------------------
-
-
-def _fmt(x) -> str:
-    return f"{float(x):.12g}"
-
-
-def _shift_comment_lines(shift: ShiftFunction, prefix: str) -> list[str]:
-    if shift.kind == "polynomial":
-        terms = " + ".join(
-            f"({_fmt(c)}) T^{len(shift.coefficients) - 1 - k}"
-            for k, c in enumerate(shift.coefficients)
-        )
-        return [
-            f"{prefix} log10 a(T) = {terms}   (T in degC)",
-            f"{prefix} coefficients, highest power first: "
-            + ", ".join(_fmt(c) for c in shift.coefficients),
-        ]
-    if shift.kind == "arrhenius":
-        return [
-            f"{prefix} log10 a(T) = Ea / (R ln 10) (1/T - 1/T_ref), T in K, "
-            f"Ea = {_fmt(shift.Ea)} J/mol, T_ref = {_fmt(shift.T_ref)} degC"
-        ]
-    return [
-        f"{prefix} log10 a(T) = -C1 (T - T_ref) / (C2 + T - T_ref), C1 = {_fmt(shift.C1)}, "
-        f"C2 = {_fmt(shift.C2)}, T_ref = {_fmt(shift.T_ref)} degC"
-    ]
-
-
-def abaqus_block(series: PronySeries, material_name: str = "SMP") -> str:
-    """Abaqus keywords: *HYPERELASTIC, NEO HOOKE + *VISCOELASTIC, TIME=PRONY (+ *TRS if WLF).
-
-    Data lines as in the Abaqus Keywords Reference: neo-Hooke "C10, D1"; TIME=PRONY one
-    term per line "g_i^P, k_i^P, tau_i" (3 entries). MODULI=INSTANTANEOUS is written
-    explicitly because C10 and D1 are computed from the instantaneous moduli.
-    """
-    G0 = series.G_instantaneous
-    g = series.G / G0
-    lines = [
-        "** Prony series exported by smpvisco (Xiao, Guo & Nguyen 2015, eqs. 3-9)",
-        f"** T_ref = {_fmt(series.T_ref)} degC, units MPa and s, N = {series.tau.size}",
-        f"** G_eq = {_fmt(series.G_eq)}, G_0 = G_eq + sum G_i = {_fmt(G0)}, "
-        f"kappa = {_fmt(series.kappa)}",
-        "** Bulk response purely elastic (paper eq. 1): k_i = 0.",
-        "** Abaqus integrates a hereditary integral on the deviatoric Kirchhoff stress; the",
-        "** paper's Reese-Govindjee flow rule agrees with it in the small-strain limit only.",
-        f"*MATERIAL, NAME={material_name}",
-        "*HYPERELASTIC, NEO HOOKE, MODULI=INSTANTANEOUS",
-        f"{_fmt(G0 / 2.0)}, {_fmt(2.0 / series.kappa)}",
-        "*VISCOELASTIC, TIME=PRONY",
-    ]
-    lines += [f"{_fmt(gi)}, 0., {_fmt(ti)}" for gi, ti in zip(g, series.tau, strict=True)]
-    if series.shift.kind == "wlf":
-        lines += [
-            "*TRS, DEFINITION=WLF",
-            f"{_fmt(series.shift.T_ref)}, {_fmt(series.shift.C1)}, {_fmt(series.shift.C2)}",
-        ]
-    else:
-        why = (
-            "the shift function is a polynomial in T, which *TRS",
-            "** (WLF or Arrhenius) cannot represent. Supply it with user subroutine UTRS,",
-        )
-        if series.shift.kind == "arrhenius":
-            why = ("not for the Arrhenius shift function below:", "** supply it with UTRS,")
-        lines += [
-            f"** *TRS is not written: {why[0]}",
-            why[1],
-            "** or tabulate it. Reduced time: dt_r = dt / a(T).",
-        ]
-        lines += _shift_comment_lines(series.shift, "**")
-    return "\n".join(lines) + "\n"
-
-
-def ansys_block(series: PronySeries, mat_id: int = 1) -> str:
-    """ANSYS APDL: TB,HYPER,,,,NEO (mu, d) + TB,PRONY,,,N,SHEAR (a_i, tau_i pairs).
-
-    TBDATA takes a starting location and at most 6 values, so the pairs go three per line.
-    """
-    G0 = series.G_instantaneous
-    alpha = series.G / G0
-    n = series.tau.size
-    lines = [
-        "! Prony series exported by smpvisco (Xiao, Guo & Nguyen 2015, eqs. 3-9)",
-        f"! T_ref = {_fmt(series.T_ref)} degC, units MPa and s, N = {n}",
-        f"! mu = G_0 = G_eq + sum G_i (instantaneous), d = 2/kappa, kappa = {_fmt(series.kappa)}",
-        f"TB,HYPER,{mat_id},,,NEO",
-        f"TBDATA,1,{_fmt(G0)},{_fmt(2.0 / series.kappa)}",
-        f"TB,PRONY,{mat_id},1,{n},SHEAR",
-    ]
-    flat = np.column_stack([alpha, series.tau]).ravel()
-    for start in range(0, flat.size, 6):
-        chunk = ",".join(_fmt(v) for v in flat[start : start + 6])
-        lines.append(f"TBDATA,{start + 1},{chunk}")
-    lines += [
-        f"! TB,PRONY,{mat_id},1,0,BULK omitted: the bulk response is purely elastic.",
-        "! TB,SHIFT is not written: supply the shift function below (user shift or table).",
-    ]
-    lines += _shift_comment_lines(series.shift, "!")
-    return "\n".join(lines) + "\n"
