@@ -4,19 +4,23 @@ Default (``make bench-membrane``): on each mesh (``--meshes``, default the 512- 
 2,048-hexahedra cells) and for N = 0 and N = 27 Maxwell branches, one Newton iteration of
 ours (material update + tangent, assembly, factorisation and solve of the reduced periodic
 system) and of FElupe's Q1/P0 nearly incompressible neo-Hooke body on the same mesh and the
-same deformed state (``SolidBodyNearlyIncompressible``; Dirichlet top/bottom faces,
-FElupe has no periodic constraints; vector + matrix assembly, partition, scipy solve).
-CPU time of one thread (``threads=1``). The ratio ours / FElupe comes from ``--repeats``
-(at least 5) pairs timed alternately (ABAB...: a change of the machine's load between two
-blocks of timings cannot bias it): the median of the pair ratios and its median absolute
-deviation. Ours
-is split into the material update, the compiled assembly (beside it, in brackets, the same
-evaluation by the NumPy reference route, ``Problem.assembly = "numpy"``: the "before") and
-SuperLU's factorisation + solve; when pypardiso is installed (requirements-pardiso.txt)
-the row also gives PARDISO's factorisation + solve (analysis reused, as in a Newton loop)
-and the ratio with it (scaled from the SuperLU ratio). The split is medians of
-``--repeats``. The kernels' first-call cost (numba compile in a fresh checkout,
-else the load of the on-disk cache) is printed first and never timed in the table.
+same deformed state (``SolidBodyNearlyIncompressible``; FElupe has no periodic constraints:
+thickness fixed at the bottom and prescribed at the top, in-plane rigid motions removed at
+two bottom nodes, every other DOF free, as many unknowns as ours within 3 %; vector + matrix
+assembly, partition, solve). CPU time of one thread (``threads=1``). Two anchor rows per
+case: FElupe with its default linear solver (scipy's ``spsolve``: SuperLU, COLAMD, partial
+pivoting) and FElupe at its best, given the linear solver and ordering ours uses
+(``fe.newton.Factorization``: SuperLU, MMD_AT_PLUS_A, symmetric mode); where pypardiso is
+installed (requirements-pardiso.txt) a third row puts PARDISO on both sides. Each ratio
+ours / FElupe comes from ``--repeats`` (at least 5) pairs timed alternately (ABAB...: a
+change of the machine's load between two blocks of timings cannot bias it): the median of
+the pair ratios and its median absolute deviation. Ours is split into the material update
+(at N = 27 also per branch and integration point), the compiled assembly (beside it, in
+brackets, the same evaluation by the NumPy reference route, ``Problem.assembly =
+"numpy"``: the "before") and SuperLU's factorisation + solve (and PARDISO's, analysis
+reused, as in a Newton loop); the split is medians of ``--repeats``. The kernels'
+first-call cost (numba compile in a fresh checkout, else the load of the on-disk cache) is
+printed first and never timed in the table.
 The deformed state is a 2 % thickness compression at T_ref with a reduced-time increment
 of ``--dt`` s (the compression increments of the protocol), where about half of the 27
 branches are neither frozen nor relaxed. FElupe is a benchmark-only requirement
@@ -63,7 +67,13 @@ from snakemake.utils import validate
 from smpvisco.fe.assembly import constitutive_from_material
 from smpvisco.fe.driver import build_membrane, recovery_metrics
 from smpvisco.fe.mesh import build_block_cell
-from smpvisco.fe.newton import SolverOptions, factorize, newton, pardiso_available
+from smpvisco.fe.newton import (
+    Factorization,
+    SolverOptions,
+    factorize,
+    newton,
+    pardiso_available,
+)
 from smpvisco.fe.output import write_run
 from smpvisco.fe.problem import Problem
 from smpvisco.fe.stepping import FESolveError, run_protocol
@@ -278,10 +288,30 @@ def ours_iteration(problem, point, dt, repeats):
     return out
 
 
-def felupe_iteration(problem, displacement, shear, bulk):
+def felupe_solvers():
+    """FElupe's linear solvers: its default (``scipy.sparse.linalg.spsolve``: SuperLU with
+    COLAMD and partial pivoting), SuperLU as ours calls it (``fe.newton.Factorization``:
+    MMD_AT_PLUS_A, symmetric mode, diagonal pivots) and, where pypardiso is installed,
+    PARDISO (``pypardiso.spsolve``, FElupe's own recommendation for speed)."""
+    solvers = {
+        "default": spla.spsolve,
+        "superlu_as_ours": lambda A, b: Factorization(A.tocsc()).solve(np.ravel(b)),
+    }
+    if pardiso_available():
+        import pypardiso
+
+        solvers["pardiso"] = pypardiso.spsolve
+    return solvers
+
+
+def felupe_iteration(problem, displacement, shear, bulk, solver=None):
     """One FElupe Newton iteration (assembly, solve) on the same mesh and state:
     (iteration, assembly, free DOFs) with the first two as callables, or None when FElupe is
-    not installed."""
+    not installed. ``solver``: ``solver(K11, b)`` (default: FElupe's, scipy's spsolve).
+
+    Boundary conditions as ours without the periodic constraints: the thickness fixed at the
+    bottom face and prescribed at the top (z only), in-plane rigid motions removed by one
+    bottom node fixed in x, y and a second one in y; every other DOF is free, as in ours."""
     try:
         import felupe as fem
     except ImportError:
@@ -297,11 +327,20 @@ def felupe_iteration(problem, displacement, shear, bulk):
     body = fem.SolidBodyNearlyIncompressible(fem.NeoHooke(mu=shear), field, bulk=bulk)
     z = mesh.points[:, 2]
     bottom, top = np.isclose(z, z.min()), np.isclose(z, z.max())
+    first, second = np.flatnonzero(bottom)[[0, -1]]
+    pin = np.zeros_like(bottom)
+    pin[first] = True
+    roller = np.zeros_like(bottom)
+    roller[second] = True
     boundaries = {
-        "bottom": fem.Boundary(field[0], mask=bottom),
+        "bottom": fem.Boundary(field[0], mask=bottom, skip=(1, 1, 0)),
         "top": fem.Boundary(field[0], mask=top, skip=(1, 1, 0)),
+        "pin": fem.Boundary(field[0], mask=pin, skip=(0, 0, 1)),
+        "roller": fem.Boundary(field[0], mask=roller, skip=(1, 0, 1)),
     }
-    dof1, dof0 = fem.dof.partition(field, boundaries)
+    # FElupe returns (prescribed, active): dof0 first
+    dof0, dof1 = fem.dof.partition(field, boundaries)
+    solve = solver or spla.spsolve
 
     def assemble():
         r = body.assemble.vector(field)
@@ -311,7 +350,7 @@ def felupe_iteration(problem, displacement, shear, bulk):
     def iteration():
         r, K = assemble()
         system = fem.solve.partition(field, K, dof1, dof0, r)
-        return fem.solve.solve(*system)
+        return fem.solve.solve(*system, solver=solve)
 
     return iteration, assemble, int(dof1.size)
 
@@ -333,13 +372,15 @@ def warm_up():
 
 
 def bench_iterations(section, paper, args):
-    """Print seconds per Newton iteration of ours and FElupe's, and their ratios."""
+    """Print seconds per Newton iteration of ours and FElupe's, and their ratios: one row
+    per FElupe solver (its default, and at its best: SuperLU as ours calls it, PARDISO on
+    both sides where pypardiso is installed)."""
     warm_up()
     print(
         f"per Newton iteration, CPU s of one thread: the split of ours medians of "
-        f"{args.repeats}; ours (material + assembly + SuperLU) and FElupe (assembly + solve) "
-        f"timed alternately, {args.repeats} pairs: medians, median of the pair ratios and its "
-        "median absolute deviation (MAD)"
+        f"{args.repeats}; ours (material + assembly + solve) and FElupe (assembly + solve) "
+        f"timed alternately, {max(args.repeats, 5)} pairs per row: medians, median of the "
+        "pair ratios and its median absolute deviation (MAD)"
     )
     for mesh_key in args.meshes:
         for terms in (0, args.terms):
@@ -347,27 +388,37 @@ def bench_iterations(section, paper, args):
             problem, _, _, _ = build_membrane(section, card, mesh_key, threads=1)
             point = compressed_state(problem, -0.02, args.dt)
             t = ours_iteration(problem, point, args.dt, args.repeats)
-            fe = felupe_iteration(
-                problem,
-                problem.displacement(*point[:2]),
-                problem.constitutive.shear_modulus,
-                problem.constitutive.bulk_modulus,
-            )
-            pair = None
-            if fe is not None:
-                pair = interleaved(
-                    _our_iteration(problem, point, args.dt), fe[0], max(args.repeats, 5)
+            print(_iteration_line(mesh_key, problem, terms, t), flush=True)
+            for name, solver in felupe_solvers().items():
+                fe = felupe_iteration(
+                    problem,
+                    problem.displacement(*point[:2]),
+                    problem.constitutive.shear_modulus,
+                    problem.constitutive.bulk_modulus,
+                    solver,
                 )
-                t["felupe_assembly"] = _cpu_median(fe[1], args.repeats)
-                t["felupe_dofs"] = fe[2]
-            print(_iteration_line(mesh_key, problem, terms, t, pair), flush=True)
+                if fe is None:
+                    break
+                ours_solver = "pardiso" if name == "pardiso" else "superlu"
+                pair = interleaved(
+                    _our_iteration(problem, point, args.dt, ours_solver),
+                    fe[0],
+                    max(args.repeats, 5),
+                )
+                print(
+                    f"{'':>10} FElupe {name:>15} ({fe[2]} DOFs, assembly "
+                    f"{_cpu_median(fe[1], args.repeats):.4f} s): ours ({ours_solver}) "
+                    f"{pair['ours']:.4f} s, FElupe {pair['theirs']:.4f} s, ratio "
+                    f"{pair['ratio']:.2f} (MAD {pair['mad']:.2f})",
+                    flush=True,
+                )
 
 
-def _our_iteration(problem, point, dt):
-    """One Newton iteration of ours (evaluation with the tangent, SuperLU factorisation and
-    solve) as a callable."""
+def _our_iteration(problem, point, dt, linear_solver="superlu"):
+    """One Newton iteration of ours (evaluation with the tangent, factorisation and solve)
+    as a callable."""
     a, pv, state = point
-    options = SolverOptions.from_dict({"linear_solver": "superlu"})
+    options = SolverOptions.from_dict({"linear_solver": linear_solver})
 
     def iteration():
         ev = problem.evaluate(a, pv, state, dt)
@@ -376,8 +427,8 @@ def _our_iteration(problem, point, dt):
     return iteration
 
 
-def _iteration_line(mesh_key, problem, terms, t, pair):
-    """One table row: ours with SuperLU (and PARDISO), FElupe, and the ratios."""
+def _iteration_line(mesh_key, problem, terms, t):
+    """One table row: ours split into material, assembly and SuperLU (and PARDISO)."""
     assembly = t["evaluate"] - t["material"]
     ours = t["evaluate"] + t["superlu"]
     line = (
@@ -386,18 +437,14 @@ def _iteration_line(mesh_key, problem, terms, t, pair):
         f"{t['evaluate_numpy'] - t['material']:.4f}], SuperLU {t['superlu']:.4f}; "
         f"{problem.n} DOFs)"
     )
+    if terms:
+        points = problem.cell.n_elements * problem.disc.n_quad
+        line += (
+            f"; material per branch-point {t['material'] / (terms * points) * 1e9:.0f} ns"
+            f" ({terms} branches x {points} points)"
+        )
     if "pardiso" in t:
         line += f"; with PARDISO {t['evaluate'] + t['pardiso']:.4f} s (solve {t['pardiso']:.4f})"
-    if pair is not None:
-        line += (
-            f"\n{'':>10} alternated: ours {pair['ours']:.4f} s, FElupe {pair['theirs']:.4f} s "
-            f"(assembly {t['felupe_assembly']:.4f}; {t['felupe_dofs']} DOFs)  ratio "
-            f"{pair['ratio']:.2f} (MAD {pair['mad']:.2f})"
-        )
-        if "pardiso" in t:
-            line += (
-                f", with PARDISO about {pair['ratio'] * (t['evaluate'] + t['pardiso']) / ours:.2f}"
-            )
     return line
 
 
