@@ -1,5 +1,6 @@
 # Two commands do all set-up: `make reproduce` (full reproduction) and `make test`.
-# Both create .venv from the pinned requirements.txt when it is missing or outdated.
+# Both create .venv from the pinned requirements.txt (and the tests' requirements-test.txt)
+# when it is missing or outdated.
 
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
@@ -11,10 +12,11 @@ SNAKEMAKE := $(BIN)/snakemake -j$(JOBS)
 
 .PHONY: venv reproduce test test-fast lint bench bench-membrane clean
 
-$(STAMP): requirements.txt pyproject.toml
+$(STAMP): requirements.txt requirements-test.txt pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(BIN)/python -m pip install -q -r requirements.txt
+	$(BIN)/python -m pip install -q -r requirements-test.txt
 	$(BIN)/python -m pip install -q --no-deps -e .
 	touch $(STAMP)
 
