@@ -448,6 +448,70 @@ def _iteration_line(mesh_key, problem, terms, t):
     return line
 
 
+class _Captured:
+    """The material call with its arguments kept (F, state, dt) of the last evaluation."""
+
+    def __init__(self, isochoric):
+        self.isochoric, self.args = isochoric, None
+
+    def __call__(self, F, state, dt, tangent):
+        self.args = (F.copy(), state, dt)
+        return self.isochoric(F, state, dt, tangent)
+
+
+def material_floor(section, paper, args):
+    """Cost of the material update per branch and point on the benchmark state, by route:
+    as the FE calls it (pruned, with the tangent), without the tangent, every branch
+    through the full update (no pruning) and every branch frozen (the elastic sum: reading
+    and summing a branch's state, the bookkeeping floor of a branch-point)."""
+    warm_up()
+    for mesh_key in args.meshes:
+        card = material_card(args.terms, paper)
+        problem, _, _, _ = build_membrane(section, card, mesh_key, threads=1)
+        a, pv, state = compressed_state(problem, -0.02, args.dt)
+        captured = _Captured(problem.constitutive.isochoric)
+        probe = dataclasses.replace(
+            problem, constitutive=dataclasses.replace(problem.constitutive, isochoric=captured)
+        )
+        probe.evaluate(a, pv, state, args.dt)
+        dt = captured.args[2]
+        mat = ViscoelasticMaterial(
+            float(card["G_eq"]),
+            float(card["kappa"]),
+            np.asarray(card["G"]),
+            np.asarray(card["tau"]),
+        )
+        points = problem.cell.n_elements * problem.disc.n_quad
+        k = np.asarray(dt).max() / (2.0 * mat.tau)
+        active = int(np.count_nonzero((k > 1e-9) & (k <= 1e9)))
+        routes = {
+            "as the FE calls it (pruned, tangent)": (constitutive_from_material(mat), True),
+            "pruned, no tangent": (constitutive_from_material(mat), False),
+            "every branch full update, tangent": (
+                constitutive_from_material(mat, prune=False),
+                True,
+            ),
+            "every branch frozen (elastic sum)": (
+                constitutive_from_material(mat, k_frozen=np.inf),
+                True,
+            ),
+        }
+        print(
+            f"{mesh_key}: {points} points x {mat.n_branches} branches, {active} active at "
+            f"dt_r = {args.dt} s (k = dt_r / 2 tau in (1e-9, 1e9])"
+        )
+        for name, (constitutive, tangent) in routes.items():
+            seconds = _cpu_median(
+                lambda c=constitutive, t=tangent, x=captured.args: c.isochoric(*x, t),
+                args.repeats,
+            )
+            per = seconds / (points * mat.n_branches) * 1e9
+            line = f"    {name:>38}: {seconds:.4f} s, {per:.0f} ns per branch-point"
+            if "pruned" in name and active:
+                line += f", {seconds / (points * active) * 1e9:.0f} ns per active branch-point"
+            print(line, flush=True)
+
+
 def _elastic_card(paper):
     """N = 0: the equilibrium neo-Hookean solid of the card (shift irrelevant)."""
     card = material_card(2, paper)
@@ -473,6 +537,11 @@ def main(argv=None):
     parser.add_argument("--out", default=None)
     parser.add_argument("--orderings", action="store_true", help="also time splu orderings")
     parser.add_argument(
+        "--material-floor",
+        action="store_true",
+        help="the material update per branch-point by route (pruned, no tangent, full, frozen)",
+    )
+    parser.add_argument(
         "--threads",
         nargs="+",
         type=int,
@@ -487,6 +556,10 @@ def main(argv=None):
     # as the Snakefile sees it: the schema fills the defaults (the default mesh among them)
     validate(config, schema=str(ROOT / "workflow/schemas/config.schema.yaml"))
     section = {**STUDY_MESHES, **config["membrane"]}
+    if args.material_floor:
+        args.meshes = args.meshes or ["mesh", "mesh_fine"]
+        material_floor(section, config["paper"], args)
+        return
     if not args.protocol:
         args.meshes = args.meshes or ["mesh", "mesh_fine"]
         bench_iterations(section, config["paper"], args)
