@@ -96,7 +96,11 @@ def cached_njit(fn=None, **options):
         return njit(**options)(fn)
 
 
-_jit = cached_njit
+# error_model="numpy": a float division by zero gives inf/nan instead of raising, so the
+# compiled loops carry no zero-divisor branch per division (the kernel checks J > 0 and
+# positive eigenvalues itself and reports a status); the arithmetic, hence every result on
+# valid input, is bitwise the same.
+_jit = cached_njit(error_model="numpy")
 # The branch and point helpers are inlined into the point loop at numba's IR level. As
 # separate functions every call increfs and decrefs each array it is handed and binds (the
 # work buffers travel in tuples: some 20 arrays per branch), an atomic operation each; that
@@ -105,7 +109,7 @@ _jit = cached_njit
 # The point loop itself (``_evaluate_range``) is a function called by the serial route and
 # once per block by the prange loop (inlined there, the point trips numba's parfor array
 # analysis).
-_inline = cached_njit(inline="always")
+_inline = cached_njit(inline="always", error_model="numpy")
 
 
 @_inline
@@ -701,7 +705,7 @@ def evaluate_points(inputs, params, flags, outputs):
 _BLOCKS_PER_THREAD = 16
 
 
-@cached_njit(parallel=True)
+@cached_njit(parallel=True, error_model="numpy")
 def evaluate_points_parallel(inputs, params, flags, outputs, n_blocks):
     """:func:`evaluate_points` with the points shared by numba's threads (``prange``).
 
