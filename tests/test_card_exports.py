@@ -408,3 +408,26 @@ def test_comments_describe_this_run_and_cite_the_paper_only_on_a_paper_run(card)
     assert "degC" in own and "dt / a(T)" in own
     assert "Xiao" not in own and "paper" not in own.lower()
     assert "Xiao, Guo & Nguyen" in card(s, _context(paper=True))
+
+
+def test_write_cards_takes_the_range_and_the_law_name_from_the_run(tmp_path):
+    from types import SimpleNamespace
+
+    from smpvisco.identification.card_exports.write import context_from_run, write_cards
+
+    factors = tmp_path / "shift_factors.csv"
+    pd.DataFrame({"temperature_C": [60.0, 45.0, 150.0], "log10_aT": [1.0, 2.0, -1.0]}).to_csv(
+        factors, index=False
+    )
+    fit = tmp_path / "shift_fit.json"
+    fit.write_text(json.dumps({"selected": "wlf"}))
+    context = context_from_run(
+        factors, fit, dataset="my_specimen", card_route="staircase", paper=False
+    )
+    assert (context.T_min, context.T_max, context.law_name) == (45.0, 150.0, "wlf")
+    names = ("abaqus", "abaqus_utrs", "ansys", "lsdyna", "card_json", "shift_table")
+    paths = SimpleNamespace(**{n: tmp_path / n for n in names})
+    write_cards(_series(WLF), context, paths)
+    assert all((tmp_path / n).stat().st_size > 0 for n in names)
+    assert "my_specimen" in (tmp_path / "abaqus").read_text()
+    assert json.loads((tmp_path / "card_json").read_text())["source"]["law_selected"] == "wlf"
