@@ -7,7 +7,8 @@ without fictive temperature) for Arrhenius: C1 = T_ref, C2 = H / R = Ea / R in K
 ln A = (H / R) (1 / T_ref - 1 / T) in absolute temperature, which ``TOFFST,273.15`` makes
 of the model's degC. Every other law goes by ``TB,SHIFT,,,,USER``: its constants are the
 cubic-Hermite table of log10 a (n, then n nodes in degC, n values, n slopes in decades/degC) for
-a user shift routine to evaluate (SMPLOG10A in abaqus_utrs.f evaluates the same table).
+a user shift routine to evaluate (SMPLOG10A in abaqus_utrs.f evaluates the same law: the
+table itself, or the polynomial exactly).
 TBDATA takes a starting location and at most 6 values per command.
 """
 
