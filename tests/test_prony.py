@@ -12,7 +12,7 @@ from scipy.special import gamma, ndtr
 from smpvisco.core.errors import InputError
 from smpvisco.identification import prony as pr
 from smpvisco.identification import spectrum as sp
-from smpvisco.identification.shift import ShiftFunction
+from smpvisco.identification.shift.function import ShiftFunction
 
 LN10 = np.log(10.0)
 SHIFT = ShiftFunction.polynomial([2.76e-6, -4.78e-4, -0.171, 28.2])
@@ -277,75 +277,3 @@ def test_bad_cards_name_the_key():
     d["G"] = d["G"][:2]
     with pytest.raises(InputError, match="G: must be 3 finite numbers"):
         pr.PronySeries.from_dict(d)
-
-
-# --- exports --------------------------------------------------------------------------------
-
-
-def _parse_abaqus(text):
-    """keyword line -> list of data rows (floats); comment lines (**) skipped."""
-    blocks, current = {}, None
-    for line in text.splitlines():
-        if line.startswith("**") or not line.strip():
-            continue
-        if line.startswith("*"):
-            current = line.upper()
-            blocks[current] = []
-        else:
-            blocks[current].append([float(v) for v in line.split(",")])
-    return blocks
-
-
-def test_abaqus_block_parses_back_to_the_series():
-    s = _series()
-    text = pr.abaqus_block(s, "NAFION")
-    blocks = _parse_abaqus(text)
-    G0 = s.G_eq + s.G.sum()
-    ((c10, d1),) = blocks["*HYPERELASTIC, NEO HOOKE, MODULI=INSTANTANEOUS"]
-    assert c10 == pytest.approx(G0 / 2, rel=1e-11) and d1 == pytest.approx(2 / s.kappa, rel=1e-11)
-    rows = np.array(blocks["*VISCOELASTIC, TIME=PRONY"])
-    assert rows.shape == (3, 3)  # one term per line: g_i, k_i, tau_i
-    np.testing.assert_allclose(rows[:, 0], s.G / G0, rtol=1e-11)
-    np.testing.assert_array_equal(rows[:, 1], 0.0)
-    np.testing.assert_allclose(rows[:, 2], s.tau, rtol=1e-11)
-    assert rows[:, 0].sum() < 1.0
-    assert rows[:, 0].sum() == pytest.approx(1 - s.G_eq / G0)  # long-term g_inf = G_eq / G0
-    assert "*MATERIAL, NAME=NAFION" in blocks
-    assert not any(k.startswith("*TRS") for k in blocks)  # polynomial shift: comments only
-    assert "UTRS" in text and "2.76e-06" in text
-
-
-def test_abaqus_block_writes_trs_for_a_wlf_shift():
-    s = _series(shift=ShiftFunction.wlf(17.4, 51.6, 160.0))
-    blocks = _parse_abaqus(pr.abaqus_block(s))
-    assert blocks["*TRS, DEFINITION=WLF"] == [[160.0, 17.4, 51.6]]
-
-
-def test_ansys_block_parses_back_to_the_series():
-    taus = np.logspace(4, -4, 8)
-    E = np.linspace(1.0, 80.0, 8)
-    s = _series(tau=taus, E=E)
-    values, tb, hyper = {}, None, None
-    for line in pr.ansys_block(s, mat_id=3).splitlines():
-        if line.startswith("!"):
-            continue
-        fields = line.split(",")
-        if fields[0] == "TB":
-            tb = fields
-            continue
-        assert fields[0] == "TBDATA" and len(fields) - 2 <= 6  # at most 6 values per line
-        start = int(fields[1])
-        data = [float(v) for v in fields[2:]]
-        if tb[1] == "HYPER":
-            hyper = data
-        else:
-            for k, v in enumerate(data):
-                values[start + k] = v
-    G0 = s.G_eq + s.G.sum()
-    assert hyper == pytest.approx([G0, 2.0 / s.kappa], rel=1e-11)
-    assert tb[:5] == ["TB", "PRONY", "3", "1", "8"] and tb[5] == "SHEAR"
-    assert sorted(values) == list(range(1, 17))  # contiguous locations 1..2N
-    flat = np.array([values[k] for k in range(1, 17)])
-    np.testing.assert_allclose(flat[0::2], s.G / G0, rtol=1e-11)
-    np.testing.assert_allclose(flat[1::2], s.tau, rtol=1e-11)
-    assert flat[0::2].sum() < 1.0

@@ -57,8 +57,8 @@ properties:
         default: null
         pattern: "^[^<>]*$"
         description: measured DMA temperature sweep to compare with (Fig. 3), or null
-      # master_curve / frequency inputs (smpvisco.identification.tables, master_input,
-      # frequency). No defaults: absent keys stay absent, as the segment reader refuses them.
+      # master_curve / frequency inputs (smpvisco.identification.formats: role_table,
+      # master_curve, shift_factors, sweeps). No defaults: absent keys stay absent, as the segment reader refuses them.
       shift_factors:
         type: [string, "null"]
         pattern: "^[^<>]*$"
