@@ -8,6 +8,5 @@ dataset:
   format: frequency
   path: tests/data/pyvisco/freq_Eplexor_raw.xls
   sheet: Exported Data
-  columns: {frequency: f, temperature: T, storage: "E'", loss: "E''"}
 mastercurve:
   T_ref: -5.0

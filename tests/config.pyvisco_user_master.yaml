@@ -9,6 +9,5 @@ dataset:
   format: master_curve
   path: tests/data/pyvisco/freq_user_master.csv
   shift_factors: tests/data/pyvisco/freq_user_master__shift_factors.csv
-  columns: {frequency: f, storage: E_stor, loss: E_loss, temperature: T}
 mastercurve:
   T_ref: -5.0

@@ -7,6 +7,5 @@ dataset:
   name: pyvisco_user_raw
   format: frequency
   path: tests/data/pyvisco/freq_user_raw.csv
-  columns: {frequency: f, temperature: T, storage: E_stor, loss: E_loss, segment: Set}
 mastercurve:
   T_ref: -5.0

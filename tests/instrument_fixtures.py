@@ -147,3 +147,22 @@ def write_per_temperature(folder: Path, sweeps, writer, suffix=".txt", **options
         path.write_bytes(writer([s], **options))
         paths.append(path)
     return paths
+
+
+def units_row_xlsx(path: Path, sweeps, title_rows=("Exported Data",)) -> Path:
+    """A spreadsheet as Eplexor exports one: title rows, names, a units row (blank for tan
+    delta), then all sweeps in one sheet."""
+    import pandas as pd
+
+    names = ["Nr", "f", "T", "E'", "E''", "tan delta"]
+    units = [None, "Hz", "°C", "MPa", "MPa", None]
+    rows, k = [], 0
+    for s in sweeps:
+        for f, T, e1, e2 in zip(
+            s.frequency_Hz, s.temperature_C, s.storage_MPa, s.loss_MPa, strict=True
+        ):
+            k += 1
+            rows.append([k, float(f), float(T), float(e1), float(e2), float(e2 / e1)])
+    block = [[t] + [None] * 5 for t in title_rows] + [names, units] + rows
+    pd.DataFrame(block).to_excel(path, header=False, index=False, sheet_name="Exported Data")
+    return path

@@ -184,9 +184,11 @@ BAD = [
     Case(
         "seg: unknown time unit",
         S,
-        edit(seg(), header(HEADER.replace("[s]", "[h]"))),
+        edit(
+            seg(), header(HEADER.replace("[s]", "[d]"))
+        ),  # h and ms are read (test_corpus_formats)
         "column 'time'",
-        "unknown unit 'h'",
+        "unknown unit 'd'",
     ),
     Case(
         "seg: ambiguous mpa",

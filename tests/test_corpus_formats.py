@@ -818,6 +818,21 @@ FREQ_GOOD = [
     ),
 ]
 
+
+def xlsx_layout(work, cfg):
+    use("frequency")(work, cfg)
+    folder = work / "sweeps"
+    sweeps = [fx.read_project_sweep(folder / n) for n in SWEEP_FILES]
+    for n in SWEEP_FILES:
+        (folder / n).unlink()
+    fx.units_row_xlsx(folder / "export.xlsx", sweeps)
+    cfg["dataset"]["pattern"] = "*.xlsx"
+
+
+FREQ_GOOD.append(
+    Case("spreadsheet, title row, names, units row (Eplexor layout)", "frequency", xlsx_layout)
+)
+
 MASTER_GOOD = [
     Case(
         "master, units row under the names",
@@ -909,91 +924,7 @@ MASTER_GOOD = [
 
 
 # Cases the readers do not meet yet (the work list while the readers are rebuilt).
-TODO = {
-    "seg: time in ms under an s header",
-    "seg: half its rows in Pa under an MPa header",
-    "seg: CR-only line ends",
-    "seg: time in ms",
-    "seg: time in h",
-    "seg: units in parentheses, time (s)",
-    "seg: pre-trigger rows with negative time",
-    "long: units in parentheses",
-    "freq: text cell",
-    "freq: empty cell",
-    "freq: nan cell",
-    "freq: inf cell",
-    "freq: 5M-character cell",
-    "freq: short row",
-    "freq: long row",
-    "freq: header only",
-    "freq: empty file",
-    "freq: duplicate column",
-    "freq: repeated axis value",
-    "freq: not UTF-8, latin-1 or UTF-16 text",
-    "freq: millipascal",
-    "freq: lower-case mpa",
-    "freq: sweep scaled x1e-3 overlaps no neighbour",
-    "freq: two sweeps at the same temperature",
-    "freq: measured temperature 20 degC from the set point",
-    "freq: zero frequency",
-    "freq: no modulus column",
-    "freq: not isothermal",
-    "freq: only one sweep",
-    "freq: storage 1e308",
-    "master: text cell",
-    "master: empty cell",
-    "master: nan cell",
-    "master: inf cell",
-    "master: 5M-character cell",
-    "master: short row",
-    "master: long row",
-    "master: header only",
-    "master: empty file",
-    "master: duplicate column",
-    "master: repeated axis value",
-    "master: not UTF-8, latin-1 or UTF-16 text",
-    "master: millipascal",
-    "master: duplicated time",
-    "master: modulus 1e308 Pa",
-    "shift: text cell",
-    "shift: empty cell",
-    "shift: nan cell",
-    "shift: inf cell",
-    "shift: short row",
-    "shift: long row",
-    "shift: header only",
-    "shift: empty file",
-    "shift: duplicate column",
-    "shift: repeated axis value",
-    "shift: factors with a jump (not decreasing with T)",
-    "netzsch text, latin-1, aligned, one file per temperature",
-    "netzsch text, cp1252",
-    "netzsch text, UTF-16 with BOM",
-    "netzsch text, UTF-8 with BOM",
-    "netzsch text, tab-separated",
-    "netzsch text, CR-only line ends",
-    "netzsch text, CRLF line ends",
-    "netzsch text, quoted fields",
-    "netzsch text, comment lines above",
-    "netzsch text, no trailer",
-    "netzsch text, one table grouped by set point",
-    "netzsch text, header_rows given",
-    "netzsch text, degree sign spelled deg C",
-    "netzsch text, degree sign spelled ºC (ordinal indicator)",
-    "netzsch text, measured column chosen in config",
-    "units row CSV, one table grouped by Set (pyvisco layout)",
-    "units row CSV, one file per temperature",
-    "units row CSV, degC spelled °C",
-    "units row CSV, tab-separated",
-    "units row CSV, latin-1",
-    "freq CSV, quoted fields",
-    "freq CSV, comment and blank lines among the data",
-    "freq CSV, temperature spelled deg. C",
-    "master, units row under the names",
-    "master, quoted fields",
-    "master, comment line among the data",
-    "shift factors, units row under the names",
-}
+TODO: set = set()
 
 
 def _params(cases):
@@ -1134,7 +1065,8 @@ def _read(config) -> dict:
     """What a run checks before its first job, and the data it ingests."""
     from smpvisco.analysis.inputs import validate_run_inputs
     from smpvisco.core.config_rules import check_config
-    from smpvisco.identification.master_input import ingest_by_format, read_shift_factors
+    from smpvisco.identification.by_format import ingest_by_format
+    from smpvisco.identification.formats.shift_factors import read_shift_factors
 
     check_config(config)  # the paths, before the files are listed as inputs.smk lists them
     dataset = config["dataset"]
@@ -1220,3 +1152,61 @@ def test_corpus_table_lists_every_case():
     assert [(k, n) for k, _, n in listed] == [("bad", c.name) for c in SEG_BAD + BAD] + [
         ("good", c.name) for c in SEG_GOOD + GOOD
     ]
+
+
+# --------------------------------------------------------------------------- one modulus
+# E' alone, E'' alone or |E*| alone (many literature datasets): read, the other channels
+# NaN, the channels measured in the ingest report. What the identification does with one
+# channel is decided downstream.
+ONE_CHANNEL = {
+    "storage": ("storage_modulus [MPa]", 2, "storage_MPa"),
+    "loss": ("loss_modulus [MPa]", 3, "loss_MPa"),
+    "complex": ("complex_modulus [MPa]", None, "complex_MPa"),
+}
+
+
+@pytest.mark.parametrize("channel", list(ONE_CHANNEL))
+def test_one_modulus_alone_is_read_with_the_others_nan(tmp_path, channel, references):
+    work, config = _base(tmp_path)
+    name, column, out = ONE_CHANNEL[channel]
+    for file in SWEEP_FILES:
+        lines = (work / "sweeps" / file).read_text().splitlines()
+        k = FREQ_HEADER_LINE - 1
+        lines[k] = f"frequency [Hz],temperature [degC],{name}"
+        for j in range(k + 1, len(lines)):
+            f, T, e1, e2, _ = lines[j].split(",")
+            value = {"storage": e1, "loss": e2}.get(channel) or repr(
+                float(np.hypot(float(e1), float(e2)))
+            )
+            lines[j] = f"{f},{T},{value}"
+        (work / "sweeps" / file).write_text("\n".join(lines) + "\n")
+    data = _read(config)
+    frame, want = data["frame"], references["frequency"]["frame"]
+    frame = frame.sort_values(["temperature_C", "omega_rad_s"], ignore_index=True)
+    want = want.sort_values(["temperature_C", "omega_rad_s"], ignore_index=True)
+    expected = np.hypot(want["storage_MPa"], want["loss_MPa"]) if column is None else want[out]
+    np.testing.assert_allclose(frame[out], expected, rtol=1e-12)
+    missing = [c for c in ("storage_MPa", "loss_MPa") if c != out]
+    assert all(frame[c].isna().all() for c in missing)
+    assert {layout["channels"][0] for layout in data["report"]["files"].values()} == {channel}
+
+
+def test_a_folder_of_22_bad_files_gives_one_line_per_file(tmp_path):
+    """22 sweeps, each with a text cell in another row: one line per file, each naming its
+    file and row (what a user fixes file by file)."""
+    work, config = _base(tmp_path)
+    source = (work / FREQ).read_text().splitlines()
+    for n in SWEEP_FILES:
+        (work / "sweeps" / n).unlink()
+    for k in range(22):
+        lines = list(source)
+        cells = lines[7 + k % 16].split(",")
+        cells[2] = "n/a"
+        lines[7 + k % 16] = ",".join(cells)
+        (work / "sweeps" / f"bad_{k:02d}.csv").write_text("\n".join(lines) + "\n")
+    with pytest.raises(InputError) as err:
+        _read(config)
+    lines = str(err.value).splitlines()
+    assert len(lines) == 22, lines
+    for k, line in enumerate(lines):
+        assert f"bad_{k:02d}.csv:row {8 + k % 16}" in line and "non-numeric" in line, line

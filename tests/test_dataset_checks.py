@@ -1,4 +1,4 @@
-"""The checks every reader shares (smpvisco.identification.dataset_checks): each refuses
+"""The checks every reader shares (smpvisco.identification.formats.checks): each refuses
 with the file, the row and the problem, and passes the clean case."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from smpvisco.core.errors import InputError
-from smpvisco.identification import dataset_checks as dc
+from smpvisco.identification.formats import checks as dc
 
 ROWS = np.arange(5, 15)
 
@@ -54,7 +54,7 @@ def test_isotherms_same_temperature_and_no_overlap():
     flat = [dc.Isotherm("a", "a", 100.0, 88.0, 88.5), dc.Isotherm("b", "b", 92.0, 88.5 * 1.12, 95)]
     assert dc.check_isotherms(flat, 1.0) == []
     (err,) = dc.check_isotherms([flat[0], dc.Isotherm("b", "b", 92.0, 88.5 * 1.6, 150)], 1.0)
-    assert str(err).startswith("b: segment 'b'") and "of a)" in str(err)
+    assert str(err).startswith("b: segment 'b'") and "(segment 'a' at 100.00" in str(err)
     same = [*iso[:2], dc.Isotherm("s2.csv", "2", 184.3, 10.0, 60.0)]
     (err,) = dc.check_isotherms(same, 1.0)
     assert "same temperature" in str(err) and str(err).startswith("s1.csv")
@@ -69,7 +69,9 @@ def test_setpoint_far_from_the_measured_temperature():
 def test_shift_factors_must_decrease_with_temperature():
     T = np.array([170.0, 165.0, 160.0, 155.0])
     dc.check_shift_factors("a.csv", T, [-4.0, -3.5, -3.0, -2.4], ROWS[:4])
-    with pytest.raises(InputError, match=r"rows 6 and 7\): shift factors decrease"):
+    with pytest.raises(
+        InputError, match=r"row 7: log10 aT = -9 at 160 degC is out of line .* \(rows 7 and 6\)"
+    ):
         dc.check_shift_factors("a.csv", T, [-4.0, -3.5, -9.0, -2.4], ROWS[:4])
     with pytest.raises(InputError, match="appears twice"):
         dc.check_shift_factors("a.csv", [170.0, 170.0], [-4.0, -3.0], ROWS[:2])
@@ -80,6 +82,5 @@ def test_collected_errors_give_one_line_per_file():
     with pytest.raises(InputError) as err:
         dc.raise_collected(errors)
     lines = str(err.value).splitlines()
-    assert len(lines) == 22 and all(
-        line.startswith(f"s{k}.csv:row {k}") for k, line in enumerate(lines)
-    )
+    assert len(lines) == 22 and lines[0].startswith("s0.csv:row 0: bad [1 of 22 problems")
+    assert all(line.strip().startswith(f"s{k}.csv:row {k}") for k, line in enumerate(lines))

@@ -1,5 +1,5 @@
 """The export-table layer: encodings, line ends, delimiters, units rows and trailers detected,
-and each refusal naming the file line (smpvisco.identification.export_table)."""
+and each refusal naming the file line (smpvisco.identification.formats.export_table)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 import instrument_fixtures as fx  # noqa: E402
 
 from smpvisco.core.errors import InputError  # noqa: E402
-from smpvisco.identification.export_table import read_export_table  # noqa: E402
+from smpvisco.identification.formats.export_table import read_export_table  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 SWEEPS = sorted((REPO / "data/raw/virtual_nafion_sweeps").glob("*.csv"))[:2]

@@ -55,7 +55,7 @@ def test_units_and_roles_from_instrument_headers(tmp_path):
     assert numeric(t, "storage modulus", "storage")[1] == pytest.approx(1600.0)
     assert numeric(t, "loss modulus", "loss")[0] == pytest.approx(0.2)
     path.write_text("frequency,E'\n1,2\n")
-    with pytest.raises(InputError, match="no unit for the frequency column"):
+    with pytest.raises(InputError, match="column 'frequency': no unit given"):
         numeric(read_table(path), "frequency", "frequency")
     assert numeric(read_table(path), "frequency", "frequency", {"frequency": "Hz"})[
         0

@@ -445,9 +445,9 @@ BAD_CASES = {
         "ambiguous unit 'mpa'",
     ),
     "unknown unit": (
-        _mut_header("time [h],temperature [degC],strain [%],stress [MPa]"),
+        _mut_header("time [d],temperature [degC],strain [%],stress [MPa]"),
         "column 'time'",
-        "unknown unit 'h'",
+        "unknown unit 'd'",
     ),
     "missing unit": (
         _mut_header("time [s],temperature,strain [%],stress [MPa]"),
@@ -469,7 +469,7 @@ BAD_CASES = {
     "zero stress": (_mut_cell(ROW, 3, "0"), f"row {ROW}", "non-positive modulus"),
     "second temperature": (_mut_cell(ROW, 1, "103.5"), f"row {ROW}", "more than one temperature"),
     "bad rise metadata": (_mut_meta("# rise_time [s]: fast"), "row 1", "not a number"),
-    "bad metadata unit": (_mut_meta("# rise_time [h]: 1"), "row 1", "unknown unit 'h'"),
+    "bad metadata unit": (_mut_meta("# rise_time [d]: 1"), "row 1", "unknown unit 'd'"),
     "wrong format": (lambda ls: ls.__setitem__(0, "# format: other-tool/2"), "metadata", "is not"),
 }
 
@@ -579,7 +579,7 @@ def test_duplicate_segment_ids_and_collected_problems(tmp_path):
         load_dataset(tmp_path, "segments")
     # Two independently broken files: one error that lists both.
     for name, header in (
-        ("a.csv", "time [h],temperature [degC],strain [%],stress [MPa]"),
+        ("a.csv", "time [d],temperature [degC],strain [%],stress [MPa]"),
         ("b.csv", "time [s],temperature [degC],strain [%]"),
     ):
         lines = (tmp_path / name).read_text().splitlines()

@@ -48,7 +48,6 @@ CONFIGS = {
 }
 
 
-@pytest.mark.xfail(strict=True, reason="to do: units rows")
 @pytest.mark.parametrize("layout", list(CONFIGS))
 def test_pyvisco_layout_runs_to_a_card_by_config_alone(tmp_path, layout):
     workdir = make_workdir(tmp_path / layout)

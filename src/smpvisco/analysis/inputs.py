@@ -14,6 +14,7 @@ from smpvisco.core.config_rules import check_config
 from smpvisco.core.provenance import sha256_file
 from smpvisco.identification.by_format import ingest_by_format
 from smpvisco.identification.dataset import check_reference_temperature, load_dataset
+from smpvisco.identification.formats.shift_factors import read_shift_factors
 from smpvisco.identification.formats.temperature_sweep import read_temperature_sweep
 from smpvisco.synthetic.virtual import load_truth
 
@@ -66,6 +67,10 @@ def validate_run_inputs(config: dict, raw_files=None) -> dict:
     if report["temperature_range_C"] is not None:
         check_reference_temperature(config["mastercurve"]["T_ref"], report, REFERENCE_TOLERANCE_C)
     files = list(report["files"])
+    if dataset.get("shift_factors"):
+        # read here, before any job writes, not first by the shifting rule
+        read_shift_factors(dataset["shift_factors"], dataset.get("columns"), dataset.get("units"))
+        files.append(dataset["shift_factors"])
     if dataset.get("temperature_sweep"):
         read_temperature_sweep(dataset["temperature_sweep"])
         files.append(dataset["temperature_sweep"])

@@ -153,16 +153,31 @@ def ingest_by_format(files, dataset: dict, ingest: dict) -> tuple[pd.DataFrame, 
         if len(files) != 1:
             raise InputError("dataset", f"master_curve needs one file, got {len(files)}", "path")
         master = read_master_curve(
-            files[0], dataset.get("columns"), dataset.get("units"), dataset.get("sheet")
+            files[0],
+            dataset.get("columns"),
+            dataset.get("units"),
+            dataset.get("sheet"),
+            dataset.get("header_rows"),
         )
         master.insert(0, "segment", MASTER_LABEL)
         master.insert(1, "temperature_C", float("nan"))
         frame = master
     elif fmt == "frequency":
         frame = read_frequency_sweeps(files, {**dataset, **ingest})
+        if frame["segment"].nunique() < 2:
+            raise InputError(
+                files[0],
+                f"only one sweep ({frame['segment'].iloc[0]!r}) in the dataset: a master "
+                "curve needs sweeps at two temperatures at least",
+            )
     else:
         raise InputError("dataset", f"format {fmt!r} is read by smpvisco.identification.dataset")
-    modulus = frame["modulus_MPa"] if "modulus_MPa" in frame else frame["storage_MPa"]
+    # the first modulus measured (a frequency file may give E'' or |E*| alone)
+    modulus = next(
+        frame[c]
+        for c in ("modulus_MPa", "storage_MPa", "loss_MPa", "complex_MPa")
+        if c in frame and frame[c].notna().any()
+    )
     noise = curve_noise(frame) if fmt == "master_curve" else sweep_noise(frame)
     report = {
         "format": fmt,
@@ -175,7 +190,12 @@ def ingest_by_format(files, dataset: dict, ingest: dict) -> tuple[pd.DataFrame, 
         "modulus_min_MPa": float(modulus.min()),
         "modulus_max_MPa": float(modulus.max()),
         "noise": noise,
+        # how each file was read (encoding, delimiter, header rows, channels measured,
+        # temperature used) and each sweep's measured and set-point temperatures
+        **frame.attrs.get("ingest", {}),
     }
+    if "channels" in frame.attrs:
+        report["channels"] = frame.attrs["channels"]
     return frame, report
 
 

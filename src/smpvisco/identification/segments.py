@@ -248,6 +248,7 @@ def _report_entry(seg: RawSegment, hold_strain, t_keep, n_kept, resampled) -> di
         "time_origin_s": seg.time_origin_s,
         "time_origin_method": seg.time_origin_method,
         "time_sorted": seg.time_sorted,
+        "pre_trigger_rows": seg.pre_trigger_rows,
         "ignored_columns": list(seg.ignored_columns),
         "label_quoted": isinstance(seg.segment, str) and seg.segment.startswith("'"),
         "hold_strain": hold_strain,

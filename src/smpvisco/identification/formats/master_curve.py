@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from smpvisco.core.errors import InputError
+from smpvisco.identification.formats import checks
 from smpvisco.identification.formats.domain import check_frequency, check_relaxation
 from smpvisco.identification.formats.role_table import (
     check_positive,
@@ -22,13 +23,17 @@ from smpvisco.identification.formats.role_table import (
     read_table,
     required_column,
 )
-from smpvisco.identification.formats.sweeps import storage_and_loss
+from smpvisco.identification.formats.sweeps import moduli
 
 MASTER_LABEL = "master"
 
 
 def read_master_curve(
-    path, columns: Mapping | None = None, units: Mapping | None = None, sheet=None
+    path,
+    columns: Mapping | None = None,
+    units: Mapping | None = None,
+    sheet=None,
+    header_rows: int | None = None,
 ) -> pd.DataFrame:
     """The master-curve table in package units.
 
@@ -40,6 +45,8 @@ def read_master_curve(
         ``dataset.columns`` / ``dataset.units`` (role -> name / unit).
     sheet : str or int, optional
         Spreadsheet sheet.
+    header_rows : int, optional
+        1 or 2 (names, then units); default detected.
 
     Returns
     -------
@@ -47,7 +54,7 @@ def read_master_curve(
         ``time_s, modulus_MPa`` (relaxation) or ``omega_rad_s, storage_MPa, loss_MPa``
         (frequency), sorted, with the domain in ``frame.attrs["domain"]``.
     """
-    table = read_table(path, sheet=sheet)
+    table = read_table(path, sheet=sheet, header_rows=header_rows)
     time = find_column(table, "time", columns)
     freq = find_column(table, "frequency", columns)
     if (time is None) == (freq is None):
@@ -61,20 +68,35 @@ def read_master_curve(
         t = numeric(table, time, "time", units)
         E = numeric(table, modulus, "modulus", units)
         check_positive(table, time, t)
-        check_positive(table, modulus, E)
-        check_relaxation(path, t, E)
         order = np.argsort(t, kind="stable")
+        checks.check_axis(path, t, table.rows, "time", "s")
+        checks.check_modulus(path, E[order], table.rows[order], modulus)
+        check_relaxation(path, t, E)
         frame = pd.DataFrame({"time_s": t[order], "modulus_MPa": E[order]})
         frame.attrs["domain"] = "time"
         return frame
 
     omega = numeric(table, freq, "frequency", units)
     check_positive(table, freq, omega)
-    storage, loss = storage_and_loss(table, columns, units)
-    check_frequency(path, omega, storage)
+    mod = moduli(table, columns, units)
     order = np.argsort(omega, kind="stable")
+    checks.check_axis(path, omega, table.rows, "frequency", "rad/s")
+    for role in ("storage", "loss", "complex"):
+        if mod[role] is not None and np.isfinite(mod[role]).any():
+            checks.check_modulus(
+                path, mod[role][order], table.rows[order], mod["columns"].get(role, role)
+            )
+    if np.isfinite(mod["storage"]).all():
+        check_frequency(path, omega, mod["storage"])
     frame = pd.DataFrame(
-        {"omega_rad_s": omega[order], "storage_MPa": storage[order], "loss_MPa": loss[order]}
+        {
+            "omega_rad_s": omega[order],
+            "storage_MPa": mod["storage"][order],
+            "loss_MPa": mod["loss"][order],
+        }
     )
+    if mod["complex"] is not None:
+        frame["complex_MPa"] = mod["complex"][order]
+    frame.attrs["channels"] = mod["channels"]
     frame.attrs["domain"] = "frequency"
     return frame

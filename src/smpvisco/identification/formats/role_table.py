@@ -12,8 +12,11 @@ without case and unit. Each quantity the analysis needs is a *role* (``time``,
 (:data:`ROLE_NAMES`); a header without unit takes the one given in ``dataset.units``.
 
 Units are converted to the package's: s, rad/s, MPa, degC
-(:data:`smpvisco.identification.formats.units.TABLE_UNITS`). A unit that is neither in the
-header nor given, or an unknown one, is an InputError naming file and column.
+(:data:`smpvisco.identification.formats.units.UNITS`, one spelling rule for every
+reader). A unit that is neither in the header nor given, or an unknown or ambiguous one, is
+an InputError naming file and column. Text files are read as instrument software exports
+them (:mod:`~smpvisco.identification.formats.export_table`: encoding, delimiter, a units row
+under the names, trailer lines); so are spreadsheets with a units row under the names.
 """
 
 from __future__ import annotations
@@ -29,19 +32,22 @@ import pandas as pd
 from python_calamine import CalamineError
 
 from smpvisco.core.errors import InputError
-from smpvisco.identification.formats.units import ROLE_KIND, TABLE_UNITS
+from smpvisco.identification.formats.export_table import read_export_table
+from smpvisco.identification.formats.table import excerpt
+from smpvisco.identification.formats.units import ROLE_KIND, UNITS, canonical_unit
 
 # Column names as common DMA software writes them (lower case, without unit).
 ROLE_NAMES = {
     "time": ("time", "t", "step time", "reduced time"),
     "frequency": ("frequency", "freq", "f", "angular frequency", "omega", "ang. frequency"),
-    "modulus": ("modulus", "relaxation modulus", "e", "e(t)"),
-    "storage": ("storage_modulus", "storage modulus", "e'", "e_storage", "storage"),
+    "modulus": ("modulus", "relaxation modulus", "e", "e(t)", "e_relax"),
+    "storage": ("storage_modulus", "storage modulus", "e'", "e_storage", "e_stor", "storage"),
     "loss": ("loss_modulus", "loss modulus", 'e"', "e''", "e_loss", "loss"),
     "complex": ("complex modulus", "complex_modulus", "e*", "|e*|"),
     "tan_delta": ("tan_delta", "tan delta", "tan(delta)", "tan d", "tand", "tan δ"),
-    "temperature": ("temperature", "temp", "temp.", "t_set", "temperature setpoint"),
-    "segment": ("segment", "sweep", "step", "segment id"),
+    "temperature": ("temperature", "temp", "temp.", "ts", "measured temperature", "t_meas"),
+    "setpoint": ("tr", "t_set", "temperature setpoint", "temperature_setpoint", "set point"),
+    "segment": ("segment", "sweep", "step", "segment id", "set"),
 }
 
 
@@ -60,6 +66,8 @@ class Table:
     units: dict  # name -> unit string or None
     rows: np.ndarray  # 1-based row (line) of each data row in the file
     metadata: dict = field(default_factory=dict)  # key -> (value text, unit or None)
+    written: dict = field(default_factory=dict)  # name -> the header cell as written
+    layout: dict = field(default_factory=dict)  # encoding, delimiter, header_rows, ...
 
 
 def _split_header(cell) -> tuple[str, str | None]:
@@ -68,48 +76,71 @@ def _split_header(cell) -> tuple[str, str | None]:
     return name, (unit.strip() if unit is not None else None)
 
 
-def _table_from_cells(source, header, body: pd.DataFrame, first_row: int, metadata) -> Table:
-    names, units = zip(*(_split_header(c) for c in header), strict=True)
-    columns, unit_of = {}, {}
-    for k, (name, unit) in enumerate(zip(names, units, strict=True)):
-        if not name:
-            continue
-        if name in columns:
-            raise InputError(source, "column name used twice", where=f"column {name!r}")
-        columns[name], unit_of[name] = body.iloc[:, k].reset_index(drop=True), unit
-    rows = first_row + np.arange(len(body))
-    return Table(str(source), columns, unit_of, rows, metadata)
-
-
-def _read_csv(path: Path, delimiter: str) -> Table:
-    try:
-        lines = path.read_text(encoding="utf-8-sig").splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(path, f"cannot read: {exc}") from None
-    metadata, k = {}, 0
-    while k < len(lines) and (lines[k].startswith("#") or not lines[k].strip()):
-        m = _METADATA.match(lines[k])
-        if m:
-            metadata[m["key"].strip().lower()] = (m["value"].strip(), m["unit"])
-        k += 1
-    if k == len(lines):
-        raise InputError(path, "no header row")
-    header = [c.strip() for c in lines[k].split(delimiter)]
-    body_lines = [(i, line) for i, line in enumerate(lines[k + 1 :], k + 2) if line.strip()]
-    cells = [line.split(delimiter) for _, line in body_lines]
-    bad = [i for (i, _), c in zip(body_lines, cells, strict=True) if len(c) != len(header)]
-    if bad:
-        raise InputError(path, f"expected {len(header)} fields", where=f"line {bad[0]}")
-    body = pd.DataFrame(cells, dtype=str)
-    if not body_lines:
-        raise InputError(path, "no data rows")
-    table = _table_from_cells(path, header, body, body_lines[0][0], metadata)
+def _table_from_cells(
+    source, header, body: pd.DataFrame, rows, metadata, *, units_row=None, layout=None
+) -> Table:
+    """The table of a header (names, with their units unless a units row gives them)."""
+    if units_row is None:
+        names, units = zip(*(_split_header(c) for c in header), strict=True)
+    else:
+        names = tuple(str(c).strip().lower() for c in header)
+        units = tuple(u if u is not None else "" for u in units_row)
+    keys = _column_keys(source, names, [str(c).strip() for c in header], units_row is None)
+    columns, unit_of, written = {}, {}, {}
+    for k, (key, unit) in enumerate(zip(keys, units, strict=True)):
+        if key:
+            columns[key], unit_of[key] = body.iloc[:, k].reset_index(drop=True), unit
+            written[key] = str(header[k]).strip()
     return Table(
-        table.source, table.columns, table.units, np.array([i for i, _ in body_lines]), metadata
+        str(source), columns, unit_of, np.asarray(rows), metadata, written, dict(layout or {})
     )
 
 
-def _read_spreadsheet(path: Path, sheet) -> Table:
+def _column_keys(source, names, written, units_in_names: bool) -> list:
+    """The key of each column: its lower-case name, except where two names differ only in
+    case (Netzsch's ``f`` frequency and ``F`` force): the one written in lower case keeps
+    the lower-case key, the other its name as written. Equal names are refused."""
+    bare = [_split_header(w)[0] if units_in_names else w.strip().lower() for w in written]
+    as_written = [
+        (re.sub(r"\s*[\[(][^\[\]()]*[\])]\s*$", "", w) if units_in_names else w).strip()
+        for w in written
+    ]
+    keys = list(names)
+    for k, name in enumerate(names):
+        if not name:
+            continue
+        same = [j for j, n in enumerate(names) if n == name]
+        if len(same) == 1:
+            continue
+        if len({as_written[j] for j in same}) < len(same):
+            raise InputError(source, "duplicate column name", where=f"column {name!r}")
+        lower = [j for j in same if as_written[j] == bare[j]] or same[:1]
+        if k != lower[0]:
+            keys[k] = as_written[k]
+    return keys
+
+
+def _read_text(path: Path, header_rows) -> Table:
+    text = read_export_table(path, header_rows)
+    body = pd.DataFrame(text.cells, dtype=str)
+    return _table_from_cells(
+        path,
+        text.names,
+        body,
+        text.rows,
+        text.metadata,
+        units_row=text.units_row,
+        layout=text.layout,
+    )
+
+
+def _is_units_row(values) -> bool:
+    """A spreadsheet row of units: some text, no number."""
+    cells = [v for v in values if not (isinstance(v, float) and np.isnan(v)) and v is not None]
+    return bool(cells) and all(isinstance(v, str) for v in cells)
+
+
+def _read_spreadsheet(path: Path, sheet, header_rows) -> Table:
     # calamine for .xls: pandas deprecates its xlrd engine
     engine = "openpyxl" if path.suffix.lower() == ".xlsx" else "calamine"
     try:
@@ -117,22 +148,28 @@ def _read_spreadsheet(path: Path, sheet) -> Table:
     except (OSError, ValueError, KeyError, BadZipFile, CalamineError) as exc:
         raise InputError(path, f"cannot read the spreadsheet: {exc}") from None
     is_text = raw.map(lambda v: isinstance(v, str) and bool(v.strip()))
-    header_rows = np.flatnonzero(is_text.sum(axis=1).to_numpy() >= 2)
-    if header_rows.size == 0:
+    found = np.flatnonzero(is_text.sum(axis=1).to_numpy() >= 2)
+    if found.size == 0:
         raise InputError(path, "no header row (a row with at least two column names)")
-    h = int(header_rows[0])
-    body = raw.iloc[h + 1 :].dropna(how="all")
+    h = int(found[0])
     keep = [c for c in raw.columns if isinstance(raw.iat[h, c], str)]
     header = [raw.iat[h, c] for c in keep]
-    body = body[keep]
+    units_row = None
+    below = raw.iloc[h + 1, keep].tolist() if h + 1 < len(raw) else []
+    if header_rows == 2 or (header_rows is None and below and _is_units_row(below)):
+        units_row = ["" if not isinstance(u, str) else u.strip() for u in below]
+        h += 1
+    body = raw.iloc[h + 1 :].dropna(how="all")[keep]
     if body.empty:
         raise InputError(path, "no data rows below the header", where=f"row {h + 1}")
-    table = _table_from_cells(path, header, body, h + 2, {})
-    return Table(table.source, table.columns, table.units, body.index.to_numpy() + 1, {})
+    layout = {"header_rows": 1 if units_row is None else 2, "sheet": sheet or 0}
+    return _table_from_cells(
+        path, header, body, body.index.to_numpy() + 1, {}, units_row=units_row, layout=layout
+    )
 
 
-def read_table(path, sheet=None, delimiter: str = ",") -> Table:
-    """Read a CSV (``.csv``, ``.txt``) or spreadsheet (``.xlsx``, ``.xls``) table.
+def read_table(path, sheet=None, header_rows: int | None = None) -> Table:
+    """Read a text table (``.csv``, ``.txt``, ...) or spreadsheet (``.xlsx``, ``.xls``).
 
     Parameters
     ----------
@@ -140,8 +177,8 @@ def read_table(path, sheet=None, delimiter: str = ",") -> Table:
         The file.
     sheet : str or int, optional
         Spreadsheet sheet (default: the first).
-    delimiter : str
-        CSV field separator.
+    header_rows : int, optional
+        1 (names) or 2 (names, then a row of units); default detected.
 
     Returns
     -------
@@ -151,8 +188,8 @@ def read_table(path, sheet=None, delimiter: str = ",") -> Table:
     if not path.is_file():
         raise InputError(path, "file not found")
     if path.suffix.lower() in (".xlsx", ".xls"):
-        return _read_spreadsheet(path, sheet)
-    return _read_csv(path, delimiter)
+        return _read_spreadsheet(path, sheet, header_rows)
+    return _read_text(path, header_rows)
 
 
 def find_column(table: Table, role: str, columns: Mapping | None = None) -> str | None:
@@ -182,7 +219,19 @@ def find_column(table: Table, role: str, columns: Mapping | None = None) -> str 
                 where=f"column {name!r}",
             )
         return name
-    return next((n for n in ROLE_NAMES[role] if n in table.columns), None)
+    # case tells a lone T (temperature) from a lone t (time), as instrument headers use them
+    if role == "temperature":
+        exact = [
+            n
+            for n, w in table.written.items()
+            if _split_header(w)[0] == "t" and w.strip()[:1] == "T"
+        ]
+        if exact:
+            return exact[0]
+    names = [n for n in ROLE_NAMES[role] if n in table.columns]
+    if role == "time":
+        names = [n for n in names if not (n == "t" and table.written.get(n, "t")[:1] == "T")]
+    return names[0] if names else None
 
 
 def numeric(table: Table, name: str, role: str, units: Mapping | None = None) -> np.ndarray:
@@ -203,37 +252,52 @@ def numeric(table: Table, name: str, role: str, units: Mapping | None = None) ->
     -------
     numpy.ndarray
     """
-    values = pd.to_numeric(table.columns[name], errors="coerce").to_numpy(dtype=float)
+    cells = table.columns[name]
+    values = pd.to_numeric(cells, errors="coerce").to_numpy(dtype=float)
     bad = np.flatnonzero(~np.isfinite(values))
     if bad.size:
         raise InputError(
             table.source,
-            f"not a number: {table.columns[name].iloc[bad[0]]!r}",
-            where=f"row {table.rows[bad[0]]}, column {name!r}",
+            f"non-numeric or missing value {excerpt(cells.iloc[bad[0]])} in column {name!r}",
+            where=f"row {table.rows[bad[0]]}",
         )
     kind = ROLE_KIND.get(role)
     if kind is None:
         return values
+    where = f"column {name!r}"
     header_unit, given = table.units.get(name), (units or {}).get(role)
-    if header_unit is not None and given is not None and header_unit.lower() != given.lower():
+    if header_unit == "" and kind != "tan_delta":
+        header_unit = None  # a blank cell of a units row
+    if (
+        header_unit is not None
+        and given is not None
+        and canonical_unit(table.source, kind, header_unit, where)
+        != canonical_unit(table.source, kind, given, where)
+    ):
         raise InputError(
-            table.source,
-            f"unit {header_unit!r} in the header but {given!r} in config",
-            where=f"column {name!r}",
+            table.source, f"unit {header_unit!r} in the header but {given!r} given", where
         )
     unit = header_unit if header_unit is not None else given
     if unit is None and kind == "tan_delta":
         unit = "-"
-    known = TABLE_UNITS[kind]
-    if unit is None or unit.lower() not in known:
+    if unit is None:
         raise InputError(
             table.source,
-            f"{'no unit' if unit is None else f'unknown unit {unit!r}'} for the {role} column "
-            f"(one of {sorted(known)}; write it in the header as [unit] or set dataset.units)",
-            where=f"column {name!r}",
+            f"no unit given (write it in the header as [unit] or set dataset.units.{role}; "
+            f"one of {list(UNITS[kind])})",
+            where,
         )
-    factor = known[unit.lower()]
-    return values + factor if kind == "temperature" else values * factor
+    scale, offset = UNITS[kind][canonical_unit(table.source, kind, unit, where)]
+    with np.errstate(over="ignore"):
+        out = values * scale + offset
+    overflow = np.flatnonzero(~np.isfinite(out))
+    if overflow.size:
+        raise InputError(
+            table.source,
+            f"value overflows on conversion from {unit!r}",
+            where=f"row {table.rows[overflow[0]]}",
+        )
+    return out
 
 
 def required_column(table, role, columns) -> str:
@@ -250,5 +314,7 @@ def check_positive(table, name, values) -> None:
     bad = np.flatnonzero(values <= 0)
     if bad.size:
         raise InputError(
-            table.source, "must be positive", where=f"row {table.rows[bad[0]]}, column {name!r}"
+            table.source,
+            f"{values[bad[0]]:.6g} in column {name!r} must be positive",
+            where=f"row {table.rows[bad[0]]}",
         )

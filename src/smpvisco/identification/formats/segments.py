@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from smpvisco.core.errors import InputError
+from smpvisco.identification.formats import checks
 from smpvisco.identification.formats.metadata import parse_metadata
 from smpvisco.identification.formats.table import (
     CHUNK_ROWS,
@@ -74,6 +75,7 @@ class RawSegment:
     metadata: dict = field(default_factory=dict)
     ignored_columns: tuple = ()  # columns of the file that no role maps to
     time_sorted: bool = False  # the file's rows were not in ascending time
+    pre_trigger_rows: int = 0  # rows before the step with negative time, dropped
 
 
 def _detect_rise(path, time, strain, rows, metadata_rise):
@@ -218,12 +220,63 @@ def read_segment_csv(
         for role in SEGMENT_COLUMNS
     }
     del table  # its cells are the columns of `values` (converted in place)
+    values, rows, pre_trigger = _drop_pre_trigger(values, rows)
+    mapping["pre_trigger_rows"] = pre_trigger
     check_not_negative(path, values["time"], rows)
     order = sort_by_time(path, values["time"], rows)
     if order is not None:
         values = {role: v[order] for role, v in values.items()}
         rows = rows[order]
     return _raw_segment(path, values, rows, mapping, time_sorted=order is not None)
+
+
+def _drop_pre_trigger(values, rows):
+    """Rows logged before the step (negative time, strain still below the rise's start):
+    dropped, as the rise trimming always dropped them; counted for the ingest report."""
+    time, strain = values["time"], values["strain"]
+    negative = time < 0
+    if not negative.any():
+        return values, rows, 0
+    eps_ref = float(np.median(strain[time.size // 2 :]))
+    before = negative & (np.abs(strain) <= _RAMP_LOW * abs(eps_ref))
+    if not before.any():
+        return values, rows, 0
+    keep = ~before
+    return {role: v[keep] for role, v in values.items()}, rows[keep], int(before.sum())
+
+
+# A rise time from the strain samples this many times the metadata's (or its inverse) is a
+# time column in another unit than its header says (ms under [s]), not a slow actuator.
+_RISE_UNIT_RATIO = 10.0
+
+
+def _check_rise_against_metadata(path, t_rise_meta, detected) -> None:
+    if t_rise_meta is None or detected is None or not t_rise_meta > 0 or not detected > 0:
+        return
+    ratio = detected / t_rise_meta
+    if ratio > _RISE_UNIT_RATIO or ratio < 1.0 / _RISE_UNIT_RATIO:
+        raise InputError(
+            path,
+            f"rise time {t_rise_meta:.4g} s in the metadata but {detected:.4g} s from the "
+            f"strain samples ({ratio:.3g} times): is the time in the unit its header says?",
+            where="column 'time'",
+        )
+
+
+def _check_hold_jumps(path, values, rows, chunk_rows: int | None = None) -> None:
+    """A stress that jumps by decades between neighbouring hold samples is a unit change
+    inside the file (rows in Pa under an MPa header), named by its raw row.  The hold is
+    checked ``chunk_rows`` samples at a time (each block with the sample before it), so a
+    large file is not copied."""
+    strain, stress = values["strain"], values["stress"]
+    eps_ref = float(np.median(strain[strain.size // 2 :]))
+    if eps_ref == 0.0:
+        return  # refused by the rise detection ("no strain step")
+    start = _first_at_or_above(strain, eps_ref, _RAMP_HIGH)
+    step = chunk_rows or CHUNK_ROWS
+    for k in range(start, stress.size, step):
+        lo = max(start, k - 1)
+        checks.check_jumps(path, stress[lo : k + step], rows[lo : k + step], "stress")
 
 
 def _raw_segment(path, values, rows, mapping, time_sorted) -> RawSegment:
@@ -234,6 +287,8 @@ def _raw_segment(path, values, rows, mapping, time_sorted) -> RawSegment:
     )
     if not t_rise >= 0:
         raise InputError(path, f"rise time {t_rise!r} s is negative", where="metadata")
+    _check_rise_against_metadata(path, metadata.get("rise_time_s"), detected)
+    _check_hold_jumps(path, values, rows)
     if time.base is None and time.flags.writeable:
         time -= t0  # the reader's own array: shifted in place, not copied
     else:
@@ -254,4 +309,5 @@ def _raw_segment(path, values, rows, mapping, time_sorted) -> RawSegment:
         metadata=metadata,
         ignored_columns=tuple(mapping["ignored"]),
         time_sorted=time_sorted,
+        pre_trigger_rows=mapping.get("pre_trigger_rows", 0),
     )

@@ -12,6 +12,7 @@ import numpy as np
 import pandas as pd
 
 from smpvisco.core.errors import InputError
+from smpvisco.identification.formats import checks
 from smpvisco.identification.formats.role_table import (
     check_positive,
     numeric,
@@ -20,13 +21,28 @@ from smpvisco.identification.formats.role_table import (
 )
 
 SHIFT_NAMES = {
-    "log10_aT": ("log10_at", "log10 at", "log10 a_t", "log a_t", "log at", "log(at)", "log10(at)"),
+    "log10_aT": (
+        "log10_at",
+        "log10 at",
+        "log10 a_t",
+        "log a_t",
+        "log at",
+        "log_at",
+        "log(at)",
+        "log10(at)",
+        "log_a",
+    ),
     "aT": ("at", "a_t", "a(t)", "shift factor"),
     "log10_aT_std": ("log10_at_std", "std", "log10 at std"),
 }
 
 
-def read_shift_factors(path, columns: Mapping | None = None, units: Mapping | None = None):
+def read_shift_factors(
+    path,
+    columns: Mapping | None = None,
+    units: Mapping | None = None,
+    header_rows: int | None = None,
+):
     """Shift factors of a master curve: ``temperature_C, log10_aT, log10_aT_std``.
 
     Parameters
@@ -35,13 +51,15 @@ def read_shift_factors(path, columns: Mapping | None = None, units: Mapping | No
         CSV or spreadsheet with ``temperature`` and ``log10_aT`` (or ``aT``) columns.
     columns, units : mapping, optional
         ``dataset.columns`` / ``dataset.units`` (for the temperature column).
+    header_rows : int, optional
+        1 or 2 (names, then units); default detected.
 
     Returns
     -------
     pandas.DataFrame
         Sorted by temperature; ``log10_aT_std`` NaN where not given.
     """
-    table = read_table(path)
+    table = read_table(path, header_rows=header_rows)
     temperature = required_column(table, "temperature", columns)
     T = numeric(table, temperature, "temperature", units)
 
@@ -58,8 +76,9 @@ def read_shift_factors(path, columns: Mapping | None = None, units: Mapping | No
     else:
         raise InputError(path, f"no log10_aT or aT column (columns: {sorted(table.columns)})")
     std = numeric(table, std_name, "std") if std_name else np.full(T.size, np.nan)
-    if T.size < 2 or np.unique(T).size != T.size:
+    if T.size < 2:
         raise InputError(path, "need at least two shift factors at distinct temperatures")
+    checks.check_shift_factors(path, T, log10a, table.rows)
     order = np.argsort(T)
     return pd.DataFrame(
         {

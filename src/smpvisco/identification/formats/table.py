@@ -30,7 +30,10 @@ import pandas as pd
 
 from smpvisco.core.errors import InputError
 
-_HEADER_CELL = re.compile(r"^\s*(?P<name>[^\[\]]*?)\s*(?:\[(?P<unit>[^\[\]]*)\])?\s*$")
+# ``name [unit]`` or ``name (unit)`` (the parenthesis after a space: ``E(t)`` is a name)
+_HEADER_CELL = re.compile(
+    r"^\s*(?P<name>[^\[\]]*?)\s*(?:\[(?P<unit>[^\[\]]*)\]|\s\((?P<punit>[^()]*)\))?\s*$"
+)
 
 
 # A cell quoted in a message is cut to this many characters: a corrupt export can hold
@@ -361,6 +364,28 @@ class TextTable:
     cells: dict = field(default_factory=dict)
 
 
+def _cr_only(path: Path) -> bool:
+    """Lines ended by CR alone (classic Mac, some instrument PCs): no LF in the first block."""
+    with _open(path) as handle:
+        head = handle.read(1 << 16)
+    return b"\r" in head and b"\n" not in head
+
+
+def _read_cr_only(path: Path, delimiter: str, choose, chunk_rows):
+    """The table of a CR-only file, read from a copy with LF line ends (line numbers and
+    bytes otherwise the same); messages name the original file."""
+    import tempfile
+
+    data = _read_bytes(path).replace(b"\r", b"\n")
+    with tempfile.TemporaryDirectory() as folder:
+        copy = Path(folder) / path.name
+        copy.write_bytes(data)
+        try:
+            return read_text_table(copy, delimiter, choose, chunk_rows)
+        except InputError as exc:
+            raise InputError(path, exc.problem, exc.where) from None
+
+
 def read_text_table(path: Path, delimiter: str, choose, chunk_rows: int | None = None) -> TextTable:
     """Read ``path``; ``choose(names, units, comments)`` returns the numeric and the text
     columns to parse (and may raise on a bad header) before any cell is read.
@@ -370,6 +395,8 @@ def read_text_table(path: Path, delimiter: str, choose, chunk_rows: int | None =
     once, so memory holds the parsed columns and one chunk, never the file; anything else
     goes through a line-by-line reader that names the bad row.
     """
+    if _cr_only(path):
+        return _read_cr_only(path, delimiter, choose, chunk_rows)
     chunk_rows = chunk_rows or CHUNK_ROWS
     head = _read_head(path)
     names, units = _parse_header(path, head.header, delimiter, head.header_row)
@@ -408,7 +435,8 @@ def _parse_header(path: Path, header: str, delimiter: str, header_row: int):
                 where=f"row {header_row}, column {k + 1}",
             )
         names.append(match["name"].strip().lower())
-        units.append(match["unit"].strip() if match["unit"] is not None else None)
+        unit = match["unit"] if match["unit"] is not None else match["punit"]
+        units.append(unit.strip() if unit is not None else None)
     seen = set()
     for name in names:
         if name in seen:

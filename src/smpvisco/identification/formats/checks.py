@@ -71,7 +71,16 @@ def check_modulus(source, values, rows, column: str) -> None:
             f"{MAX_MODULUS_MPA:.0e} MPa): wrong unit?",
             where=f"row {rows[k]}",
         )
-    take = np.flatnonzero(finite)
+    check_jumps(source, values, rows, column)
+
+
+def check_jumps(source, values, rows, column: str) -> None:
+    """Refuse a positive quantity (MPa) that jumps by more than :data:`MAX_JUMP_DECADES`
+    between neighbouring rows (in the order given; values not positive, not finite or above
+    :data:`MAX_MODULUS_MPA` are skipped)."""
+    values = np.asarray(values, dtype=float)
+    # values out of range are refused as such, by the range checks
+    take = np.flatnonzero(np.isfinite(values) & (values > 0) & (values <= MAX_MODULUS_MPA))
     if take.size > 1:
         steps = np.abs(np.diff(np.log10(values[take])))
         jump = np.flatnonzero(steps > MAX_JUMP_DECADES)
@@ -80,8 +89,8 @@ def check_modulus(source, values, rows, column: str) -> None:
             factor = values[k] / values[take[jump[0]]]
             raise InputError(
                 source,
-                f"modulus in column {column!r} jumps by a factor {factor:.3g} from the row "
-                f"before: a unit change inside the file?",
+                f"{column} jumps by a factor {factor:.3g} from the row before: a unit change "
+                "inside the file?",
                 where=f"row {rows[k]}",
             )
 
@@ -177,7 +186,7 @@ def check_isotherms(isotherms, tolerance_C: float, what: str = "segment") -> lis
             f"{describe(out)}, does not overlap its neighbour"
             + ("s" if len(others) > 1 else "")
             + " ("
-            + "; ".join(f"{describe(o)} of {o.source}" for o in others)
+            + "; ".join(describe(o) for o in others)
             + "): a scale or unit error? Shifting needs an overlap",
         )
     return list(errors.values())
@@ -189,24 +198,35 @@ def check_shift_factors(source, temperature_C, log10_aT, rows) -> None:
     log_a = np.asarray(log10_aT, dtype=float)
     check_axis(source, T, rows, "temperature", "degC")
     order = np.argsort(T)
-    rising = np.flatnonzero(np.diff(log_a[order]) >= 0)
+    a = log_a[order]
+    rising = np.flatnonzero(np.diff(a) >= 0)
     if rising.size:
-        j = order[rising[0]]
-        k = order[rising[0] + 1]
+        i = int(rising[0])
+        # the point out of line: the one whose removal leaves its neighbours decreasing
+        blame = i if i > 0 and a[i - 1] > a[i + 1] else i + 1
+        other = i + 1 if blame == i else i
+        k, j = order[blame], order[other]
         raise InputError(
             source,
-            f"log10 aT = {log_a[k]:.4g} at {T[k]:.4g} degC is not below {log_a[j]:.4g} at "
-            f"{T[j]:.4g} degC (rows {rows[k]} and {rows[j]}): shift factors decrease with "
-            "temperature",
+            f"log10 aT = {log_a[k]:.4g} at {T[k]:.4g} degC is out of line with "
+            f"{log_a[j]:.4g} at {T[j]:.4g} degC (rows {rows[k]} and {rows[j]}): shift "
+            "factors decrease with temperature",
             where=f"row {rows[k]}",
         )
 
 
-def raise_collected(errors, what: str = "dataset") -> None:
-    """One InputError whose lines are one per file (the first line names the first file)."""
+def raise_collected(errors) -> None:
+    """Raise the problems found, one line per file: the first leads the message (its first
+    line names a file and a place), the others follow one per line, as the segment
+    reader lists them."""
     if not errors:
         return
+    first = errors[0]
     if len(errors) == 1:
-        raise errors[0]
-    rest = "\n".join(str(e) for e in errors[1:])
-    raise InputError(errors[0].source, f"{errors[0].problem}\n{rest}", errors[0].where)
+        raise first
+    listing = "\n  ".join(str(e) for e in errors[1:])
+    raise InputError(
+        first.source,
+        f"{first.problem} [1 of {len(errors)} problems; the others:\n  {listing}]",
+        where=first.where,
+    )

@@ -107,7 +107,12 @@ def _split(line: str, delimiter: str) -> list:
     if delimiter == "aligned":
         fields = _ALIGNED_FIELD.findall(line)
         return [f[1:-1].strip() if f.startswith('"') and f.endswith('"') else f for f in fields]
-    return [c.strip() for c in next(csv.reader([line], delimiter=delimiter, skipinitialspace=True))]
+    limit = csv.field_size_limit(max(len(line) + 1, 131072))  # a corrupt export's huge cell
+    try:
+        fields = next(csv.reader([line], delimiter=delimiter, skipinitialspace=True))
+    finally:
+        csv.field_size_limit(limit)
+    return [c.strip() for c in fields]
 
 
 def _is_number(text: str) -> bool:
