@@ -923,19 +923,8 @@ MASTER_GOOD = [
 ]
 
 
-# Cases the readers do not meet yet (the work list while the readers are rebuilt).
-TODO: set = set()
-
-
 def _params(cases):
-    return [
-        pytest.param(
-            c,
-            id=c.name,
-            marks=[pytest.mark.xfail(strict=True, reason="to do")] if c.name in TODO else [],
-        )
-        for c in cases
-    ]
+    return [pytest.param(c, id=c.name) for c in cases]
 
 
 # --------------------------------------------------------------------------- segments

@@ -30,6 +30,7 @@ from smpvisco.core.provenance import sha256_file
 
 sys.path.insert(0, str(Path(__file__).parent))
 import test_corpus as corpus  # noqa: E402
+import test_corpus_formats as formats_corpus  # noqa: E402
 from test_browser import (  # noqa: E402
     assert_injected_errors_caught,
     check_report,
@@ -73,6 +74,42 @@ def test_bad_input_stops_the_run_before_any_output(tmp_path, name):
     lines = [line for line in text.splitlines() if line.startswith("InputError: ")]
     assert len(lines) == 1, text[-3000:]  # once, not twice
     assert case.where in lines[0] and "Traceback" not in text, text[-3000:]
+    assert not _files(workdir / "results"), _files(workdir / "results")
+
+
+# The cases of tests/test_corpus_formats.py that used to run to a wrong card or stop late,
+# after files were written, or blame results/segments/segments.csv instead of the raw file.
+FORMATS_SAMPLE = (
+    "seg: half its rows in Pa under an MPa header",
+    "seg: time in ms under an s header",
+    "freq: millipascal",
+    "freq: sweep scaled x1e-3 overlaps no neighbour",
+    "shift: text cell",
+    "shift: factors with a jump (not decreasing with T)",
+    "master: duplicated time",
+    "config: missing shift_factors file",
+    "config: temperature_sweep is a folder",
+)
+
+
+@pytest.mark.parametrize("name", FORMATS_SAMPLE)
+def test_bad_table_input_stops_the_run_before_any_output(tmp_path, name):
+    cases = formats_corpus.SEG_BAD + formats_corpus.BAD
+    case = next(c for c in cases if c.name == name)
+    base = corpus._base if name.startswith("seg:") else formats_corpus._base
+    work, config = base(tmp_path)
+    config = copy.deepcopy(config)
+    case.mutate(work, config)
+    override = tmp_path / "case.yaml"
+    override.write_text(yaml.safe_dump(config))
+    workdir = make_workdir(tmp_path / "run")
+    out = snakemake(workdir, "--configfile", CI_CONFIG, str(override), check=False)
+    text = out.stdout + out.stderr
+    assert out.returncode != 0
+    lines = [line for line in text.splitlines() if line.startswith("InputError: ")]
+    assert len(lines) == 1, text[-3000:]
+    assert case.where in lines[0] and str(work) in lines[0], lines[0]
+    assert "Traceback" not in text, text[-3000:]
     assert not _files(workdir / "results"), _files(workdir / "results")
 
 
