@@ -108,7 +108,9 @@ def test_bad_table_input_stops_the_run_before_any_output(tmp_path, name):
     assert out.returncode != 0
     lines = [line for line in text.splitlines() if line.startswith("InputError: ")]
     assert len(lines) == 1, text[-3000:]
-    assert case.where in lines[0] and str(work) in lines[0], lines[0]
+    # the raw file by its path, or the config key
+    assert case.where in lines[0], lines[0]
+    assert str(work) in lines[0] or lines[0].startswith("InputError: config:"), lines[0]
     assert "Traceback" not in text, text[-3000:]
     assert not _files(workdir / "results"), _files(workdir / "results")
 
