@@ -113,7 +113,7 @@ def main() -> None:
     args = parser.parse_args()
     clock = _Clock()
     _install(clock)
-    print(f"{'dataset':40s} {'inputs checked (s CPU)':>24s} {'shared validation (s CPU)':>27s}")
+    print(f"{'dataset':44s} {'inputs checked (s CPU)':>24s} {'shared validation (s CPU)':>27s}")
     worst = 0.0
     for name in CONFIGS:
         config = _config(name)
@@ -130,7 +130,7 @@ def main() -> None:
             totals.append(time.process_time() - start)
             shared.append(clock.seconds)
         worst = max(worst, min(shared))
-        print(f"{name:40s} {min(totals):24.3f} {min(shared):27.4f}")
+        print(f"{name:44s} {min(totals):24.3f} {min(shared):27.4f}")
     print(f"largest shared validation: {worst:.4f} s CPU (target < 1 s); best of {args.repeats}")
 
 
