@@ -149,7 +149,7 @@ def _group(table, temps: dict, columns, tolerance) -> np.ndarray:
         order = {k: j for j, k in enumerate(sorted(first, key=first.get))}
         return np.array([f"{stem}_{order[k] + 1}" for k in keys], dtype=object)
     if temps["setpoint"] is not None:
-        return np.full(len(table.rows), stem, dtype=object)  # one sweep per file
+        return np.full(len(table.rows), f"{stem}_1", dtype=object)  # one sweep per file
     T = temps["used"]
     order = np.argsort(T, kind="stable")
     labels = np.empty(T.size, dtype=object)
