@@ -963,6 +963,27 @@ SEG_BAD = [
         "jumps",
     ),
 ]
+
+
+def _long_in_pa_from(line):
+    def fn(lines):
+        for k in range(line - 1, len(lines)):
+            cells = lines[k].split(",")
+            cells[2] = repr(float(cells[2]) * 1e6)
+            lines[k] = ",".join(cells)
+
+    return fn
+
+
+SEG_BAD.append(
+    Case(
+        "long: rows in Pa from the middle of a segment on",
+        "long",
+        seg_corpus.long_edit(_long_in_pa_from(60)),
+        "row 60",
+        "jumps",
+    )
+)
 SEG_GOOD = [
     Case("seg: CR-only line ends", "segment", replace_bytes(SEG, b"\n", b"\r")),
     Case(
@@ -1005,7 +1026,8 @@ def test_bad_segment_input_is_refused_on_the_first_line(tmp_path, case):
         seg_corpus._run(work, config, config_changed=False)
     first = str(err.value).splitlines()[0]
     assert re.search(case.problem, first) and case.where in first, first
-    assert str(work / SEG) in first, first  # the raw file, not results/segments/segments.csv
+    raw = work / ("long.csv" if case.kind == "long" else SEG)
+    assert str(raw) in first, first  # the raw file, not results/segments/segments.csv
 
 
 @pytest.mark.parametrize("case", _params(SEG_GOOD))

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from smpvisco.core.errors import InputError
+from smpvisco.identification.formats import checks
 from smpvisco.identification.formats.segments import ColumnOptions, RawSegment, map_columns
 from smpvisco.identification.formats.table import (
     CHUNK_ROWS,
@@ -105,13 +106,16 @@ def _long_segment(path, label, values, rows, part: slice, mapping) -> RawSegment
     time, rows = values["time"][part], rows[part]
     order = sort_by_time(path, time, rows, what=f"time of segment {excerpt(label)}")
     take = slice(None) if order is None else order
+    modulus, rows = values["modulus"][part][take], rows[take]
+    # a modulus jumping by decades between neighbouring times: a unit change in the file
+    checks.check_jumps(path, modulus, rows, f"modulus of segment {excerpt(label)}")
     return RawSegment(
         source=str(path),
         segment=segment_label(label),
         time_s=time[take],
         temperature_C=values["temperature"][part][take],
-        rows=rows[take],
-        modulus_MPa=values["modulus"][part][take],
+        rows=rows,
+        modulus_MPa=modulus,
         metadata={"segment_id": str(label)},
         ignored_columns=tuple(mapping["ignored"]),
         time_sorted=order is not None,
