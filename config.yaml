@@ -55,7 +55,7 @@ uncertainty:
     strip_replicates: 10      # of them, run through the temperature-memory protocols (T10)
     truths: fixed             # fixed: every realisation the shipped truth (new noise) | ensemble: its own truth
     # ensemble only: realisation k's truth drawn around the shipped one from
-    # default_rng([seed, k]) (smpvisco.synthetic.virtual.perturbed_truth). Spreads of one
+    # default_rng([seed, k]) (smpvisco.synthetic.truth_ensemble.perturbed_truth). Spreads of one
     # specimen-to-specimen scatter, chosen before any run, small enough that every member
     # stays a Nafion-like specimen of this protocol: the alpha centre moves by 0.5 decade
     # SD, about 3 degC of glass transition at the shift's -0.18 decade/degC near 100 degC,

@@ -42,7 +42,7 @@ from skfem import (
 from smpvisco.fe.assembly import deformation_gradient
 from smpvisco.fe.driver import build_membrane
 from smpvisco.fe.newton import Factorization, newton
-from smpvisco.synthetic import virtual
+from smpvisco.synthetic import truth_file, truth_response
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -129,8 +129,8 @@ def main(argv=None):
     parser.add_argument("--terms", type=int, default=27)
     args = parser.parse_args(argv)
     config = yaml.safe_load((ROOT / "config.yaml").read_text())
-    card = virtual.dense_prony(
-        virtual.load_truth(ROOT / "data/reference/virtual_nafion.yaml"), args.terms
+    card = truth_response.dense_prony(
+        truth_file.load_truth(ROOT / "data/reference/virtual_nafion.yaml"), args.terms
     )
     card["G_eq"], card["kappa"] = config["paper"]["G_eq"], config["paper"]["kappa"]
     problem, _, _, _ = build_membrane(config["membrane"], card, args.mesh)

@@ -31,7 +31,7 @@ iteration (wall, and CPU summed over the threads), the ratios, and whether the c
 temperatures are bitwise those of the first thread count.
 
 The material is a Prony series built here from the virtual truth
-(``smpvisco.synthetic.virtual.dense_prony`` with ``--terms`` log-uniform terms over the
+(``smpvisco.synthetic.truth_response.dense_prony`` with ``--terms`` log-uniform terms over the
 truth's spectral range, G_eq and kappa from the paper's values in config.yaml ``paper:``)
 and the truth's shift function (eq. 10); the pipeline later feeds the identified prony.json.
 
@@ -69,7 +69,7 @@ from smpvisco.fe.problem import Problem
 from smpvisco.fe.stepping import FESolveError, run_protocol
 from smpvisco.mechanics import kernel
 from smpvisco.mechanics.material import ViscoelasticMaterial
-from smpvisco.synthetic import virtual
+from smpvisco.synthetic import truth_file, truth_response
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -83,8 +83,8 @@ STUDY_MESHES = {
 
 
 def material_card(terms: int, paper: dict) -> dict:
-    spec = virtual.load_truth(ROOT / "data/reference/virtual_nafion.yaml")
-    card = virtual.dense_prony(spec, terms)
+    spec = truth_file.load_truth(ROOT / "data/reference/virtual_nafion.yaml")
+    card = truth_response.dense_prony(spec, terms)
     card["G_eq"] = float(paper["G_eq"])
     card["kappa"] = float(paper["kappa"])
     return card

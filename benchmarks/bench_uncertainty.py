@@ -26,8 +26,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import yaml  # noqa: E402
 
-from smpvisco.analysis import bootstrap as bs  # noqa: E402
-from smpvisco.analysis.strip_bands import strip_predictions  # noqa: E402
+from smpvisco.analysis.uncertainty import card_references, replicate_predictions, replicate_runs  # noqa: E402
+from smpvisco.analysis.uncertainty.strip_bands import strip_predictions  # noqa: E402
 from smpvisco.identification.chain import identify, master_curve_arrays  # noqa: E402
 from smpvisco.identification.ingest import load_dataset  # noqa: E402
 from smpvisco.mechanics.protocols import protocols_from_config  # noqa: E402
@@ -52,7 +52,7 @@ def main(argv=None) -> None:
     segments, report = load_dataset(ROOT / config["dataset"]["path"], "segments", options)
     base = identify(segments, config)
     log10_t, log10_E = master_curve_arrays(base)
-    grid = bs.PredictionGrid.from_config(config, (log10_t.min(), log10_t.max()))
+    grid = replicate_predictions.PredictionGrid.from_config(config, (log10_t.min(), log10_t.max()))
     recovery = config["recovery"]
     settings = {
         "step_control": recovery.get("step_control", {}),
@@ -65,18 +65,18 @@ def main(argv=None) -> None:
     n = args.replicates
 
     draws, t_ident = cpu(
-        lambda: bs.run_replicates(
+        lambda: replicate_runs.run_replicates(
             segments, report, config, grid.log10_t, range(n), seed=config["uncertainty"]["seed"]
         )
     )
-    _, t_sweep = cpu(lambda: [bs.with_sweep(d, grid) for d in draws])
+    _, t_sweep = cpu(lambda: [replicate_predictions.with_sweep(d, grid) for d in draws])
     _, t_strips = cpu(lambda: [strip_predictions(d["card"], protocols, settings) for d in draws])
     per = {"identification": t_ident / n, "sweep": t_sweep / n, "strips": t_strips / n}
 
     master = (log10_t, log10_E, base.shift.shift_function, base.poly)
     factor = config["uncertainty"]["refined_terms_factor"]
-    refined, t_refined = cpu(lambda: bs.refined_card(*master, config, factor))
-    least_squares, t_lsq = cpu(lambda: bs.least_squares_card(*master, config))
+    refined, t_refined = cpu(lambda: card_references.refined_card(*master, config, factor))
+    least_squares, t_lsq = cpu(lambda: card_references.least_squares_card(*master, config))
     others = (refined, least_squares)
     _, t_other_strips = cpu(
         lambda: [strip_predictions(c.to_dict(), protocols, settings) for c in others]

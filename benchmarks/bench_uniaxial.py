@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from smpvisco.analysis.recovery import (
+from smpvisco.analysis.claims.recovery import (
     heating_curve,
     merge_temperature,
     recovery_metrics,

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import yaml
 
-from smpvisco.analysis.recovery import recovery_metrics
+from smpvisco.analysis.claims.recovery import recovery_metrics
 from smpvisco.identification import spectrum as sp
 from smpvisco.identification.ingest import load_dataset
 from smpvisco.identification.prony import equilibrium_modulus, prony_from_config

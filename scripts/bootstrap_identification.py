@@ -5,7 +5,9 @@ import json
 
 import pandas as pd
 
-from smpvisco.analysis.bootstrap import ReplicateModel, reduced_times, run_replicates
+from smpvisco.analysis.uncertainty.replicate_noise import ReplicateModel
+from smpvisco.analysis.uncertainty.replicate_predictions import reduced_times
+from smpvisco.analysis.uncertainty.replicate_runs import run_replicates
 from smpvisco.core.io import atomic_write_json
 from smpvisco.core.provenance import pipeline_step
 

@@ -7,7 +7,9 @@ import pandas as pd
 
 from smpvisco.core.io import atomic_write_json, atomic_write_text
 from smpvisco.core.provenance import pipeline_step, run_manifest
-from smpvisco.reporting.report import ReportInputs, build_report, modelling_choices
+from smpvisco.reporting.choices_section import modelling_choices
+from smpvisco.reporting.report import build_report
+from smpvisco.reporting.report_inputs import ReportInputs
 from smpvisco.reporting.uncertainty_section import claim_band_metrics
 
 

@@ -5,7 +5,7 @@ import sys
 
 import pandas as pd
 
-from smpvisco.analysis.tolerances import failed, format_table
+from smpvisco.analysis.checks.tolerances import failed, format_table
 
 frame = pd.read_csv(snakemake.input.table)
 table = format_table(frame)

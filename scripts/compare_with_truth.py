@@ -4,15 +4,15 @@ import json
 
 import pandas as pd
 
-from smpvisco.analysis import evaluation
+from smpvisco.analysis.checks import evaluation
 from smpvisco.core.io import atomic_write_json
 from smpvisco.core.provenance import pipeline_step
 from smpvisco.identification.prony import PronySeries
 from smpvisco.identification.shift import ShiftFunction
-from smpvisco.synthetic import virtual
+from smpvisco.synthetic import truth_file
 
 with pipeline_step(snakemake) as log:
-    spec = virtual.load_truth(snakemake.input.truth)
+    spec = truth_file.load_truth(snakemake.input.truth)
     series = PronySeries.load_json(snakemake.input.prony)
     shift_fit = json.loads(open(snakemake.input.shift_fit).read())
     master = pd.read_csv(snakemake.input.master_curve)

@@ -1,6 +1,10 @@
 """Snakemake adapter: one noise realisation of the virtual specimen, its bands vs the truth."""
 
-from smpvisco.analysis.coverage import realisation, realisation_seeds, realisation_truth
+from smpvisco.analysis.uncertainty.coverage_realisations import (
+    realisation,
+    realisation_seeds,
+    realisation_truth,
+)
 from smpvisco.core.io import atomic_write_json
 from smpvisco.core.provenance import pipeline_step
 from smpvisco.mechanics.protocols import protocols_from_config

@@ -4,7 +4,11 @@ import json
 
 import pandas as pd
 
-from smpvisco.analysis.coverage import coverage_metrics, coverage_table, dispersion_table
+from smpvisco.analysis.uncertainty.coverage_tables import (
+    coverage_metrics,
+    coverage_table,
+    dispersion_table,
+)
 from smpvisco.core.io import atomic_write_csv, atomic_write_json
 from smpvisco.core.provenance import pipeline_step
 

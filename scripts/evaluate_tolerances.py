@@ -1,6 +1,6 @@
 """Snakemake adapter: evaluate tests/tolerances.yaml on the current artifacts."""
 
-from smpvisco.analysis.tolerances import (
+from smpvisco.analysis.checks.tolerances import (
     evaluate,
     format_table,
     load_checks,

@@ -5,7 +5,11 @@ import json
 
 import pandas as pd
 
-from smpvisco.analysis.membrane_bands import membrane_bands, membrane_predictions, resolution
+from smpvisco.analysis.uncertainty.membrane_bands import (
+    membrane_bands,
+    membrane_predictions,
+    resolution,
+)
 from smpvisco.core.io import atomic_write_json
 from smpvisco.core.provenance import pipeline_step
 

@@ -6,7 +6,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import pandas as pd
 
-from smpvisco.analysis.mesh_convergence import (
+from smpvisco.analysis.studies.mesh_convergence import (
     convergence_summary,
     convergence_table,
     matching_mesh,

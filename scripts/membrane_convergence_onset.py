@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from smpvisco.analysis.onset_sensitivity import default_run_onsets, onset_rows
+from smpvisco.analysis.studies.onset_sensitivity import default_run_onsets, onset_rows
 from smpvisco.core.io import atomic_write_csv
 from smpvisco.core.provenance import pipeline_step
 

@@ -2,7 +2,7 @@
 the discretisation reference, and for a staircase card the least-squares card, the model
 form), the references of the membrane's total bands."""
 
-from smpvisco.analysis.bootstrap import reference_cards_of_run
+from smpvisco.analysis.uncertainty.card_references import reference_cards_of_run
 from smpvisco.core.io import atomic_write_json
 from smpvisco.core.provenance import pipeline_step
 

@@ -5,7 +5,7 @@ import json
 
 import pandas as pd
 
-from smpvisco.analysis.recovery_claims import evaluate_claims, flat_metrics, run_comparison
+from smpvisco.analysis.claims.recovery_claims import evaluate_claims, flat_metrics, run_comparison
 from smpvisco.core.io import atomic_write_csv, atomic_write_json
 from smpvisco.core.labels import MODEL_LABEL, VIRTUAL_LABEL
 from smpvisco.core.provenance import pipeline_step

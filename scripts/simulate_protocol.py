@@ -6,7 +6,7 @@ experiment (rule simulate_virtual_experiment), a dense Prony discretisation of t
 
 from dataclasses import replace
 
-from smpvisco.analysis.recovery_claims import run_metrics
+from smpvisco.analysis.claims.recovery_claims import run_metrics
 from smpvisco.core.io import atomic_write_csv, atomic_write_json
 from smpvisco.core.labels import MODEL_LABEL, VIRTUAL_LABEL
 from smpvisco.core.provenance import add_timings, pipeline_step
@@ -14,13 +14,13 @@ from smpvisco.identification.prony import PronySeries
 from smpvisco.mechanics.material import ViscoelasticMaterial
 from smpvisco.mechanics.protocols import protocols_from_config
 from smpvisco.mechanics.uniaxial import StepControl, run_protocol
-from smpvisco.synthetic import virtual
+from smpvisco.synthetic import truth_file, truth_response
 
 with pipeline_step(snakemake) as log:
     if "truth" in snakemake.input.keys():
-        spec = virtual.load_truth(snakemake.input.truth)
+        spec = truth_file.load_truth(snakemake.input.truth)
         series = PronySeries.from_dict(
-            virtual.dense_prony(spec, snakemake.params.n_branches), snakemake.input.truth
+            truth_response.dense_prony(spec, snakemake.params.n_branches), snakemake.input.truth
         )
         label = VIRTUAL_LABEL
     else:

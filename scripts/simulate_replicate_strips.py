@@ -2,7 +2,7 @@
 
 import json
 
-from smpvisco.analysis.strip_bands import strip_predictions
+from smpvisco.analysis.uncertainty.strip_bands import strip_predictions
 from smpvisco.core.io import atomic_write_json
 from smpvisco.core.provenance import pipeline_step
 from smpvisco.mechanics.protocols import protocols_from_config

@@ -4,8 +4,8 @@ route, run through the same protocols)."""
 
 import json
 
-from smpvisco.analysis.bootstrap import reference_cards_of_run
-from smpvisco.analysis.strip_bands import (
+from smpvisco.analysis.uncertainty.card_references import reference_cards_of_run
+from smpvisco.analysis.uncertainty.strip_bands import (
     strip_band_metrics,
     strip_bands,
     strip_predictions,

@@ -1,10 +1,10 @@
-"""Snakemake adapter: the N study (smpvisco.analysis.n_study) against the virtual experiment,
-or against the finest N when no truth is configured."""
+"""Snakemake adapter: the N study (smpvisco.analysis.studies.n_study) against the virtual
+experiment, or against the finest N when no truth is configured."""
 
 import pandas as pd
 
-from smpvisco.analysis.n_study import Identification, StudyRuns, n_study
-from smpvisco.analysis.recovery_claims import n_study_summary
+from smpvisco.analysis.claims.recovery_claims import n_study_summary
+from smpvisco.analysis.studies.n_study import Identification, StudyRuns, n_study
 from smpvisco.core.io import atomic_write_csv, atomic_write_json
 from smpvisco.core.labels import VIRTUAL_LABEL
 from smpvisco.core.provenance import add_timings, pipeline_step

@@ -6,8 +6,8 @@ import json
 import numpy as np
 import pandas as pd
 
-from smpvisco.analysis.bootstrap import reference_cards_of_run
-from smpvisco.analysis.strip_bands import map_protocols, map_table, map_with_bands
+from smpvisco.analysis.uncertainty.card_references import reference_cards_of_run
+from smpvisco.analysis.uncertainty.strip_bands import map_protocols, map_table, map_with_bands
 from smpvisco.core.io import atomic_write_csv
 from smpvisco.core.provenance import pipeline_step
 

@@ -3,14 +3,10 @@ their metrics."""
 
 import json
 
-from smpvisco.analysis.bootstrap import (
-    PredictionGrid,
-    band_metrics,
-    bands,
-    reference_cards_of_run,
-    with_sweep,
-    with_total_bands,
-)
+from smpvisco.analysis.uncertainty.card_references import reference_cards_of_run
+from smpvisco.analysis.uncertainty.percentile_bands import band_metrics, bands
+from smpvisco.analysis.uncertainty.replicate_predictions import PredictionGrid, with_sweep
+from smpvisco.analysis.uncertainty.total_bands import with_total_bands
 from smpvisco.core.io import atomic_write_json
 from smpvisco.core.provenance import pipeline_step
 from smpvisco.identification.prony import PronySeries

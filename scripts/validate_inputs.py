@@ -1,6 +1,6 @@
 """Snakemake adapter: read every input of the run and write the stamp the other jobs need."""
 
-from smpvisco.analysis.inputs import validate_run_inputs
+from smpvisco.analysis.checks.inputs import validate_run_inputs
 from smpvisco.core.io import atomic_write_json
 from smpvisco.core.provenance import pipeline_step
 

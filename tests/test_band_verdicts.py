@@ -1,4 +1,5 @@
-"""The "paper value inside the 95 % band" verdict on hand-made bands (analysis.band_verdicts)."""
+"""The "paper value inside the 95 % band" verdict on hand-made bands
+(analysis.claims.band_verdicts)."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ import math
 
 import pytest
 
-from smpvisco.analysis import band_verdicts as bv
+from smpvisco.analysis.claims import band_verdicts as bv
 
 # a noise band and, around it, a total band (noise + the card's error)
 ENTRY = {

@@ -1,4 +1,4 @@
-"""Tests of smpvisco.analysis.bootstrap: the noise model, the seeds, the bands, and the
+"""Tests of smpvisco.analysis.uncertainty: the noise model, the seeds, the bands, and the
 discretisation error, against hand-built cases and the virtual specimen's truth."""
 
 from __future__ import annotations
@@ -12,7 +12,14 @@ import pandas as pd
 import pytest
 import yaml
 
-from smpvisco.analysis import bootstrap as bs
+from smpvisco.analysis.uncertainty import (
+    card_references,
+    percentile_bands,
+    replicate_noise,
+    replicate_predictions,
+    replicate_runs,
+    total_bands,
+)
 from smpvisco.core.errors import InputError
 from smpvisco.identification import spectrum as sp
 from smpvisco.identification.chain import identify, master_curve_arrays
@@ -20,7 +27,7 @@ from smpvisco.identification.ingest import load_dataset
 from smpvisco.identification.noise_model import LN10, NoiseModel
 from smpvisco.identification.shift import ShiftFunction
 from smpvisco.identification.tts import shift_segments
-from smpvisco.synthetic import virtual
+from smpvisco.synthetic import truth_file, truth_response, virtual
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -34,7 +41,9 @@ def shipped():
     )
     base = identify(segments, config)
     log10_t, _ = master_curve_arrays(base)
-    grid = bs.PredictionGrid.from_config(config, (log10_t.min(), log10_t.max()), points=200)
+    grid = replicate_predictions.PredictionGrid.from_config(
+        config, (log10_t.min(), log10_t.max()), points=200
+    )
     return config, segments, report, base, grid
 
 
@@ -65,7 +74,9 @@ def hand_built():
 
 def test_point_noise_is_the_file_noise_over_root_samples():
     segments, report = hand_built()
-    assert bs.sample_noise(segments, report) == pytest.approx([0.02, 0.01, 0.01, 0.0075])
+    assert replicate_noise.sample_noise(segments, report) == pytest.approx(
+        [0.02, 0.01, 0.01, 0.0075]
+    )
 
 
 def test_point_noise_adds_the_absolute_part_at_the_points_modulus():
@@ -74,28 +85,28 @@ def test_point_noise_adds_the_absolute_part_at_the_points_modulus():
     segments, report = hand_built()
     report["segments"][1]["noise_log10E_model"] = noise_entry(0.03, 2.0)
     expected = np.hypot(0.03, [0.04, 0.05]) / LN10 / np.sqrt([9, 16])
-    assert bs.sample_noise(segments, report)[2:] == pytest.approx(expected, rel=1e-12)
+    assert replicate_noise.sample_noise(segments, report)[2:] == pytest.approx(expected, rel=1e-12)
 
 
 def test_missing_noise_estimate_names_the_file():
     segments, report = hand_built()
     report["segments"][1]["noise_log10E_model"] = None
     with pytest.raises(InputError, match="b.csv.*no resampling bin"):
-        bs.sample_noise(segments, report)
+        replicate_noise.sample_noise(segments, report)
     del report["segments"][1]["noise_log10E_model"]
     with pytest.raises(InputError, match="b.csv.*rerun the ingest step"):
-        bs.sample_noise(segments, report)
+        replicate_noise.sample_noise(segments, report)
 
 
 def test_replicate_noise_has_the_stated_distribution():
     segments, report = hand_built()
-    sigma = bs.sample_noise(segments, report)
+    sigma = replicate_noise.sample_noise(segments, report)
     rng = np.random.default_rng(3)
     n = 4000
     z = np.array(
         [
             (
-                np.log10(bs.replicate_segments(segments, sigma, rng)["modulus_MPa"])
+                np.log10(replicate_noise.replicate_segments(segments, sigma, rng)["modulus_MPa"])
                 - np.log10(segments["modulus_MPa"])
             )
             / sigma
@@ -115,15 +126,15 @@ def test_temperature_redraw_is_one_draw_per_segment_with_the_mean_readings_error
     segments, report = hand_built()
     report["segments"][0].update(temperature_sd_C=0.08, n_raw=256)
     report["segments"][1].update(temperature_sd_C=0.05, n_raw=100)
-    se = bs.temperature_noise(segments, report)
+    se = replicate_noise.temperature_noise(segments, report)
     assert se == pytest.approx([0.005, 0.005, 0.005, 0.005])
-    sigma = bs.sample_noise(segments, report)
+    sigma = replicate_noise.sample_noise(segments, report)
     n = 4000
     rng, plain = np.random.default_rng(8), np.random.default_rng(8)
     dT = []
     for _ in range(n):
-        drawn = bs.replicate_segments(segments, sigma, rng, se)
-        without = bs.replicate_segments(segments, sigma, plain)
+        drawn = replicate_noise.replicate_segments(segments, sigma, rng, se)
+        without = replicate_noise.replicate_segments(segments, sigma, plain)
         plain.standard_normal(2)  # keep the two streams aligned
         np.testing.assert_array_equal(drawn["modulus_MPa"], without["modulus_MPa"])
         dT.append(drawn["temperature_C"].to_numpy() - segments["temperature_C"].to_numpy())
@@ -147,7 +158,7 @@ def test_temperature_standard_error_is_the_spread_of_the_measured_temperature():
             segments, report = load_dataset(Path(tmp) / "relaxation", "segments", {})
         first = segments.drop_duplicates("segment")
         measured.append(first["temperature_C"].to_numpy())
-        predicted.append(bs.temperature_noise(first, report))
+        predicted.append(replicate_noise.temperature_noise(first, report))
     spread = np.sqrt(np.mean(np.var(measured, axis=0, ddof=1)))
     model = np.sqrt(np.mean(np.square(predicted)))
     assert spread == pytest.approx(model, rel=0.2)
@@ -160,7 +171,7 @@ def test_replicate_factors_are_carried_to_the_data_temperatures():
     segments, report = hand_built()
     for entry in report["segments"]:
         entry.update(temperature_sd_C=0.1, n_raw=100)
-    model = bs.ReplicateModel.of(segments, report)
+    model = replicate_noise.ReplicateModel.of(segments, report)
     f = ShiftFunction.arrhenius(250e3, 40.0)
     result = SimpleNamespace(shift=SimpleNamespace(shift_function=f))
     prediction = {"segment": ["1", "2"], "temperature_C": [40.01, 59.99], "log10_aT": [0.0, -1.5]}
@@ -175,7 +186,9 @@ def test_replicates_start_from_the_data_shift_which_reproduces_the_data(shipped)
     # the data's own chain factors as the start give the data's factors bit for bit (the
     # scan only chooses Newton's start, and Newton converges to the same root)
     config, segments, report, base, _ = shipped
-    start = bs.ReplicateModel.of(segments, report).replicate_config(config)["mastercurve"]
+    start = replicate_noise.ReplicateModel.of(segments, report).replicate_config(config)[
+        "mastercurve"
+    ]
     again = shift_segments(segments, **start)
     pd.testing.assert_frame_equal(again.factors, base.shift.factors)
 
@@ -192,7 +205,7 @@ def test_a_glassy_replicate_stays_in_the_data_minimum():
         segments, report = load_dataset(Path(tmp) / "relaxation", "segments", {})
     section = {"T_ref": 85.0, "selected_fit": "best"}
     data = shift_segments(segments, **section).factors["log10_aT"].iloc[0]
-    model = bs.ReplicateModel.of(segments, report)
+    model = replicate_noise.ReplicateModel.of(segments, report)
     started = model.replicate_config({"mastercurve": section})["mastercurve"]
     sample, _ = model.draw(np.random.default_rng([11, 2]))
     scanned = shift_segments(sample, **section).factors["log10_aT"].iloc[0]
@@ -203,18 +216,24 @@ def test_a_glassy_replicate_stays_in_the_data_minimum():
 
 def test_replicates_do_not_depend_on_batching(shipped):
     config, segments, report, _, grid = shipped
-    together = bs.run_replicates(segments, report, config, grid.log10_t, range(3), seed=11)
-    split = bs.run_replicates(segments, report, config, grid.log10_t, range(0, 1), seed=11)
-    split += bs.run_replicates(segments, report, config, grid.log10_t, range(1, 3), seed=11)
+    together = replicate_runs.run_replicates(
+        segments, report, config, grid.log10_t, range(3), seed=11
+    )
+    split = replicate_runs.run_replicates(
+        segments, report, config, grid.log10_t, range(0, 1), seed=11
+    )
+    split += replicate_runs.run_replicates(
+        segments, report, config, grid.log10_t, range(1, 3), seed=11
+    )
     assert together == split
 
 
 def test_percentile_bands_on_known_samples():
     replicates = [
-        {key: [float(v)] for key in bs.ARRAY_KEYS} | {"scalars": {"x": float(v)}}
+        {key: [float(v)] for key in percentile_bands.ARRAY_KEYS} | {"scalars": {"x": float(v)}}
         for v in range(101)
     ]
-    band = bs.bands(replicates, levels=(0.9,))
+    band = percentile_bands.bands(replicates, levels=(0.9,))
     # quantile p of the 101 values 0..100 at the position p (101 + 1) (1-based): the
     # 5.1-th value is 4.1, the 96.9-th is 95.9
     assert band["log10_E"]["median"] == [50.0]
@@ -224,7 +243,7 @@ def test_percentile_bands_on_known_samples():
 
 def test_bands_need_two_replicates():
     with pytest.raises(InputError, match="at least 2"):
-        bs.bands([{"scalars": {}}])
+        percentile_bands.bands([{"scalars": {}}])
 
 
 def test_bootstrap_spread_of_shift_factors_matches_the_linearised_uncertainty(shipped):
@@ -237,14 +256,14 @@ def test_bootstrap_spread_of_shift_factors_matches_the_linearised_uncertainty(sh
     about twice the linearised sigma on the shipped data, a finding reported with the
     coverage, not a tolerance to widen."""
     config, segments, report, base, grid = shipped
-    draws = bs.run_replicates(segments, report, config, grid.log10_t, range(40), seed=5)
+    draws = replicate_runs.run_replicates(segments, report, config, grid.log10_t, range(40), seed=5)
     spread = np.std([d["log10_aT"] for d in draws], axis=0, ddof=1)
     factors = base.shift.factors
     T = factors["temperature_C"].to_numpy()
     f = base.shift.shift_function
     slope = (f.log10a(T + 0.01) - f.log10a(T - 0.01)) / 0.02
     first = segments.drop_duplicates("segment").set_index(segments["segment"].unique())
-    se_T = bs.temperature_noise(first.loc[factors["segment"]], report)
+    se_T = replicate_noise.temperature_noise(first.loc[factors["segment"]], report)
     sigma = np.hypot(factors["log10_aT_std"].to_numpy(), slope * se_T)
     below = T < config["mastercurve"]["T_ref"] - 1
     ratio = spread[below] / sigma[below]
@@ -259,31 +278,35 @@ def test_discretisation_error_estimate_matches_the_true_card_error(shipped):
     1.6 either way of the true size; 85 % catches an envelope that misses the ripple."""
     config, _, _, base, grid = shipped
     log10_t, log10_E = master_curve_arrays(base)
-    refined = bs.refined_card(log10_t, log10_E, base.shift.shift_function, base.poly, config, 4)
+    refined = card_references.refined_card(
+        log10_t, log10_E, base.shift.shift_function, base.poly, config, 4
+    )
     assert len(refined.tau) > 3 * len(base.series.tau)
-    estimate = np.asarray(bs.card_difference(base.series, refined, grid)["log10_E"])
-    spec = virtual.load_truth(ROOT / "data/reference/virtual_nafion.yaml")
+    estimate = np.asarray(total_bands.card_difference(base.series, refined, grid)["log10_E"])
+    spec = truth_file.load_truth(ROOT / "data/reference/virtual_nafion.yaml")
     t = 10.0**grid.log10_t
     T_ref = config["mastercurve"]["T_ref"]
     true_error = np.abs(
         np.log10(base.series.relaxation_modulus(t))
-        - np.log10(virtual.relaxation_modulus(spec, t, T=T_ref))
+        - np.log10(truth_response.relaxation_modulus(spec, t, T=T_ref))
     )
     ratio = np.sqrt(np.mean(estimate**2) / np.mean(true_error**2))
     assert 0.8 < ratio < 1.6, ratio
     assert np.mean(estimate >= true_error) > 0.85
-    same = bs.card_difference(base.series, base.series, grid)["log10_E"]
+    same = total_bands.card_difference(base.series, base.series, grid)["log10_E"]
     assert same == [0.0] * len(t)
 
 
 def test_total_band_contains_the_noise_band(shipped):
     config, segments, report, base, grid = shipped
-    draws = bs.run_replicates(segments, report, config, grid.log10_t, range(4), seed=2)
-    draws = [bs.with_sweep(d, grid) for d in draws]
+    draws = replicate_runs.run_replicates(segments, report, config, grid.log10_t, range(4), seed=2)
+    draws = [replicate_predictions.with_sweep(d, grid) for d in draws]
     n = grid.log10_t.size
     discretisation = {"log10_E": np.r_[np.full(n - 1, 0.01), 0.0].tolist()}
     model_form = {"log10_E": np.r_[np.full(n - 1, 0.005), 0.02].tolist()}
-    band = bs.with_total_bands(bs.bands(draws, levels=(0.9,)), discretisation, model_form)
+    band = total_bands.with_total_bands(
+        percentile_bands.bands(draws, levels=(0.9,)), discretisation, model_form
+    )
     lo, hi = np.array(band["log10_E"]["lo_90"]), np.array(band["log10_E"]["hi_90"])
     # widened by the larger of the two errors, point by point (not by their sum)
     widen = np.r_[np.full(n - 1, 0.01), 0.02]
@@ -303,20 +326,20 @@ def test_least_squares_card_is_the_model_form_reference_for_T10_at_155(shipped):
     off. Bounds: the staircase more than 0.5 degC off (it would fail if the error came from
     noise or shift, which this curve does not have); the least-squares card within 0.1 degC
     (5x its measured error, far below the staircase's); the refined card between them."""
-    from smpvisco.analysis.strip_bands import strip_predictions
+    from smpvisco.analysis.uncertainty.strip_bands import strip_predictions
     from smpvisco.identification.prony import prony_from_config
     from smpvisco.identification.shift import ShiftFunction
     from smpvisco.identification.spectrum import fit_log_polynomial
     from smpvisco.mechanics.protocols import protocols_from_config
 
     config, _, _, base, _ = shipped
-    spec = virtual.load_truth(ROOT / "data/reference/virtual_nafion.yaml")
+    spec = truth_file.load_truth(ROOT / "data/reference/virtual_nafion.yaml")
     T_ref = config["mastercurve"]["T_ref"]
     coefficients = list(spec.shift.coefficients)
     coefficients[-1] -= float(spec.shift.log10a(T_ref))  # a(T_ref) = 1, as identified
     shift = ShiftFunction.polynomial(coefficients)
     log10_t, _ = master_curve_arrays(base)
-    log10_E = np.log10(virtual.relaxation_modulus(spec, 10.0**log10_t, T=T_ref))
+    log10_E = np.log10(truth_response.relaxation_modulus(spec, 10.0**log10_t, T=T_ref))
     poly = fit_log_polynomial(log10_t, log10_E, config["spectrum"]["polynomial_order"])
     family = config["protocols"]["temperature_memory"]
     cases = [c for c in family["cases"] if c["name"] == "tme_155"]
@@ -330,11 +353,11 @@ def test_least_squares_card_is_the_model_form_reference_for_T10_at_155(shipped):
     staircase = prony_from_config(
         *master[:3], T_ref, config["prony"], config["spectrum"], poly=poly
     )
-    truth = T10(virtual.dense_prony(spec, config["recovery"]["virtual"]["n_branches"]))
+    truth = T10(truth_response.dense_prony(spec, config["recovery"]["virtual"]["n_branches"]))
     errors = {
         "staircase": T10(staircase.series.to_dict()) - truth,
-        "refined": T10(bs.refined_card(*master, config, 4).to_dict()) - truth,
-        "least_squares": T10(bs.least_squares_card(*master, config).to_dict()) - truth,
+        "refined": T10(card_references.refined_card(*master, config, 4).to_dict()) - truth,
+        "least_squares": T10(card_references.least_squares_card(*master, config).to_dict()) - truth,
     }
     assert errors["staircase"] < -0.5, errors
     assert abs(errors["least_squares"]) < 0.1, errors
@@ -348,7 +371,7 @@ def test_spectrum_band_brackets_the_pipelines_spectrum(shipped):
     both are defined; 12 replicates: a point outside all of them has probability about
     2 / 13 for a calibrated spread, so the check asks for 80 % of the points."""
     config, segments, report, base, grid = shipped
-    draws = bs.run_replicates(segments, report, config, grid.log10_t, range(12), seed=3)
+    draws = replicate_runs.run_replicates(segments, report, config, grid.log10_t, range(12), seed=3)
     stack = np.array([d["log10_H"] for d in draws], dtype=float)
     cfg = config["spectrum"]
     point = sp.log10_cumulative_on(
@@ -362,5 +385,5 @@ def test_spectrum_band_brackets_the_pipelines_spectrum(shipped):
     lo, hi = stack[:, defined].min(axis=0), stack[:, defined].max(axis=0)
     inside = (lo <= point[defined]) & (point[defined] <= hi)
     assert inside.mean() > 0.8, inside.mean()
-    band = bs.bands(draws, levels=(0.9,))
+    band = percentile_bands.bands(draws, levels=(0.9,))
     assert "log10_H" in band and len(band["log10_H"]["median"]) == grid.log10_t.size

@@ -1,4 +1,4 @@
-"""The bootstrap for every card route and input format (smpvisco.analysis.bootstrap,
+"""The bootstrap for every card route and input format (smpvisco.analysis.uncertainty,
 smpvisco.identification.chain): noise estimators against known noise, the replicate draws,
 the reference cards of a least-squares card, and end to end on the example configs
 (the in-memory chain against the workflow's card, bands that contain the card)."""
@@ -15,7 +15,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from smpvisco.analysis import bootstrap as bs
+from smpvisco.analysis.uncertainty import (
+    card_references,
+    replicate_noise,
+    replicate_predictions,
+    replicate_runs,
+)
 from smpvisco.identification.chain import identify
 from smpvisco.identification.master_input import (
     curve_noise,
@@ -96,7 +101,7 @@ def test_sweep_noise_of_the_shipped_sweeps_is_their_modulus_noise():
 
 def test_correlated_pair_has_the_asked_correlation():
     rng = np.random.default_rng(9)
-    a, b = bs.correlated_pair(rng, 200_000, 0.7)
+    a, b = replicate_noise.correlated_pair(rng, 200_000, 0.7)
     # n = 2e5: standard errors 0.002 (std) and 0.001 (correlation)
     assert np.std(a) == pytest.approx(1.0, abs=0.01)
     assert np.std(b) == pytest.approx(1.0, abs=0.01)
@@ -114,13 +119,16 @@ def test_given_shift_factors_are_drawn_with_their_std_and_held_without():
     )
     rng = np.random.default_rng(4)
     draws = np.array(
-        [bs.replicate_factors(factors, rng)["log10_aT"].to_numpy() for _ in range(20000)]
+        [
+            replicate_noise.replicate_factors(factors, rng)["log10_aT"].to_numpy()
+            for _ in range(20000)
+        ]
     )
     assert np.all(draws[:, 1] == 0.0)  # no std: held fixed
     # 20000 draws: the sample std is within 1.5 % (3 standard errors)
     assert np.std(draws[:, 0]) == pytest.approx(0.02, rel=0.015)
     assert np.std(draws[:, 2]) == pytest.approx(0.05, rel=0.015)
-    assert bs.replicate_factors(None, rng) is None
+    assert replicate_noise.replicate_factors(None, rng) is None
 
 
 def test_master_curve_notes_say_whether_the_shift_is_drawn_or_held(tmp_path):
@@ -130,11 +138,11 @@ def test_master_curve_notes_say_whether_the_shift_is_drawn_or_held(tmp_path):
         {},
     )
     given = ROOT / "data/raw/virtual_wlf_master/shift_factors.csv"
-    drawn = bs.ReplicateModel.of(frame, report, "master_curve", given).notes()
+    drawn = replicate_noise.ReplicateModel.of(frame, report, "master_curve", given).notes()
     assert "drawn with their log10_aT_std" in drawn["shift"]
     assert (
         "a(T) = 1 held fixed"
-        in bs.ReplicateModel.of(frame, report, "master_curve").notes()["shift"]
+        in replicate_noise.ReplicateModel.of(frame, report, "master_curve").notes()["shift"]
     )
     without = tmp_path / "factors.csv"
     without.write_text(
@@ -144,7 +152,7 @@ def test_master_curve_notes_say_whether_the_shift_is_drawn_or_held(tmp_path):
             if not line.startswith("#")
         )
     )
-    held = bs.ReplicateModel.of(frame, report, "master_curve", without).notes()
+    held = replicate_noise.ReplicateModel.of(frame, report, "master_curve", without).notes()
     assert "held fixed" in held["shift"]
 
 
@@ -152,7 +160,7 @@ def test_missing_sweep_noise_stops_with_a_message():
     frame, report = ingest_by_format(SWEEPS[:3], {"format": "frequency"}, {})
     del report["noise"]
     with pytest.raises(Exception, match="no sweep noise estimate"):
-        bs.ReplicateModel.of(frame, report, "frequency")
+        replicate_noise.ReplicateModel.of(frame, report, "frequency")
 
 
 @pytest.mark.slow  # the joint shift of 26 sweeps and three cards: about 5 s of CPU
@@ -174,7 +182,7 @@ def test_references_of_a_staircase_card_on_sweeps_use_the_joint_least_squares_ca
     log10_E = shift.master_curve["log10_E"].to_numpy()
     poly = fit_log_polynomial(log10_t, log10_E, config["spectrum"]["polynomial_order"])
     master = (log10_t, log10_E, shift.shift_function, poly)
-    refs = bs.reference_cards(
+    refs = card_references.reference_cards(
         master, config, 4, least_squares=False, master_frequency=shift.master_frequency
     )
     as_card = {**config, "prony_least_squares": {**config["prony_least_squares"], "card": True}}
@@ -291,10 +299,10 @@ def test_bands_are_finite_and_contain_the_card(example):
     bands = json.loads((workdir / "results/uncertainty/bands.json").read_text())
     assert bands["n_replicates"] == 4
     card = PronySeries.load_json(workdir / "results/prony/prony.json")
-    grid = bs.PredictionGrid.from_dict(bands["grid"])
+    grid = replicate_predictions.PredictionGrid.from_dict(bands["grid"])
     own = {
         "log10_E": np.log10(card.relaxation_modulus(10.0**grid.log10_t)),
-        **bs.sweep_predictions(card, grid),
+        **replicate_predictions.sweep_predictions(card, grid),
     }
     for key in ("log10_E", "storage_MPa", "tan_delta"):
         lo = np.asarray(bands[key]["total_lo_95"], dtype=float)
@@ -332,11 +340,11 @@ def test_replicates_do_not_depend_on_batching_for_frequency_sweeps(example, monk
     config = run_config(workdir)
     frame = pd.read_csv(workdir / "results/segments/segments.csv")
     report = json.loads((workdir / "results/segments/ingest_report.json").read_text())
-    log10_t = bs.reduced_times((-2.0, 6.0), 5)
+    log10_t = replicate_predictions.reduced_times((-2.0, 6.0), 5)
     common = {"seed": 11, "dataset_format": dataset_format}
-    whole = bs.run_replicates(frame, report, config, log10_t, range(3), **common)
-    parts = bs.run_replicates(frame, report, config, log10_t, [0, 1], **common)
-    parts += bs.run_replicates(frame, report, config, log10_t, [2], **common)
+    whole = replicate_runs.run_replicates(frame, report, config, log10_t, range(3), **common)
+    parts = replicate_runs.run_replicates(frame, report, config, log10_t, [0, 1], **common)
+    parts += replicate_runs.run_replicates(frame, report, config, log10_t, [2], **common)
     assert json.dumps(whole) == json.dumps(parts)
     assert whole[0]["card"] != whole[1]["card"]  # the replicates do differ
 

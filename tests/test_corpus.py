@@ -25,7 +25,7 @@ import yaml
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
-from smpvisco.analysis.inputs import validate_run_inputs
+from smpvisco.analysis.checks.inputs import validate_run_inputs
 from smpvisco.core.config_rules import schema_error_line
 from smpvisco.core.errors import InputError
 from smpvisco.identification import ingest

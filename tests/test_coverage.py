@@ -1,5 +1,6 @@
-"""Tests of smpvisco.analysis.coverage: the judging of bands against truth, on hand-built
-bands with known answers, and one small realisation end to end."""
+"""Tests of the coverage modules (smpvisco.analysis.uncertainty.coverage_*): the judging of
+bands against truth, on hand-built bands with known answers, and one small realisation end
+to end."""
 
 from __future__ import annotations
 
@@ -9,8 +10,13 @@ import numpy as np
 import pytest
 import yaml
 
-from smpvisco.analysis import bootstrap as bs
-from smpvisco.analysis import coverage as cv
+from smpvisco.analysis.uncertainty import (
+    coverage_judging,
+    coverage_realisations,
+    coverage_statistics,
+    coverage_tables,
+    percentile_bands,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -26,7 +32,7 @@ def band(lo, hi, total_lo=None, total_hi=None):
 
 def test_judge_counts_inside_and_leaves_out_zero_width_bands():
     bands = {"q": band([0.0, 0.0, 1.0], [1.0, 0.0, 2.0], total_lo=[-1, 0, 0], total_hi=[1, 0, 3])}
-    covered = cv.judge(bands, {"q": [0.5, 0.0, 0.5]}, levels=(0.9,))["q"]
+    covered = coverage_judging.judge(bands, {"q": [0.5, 0.0, 0.5]}, levels=(0.9,))["q"]
     assert covered["noise_90"] == [True, None, False]
     assert covered["total_90"] == [True, None, True]
 
@@ -40,12 +46,12 @@ def test_coverage_table_is_the_fraction_over_realisations():
     errors = ([0.1, 0, -0.2], [-0.3, 0, 0.4], [0.0, 0, 0.1])
     for r, error in zip(realisations, errors, strict=True):
         r["point_error"] = {"q": error}
-    (row,) = cv.coverage_table(realisations)
+    (row,) = coverage_tables.coverage_table(realisations)
     assert row["K"] == 3 and row["R"] == 5 and row["points"] == 2
     assert row["coverage_mean"] == pytest.approx((2 / 3 + 1 / 3) / 2)
     assert row["coverage_min"] == pytest.approx(1 / 3)
     assert row["coverage_max"] == pytest.approx(2 / 3)
-    metrics = cv.coverage_metrics([row])
+    metrics = coverage_tables.coverage_metrics([row])
     assert metrics["q_noise_90_mean"] == pytest.approx(0.5)
 
 
@@ -53,10 +59,10 @@ def test_clopper_pearson_matches_its_closed_forms_and_the_binomial_tails():
     from scipy.stats import binom
 
     # k = n and k = 0 have closed forms: lo = (alpha/2)^(1/n), hi = 1 - (alpha/2)^(1/n)
-    assert cv.clopper_pearson(20, 20) == pytest.approx((0.025 ** (1 / 20), 1.0))
-    assert cv.clopper_pearson(0, 50) == pytest.approx((0.0, 1 - 0.025 ** (1 / 50)))
+    assert coverage_statistics.clopper_pearson(20, 20) == pytest.approx((0.025 ** (1 / 20), 1.0))
+    assert coverage_statistics.clopper_pearson(0, 50) == pytest.approx((0.0, 1 - 0.025 ** (1 / 50)))
     # inside, each limit is the p at which the binomial tail beyond k is alpha/2
-    lo, hi = cv.clopper_pearson(16, 20)
+    lo, hi = coverage_statistics.clopper_pearson(16, 20)
     assert binom.sf(15, 20, lo) == pytest.approx(0.025, rel=1e-9)
     assert binom.cdf(16, 20, hi) == pytest.approx(0.025, rel=1e-9)
 
@@ -64,18 +70,20 @@ def test_clopper_pearson_matches_its_closed_forms_and_the_binomial_tails():
 def test_verdicts_of_a_calibrated_90_band_at_K_20():
     # 20/20 (probability 0.9^20 = 0.12 for a calibrated band): outside the range but the
     # exact interval (0.83, 1) contains 0.90
-    row = cv.coverage_row(np.ones((20, 1)), 90)
+    row = coverage_tables.coverage_row(np.ones((20, 1)), 90)
     assert row["covered"] == 20 and row["interval_method"] == "Clopper-Pearson"
     assert row["verdict"].startswith("consistent with 0.90") and "outside 80-97 %" in row["verdict"]
-    assert cv.coverage_row(np.r_[np.ones(16), np.zeros(4)][:, None], 90)["verdict"] == (
-        "inside 80-97 %"
-    )
+    assert coverage_tables.coverage_row(np.r_[np.ones(16), np.zeros(4)][:, None], 90)[
+        "verdict"
+    ] == ("inside 80-97 %")
     # 12/20: interval (0.36, 0.81) excludes 0.90
-    assert cv.coverage_row(np.r_[np.ones(12), np.zeros(8)][:, None], 90)["verdict"] == (
-        "inconsistent"
-    )
+    assert coverage_tables.coverage_row(np.r_[np.ones(12), np.zeros(8)][:, None], 90)[
+        "verdict"
+    ] == ("inconsistent")
     # a 95 % band has no range: only the interval is judged
-    assert cv.coverage_row(np.ones((20, 1)), 95)["verdict"].startswith("consistent with 0.95")
+    assert coverage_tables.coverage_row(np.ones((20, 1)), 95)["verdict"].startswith(
+        "consistent with 0.95"
+    )
 
 
 def test_curve_interval_resamples_realisations_not_points():
@@ -84,7 +92,7 @@ def test_curve_interval_resamples_realisations_not_points():
     # correlated): the interval must be as wide as for 40 binomial trials, not 1200
     per_realisation = rng.random(40) < 0.9
     hits = np.repeat(per_realisation[:, None].astype(float), 30, axis=1)
-    row = cv.coverage_row(hits, 90)
+    row = coverage_tables.coverage_row(hits, 90)
     assert row["interval_method"] == "bootstrap over realisations"
     assert row["covered"] == pytest.approx(per_realisation.sum())
     p = per_realisation.mean()
@@ -102,7 +110,7 @@ def _fake_realisations(rng, *, K, error_sd, bootstrap_sd):
         replicates = (1.0 + bootstrap_sd * rng.standard_normal(10)).tolist()
         # the 90 % half-width of 30 replicate draws at each of the 10 points
         draws = bootstrap_sd * rng.standard_normal((30, 10))
-        lo, hi = np.quantile(draws, [0.05, 0.95], axis=0, method=bs.QUANTILE_METHOD)
+        lo, hi = np.quantile(draws, [0.05, 0.95], axis=0, method=percentile_bands.QUANTILE_METHOD)
         half = (hi - lo) / 2
         out.append(
             {
@@ -119,10 +127,12 @@ def _fake_realisations(rng, *, K, error_sd, bootstrap_sd):
 
 def test_dispersion_ratio_is_one_when_the_bootstrap_spread_is_the_noise_spread():
     rng = np.random.default_rng(4)
-    calibrated = cv.dispersion_table(
+    calibrated = coverage_tables.dispersion_table(
         _fake_realisations(rng, K=400, error_sd=0.01, bootstrap_sd=0.01)
     )
-    under = cv.dispersion_table(_fake_realisations(rng, K=400, error_sd=0.02, bootstrap_sd=0.01))
+    under = coverage_tables.dispersion_table(
+        _fake_realisations(rng, K=400, error_sd=0.02, bootstrap_sd=0.01)
+    )
     # K = 400: the SD's relative standard error is 1 / sqrt(2 * 399) = 3.5 %, the pooled
     # within-realisation spread of 400 is known to 1.5 %: 0.07 is 2 standard errors of
     # the one-point strip row (fixed seed). Without the small-sample scale the half-widths
@@ -138,7 +148,7 @@ def test_dispersion_ratio_is_one_when_the_bootstrap_spread_is_the_noise_spread()
 @pytest.mark.slow
 def test_one_realisation_runs_and_judges_every_quantity():
     config = yaml.safe_load((ROOT / "config.yaml").read_text())
-    result = cv.realisation(
+    result = coverage_realisations.realisation(
         ROOT / "data/reference/virtual_nafion.yaml", config, 123, replicates=3, bootstrap_seed=1
     )
     assert set(result["covered"]) == {"log10_aT", "log10_E", "storage_MPa", "tan_delta"}
@@ -154,17 +164,25 @@ def test_calibrated_percentile_coverage_matches_the_order_statistics():
     # n = 19, 90 %: the quantiles at p (n + 1) fall on order statistics 1 and 19, and a new
     # draw lies between the j-th and (n+1-j)-th of n with probability (n + 1 - 2j) / (n + 1),
     # whatever the distribution: exactly 0.90; 0.004 is 4 Monte Carlo standard errors
-    assert cv.calibrated_percentile_coverage(19, 0.9) == pytest.approx(18 / 20, abs=0.004)
+    assert coverage_statistics.calibrated_percentile_coverage(19, 0.9) == pytest.approx(
+        18 / 20, abs=0.004
+    )
     # n = 39, 95 %: order statistics 1 and 39, exactly 0.95
-    assert cv.calibrated_percentile_coverage(39, 0.95) == pytest.approx(38 / 40, abs=0.004)
+    assert coverage_statistics.calibrated_percentile_coverage(39, 0.95) == pytest.approx(
+        38 / 40, abs=0.004
+    )
     # n = 199, 90 %: order statistics 10 and 190
-    assert cv.calibrated_percentile_coverage(199, 0.9, draws=20_000) == pytest.approx(
+    assert coverage_statistics.calibrated_percentile_coverage(
+        199, 0.9, draws=20_000
+    ) == pytest.approx(
         181 / 200,
         abs=0.009,  # 4 standard errors of 20,000 draws
     )
     # n = 10, 90 %: the positions 0.55 and 10.45 lie outside the draws, the band stops at
     # the extremes (order statistics 1 and 10): 9 / 11, the most 10 draws can give
-    assert cv.calibrated_percentile_coverage(10, 0.9) == pytest.approx(9 / 11, abs=0.004)
+    assert coverage_statistics.calibrated_percentile_coverage(10, 0.9) == pytest.approx(
+        9 / 11, abs=0.004
+    )
 
 
 def test_dispersion_pools_realisations_whose_noise_differs():
@@ -175,7 +193,7 @@ def test_dispersion_pools_realisations_whose_noise_differs():
     rng = np.random.default_rng(5)
     quiet = _fake_realisations(rng, K=400, error_sd=0.01, bootstrap_sd=0.01)
     loud = _fake_realisations(rng, K=400, error_sd=0.03, bootstrap_sd=0.03)
-    for row in cv.dispersion_table(quiet + loud):
+    for row in coverage_tables.dispersion_table(quiet + loud):
         assert row["ratio_median"] == pytest.approx(1.0, abs=0.07), row
 
 
@@ -183,7 +201,7 @@ def test_each_realisation_draws_its_own_replicates():
     # a shared bootstrap seed gives every realisation the same R draws: their bands share
     # one sampling error and the K judgements are not independent
     section = {"seed": 1000, "bootstrap_seed": 7}
-    seeds = [cv.realisation_seeds(section, k) for k in range(50)]
+    seeds = [coverage_realisations.realisation_seeds(section, k) for k in range(50)]
     assert seeds[3] == (1003, 10)
     assert len({noise for noise, _ in seeds}) == len({boot for _, boot in seeds}) == 50
 
@@ -233,8 +251,8 @@ def _bias_records(rng, *, K, bias, widen, truths="fixed"):
 
     Per point: card - truth = bias + z (z standard normal, independent), the noise band
     card +- 1.645 (the calibrated 90 % band of unit noise), the total band widened by
-    ``widen``. Built through :func:`cv.judge` and :func:`cv.band_margins`, as a
-    realisation is.
+    ``widen``. Built through :func:`coverage_judging.judge` and
+    :func:`coverage_judging.band_margins`, as a realisation is.
     """
     bias, widen = np.asarray(bias, dtype=float), np.asarray(widen, dtype=float)
     out = []
@@ -246,8 +264,8 @@ def _bias_records(rng, *, K, bias, widen, truths="fixed"):
             {
                 "truths": truths,
                 "replicates": 30,
-                "covered": cv.judge({"q": band_}, truth, levels=(0.9,)),
-                "margin": cv.band_margins({"q": band_}, truth, levels=(0.9,)),
+                "covered": coverage_judging.judge({"q": band_}, truth, levels=(0.9,)),
+                "margin": coverage_judging.band_margins({"q": band_}, truth, levels=(0.9,)),
                 "point_error": {"q": error.tolist()},
                 "total_error": {"q": widen.tolist()},
             }
@@ -258,12 +276,12 @@ def _bias_records(rng, *, K, bias, widen, truths="fixed"):
 def test_bias_in_noise_sds_classifies_a_constant_bias_and_pure_noise():
     rng = np.random.default_rng(11)
     errors = np.array([0.0, 1.0, 5.0]) + rng.standard_normal((2000, 3))
-    bias = cv.bias_in_noise_sds(errors)
+    bias = coverage_statistics.bias_in_noise_sds(errors)
     # |median| / SD: 0, 1 and 5 with standard errors below 0.03 at K = 2000
     assert bias == pytest.approx([0.0, 1.0, 5.0], abs=0.1)
-    assert list(bias > cv.BIAS_DOMINATED_SD) == [False, False, True]
+    assert list(bias > coverage_statistics.BIAS_DOMINATED_SD) == [False, False, True]
     # a point fixed by construction (the reference segment's shift) is not classified
-    assert np.isnan(cv.bias_in_noise_sds(np.zeros((5, 1))))[0]
+    assert np.isnan(coverage_statistics.bias_in_noise_sds(np.zeros((5, 1))))[0]
 
 
 def test_margin_is_the_bounds_slack_and_zero_exactly_where_covered():
@@ -271,9 +289,9 @@ def test_margin_is_the_bounds_slack_and_zero_exactly_where_covered():
     error, widen = np.array([0.5, -3.0, 4.0]), np.array([1.0, 1.0, 1.0])
     band_ = band(error - 1.645, error + 1.645, error - 1.645 - widen, error + 1.645 + widen)
     truth = {"q": np.zeros(3)}
-    margin = cv.band_margins({"q": band_}, truth, levels=(0.9,))["q"]["total_90"]
+    margin = coverage_judging.band_margins({"q": band_}, truth, levels=(0.9,))["q"]["total_90"]
     assert margin == pytest.approx(widen + 1.645 - np.abs(error))
-    covered = cv.judge({"q": band_}, truth, levels=(0.9,))["q"]["total_90"]
+    covered = coverage_judging.judge({"q": band_}, truth, levels=(0.9,))["q"]["total_90"]
     assert covered == [m >= 0 for m in margin] == [True, False, False]
 
 
@@ -285,7 +303,7 @@ def test_bound_columns_of_a_constant_bias_plus_noise_match_the_normal_distributi
     # point 0: no bias, no widening (noise-dominated: a coverage); points 1, 2: bias 5 SD,
     # widened by 6 (the bound holds when 5 + z <= 7.645: Phi(2.645) = 0.996 each)
     curve = _bias_records(rng, K=K, bias=[0.0, 5.0, 5.0], widen=[0.0, 6.0, 6.0])
-    rows = {row["band"]: row for row in cv.coverage_table(curve)}
+    rows = {row["band"]: row for row in coverage_tables.coverage_table(curve)}
     total, noise = rows["total_90"], rows["noise_90"]
     assert total["bias_dominated_points"] == 2 and total["regime"] == "bias-dominated"
     # binomial standard errors at K = 2000: 0.0067 at 0.90, 0.0014 at 0.996; 4 of them
@@ -298,7 +316,7 @@ def test_bound_columns_of_a_constant_bias_plus_noise_match_the_normal_distributi
     worst = max(np.max(np.abs(r["point_error"]["q"][1:])) for r in curve)
     assert total["margin_min"] == pytest.approx(7.645 - worst)
     assert total["verdict"].startswith(f"bound holds in {total['bound_holds']:.1f}/{K}")
-    assert noise["verdict"] == cv.NO_BOUND_VERDICT
+    assert noise["verdict"] == coverage_tables.NO_BOUND_VERDICT
     assert np.isnan(noise["bound_holds"])
 
 
@@ -308,7 +326,7 @@ def test_a_tight_bound_holds_as_often_as_the_noise_lets_it():
     K = 2000
     # one point, bias 5 SD, widened by 4: covered when 5 + z <= 5.645, Phi(0.645) = 0.74
     records = _bias_records(np.random.default_rng(13), K=K, bias=[5.0], widen=[4.0])
-    row = {r["band"]: r for r in cv.coverage_table(records)}["total_90"]
+    row = {r["band"]: r for r in coverage_tables.coverage_table(records)}["total_90"]
     assert row["bound_holds"] == row["covered"]  # one point: the count of covering realisations
     assert row["bound_holds"] / K == pytest.approx(norm.cdf(0.645), abs=0.04)  # 4 SE
     assert row["tightness_median"] == pytest.approx(5 / 4, abs=0.03)  # SE 0.007
@@ -316,7 +334,7 @@ def test_a_tight_bound_holds_as_often_as_the_noise_lets_it():
     assert row["verdict"] == (
         f"bound holds in {row['bound_holds']}/{K} (tightness {row['tightness_median']:.2f})"
     )
-    metrics = cv.coverage_metrics(cv.coverage_table(records))
+    metrics = coverage_tables.coverage_metrics(coverage_tables.coverage_table(records))
     assert metrics["q_total_90_bound_holds"] == row["bound_holds"]
     assert metrics["q_bias_dominated_points"] == 1
 
@@ -326,15 +344,15 @@ def test_an_ensemble_of_truths_keeps_the_coverage_verdict():
     records = _bias_records(np.random.default_rng(14), K=50, bias=[5.0], widen=[4.0])
     for record in records:
         record["truths"] = "ensemble"
-    rows = {r["band"]: r for r in cv.coverage_table(records)}
+    rows = {r["band"]: r for r in coverage_tables.coverage_table(records)}
     assert rows["total_90"]["truths"] == "ensemble"
     for row in rows.values():
-        assert row["verdict"] == cv.verdict(
+        assert row["verdict"] == coverage_statistics.verdict(
             row["coverage_mean"], (row["interval_lo"], row["interval_hi"]), 90
         )
     # a noise-dominated row of one truth keeps it too
     noisy = _bias_records(np.random.default_rng(15), K=50, bias=[0.0], widen=[0.0])
-    row = {r["band"]: r for r in cv.coverage_table(noisy)}["noise_90"]
+    row = {r["band"]: r for r in coverage_tables.coverage_table(noisy)}["noise_90"]
     assert row["regime"] == "noise-dominated" and not row["verdict"].startswith("bound")
 
 
@@ -350,20 +368,20 @@ PERTURBATION = {
 
 @pytest.mark.parametrize("name", ["virtual_nafion", "virtual_acrylate", "virtual_wlf"])
 def test_perturbed_truth_is_deterministic_decreasing_and_keeps_a_positive_spectrum(name):
-    from smpvisco.synthetic import virtual
+    from smpvisco.synthetic import truth_ensemble, truth_file, truth_response
 
-    spec = virtual.load_truth(ROOT / f"data/reference/{name}.yaml")
-    draws = [virtual.perturbed_truth(spec, PERTURBATION, k) for k in range(4)]
-    again = virtual.perturbed_truth(spec, PERTURBATION, 2)
-    assert virtual.truth_parameters(again) == virtual.truth_parameters(draws[2])
-    assert virtual.truth_parameters(draws[0]) != virtual.truth_parameters(draws[1])
-    T = virtual._visited_temperatures(spec)
+    spec = truth_file.load_truth(ROOT / f"data/reference/{name}.yaml")
+    draws = [truth_ensemble.perturbed_truth(spec, PERTURBATION, k) for k in range(4)]
+    again = truth_ensemble.perturbed_truth(spec, PERTURBATION, 2)
+    assert truth_ensemble.truth_parameters(again) == truth_ensemble.truth_parameters(draws[2])
+    assert truth_ensemble.truth_parameters(draws[0]) != truth_ensemble.truth_parameters(draws[1])
+    T = truth_ensemble.visited_temperatures(spec)
     tau = np.logspace(-25, 15, 81)
     for drawn in draws:
         weights = [p.weight for p in drawn.processes]
         assert sum(weights) == pytest.approx(1.0, abs=1e-12) and min(weights) > 0
         assert min(p.width_decades for p in drawn.processes) > 0 and drawn.E_inf > 0
-        assert np.all(np.diff(virtual.cumulative_spectrum(drawn, tau)) <= 0)
+        assert np.all(np.diff(truth_response.cumulative_spectrum(drawn, tau)) <= 0)
         assert np.all(drawn.shift.dlog10a_dT(T) < 0)
         # the shift is scaled relative to T_ref: one factor at every temperature
         away = np.abs(T - spec.T_ref) > 1
@@ -385,41 +403,42 @@ def test_perturbed_truth_without_spread_is_the_truth_and_rejects_rising_shifts()
     from dataclasses import replace
 
     from smpvisco.identification.shift import ShiftFunction
-    from smpvisco.synthetic import virtual
+    from smpvisco.synthetic import truth_ensemble, truth_file
 
-    spec = virtual.load_truth(ROOT / "data/reference/virtual_nafion.yaml")
+    spec = truth_file.load_truth(ROOT / "data/reference/virtual_nafion.yaml")
     still = dict.fromkeys(PERTURBATION, 0.0) | {"seed": 1}
-    same = virtual.perturbed_truth(spec, still, 0)
+    same = truth_ensemble.perturbed_truth(spec, still, 0)
     assert (
-        virtual.truth_parameters(same)["processes"] == virtual.truth_parameters(spec)["processes"]
+        truth_ensemble.truth_parameters(same)["processes"]
+        == truth_ensemble.truth_parameters(spec)["processes"]
     )
     assert same.E_inf == spec.E_inf
     assert same.shift.log10a(100.0) == pytest.approx(spec.shift.log10a(100.0), abs=1e-12)
     # a shift spread of 2: 1 + 2 z <= 0 for z <= -0.5, 31 % of draws, all redrawn
     wild = still | {"shift_relative_sd": 2.0}
-    T = virtual._visited_temperatures(spec)
+    T = truth_ensemble.visited_temperatures(spec)
     factors = []
     for k in range(20):
-        drawn = virtual.perturbed_truth(spec, wild, k)
+        drawn = truth_ensemble.perturbed_truth(spec, wild, k)
         assert np.all(drawn.shift.dlog10a_dT(T) < 0)
         factors.append(drawn.shift.coefficients[0] / spec.shift.coefficients[0])
     assert min(factors) > 0
     # a shift that rises somewhere over the visited temperatures is never accepted
     rising = replace(spec, shift=ShiftFunction.polynomial([0.001, -0.25, 10.0]))
     with pytest.raises(ValueError, match="no draw"):
-        virtual.perturbed_truth(rising, still, 0, max_draws=3)
+        truth_ensemble.perturbed_truth(rising, still, 0, max_draws=3)
 
 
 def test_realisation_truth_fixed_is_the_file_and_ensemble_draws_per_realisation():
-    from smpvisco.synthetic import virtual
+    from smpvisco.synthetic import truth_ensemble, truth_file
 
     path = ROOT / "data/reference/virtual_nafion.yaml"
     fixed = {"truths": "fixed", "truth_perturbation": PERTURBATION}
-    assert cv.realisation_truth(path, fixed, 3) == virtual.load_truth(path)
+    assert coverage_realisations.realisation_truth(path, fixed, 3) == truth_file.load_truth(path)
     ensemble = {**fixed, "truths": "ensemble"}
-    assert cv.realisation_truth(path, ensemble, 3) == virtual.perturbed_truth(
-        virtual.load_truth(path), PERTURBATION, 3
-    )
+    assert coverage_realisations.realisation_truth(
+        path, ensemble, 3
+    ) == truth_ensemble.perturbed_truth(truth_file.load_truth(path), PERTURBATION, 3)
 
 
 @pytest.mark.slow
@@ -432,7 +451,7 @@ def test_an_ensemble_of_truths_runs_through_the_rules(tmp_path):
 
     import pandas as pd
 
-    from smpvisco.synthetic import virtual
+    from smpvisco.synthetic import truth_ensemble, truth_file
 
     workdir = tmp_path / "run"
     workdir.mkdir()
@@ -454,12 +473,12 @@ def test_an_ensemble_of_truths_runs_through_the_rules(tmp_path):
     config = yaml.safe_load((ROOT / "workflow/schemas/config.schema.yaml").read_text())
     schema = config["properties"]["uncertainty"]["properties"]["coverage"]["properties"]
     defaults = {k: v["default"] for k, v in schema["truth_perturbation"]["properties"].items()}
-    spec = virtual.load_truth(ROOT / "data/reference/virtual_acrylate.yaml")
+    spec = truth_file.load_truth(ROOT / "data/reference/virtual_acrylate.yaml")
     for k in (0, 1):
         record = json.loads((workdir / f"results/coverage/realisation_{k}.json").read_text())
         assert record["truths"] == "ensemble"
-        drawn = virtual.perturbed_truth(spec, defaults, k)
-        assert record["truth"] == json.loads(json.dumps(virtual.truth_parameters(drawn)))
+        drawn = truth_ensemble.perturbed_truth(spec, defaults, k)
+        assert record["truth"] == json.loads(json.dumps(truth_ensemble.truth_parameters(drawn)))
     table = pd.read_csv(workdir / "results/coverage/coverage.csv")
     assert (table["truths"] == "ensemble").all()
     assert {"regime", "bias_dominated_points", "bound_holds", "tightness_median"} <= set(table)
@@ -473,20 +492,23 @@ def test_a_truth_the_chain_stops_on_is_counted_not_judged(monkeypatch):
     def stop(*args, **kwargs):
         raise InputError("realisation", "1 negative Prony moduli")
 
-    monkeypatch.setattr(cv, "_raw_data", lambda *args: (None, None))  # no data needed
-    monkeypatch.setattr(cv, "identify", stop)
+    no_data = lambda *args: (None, None)  # noqa: E731 (no data needed)
+    monkeypatch.setattr(coverage_realisations, "_raw_data", no_data)
+    monkeypatch.setattr(coverage_realisations, "identify", stop)
     config = yaml.safe_load((ROOT / "config.yaml").read_text())
     path = ROOT / "data/reference/virtual_nafion.yaml"
     ensemble = {"truths": "ensemble", "truth_perturbation": PERTURBATION}
-    spec = cv.realisation_truth(path, ensemble, 0)
-    record = cv.realisation(spec, config, 5, replicates=2, bootstrap_seed=1, truths="ensemble")
+    spec = coverage_realisations.realisation_truth(path, ensemble, 0)
+    record = coverage_realisations.realisation(
+        spec, config, 5, replicates=2, bootstrap_seed=1, truths="ensemble"
+    )
     assert "negative Prony moduli" in record["failed"] and record["truth"]["processes"]
     # the shipped truth must identify: there the error stops the study
     with pytest.raises(InputError):
-        cv.realisation(path, config, 5, replicates=2, bootstrap_seed=1)
+        coverage_realisations.realisation(path, config, 5, replicates=2, bootstrap_seed=1)
     judged = _bias_records(np.random.default_rng(16), K=9, bias=[0.0], widen=[0.0])
-    rows = cv.coverage_table([*judged, record])
+    rows = coverage_tables.coverage_table([*judged, record])
     assert {(row["K"], row["failed"]) for row in rows} == {(9, 1)}
-    assert cv.coverage_metrics(rows)["failed"] == 1
+    assert coverage_tables.coverage_metrics(rows)["failed"] == 1
     with pytest.raises(InputError, match="all 1 realisations"):
-        cv.coverage_table([record])
+        coverage_tables.coverage_table([record])

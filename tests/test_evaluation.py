@@ -1,4 +1,4 @@
-"""smpvisco.analysis.evaluation against hand-built truth/recovered pairs with known errors.
+"""smpvisco.analysis.checks.evaluation against hand-built truth/recovered pairs with known errors.
 
 Each "recovered" input is the truth of the virtual Nafion specimen with a deliberate error of
 known size; the evaluation must report exactly that error (and zero for the exact input, so
@@ -15,11 +15,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from smpvisco.analysis import evaluation
-from smpvisco.synthetic import virtual
+from smpvisco.analysis.checks import evaluation
+from smpvisco.synthetic import truth_file, truth_response
 
 REPO = Path(__file__).resolve().parents[1]
-SPEC = virtual.load_truth(REPO / "data/reference/virtual_nafion.yaml")
+SPEC = truth_file.load_truth(REPO / "data/reference/virtual_nafion.yaml")
 T_REF = 160.0
 T = np.arange(40.0, 191.0, 6.0)
 OFFSET = float(SPEC.shift.log10a(T_REF))
@@ -86,14 +86,14 @@ class _Series:
         self.kappa = SPEC.kappa if kappa is None else kappa
 
     def relaxation_modulus(self, t):
-        return virtual.relaxation_modulus(SPEC, t, T=T_REF) * 10.0**self.error
+        return truth_response.relaxation_modulus(SPEC, t, T=T_REF) * 10.0**self.error
 
 
 SPAN = (-18.0, 5.3)  # log10 reduced time of the shipped master curve, about
 
 
 def test_modulus_of_the_truth_itself_and_of_known_errors():
-    E_t_max = float(virtual.relaxation_modulus(SPEC, 10.0 ** SPAN[1], T=T_REF))
+    E_t_max = float(truth_response.relaxation_modulus(SPEC, 10.0 ** SPAN[1], T=T_REF))
     exact = evaluation.modulus_vs_truth(SPEC, _Series(0.0, E_eq=E_t_max), SPAN)
     assert exact["prony_rms_log10E"] < 1e-12 and exact["prony_max_log10E"] < 1e-12
     assert abs(exact["E_eq_rel_to_E_at_t_max"]) < 1e-12 and abs(exact["kappa_rel"]) < 1e-12
@@ -111,7 +111,7 @@ def _spectrum_frame(error_interior, error_ends):
     """Two routes on a grid of 24 decades; H = truth at tau / a(T_ref) times 10^error."""
     a_ref = float(SPEC.shift.a(T_REF))
     tau = np.logspace(-19.0, 5.0, 97)
-    truth = virtual.cumulative_spectrum(SPEC, tau / a_ref)
+    truth = truth_response.cumulative_spectrum(SPEC, tau / a_ref)
     x = np.log10(tau)
     interior = (x >= x.min() + 1.0) & (x <= x.max() - 1.0)
     bump = np.where(interior & (np.abs(x + 8.0) < 0.01), error_interior, 0.0)
@@ -134,14 +134,14 @@ def test_spectrum_at_the_wrong_reference_shows():
     """H of the truth at tau (not tau / a(T_ref)): the T_ref convention matters."""
     frame = _spectrum_frame(0.0, 0.0)
     a_ref = float(SPEC.shift.a(T_REF))
-    frame["H_MPa"] = virtual.cumulative_spectrum(SPEC, frame["tau_s"].to_numpy())
+    frame["H_MPa"] = truth_response.cumulative_spectrum(SPEC, frame["tau_s"].to_numpy())
     out = evaluation.spectrum_vs_truth(SPEC, frame, T_REF)
     assert out["exact"]["max_abs_log10H"] > 0.005, a_ref
 
 
 def test_sweep_errors_of_a_known_size():
     T_sweep = np.arange(40.0, 172.01, 0.5)
-    E1, E2 = virtual.dynamic_moduli(SPEC, 2 * np.pi, T_sweep)
+    E1, E2 = truth_response.dynamic_moduli(SPEC, 2 * np.pi, T_sweep)
     tan = E2 / E1
     shifted = np.interp(T_sweep - 3.0, T_sweep, tan)  # the tan d curve moved 3 degC up
     frame = pd.DataFrame({"temperature_C": T_sweep, "storage_MPa": 1.04 * E1, "tan_delta": shifted})
@@ -162,7 +162,7 @@ def test_sweep_errors_of_a_known_size():
 
 def test_a_truth_tan_delta_without_an_interior_peak_is_flagged():
     T_sweep = np.arange(40.0, 172.01, 0.5)
-    E1, E2 = virtual.dynamic_moduli(SPEC, 2 * np.pi, T_sweep)
+    E1, E2 = truth_response.dynamic_moduli(SPEC, 2 * np.pi, T_sweep)
     frame = pd.DataFrame({"temperature_C": T_sweep, "storage_MPa": E1, "tan_delta": E2 / E1})
     assert not evaluation.sweep_vs_truth(SPEC, frame, 1.0)["truth_tan_delta_peak_at_sweep_edge"]
     rising = frame[frame["temperature_C"] <= 95.0]  # below the ~107 degC peak: tan d rises

@@ -16,7 +16,7 @@ import yaml
 
 from smpvisco.fe.driver import run_membrane
 from smpvisco.fe.holes import alternating_pattern
-from smpvisco.synthetic import virtual
+from smpvisco.synthetic import truth_file, truth_response
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -25,7 +25,9 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_full_protocol_ci_mesh(tmp_path):
     config = yaml.safe_load((ROOT / "config.yaml").read_text())
     section = copy.deepcopy(config["membrane"])
-    card = virtual.dense_prony(virtual.load_truth(ROOT / "data/reference/virtual_nafion.yaml"), 27)
+    card = truth_response.dense_prony(
+        truth_file.load_truth(ROOT / "data/reference/virtual_nafion.yaml"), 27
+    )
     metrics, run = run_membrane(section, card, tmp_path, "mesh_ci")
     assert metrics["status"] == "completed"
     assert metrics["mean_newton_iterations"] <= 5.0

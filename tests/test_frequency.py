@@ -17,7 +17,7 @@ from smpvisco.identification import master_input as mi
 from smpvisco.identification import prony_fit as pf
 from smpvisco.identification import tables
 from smpvisco.identification.shift import ShiftFunction
-from smpvisco.synthetic import virtual
+from smpvisco.synthetic import truth_file, truth_response, virtual
 
 ROOT = Path(__file__).resolve().parents[1]
 NAFION = ROOT / "data" / "reference" / "virtual_nafion.yaml"
@@ -109,7 +109,7 @@ def test_mislabelled_segments_stop_before_shifting():
 
 
 def test_master_curve_input_recovers_the_wlf_truth():
-    spec = virtual.load_truth(WLF)
+    spec = truth_file.load_truth(WLF)
     frame, report = mi.ingest_by_format(
         [str(MASTER / "master_curve.csv")], {"format": "master_curve"}, {}
     )
@@ -127,7 +127,7 @@ def test_master_curve_input_recovers_the_wlf_truth():
     assert fit["wlf"]["C2"] == pytest.approx(spec.shift.C2, rel=0.01)
     curve = out["master_curve"]
     t = 10.0 ** curve["log10_t_reduced"].to_numpy()
-    truth = np.log10(virtual.relaxation_modulus(spec, t, 117.5))
+    truth = np.log10(truth_response.relaxation_modulus(spec, t, 117.5))
     # minutes and Pa converted: the curve is the truth to its 0.2 % noise (< 0.004 decade)
     assert np.max(np.abs(curve["log10_E"] - truth)) < 0.004
 
@@ -176,7 +176,7 @@ def nafion_both_domains():
 
 def test_frequency_shift_factors_against_truth(nafion_both_domains):
     out, _ = nafion_both_domains
-    spec = virtual.load_truth(NAFION)
+    spec = truth_file.load_truth(NAFION)
     f = out["factors"]
     err = f["log10_aT"] - (spec.shift.log10a(f["temperature_C"]) - spec.shift.log10a(160.0))
     # measured: max 0.035, RMS 0.018 decades over 26 sweeps of 16 points with 0.5 % noise;
@@ -235,9 +235,9 @@ def test_time_and_frequency_cards_of_one_specimen_agree(nafion_both_domains):
 def test_frequency_master_curve_input_as_complex_modulus_and_tan_delta(tmp_path):
     """A frequency-domain master curve written as |E*| and tan d (rad/s, GPa): read, carried
     to the time domain by the dense joint fit, against the truth E(t)."""
-    spec = virtual.load_truth(WLF)
+    spec = truth_file.load_truth(WLF)
     omega = 10.0 ** np.linspace(-6.0, 8.0, 141)
-    storage, loss = virtual.dynamic_moduli(spec, omega, 117.5)
+    storage, loss = truth_response.dynamic_moduli(spec, omega, 117.5)
     path = tmp_path / "master.csv"
     path.write_text(
         "Angular frequency (rad/s),Complex modulus (GPa),Tan delta\n"
@@ -253,7 +253,7 @@ def test_frequency_master_curve_input_as_complex_modulus_and_tan_delta(tmp_path)
     curve = out["master_curve"]
     inner = curve["log10_t_reduced"].between(-7.0, 5.0)  # a decade in from the data's ends
     t = 10.0 ** curve.loc[inner, "log10_t_reduced"].to_numpy()
-    truth = np.log10(virtual.relaxation_modulus(spec, t, 117.5))
+    truth = np.log10(truth_response.relaxation_modulus(spec, t, 117.5))
     # exact E*, 3 terms per decade: E(t) within 0.01 decade of the truth inside the span
     assert np.max(np.abs(curve.loc[inner, "log10_E"] - truth)) < 0.01
     assert out["metrics"]["shift_known"] is False

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from smpvisco.analysis.tolerances import (
+from smpvisco.analysis.checks.tolerances import (
     FAIL,
     NOT_APPLICABLE,
     PASS,

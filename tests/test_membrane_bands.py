@@ -1,4 +1,4 @@
-"""Bands on the membrane's claim-8 temperatures (smpvisco.analysis.membrane_bands): the
+"""Bands on the membrane's claim-8 temperatures (smpvisco.analysis.uncertainty.membrane_bands): the
 band assembly on hand-made numbers, the sub-increment extremum, the claim-8 band verdicts,
 and the opt-in target end to end on the CI mesh."""
 
@@ -13,8 +13,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from smpvisco.analysis import band_verdicts as bv
-from smpvisco.analysis import membrane_bands as mb
+from smpvisco.analysis.claims import band_verdicts as bv
+from smpvisco.analysis.uncertainty import membrane_bands as mb
 from smpvisco.fe.holes import recovery_sequence
 from smpvisco.reporting import uncertainty_section as us
 

@@ -13,7 +13,7 @@ import math
 import pandas as pd
 import pytest
 
-from smpvisco.analysis.mesh_convergence import (
+from smpvisco.analysis.studies.mesh_convergence import (
     MeshRun,
     convergence_summary,
     convergence_table,

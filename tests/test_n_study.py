@@ -1,12 +1,12 @@
-"""The N study (smpvisco.analysis.n_study) against the route of the workflow's own jobs:
+"""The N study (smpvisco.analysis.studies.n_study) against the route of the workflow's own jobs:
 the card of discretise_prony run by simulate_protocol."""
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from smpvisco.analysis.n_study import Identification, StudyRuns, n_study
-from smpvisco.analysis.recovery import recovery_metrics
+from smpvisco.analysis.claims.recovery import recovery_metrics
+from smpvisco.analysis.studies.n_study import Identification, StudyRuns, n_study
 from smpvisco.identification.prony import prony_from_config
 from smpvisco.identification.shift import ShiftFunction
 from smpvisco.mechanics.material import ViscoelasticMaterial

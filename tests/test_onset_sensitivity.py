@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from smpvisco.analysis.onset_sensitivity import (
+from smpvisco.analysis.studies.onset_sensitivity import (
     VARIANTS,
     default_run_onsets,
     extrapolated_onset,

@@ -8,10 +8,11 @@ import pytest
 import yaml
 from snakemake.utils import validate
 
-from smpvisco.analysis import claims
+from smpvisco.analysis.claims import verdicts as claims
 from smpvisco.core.config_rules import check_config, complete_config, has_paper_layer
 from smpvisco.core.errors import InputError
-from smpvisco.reporting.report import ReportInputs, all_verdicts, build_report, report_title
+from smpvisco.reporting.report import all_verdicts, build_report, report_title
+from smpvisco.reporting.report_inputs import ReportInputs
 
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMA = str(ROOT / "workflow/schemas/config.schema.yaml")

@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from smpvisco.analysis.recovery import (
+from smpvisco.analysis.claims.recovery import (
     heating_curve,
     merge_temperature,
     recovery_metrics,
@@ -207,7 +207,7 @@ def test_heating_curve_measures_recovery_from_the_fixed_strain():
 def test_case_groups_of_the_shipped_config():
     import yaml
 
-    from smpvisco.analysis.cases import case_groups
+    from smpvisco.analysis.claims.cases import case_groups
 
     cfg = yaml.safe_load(open("config.yaml"))
     groups = case_groups(cfg["protocols"], cfg["recovery"])
@@ -221,7 +221,7 @@ def test_case_groups_name_the_bad_key():
 
     import yaml
 
-    from smpvisco.analysis.cases import case_groups
+    from smpvisco.analysis.claims.cases import case_groups
     from smpvisco.core.errors import InputError
 
     cfg = yaml.safe_load(open("config.yaml"))

@@ -11,7 +11,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from smpvisco.analysis.recovery_claims import (
+from smpvisco.analysis.checks.tolerances import read_metric
+from smpvisco.analysis.claims.recovery_claims import (
     activation_order,
     distribution_shape,
     dual_claim,
@@ -24,7 +25,6 @@ from smpvisco.analysis.recovery_claims import (
     strain_gap,
     stress_distribution_claim,
 )
-from smpvisco.analysis.tolerances import read_metric
 from smpvisco.mechanics.uniaxial import UniaxialResult
 
 # Piecewise-linear data reproduced by linear interpolation: only round-off remains.
@@ -327,7 +327,7 @@ def test_evaluate_claims_wires_the_cases_and_flat_metrics_are_readable(tmp_path)
 def test_a_failed_case_fails_the_gap_and_convergence_checks_naming_it(tmp_path):
     """A case whose comparison is NaN (a failed run) makes the worst case NaN: the gated
     metric fails and the check's reason names the case, instead of the case dropping out."""
-    from smpvisco.analysis.tolerances import FAIL, PASS, evaluate, load_checks
+    from smpvisco.analysis.checks.tolerances import FAIL, PASS, evaluate, load_checks
 
     gaps = {
         "tme_85": {"max_abs_strain_difference": float("nan")},

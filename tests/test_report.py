@@ -8,8 +8,10 @@ import pytest  # noqa: E402
 import yaml  # noqa: E402
 from snakemake.utils import validate  # noqa: E402
 
-from smpvisco.analysis import claims  # noqa: E402
-from smpvisco.reporting.report import ReportInputs, build_report, modelling_choices  # noqa: E402
+from smpvisco.analysis.claims import verdicts as claims  # noqa: E402
+from smpvisco.reporting.choices_section import modelling_choices  # noqa: E402
+from smpvisco.reporting.report import build_report  # noqa: E402
+from smpvisco.reporting.report_inputs import ReportInputs  # noqa: E402
 
 PAPER = {
     "G_eq": 0.087,

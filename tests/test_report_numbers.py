@@ -4,7 +4,8 @@ import copy
 
 import yaml
 
-from smpvisco.reporting.report import ReportInputs, _identification_numbers
+from smpvisco.reporting.figure_numbers import identification_numbers
+from smpvisco.reporting.report_inputs import ReportInputs
 
 CONFIG = yaml.safe_load(open("config.yaml"))
 
@@ -15,7 +16,7 @@ def _numbers(**changes):
         section, key = dotted.split("__")
         config[section][key] = value
     shift = {"polynomial_c3": 2e-6, "polynomial_c2": 1e-4, "polynomial_c1": -0.3}
-    return _identification_numbers(ReportInputs(config=config, metrics={"mastercurve": shift}))
+    return identification_numbers(ReportInputs(config=config, metrics={"mastercurve": shift}))
 
 
 def test_default_cubic_lines_up_with_the_paper_coefficients():

@@ -1,4 +1,4 @@
-"""Tests of smpvisco.analysis.strip_bands: the map's protocols, the percentile bands of
+"""Tests of smpvisco.analysis.uncertainty.strip_bands: the map's protocols, the percentile bands of
 replicate strip results, and one strip run per replicate on small cards."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
-from smpvisco.analysis import strip_bands as sb
+from smpvisco.analysis.uncertainty import strip_bands as sb
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = yaml.safe_load((ROOT / "config.yaml").read_text())
@@ -219,7 +219,7 @@ def test_least_squares_card_references_are_its_route_on_four_times_the_terms():
     reference. Checked on a master curve of a known two-plateau relaxation: the reference
     has 4 N log-uniform times and fits the curve better than the N-term card it refines
     (a finer grid fits at least as well; its discretisation error is what it is for)."""
-    from smpvisco.analysis import bootstrap as bs
+    from smpvisco.analysis.uncertainty import card_references
     from smpvisco.identification.chain import least_squares_card_of_route
     from smpvisco.identification.shift import ShiftFunction
     from smpvisco.identification.spectrum import fit_log_polynomial
@@ -239,7 +239,7 @@ def test_least_squares_card_references_are_its_route_on_four_times_the_terms():
         "mastercurve": {**CONFIG["mastercurve"], "T_ref": 100.0},
         "prony_least_squares": {**CONFIG["prony_least_squares"], "card": True, "n_terms": 6},
     }
-    refs = bs.reference_cards(master, config, 4, least_squares=True, n_terms_grid=6)
+    refs = card_references.reference_cards(master, config, 4, least_squares=True, n_terms_grid=6)
     assert refs.model_form is None and refs.as_dicts()["least_squares"] is None
     assert refs.notes["card_route"] == "least_squares"
     assert refs.notes["model_form_reference"].startswith("none")

@@ -2,7 +2,7 @@ import json
 
 import pytest
 
-from smpvisco.analysis.tolerances import evaluate, format_table, load_checks, read_metric
+from smpvisco.analysis.checks.tolerances import evaluate, format_table, load_checks, read_metric
 from smpvisco.core.errors import InputError
 
 CHECKS = """

@@ -16,12 +16,13 @@ import pytest  # noqa: E402
 import yaml  # noqa: E402
 from matplotlib.collections import LineCollection, PolyCollection  # noqa: E402
 
-from smpvisco.analysis.recovery import heating_curve  # noqa: E402
+from smpvisco.analysis.claims.recovery import heating_curve  # noqa: E402
 from smpvisco.identification.prony import PronySeries  # noqa: E402
 from smpvisco.identification.shift import ShiftFunction  # noqa: E402
 from smpvisco.reporting import plotting, recovery_plots  # noqa: E402
 from smpvisco.reporting import uncertainty_section as us  # noqa: E402
-from smpvisco.reporting.report import ReportInputs, build_report  # noqa: E402
+from smpvisco.reporting.report import build_report  # noqa: E402
+from smpvisco.reporting.report_inputs import ReportInputs  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).parent))
 from test_workflow import CI_CONFIG, REPO, dry_run_jobs, make_workdir  # noqa: E402
@@ -128,7 +129,7 @@ def test_the_section_names_the_references_of_the_total_band():
 
 
 def test_modelling_choices_show_the_settings_of_the_card_route():
-    from smpvisco.reporting.report import modelling_choices
+    from smpvisco.reporting.choices_section import modelling_choices
 
     config = yaml.safe_load(open(REPO / "config.yaml"))
     config.pop("membrane")  # its rows need the schema's defaults, and are not at issue

@@ -18,7 +18,7 @@ from scipy import integrate, optimize
 from scipy.stats import norm
 
 from smpvisco.core.errors import InputError
-from smpvisco.synthetic import virtual
+from smpvisco.synthetic import truth_file, truth_response, virtual
 
 ROOT = Path(__file__).resolve().parents[1]
 TRUTH = {
@@ -97,12 +97,12 @@ class IndependentTruth:
 
 @pytest.fixture(scope="module")
 def nafion():
-    return virtual.load_truth(TRUTH["virtual_nafion"])
+    return truth_file.load_truth(TRUTH["virtual_nafion"])
 
 
 @pytest.fixture(scope="module")
 def wlf():
-    return virtual.load_truth(TRUTH["virtual_wlf"])
+    return truth_file.load_truth(TRUTH["virtual_wlf"])
 
 
 @pytest.fixture(scope="module")
@@ -111,7 +111,7 @@ def nafion_ind():
 
 
 def _spec(name):
-    return virtual.load_truth(TRUTH[name])
+    return truth_file.load_truth(TRUTH[name])
 
 
 # ----------------------------------------------------------------- CSV reading (tests only)
@@ -237,8 +237,10 @@ def test_reported_features_of_the_nafion_truth(nafion, nafion_ind):
     assert abs(kappa_rule - 739.0) < 0.5
     # The generator's own quadrature agrees with quad to 1e-9 (quad's epsrel is 1e-12, the
     # trapezoid error ~1e-30: the bound is rounding in the sums).
-    assert virtual.relaxation_modulus(nafion, 1200.0, 190.0) == pytest.approx(E_end_hot, 1e-9)
-    assert virtual.relaxation_modulus(nafion, 1.0, 40.0) == pytest.approx(E_1s_cold, 1e-9)
+    assert truth_response.relaxation_modulus(nafion, 1200.0, 190.0) == pytest.approx(
+        E_end_hot, 1e-9
+    )
+    assert truth_response.relaxation_modulus(nafion, 1.0, 40.0) == pytest.approx(E_1s_cold, 1e-9)
     assert nafion.kappa == pytest.approx(744.4, abs=1e-9)
     assert nafion.shift.log10a(160.0) == pytest.approx(-0.09184, abs=1e-12)
 
@@ -260,7 +262,7 @@ def test_tan_delta_peak_and_valley_at_1hz(nafion, nafion_ind):
     assert abs(T_valley - 128.0) < 1.0
     # The same extrema from the generator's vectorised dynamic_moduli on a 0.01 degC grid.
     T = np.arange(95.0, 140.0, 0.01)
-    storage, loss = virtual.dynamic_moduli(nafion, OMEGA_1HZ, T)
+    storage, loss = truth_response.dynamic_moduli(nafion, OMEGA_1HZ, T)
     td = loss / storage
     assert T[np.argmax(td[T < 120])] == pytest.approx(T_peak, abs=0.02)
     assert T[T > 115][np.argmin(td[T > 115])] == pytest.approx(T_valley, abs=0.02)
@@ -273,9 +275,9 @@ def test_moduli_against_independent_quadrature(name):
     for T in (p.temperatures[0], p.temperatures[len(p.temperatures) // 2], p.temperatures[-1]):
         for t in (0.2, 3.0, 77.0, p.record_length):
             # 1e-9: quad's epsrel 1e-12 plus summation rounding over ~1500 nodes.
-            assert virtual.relaxation_modulus(spec, t, T) == pytest.approx(ind.E(t, T), 1e-9)
+            assert truth_response.relaxation_modulus(spec, t, T) == pytest.approx(ind.E(t, T), 1e-9)
     for T in (spec.sweep.T_start, 0.5 * (spec.sweep.T_start + spec.sweep.T_end), spec.sweep.T_end):
-        storage, loss = virtual.dynamic_moduli(spec, OMEGA_1HZ, T)
+        storage, loss = truth_response.dynamic_moduli(spec, OMEGA_1HZ, T)
         ref_storage, ref_loss = ind.dynamic(OMEGA_1HZ, T)
         assert storage == pytest.approx(ref_storage, 1e-9)
         # E'' can be ~1e-5 of E' deep in the glass: compare on the scale of E'.
@@ -285,7 +287,7 @@ def test_moduli_against_independent_quadrature(name):
 def test_spectrum_normalisation_and_cumulative(nafion, nafion_ind):
     # h per ln tau integrates over ln tau to E_neq_total; H(tau) = E_inf + integral above.
     total, _ = integrate.quad(
-        lambda ln_tau: float(virtual.spectrum_per_ln_tau(nafion, math.exp(ln_tau))),
+        lambda ln_tau: float(truth_response.spectrum_per_ln_tau(nafion, math.exp(ln_tau))),
         nafion_ind.lo * math.log(10),
         nafion_ind.hi * math.log(10),
         points=[-12 * math.log(10), -2 * math.log(10)],
@@ -295,10 +297,14 @@ def test_spectrum_normalisation_and_cumulative(nafion, nafion_ind):
     assert total == pytest.approx(nafion.E_neq_total, rel=1e-10)
     for log10_tau in (-25.0, -12.0, -5.0, 0.0, 6.0):
         above, _ = integrate.quad(nafion_ind.h10, log10_tau, nafion_ind.hi, epsrel=1e-12)
-        H = virtual.cumulative_spectrum(nafion, 10.0**log10_tau)
+        H = truth_response.cumulative_spectrum(nafion, 10.0**log10_tau)
         assert H == pytest.approx(nafion.E_inf + above, rel=1e-10)
-    assert virtual.cumulative_spectrum(nafion, 1e60) == pytest.approx(nafion.E_inf, rel=1e-12)
-    assert virtual.cumulative_spectrum(nafion, 1e-80) == pytest.approx(nafion.E_glassy, 1e-12)
+    assert truth_response.cumulative_spectrum(nafion, 1e60) == pytest.approx(
+        nafion.E_inf, rel=1e-12
+    )
+    assert truth_response.cumulative_spectrum(nafion, 1e-80) == pytest.approx(
+        nafion.E_glassy, 1e-12
+    )
 
 
 # ----------------------------------------------------------------- numerics of the generator
@@ -313,21 +319,21 @@ def test_quadrature_grid_converged(name):
     spec = _spec(name)
     floor = 1e-18 * spec.E_glassy
     p = spec.protocol
-    t = virtual.segment_times(p)
-    fine = virtual.QUAD_STEP_DECADES / 2
+    t = truth_file.segment_times(p)
+    fine = truth_response.QUAD_STEP_DECADES / 2
     for T in p.temperatures[::4]:
-        coarse_s = virtual.ramp_stress(spec, t, T, p.strain_step, p.rise_time)
-        fine_s = virtual.ramp_stress(spec, t, T, p.strain_step, p.rise_time, step=fine)
+        coarse_s = truth_response.ramp_stress(spec, t, T, p.strain_step, p.rise_time)
+        fine_s = truth_response.ramp_stress(spec, t, T, p.strain_step, p.rise_time, step=fine)
         np.testing.assert_allclose(coarse_s, fine_s, rtol=1e-12)
         np.testing.assert_allclose(
-            virtual.relaxation_modulus(spec, t, T),
-            virtual.relaxation_modulus(spec, t, T, step=fine),
+            truth_response.relaxation_modulus(spec, t, T),
+            truth_response.relaxation_modulus(spec, t, T, step=fine),
             rtol=1e-12,
         )
-    T = virtual.sweep_temperatures(spec.sweep)
+    T = truth_file.sweep_temperatures(spec.sweep)
     for coarse, fine_m in zip(
-        virtual.dynamic_moduli(spec, OMEGA_1HZ, T),
-        virtual.dynamic_moduli(spec, OMEGA_1HZ, T, step=fine),
+        truth_response.dynamic_moduli(spec, OMEGA_1HZ, T),
+        truth_response.dynamic_moduli(spec, OMEGA_1HZ, T, step=fine),
         strict=True,
     ):
         np.testing.assert_allclose(coarse, fine_m, rtol=1e-12, atol=floor)
@@ -339,23 +345,23 @@ def test_ramp_stress_against_brute_force_convolution(name, T):
     # stress != E(t) * strain during and just after the rise.
     spec = _spec(name)
     p = spec.protocol
-    t = np.concatenate([virtual.segment_times(p)[:12], [5.0, 11.0, 100.0, p.record_length]])
+    t = np.concatenate([truth_file.segment_times(p)[:12], [5.0, 11.0, 100.0, p.record_length]])
     start = np.maximum(t - p.rise_time, 0.0)
     width = t - start
     rate = p.strain_step / p.rise_time
 
     # sigma(t) = int_0^min(t, t_r) E(t - u) rate du = rate * width * int_0^1 E(start + width x) dx
     def integrand(x):
-        return virtual.relaxation_modulus(spec, start + width * x, T)
+        return truth_response.relaxation_modulus(spec, start + width * x, T)
 
     mean_E, _ = integrate.quad_vec(integrand, 0.0, 1.0, epsrel=1e-11, epsabs=0.0, limit=2000)
     brute = rate * width * mean_E
-    exact = virtual.ramp_stress(spec, t, T, p.strain_step, p.rise_time)
+    exact = truth_response.ramp_stress(spec, t, T, p.strain_step, p.rise_time)
     # 1e-8: quad_vec's requested 1e-11 with margin for its error estimate.
     np.testing.assert_allclose(exact, brute, rtol=1e-8)
     # The rise is visible: at the end of the rise the stress is well above E(t_r) * strain.
     i = np.argmin(np.abs(t - p.rise_time))
-    E_end_rise = virtual.relaxation_modulus(spec, p.rise_time, T)
+    E_end_rise = truth_response.relaxation_modulus(spec, p.rise_time, T)
     assert exact[i] > 1.05 * E_end_rise * p.strain_step
 
 
@@ -413,7 +419,7 @@ def _prony_modulus(card, t, log10a=0.0):
 @pytest.mark.parametrize("name", sorted(TRUTH))
 def test_dense_prony_reproduces_the_truth(name):
     spec = _spec(name)
-    card = virtual.dense_prony(spec)
+    card = truth_response.dense_prony(spec)
     tau, E = np.asarray(card["tau"]), np.asarray(card["E"])
     assert len(tau) == 240 and np.all(np.diff(tau) < 0) and np.all(E > 0)
     assert E.sum() == pytest.approx(spec.E_neq_total, rel=1e-12)
@@ -435,13 +441,13 @@ def test_dense_prony_reproduces_the_truth(name):
     lo = math.log10(p.sampling[0][0]) - spec.shift.log10a(T).max() - 1
     hi = math.log10(p.record_length) - spec.shift.log10a(T).min() + 1
     t = np.logspace(lo, hi, 400)
-    err = _prony_modulus(card, t) / virtual.relaxation_modulus(spec, t) - 1
+    err = _prony_modulus(card, t) / truth_response.relaxation_modulus(spec, t) - 1
     assert np.max(np.abs(err)) < 5e-3
     # Through the shift (the card carries it): E' at 1 Hz along the sweep, also < 0.5 %.
-    Ts = virtual.sweep_temperatures(spec.sweep)
+    Ts = truth_file.sweep_temperatures(spec.sweep)
     x = OMEGA_1HZ * tau[None, :] * 10.0 ** spec.shift.log10a(Ts)[:, None]
     storage_card = card["E_eq"] + (x**2 / (1 + x**2)) @ E
-    storage, _ = virtual.dynamic_moduli(spec, OMEGA_1HZ, Ts)
+    storage, _ = truth_response.dynamic_moduli(spec, OMEGA_1HZ, Ts)
     assert np.max(np.abs(storage_card / storage - 1)) < 5e-3
 
 
@@ -477,7 +483,7 @@ def test_bad_truth_files_are_rejected(tmp_path):
     ]:
         path = _write_variant(tmp_path, edit)
         with pytest.raises(InputError, match=message) as info:
-            virtual.load_truth(path)
+            truth_file.load_truth(path)
         assert str(path) in str(info.value)
 
 
@@ -498,7 +504,7 @@ def test_truth_errors_name_file_and_key_path(tmp_path):
     ]:
         path = _write_variant(tmp_path, edit)
         with pytest.raises(InputError) as info:
-            virtual.load_truth(path)
+            truth_file.load_truth(path)
         assert str(info.value).startswith(f"{path}:{where}: {words}")
 
 
@@ -508,8 +514,8 @@ def test_truth_schema_units_are_the_generator_units():
     units = load("truth")["properties"]["protocol"]["properties"]["relaxation"]["properties"]
     units = {k: set(v["enum"]) for k, v in units["units"]["properties"].items()}
     assert units == {
-        "time": set(virtual._TIME_FROM_S),
-        "temperature": set(virtual._TEMPERATURE_OFFSET_FROM_C),
-        "strain": set(virtual._STRAIN_FROM_FRACTION),
-        "stress": set(virtual._STRESS_FROM_MPA),
+        "time": set(virtual.TIME_FROM_S),
+        "temperature": set(virtual.TEMPERATURE_OFFSET_FROM_C),
+        "strain": set(virtual.STRAIN_FROM_FRACTION),
+        "stress": set(virtual.STRESS_FROM_MPA),
     }

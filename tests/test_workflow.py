@@ -372,7 +372,7 @@ def _with_touched_module(tmp_path: Path, module: str) -> dict:
         ("reporting/recovery_plots.py", {"plot_fig4", "plot_fig5", "plot_fig6", "build_report"}),
         # a strip recovery metric: the strip jobs and their consumers, never the FE membrane
         (
-            "analysis/recovery.py",
+            "analysis/claims/recovery.py",
             {
                 "simulate_protocol",
                 "simulate_virtual_experiment",

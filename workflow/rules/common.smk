@@ -93,7 +93,7 @@ def report_inputs(wildcards):
 # only the `case` wildcard get every strip case; rules files register the others here.
 PROVENANCE_EXPANSIONS = {}
 # The bootstrap has a noise model for every input format and replays the card of either
-# route (smpvisco.analysis.bootstrap). The strip bands and the temperature-memory map widen
+# route (smpvisco.analysis.uncertainty). The strip bands and the temperature-memory map widen
 # by the reference cards of the card's route (bootstrap.reference_cards: a least-squares
 # card has no model-form reference), so they run for every route when the strips do.
 UNCERTAINTY_RUNS = config["stages"]["uncertainty"]
@@ -190,7 +190,7 @@ def coverage_strip_settings():
     """The temperature-memory runs of the coverage study (None: not judged)."""
     replicates = config["uncertainty"]["coverage"]["strip_replicates"]
     # the coverage study judges the strips with the staircase's two references only
-    # (smpvisco.analysis.coverage); the strip bands themselves run for every route
+    # (smpvisco.analysis.uncertainty.coverage_realisations); the strip bands themselves run for every route
     if not (STRIP_BANDS_RUN and replicates) or config["prony_least_squares"]["card"]:
         return None
     family = config["recovery"]["claims"]["temperature_memory_family"]

@@ -89,7 +89,7 @@ rule fig8:
 # `snakemake -j1 mesh_convergence`: the protocol on each mesh of membrane.convergence (about
 # 1 h of CPU, 46 min of it the 8,192-hexahedra mesh as last measured, before the kernel's
 # inlining); `snakemake -j2 onset_sensitivity`: protocol
-# variants on the default mesh (smpvisco.analysis.onset_sensitivity).
+# variants on the default mesh (smpvisco.analysis.studies.onset_sensitivity).
 from smpvisco.analysis import onset_sensitivity
 
 MESH_STUDY = config["membrane"]["convergence"]

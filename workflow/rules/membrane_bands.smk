@@ -1,6 +1,6 @@
 # --- Opt-in: bands on the membrane's claim-8 temperatures (`snakemake -j1 membrane_bands`) --
 # The FE protocol on the cards of the first uncertainty.membrane.replicates replicates and on
-# the refined and least-squares cards (smpvisco.analysis.membrane_bands); about 75 s of CPU
+# the refined and least-squares cards (smpvisco.analysis.uncertainty.membrane_bands); about 75 s of CPU
 # per card on the default mesh. Each card is its own job, so a cluster fans them out.
 
 # at most the replicates the bootstrap draws, as for the strip bands (an opt-in study must

@@ -4,7 +4,7 @@
 
 import re
 
-from smpvisco.analysis.cases import case_groups
+from smpvisco.analysis.claims.cases import case_groups
 
 RECOVERY = case_groups(config["protocols"], config["recovery"])
 RECOVERY_PROTOCOLS = RECOVERY.protocols

@@ -1,6 +1,6 @@
 # Bootstrap bands on the identification (parametric, from the measured noise of each
-# input format: smpvisco.analysis.bootstrap) and, on a virtual specimen, the coverage of
-# those bands against the truth (smpvisco.analysis.coverage). Replicate batches and
+# input format: smpvisco.analysis.uncertainty) and, on a virtual specimen, the coverage of
+# those bands against the truth (smpvisco.analysis.uncertainty.coverage_realisations). Replicate batches and
 # coverage realisations are independent jobs: the units a cluster run fans out.
 
 UNCERTAINTY = config["uncertainty"]

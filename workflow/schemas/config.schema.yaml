@@ -83,7 +83,7 @@ properties:
     type: object
     default: {}
     additionalProperties: false
-    description: parametric bootstrap of the identification (smpvisco.analysis.bootstrap)
+    description: parametric bootstrap of the identification (smpvisco.analysis.uncertainty)
     properties:
       replicates: {type: integer, minimum: 2, default: 50}
       replicates_per_job: {type: integer, minimum: 1, default: 10}
@@ -154,7 +154,7 @@ properties:
             type: object
             default: {}
             additionalProperties: false
-            description: "ensemble mode: realisation k's truth from default_rng([seed, k]) around the truth file's (smpvisco.synthetic.virtual.perturbed_truth)"
+            description: "ensemble mode: realisation k's truth from default_rng([seed, k]) around the truth file's (smpvisco.synthetic.truth_ensemble.perturbed_truth)"
             properties:
               seed: {type: integer, minimum: 0, default: 2015}
               centre_sd_decades: {type: number, minimum: 0, default: 0.5, description: "SD of each process centre's shift, decades of tau"}

@@ -2,7 +2,7 @@
 
 The workflow runs these steps as separate rules with an artifact after each
 (``shift_mastercurve``, ``compute_spectrum``, ``discretise_prony``); the bootstrap
-replicates (``smpvisco.analysis.bootstrap``) and library users need the same chain
+replicates (``smpvisco.analysis.uncertainty``) and library users need the same chain
 without files. Both call the same package functions with the same config sections, so a
 replicate is identified exactly as the data are:
 
@@ -209,7 +209,7 @@ def least_squares_card_of_route(
         Shifted E', E'' (``log10_omega_reduced, log10_storage, log10_loss``).
     n_terms : int, optional
         Replaces ``prony_least_squares.n_terms`` (the refined reference of
-        ``smpvisco.analysis.bootstrap``).
+        ``smpvisco.analysis.uncertainty``).
     source : str
         Name of the input in error messages.
 

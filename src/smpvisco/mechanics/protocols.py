@@ -1,5 +1,5 @@
 """Thermo-mechanical protocols of the strip experiments as data (the metrics of their
-results are in ``smpvisco.analysis.recovery``).
+results are in ``smpvisco.analysis.claims.recovery``).
 
 A protocol is an initial temperature and a list of segments run one after the other on a
 homogeneous strip (paper Sec. 2.2, see also ``docs/protocols.md``). Segment kinds:

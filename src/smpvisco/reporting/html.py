@@ -66,7 +66,7 @@ def figure(path, caption: str) -> str:
     )
 
 
-def format_value(value) -> str:
+def fmt(value) -> str:
     """A table cell's text: 4 significant digits for floats, "–" for None and NaN,
     yes/no for booleans, escaped text otherwise.
 
@@ -114,9 +114,9 @@ def table(rows: list[dict], columns: list[str] | None = None, row_class=None) ->
     for row in rows:
         css = f' class="{row_class(row)}"' if row_class else ""
         cells = "".join(
-            f'<td class="num">{format_value(row.get(c))}</td>'
+            f'<td class="num">{fmt(row.get(c))}</td>'
             if isinstance(row.get(c), int | float) and not isinstance(row.get(c), bool)
-            else f"<td>{format_value(row.get(c))}</td>"
+            else f"<td>{fmt(row.get(c))}</td>"
             for c in columns
         )
         body.append(f"<tr{css}>{cells}</tr>")

@@ -269,7 +269,7 @@ def mesh_convergence_figure(rows: list[dict], summary: dict, paper_sequence=None
     Parameters
     ----------
     rows : list of dict
-        ``smpvisco.analysis.mesh_convergence.convergence_table`` rows.
+        ``smpvisco.analysis.studies.mesh_convergence.convergence_table`` rows.
     summary : dict
         ``convergence_summary`` (tolerance, reference mesh, resolution).
     paper_sequence : sequence of float, optional

@@ -25,8 +25,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from smpvisco.analysis.recovery import heating_curve, recovery_phase  # noqa: E402
-from smpvisco.analysis.recovery_claims import pair_comparison  # noqa: E402
+from smpvisco.analysis.claims.recovery import heating_curve, recovery_phase  # noqa: E402
+from smpvisco.analysis.claims.recovery_claims import pair_comparison  # noqa: E402
 from smpvisco.core.labels import MODEL_LABEL, VIRTUAL_LABEL  # noqa: E402
 from smpvisco.reporting.uncertainty_plots import (  # noqa: E402
     band_edges,

@@ -1,4 +1,4 @@
-"""Bootstrap bands of the identification (``smpvisco.analysis.bootstrap``) as one figure.
+"""Bootstrap bands of the identification (``smpvisco.analysis.uncertainty``) as one figure.
 
 The bands are narrow against the quantities themselves (a hundredth of a decade on E(t)),
 so every panel shows them as deviations from the bootstrap median.

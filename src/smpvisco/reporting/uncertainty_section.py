@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import math
 
-from smpvisco.analysis import band_verdicts
-from smpvisco.analysis.claims import DUAL_MEASURES
+from smpvisco.analysis.claims import band_verdicts
+from smpvisco.analysis.claims.verdicts import DUAL_MEASURES
 from smpvisco.reporting import html
 
 INSIDE = "paper value inside the 95 % band"
@@ -33,7 +33,7 @@ def _interval(entry: dict, prefix: str, pct: int) -> str:
     lo, hi = entry.get(f"{prefix}lo_{pct}"), entry.get(f"{prefix}hi_{pct}")
     if lo is None or hi is None or not (math.isfinite(lo) and math.isfinite(hi)):
         return "not computed"
-    return f"{html.format_value(lo)} .. {html.format_value(hi)}"
+    return f"{html.fmt(lo)} .. {html.fmt(hi)}"
 
 
 def _paper_value(paper: dict, where):
@@ -57,7 +57,7 @@ def paper_in_band(paper_value, entry: dict, prefix: str = "total_") -> str:
         return "not computed"
     if judged.inside:
         return INSIDE
-    return f"{OUTSIDE} (by {html.format_value(judged.distance)})"
+    return f"{OUTSIDE} (by {html.fmt(judged.distance)})"
 
 
 TOTAL = "90 % (total)"
@@ -65,7 +65,7 @@ TOTAL = "90 % (total)"
 
 def noise_model_text(replicate_model: dict | None) -> str:
     """What one replicate perturbs, from ``replicate_model`` of ``bands.json`` (absent for
-    raw segments, ``smpvisco.analysis.bootstrap.ReplicateModel.notes``).
+    raw segments, ``smpvisco.analysis.uncertainty.replicate_noise.ReplicateModel.notes``).
 
     Parameters
     ----------
@@ -87,7 +87,7 @@ def noise_model_text(replicate_model: dict | None) -> str:
     data = str(replicate_model.get("data", ""))
     if data.startswith("frequency sweeps"):
         rho = replicate_model.get("correlation")
-        correlation = "" if rho is None else f" (correlation {html.format_value(rho)})"
+        correlation = "" if rho is None else f" (correlation {html.fmt(rho)})"
         return (
             "perturbs log10 E' and log10 E'' of every point of the frequency sweeps by the "
             "noise of its sweep and channel (the residual of the smooth polynomial the joint "
@@ -95,13 +95,13 @@ def noise_model_text(replicate_model: dict | None) -> str:
             f"{correlation}, and shifts and converts them again"
         )
     if data.startswith("given master curve"):
-        shift = html.format_value(str(replicate_model.get("shift", "not stated")))
+        shift = html.fmt(str(replicate_model.get("shift", "not stated")))
         return (
             "perturbs every point of the given master curve by the curve's noise (the "
             "residuals of the local cubic through each point's neighbours); shift "
             f"factors: {shift}"
         )
-    return f"perturbs the data as follows: {html.format_value(data)}"
+    return f"perturbs the data as follows: {html.fmt(data)}"
 
 
 def references_text(references: dict | None, refined_terms=None) -> str:
@@ -112,7 +112,7 @@ def references_text(references: dict | None, refined_terms=None) -> str:
     ----------
     references : dict or None
         ``card_route``, ``discretisation_reference``, ``model_form_reference``
-        (``smpvisco.analysis.bootstrap.reference_cards``).
+        (``smpvisco.analysis.uncertainty.card_references.reference_cards``).
     refined_terms : int, optional
         Terms of the refined card (``refined_terms`` of ``bands.json``).
 
@@ -133,9 +133,9 @@ def references_text(references: dict | None, refined_terms=None) -> str:
     model_form = str(references.get("model_form_reference", "none")).removeprefix("none: ")
     return (
         "The card is the least-squares card. Its total band widens the noise band on each "
-        f"side by the discretisation error alone, against the {html.format_value(discretisation)}. "
+        f"side by the discretisation error alone, against the {html.fmt(discretisation)}. "
         "It has no model-form reference (model-form errors are shown as absent, not as "
-        f"zero): {html.format_value(model_form)}."
+        f"zero): {html.fmt(model_form)}."
     )
 
 
@@ -253,7 +253,7 @@ BAND_VERDICT_COLUMN = "paper value inside the 95 % band"
 
 
 def claim_band_checks(metrics: dict, config: dict) -> list | None:
-    """The band checks of every claim (``smpvisco.analysis.band_verdicts``), or None when
+    """The band checks of every claim (``smpvisco.analysis.claims.band_verdicts``), or None when
     the run drew no bands.
 
     Parameters
@@ -307,9 +307,7 @@ def claim_band_metrics(metrics: dict, config: dict) -> dict:
 def _interval_text(check) -> str:
     if not check.intervals:
         return f"{check.quantity}: no band"
-    spans = " / ".join(
-        f"{html.format_value(lo)} .. {html.format_value(hi)}" for lo, hi in check.intervals.values()
-    )
+    spans = " / ".join(f"{html.fmt(lo)} .. {html.fmt(hi)}" for lo, hi in check.intervals.values())
     return f"{check.quantity}: {spans} ({check.band})"
 
 
@@ -318,7 +316,7 @@ def _verdict_text(check) -> str:
         return ""
     if check.inside:
         return f"{check.quantity}: inside"
-    distance = html.format_value(check.distance)
+    distance = html.fmt(check.distance)
     return f"{check.quantity}: paper {distance} {check.direction} the band"
 
 

@@ -38,7 +38,7 @@ $defs:
         type: object
         default: {}
         additionalProperties: false
-        description: "`snakemake mesh_convergence` (opt-in, not in the default run): the protocol on each mesh, claim 8 per mesh (smpvisco.analysis.mesh_convergence)"
+        description: "`snakemake mesh_convergence` (opt-in, not in the default run): the protocol on each mesh, claim 8 per mesh (smpvisco.analysis.studies.mesh_convergence)"
         properties:
           meshes:
             type: object

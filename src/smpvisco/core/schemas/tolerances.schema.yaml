@@ -1,7 +1,7 @@
 $schema: "https://json-schema.org/draft/2020-12/schema"
 title: tolerance checks
 description: >-
-  tests/tolerances.yaml, read by smpvisco.analysis.tolerances.load_checks: each checked
+  tests/tolerances.yaml, read by smpvisco.analysis.checks.tolerances.load_checks: each checked
   metric, where its value is read, what it is checked against and why that tolerance.
 type: object
 additionalProperties: false

@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: truth file
 description: >-
   Truth of a synthetic specimen (data/reference/*.yaml, read by
-  smpvisco.synthetic.virtual.load_truth). Units: MPa, s, degC. What a schema cannot say is
+  smpvisco.synthetic.truth_file.load_truth). Units: MPa, s, degC. What a schema cannot say is
   checked in load_truth: process weights add up to 1, the sampling ends at record_length_s,
   the shift function is finite at every visited temperature.
 type: object

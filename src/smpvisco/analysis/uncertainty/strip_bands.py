@@ -1,12 +1,13 @@
 """Bands on the strip predictions (Figs. 4-6) and the temperature-memory map.
 
-Each bootstrap replicate carries its own Prony card (``smpvisco.analysis.bootstrap``). The
+Each bootstrap replicate carries its own Prony card (``smpvisco.analysis.uncertainty``). The
 strip protocols run on every card give the spread of the recovery curves and of the
 temperatures read off them (T at 10/50/90 % recovery, the separation and merge temperatures
 of the dual-programming pairs) that the data's noise causes. Percentile bands as for the
 identification, and beside them the "total" band: the noise band widened by the card's
 deterministic errors, estimated as for the identification by running the same protocols on
-the reference cards of the card's route (``smpvisco.analysis.bootstrap.reference_cards``):
+the reference cards of the card's route
+(``smpvisco.analysis.uncertainty.card_references.reference_cards``):
 for a staircase card the refined card (discretisation) and the least-squares card (model
 form) of the same master curve; for a least-squares card the least-squares card on four
 times the terms (discretisation) and no model-form reference, so that its total band
@@ -25,14 +26,14 @@ import copy
 
 import numpy as np
 
-from smpvisco.analysis.bootstrap import percentile_band
-from smpvisco.analysis.recovery import (
+from smpvisco.analysis.claims.recovery import (
     heating_curve,
     merge_temperature,
     recovery_metrics,
     recovery_phase,
     separation_temperature,
 )
+from smpvisco.analysis.uncertainty.percentile_bands import percentile_band
 from smpvisco.identification.prony import PronySeries
 from smpvisco.mechanics.material import ViscoelasticMaterial
 from smpvisco.mechanics.protocols import protocols_from_config
@@ -183,7 +184,7 @@ def with_total_strip_bands(
 ) -> dict:
     """The strip bands with ``total_lo_<pct>`` / ``total_hi_<pct>`` beside the noise band.
 
-    As for the identification (``smpvisco.analysis.bootstrap``): the card's deterministic
+    As for the identification (``smpvisco.analysis.uncertainty``): the card's deterministic
     errors are its differences from the reference cards of its route, run through the same
     protocols: ``refined`` (discretisation) and ``least_squares`` (model form); the noise
     band is widened on each side by the larger of the two. A route without a model-form

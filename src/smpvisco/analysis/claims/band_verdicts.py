@@ -1,17 +1,17 @@
 """Whether the paper's values lie inside the bootstrap bands: a verdict beside each claim's.
 
-``smpvisco.analysis.claims`` judges whether our model reproduces a claim within the band
+``smpvisco.analysis.claims.verdicts`` judges whether our model reproduces a claim within the band
 each verdict states. This module asks a different question of the same claim quantities:
 does the paper's number lie inside the 95 % bootstrap band of ours? Inside means the
 paper's value is compatible with this data set's noise (and, where the band carries it,
 the card's discretisation and model-form error: the ``total_`` band of
-``smpvisco.analysis.bootstrap``); it does not mean the claim behind it is reproduced, and a
+``smpvisco.analysis.uncertainty``); it does not mean the claim behind it is reproduced, and a
 claim can be reproduced within its tolerance with the paper's value outside a narrow band.
 
 The bands come from the metrics of the uncertainty stage (``results/uncertainty/
 metrics.json``: the identified scalars; ``strip_metrics.json``: the strip temperatures).
 The membrane's claim 8 has bands only when the opt-in study ran (``snakemake
-membrane_bands``, ``smpvisco.analysis.membrane_bands``: the ``quantities`` of
+membrane_bands``, ``smpvisco.analysis.uncertainty.membrane_bands``: the ``quantities`` of
 ``results/uncertainty/membrane_bands.json``). Claims whose quantities have no band (the G_i
 and tau spans of claim 2, the qualitative claims 5 and 6, claim 8 without that study) get
 checks without an interval, so the report can say "no band" rather than leave the verdict out.
@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from smpvisco.analysis.claims import DUAL_MEASURES
+from smpvisco.analysis.claims.verdicts import DUAL_MEASURES
 
 JUDGED_PCT = 95  # the verdict's band
 SHOWN_PCTS = (90, 95)  # the intervals shown beside it
@@ -200,7 +200,7 @@ def _dual_checks(strips: dict, paper: dict | None, measures, band_measure: str):
 
 # claim 8 in the paper's order (membrane_sequence_C) -> the banded quantity: the most-open
 # and most-closed temperatures between increments (the readings at an increment are
-# quantised to the 2 degC output step, smpvisco.analysis.membrane_bands)
+# quantised to the 2 degC output step, smpvisco.analysis.uncertainty.membrane_bands)
 MEMBRANE_SEQUENCE = (
     ("onset", "onset_C"),
     ("most open", "most_open_vertex_C"),

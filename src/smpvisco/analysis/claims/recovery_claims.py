@@ -2,8 +2,8 @@
 
 Pure functions of frames (one row per time step, columns of ``smpvisco.mechanics.uniaxial``:
 ``time_s, temperature_C, strain, segment, segment_kind``), metrics dicts
-(``smpvisco.analysis.recovery.recovery_metrics``) and Fig. 4b snapshots. They return numbers and
-booleans; verdicts are the report's business.
+(``smpvisco.analysis.claims.recovery.recovery_metrics``) and Fig. 4b snapshots. They return
+numbers and booleans; verdicts are the report's business.
 
 Gap between two runs of one protocol (identified model vs virtual experiment, coarse vs fine
 steps, N terms vs a reference): on the union t_k of both time grids within their common span,
@@ -31,7 +31,7 @@ mean rate dR/dt in the hold below that of the heating ramp before it.
 Claim 7 (Fig. 6): for two dual-programmed runs a, b compared on a measure y (strain,
 recovered strain eps_start - eps, or R) during the final heating, the separation temperature
 (first T with |y_a - y_b| > threshold) and the merge temperature (first T after which
-|y_a - y_b| stays within the threshold), ``smpvisco.analysis.recovery``.
+|y_a - y_b| stays within the threshold), ``smpvisco.analysis.claims.recovery``.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from smpvisco.analysis.recovery import (
+from smpvisco.analysis.claims.recovery import (
     heating_curve,
     merge_temperature,
     recovery_metrics,

@@ -18,7 +18,7 @@ from smpvisco.identification.ingest import (
     read_temperature_sweep,
 )
 from smpvisco.identification.master_input import ingest_by_format
-from smpvisco.synthetic.virtual import load_truth
+from smpvisco.synthetic.truth_file import load_truth
 
 # Read by their own readers (smpvisco.identification.master_input), not by ingest.
 TABLE_FORMATS = ("master_curve", "frequency")

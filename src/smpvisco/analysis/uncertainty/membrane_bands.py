@@ -1,10 +1,11 @@
 """Bands on the membrane's claim-8 temperatures and hole aspect ratios.
 
 The FE membrane protocol (``smpvisco.fe.driver``) is run on the Prony card of each of the
-first ``uncertainty.membrane.replicates`` bootstrap replicates (``smpvisco.analysis.
-bootstrap``), on the workflow's card, and on the reference cards of its route
-(``smpvisco.analysis.bootstrap.reference_cards``). The bands are those of the strip
-predictions (``smpvisco.analysis.strip_bands``) with the membrane as one more case:
+first ``uncertainty.membrane.replicates`` bootstrap replicates
+(``smpvisco.analysis.uncertainty``), on the workflow's card, and on the reference cards of
+its route (``smpvisco.analysis.uncertainty.card_references.reference_cards``). The bands
+are those of the strip predictions (``smpvisco.analysis.uncertainty.strip_bands``) with the
+membrane as one more case:
 percentile bands of the replicates (noise), and the total band, the noise band widened on
 each side by the larger of |card - refined card| (discretisation) and |card -
 least-squares card| (model form; a least-squares card has no model-form reference and
@@ -28,8 +29,12 @@ import math
 
 import numpy as np
 
-from smpvisco.analysis.mesh_convergence import READ_AT_INCREMENT, TEMPERATURES, heating_increment
-from smpvisco.analysis.strip_bands import strip_bands, with_total_strip_bands
+from smpvisco.analysis.studies.mesh_convergence import (
+    READ_AT_INCREMENT,
+    TEMPERATURES,
+    heating_increment,
+)
+from smpvisco.analysis.uncertainty.strip_bands import strip_bands, with_total_strip_bands
 from smpvisco.fe.driver import aspect_heating_curve
 
 ASPECTS = ("aspect_start", "aspect_open", "aspect_closed", "aspect_end")
@@ -136,7 +141,7 @@ def membrane_bands(
         :func:`membrane_predictions` of each replicate card's run.
     point, refined, least_squares : dict
         The same of the workflow's card and of its reference cards
-        (``smpvisco.analysis.bootstrap.reference_cards``): the refined card
+        (``smpvisco.analysis.uncertainty.card_references.reference_cards``): the refined card
         (discretisation) and the least-squares card (model form; None for a least-squares
         card, which has no model-form reference: ``model_form_error`` is then None and the
         total band widens by the discretisation error alone).

@@ -12,7 +12,7 @@ study varies, one at a time and never to match the paper, the choices that could
 - holds the paper leaves open: at constant strain after each programming strain ramp (at the
   programming temperatures), before the release (at the fixing temperature), and a rest at
   zero force after the release, before the heating starts;
-- the mesh: from the mesh-convergence study (``smpvisco.analysis.mesh_convergence``).
+- the mesh: from the mesh-convergence study (``smpvisco.analysis.studies.mesh_convergence``).
 
 ``variant_section`` builds the ``membrane:`` section of one variant; ``onset_rows`` tabulates
 the claim-8 temperatures of each run against the default.

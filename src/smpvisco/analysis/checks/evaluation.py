@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from smpvisco.identification.dma import tan_delta_peak, transition_metrics
-from smpvisco.synthetic import virtual
+from smpvisco.synthetic import truth_response
 
 
 def _rms(x) -> float:
@@ -51,7 +51,7 @@ def shift_vs_truth(spec, factors, shift_function, T_ref: float) -> dict:
 def modulus_vs_truth(spec, series, log10_t_span) -> dict:
     """The discrete model's E(t) against the truth at T_ref over the master-curve span."""
     t = np.logspace(*log10_t_span, 400)
-    truth = virtual.relaxation_modulus(spec, t, T=series.T_ref)
+    truth = truth_response.relaxation_modulus(spec, t, T=series.T_ref)
     d = np.log10(series.relaxation_modulus(t)) - np.log10(truth)
     t_max = 10.0 ** log10_t_span[1]
     return {
@@ -59,9 +59,9 @@ def modulus_vs_truth(spec, series, log10_t_span) -> dict:
         "prony_max_log10E": float(np.max(np.abs(d))),
         "E_eq": series.E_eq,
         "truth_E_inf": spec.E_inf,
-        "truth_E_at_t_max": float(virtual.relaxation_modulus(spec, t_max, T=series.T_ref)),
+        "truth_E_at_t_max": float(truth_response.relaxation_modulus(spec, t_max, T=series.T_ref)),
         "E_eq_rel_to_E_at_t_max": series.E_eq
-        / float(virtual.relaxation_modulus(spec, t_max, T=series.T_ref))
+        / float(truth_response.relaxation_modulus(spec, t_max, T=series.T_ref))
         - 1.0,
         "kappa": series.kappa,
         "truth_kappa": spec.kappa,
@@ -85,7 +85,7 @@ def spectrum_vs_truth(spec, spectrum_frame, T_ref: float, interior_margin_decade
             np.log10(tau.max()) - (interior_margin_decades),
         )
         inside = (np.log10(tau) >= lo) & (np.log10(tau) <= hi)
-        truth = virtual.cumulative_spectrum(spec, tau[inside] / a_ref)
+        truth = truth_response.cumulative_spectrum(spec, tau[inside] / a_ref)
         d = np.log10(part["H_MPa"].to_numpy()[inside]) - np.log10(truth)
         out[route] = {"max_abs_log10H": float(np.max(np.abs(d))), "rms_log10H": _rms(d)}
     return out
@@ -93,7 +93,7 @@ def spectrum_vs_truth(spec, spectrum_frame, T_ref: float, interior_margin_decade
 
 def sweep_vs_truth(spec, sweep_frame, frequency_hz: float, column_suffix: str = "") -> dict:
     T = sweep_frame["temperature_C"].to_numpy()
-    E1, E2 = virtual.dynamic_moduli(spec, 2.0 * np.pi * frequency_hz, T)
+    E1, E2 = truth_response.dynamic_moduli(spec, 2.0 * np.pi * frequency_hz, T)
     rel = sweep_frame[f"storage_MPa{column_suffix}"].to_numpy() / E1 - 1.0
     truth_frame = sweep_frame[["temperature_C"]].assign(tan_delta=E2 / E1)
     predicted = sweep_frame[["temperature_C"]].assign(

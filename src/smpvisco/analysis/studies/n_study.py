@@ -8,7 +8,7 @@ rebuilt from the same master curve, spectrum fit and shift function
 the run is compared with the reference of its case: the virtual experiment when the
 specimen has a truth, else the finest N of the study. ``n_study`` returns the table the
 workflow writes as ``results/recovery/n_study.csv``;
-``smpvisco.analysis.recovery_claims.n_study_summary`` condenses it for the checks.
+``smpvisco.analysis.claims.recovery_claims.n_study_summary`` condenses it for the checks.
 """
 
 from __future__ import annotations
@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from smpvisco.analysis.recovery import recovery_metrics
-from smpvisco.analysis.recovery_claims import run_comparison
+from smpvisco.analysis.claims.recovery import recovery_metrics
+from smpvisco.analysis.claims.recovery_claims import run_comparison
 from smpvisco.identification.prony import PronyFit, fit_error, prony_from_config
 from smpvisco.identification.shift import ShiftFunction
 from smpvisco.mechanics.material import ViscoelasticMaterial
@@ -172,7 +172,7 @@ def n_study(
     -------
     table : pandas.DataFrame
         One row per (N, case): terms requested and kept, the card's RMS misfit of the master
-        curve, the gaps of :func:`smpvisco.analysis.recovery_claims.run_comparison` against
+        curve, the gaps of :func:`smpvisco.analysis.claims.recovery_claims.run_comparison` against
         the reference, the recovery temperatures, shape fixity, steps and wall time.
     label : str
         What the runs were compared with.
