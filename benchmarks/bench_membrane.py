@@ -61,12 +61,12 @@ import yaml
 from snakemake.utils import validate
 
 from smpvisco.fe.assembly import constitutive_from_material
-from smpvisco.fe.driver import build_membrane, recovery_metrics
+from smpvisco.fe.driver import aspect_recovery_metrics, build_membrane
 from smpvisco.fe.mesh import build_block_cell
 from smpvisco.fe.newton import SolverOptions, factorize, newton, pardiso_available
 from smpvisco.fe.output import write_run
 from smpvisco.fe.problem import Problem
-from smpvisco.fe.stepping import FESolveError, run_protocol
+from smpvisco.fe.stepping import FESolveError, run_membrane_protocol
 from smpvisco.mechanics import kernel
 from smpvisco.mechanics.material import ViscoelasticMaterial
 from smpvisco.synthetic import truth_file, truth_response
@@ -138,12 +138,13 @@ def run_one(section, card, mesh_key, segments, out_dir=None, *, threads=None):
     t0, cpu0 = time.perf_counter(), time.process_time()
     status = "completed"
     try:
-        run = run_protocol(
+        run = run_membrane_protocol(
             problem,
             protocol,
             shift,
-            breakpoints_C=sec.get("output", {}).get("recovery_snapshots_C", []),
-            **options,
+            dataclasses.replace(
+                options, breakpoints_C=sec.get("output", {}).get("recovery_snapshots_C", [])
+            ),
         )
     except FESolveError as exc:
         run, status = exc.run, f"failed: {exc}"
@@ -168,7 +169,7 @@ def run_one(section, card, mesh_key, segments, out_dir=None, *, threads=None):
         "total_s": total,
         "cpu_s": cpu,
         "status": status,
-        "recovery": recovery_metrics(run, sec),
+        "recovery": aspect_recovery_metrics(run, sec),
         "switches": [b for b in run.branch_switches if b["accepted"]],
         "problem": problem,
     }

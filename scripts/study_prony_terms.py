@@ -4,7 +4,7 @@ experiment, or against the finest N when no truth is configured."""
 import pandas as pd
 
 from smpvisco.analysis.claims.recovery_claims import n_study_summary
-from smpvisco.analysis.studies.n_study import Identification, StudyRuns, n_study
+from smpvisco.analysis.studies.n_study import StaircaseInputs, StudyRuns, n_study
 from smpvisco.core.io import atomic_write_csv, atomic_write_json
 from smpvisco.core.labels import VIRTUAL_LABEL
 from smpvisco.core.provenance import add_timings, pipeline_step
@@ -17,7 +17,7 @@ with pipeline_step(snakemake) as log:
     log10_t, log10_E, shift, poly = read_identification(
         snakemake.input.master_curve, snakemake.input.shift_fit, snakemake.input.fit
     )
-    identification = Identification(
+    identification = StaircaseInputs(
         log10_t=log10_t,
         log10_E=log10_E,
         shift=shift,

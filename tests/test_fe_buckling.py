@@ -9,7 +9,7 @@ from smpvisco.fe.holes import alternating_pattern, hole_shapes
 from smpvisco.fe.mesh import CellGeometry, build_unit_cell
 from smpvisco.fe.newton import Factorization
 from smpvisco.fe.problem import Problem
-from smpvisco.fe.stepping import SteppingOptions, run_protocol
+from smpvisco.fe.stepping import MembraneSolveOptions, SteppingOptions, run_membrane_protocol
 from smpvisco.mechanics.material import ViscoelasticMaterial
 from smpvisco.mechanics.protocols import build_protocol
 
@@ -32,13 +32,11 @@ def run_compression(geometry, strain, monitor=True):
 
     cell = build_unit_cell(geometry)
     problem = Problem.build(cell, constitutive_from_material(RUBBER))
-    run = run_protocol(
-        problem,
-        compression(strain),
-        None,
+    options = MembraneSolveOptions(
         stepping=SteppingOptions(max_strain_increment=0.01),
         buckling=BucklingOptions(monitor=monitor),
     )
+    run = run_membrane_protocol(problem, compression(strain), None, options)
     return cell, problem, run
 
 

@@ -17,11 +17,12 @@ from smpvisco.fe.output import write_run
 from smpvisco.fe.problem import Problem
 from smpvisco.fe.stepping import (
     FESolveError,
+    MembraneSolveOptions,
     MembraneStepper,
     RunRecorder,
     SteppingOptions,
     reduced_time_increment,
-    run_protocol,
+    run_membrane_protocol,
 )
 from smpvisco.identification.shift import ShiftFunction
 from smpvisco.mechanics.material import ViscoelasticMaterial, evaluate, initial_state
@@ -66,11 +67,11 @@ def test_reduced_time_increment_exact_for_linear_log_shift():
     assert reduced_time_increment(None, 1.0, 2.0, 3.0) == 3.0
 
 
-MINI_OPTIONS = {
-    "stepping": SteppingOptions(max_strain_increment=0.02, max_temperature_increment_C=2.0),
-    "solver": SolverOptions(rtol=1e-11),
-    "breakpoints_C": [75.0, 90.0],
-}
+MINI_OPTIONS = MembraneSolveOptions(
+    stepping=SteppingOptions(max_strain_increment=0.02, max_temperature_increment_C=2.0),
+    solver=SolverOptions(rtol=1e-11),
+    breakpoints_C=[75.0, 90.0],
+)
 
 
 def mini_problem():
@@ -81,7 +82,7 @@ def mini_problem():
 @pytest.fixture(scope="module")
 def mini_run():
     problem = mini_problem()
-    run = run_protocol(problem, PROTOCOL, SHIFT, **MINI_OPTIONS)
+    run = run_membrane_protocol(problem, PROTOCOL, SHIFT, MINI_OPTIONS)
     return problem, run
 
 
@@ -89,7 +90,7 @@ def mini_run():
 def mini_steps():
     """The stepper's own sequence for the mini protocol, on a fresh problem."""
     problem = mini_problem()
-    return problem, list(MembraneStepper(problem, PROTOCOL, SHIFT, **MINI_OPTIONS).steps())
+    return problem, list(MembraneStepper(problem, PROTOCOL, SHIFT, MINI_OPTIONS).steps())
 
 
 def _stress(l_t, l_z, state, dt):
@@ -187,14 +188,16 @@ def test_failure_raises_with_last_converged_state(tmp_path):
     )
     # 50 % thickness compression in one step with two Newton iterations cannot converge
     with pytest.raises(FESolveError, match="crush.*last converged state") as info:
-        run_protocol(
+        run_membrane_protocol(
             problem,
             crush,
             SHIFT,
-            stepping=SteppingOptions(
-                max_strain_increment=0.5, first_step_fraction=1.0, max_cutbacks=1
+            MembraneSolveOptions(
+                stepping=SteppingOptions(
+                    max_strain_increment=0.5, first_step_fraction=1.0, max_cutbacks=1
+                ),
+                solver=SolverOptions(max_iterations=2),
             ),
-            solver=SolverOptions(max_iterations=2),
         )
     run = info.value.run
     assert run.status == "failed" and len(run.steps) >= 1
@@ -270,7 +273,7 @@ def test_recorder_adds_every_nth_snapshot_and_reports_progress(mini_steps):
 
 
 def test_stepper_is_lazy_and_tracks_the_last_yielded_state():
-    stepper = MembraneStepper(mini_problem(), PROTOCOL, SHIFT, **MINI_OPTIONS)
+    stepper = MembraneStepper(mini_problem(), PROTOCOL, SHIFT, MINI_OPTIONS)
     steps = stepper.steps()
     first = [next(steps) for _ in range(3)]
     assert stepper.step == 2 and stepper.current is first[-1].equilibrium
@@ -290,7 +293,7 @@ def test_strain_control_after_release_is_refused():
         },
     )
     with pytest.raises(FESolveError, match="'again': strain control after") as info:
-        run_protocol(mini_problem(), protocol, SHIFT, **MINI_OPTIONS)
+        run_membrane_protocol(mini_problem(), protocol, SHIFT, MINI_OPTIONS)
     run = info.value.run
     assert run.status == "running"  # nothing failed to converge: no state is saved
     assert {row["segment"] for row in run.steps} == {"initial", "press", "release"}

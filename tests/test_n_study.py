@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 
 from smpvisco.analysis.claims.recovery import recovery_metrics
-from smpvisco.analysis.studies.n_study import Identification, StudyRuns, n_study
+from smpvisco.analysis.studies.n_study import StaircaseInputs, StudyRuns, n_study
 from smpvisco.identification.prony import prony_from_config
 from smpvisco.identification.shift import ShiftFunction
 from smpvisco.mechanics.material import ViscoelasticMaterial
@@ -59,7 +59,7 @@ def master_curve():
 @pytest.fixture(scope="module")
 def study():
     log10_t, log10_E = master_curve()
-    identification = Identification(
+    identification = StaircaseInputs(
         log10_t=log10_t,
         log10_E=log10_E,
         shift=SHIFT,
@@ -110,7 +110,7 @@ def test_fewer_terms_fit_worse_and_move_the_recovery(study):
 def test_without_references_the_finest_n_is_the_reference(study):
     table, _, card, direct = study
     log10_t, log10_E = master_curve()
-    identification = Identification(log10_t, log10_E, SHIFT, None, 160.0, PRONY, SPECTRUM)
+    identification = StaircaseInputs(log10_t, log10_E, SHIFT, None, 160.0, PRONY, SPECTRUM)
     runs = StudyRuns(
         {"sme": build_protocol("sme", SPEC)}, ["sme"], StepControl(step_factor=2.0), METRICS
     )

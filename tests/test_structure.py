@@ -71,3 +71,165 @@ def test_the_layer_test_sees_a_violation(tmp_path):
     upward = tmp_path / "bad.py"
     upward.write_text("from smpvisco.reporting.plotting import fig\n")
     assert imported_folders(upward) == {"reporting"}
+
+
+def imported_modules(path: Path, *, local_only: bool = False) -> set[str]:
+    """Names ``smpvisco.x.y`` of the package's modules that ``path`` imports (``from
+    smpvisco.x import y`` names ``smpvisco.x.y`` when y is a module). With ``local_only``:
+    only the imports inside a function or class body."""
+    tree = ast.parse(path.read_text())
+    nodes = ast.walk(tree)
+    if local_only:
+        top = set(tree.body)
+        nodes = (n for n in ast.walk(tree) if n not in top)
+    names = set()
+    for node in nodes:
+        if isinstance(node, ast.Import):
+            names.update(a.name for a in node.names if a.name.split(".")[0] == "smpvisco")
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            if node.module.split(".")[0] != "smpvisco":
+                continue
+            for a in node.names:
+                dotted = f"{node.module}.{a.name}"
+                names.add(dotted if module_path(dotted).is_file() else node.module)
+    return {n for n in names if module_path(n).is_file()}
+
+
+def module_path(dotted: str) -> Path:
+    return PACKAGE.joinpath(*dotted.split(".")[1:]).with_suffix(".py")
+
+
+def module_name(path: Path) -> str:
+    return ".".join(("smpvisco", *path.relative_to(PACKAGE).with_suffix("").parts))
+
+
+# Function-local imports of the package that are known and being removed by the split of
+# identification/ (issue 19); the lead empties this list after merging that split.
+KNOWN_LOCAL_IMPORTS = {
+    "identification/chain.py",
+    "identification/frequency.py",
+    "identification/master_input.py",
+    "identification/prony.py",
+    "identification/prony_fit.py",
+}
+
+
+@pytest.mark.parametrize("path", modules(), ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_no_function_local_imports_of_the_package(path):
+    # A local import hides a dependency from the reader and can hide an import cycle.
+    if str(path.relative_to(PACKAGE)) in KNOWN_LOCAL_IMPORTS:
+        pytest.skip("known; removed by the identification split")
+    local = imported_modules(path, local_only=True)
+    assert not local, f"{path.relative_to(PACKAGE)} imports inside a function: {sorted(local)}"
+
+
+def import_graph(paths) -> dict[str, set[str]]:
+    """Module -> the package modules it imports (anywhere in its body)."""
+    return {module_name(p): imported_modules(p) for p in paths}
+
+
+def import_cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components with more than one module (or a self-import):
+    each is a set of modules that import each other, directly or through others."""
+    index, low, stack, on_stack, out = {}, {}, [], set(), []
+
+    def visit(node):
+        index[node] = low[node] = len(index)
+        stack.append(node)
+        on_stack.add(node)
+        for succ in sorted(graph.get(node, ())):
+            if succ not in index:
+                visit(succ)
+                low[node] = min(low[node], low[succ])
+            elif succ in on_stack:
+                low[node] = min(low[node], index[succ])
+        if low[node] == index[node]:
+            component = []
+            while True:
+                member = stack.pop()
+                on_stack.discard(member)
+                component.append(member)
+                if member == node:
+                    break
+            if len(component) > 1 or node in graph.get(node, ()):
+                out.append(sorted(component))
+
+    for node in sorted(graph):
+        if node not in index:
+            visit(node)
+    return out
+
+
+# Cycles known through the function-local imports above (identification/, being split on
+# another branch of issue 19); the lead empties this list after merging that split.
+KNOWN_CYCLES = [["smpvisco.identification.frequency", "smpvisco.identification.master_input"]]
+
+
+def test_no_import_cycles_between_modules():
+    cycles = [c for c in import_cycles(import_graph(modules())) if c not in KNOWN_CYCLES]
+    assert not cycles, f"modules that import each other: {cycles}"
+
+
+MAX_LINES = 500
+# Modules over MAX_LINES whose split belongs to another branch of issue 19 (identification/
+# is being split) or is still to do (mechanics kernel and material, the FE stepper); the
+# lead empties this list as those land.
+KNOWN_LONG = {
+    "identification/frequency.py",
+    "identification/ingest.py",
+    "identification/master_input.py",
+    "identification/prony.py",
+    "identification/prony_fit.py",
+    "identification/tts.py",
+    "mechanics/kernel.py",
+    "mechanics/material.py",
+    "fe/stepping.py",
+}
+
+
+def too_long(path: Path) -> bool:
+    """Over MAX_LINES lines without a line starting "Length:" in the module docstring
+    (which says why the module is one idea nonetheless)."""
+    text = path.read_text()
+    if len(text.splitlines()) <= MAX_LINES:
+        return False
+    doc = ast.get_docstring(ast.parse(text)) or ""
+    return not any(line.strip().startswith("Length:") for line in doc.splitlines())
+
+
+@pytest.mark.parametrize("path", modules(), ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_modules_are_short_or_say_why(path):
+    if str(path.relative_to(PACKAGE)) in KNOWN_LONG:
+        pytest.skip("known; split on another branch or still to do")
+    assert not too_long(path), (
+        f"{path.relative_to(PACKAGE)} has over {MAX_LINES} lines and no 'Length:' line in its "
+        "docstring saying why"
+    )
+
+
+def test_the_local_import_test_sees_one(tmp_path):
+    module = tmp_path / "bad.py"
+    module.write_text(
+        "from smpvisco.core import errors\n\n\ndef f():\n"
+        "    from smpvisco.core.io import atomic_path\n    return atomic_path\n"
+    )
+    assert imported_modules(module, local_only=True) == {"smpvisco.core.io"}
+    assert imported_modules(module) == {"smpvisco.core.errors", "smpvisco.core.io"}
+
+
+def test_the_cycle_test_sees_a_cycle():
+    graph = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}, "e": {"e"}}
+    assert import_cycles(graph) == [["a", "b", "c"], ["e"]]
+    assert import_cycles({"a": {"b"}, "b": set()}) == []
+
+
+def test_the_length_test_sees_a_long_module(tmp_path):
+    body = "x = 1\n" * MAX_LINES
+    long = tmp_path / "long.py"
+    long.write_text('"""One idea."""\n' + body)
+    assert too_long(long)
+    long.write_text('"""One idea.\n\nLength: one table of constants.\n"""\n' + body)
+    assert not too_long(long)
+    short = tmp_path / "short.py"
+    short.write_text('"""One idea."""\n' + "x = 1\n" * (MAX_LINES - 1))
+    assert not too_long(short)

@@ -57,6 +57,7 @@ import scipy.sparse as sp
 from skfem import Basis, ElementHex1
 
 from smpvisco.fe.mesh import CellMesh
+from smpvisco.mechanics import material as m
 
 
 @dataclass(frozen=True)
@@ -120,8 +121,6 @@ def constitutive_from_material(
     -------
     Constitutive
     """
-    from smpvisco.mechanics import material as m
-
     backend = m.default_backend() if backend is None else backend
     if backend not in m.BACKENDS:
         raise ValueError(f"backend must be one of {m.BACKENDS}, got {backend!r}")
@@ -151,8 +150,6 @@ class _CompiledIsochoric:
     """
 
     def __init__(self, mat, limits, threads=1):
-        from smpvisco.mechanics import material as m
-
         self.mat = m.ViscoelasticMaterial(mat.G_eq, 0.0, mat.G, mat.tau)
         self.limits = limits
         self.threads = threads
@@ -195,8 +192,6 @@ class _CompiledIsochoric:
 
 def _numpy_constitutive(mat, prune, k_frozen, k_relaxed) -> Constitutive:
     """The reference route: ``material.evaluate`` with backend "numpy" (see above)."""
-    from smpvisco.mechanics import material as m
-
     G = np.atleast_1d(np.asarray(mat.G, dtype=float))
     tau = np.atleast_1d(np.asarray(mat.tau, dtype=float))
 

@@ -29,7 +29,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from smpvisco.fe.assembly import material_at_points
-from smpvisco.mechanics.kernel import _inverse, cached_njit, piece
+from smpvisco.mechanics.kernel import cached_njit, inverse_and_det, piece
 
 # Gauss-point helpers inlined into the element loop (as the material kernel's helpers: a
 # separate call increfs and decrefs every array it is handed, an atomic operation each).
@@ -139,7 +139,7 @@ def _point_terms(inputs, e, q, tangent, work):
     """P dx, (with a tangent) A dx and cof dx of Gauss point (e, q) into work."""
     F, P_iso, A_iso, dx, p = inputs
     Finv, Pw, cof, Aw = work
-    Jq = _inverse(F[e, q], Finv)
+    Jq = inverse_and_det(F[e, q], Finv)
     wq = dx[e, q]
     pe = p[e]
     for i in range(3):

@@ -3,7 +3,7 @@
 ``run_membrane(section, card, out_dir)`` builds the unit cell (``mesh.geometry_from_config``),
 the material (``ViscoelasticMaterial.from_prony`` + the card's ``ShiftFunction``), the
 protocol (``smpvisco.mechanics.protocols.build_protocol`` on ``section["protocol"]``), runs it
-(``stepping.run_protocol``), and writes the XDMF time series, steps.csv, holes.csv,
+(``stepping.run_membrane_protocol``), and writes the XDMF time series, steps.csv, holes.csv,
 branch_switches.json and metrics.json (``output``). The recovery metric of claim 8 is
 evaluated on the segment named ``section["recovery_segment"]`` from the mean hole aspect
 ratio (``holes.recovery_sequence``). A run that fails still writes everything up to its
@@ -13,6 +13,7 @@ last converged step (status "failed" in metrics.json) and then raises ``FESolveE
 from __future__ import annotations
 
 import shutil
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +27,12 @@ from smpvisco.fe.mesh import build_unit_cell, membrane_geometry, write_mesh
 from smpvisco.fe.newton import SolverOptions
 from smpvisco.fe.output import holes_frame, steps_frame, write_run
 from smpvisco.fe.problem import Problem
-from smpvisco.fe.stepping import FESolveError, SteppingOptions, run_protocol
+from smpvisco.fe.stepping import (
+    FESolveError,
+    MembraneSolveOptions,
+    SteppingOptions,
+    run_membrane_protocol,
+)
 from smpvisco.identification.shift import ShiftFunction
 from smpvisco.mechanics.material import ViscoelasticMaterial
 from smpvisco.mechanics.protocols import build_protocol
@@ -44,19 +50,19 @@ def _options(cls, section, key):
 
 
 def build_membrane(section: dict, card: dict, mesh_key: str = "mesh", *, threads=None):
-    """(problem, protocol, shift, options) from the config section and the material card.
+    """(problem, protocol, shift, MembraneSolveOptions) of the config section and the card.
 
     ``threads`` (e.g. the cores Snakemake gave the job) overrides ``solver.threads``.
     """
     cell = build_unit_cell(membrane_geometry(section, mesh_key, SOURCE))
     mat = ViscoelasticMaterial.from_prony(card)
-    options = {
-        "stepping": _options(SteppingOptions, section, "stepping"),
-        "solver": _options(SolverOptions, section, "solver"),
-        "buckling": _options(BucklingOptions, section, "buckling"),
-    }
+    options = MembraneSolveOptions(
+        stepping=_options(SteppingOptions, section, "stepping"),
+        solver=_options(SolverOptions, section, "solver"),
+        buckling=_options(BucklingOptions, section, "buckling"),
+    )
     mat_opts = dict(section.get("material", {}) or {})
-    mat_opts["threads"] = int(threads) if threads is not None else options["solver"].threads
+    mat_opts["threads"] = int(threads) if threads is not None else options.solver.threads
     constitutive = constitutive_from_material(mat, **mat_opts)
     problem = Problem.build(cell, constitutive, in_plane=section.get("in_plane", "fixed"))
     protocol = build_protocol("membrane", section["protocol"], source=f"{SOURCE}.protocol")
@@ -101,7 +107,10 @@ def pattern_metrics(holes, segments) -> dict:
     return out
 
 
-def recovery_metrics(run, section: dict) -> dict:
+def aspect_recovery_metrics(run, section: dict) -> dict:
+    """Claim 8's recovery of a membrane run: the recovery sequence of the mean hole aspect
+    ratio on the segment ``recovery_segment`` (``smpvisco.fe.holes.recovery_sequence``). Not
+    the strain recovery of a strip (``smpvisco.analysis.claims.recovery.recovery_metrics``)."""
     seg = section.get("recovery_segment", "heat")
     holes = holes_frame(run)
     curve = aspect_heating_curve(holes, seg)
@@ -128,14 +137,13 @@ def run_membrane(
     every = int(section.get("output", {}).get("snapshot_every", 0))
     error = None
     try:
-        run = run_protocol(
+        run = run_membrane_protocol(
             problem,
             protocol,
             shift,
-            breakpoints_C=breakpoints,
+            replace(options, breakpoints_C=breakpoints),
             snapshot_every=every,
             progress=progress,
-            **options,
         )
     except FESolveError as exc:
         run, error = exc.run, exc
@@ -155,7 +163,7 @@ def run_membrane(
         "wall_time_s": run.wall_time_s,
         "timers": timers,
         "branch_switches_accepted": sum(1 for b in run.branch_switches if b["accepted"]),
-        "recovery": recovery_metrics(run, section),
+        "recovery": aspect_recovery_metrics(run, section),
         "pattern": pattern_metrics(
             holes_frame(run), [seg["name"] for seg in section["protocol"]["segments"]]
         ),

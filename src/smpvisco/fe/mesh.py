@@ -28,6 +28,7 @@ import numpy as np
 from skfem import MeshHex
 
 from smpvisco.core.errors import InputError
+from smpvisco.core.io import atomic_path
 from smpvisco.core.schema import schema_defaults
 
 # skfem's MeshHex local node order from the VTK/meshio order (see skfem.io.meshio).
@@ -308,8 +309,6 @@ def to_meshio(cell: CellMesh, point_data=None, cell_data=None):
 
 def write_mesh(cell: CellMesh, path) -> None:
     """Write the undeformed mesh (any meshio format by suffix, e.g. .vtu or .xdmf)."""
-    from smpvisco.core.io import atomic_path
-
     with atomic_path(path) as tmp:
         to_meshio(cell).write(tmp, file_format=_meshio_format(path))
 

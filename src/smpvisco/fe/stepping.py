@@ -28,7 +28,7 @@ converged steps of the same segment. Optional breakpoint temperatures are hit ex
 Structure: ``MembraneStepper.steps()`` is a generator of ``StepResult`` (one per accepted
 step: the converged ``Equilibrium``, Newton statistics, cut-backs, stability and
 branch-switch records); ``RunRecorder`` consumes them into a ``MembraneRun`` (steps.csv and
-holes.csv rows, snapshots); ``run_protocol`` connects the two. Segment durations and end
+holes.csv rows, snapshots); ``run_membrane_protocol`` connects the two. Segment durations and end
 values come from ``smpvisco.mechanics.segments`` (shared with the strip).
 """
 
@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -56,6 +56,11 @@ log = logging.getLogger(__name__)
 @dataclass(frozen=True)
 @schema_defaults("membrane", "/$defs/membrane/properties/stepping")
 class SteppingOptions:
+    """Load stepping of the membrane's FE solve: the largest strain, temperature and
+    release/hold increments, the first step, growth and cutback of the step, and the
+    Newton predictor. (The strip integrator's time steps are
+    ``smpvisco.mechanics.uniaxial.StepControl``, another solver's options.)"""
+
     max_strain_increment: float
     max_temperature_increment_C: float
     max_release_fraction: float
@@ -70,6 +75,18 @@ class SteppingOptions:
     @classmethod
     def from_dict(cls, d: dict | None) -> SteppingOptions:
         return options_from_mapping(cls, d, "stepping options")
+
+
+@dataclass(frozen=True)
+class MembraneSolveOptions:
+    """How a membrane protocol is solved: the load stepping, Newton's options, the buckling
+    monitor, and the temperatures (degC) a step must land on (``breakpoints_C``, e.g. the
+    recovery snapshots). None takes the defaults of the schema."""
+
+    stepping: SteppingOptions | None = None
+    solver: SolverOptions | None = None
+    buckling: BucklingOptions | None = None
+    breakpoints_C: Sequence[float] = ()
 
 
 @dataclass
@@ -187,29 +204,21 @@ class MembraneStepper:
         A ``smpvisco.mechanics.protocols.Protocol``.
     shift
         ``ShiftFunction`` of the reduced time (None: a(T) = 1).
-    stepping, solver, buckling
-        Step control, Newton and stability options (defaults when None).
-    breakpoints_C
-        Temperatures every temperature ramp hits exactly.
+    options : MembraneSolveOptions, optional
+        Step control, Newton and stability options (defaults when None) and the
+        temperatures every temperature ramp hits exactly.
     """
 
     def __init__(
-        self,
-        problem: Problem,
-        protocol,
-        shift=None,
-        *,
-        stepping: SteppingOptions | None = None,
-        solver: SolverOptions | None = None,
-        buckling: BucklingOptions | None = None,
-        breakpoints_C=(),
+        self, problem: Problem, protocol, shift=None, options: MembraneSolveOptions | None = None
     ):
+        options = options or MembraneSolveOptions()
         self.protocol = protocol
         self.shift = shift
-        self.stepping = stepping or SteppingOptions()
-        self.solver = solver or SolverOptions()
-        self.buckling = buckling or BucklingOptions()
-        self.breakpoints_C = breakpoints_C
+        self.stepping = options.stepping or SteppingOptions()
+        self.solver = options.solver or SolverOptions()
+        self.buckling = options.buckling or BucklingOptions()
+        self.breakpoints_C = options.breakpoints_C
         self.thickness = problem.cell.geometry.thickness
         self._problems = {"prescribed": problem}
         n_elements = problem.cell.n_elements
@@ -588,15 +597,12 @@ def _snapshot(eq: Equilibrium, step: int, label: str) -> Snapshot:
     )
 
 
-def run_protocol(
+def run_membrane_protocol(
     problem: Problem,
     protocol,
     shift=None,
+    options: MembraneSolveOptions | None = None,
     *,
-    stepping: SteppingOptions | None = None,
-    solver: SolverOptions | None = None,
-    buckling: BucklingOptions | None = None,
-    breakpoints_C=(),
     snapshot_every: int = 0,
     progress=None,
 ) -> MembraneRun:
@@ -606,7 +612,7 @@ def run_protocol(
 
     Parameters
     ----------
-    problem, protocol, shift, stepping, solver, buckling, breakpoints_C
+    problem, protocol, shift, options
         As for ``MembraneStepper``.
     snapshot_every, progress
         As for ``RunRecorder``.
@@ -618,15 +624,7 @@ def run_protocol(
         carrying the run (status "failed" and the last converged state when Newton failed).
     """
     recorder = RunRecorder(problem, snapshot_every=snapshot_every, progress=progress)
-    stepper = MembraneStepper(
-        problem,
-        protocol,
-        shift,
-        stepping=stepping,
-        solver=solver,
-        buckling=buckling,
-        breakpoints_C=breakpoints_C,
-    )
+    stepper = MembraneStepper(problem, protocol, shift, options)
     try:
         for result in stepper.steps():
             recorder.record(result)

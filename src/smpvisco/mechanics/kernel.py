@@ -402,7 +402,7 @@ def _pull_back(a6, bsum, tau, Finv, kappa_J2, out):
 
 
 @_inline
-def _inverse(Fp, Finv):
+def inverse_and_det(Fp, Finv):
     """Finv = F^-1 by cofactors; returns det F."""
     c00 = Fp[1, 1] * Fp[2, 2] - Fp[1, 2] * Fp[2, 1]
     c01 = Fp[1, 2] * Fp[2, 0] - Fp[1, 0] * Fp[2, 2]
@@ -621,7 +621,7 @@ def _evaluate_point(p, inputs, params, flags, outputs, buffers):
     scratch = work[2]
     b, x, n, f, _ = work[0]
     e, em, inv, tau_p = work[1]
-    Jp = _inverse(F[p], Finv)
+    Jp = inverse_and_det(F[p], Finv)
     J[p] = Jp
     if not (Jp > 0.0):
         return NON_POSITIVE_J, Jp

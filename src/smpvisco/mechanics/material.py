@@ -53,6 +53,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from smpvisco.mechanics import kernel
+
 # Orthonormal basis of the deviatoric plane {v in R^3 : sum v = 0}: columns q1, q2.
 _Q = np.array(
     [
@@ -424,8 +426,6 @@ def evaluate_point_first(
         (P (n, 3, 3), A (n, 3, 3, 3, 3) or None, Kirchhoff (n, 3, 3), new state
         (n, N, 3, 3), branch Kirchhoff (n, N, 3, 3) or None, J (n,)).
     """
-    from smpvisco.mechanics import kernel
-
     n_pts, N = F.shape[0], mat.n_branches
     outputs = (
         np.empty((n_pts, 3, 3)),
@@ -465,8 +465,6 @@ def evaluate_point_first(
 
 def _raise_for_status(status, point, value, F):
     """The reference route's exceptions for the kernel's status codes (F: point-first)."""
-    from smpvisco.mechanics import kernel
-
     if status == kernel.NON_POSITIVE_J:
         J = np.linalg.det(F)
         raise ValueError(f"det F must be positive; smallest value {np.min(J):.3e}")
@@ -527,8 +525,6 @@ class PointEvaluator:
         MaterialResponse
             Arrays owned by the caller (copies of the buffers).
         """
-        from smpvisco.mechanics import kernel
-
         if default_backend() != "compiled":
             return evaluate(self.mat, F, state, dt_reduced)
         if not float(dt_reduced) >= 0.0:

@@ -28,8 +28,10 @@ from smpvisco.mechanics.uniaxial import StepControl, UniaxialResult, run_protoco
 
 
 @dataclass(frozen=True)
-class Identification:
-    """What the staircase starts from: the master curve, its shift function and log-log fit.
+class StaircaseInputs:
+    """What the staircase of each N starts from: the master curve, its shift function and
+    log-log fit (not the chain's whole result,
+    ``smpvisco.identification.chain.Identification``).
 
     ``prony`` and ``spectrum`` are the config sections of the same names; ``n_terms`` in
     ``prony`` is overridden by the study.
@@ -59,12 +61,12 @@ class StudyRuns:
     metrics: dict
 
 
-def card_with_n_terms(identification: Identification, n_terms: int) -> PronyFit:
+def card_with_n_terms(identification: StaircaseInputs, n_terms: int) -> PronyFit:
     """The material card of ``identification`` with ``n_terms`` Prony terms.
 
     Parameters
     ----------
-    identification : Identification
+    identification : StaircaseInputs
         Master curve, shift function, log-log fit and the prony/spectrum settings.
     n_terms : int
         Number of terms requested (negative staircase terms may merge, leaving fewer).
@@ -142,7 +144,7 @@ def _row(key: tuple, entry: tuple, reference: tuple, settings: dict) -> dict:
 
 
 def n_study(
-    identification: Identification,
+    identification: StaircaseInputs,
     runs: StudyRuns,
     n_terms,
     *,
@@ -154,7 +156,7 @@ def n_study(
 
     Parameters
     ----------
-    identification : Identification
+    identification : StaircaseInputs
         What every card is built from.
     runs : StudyRuns
         The strip cases and how they are run and measured.
