@@ -64,8 +64,7 @@ def perturbed_truth(
     or when its temperature sweep shows no distinct tan d peak of the glass transition
     (``peak_at_sweep_edge`` of ``smpvisco.identification.dma.transition_metrics``): a
     specimen whose transition merges into the flow's rise is not the material whose
-    transition the study identifies (about one draw in five of the default spreads on the
-    virtual Nafion, mostly with a wide alpha process).
+    transition the study identifies (docs/uncertainty.md: how often that happens).
 
     Parameters
     ----------

@@ -168,7 +168,7 @@ def _identification_checks(metrics: dict, paper: dict | None) -> list[BandCheck]
 def _activation_checks(strips: dict, model: dict, paper: dict | None) -> list[BandCheck]:
     """Claim 4: the activation temperature of every Td; the paper's value (the separation
     temperature of the dual programming, Sec. 4) applies at the middle Td, as in
-    ``claims.claim4_activation``."""
+    ``verdicts.claim4_activation``."""
     c4 = (model or {}).get("claim_4") or {}
     cases, programming = c4.get("cases") or [], c4.get("programming_C") or []
     if not cases:
@@ -245,7 +245,7 @@ def claim_band_checks(
     paper : dict or None
         The paper's values (config ``paper``); None or absent values are not judged.
     measures : sequence of str
-        The readings claim 7 is judged on (``claims.recovery_claims``).
+        The readings claim 7 is judged on (``verdicts.recovery_claims``).
     band_measure : str
         The reading the strip bands of claim 7 are computed on (``recovery.dual_measure``).
     membrane : dict or None

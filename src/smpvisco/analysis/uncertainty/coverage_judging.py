@@ -35,7 +35,7 @@ def band_margins(band: dict, truth: dict, levels) -> dict:
     ----------
     band : dict
         Per quantity ``lo_<pct>``, ``hi_<pct>``, ``total_lo_<pct>``, ``total_hi_<pct>``
-        (``bootstrap.with_total_bands``).
+        (``total_bands.with_total_bands``).
     truth : dict
         Per quantity, the truth on the same points (:func:`truth_values`).
     levels : sequence of float

@@ -52,9 +52,8 @@ def realisation_seeds(coverage: dict, k: int) -> tuple[int, int]:
     Both change with k. A bootstrap seed shared by all realisations would give every
     realisation the same R standard normal draws (only scaled by its own noise): the
     realisations' bands would share one sampling error of R draws, their judgements would
-    not be independent, and the study would measure those particular draws (replicate
-    deviations of T10 correlated 0.96 / 0.74 / 0.31 across realisations at Td = 155 / 120
-    / 85 degC before this; docs/uncertainty.md).
+    not be independent, and the study would measure those particular draws
+    (docs/uncertainty.md shows the correlation a shared seed gives).
 
     Parameters
     ----------

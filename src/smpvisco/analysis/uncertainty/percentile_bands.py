@@ -48,9 +48,9 @@ def bands(replicates: list[dict], levels=(0.9, 0.95)) -> dict:
 # Quantiles at the positions p (R + 1) of the R sorted replicates (numpy's "weibull"
 # method): the expected fraction of a distribution below the k-th of R draws is
 # k / (R + 1), so a band between these quantiles contains a new draw of a calibrated
-# noise with probability close to its level (0.91 at R = 30 for 90 %), where the linear
-# positions p (R - 1) + 1 give 0.85 at R = 30 and 0.76 at R = 10. Below the first or above
-# the last draw the band stops at the extreme replicate (R = 10: at most 0.82 for 90 %).
+# noise with probability close to its level, where the linear positions p (R - 1) + 1
+# fall short of it. Below the first or above the last draw the band stops at the extreme
+# replicate. The coverages of both choices are in docs/uncertainty.md.
 QUANTILE_METHOD = "weibull"
 
 
