@@ -90,7 +90,7 @@ rule fig8:
 # 1 h of CPU, 46 min of it the 8,192-hexahedra mesh as last measured, before the kernel's
 # inlining); `snakemake -j2 onset_sensitivity`: protocol
 # variants on the default mesh (smpvisco.analysis.studies.onset_sensitivity).
-from smpvisco.analysis import onset_sensitivity
+from smpvisco.analysis.studies import onset_sensitivity
 
 MESH_STUDY = config["membrane"]["convergence"]
 ONSET_VARIANTS = list(onset_sensitivity.VARIANTS)

@@ -63,6 +63,11 @@ _MAX_NEWTON = 30
 @dataclass(frozen=True)
 @schema_defaults("step_control", "/$defs/step_control")
 class StepControl:
+    """Time steps of the strip integrator: a factor on every step limit, the first step and
+    its growth, the largest time, temperature and strain steps, and the Gauss points of the
+    reduced-time integral. (The membrane's load stepping is
+    ``smpvisco.fe.stepping.SteppingOptions``, another solver's options.)"""
+
     step_factor: float
     first_step_s: float
     growth: float
