@@ -6,7 +6,7 @@ import sys
 
 from snakemake.utils import min_version
 
-from smpvisco.analysis.run_config import prepare_config
+from smpvisco.analysis.checks.run_config import prepare_config
 from smpvisco.core.errors import InputError
 from smpvisco.core.provenance import mark_manifest_stale
 from smpvisco.core.workdir import claim_workdir, clear_stale_state

@@ -52,7 +52,7 @@ uncertainty:
     strip_replicates: 10      # of them, run through the temperature-memory protocols (T10)
     truths: fixed             # fixed: every realisation the shipped truth (new noise) | ensemble: its own truth
     # ensemble only: realisation k's truth drawn around the shipped one from
-    # default_rng([seed, k]) (smpvisco.synthetic.virtual.perturbed_truth). Why these spreads
+    # default_rng([seed, k]) (smpvisco.synthetic.truth_ensemble.perturbed_truth). Why these spreads
     # keep every member a Nafion-like specimen of this protocol: docs/uncertainty.md.
     truth_perturbation:
       seed: 2015

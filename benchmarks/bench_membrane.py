@@ -35,7 +35,7 @@ iteration (wall, and CPU summed over the threads), the ratios, and whether the c
 temperatures are bitwise those of the first thread count.
 
 The material is a Prony series built here from the virtual truth
-(``smpvisco.synthetic.virtual.dense_prony`` with ``--terms`` log-uniform terms over the
+(``smpvisco.synthetic.truth_response.dense_prony`` with ``--terms`` log-uniform terms over the
 truth's spectral range, G_eq and kappa from the paper's values in config.yaml ``paper:``)
 and the truth's shift function (eq. 10); the pipeline later feeds the identified prony.json.
 
@@ -65,7 +65,7 @@ import yaml
 from snakemake.utils import validate
 
 from smpvisco.fe.assembly import constitutive_from_material
-from smpvisco.fe.driver import build_membrane, recovery_metrics
+from smpvisco.fe.driver import aspect_recovery_metrics, build_membrane
 from smpvisco.fe.mesh import build_block_cell
 from smpvisco.fe.newton import (
     Factorization,
@@ -76,10 +76,10 @@ from smpvisco.fe.newton import (
 )
 from smpvisco.fe.output import write_run
 from smpvisco.fe.problem import Problem
-from smpvisco.fe.stepping import FESolveError, run_protocol
+from smpvisco.fe.stepping import FESolveError, run_membrane_protocol
 from smpvisco.mechanics import kernel
 from smpvisco.mechanics.material import ViscoelasticMaterial
-from smpvisco.synthetic import virtual
+from smpvisco.synthetic import truth_file, truth_response
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -93,8 +93,8 @@ STUDY_MESHES = {
 
 
 def material_card(terms: int, paper: dict) -> dict:
-    spec = virtual.load_truth(ROOT / "data/reference/virtual_nafion.yaml")
-    card = virtual.dense_prony(spec, terms)
+    spec = truth_file.load_truth(ROOT / "data/reference/virtual_nafion.yaml")
+    card = truth_response.dense_prony(spec, terms)
     card["G_eq"] = float(paper["G_eq"])
     card["kappa"] = float(paper["kappa"])
     return card
@@ -148,12 +148,13 @@ def run_one(section, card, mesh_key, segments, out_dir=None, *, threads=None):
     t0, cpu0 = time.perf_counter(), time.process_time()
     status = "completed"
     try:
-        run = run_protocol(
+        run = run_membrane_protocol(
             problem,
             protocol,
             shift,
-            breakpoints_C=sec.get("output", {}).get("recovery_snapshots_C", []),
-            **options,
+            dataclasses.replace(
+                options, breakpoints_C=sec.get("output", {}).get("recovery_snapshots_C", [])
+            ),
         )
     except FESolveError as exc:
         run, status = exc.run, f"failed: {exc}"
@@ -178,7 +179,7 @@ def run_one(section, card, mesh_key, segments, out_dir=None, *, threads=None):
         "total_s": total,
         "cpu_s": cpu,
         "status": status,
-        "recovery": recovery_metrics(run, sec),
+        "recovery": aspect_recovery_metrics(run, sec),
         "switches": [b for b in run.branch_switches if b["accepted"]],
         "problem": problem,
     }

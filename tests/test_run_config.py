@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from smpvisco.analysis.run_config import RunPlan, prepare_config
+from smpvisco.analysis.checks.run_config import RunPlan, prepare_config
 from smpvisco.core.errors import InputError
 
 REPO = Path(__file__).resolve().parents[1]

@@ -1,5 +1,5 @@
 # Input formats of the dataset (own DMA data): which reader ingests it and its raw files
-# (the config's paths are resolved against the project by smpvisco.analysis.run_config).
+# (the config's paths are resolved against the project by smpvisco.analysis.checks.run_config).
 
 from pathlib import Path
 

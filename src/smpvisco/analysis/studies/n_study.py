@@ -8,7 +8,7 @@ rebuilt from the same master curve, spectrum fit and shift function
 the run is compared with the reference of its case: the virtual experiment when the
 specimen has a truth, else the finest N of the study. ``n_study`` returns the table the
 workflow writes as ``results/recovery/n_study.csv``;
-``smpvisco.analysis.recovery_claims.n_study_summary`` condenses it for the checks.
+``smpvisco.analysis.claims.recovery_claims.n_study_summary`` condenses it for the checks.
 """
 
 from __future__ import annotations
@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from smpvisco.analysis.recovery import recovery_metrics
-from smpvisco.analysis.recovery_claims import run_comparison
+from smpvisco.analysis.claims.recovery import recovery_metrics
+from smpvisco.analysis.claims.recovery_claims import run_comparison
 from smpvisco.identification.prony import PronyFit, fit_error, prony_from_config
 from smpvisco.identification.shift.function import ShiftFunction
 from smpvisco.mechanics.material import ViscoelasticMaterial
@@ -28,8 +28,10 @@ from smpvisco.mechanics.uniaxial import StepControl, UniaxialResult, run_protoco
 
 
 @dataclass(frozen=True)
-class Identification:
-    """What the staircase starts from: the master curve, its shift function and log-log fit.
+class StaircaseInputs:
+    """What the staircase of each N starts from: the master curve, its shift function and
+    log-log fit (not the chain's whole result,
+    ``smpvisco.identification.chain.Identification``).
 
     ``prony`` and ``spectrum`` are the config sections of the same names; ``n_terms`` in
     ``prony`` is overridden by the study.
@@ -59,12 +61,12 @@ class StudyRuns:
     metrics: dict
 
 
-def card_with_n_terms(identification: Identification, n_terms: int) -> PronyFit:
+def card_with_n_terms(identification: StaircaseInputs, n_terms: int) -> PronyFit:
     """The material card of ``identification`` with ``n_terms`` Prony terms.
 
     Parameters
     ----------
-    identification : Identification
+    identification : StaircaseInputs
         Master curve, shift function, log-log fit and the prony/spectrum settings.
     n_terms : int
         Number of terms requested (negative staircase terms may merge, leaving fewer).
@@ -142,7 +144,7 @@ def _row(key: tuple, entry: tuple, reference: tuple, settings: dict) -> dict:
 
 
 def n_study(
-    identification: Identification,
+    identification: StaircaseInputs,
     runs: StudyRuns,
     n_terms,
     *,
@@ -154,7 +156,7 @@ def n_study(
 
     Parameters
     ----------
-    identification : Identification
+    identification : StaircaseInputs
         What every card is built from.
     runs : StudyRuns
         The strip cases and how they are run and measured.
@@ -172,7 +174,7 @@ def n_study(
     -------
     table : pandas.DataFrame
         One row per (N, case): terms requested and kept, the card's RMS misfit of the master
-        curve, the gaps of :func:`smpvisco.analysis.recovery_claims.run_comparison` against
+        curve, the gaps of :func:`smpvisco.analysis.claims.recovery_claims.run_comparison` against
         the reference, the recovery temperatures, shape fixity, steps and wall time.
     label : str
         What the runs were compared with.
