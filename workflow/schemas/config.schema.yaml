@@ -175,7 +175,7 @@ properties:
             type: object
             default: {}
             additionalProperties: false
-            description: "ensemble mode: realisation k's truth from default_rng([seed, k]) around the truth file's (smpvisco.synthetic.virtual.perturbed_truth)"
+            description: "ensemble mode: realisation k's truth from default_rng([seed, k]) around the truth file's (smpvisco.synthetic.truth_ensemble.perturbed_truth)"
             properties:
               seed: {type: integer, minimum: 0, default: 2015, description: "seed of the drawn truths"}
               centre_sd_decades: {type: number, minimum: 0, default: 0.5, description: "SD of each process centre's shift, decades of tau"}
