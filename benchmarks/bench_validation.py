@@ -25,7 +25,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import yaml  # noqa: E402
 from snakemake.utils import validate  # noqa: E402
 
-from smpvisco.analysis.inputs import validate_run_inputs  # noqa: E402
+from smpvisco.analysis.checks.inputs import validate_run_inputs  # noqa: E402
 from smpvisco.identification.formats import checks  # noqa: E402
 from smpvisco.identification.formats import segments as segment_csv  # noqa: E402
 

@@ -1074,7 +1074,7 @@ def _base(tmp_path: Path) -> tuple[Path, dict]:
 
 def _read(config) -> dict:
     """What a run checks before its first job, and the data it ingests."""
-    from smpvisco.analysis.inputs import validate_run_inputs
+    from smpvisco.analysis.checks.inputs import validate_run_inputs
     from smpvisco.core.config_rules import check_config
     from smpvisco.identification.by_format import ingest_by_format
     from smpvisco.identification.formats.shift_factors import read_shift_factors

@@ -26,7 +26,9 @@ import yaml  # noqa: E402
 from snakemake.exceptions import WorkflowError  # noqa: E402
 from snakemake.utils import validate  # noqa: E402
 
-from smpvisco.reporting.report import ReportInputs, build_report, modelling_choices  # noqa: E402
+from smpvisco.reporting.choices_section import modelling_choices  # noqa: E402
+from smpvisco.reporting.report import build_report  # noqa: E402
+from smpvisco.reporting.report_inputs import ReportInputs  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 SCHEMA = str(REPO / "workflow/schemas/config.schema.yaml")

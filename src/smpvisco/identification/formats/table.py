@@ -22,6 +22,7 @@ import codecs
 import io
 import math
 import re
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -364,22 +365,16 @@ class TextTable:
     cells: dict = field(default_factory=dict)
 
 
-def _cr_only(path: Path) -> bool:
-    """Lines ended by CR alone (classic Mac, some instrument PCs): no LF in the first block."""
+def _read_cr_only(path: Path, delimiter: str, choose, chunk_rows):
+    """A file whose lines end in CR alone (no LF in its first block) read from a copy with
+    LF ends (same bytes and line numbers), messages naming the original; else None."""
     with _open(path) as handle:
         head = handle.read(1 << 16)
-    return b"\r" in head and b"\n" not in head
-
-
-def _read_cr_only(path: Path, delimiter: str, choose, chunk_rows):
-    """The table of a CR-only file, read from a copy with LF line ends (line numbers and
-    bytes otherwise the same); messages name the original file."""
-    import tempfile
-
-    data = _read_bytes(path).replace(b"\r", b"\n")
+    if b"\n" in head or b"\r" not in head:
+        return None
     with tempfile.TemporaryDirectory() as folder:
         copy = Path(folder) / path.name
-        copy.write_bytes(data)
+        copy.write_bytes(_read_bytes(path).replace(b"\r", b"\n"))
         try:
             return read_text_table(copy, delimiter, choose, chunk_rows)
         except InputError as exc:
@@ -395,8 +390,9 @@ def read_text_table(path: Path, delimiter: str, choose, chunk_rows: int | None =
     once, so memory holds the parsed columns and one chunk, never the file; anything else
     goes through a line-by-line reader that names the bad row.
     """
-    if _cr_only(path):
-        return _read_cr_only(path, delimiter, choose, chunk_rows)
+    cr_only = _read_cr_only(path, delimiter, choose, chunk_rows)
+    if cr_only is not None:
+        return cr_only
     chunk_rows = chunk_rows or CHUNK_ROWS
     head = _read_head(path)
     names, units = _parse_header(path, head.header, delimiter, head.header_row)
