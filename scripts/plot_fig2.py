@@ -26,7 +26,7 @@ with pipeline_step(snakemake):
         factors,
         fits,
         ShiftFunction.polynomial(paper) if paper else None,
-        T_ref=snakemake.params.T_ref,
+        T_ref=shift_fit["T_ref"],
         bands=bands,
         selected=(selected, ShiftFunction.from_dict(shift_fit[selected])),
     )

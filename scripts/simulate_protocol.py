@@ -26,7 +26,7 @@ with pipeline_step(snakemake) as log:
     else:
         series = PronySeries.load_json(snakemake.input.prony)
         label = MODEL_LABEL
-    material = ViscoelasticMaterial.from_prony(series.to_dict())
+    material = ViscoelasticMaterial.from_prony(series)
     protocol = protocols_from_config(snakemake.params.protocols)[snakemake.wildcards.case]
     control = StepControl.from_dict(snakemake.params.step_control)
     fine_control = replace(

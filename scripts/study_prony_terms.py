@@ -1,6 +1,8 @@
 """Snakemake adapter: the N study (smpvisco.analysis.studies.n_study) against the virtual
 experiment, or against the finest N when no truth is configured."""
 
+import json
+
 import pandas as pd
 
 from smpvisco.analysis.claims.recovery_claims import n_study_summary
@@ -17,12 +19,14 @@ with pipeline_step(snakemake) as log:
     log10_t, log10_E, shift, poly = read_identification(
         snakemake.input.master_curve, snakemake.input.shift_fit, snakemake.input.fit
     )
+    with open(snakemake.input.shift_fit) as handle:
+        T_ref = json.load(handle)["T_ref"]  # the reference the master curve was shifted to
     identification = StaircaseInputs(
         log10_t=log10_t,
         log10_E=log10_E,
         shift=shift,
         poly=poly,
-        T_ref=params.T_ref,
+        T_ref=T_ref,
         prony=params.prony,
         spectrum=params.spectrum,
         source=snakemake.input.master_curve,

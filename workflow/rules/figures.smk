@@ -43,7 +43,6 @@ rule plot_fig2:
         "../envs/smpvisco.yaml"
     params:
         code=script_code("plot_fig2"),
-        T_ref=config["mastercurve"]["T_ref"],
         paper_shift=config["paper"].get("shift_polynomial"),
     script:
         "../../scripts/plot_fig2.py"

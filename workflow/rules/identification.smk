@@ -137,7 +137,6 @@ rule discretise_prony:
         prony=config["prony"],
         least_squares=config["prony_least_squares"],
         spectrum=config["spectrum"],
-        T_ref=config["mastercurve"]["T_ref"],
         selected_fit=config["mastercurve"]["selected_fit"],
         dataset=config["dataset"]["name"],
         paper=has_paper_layer(config),

@@ -108,7 +108,6 @@ rule study_prony_terms:
         metrics=config["recovery"]["metrics"],
         prony=config["prony"],
         spectrum=config["spectrum"],
-        T_ref=config["mastercurve"]["T_ref"],
     script:
         "../../scripts/study_prony_terms.py"
 

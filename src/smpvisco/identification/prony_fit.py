@@ -39,13 +39,16 @@ sum E_i, and the shear and bulk moduli follow the staircase's conversions
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
 
 import numpy as np
+import pandas as pd
 from scipy.optimize import least_squares, nnls
 
 from smpvisco.core.errors import InputError
+from smpvisco.core.io import atomic_write_csv, atomic_write_json
 from smpvisco.identification.frequency_prony import fit_frequency_prony
 from smpvisco.identification.prony import (
     PronySeries,
@@ -476,7 +479,6 @@ def rms_versus_n(log10_t, log10_E, n_values, staircase=None, margin_decades=0.0,
     pandas.DataFrame
         ``n_terms, rms_log10E_least_squares, rms_log10E_staircase``.
     """
-    import pandas as pd
 
     log10_t, log10_E = _validated(log10_t, log10_E, "master curve")
     rows = []
@@ -521,8 +523,26 @@ class CardChoice:
 
     series: PronySeries
     metrics: dict
-    rms_curve: object  # pandas.DataFrame of rms_versus_n
+    rms_curve: object  # pandas.DataFrame of rms_versus_n (None: not computed)
     negative_moduli: tuple  # staircase NegativeModulus records (empty for least squares)
+
+    def write(self, paths) -> None:
+        """``prony`` (the card, prony.json), ``table`` (prony.csv), ``rms_vs_n`` and
+        ``metrics`` of ``paths`` (discretise_prony's outputs; attributes or keys)."""
+        get = paths.__getitem__ if isinstance(paths, dict) else paths.__getattribute__
+        self.series.save_json(get("prony"))
+        self.series.to_csv(get("table"))
+        atomic_write_csv(get("rms_vs_n"), self.rms_curve)
+        atomic_write_json(get("metrics"), self.metrics)
+
+    @classmethod
+    def read(cls, paths) -> CardChoice:
+        """The card, metrics and RMS(N) ``write`` wrote (the negative-moduli records are
+        logged by the run, not stored: empty)."""
+        get = paths.__getitem__ if isinstance(paths, dict) else paths.__getattribute__
+        with open(get("metrics")) as handle:
+            metrics = json.load(handle)
+        return cls(PronySeries.load_json(get("prony")), metrics, pd.read_csv(get("rms_vs_n")), ())
 
 
 def card_from_config(

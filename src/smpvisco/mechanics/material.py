@@ -53,6 +53,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from smpvisco.identification.prony import PronySeries
 from smpvisco.mechanics import kernel
 
 # Orthonormal basis of the deviatoric plane {v in R^3 : sum v = 0}: columns q1, q2.
@@ -117,8 +118,18 @@ class ViscoelasticMaterial:
         return int(self.G.size)
 
     @classmethod
-    def from_prony(cls, d: dict) -> ViscoelasticMaterial:
-        """Build from the prony.json material card (keys G_eq, kappa, G, tau)."""
+    def from_prony(cls, card: PronySeries | dict) -> ViscoelasticMaterial:
+        """Build from a material card: a :class:`PronySeries`, or the prony.json dict read
+        from a file (keys G_eq, kappa, G, tau)."""
+        if isinstance(card, PronySeries):
+            # copies, as from the dict: the card's arrays stay its own
+            return cls(
+                G_eq=float(card.G_eq),
+                kappa=float(card.kappa),
+                G=np.array(card.G, dtype=float),
+                tau=np.array(card.tau, dtype=float),
+            )
+        d = card
         missing = [key for key in ("G_eq", "kappa", "G", "tau") if key not in d]
         if missing:
             raise KeyError(f"Prony material card lacks keys {missing}")

@@ -20,7 +20,7 @@ import pandas as pd
 
 from smpvisco.analysis.claims.recovery import recovery_metrics
 from smpvisco.analysis.claims.recovery_claims import run_comparison
-from smpvisco.identification.prony import PronyFit, fit_error, prony_from_config
+from smpvisco.identification.prony import PronyFit, PronySeries, fit_error, prony_from_config
 from smpvisco.identification.shift.function import ShiftFunction
 from smpvisco.mechanics.material import ViscoelasticMaterial
 from smpvisco.mechanics.protocols import Protocol
@@ -98,13 +98,13 @@ def _metrics(frame: pd.DataFrame, settings: dict) -> dict:
     )
 
 
-def run_cases(card: dict, runs: StudyRuns) -> dict[str, tuple[UniaxialResult, dict]]:
+def run_cases(card: PronySeries, runs: StudyRuns) -> dict[str, tuple[UniaxialResult, dict]]:
     """Every case of ``runs`` on one material card.
 
     Parameters
     ----------
-    card : dict
-        A Prony material card (``PronySeries.to_dict()``, the content of prony.json).
+    card : PronySeries
+        A Prony material card (with its shift function).
     runs : StudyRuns
         Protocols, cases, step control and metric settings.
 
@@ -114,7 +114,7 @@ def run_cases(card: dict, runs: StudyRuns) -> dict[str, tuple[UniaxialResult, di
         case -> (the strip result, its recovery metrics).
     """
     material = ViscoelasticMaterial.from_prony(card)
-    shift = ShiftFunction.from_dict(card["shift"])
+    shift = card.shift
     out = {}
     for case in runs.cases:
         result = run_protocol(material, shift, runs.protocols[case], runs.control)
@@ -183,10 +183,9 @@ def n_study(
     done = {}
     for n in n_values:
         fit = card_with_n_terms(identification, n)
-        card = fit.series.to_dict()
         error = fit_error(fit.series, identification.log10_t, identification.log10_E)
-        n_branches = ViscoelasticMaterial.from_prony(card).n_branches
-        for case, run in run_cases(card, runs).items():
+        n_branches = fit.series.tau.size
+        for case, run in run_cases(fit.series, runs).items():
             done[n, case] = (run, n_branches, error)
             if log is not None:
                 log.info(

@@ -303,12 +303,12 @@ def strip_coverage(spec, base, cards: dict, draws, strips: dict) -> dict:
         the replicates' temperatures, and the total band's widening ``total_error``).
     """
 
-    def temperatures(card: dict) -> dict:
+    def temperatures(card) -> dict:
         cases = strip_predictions(card, strips["protocols"], strips["settings"])["cases"]
         return {case: cases[case][strips["key"]] for case in strips["protocols"]}
 
-    point = temperatures(base.series.to_dict())
-    other = {name: temperatures(card.to_dict()) for name, card in cards.items()}
+    point = temperatures(base.series)
+    other = {name: temperatures(card) for name, card in cards.items()}
     truth = temperatures(truth_response.dense_prony(spec, strips["n_branches"]))
     runs = [temperatures(d["card"]) for d in draws[: strips["replicates"]]]
     covered, margins, recorded = {}, {}, {}

@@ -42,12 +42,14 @@ from smpvisco.mechanics.uniaxial import StepControl, run_protocol
 CURVE_POINTS = 141  # recovery curves resampled on this many temperatures for the bands
 
 
-def _material(card: dict):
-    series = PronySeries.from_dict(card, "replicate card")
-    return ViscoelasticMaterial.from_prony(series.to_dict()), series.shift
+def _material(card: PronySeries | dict):
+    series = (
+        card if isinstance(card, PronySeries) else PronySeries.from_dict(card, "replicate card")
+    )
+    return ViscoelasticMaterial.from_prony(series), series.shift
 
 
-def _runs(card: dict, protocols: dict, settings: dict):
+def _runs(card: PronySeries | dict, protocols: dict, settings: dict):
     """(case, protocol, frame, recovery metrics) of every protocol run on one card."""
     material, shift = _material(card)
     control = StepControl.from_dict(settings["step_control"])
@@ -72,13 +74,13 @@ def _level_temperatures(metrics: dict, levels) -> dict:
     }
 
 
-def strip_predictions(card: dict, protocols: dict, settings: dict) -> dict:
+def strip_predictions(card: PronySeries | dict, protocols: dict, settings: dict) -> dict:
     """Every protocol of ``protocols`` on one card: recovery temperatures and curves.
 
     Parameters
     ----------
-    card : dict
-        A Prony card (``PronySeries.to_dict``).
+    card : PronySeries or dict
+        A Prony card (or its ``PronySeries.to_dict``, as replicates and files hold it).
     protocols : dict
         Case name -> ``Protocol``.
     settings : dict
