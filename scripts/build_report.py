@@ -8,6 +8,7 @@ import pandas as pd
 from smpvisco.core.io import atomic_write_json, atomic_write_text
 from smpvisco.core.provenance import pipeline_step, run_manifest
 from smpvisco.reporting.report import ReportInputs, build_report, modelling_choices
+from smpvisco.reporting.specimens_section import comparison_section
 from smpvisco.reporting.uncertainty_section import claim_band_metrics
 
 
@@ -63,6 +64,13 @@ with pipeline_step(snakemake) as log:
         extra_figures=extra_figures,
         run=manifest["run"],
     )
+    # Opt-in (report.compare_with): the claims of other specimens' finished runs beside ours.
+    compare_with = (config.get("report") or {}).get("compare_with") or []
+    if compare_with:
+        section = comparison_section(
+            compare_with, config["dataset"]["name"], inputs.metrics, config
+        )
+        inputs.extra_sections.append(("The paper's claims on other specimens", section))
     atomic_write_json(snakemake.output.manifest, manifest)
     atomic_write_json(snakemake.output.claim_bands, claim_band_metrics(inputs.metrics, config))
     atomic_write_text(snakemake.output.report, build_report(inputs))

@@ -54,3 +54,15 @@ def test_side_by_side_judges_each_run_as_its_report(tmp_path):
     assert next(r for r in rows if r["claim"].startswith("8:"))["new: verdict"] == claims.MISSING
     text = section.markdown(rows, columns)
     assert text.count("\n") == len(rows) + 2 and "| 3: " in text
+
+
+def test_comparison_section_puts_the_other_runs_first(tmp_path):
+    write_run(tmp_path / "old", 0.0876, 735.3, 54.7, 126.6)
+    write_run(tmp_path / "new", 0.0871, 744.0, 50.5, 139.0)
+    own = section.run_metrics(tmp_path / "new")
+    compare = [{"name": "old", "workdir": str(tmp_path / "old")}]
+    text = section.comparison_section(compare, "new", own, CONFIG)
+    assert "old: measured" in text and "gap old -&gt; new" in text
+    assert text.index("old: verdict") < text.index("new: verdict")
+    missing = [{"name": "old", "workdir": str(tmp_path / "nowhere")}]
+    assert "no finished run" in section.comparison_section(missing, "new", own, CONFIG)

@@ -371,3 +371,17 @@ properties:
     properties:
       configuration: {type: [string, "null"], default: null, description: "name used to select tolerance checks (null: the dataset's name)"}
       tolerances: {type: string, default: tests/tolerances.yaml}
+      compare_with:
+        type: array
+        default: []
+        description: >-
+          finished runs of other specimens whose claims the report puts beside this run's
+          (smpvisco.reporting.specimens_section); a workdir is a run's working directory,
+          absolute or relative to this run's; read only when given, no input of the rule
+        items:
+          type: object
+          additionalProperties: false
+          required: [name, workdir]
+          properties:
+            name: {type: string, minLength: 1}
+            workdir: {type: string, minLength: 1}

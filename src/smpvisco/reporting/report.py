@@ -80,6 +80,7 @@ class ReportInputs:
     choices: list[dict] = field(default_factory=list)  # {"topic", "choice", "where"}
     extra_figures: dict[str, Path] = field(default_factory=dict)  # unnumbered: name -> PNG
     run: str = ""  # digest of every artifact the report describes (results/manifest.json)
+    extra_sections: list[tuple[str, str]] = field(default_factory=list)  # (heading, HTML)
 
 
 def _fmt(value, digits=4) -> str:
@@ -850,6 +851,7 @@ def build_report(inputs: ReportInputs) -> str:
             )
         )
     sections += mesh_convergence_sections(inputs.metrics, inputs.extra_figures)
+    sections += inputs.extra_sections  # e.g. the claims of other specimens beside this run's
     sections += [
         ("Virtual specimen: truth against recovered", _truth_table(inputs)),
         (

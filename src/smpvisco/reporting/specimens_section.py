@@ -148,6 +148,35 @@ def specimens_section(rows: list[dict], columns: list[str]) -> str:
     ) + html.table(rows, columns)
 
 
+def comparison_section(compare_with: list[dict], own_name: str, metrics: dict, config) -> str:
+    """The report's section for ``report.compare_with``: each listed run (judged with this
+    run's config: the same paper layer) first, this run last.
+
+    Parameters
+    ----------
+    compare_with : list of dict
+        ``name`` and ``workdir`` of each other run.
+    own_name : str
+        This run's name in the table.
+    metrics : dict
+        This run's metrics by stage (the report's).
+    config : dict
+        This run's config.
+
+    Returns
+    -------
+    str
+    """
+    runs = {}
+    for other in compare_with:
+        workdir = Path(other["workdir"])
+        if not (workdir / RUN_FILES["prony"]).exists():
+            return html.note(f"run {other['name']!r}: no finished run in {workdir}")
+        runs[other["name"]] = claim_rows(run_metrics(workdir), config)
+    runs[own_name] = claim_rows(metrics, config)
+    return specimens_section(*side_by_side(runs))
+
+
 def _run_config(config_path, overlay) -> dict:
     config = yaml.safe_load(Path(config_path).read_text())
     if overlay:

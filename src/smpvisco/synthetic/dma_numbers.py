@@ -61,9 +61,10 @@ NUMBERS = tuple(RESIDUAL_SCALES)
 # tests/tolerances.yaml (2 %) fails first on a broad spectrum: the paper's rule takes kappa
 # from the largest measured modulus, which falls below the truth's glassy modulus once the
 # glass transition's fast tail leaves the coldest segment's window (the shipped truth:
-# -0.3 %; a two-process fit to claims 1-3 alone: -6 %). Residual: zero while the noise-free
-# error is within KAPPA_TRUTH_SAFE (the check's 2 % less 0.5 % for the noise realisation,
-# which moved the shipped truth's kappa by 0.3 %), then one per KAPPA_TRUTH_SCALE beyond.
+# -1.5 % noise-free, -1.2 % on its noisy data; a two-process fit to claims 1-3 alone: -6 %).
+# Residual: zero while the noise-free error is within KAPPA_TRUTH_SAFE (the check's 2 %
+# less 0.5 % for the noise realisation, which moved the shipped truth's kappa by 0.3 %),
+# then one per KAPPA_TRUTH_SCALE beyond.
 KAPPA_TRUTH_CHECK = 0.02
 KAPPA_TRUTH_SAFE = 0.015
 KAPPA_TRUTH_SCALE = 0.005
