@@ -155,7 +155,15 @@ def test_config_yaml_does_not_repeat_a_package_default():
     assert repeated == []
 
 
-@pytest.mark.parametrize("overlay", [None, "tests/config.ci.yaml", "tests/config.virtual_wlf.yaml"])
+@pytest.mark.parametrize(
+    "overlay",
+    [
+        None,
+        "tests/config.ci.yaml",
+        "tests/config.virtual_wlf.yaml",
+        "tests/config.virtual_nafion_paper_dma.yaml",
+    ],
+)
 def test_shipped_configs_validate(overlay):
     config = workflow_config(*([overlay] if overlay else []))
     section = config["membrane"]

@@ -25,6 +25,7 @@ TRUTH = {
     "virtual_nafion": ROOT / "data" / "reference" / "virtual_nafion.yaml",
     "virtual_wlf": ROOT / "data" / "reference" / "virtual_wlf.yaml",
     "virtual_acrylate": ROOT / "data" / "reference" / "virtual_acrylate.yaml",
+    "virtual_nafion_paper_dma": ROOT / "data" / "reference" / "virtual_nafion_paper_dma.yaml",
 }
 RAW = {name: ROOT / "data" / "raw" / name for name in TRUTH}
 OMEGA_1HZ = 2.0 * math.pi
