@@ -418,3 +418,18 @@ properties:
         maxLength: 80
         description: "name used to select tolerance checks (null: the dataset's name): the dataset name's characters, at most 80"
       tolerances: {type: string, default: tests/tolerances.yaml, pattern: "^[^<>]*$", description: "file of the tolerance checks (its format: src/smpvisco/core/schemas/tolerances.schema.yaml)"}
+      compare_with:
+        type: array
+        default: []
+        description: >-
+          finished runs of other specimens whose claims the report puts beside this run's
+          (smpvisco.reporting.specimens_section); a workdir is a run's working directory,
+          absolute or relative to this run's; read only when given, no input of the rule
+        items:
+          type: object
+          additionalProperties: false
+          required: [name, workdir]
+          properties:
+            # shown in the report: the dataset name's characters
+            name: {type: string, pattern: "^[A-Za-z0-9_$][A-Za-z0-9 _.,:()\\[\\]{}$^+-]*$", maxLength: 80, description: the specimen's name in the table}
+            workdir: {type: string, minLength: 1, pattern: "^[^<>]*$", description: the run's working directory}

@@ -283,6 +283,7 @@ def build_report(inputs: ReportInputs) -> str:
             )
         )
     sections += mesh_convergence_sections(inputs.metrics, inputs.extra_figures)
+    sections += inputs.extra_sections  # e.g. the claims of other specimens beside this run's
     sections += [
         ("Virtual specimen: truth against recovered", truth_table(inputs)),
         (

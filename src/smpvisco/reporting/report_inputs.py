@@ -21,6 +21,7 @@ class ReportInputs:
     choices: list[dict] = field(default_factory=list)  # {"topic", "choice", "where"}
     extra_figures: dict[str, Path] = field(default_factory=dict)  # unnumbered: name -> PNG
     run: str = ""  # digest of every artifact the report describes (results/manifest.json)
+    extra_sections: list[tuple[str, str]] = field(default_factory=list)  # (heading, HTML)
 
 
 def fmt(value, digits=4) -> str:
