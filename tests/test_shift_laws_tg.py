@@ -1,0 +1,134 @@
+"""Shift laws across T_g: the piecewise Arrhenius/WLF law, the monotone table, degeneracy."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from smpvisco.identification.shift import ShiftFunction
+from smpvisco.identification.shift_laws_tg import (
+    MonotoneTableLaw,
+    PiecewiseLaw,
+    fit_piecewise_shift,
+    fit_table_shift,
+    isotonic_decreasing,
+    wlf_degeneracy,
+)
+from smpvisco.identification.tts import fit_wlf_shift
+
+# A thermoset-like kinked law: 22 isotherms 0-105 degC as in issue 20, T_g = 52.3 degC
+# between two isotherms, T_ref = 40 degC on the glassy side.
+KINKED = PiecewiseLaw(T_g=52.3, Ea=250e3, C1=12.0, C2=70.0, T_ref=40.0)
+T_DATA = np.arange(0.0, 106.0, 5.0)
+
+
+def test_piecewise_is_continuous_at_tg_and_zero_at_tref():
+    eps = 1e-9
+    below, above = KINKED.log10a([KINKED.T_g - eps, KINKED.T_g + eps])
+    # both branches are 0 at T_g before the common offset: the jump is O(eps * slope)
+    assert abs(above - below) < 1e-7
+    assert KINKED.log10a(KINKED.T_ref) == pytest.approx(0.0, abs=1e-15)
+    # the slope does jump: Arrhenius at 52.3 degC against WLF's -C1/C2
+    slopes = KINKED.dlog10a_dT([KINKED.T_g - eps, KINKED.T_g + eps])
+    assert slopes[1] == pytest.approx(-12.0 / 70.0, rel=1e-9)
+    arrhenius = -250e3 / (8.314462618 * np.log(10.0) * (52.3 + 273.15) ** 2)
+    assert slopes[0] == pytest.approx(arrhenius, rel=1e-9)  # -0.123 against -0.171
+
+
+def test_piecewise_derivative_matches_finite_difference():
+    T = np.array([10.0, 30.0, 60.0, 90.0])
+    h = 1e-5
+    fd = (KINKED.log10a(T + h) - KINKED.log10a(T - h)) / (2 * h)
+    # central difference error O(h^2 f''') ~ 1e-10 for these smooth branches
+    np.testing.assert_allclose(KINKED.dlog10a_dT(T), fd, rtol=1e-7)
+
+
+def test_piecewise_fit_recovers_a_known_kinked_law_exactly():
+    y = KINKED.log10a(T_DATA)
+    fit = fit_piecewise_shift(T_DATA, y, None, T_ref=40.0)
+    law = fit.function
+    # noise-free factors: the profile over T_g has its zero at the true T_g; the bounded
+    # scalar search converges to ~1e-6 degC, and Ea, C1, C2 follow to ~1e-5 relative
+    assert law.T_g == pytest.approx(52.3, abs=1e-3)
+    assert law.Ea == pytest.approx(250e3, rel=1e-4)
+    assert law.C1 == pytest.approx(12.0, rel=1e-4)
+    assert law.C2 == pytest.approx(70.0, rel=1e-4)
+    assert fit.rms_log10a < 1e-5
+    assert fit.n_parameters == 4
+
+
+def test_piecewise_fit_with_given_tg_has_three_parameters():
+    y = KINKED.log10a(T_DATA)
+    fit = fit_piecewise_shift(T_DATA, y, None, T_ref=40.0, T_g=52.3)
+    assert fit.n_parameters == 3
+    assert fit.function.C1 == pytest.approx(12.0, rel=1e-6)
+    assert fit.rms_log10a < 1e-8
+
+
+def test_piecewise_beats_wlf_and_cubic_on_kinked_factors():
+    from smpvisco.identification.tts import fit_polynomial_shift
+
+    rng = np.random.default_rng(3)
+    y = KINKED.log10a(T_DATA) + rng.normal(0.0, 0.03, T_DATA.size)
+    w = np.full(T_DATA.size, 1 / 0.03)
+    piecewise = fit_piecewise_shift(T_DATA, y, w, T_ref=40.0)
+    cubic = fit_polynomial_shift(T_DATA, y, w, 3)
+    assert piecewise.rms_log10a < 0.05  # about the noise
+    assert cubic.rms_log10a > 2 * piecewise.rms_log10a
+    assert piecewise.aicc < cubic.aicc - 10
+
+
+def test_laws_round_trip_through_dicts():
+    again = PiecewiseLaw.from_dict(KINKED.to_dict())
+    np.testing.assert_array_equal(again.log10a(T_DATA), KINKED.log10a(T_DATA))
+    table = MonotoneTableLaw((0.0, 10.0, 20.0), (3.0, 1.0, -2.0), 10.0)
+    again = MonotoneTableLaw.from_dict(table.to_dict())
+    np.testing.assert_array_equal(again.log10a(T_DATA), table.log10a(T_DATA))
+
+
+def test_table_law_is_monotone_and_passes_through_monotone_factors():
+    T = np.array([0.0, 10.0, 20.0, 35.0, 50.0])
+    y = np.array([6.0, 3.5, 0.0, -2.0, -2.5])
+    fit = fit_table_shift(T, y, None, T_ref=20.0)
+    np.testing.assert_allclose(fit.function.log10a(T), y, atol=1e-12)
+    dense = np.linspace(-20.0, 70.0, 2001)
+    assert np.all(np.diff(fit.function.log10a(dense)) <= 1e-12)
+    assert np.all(fit.function.dlog10a_dT(dense) <= 1e-12)
+    # infinite AICc (as many parameters as factors): never picked by "best"
+    assert not np.isfinite(fit.aicc)
+
+
+def test_table_law_pools_factors_that_rise_with_temperature():
+    T = np.array([0.0, 10.0, 20.0, 30.0])
+    y = np.array([2.0, 0.0, 0.4, -1.0])  # 0.0 -> 0.4 violates monotonicity
+    fit = fit_table_shift(T, y, None, T_ref=0.0)
+    values = fit.function.log10a(T)
+    assert values[1] == pytest.approx(values[2])  # pooled to their mean
+    assert values[2] - values[0] == pytest.approx(0.2 - 2.0)
+
+
+def test_isotonic_regression_matches_brute_force_on_three_points():
+    y, w = np.array([1.0, 2.0, 0.0]), np.array([1.0, 3.0, 1.0])
+    # the first two pool to (1 + 6) / 4 = 1.75, which stays above 0
+    np.testing.assert_allclose(isotonic_decreasing(y, w), [1.75, 1.75, 0.0])
+
+
+def test_wlf_on_a_straight_line_is_degenerate():
+    # Factors on a straight line: the WLF fit runs off along C1/C2 = const (issue 20's
+    # thermoset: C1 = 1.6e15, C2 = 6.8e15)
+    T = np.linspace(0.0, 105.0, 22)
+    y = -0.1 * (T - 50.0)
+    fit = fit_wlf_shift(T, y, None, T_ref=50.0)
+    assert wlf_degeneracy(fit.function, T, y) is not None
+    huge = ShiftFunction.wlf(1.6e15, 6.8e15, 50.0)
+    assert "degenerate WLF" in wlf_degeneracy(huge, T, y)
+
+
+def test_wlf_on_wlf_factors_is_not_degenerate():
+    T = np.linspace(60.0, 140.0, 17)
+    true = ShiftFunction.wlf(17.44, 51.6, 80.0)
+    rng = np.random.default_rng(0)
+    y = true.log10a(T) + rng.normal(0, 0.02, T.size)
+    fit = fit_wlf_shift(T, y, np.full(T.size, 50.0), T_ref=80.0)
+    assert wlf_degeneracy(fit.function, T, y, np.full(T.size, 50.0)) is None
+    assert wlf_degeneracy(ShiftFunction.arrhenius(1e5, 80.0), T, y) is None
