@@ -9,7 +9,7 @@ JOBS ?= 2
 # profiles/default (cores, rerun-incomplete) is found by Snakemake itself, as for a bare run.
 SNAKEMAKE := $(BIN)/snakemake -j$(JOBS)
 
-.PHONY: venv reproduce test test-fast lint bench bench-membrane clean
+.PHONY: venv reproduce test test-fast lint bench bench-membrane bench-pyvisco clean
 
 $(STAMP): requirements.txt pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -47,13 +47,17 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_uniaxial.py
 
 # benchmark-only packages (FElupe), installed like the venv: once, when the pins change
-$(VENV)/.bench-installed: requirements-bench.txt $(STAMP)
+$(VENV)/.bench-installed: requirements-bench.txt requirements-bench-nodeps.txt $(STAMP)
 	$(BIN)/python -m pip install -q -r requirements-bench.txt
+	$(BIN)/python -m pip install -q --no-deps -r requirements-bench-nodeps.txt
 	touch $@
 
 bench-membrane: $(VENV)/.bench-installed
 	$(BIN)/python benchmarks/bench_membrane.py
 	$(BIN)/python benchmarks/bench_membrane.py --protocol --meshes mesh
+
+bench-pyvisco: $(VENV)/.bench-installed
+	$(BIN)/python benchmarks/bench_pyvisco.py
 
 clean:
 	rm -rf results logs reports/*.html reports/figures .snakemake

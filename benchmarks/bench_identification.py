@@ -76,13 +76,14 @@ def _ingest(cfg):
     return ingest_by_format([str(f) for f in files], data, ingest)[0]
 
 
-def run_once(cfg) -> dict[str, float]:
+def run_once(cfg, clock=time.perf_counter, sweep=True) -> dict[str, float]:
+    """Seconds per stage by ``clock`` (wall by default); ``sweep=False`` stops after the card."""
     timings = {}
-    start = time.perf_counter()
+    start = clock()
 
     def lap(name):
         nonlocal start
-        now = time.perf_counter()
+        now = clock()
         timings[name] = now - start
         start = now
 
@@ -118,6 +119,8 @@ def run_once(cfg) -> dict[str, float]:
         master_frequency=shifted["master_frequency"],
     )
     lap("prony (both routes, RMS vs N)")
+    if not sweep:
+        return timings
     d = cfg["dma"]
     T_min, T_max = temperature_range(d, shifted["factors"]["temperature_C"])
     grid = (d["frequency_hz"], T_min, T_max, d["dT"])

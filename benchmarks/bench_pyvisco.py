@@ -1,0 +1,126 @@
+"""Benchmark: pyvisco 2.1.3 and this package identifying the same Eplexor sweeps, CPU time.
+
+Both run in this one process, one after the other, ``--repeats`` times each, and the
+ratio is taken within the run (the machine's load changes between runs). pyvisco's chain
+is the one its notebook runs on raw frequency data: read the Eplexor export
+(``load.Eplexor_raw``), shift factors and master curve (``master.get_aT``, ``get_curve``),
+WLF and polynomial shift laws, the Prony fit on its default grid (``prony.discretize``,
+``prony.fit``) and the reduction of the number of terms (``opt.nprony``). Ours is the chain of
+benchmarks/bench_identification.py up to the card (ingest, shift and law fits, spectrum,
+card with its N), on ``--config`` (default benchmarks/config.pyvisco_eplexor.yaml); the DMA
+sweep, which pyvisco does not do, is left out. pyvisco is a benchmark-only requirement
+(requirements-bench.txt), as FElupe is.
+
+Besides the times it prints both programs' shift factors side by side.
+
+    .venv/bin/python benchmarks/bench_pyvisco.py [--repeats 3] [--config FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import os
+import statistics
+import sys
+import time
+import warnings
+from pathlib import Path
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from bench_identification import load_config, run_once  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+EPLEXOR = ROOT / "tests" / "data" / "pyvisco" / "freq_Eplexor_raw.xls"
+T_REF = -5.0
+
+
+def pyvisco_once(path=EPLEXOR, T_ref=T_REF):
+    """pyvisco's chain on the file: (CPU seconds per stage, its shift factors)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from pyvisco import load, master, opt, prony, shift
+
+    timings, start = {}, time.process_time()
+
+    def lap(name):
+        nonlocal start
+        now = time.process_time()
+        timings[name] = now - start
+        start = now
+
+    quiet = io.StringIO()
+    with warnings.catch_warnings(), contextlib.redirect_stdout(quiet):
+        warnings.simplefilter("ignore")
+        df_raw, _, _ = load.Eplexor_raw(load.file(str(path)), "E")
+        lap("read")
+        df_aT, _ = master.get_aT(df_raw, T_ref)
+        df_master = master.get_curve(df_raw, df_aT, T_ref)
+        lap("shift")
+        shift.fit_WLF(df_master.RefT, df_aT)
+        shift.fit_poly(df_aT)
+        df_master = master.smooth(df_master, 1)
+        series, _ = prony.fit(prony.discretize(df_master, "round"), df_master, opt=False)
+        lap("laws + Prony fit")
+        opt.nprony(df_master, series, window="min", opt=1.5)
+        lap("N reduction (opt.nprony)")
+    return timings, df_aT
+
+
+def ours_once(cfg):
+    return run_once(cfg, clock=time.process_time, sweep=False)
+
+
+def _table(name, runs):
+    print(f"{name}")
+    print(f"  {'stage':32s} {'best [s]':>9s} {'median [s]':>11s}")
+    for stage in runs[0]:
+        values = [r[stage] for r in runs]
+        print(f"  {stage:32s} {min(values):9.3f} {statistics.median(values):11.3f}")
+    totals = [sum(r.values()) for r in runs]
+    print(f"  {'total':32s} {min(totals):9.3f} {statistics.median(totals):11.3f}")
+    return statistics.median(totals)
+
+
+def _factors(cfg, pyvisco_factors):
+    from bench_identification import _ingest
+
+    from smpvisco.identification.master_input import shift_by_format
+
+    frame = _ingest(cfg)
+    ours = shift_by_format(frame, "frequency", cfg["mastercurve"])["factors"]
+    print("\nshift factors at T_ref = -5 degC (log10 aT; ours at the sweep's mean temperature)")
+    print(f"  {'T ours [degC]':>14s} {'ours':>9s} {'T pyvisco':>10s} {'pyvisco':>9s}")
+    theirs = pyvisco_factors.sort_values("T").reset_index(drop=True)
+    for k, row in ours.sort_values("temperature_C").reset_index(drop=True).iterrows():
+        tp, lp = (theirs.loc[k, "T"], theirs.loc[k, "log_aT"]) if k < len(theirs) else ("", "")
+        print(f"  {row.temperature_C:14.2f} {row.log10_aT:9.3f} {tp:>10} {lp:9.3f}")
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--config", default=str(ROOT / "benchmarks/config.pyvisco_eplexor.yaml"))
+    args = parser.parse_args(argv)
+    cfg = load_config(args.config)
+    import pyvisco
+
+    theirs, factors = [], None
+    for _ in range(args.repeats):
+        timing, factors = pyvisco_once()
+        theirs.append(timing)
+    ours = [ours_once(cfg) for _ in range(args.repeats)]
+    print(f"pyvisco {pyvisco.__version__} against smpvisco on {EPLEXOR.name}, CPU time")
+    t_theirs = _table(f"pyvisco {pyvisco.__version__}", theirs)
+    t_ours = _table(f"smpvisco ({Path(args.config).name})", ours)
+    print(f"\nratio pyvisco / ours (medians): {t_theirs / t_ours:.1f} x   (target >= 5 x)")
+    _factors(cfg, factors)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,46 @@
+"""Grid scan of the shift between two frequency sweeps, vectorised over the grid.
+
+The same objective as the per-shift loop of the frequency route: for each shift d on the
+grid, the mean over both channels and both directions of the squared residuals
+(y_a - f_b(x_a - d)) / s and (y_b - f_a(x_b + d)) / s on the overlapping points, s the
+channel's combined noise; shifts with fewer than ``min_points`` points of either sweep in
+the overlap are skipped, and the first grid point of the smallest mean wins. All shifts are
+evaluated in one spline call per channel and direction, as the time-domain scan does.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def _side(x, y, x_other, splines_other, shifts, scale):
+    """Per-shift sum of squared scaled residuals of (x, y) against the other sweep's splines,
+    and the number of points inside its range."""
+    u = x[None, :] - shifts[:, None]
+    inside = (u >= x_other[0]) & (u <= x_other[-1])
+    clipped = np.clip(u, x_other[0], x_other[-1])
+    total = np.zeros(shifts.size)
+    for c, spline in enumerate(splines_other):
+        res = np.where(inside, (y[c][None, :] - spline(clipped)) / scale[c], 0.0)
+        total += np.sum(res * res, axis=1)
+    return total, np.count_nonzero(inside, axis=1)
+
+
+def scan_shift(a, b, min_points: int, step: float):
+    """The grid shift of smallest mean squared residual, or None if no shift overlaps enough.
+
+    ``a`` and ``b`` carry ``x`` (increasing), ``y`` (channels x points), ``sigma`` (per
+    channel) and ``splines`` (one per channel).
+    """
+    grid = np.arange(a.x[0] - b.x[-1], a.x[-1] - b.x[0] + 0.5 * step, step)
+    scale = np.array([math.hypot(sa, sb) for sa, sb in zip(a.sigma, b.sigma, strict=True)])
+    ss_a, n_a = _side(a.x, a.y, b.x, b.splines, grid, scale)
+    ss_b, n_b = _side(b.x, b.y, a.x, a.splines, -grid, scale)
+    ok = (n_a >= min_points) & (n_b >= min_points)
+    if not np.any(ok):
+        return None
+    channels = len(a.splines)
+    objective = np.where(ok, (ss_a + ss_b) / np.maximum(channels * (n_a + n_b), 1), np.inf)
+    return float(grid[np.argmin(objective)])
