@@ -109,3 +109,32 @@ def test_van_gurp_palmen_collapses_for_a_simple_material_only():
     # one isotherm's E'' 1.5 x too large: its phase angle is off by degrees at equal |E*|
     complexish = vgp_mismatch(van_gurp_palmen(sweeps(WLF, TEMPS, offsets={6: 1.5})))
     assert np.nanmax(complexish["rms_deg"]) > 10 * np.nanmax(simple["rms_deg"])
+
+
+def test_warning_relative_to_each_sweeps_own_noise():
+    frame = sweeps(WLF, TEMPS)
+    wrong = true_factors(frame)
+    wrong["T50"] += 0.8
+    residuals = isotherm_residuals(shifted(frame, wrong))
+    quiet = {s: 1.0 for s in residuals["segment"]}  # noise larger than any distance
+    assert superposition_warning(residuals, quiet) is None
+    tight = {s: 0.001 for s in residuals["segment"]}
+    assert "T50 (50.0 degC)" in superposition_warning(residuals, tight)
+
+
+def test_figures_draw_the_checks():
+    from smpvisco.reporting.consistency_plots import (
+        kramers_kronig_figure,
+        van_gurp_palmen_figure,
+    )
+
+    lw = np.linspace(-4.0, 4.0, 41)
+    s, l_ = moduli(lw)
+    check = kramers_kronig_check(lw, np.log10(s), np.log10(l_))
+    fig = kramers_kronig_figure(lw, np.log10(s), np.log10(l_), check)
+    assert [len(ax.lines) for ax in fig.axes] == [2, 2]
+    frame = sweeps(WLF, TEMPS)
+    fig = van_gurp_palmen_figure(
+        van_gurp_palmen(frame), isotherm_residuals(shifted(frame, true_factors(frame)))
+    )
+    assert len(fig.axes[0].lines) == TEMPS.size

@@ -51,7 +51,7 @@ def test_plateau_when_the_noise_cannot_be_reached():
     choice = choose_n_on_measurements(lw, ys, yl + np.log10(2.0), SIGMA, range(3, 30))
     assert not choice.reached_noise
     rms = np.array([r for _, r in choice.rms_curve])
-    assert dict(choice.rms_curve)[choice.n_terms] <= 1.02 * rms.min() + 1e-15
+    assert dict(choice.rms_curve)[choice.n_terms] <= 1.05 * rms.min() + 1e-15
 
 
 def test_tikhonov_card_is_smooth_and_fits_to_the_noise():

@@ -22,8 +22,9 @@ Verdict: the data are called inconsistent when either prediction's interior RMS 
 ``KK_TOLERANCE_DECADES``. The interior keeps the window's truncation out of the verdict; what
 is left is the noise carried from one channel to the other (E'' ~ (pi/2) dE'/d ln omega, so a
 0.01-decade noise on E' gives a few hundredths on E'') and true inconsistency. 0.1 decade
-(26 %) is several times the former on the data this package has met: its virtual specimens
-predict to under 0.01 and pyvisco's consistent Eplexor sweeps to a few hundredths.
+(26 %) is several times the former: a consistent series sampled at 10 points per decade
+predicts to under 0.01 (tests/test_consistency_checks.py), while pyvisco's
+``freq_user_master.csv``, built from E' and E'' that do not belong together, is 0.46 off.
 """
 
 from __future__ import annotations

@@ -8,9 +8,10 @@ noise plus whatever the isotherms fail to superpose), so that scatter, pooled ov
 points, is the data's noise level sigma. The discrepancy principle (Morozov) takes the
 smallest N whose RMS is at most ``DISCREPANCY_FACTOR`` x sigma; if no N in the range gets
 there (a card that cannot fit both E' and E'', e.g. data that are not Kramers-Kronig
-consistent), the smallest N whose RMS is within ``PLATEAU_FRACTION`` of the lowest RMS
-reached: more terms no longer improve the fit to the measurements. The criterion ``bic``
-(n ln(RSS/n) + (N + 1) ln n on the same points) is offered beside it.
+consistent), the smallest N whose RMS is within ``PLATEAU_FRACTION`` (5 %) of the lowest RMS
+reached: more terms no longer improve the fit to the measurements (5 % of an RMS of 0.05
+decade is 0.0025 decade, 0.6 % in modulus, invisible on any figure of the fit). The
+criterion ``bic`` (n ln(RSS/n) + (N + 1) ln n on the same points) is offered beside it.
 
 Smooth spectrum. :func:`tikhonov_spectrum` fits G_i >= 0 on a dense tau grid (the same
 log-space Gauss-Newton NNLS steps, with the rows lambda D2 appended, D2 the second
@@ -36,7 +37,7 @@ from scipy.optimize import nnls
 from smpvisco.identification.kramers_kronig import log_nnls, prony_design, tau_grid
 
 DISCREPANCY_FACTOR = 1.1  # Morozov's tau > 1: the fit need not go below the noise
-PLATEAU_FRACTION = 0.02  # "no longer improves": within 2 % of the best RMS reached
+PLATEAU_FRACTION = 0.05  # "no longer improves": within 5 % of the best RMS reached
 ROUGHNESS_FLOOR = 1e-3
 N_CRITERIA = ("discrepancy", "bic")
 LAMBDA_RULES = ("gcv", "lcurve")

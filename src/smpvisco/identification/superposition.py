@@ -17,10 +17,15 @@ shifted ``log10_omega_reduced, log10_storage, log10_loss`` of a master curve):
   on one curve. :func:`vgp_mismatch` measures each neighbour pair's distance in delta
   (degrees) where their |E*| ranges overlap.
 
-:func:`superposition_warning` names the isotherms whose residual exceeds
-``OUTLIER_FACTOR`` x the median isotherm's and ``RESIDUAL_FLOOR_DECADES`` (a sweep whose
-residual is four times the typical one does not share the others' shape; below 0.02
-decade, 5 %, differences are at the level of DMA reproducibility and not worth a warning).
+:func:`superposition_warning` names the isotherms that do not superpose: with each sweep's
+own measurement noise given (the residual about its smooth polynomial, as the shift uses),
+those whose distance from the master curve exceeds ``NOISE_FACTOR`` x that noise; without
+it, those above ``OUTLIER_FACTOR`` x the median isotherm's distance. Either way only
+distances above ``RESIDUAL_FLOOR_DECADES`` are named (below 0.02 decade, 5 %, differences are
+at the level of DMA reproducibility). A sweep three times farther from the master curve than
+from its own smooth fit does not share the others' shape; four times the median singles out
+one bad sweep among good ones. :func:`noise_level` pools the distances over all points:
+the level no smooth master curve gets below.
 """
 
 from __future__ import annotations
@@ -32,6 +37,7 @@ import pandas as pd
 from scipy.interpolate import LSQUnivariateSpline
 
 OUTLIER_FACTOR = 4.0
+NOISE_FACTOR = 3.0
 RESIDUAL_FLOOR_DECADES = 0.02
 CHANNELS = ("log10_storage", "log10_loss")
 
@@ -186,11 +192,32 @@ def vgp_mismatch(vgp: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["segment_low", "segment_high", "T_low", "T_high", "rms_deg"])
 
 
-def superposition_warning(residuals: pd.DataFrame) -> str | None:
-    """One line naming the isotherms that do not superpose and by how much, or None."""
+def noise_level(master: pd.DataFrame, channels=CHANNELS, points_per_knot: int = 8) -> float:
+    """RMS distance of all shifted points (the given channels) from the master curve."""
+    x = master["log10_omega_reduced"].to_numpy(float)
+    r = [
+        master[c].to_numpy(float) - _master_spline(x, master[c].to_numpy(float), points_per_knot)(x)
+        for c in channels
+    ]
+    return float(np.sqrt(np.mean(np.concatenate(r) ** 2)))
+
+
+def superposition_warning(residuals: pd.DataFrame, noise=None) -> str | None:
+    """One line naming the isotherms that do not superpose and by how much, or None.
+
+    ``noise``: optional ``{segment: noise}`` (decades, the two channels pooled); see the
+    module docstring for the rule with and without it.
+    """
     r = residuals["rms_log10"].to_numpy(float)
-    limit = max(OUTLIER_FACTOR * float(np.median(r)), RESIDUAL_FLOOR_DECADES)
-    bad = residuals[r > limit]
+    if noise is not None:
+        own = residuals["segment"].astype(str).map({str(k): float(v) for k, v in noise.items()})
+        limits = np.maximum(NOISE_FACTOR * own.to_numpy(float), RESIDUAL_FLOOR_DECADES)
+        rule = f"above {NOISE_FACTOR:g} x the sweep's own noise and {RESIDUAL_FLOOR_DECADES:g}"
+    else:
+        limit = max(OUTLIER_FACTOR * float(np.median(r)), RESIDUAL_FLOOR_DECADES)
+        limits = np.full(r.size, limit)
+        rule = f"above {limit:.3f}, {OUTLIER_FACTOR:g} x the median {np.median(r):.3f}"
+    bad = residuals[r > limits]
     if bad.empty:
         return None
     named = ", ".join(
@@ -198,6 +225,6 @@ def superposition_warning(residuals: pd.DataFrame) -> str | None:
         for row in bad.itertuples()
     )
     return (
-        f"isotherms that do not superpose (RMS log10 distance from the master curve above "
-        f"{limit:.3f} decades, {OUTLIER_FACTOR:g} x the median {np.median(r):.3f}): {named}"
+        f"{len(bad)} of {len(residuals)} isotherms do not superpose (RMS log10 distance from "
+        f"the master curve {rule} decades): {named}"
     )
