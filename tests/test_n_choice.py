@@ -70,3 +70,19 @@ def test_lcurve_rule_gives_a_smooth_card_too():
     smooth = tikhonov_spectrum(lw, ys, yl, per_decade=5.0, rule="lcurve")
     assert smooth.rms_log10 < 2 * SIGMA
     assert np.isfinite(smooth.roughness_log10)
+
+
+def test_relaxation_route_stops_at_the_noise_too():
+    from smpvisco.identification.n_choice import choose_n_on_relaxation
+    from smpvisco.identification.superposition import scatter_noise
+
+    lt = np.linspace(-3.0, 3.0, 200)
+    E = E_EQ + np.exp(-(10.0 ** lt[:, None]) / TAU[None, :]) @ E_I
+    rng = np.random.default_rng(5)
+    lE = np.log10(E) + rng.normal(0, SIGMA, lt.size)
+    noise = scatter_noise(lt, lE)
+    # dof-corrected: an unbiased estimate of sigma^2; with 200 - 29 dof its relative
+    # standard error is 1/sqrt(2 * 171) = 5 %, so +-15 % is 3 standard errors
+    assert 0.85 * SIGMA < noise < 1.15 * SIGMA
+    choice = choose_n_on_relaxation(lt, lE, noise, range(2, 13))
+    assert choice.reached_noise and choice.n_terms < 12

@@ -136,20 +136,57 @@ def choose_n_on_measurements(
         rms = float(np.sqrt(np.mean((fitted - y) ** 2)))
         curve.append((int(n), rms))
         fits.append((x, tau))
+    k, reached = _select(curve, noise_log10, criterion, y.size)
+    x, tau = fits[k]
+    E_eq, E = (float(x[0]), x[1:]) if "storage" in channels else (0.0, x)
+    return NChoice(curve[k][0], criterion, float(noise_log10), tuple(curve), reached, E, E_eq, tau)
+
+
+def _select(curve, noise_log10, criterion, m) -> tuple[int, bool]:
+    """Index into ``curve`` of the N chosen (module docstring) and whether it meets the noise."""
     rms = np.array([r for _, r in curve])
     reached = rms <= DISCREPANCY_FACTOR * noise_log10
     if criterion == "bic":
-        m = y.size
         bic = [m * math.log(max(r**2, 1e-300)) + (n + 1) * math.log(m) for n, r in curve]
         k = int(np.argmin(bic))
     elif np.any(reached):
         k = int(np.argmax(reached))
     else:
         k = int(np.argmax(rms <= (1.0 + PLATEAU_FRACTION) * rms.min()))
-    x, tau = fits[k]
-    E_eq, E = (float(x[0]), x[1:]) if "storage" in channels else (0.0, x)
+    return k, bool(reached[k])
+
+
+def choose_n_on_relaxation(
+    log10_t,
+    log10_E,
+    noise_log10: float,
+    n_values,
+    *,
+    criterion="discrepancy",
+    margin_decades=0.0,
+    E_eq=None,
+) -> NChoice:
+    """N for a card fitted to shifted relaxation segments (time domain), as above.
+
+    The fits are those of :func:`smpvisco.identification.prony_fit.fit_on_grid` on the
+    least-squares route's tau grid; ``E_eq`` held fixed when given.
+    """
+    from smpvisco.identification.prony import relaxation_times, tau_bounds
+    from smpvisco.identification.prony_fit import fit_on_grid
+
+    if criterion not in N_CRITERIA:
+        raise ValueError(f"unknown criterion {criterion!r} (one of {N_CRITERIA})")
+    lt, lE = np.asarray(log10_t, float), np.asarray(log10_E, float)
+    bounds = tau_bounds(lt.min(), lt.max(), margin_decades)
+    curve, fits = [], []
+    for n in n_values:
+        fit = fit_on_grid(lt, lE, relaxation_times(*bounds, int(n)), E_eq=E_eq)
+        curve.append((int(n), fit.rms_log10E))
+        fits.append(fit)
+    k, reached = _select(curve, noise_log10, criterion, lE.size)
+    fit = fits[k]
     return NChoice(
-        curve[k][0], criterion, float(noise_log10), tuple(curve), bool(reached[k]), E, E_eq, tau
+        curve[k][0], criterion, float(noise_log10), tuple(curve), reached, fit.E, fit.E_eq, fit.tau
     )
 
 

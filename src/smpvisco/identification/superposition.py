@@ -193,13 +193,27 @@ def vgp_mismatch(vgp: pd.DataFrame) -> pd.DataFrame:
 
 
 def noise_level(master: pd.DataFrame, channels=CHANNELS, points_per_knot: int = 8) -> float:
-    """RMS distance of all shifted points (the given channels) from the master curve."""
+    """The noise of the shifted points (the given channels) about the master curve: the
+    channels' :func:`scatter_noise` pooled."""
     x = master["log10_omega_reduced"].to_numpy(float)
-    r = [
-        master[c].to_numpy(float) - _master_spline(x, master[c].to_numpy(float), points_per_knot)(x)
-        for c in channels
-    ]
-    return float(np.sqrt(np.mean(np.concatenate(r) ** 2)))
+    levels = [scatter_noise(x, master[c].to_numpy(float), points_per_knot) for c in channels]
+    return float(np.sqrt(np.mean(np.square(levels))))
+
+
+def scatter_noise(x, y, points_per_knot: int = 8) -> float:
+    """sqrt(RSS / (n - p)) of the points about the master spline, p its coefficients: the
+    spline absorbs p degrees of freedom of the noise (about 1 in ``points_per_knot``)."""
+    x = np.asarray(x, float)
+    spline = _master_spline(x, np.asarray(y, float), points_per_knot)
+    r = np.asarray(y, float) - spline(x)
+    p = spline.get_coeffs().size
+    return float(np.sqrt(np.sum(r**2) / max(x.size - p, 1)))
+
+
+def scatter(x, y, points_per_knot: int = 8) -> np.ndarray:
+    """Residuals of points (x, y) about the model-free master spline through them all."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    return y - _master_spline(x, y, points_per_knot)(x)
 
 
 def superposition_warning(residuals: pd.DataFrame, noise=None) -> str | None:
