@@ -77,6 +77,7 @@ report: "workflow/report/workflow.rst"
 include: "workflow/rules/common.smk"
 include: "workflow/rules/identification.smk"
 include: "workflow/rules/figures.smk"
+include: "workflow/rules/consistency.smk"
 
 
 if config["stages"]["strips"]:

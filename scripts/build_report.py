@@ -29,6 +29,7 @@ with pipeline_step(snakemake) as log:
             "membrane",
             "uncertainty",
             "strip_uncertainty",
+            "consistency",
         )
     }
     # what the report says about the noise model and the reference cards of the bands

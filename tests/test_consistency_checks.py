@@ -138,3 +138,29 @@ def test_figures_draw_the_checks():
         van_gurp_palmen(frame), isotherm_residuals(shifted(frame, true_factors(frame)))
     )
     assert len(fig.axes[0].lines) == TEMPS.size
+
+
+def test_consistency_record_and_report_section():
+    from smpvisco.identification.consistency import consistency_checks
+    from smpvisco.reporting.consistency_section import consistency_section
+
+    frame = sweeps(WLF, TEMPS)
+    wrong = true_factors(frame)
+    wrong["T50"] += 0.8
+    record, arrays = consistency_checks(shifted(frame, wrong))
+    assert record["domain"] == "frequency" and "kramers_kronig" in record
+    assert any("T50 (50.0 degC)" in w for w in record["warnings"])
+    html = consistency_section(record, {})
+    assert "Warning" in html and "alone" in html  # the Kramers-Kronig table is shown
+    good, _ = consistency_checks(shifted(frame, true_factors(frame)))
+    assert good["warnings"] == [] and good["kramers_kronig"]["consistent"]
+
+
+def test_storage_only_sweeps_skip_the_checks_that_need_the_loss():
+    from smpvisco.identification.consistency import consistency_checks
+
+    frame = shifted(sweeps(WLF, TEMPS), true_factors(None))
+    frame["log10_loss"] = np.nan
+    record, arrays = consistency_checks(frame)
+    assert record["channels"] == ["log10_storage"]
+    assert "kramers_kronig" not in record and "van_gurp_palmen" not in arrays

@@ -132,3 +132,21 @@ def test_wlf_on_wlf_factors_is_not_degenerate():
     fit = fit_wlf_shift(T, y, np.full(T.size, 50.0), T_ref=80.0)
     assert wlf_degeneracy(fit.function, T, y, np.full(T.size, 50.0)) is None
     assert wlf_degeneracy(ShiftFunction.arrhenius(1e5, 80.0), T, y) is None
+
+
+def test_best_on_kinked_factors_is_piecewise_and_degenerate_wlf_is_left_out():
+    from smpvisco.identification.shift_laws_tg import add_tg_laws, selectable
+    from smpvisco.identification.tts import fit_shift_laws, select_law
+
+    rng = np.random.default_rng(11)
+    y = KINKED.log10a(T_DATA) + rng.normal(0.0, 0.03, T_DATA.size)
+    w = np.full(T_DATA.size, 1 / 0.03)
+    fits, problems = fit_shift_laws(T_DATA, y, w, T_ref=40.0)
+    degenerate = add_tg_laws(fits, problems, T_DATA, y, w, T_ref=40.0)
+    assert select_law(selectable(fits, degenerate), "best") == "piecewise"
+    assert "table" not in selectable(fits, degenerate)
+    # straight-line factors: WLF degenerates and is marked
+    line = -0.1 * (T_DATA - 40.0)
+    fits, problems = fit_shift_laws(T_DATA, line, None, T_ref=40.0)
+    degenerate = add_tg_laws(fits, problems, T_DATA, line, None, T_ref=40.0)
+    assert "wlf" in degenerate and "wlf" not in selectable(fits, degenerate)

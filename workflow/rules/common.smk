@@ -57,6 +57,9 @@ def report_inputs(wildcards):
         "prony": rules.discretise_prony.output.metrics,
         "dma": rules.predict_dma_sweep.output.metrics,
         "tolerances": rules.evaluate_tolerances.output.table,
+        "consistency": rules.check_consistency.output.metrics,
+        "extra_kramers_kronig": rules.check_consistency.output.kramers_kronig,
+        "extra_superposition": rules.check_consistency.output.superposition,
     }
     if config["evaluation"]["truth"]:
         named["truth"] = rules.compare_with_truth.output.metrics

@@ -351,3 +351,55 @@ def wlf_degeneracy(function, T, log10a, weights=None) -> str | None:
             "(C1 and C2 not determined separately by the data)"
         )
     return None
+
+
+# --------------------------------------------------------------------------- selection
+
+TG_LAWS = ("piecewise", "table")
+
+
+def add_tg_laws(fits: dict, problems: dict, T, log10a, weights, *, T_ref, T_g=None):
+    """The candidate fits with the piecewise and table laws added and degenerate WLF marked.
+
+    Parameters
+    ----------
+    fits, problems : dict
+        Law name -> ShiftFit (or None) and law name -> why it is None, as
+        :func:`smpvisco.identification.tts.fit_shift_laws` returns them; updated in place.
+    T, log10a, weights : array_like
+        The factors (degC, decades, 1/sigma).
+    T_ref : float
+        Reference temperature (degC).
+    T_g : float, optional
+        The piecewise law's transition temperature, given (None: fitted).
+
+    Returns
+    -------
+    dict
+        Law name -> one line for each fit that is degenerate (kept out of ``best``).
+    """
+    for name, fitter, kwargs in (
+        ("piecewise", fit_piecewise_shift, {"T_g": T_g}),
+        ("table", fit_table_shift, {}),
+    ):
+        try:
+            fits[name] = fitter(T, log10a, weights, T_ref=T_ref, **kwargs)
+        except ValueError as exc:
+            fits[name], problems[name] = None, str(exc)
+    degenerate = {}
+    wlf = fits.get("wlf")
+    if wlf is not None:
+        why = wlf_degeneracy(wlf.function, T, log10a, weights)
+        if why:
+            degenerate["wlf"] = why
+    return degenerate
+
+
+def selectable(fits: dict, degenerate: dict) -> dict:
+    """The fits ``best`` may choose from: fitted, not degenerate, not the table law (which
+    reproduces the factors themselves and is chosen by name only)."""
+    return {
+        name: fit
+        for name, fit in fits.items()
+        if fit is not None and name not in degenerate and name != "table"
+    }

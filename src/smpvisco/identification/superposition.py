@@ -130,28 +130,31 @@ def _master_spline(x, y, points_per_knot):
     return LSQUnivariateSpline(x, y, knots, k=3)
 
 
-def isotherm_residuals(master: pd.DataFrame, points_per_knot: int = 8) -> pd.DataFrame:
+def isotherm_residuals(
+    master: pd.DataFrame, points_per_knot: int = 8, x="log10_omega_reduced", channels=CHANNELS
+) -> pd.DataFrame:
     """Each isotherm's RMS distance from the master curve (module docstring).
+
+    ``x`` and ``channels`` name the abscissa and the curves (relaxation segments:
+    ``log10_t_reduced`` and ``("log10_E",)``).
 
     Returns
     -------
     pandas.DataFrame
-        ``segment, temperature_C, rms_log10_storage, rms_log10_loss, rms_log10`` (the two
-        channels pooled).
+        ``segment, temperature_C``, ``rms_<channel>`` per channel (``rms_log10_storage``,
+        ``rms_log10_loss``) and ``rms_log10`` (the channels pooled).
     """
-    x = master["log10_omega_reduced"].to_numpy(float)
-    splines = {c: _master_spline(x, master[c].to_numpy(float), points_per_knot) for c in CHANNELS}
+    xs = master[x].to_numpy(float)
+    splines = {c: _master_spline(xs, master[c].to_numpy(float), points_per_knot) for c in channels}
     rows = []
     for label, g in _by_temperature(master):
-        xg = g["log10_omega_reduced"].to_numpy(float)
-        r = [g[c].to_numpy(float) - splines[c](xg) for c in CHANNELS]
+        xg = g[x].to_numpy(float)
+        r = [g[c].to_numpy(float) - splines[c](xg) for c in channels]
         rms = [float(np.sqrt(np.mean(ri**2))) for ri in r]
         pooled = float(np.sqrt(np.mean(np.concatenate(r) ** 2)))
         rows.append((label, float(g["temperature_C"].mean()), *rms, pooled))
-    return pd.DataFrame(
-        rows,
-        columns=["segment", "temperature_C", "rms_log10_storage", "rms_log10_loss", "rms_log10"],
-    )
+    names = [f"rms_{c}" for c in channels]
+    return pd.DataFrame(rows, columns=["segment", "temperature_C", *names, "rms_log10"])
 
 
 def van_gurp_palmen(frame: pd.DataFrame) -> pd.DataFrame:

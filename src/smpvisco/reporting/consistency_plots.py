@@ -61,9 +61,24 @@ def kramers_kronig_figure(log10_omega, log10_storage, log10_loss, check: dict, *
     return fig
 
 
+def not_applicable_figure(text: str):
+    """A figure that says why a check was not made (the workflow's output still exists)."""
+    fig, ax = plt.subplots(figsize=(6, 1.5))
+    ax.axis("off")
+    ax.text(0.5, 0.5, f"not applicable: {text}", ha="center", va="center", fontsize=10)
+    return fig
+
+
 def van_gurp_palmen_figure(vgp, residuals, *, title=""):
-    """(a) phase angle against log10 |E*| per isotherm; (b) RMS distance per isotherm."""
+    """(a) phase angle against log10 |E*| per isotherm (when E'' was measured); (b) the RMS
+    distance of each isotherm from the master curve, per channel."""
     fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
+    _residual_bars(ax_b, residuals)
+    fig.suptitle(f"{title} superposition".strip(), fontsize=10)
+    if vgp is None:
+        ax_a.axis("off")
+        ax_a.text(0.5, 0.5, "van Gurp-Palmen: needs E' and E''", ha="center", va="center")
+        return fig
     groups = list(vgp.groupby("segment", sort=False))
     temps = [float(g["temperature_C"].mean()) for _, g in groups]
     for (_, g), colour in zip(groups, _colours(temps), strict=True):
@@ -74,18 +89,21 @@ def van_gurp_palmen_figure(vgp, residuals, *, title=""):
     ax_a.set_xlabel("log10 |E*| [MPa]")
     ax_a.set_ylabel("phase angle delta [deg]")
     ax_a.set_title("van Gurp-Palmen: one curve if thermorheologically simple", fontsize=9)
-    ax_b.bar(residuals["temperature_C"], residuals["rms_log10_storage"], width=2.0, label="E'")
-    ax_b.bar(
-        residuals["temperature_C"] + 2.0,
-        residuals["rms_log10_loss"],
-        width=2.0,
-        label="E''",
-    )
-    ax_b.set_xlabel("isotherm temperature [degC]")
-    ax_b.set_ylabel("RMS log10 distance from the master curve")
-    ax_b.legend(fontsize=8)
-    fig.suptitle(f"{title} superposition".strip(), fontsize=10)
     return fig
+
+
+_CHANNEL_NAMES = {"rms_log10_storage": "E'", "rms_log10_loss": "E''", "rms_log10_E": "E(t)"}
+
+
+def _residual_bars(ax, residuals):
+    columns = [c for c in _CHANNEL_NAMES if c in residuals]
+    T = residuals["temperature_C"].to_numpy(float)
+    width = 0.8 * (np.min(np.diff(np.sort(T))) if T.size > 1 else 1.0) / max(len(columns), 1)
+    for k, column in enumerate(columns):
+        ax.bar(T + k * width, residuals[column], width=width, label=_CHANNEL_NAMES[column])
+    ax.set_xlabel("isotherm temperature [degC]")
+    ax.set_ylabel("RMS log10 distance from the master curve")
+    ax.legend(fontsize=8)
 
 
 def n_choice_figure(choice, card_E, card_tau, smooth=None, *, title=""):

@@ -14,6 +14,7 @@ from pathlib import Path
 from smpvisco.analysis import claims as claims_module
 from smpvisco.core.config_rules import has_paper_layer
 from smpvisco.reporting import html
+from smpvisco.reporting.consistency_section import consistency_section
 from smpvisco.reporting.mesh_convergence_section import mesh_convergence_sections
 from smpvisco.reporting.uncertainty_section import (
     claim_band_checks,
@@ -836,6 +837,13 @@ def build_report(inputs: ReportInputs) -> str:
     if with_paper:
         band_checks = claim_band_checks(inputs.metrics, inputs.config)
         sections.append(("Claims of the paper, one by one", _paper_table(verdicts, band_checks)))
+    if inputs.metrics.get("consistency"):
+        sections.append(
+            (
+                "Physical consistency of the measurements",
+                consistency_section(inputs.metrics["consistency"], inputs.extra_figures),
+            )
+        )
     if inputs.metrics.get("uncertainty"):
         sections.append(
             (
