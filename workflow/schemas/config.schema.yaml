@@ -227,12 +227,13 @@ properties:
         default: auto
       refine_tau: {type: boolean, default: true}
       E_eq: {type: string, enum: [rule, fitted], default: rule, description: "rule: prony.E_eq_rule"}
+      fit_to: {type: string, enum: [both, storage, loss], default: both, description: "frequency inputs: the card fitted to E' and E'' jointly or to one alone (the other implied and reported); storage-only data are fitted to E'"}
       auto:
         type: object
         default: {}
         additionalProperties: false
         properties:
-          criterion: {type: string, enum: [target, bic], default: target}
+          criterion: {type: string, enum: [target, bic, discrepancy], default: target, description: "target: smallest N meeting target_rms_log10E, else where more terms no longer improve the fit; bic; discrepancy: smallest N at 1.1 x the measured points' noise (smpvisco.identification.n_choice)"}
           target_rms_log10E: {type: number, exclusiveMinimum: 0, default: 0.004}
           n_min: {type: integer, minimum: 2, default: 2}
           max_per_decade: {type: number, exclusiveMinimum: 0, maximum: 10, default: 2.0}

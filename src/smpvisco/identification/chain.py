@@ -193,7 +193,7 @@ def least_squares_card_of_route(
 
     The fit to E(t) (``prony_fit.least_squares_from_config``); for frequency inputs (a
     non-empty ``master_frequency``) replaced by the joint fit to E' and E''
-    (``prony_fit.frequency_card``), as ``prony_fit.card_from_config`` does.
+    (``frequency_card.frequency_card``), as ``prony_fit.card_from_config`` does.
 
     Parameters
     ----------
@@ -218,7 +218,8 @@ def least_squares_card_of_route(
     (PronySeries, int)
         The card and the N of its tau grid.
     """
-    from smpvisco.identification.prony_fit import frequency_card, least_squares_from_config
+    from smpvisco.identification.frequency_card import frequency_card
+    from smpvisco.identification.prony_fit import least_squares_from_config
 
     log10_t, log10_E = master
     section = dict(config["prony_least_squares"])
@@ -242,14 +243,14 @@ def least_squares_card_of_route(
             nu_g=float(prony["nu_glassy"]),
         )
     )
-    series, _, _, n_joint = frequency_card(
+    card = frequency_card(
         carrier,
         master_frequency,
         log10_t,
         section=section,
         margin_decades=float(prony.get("margin_decades", 0.0)),
     )
-    return series, int(n_joint)
+    return card.series, int(card.n_terms)
 
 
 def master_curve_arrays(result: Identification) -> tuple[np.ndarray, np.ndarray]:

@@ -136,13 +136,13 @@ def choose_n_on_measurements(
         rms = float(np.sqrt(np.mean((fitted - y) ** 2)))
         curve.append((int(n), rms))
         fits.append((x, tau))
-    k, reached = _select(curve, noise_log10, criterion, y.size)
+    k, reached = select_on_noise(curve, noise_log10, criterion, y.size)
     x, tau = fits[k]
     E_eq, E = (float(x[0]), x[1:]) if "storage" in channels else (0.0, x)
     return NChoice(curve[k][0], criterion, float(noise_log10), tuple(curve), reached, E, E_eq, tau)
 
 
-def _select(curve, noise_log10, criterion, m) -> tuple[int, bool]:
+def select_on_noise(curve, noise_log10, criterion, m) -> tuple[int, bool]:
     """Index into ``curve`` of the N chosen (module docstring) and whether it meets the noise."""
     rms = np.array([r for _, r in curve])
     reached = rms <= DISCREPANCY_FACTOR * noise_log10
@@ -183,7 +183,7 @@ def choose_n_on_relaxation(
         fit = fit_on_grid(lt, lE, relaxation_times(*bounds, int(n)), E_eq=E_eq)
         curve.append((int(n), fit.rms_log10E))
         fits.append(fit)
-    k, reached = _select(curve, noise_log10, criterion, lE.size)
+    k, reached = select_on_noise(curve, noise_log10, criterion, lE.size)
     fit = fits[k]
     return NChoice(
         curve[k][0], criterion, float(noise_log10), tuple(curve), reached, fit.E, fit.E_eq, fit.tau

@@ -46,6 +46,7 @@ import numpy as np
 from scipy.optimize import least_squares, nnls
 
 from smpvisco.core.errors import InputError
+from smpvisco.identification.n_choice import PLATEAU_FRACTION, select_on_noise
 from smpvisco.identification.prony import (
     PronySeries,
     card_metrics,
@@ -55,9 +56,10 @@ from smpvisco.identification.prony import (
     tau_bounds,
 )
 from smpvisco.identification.shift import ShiftFunction
+from smpvisco.identification.superposition import scatter_noise
 
 LN10 = math.log(10.0)
-CRITERIA = ("target", "bic")
+CRITERIA = ("target", "bic", "discrepancy")
 ROUTES = ("staircase", "least_squares")
 _MAX_GAUSS_NEWTON = 30
 
@@ -290,8 +292,17 @@ def choose_n_terms(
             return n, curve
     if auto.criterion == "bic":
         return curve[int(np.argmin(bic))][0], curve
-    best = min(curve, key=lambda item: item[1])
-    return best[0], curve
+    if auto.criterion == "discrepancy":
+        noise = scatter_noise(log10_t, log10_E)
+        return curve[select_on_noise(curve, noise, "discrepancy", log10_E.size)[0]][0], curve
+    return curve[_plateau(curve)][0], curve
+
+
+def _plateau(curve) -> int:
+    """Index of the smallest N within n_choice.PLATEAU_FRACTION of the lowest RMS: where a
+    target is out of reach, more terms that no longer improve the fit are not taken."""
+    rms = np.array([r for _, r in curve])
+    return int(np.argmax(rms <= (1.0 + PLATEAU_FRACTION) * rms.min()))
 
 
 def material_card(fit, *, shift, T_ref, nu_rubbery, nu_glassy) -> PronySeries:
@@ -551,7 +562,7 @@ def card_from_config(
         The spectrum's log-polynomial fit (refitted when None).
     master_frequency : pandas.DataFrame, optional
         Shifted frequency data (frequency inputs): the least-squares card is then fitted to
-        E' and E'' jointly (:func:`frequency_card`).
+        E' and E'' (:func:`smpvisco.identification.frequency_card.frequency_card`).
     source : str
         Names the input in error messages.
 
@@ -631,79 +642,31 @@ def _chosen(
 def _joint_route(lsq, master_frequency, master, curve, section, prony):
     """The least-squares result replaced by the joint E'/E'' fit (frequency inputs); its
     RMS(N) goes into ``curve``."""
+    from smpvisco.identification.frequency_card import frequency_card
+
     log10_t, log10_E = master
-    series, fit, joint, n_joint = frequency_card(
+    card = frequency_card(
         lsq,
         master_frequency,
         log10_t,
         section=section,
         margin_decades=float(prony.get("margin_decades", 0.0)),
     )
+    series, joint, n_joint = card.series, card.rms_curve, card.n_terms
     lsq = LeastSquaresProny(series, n_joint, False, tuple(joint), lsq.criterion, False)
     joint_rms = dict(joint)
     curve["rms_log10_joint_storage_loss"] = [joint_rms.get(n, np.nan) for n in curve.n_terms]
     metrics = lsq.metrics(log10_t, log10_E)
-    metrics["fitted_to"] = "storage and loss moduli jointly"
-    metrics["frequency_rms_log10_storage"] = fit.rms_log10_storage
-    metrics["frequency_rms_log10_loss"] = fit.rms_log10_loss
+    record = card.record()
+    metrics["fitted_to"] = {
+        "both": "storage and loss moduli jointly",
+        "storage": "storage modulus alone (loss modulus implied)",
+        "loss": "loss modulus alone (storage modulus implied, E_eq from it)",
+    }[record["fit_to"]]
+    metrics["fit_to"] = record["fit_to"]
+    metrics["frequency_rms_log10_storage"] = record["rms_log10_storage"]
+    metrics["frequency_rms_log10_loss"] = record["rms_log10_loss"]
+    metrics["n_terms_noise_log10"] = record["noise_log10"]
+    metrics["n_terms_reached_noise"] = record["reached_noise"]
+    metrics["roughness_log10"] = record["roughness_log10"]
     return lsq, metrics
-
-
-def frequency_card(
-    lsq: LeastSquaresProny, master_frequency, log10_t, *, section: dict, margin_decades=0.0
-):
-    """The least-squares card fitted to E' and E'' jointly (frequency inputs).
-
-    On the tau grid of the time-domain route (same span rule), with N = ``n_terms`` or,
-    for ``auto``, the smallest N whose joint RMS over log10 E' and log10 E'' meets the
-    target (criterion ``target``; ``bic`` on the joint residuals). E_eq is always fitted
-    here: the smallest measured modulus of a frequency master curve is E' at the lowest
-    reduced frequency, which lies above the equilibrium modulus, so the time-domain rule
-    does not carry over. Relaxation times are not refined.
-
-    Parameters
-    ----------
-    lsq : LeastSquaresProny
-        The time-domain least-squares result (Poisson's ratios, shift, T_ref).
-    master_frequency : pandas.DataFrame
-        ``log10_omega_reduced, log10_storage, log10_loss``.
-    log10_t : array_like
-        Reduced times of the time-domain master curve (the tau span).
-    section : dict
-        ``prony_least_squares`` (``n_terms``, ``auto``).
-    margin_decades : float
-        As for the time-domain grid.
-
-    Returns
-    -------
-    (PronySeries, FrequencyFit, list of (int, float), int)
-        The card, its fit, the joint RMS against N and the N chosen.
-    """
-    from smpvisco.identification.frequency import fit_frequency_prony
-
-    s = lsq.series
-    log10_t = np.asarray(log10_t, dtype=float)
-    columns = [master_frequency[k] for k in ("log10_omega_reduced", "log10_storage", "log10_loss")]
-    auto = AutoTerms.from_mapping(section.get("auto"))
-    n_terms = section.get("n_terms", "auto")
-    candidates = (
-        n_range(log10_t, auto.max_per_decade, auto.n_min) if n_terms == "auto" else [int(n_terms)]
-    )
-    curve, fits, bic = [], [], []
-    m = 2 * len(master_frequency)
-    for n in candidates:
-        fit = fit_frequency_prony(*columns, _grid(log10_t, n, margin_decades))
-        rms = math.sqrt(0.5 * (fit.rms_log10_storage**2 + fit.rms_log10_loss**2))
-        curve.append((n, rms))
-        fits.append(fit)
-        bic.append(m * math.log(max(rms**2, 1e-300)) + (n + 1) * math.log(m))
-        if n_terms == "auto" and auto.criterion == "target" and rms <= auto.target_rms_log10E:
-            break
-    k = len(fits) - 1
-    if n_terms == "auto" and auto.criterion == "bic":
-        k = int(np.argmin(bic))
-    elif n_terms == "auto" and curve[-1][1] > auto.target_rms_log10E:
-        k = int(np.argmin([r for _, r in curve]))
-    fit = fits[k]
-    series = material_card(fit, shift=s.shift, T_ref=s.T_ref, nu_rubbery=s.nu_r, nu_glassy=s.nu_g)
-    return series, fit, curve, curve[k][0]
