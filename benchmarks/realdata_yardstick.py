@@ -1,4 +1,4 @@
-"""Real measurements as the yardstick: the numbers issue 20's closing note asks for.
+"""Real measurements as the yardstick: shift factors, consistency, N and roughness per dataset.
 
 For each config (default: every shipped example and pyvisco's examples) it prints
 

@@ -59,7 +59,7 @@ def test_pyvisco_user_master_is_flagged_inconsistent():
     check = kramers_kronig_check(
         lw, np.log10(frame["E_stor"].to_numpy(float)), np.log10(frame["E_loss"].to_numpy(float))
     )
-    # issue 20 measured independently: E' alone to 0.006, its E'' 0.45 decades off
+    # measured independently beforehand: E' alone to 0.006, its E'' 0.45 decades off
     assert check["from_storage"]["fit_rms_log10"] < 0.02
     assert check["from_storage"]["predicted_rms_log10"] > 0.2
     assert not check["consistent"]

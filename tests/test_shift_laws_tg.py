@@ -16,8 +16,8 @@ from smpvisco.identification.shift_laws_tg import (
 )
 from smpvisco.identification.tts import fit_wlf_shift
 
-# A thermoset-like kinked law: 22 isotherms 0-105 degC as in issue 20, T_g = 52.3 degC
-# between two isotherms, T_ref = 40 degC on the glassy side.
+# A thermoset-like kinked law: 22 isotherms 0-105 degC (a thermoset measured across its
+# glass transition), T_g = 52.3 degC between two isotherms, T_ref = 40 degC on the glassy side.
 KINKED = PiecewiseLaw(T_g=52.3, Ea=250e3, C1=12.0, C2=70.0, T_ref=40.0)
 T_DATA = np.arange(0.0, 106.0, 5.0)
 
@@ -114,7 +114,7 @@ def test_isotonic_regression_matches_brute_force_on_three_points():
 
 
 def test_wlf_on_a_straight_line_is_degenerate():
-    # Factors on a straight line: the WLF fit runs off along C1/C2 = const (issue 20's
+    # Factors on a straight line: the WLF fit runs off along C1/C2 = const (a real
     # thermoset: C1 = 1.6e15, C2 = 6.8e15)
     T = np.linspace(0.0, 105.0, 22)
     y = -0.1 * (T - 50.0)
