@@ -30,6 +30,7 @@ with pipeline_step(snakemake) as log:
             "uncertainty",
             "strip_uncertainty",
             "consistency",
+            "shift_fit",
         )
     }
     # what the report says about the noise model and the reference cards of the bands

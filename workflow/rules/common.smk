@@ -58,6 +58,7 @@ def report_inputs(wildcards):
         "dma": rules.predict_dma_sweep.output.metrics,
         "tolerances": rules.evaluate_tolerances.output.table,
         "consistency": rules.check_consistency.output.metrics,
+        "shift_fit": rules.shift_mastercurve.output.shift_fit,
         "extra_kramers_kronig": rules.check_consistency.output.kramers_kronig,
         "extra_superposition": rules.check_consistency.output.superposition,
     }

@@ -443,6 +443,52 @@ def _shift_law_rows(shift: dict, config: dict) -> list[dict]:
     ]
 
 
+def _law_parameters(function: dict | None) -> str:
+    """One law's parameters as text (``shift_fit.json``'s form of each law)."""
+    if not function:
+        return "not fitted"
+    kind = function.get("kind")
+    if kind == "polynomial":
+        coefficients = function["coefficients"][::-1]  # c0 first
+        return ", ".join(f"c{k} = {_fmt(c)}" for k, c in enumerate(coefficients))
+    if kind == "table":
+        return f"table of {len(function['temperature_C'])} factors (monotone cubic between them)"
+    names = {"Ea": "Ea [J/mol]", "C1": "C1", "C2": "C2 [K]", "T_g": "T_g [degC]"}
+    return ", ".join(
+        f"{label} = {_fmt(function[k])}" for k, label in names.items() if k in function
+    )
+
+
+def _law_parameter_rows(shift_fit: dict) -> list[dict]:
+    """Every fitted law's parameters, RMS and AICc, the selected one and the degenerate ones
+    marked (from ``shift_fit.json``, so that they show with or without a paper layer)."""
+    fits = shift_fit.get("fits") or {}
+    selection = shift_fit.get("selection") or {}
+    degenerate = selection.get("degenerate") or {}
+    rows = []
+    for law, summary in fits.items():
+        note = (
+            "not fitted"
+            if summary is None
+            else (
+                f"rms {_fmt(summary.get('rms_log10a'))} decades, AICc {_fmt(summary.get('aicc'))}"
+            )
+        )
+        if law == shift_fit.get("selected"):
+            note += "; selected"
+        if law in degenerate:
+            note += f"; {degenerate[law]} (not a result: left out of best)"
+        rows.append(
+            {
+                "quantity": f"{law} law parameters",
+                "paper": None,
+                "ours": _law_parameters(shift_fit.get(law)),
+                "note": note,
+            }
+        )
+    return rows
+
+
 def _fig3_numbers(dma: dict, config: dict) -> list[dict]:
     transition = dma.get("transition", {})
     versus = dma.get("versus_measured", {})
@@ -484,7 +530,8 @@ def _identification_numbers(inputs: ReportInputs) -> dict[int, list[dict]]:
     truth = m.get("truth", {})
     return {
         1: _fig1_numbers(m.get("prony", {}), truth, config),
-        2: _fig2_numbers(m.get("mastercurve", {}), truth, config),
+        2: _fig2_numbers(m.get("mastercurve", {}), truth, config)
+        + _law_parameter_rows(m.get("shift_fit", {})),
         3: _fig3_numbers(m.get("dma", {}), config),
     }
 
