@@ -150,3 +150,20 @@ def test_best_on_kinked_factors_is_piecewise_and_degenerate_wlf_is_left_out():
     fits, problems = fit_shift_laws(T_DATA, line, None, T_ref=40.0)
     degenerate = add_tg_laws(fits, problems, T_DATA, line, None, T_ref=40.0)
     assert "wlf" in degenerate and "wlf" not in selectable(fits, degenerate)
+
+
+def test_fe_exports_describe_the_new_laws_in_comments():
+    from smpvisco.identification import prony as pr
+
+    E = np.array([5.0, 20.0])
+    for law in (KINKED, MonotoneTableLaw((0.0, 50.0, 100.0), (4.0, 0.0, -6.0), 50.0)):
+        series = pr.PronySeries(
+            T_ref=40.0, shift=law, tau=np.array([1e2, 1e-2]), E=E, G=E / 2.7,
+            E_eq=0.3, G_eq=0.1, E_glassy=25.3, E_neq=25.0, kappa=30.0, nu_r=0.5, nu_g=0.35,
+        )  # fmt: skip
+        abaqus = pr.abaqus_block(series)
+        assert "*TRS, DEFINITION" not in abaqus  # *TRS holds WLF only
+        assert f"not for the {law.kind} shift function" in abaqus
+        ansys = pr.ansys_block(series)
+        comment = "T_g = 52.3" if law.kind == "piecewise" else "(100, -6)"
+        assert comment in abaqus and comment in ansys

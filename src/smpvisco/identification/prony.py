@@ -590,6 +590,24 @@ def _shift_comment_lines(shift: ShiftFunction, prefix: str) -> list[str]:
             f"{prefix} log10 a(T) = Ea / (R ln 10) (1/T - 1/T_ref), T in K, "
             f"Ea = {_fmt(shift.Ea)} J/mol, T_ref = {_fmt(shift.T_ref)} degC"
         ]
+    if shift.kind == "piecewise":
+        return [
+            f"{prefix} log10 a(T) = f(T) - f(T_ref), T_ref = {_fmt(shift.T_ref)} degC, with",
+            f"{prefix} f = Ea / (R ln 10) (1/T - 1/T_g) (T in K) below T_g = {_fmt(shift.T_g)} "
+            f"degC, Ea = {_fmt(shift.Ea)} J/mol,",
+            f"{prefix} f = -C1 (T - T_g) / (C2 + T - T_g) above, C1 = {_fmt(shift.C1)}, "
+            f"C2 = {_fmt(shift.C2)}",
+        ]
+    if shift.kind == "table":
+        pairs = ", ".join(
+            f"({_fmt(T)}, {_fmt(v)})"
+            for T, v in zip(shift.temperature_C, shift.log10a(shift.temperature_C), strict=True)
+        )
+        return [
+            f"{prefix} log10 a(T) tabulated (T degC, log10 a), monotone cubic between, "
+            "linear beyond:",
+            f"{prefix} {pairs}",
+        ]
     return [
         f"{prefix} log10 a(T) = -C1 (T - T_ref) / (C2 + T - T_ref), C1 = {_fmt(shift.C1)}, "
         f"C2 = {_fmt(shift.C2)}, T_ref = {_fmt(shift.T_ref)} degC"
@@ -629,8 +647,11 @@ def abaqus_block(series: PronySeries, material_name: str = "SMP") -> str:
             "the shift function is a polynomial in T, which *TRS",
             "** (WLF or Arrhenius) cannot represent. Supply it with user subroutine UTRS,",
         )
-        if series.shift.kind == "arrhenius":
-            why = ("not for the Arrhenius shift function below:", "** supply it with UTRS,")
+        if series.shift.kind in ("arrhenius", "piecewise", "table"):
+            why = (
+                f"not for the {series.shift.kind} shift function below:",
+                "** supply it with UTRS,",
+            )
         lines += [
             f"** *TRS is not written: {why[0]}",
             why[1],
