@@ -25,13 +25,13 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from smpvisco.analysis.recovery import (
+from smpvisco.analysis.claims.recovery import (
     heating_curve,
     merge_temperature,
     recovery_metrics,
     separation_temperature,
 )
-from smpvisco.identification.shift import ShiftFunction
+from smpvisco.identification.shift.function import ShiftFunction
 from smpvisco.mechanics import kernel
 from smpvisco.mechanics.material import ViscoelasticMaterial, evaluate, initial_state
 from smpvisco.mechanics.protocols import protocols_from_config

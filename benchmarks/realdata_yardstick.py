@@ -28,16 +28,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import numpy as np  # noqa: E402
 from bench_identification import _ingest, load_config  # noqa: E402
 
+from smpvisco.identification.by_format import shift_by_format  # noqa: E402
+from smpvisco.identification.card_choice import card_from_config  # noqa: E402
 from smpvisco.identification.kramers_kronig import kramers_kronig_check  # noqa: E402
-from smpvisco.identification.master_input import shift_by_format  # noqa: E402
 from smpvisco.identification.n_choice import (  # noqa: E402
     choose_n_on_measurements,
-    choose_n_on_relaxation,
     roughness,
     tikhonov_spectrum,
 )
-from smpvisco.identification.prony_fit import card_from_config, n_range  # noqa: E402
-from smpvisco.identification.shift import ShiftFunction  # noqa: E402
+from smpvisco.identification.prony_fit import AutoTerms, choose_n_terms, n_range  # noqa: E402
+from smpvisco.identification.shift.function import ShiftFunction  # noqa: E402
 from smpvisco.identification.superposition import (  # noqa: E402
     adjacent_mismatch,
     noise_level,
@@ -117,8 +117,14 @@ def n_report(cfg, shifted_result, lt, lE):
         x = points["log10_t_reduced"].to_numpy(float)
         y = points["log10_E"].to_numpy(float)
         noise = scatter_noise(x, y)
-        choice = choose_n_on_relaxation(x, y, noise, n_range(x, 2.0, 2))
-        smooth = None
+        n, curve = choose_n_terms(x, y, AutoTerms(criterion="discrepancy"))
+        rms = dict(curve)[n]
+        print(
+            f"  N: card now {card.metrics.get('n_terms')} (roughness {before:.2f}); on the "
+            f"measurements N = {n} (discrepancy), RMS {rms:.4f} against noise {noise:.4f} "
+            f"({'reached' if rms <= 1.1 * noise else 'plateau'})"
+        )
+        return domain, points
     summary = choice.summary()
     print(
         f"  N: card now {card.metrics.get('n_terms')} (roughness {before:.2f}); on the "

@@ -7,7 +7,7 @@ import pandas as pd
 from smpvisco.core.io import atomic_write_json
 from smpvisco.core.provenance import pipeline_step
 from smpvisco.identification.consistency import consistency_checks
-from smpvisco.identification.frequency import sweep_noise
+from smpvisco.identification.shift.frequency import sweep_noise
 from smpvisco.reporting.consistency_plots import (
     kramers_kronig_figure,
     not_applicable_figure,
@@ -20,8 +20,11 @@ with pipeline_step(snakemake) as log:
     noise = None
     if len(master_frequency):
         segments = pd.read_csv(snakemake.input.segments)
+        # the channels' noise pooled (E' alone: its noise)
         noise = {
-            s["segment"]: float(np.hypot(s["noise_log10_storage"], s["noise_log10_loss"]) / 2**0.5)
+            s["segment"]: float(
+                np.sqrt(np.nanmean([s["noise_log10_storage"] ** 2, s["noise_log10_loss"] ** 2]))
+            )
             for s in sweep_noise(segments)["sweeps"]
         }
     record, arrays = consistency_checks(master_frequency, master_curve, noise)

@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from smpvisco.identification.kramers_kronig import kramers_kronig_check, prony_design
-from smpvisco.identification.shift import ShiftFunction
+from smpvisco.identification.shift.function import ShiftFunction
 from smpvisco.identification.superposition import (
     adjacent_mismatch,
     isotherm_residuals,

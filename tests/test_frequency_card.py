@@ -11,7 +11,7 @@ import pytest
 from smpvisco.core.errors import InputError
 from smpvisco.identification.frequency_card import frequency_card
 from smpvisco.identification.kramers_kronig import prony_design
-from smpvisco.identification.shift import ShiftFunction
+from smpvisco.identification.shift.function import ShiftFunction
 
 TAU = 10.0 ** np.arange(4.0, -4.5, -0.5)
 E_I = 80.0 * np.exp(-0.5 * (np.log10(TAU) / 2.0) ** 2)

@@ -73,7 +73,7 @@ def test_lcurve_rule_gives_a_smooth_card_too():
 
 
 def test_relaxation_route_stops_at_the_noise_too():
-    from smpvisco.identification.n_choice import choose_n_on_relaxation
+    from smpvisco.identification.prony_fit import AutoTerms, choose_n_terms
     from smpvisco.identification.superposition import scatter_noise
 
     lt = np.linspace(-3.0, 3.0, 200)
@@ -84,5 +84,7 @@ def test_relaxation_route_stops_at_the_noise_too():
     # dof-corrected: an unbiased estimate of sigma^2; with 200 - 29 dof its relative
     # standard error is 1/sqrt(2 * 171) = 5 %, so +-15 % is 3 standard errors
     assert 0.85 * SIGMA < noise < 1.15 * SIGMA
-    choice = choose_n_on_relaxation(lt, lE, noise, range(2, 13))
-    assert choice.reached_noise and choice.n_terms < 12
+    n, curve = choose_n_terms(lt, lE, AutoTerms(criterion="discrepancy"), margin_decades=1.0)
+    rms = dict(curve)
+    assert rms[n] <= 1.1 * noise < rms[n - 1]  # the smallest N at the noise
+    assert n < max(rms)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from smpvisco.reporting.report import _law_parameter_rows
+from smpvisco.reporting.law_rows import law_parameter_rows as _law_parameter_rows
 
 SHIFT_FIT = {
     "polynomial": {"kind": "polynomial", "coefficients": [1e-5, -2e-3, -0.1, 4.0]},

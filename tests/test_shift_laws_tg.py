@@ -5,16 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from smpvisco.identification.shift import ShiftFunction
-from smpvisco.identification.shift_laws_tg import (
-    MonotoneTableLaw,
-    PiecewiseLaw,
+from smpvisco.identification.shift.function import ShiftFunction
+from smpvisco.identification.shift.function_tg import MonotoneTableLaw, PiecewiseLaw
+from smpvisco.identification.shift.laws import fit_wlf_shift
+from smpvisco.identification.shift.laws_tg import (
     fit_piecewise_shift,
     fit_table_shift,
     isotonic_decreasing,
     wlf_degeneracy,
 )
-from smpvisco.identification.tts import fit_wlf_shift
 
 # A thermoset-like kinked law: 22 isotherms 0-105 degC (a thermoset measured across its
 # glass transition), T_g = 52.3 degC between two isotherms, T_ref = 40 degC on the glassy side.
@@ -66,7 +65,7 @@ def test_piecewise_fit_with_given_tg_has_three_parameters():
 
 
 def test_piecewise_beats_wlf_and_cubic_on_kinked_factors():
-    from smpvisco.identification.tts import fit_polynomial_shift
+    from smpvisco.identification.shift.laws import fit_polynomial_shift
 
     rng = np.random.default_rng(3)
     y = KINKED.log10a(T_DATA) + rng.normal(0.0, 0.03, T_DATA.size)
@@ -135,35 +134,22 @@ def test_wlf_on_wlf_factors_is_not_degenerate():
 
 
 def test_best_on_kinked_factors_is_piecewise_and_degenerate_wlf_is_left_out():
-    from smpvisco.identification.shift_laws_tg import add_tg_laws, selectable
-    from smpvisco.identification.tts import fit_shift_laws, select_law
+    from smpvisco.identification.shift.candidates import fit_shift_laws
+    from smpvisco.identification.shift.laws import select_law, selection_record
 
     rng = np.random.default_rng(11)
     y = KINKED.log10a(T_DATA) + rng.normal(0.0, 0.03, T_DATA.size)
     w = np.full(T_DATA.size, 1 / 0.03)
-    fits, problems = fit_shift_laws(T_DATA, y, w, T_ref=40.0)
-    degenerate = add_tg_laws(fits, problems, T_DATA, y, w, T_ref=40.0)
-    assert select_law(selectable(fits, degenerate), "best") == "piecewise"
-    assert "table" not in selectable(fits, degenerate)
-    # straight-line factors: WLF degenerates and is marked
+    fits, _ = fit_shift_laws(T_DATA, y, w, T_ref=40.0)
+    assert set(fits) == {"polynomial", "wlf", "arrhenius", "piecewise", "table"}
+    assert select_law(fits, "best") == "piecewise"
+    # straight-line factors: WLF degenerates, is marked and left out of best
     line = -0.1 * (T_DATA - 40.0)
-    fits, problems = fit_shift_laws(T_DATA, line, None, T_ref=40.0)
-    degenerate = add_tg_laws(fits, problems, T_DATA, line, None, T_ref=40.0)
-    assert "wlf" in degenerate and "wlf" not in selectable(fits, degenerate)
-
-
-def test_fe_exports_describe_the_new_laws_in_comments():
-    from smpvisco.identification import prony as pr
-
-    E = np.array([5.0, 20.0])
-    for law in (KINKED, MonotoneTableLaw((0.0, 50.0, 100.0), (4.0, 0.0, -6.0), 50.0)):
-        series = pr.PronySeries(
-            T_ref=40.0, shift=law, tau=np.array([1e2, 1e-2]), E=E, G=E / 2.7,
-            E_eq=0.3, G_eq=0.1, E_glassy=25.3, E_neq=25.0, kappa=30.0, nu_r=0.5, nu_g=0.35,
-        )  # fmt: skip
-        abaqus = pr.abaqus_block(series)
-        assert "*TRS, DEFINITION" not in abaqus  # *TRS holds WLF only
-        assert f"not for the {law.kind} shift function" in abaqus
-        ansys = pr.ansys_block(series)
-        comment = "T_g = 52.3" if law.kind == "piecewise" else "(100, -6)"
-        assert comment in abaqus and comment in ansys
+    fits, _ = fit_shift_laws(T_DATA, line, None, T_ref=40.0)
+    assert fits["wlf"].degenerate is not None
+    chosen = select_law(fits, "best")
+    assert chosen not in ("wlf", "table")
+    assert "wlf" in selection_record(fits, "best", chosen)["degenerate"]
+    # a given T_g: three parameters
+    fits, _ = fit_shift_laws(T_DATA, KINKED.log10a(T_DATA), None, T_ref=40.0, T_g=52.3)
+    assert fits["piecewise"].n_parameters == 3

@@ -8,8 +8,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from smpvisco.identification import frequency
-from smpvisco.identification.sweep_scan import scan_shift
+from smpvisco.identification.shift import frequency
+from smpvisco.identification.shift.sweep_scan import scan_shift
 
 PYVISCO = Path(__file__).parent / "data" / "pyvisco"
 

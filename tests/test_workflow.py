@@ -109,7 +109,13 @@ def test_artifacts_carry_the_expected_tables(ci_run):
     assert abs(sum(prony["E"]) + prony["E_eq"] - prony["E_glassy"]) < 1e-9 * prony["E_glassy"]
     abaqus = (ci_run / "results/prony/abaqus_viscoelastic.inp").read_text()
     assert "*VISCOELASTIC, TIME=PRONY" in abaqus.upper()
-    assert "TB,PRONY" in (ci_run / "results/prony/ansys_prony.mac").read_text()
+    assert "*TRS, DEFINITION=" in abaqus.upper()  # the shift law travels with the card
+    ansys = (ci_run / "results/prony/ansys_prony.mac").read_text()
+    assert "TB,PRONY" in ansys and "TB,SHIFT" in ansys
+    assert "SUBROUTINE UTRS" in (ci_run / "results/prony/abaqus_utrs.f").read_text()
+    assert "*MAT_GENERAL_VISCOELASTIC" in (ci_run / "results/prony/lsdyna_mat076.k").read_text()
+    card = json.loads((ci_run / "results/prony/card.json").read_text())
+    assert card["prony"]["tau_s"] == prony["tau"]
 
 
 def test_changed_parameter_reruns_only_downstream_jobs(ci_run, tmp_path):
@@ -310,7 +316,7 @@ def test_long_table_input_gives_the_same_material_card(ci_run, tmp_path):
     input route to the identification. Without rise-time information the table is cut at
     10 s (= 10 rise times, the segment route's trim), and its times are not corrected for
     the finite rise, so the two cards agree to about the rise correction (~1 %)."""
-    from smpvisco.identification.ingest import read_segment_csv
+    from smpvisco.identification.formats.segments import read_segment_csv
 
     rows = []
     for path in sorted((REPO / "data/raw/virtual_nafion/relaxation").glob("*.csv")):
@@ -372,7 +378,7 @@ def _with_touched_module(tmp_path: Path, module: str) -> dict:
         ("reporting/recovery_plots.py", {"plot_fig4", "plot_fig5", "plot_fig6", "build_report"}),
         # a strip recovery metric: the strip jobs and their consumers, never the FE membrane
         (
-            "analysis/recovery.py",
+            "analysis/claims/recovery.py",
             {
                 "simulate_protocol",
                 "simulate_virtual_experiment",

@@ -97,7 +97,7 @@ def report_inputs(wildcards):
 # only the `case` wildcard get every strip case; rules files register the others here.
 PROVENANCE_EXPANSIONS = {}
 # Every rule is defined in every run; a rule belongs to the part of the workflow of its
-# rules file (RUN, smpvisco.analysis.run_config.RunPlan), or of RULE_PART where one rule of
+# rules file (RUN, smpvisco.analysis.checks.run_config.RunPlan), or of RULE_PART where one rule of
 # a file needs more. Rules of a part this run does not build are neither requested nor
 # described in the report.
 RULES_FILE_PART = {
@@ -142,7 +142,9 @@ def files_of_part(part, *files):
     def files_if_built(wildcards):
         if not RUN.runs(part):
             switch = PART_SWITCH[part]
-            raise InputError("config", f"this target is built only with {switch}", switch)
+            raise InputError(
+                "config", f"this target is built only with {switch}", switch
+            )
         return list(files)
 
     return files_if_built
@@ -240,7 +242,7 @@ def coverage_strip_settings():
     """The temperature-memory runs of the coverage study (None: not judged)."""
     replicates = config["uncertainty"]["coverage"]["strip_replicates"]
     # the coverage study judges the strips with the staircase's two references only
-    # (smpvisco.analysis.coverage); the strip bands themselves run for every route
+    # (smpvisco.analysis.uncertainty.coverage_realisations); the strip bands themselves run for every route
     if not (RUN.strip_bands and replicates) or config["prony_least_squares"]["card"]:
         return None
     family = config["recovery"]["claims"]["temperature_memory_family"]

@@ -1,9 +1,9 @@
 # Input formats of the dataset (own DMA data): which reader ingests it and its raw files
-# (the config's paths are resolved against the project by smpvisco.analysis.run_config).
+# (the config's paths are resolved against the project by smpvisco.analysis.checks.run_config).
 
 from pathlib import Path
 
-# Segment CSVs and long tables are read by smpvisco.identification.ingest; an already
+# Segment CSVs and long tables are read by smpvisco.identification.dataset; an already
 # shifted master curve and frequency sweeps (CSV / xlsx / xls) by ingest_tables.
 TABLE_FORMATS = ("master_curve", "frequency")
 INGEST_SCRIPT = (

@@ -4,7 +4,7 @@
 
 import re
 
-from smpvisco.analysis.cases import NO_CASES, case_groups
+from smpvisco.analysis.claims.cases import NO_CASES, case_groups
 
 RECOVERY = (
     case_groups(config["protocols"], config["recovery"]) if RUN.strips else NO_CASES

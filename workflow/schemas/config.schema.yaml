@@ -54,8 +54,8 @@ properties:
         type: [string, "null"]
         default: null
         description: measured DMA temperature sweep to compare with (Fig. 3), or null
-      # master_curve / frequency inputs (smpvisco.identification.tables, master_input,
-      # frequency). No defaults: absent keys stay absent, as the segment reader refuses them.
+      # master_curve / frequency inputs (smpvisco.identification.formats: role_table,
+      # master_curve, shift_factors, sweeps). No defaults: absent keys stay absent, as the segment reader refuses them.
       shift_factors:
         type: [string, "null"]
         description: "master_curve only: file of the shift factors the curve was built with (or null)"
@@ -162,7 +162,7 @@ properties:
             type: object
             default: {}
             additionalProperties: false
-            description: "ensemble mode: realisation k's truth from default_rng([seed, k]) around the truth file's (smpvisco.synthetic.virtual.perturbed_truth)"
+            description: "ensemble mode: realisation k's truth from default_rng([seed, k]) around the truth file's (smpvisco.synthetic.truth_ensemble.perturbed_truth)"
             properties:
               seed: {type: integer, minimum: 0, default: 2015, description: "seed of the drawn truths"}
               centre_sd_decades: {type: number, minimum: 0, default: 0.5, description: "SD of each process centre's shift, decades of tau"}
@@ -194,9 +194,10 @@ properties:
       polynomial_order: {type: integer, minimum: 1, maximum: 6, default: 3, description: "order of the polynomial shift law log10 a(T) (3: the cubic of the paper's eq. 10)"}
       selected_fit:
         type: string
-        enum: [polynomial, wlf, arrhenius, best]
+        enum: [polynomial, wlf, arrhenius, piecewise, table, best]
         default: best
-        description: "the shift law the card carries; best: lowest AICc of the weighted fits (docs/method.md)"
+        description: "the shift law the card carries; piecewise: Arrhenius below T_g, WLF above; table: the measured factors, monotone cubic between them; best: lowest AICc of the weighted fits, degenerate WLF and the table left out (docs/method.md)"
+      T_g: {type: [number, "null"], default: null, description: "transition temperature (degC) of the piecewise law; null: fitted inside the data"}
 
   spectrum:
     description: "continuous relaxation spectrum (eqs. 4-6) and its NNLS cross-check"

@@ -1,7 +1,7 @@
 """The least-squares card of frequency inputs: fitted to the shifted sweeps' E' and/or E''.
 
 :func:`frequency_card` is the frequency route of
-:func:`smpvisco.identification.prony_fit.card_from_config`: the card is fitted to the
+:func:`smpvisco.identification.card_choice.card_from_config`: the card is fitted to the
 measured points themselves (the shifted sweeps), N chosen on them at their noise.
 """
 
@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from smpvisco.core.errors import InputError
+from smpvisco.identification.frequency_prony import FrequencyFit, fit_frequency_prony
+from smpvisco.identification.kramers_kronig import best_E_eq, log_nnls, prony_design
 from smpvisco.identification.n_choice import DISCREPANCY_FACTOR, roughness, select_on_noise
 from smpvisco.identification.prony_fit import (
     AutoTerms,
@@ -156,9 +158,6 @@ def _fitted_rms(fit, fit_to) -> float:
 def _channel_fit(master_frequency, tau, fit_to):
     """The Prony fit on the chosen channels; the other channel's RMS is that of the
     modulus the card implies (NaN where it was not measured)."""
-    from smpvisco.identification.frequency import FrequencyFit, fit_frequency_prony
-    from smpvisco.identification.kramers_kronig import _best_E_eq, log_nnls, prony_design
-
     lw = master_frequency["log10_omega_reduced"].to_numpy(float)
     ys = master_frequency["log10_storage"].to_numpy(float)
     yl = master_frequency["log10_loss"].to_numpy(float)
@@ -170,7 +169,7 @@ def _channel_fit(master_frequency, tau, fit_to):
         E_eq, E = float(x[0]), x[1:]
     else:
         x, _ = log_nnls(L[:, 1:], yl)
-        E_eq, E = _best_E_eq(S[:, 1:] @ x, ys), x
+        E_eq, E = best_E_eq(S[:, 1:] @ x, ys), x
     full = np.concatenate([[E_eq], E])
     implied_s, implied_l = (np.log10(np.maximum(A @ full, 1e-300)) for A in (S, L))
 

@@ -91,7 +91,7 @@ def _rms(a, b, mask=None):
     return float(np.sqrt(np.mean(d**2))) if d.size else float("nan")
 
 
-def _best_E_eq(S_neq, log10_storage) -> float:
+def best_E_eq(S_neq, log10_storage) -> float:
     """E_eq >= 0 that brings E_eq + S_neq closest to log10 E' (one-dimensional search)."""
     upper = float(np.min(10.0**log10_storage))
 
@@ -142,7 +142,7 @@ def kramers_kronig_check(
     implied_loss = np.log10(np.maximum(L @ x_s, 1e-300))
     x_l, fit_l = log_nnls(L[:, 1:], yl)
     S_neq = S[:, 1:] @ x_l
-    E_eq_l = _best_E_eq(S_neq, ys)
+    E_eq_l = best_E_eq(S_neq, ys)
     implied_storage = np.log10(np.maximum(E_eq_l + S_neq, 1e-300))
 
     def record(fit, own, implied, other, E_eq):

@@ -156,40 +156,6 @@ def select_on_noise(curve, noise_log10, criterion, m) -> tuple[int, bool]:
     return k, bool(reached[k])
 
 
-def choose_n_on_relaxation(
-    log10_t,
-    log10_E,
-    noise_log10: float,
-    n_values,
-    *,
-    criterion="discrepancy",
-    margin_decades=0.0,
-    E_eq=None,
-) -> NChoice:
-    """N for a card fitted to shifted relaxation segments (time domain), as above.
-
-    The fits are those of :func:`smpvisco.identification.prony_fit.fit_on_grid` on the
-    least-squares route's tau grid; ``E_eq`` held fixed when given.
-    """
-    from smpvisco.identification.prony import relaxation_times, tau_bounds
-    from smpvisco.identification.prony_fit import fit_on_grid
-
-    if criterion not in N_CRITERIA:
-        raise ValueError(f"unknown criterion {criterion!r} (one of {N_CRITERIA})")
-    lt, lE = np.asarray(log10_t, float), np.asarray(log10_E, float)
-    bounds = tau_bounds(lt.min(), lt.max(), margin_decades)
-    curve, fits = [], []
-    for n in n_values:
-        fit = fit_on_grid(lt, lE, relaxation_times(*bounds, int(n)), E_eq=E_eq)
-        curve.append((int(n), fit.rms_log10E))
-        fits.append(fit)
-    k, reached = select_on_noise(curve, noise_log10, criterion, lE.size)
-    fit = fits[k]
-    return NChoice(
-        curve[k][0], criterion, float(noise_log10), tuple(curve), reached, fit.E, fit.E_eq, fit.tau
-    )
-
-
 # --------------------------------------------------------------------------- Tikhonov
 
 

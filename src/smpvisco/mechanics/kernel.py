@@ -96,7 +96,11 @@ def cached_njit(fn=None, **options):
         return njit(**options)(fn)
 
 
-_jit = cached_njit
+# error_model="numpy": a float division by zero gives inf/nan instead of raising, so the
+# compiled loops carry no zero-divisor branch per division (the kernel checks J > 0 and
+# positive eigenvalues itself and reports a status); the arithmetic, hence every result on
+# valid input, is bitwise the same.
+_jit = cached_njit(error_model="numpy")
 # The branch and point helpers are inlined into the point loop at numba's IR level. As
 # separate functions every call increfs and decrefs each array it is handed and binds (the
 # work buffers travel in tuples: some 20 arrays per branch), an atomic operation each; that
@@ -105,7 +109,7 @@ _jit = cached_njit
 # The point loop itself (``_evaluate_range``) is a function called by the serial route and
 # once per block by the prange loop (inlined there, the point trips numba's parfor array
 # analysis).
-_inline = cached_njit(inline="always")
+_inline = cached_njit(inline="always", error_model="numpy")
 
 
 @_inline
@@ -402,7 +406,7 @@ def _pull_back(a6, bsum, tau, Finv, kappa_J2, out):
 
 
 @_inline
-def _inverse(Fp, Finv):
+def inverse_and_det(Fp, Finv):
     """Finv = F^-1 by cofactors; returns det F."""
     c00 = Fp[1, 1] * Fp[2, 2] - Fp[1, 2] * Fp[2, 1]
     c01 = Fp[1, 2] * Fp[2, 0] - Fp[1, 0] * Fp[2, 2]
@@ -621,7 +625,7 @@ def _evaluate_point(p, inputs, params, flags, outputs, buffers):
     scratch = work[2]
     b, x, n, f, _ = work[0]
     e, em, inv, tau_p = work[1]
-    Jp = _inverse(F[p], Finv)
+    Jp = inverse_and_det(F[p], Finv)
     J[p] = Jp
     if not (Jp > 0.0):
         return NON_POSITIVE_J, Jp
@@ -701,7 +705,7 @@ def evaluate_points(inputs, params, flags, outputs):
 _BLOCKS_PER_THREAD = 16
 
 
-@cached_njit(parallel=True)
+@cached_njit(parallel=True, error_model="numpy")
 def evaluate_points_parallel(inputs, params, flags, outputs, n_blocks):
     """:func:`evaluate_points` with the points shared by numba's threads (``prange``).
 

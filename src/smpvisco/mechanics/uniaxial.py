@@ -45,8 +45,8 @@ import pandas as pd
 
 from smpvisco.core.options import options_from_mapping
 from smpvisco.core.schema import schema_defaults
-from smpvisco.identification.shift import ShiftFunction
-from smpvisco.identification.shift import reduced_time_increment as shift_reduced_time
+from smpvisco.identification.shift.function import ShiftFunction
+from smpvisco.identification.shift.function import reduced_time_increment as shift_reduced_time
 from smpvisco.mechanics.material import PointEvaluator, ViscoelasticMaterial, initial_state
 from smpvisco.mechanics.protocols import Protocol, Segment
 from smpvisco.mechanics.segments import SegmentTargets
@@ -63,6 +63,11 @@ _MAX_NEWTON = 30
 @dataclass(frozen=True)
 @schema_defaults("step_control", "/$defs/step_control")
 class StepControl:
+    """Time steps of the strip integrator: a factor on every step limit, the first step and
+    its growth, the largest time, temperature and strain steps, and the Gauss points of the
+    reduced-time integral. (The membrane's load stepping is
+    ``smpvisco.fe.stepping.SteppingOptions``, another solver's options.)"""
+
     step_factor: float
     first_step_s: float
     growth: float
@@ -118,7 +123,7 @@ class UniaxialResult:
 
 
 def reduced_time_increment(shift: ShiftFunction, T0, T1, dt, control: StepControl = None):
-    """:func:`smpvisco.identification.shift.reduced_time_increment` with the step control's
+    """:func:`smpvisco.identification.shift.function.reduced_time_increment` with the step control's
     quadrature."""
     control = control or StepControl()
     return shift_reduced_time(
