@@ -38,3 +38,21 @@ def test_every_law_shows_its_parameters_and_the_degenerate_one_is_marked():
 
 def test_no_shift_fit_gives_no_rows():
     assert _law_parameter_rows({}) == []
+
+
+def test_frequency_card_rows_show_the_noise_and_roughness():
+    from smpvisco.reporting.figure_numbers import _measured_fit_rows
+
+    assert _measured_fit_rows({}) == []
+    rows = _measured_fit_rows(
+        {
+            "n_terms_noise_log10": 0.048,
+            "n_terms_reached_noise": False,
+            "roughness_log10": 0.25,
+            "frequency_rms_log10_storage": 0.01,
+            "frequency_rms_log10_loss": 0.08,
+            "fitted_to": "storage and loss moduli jointly",
+        }
+    )
+    assert [r["ours"] for r in rows][1:] == [0.048, 0.25]
+    assert "plateau" in rows[1]["note"]

@@ -56,6 +56,35 @@ def _fig1_numbers(prony: dict, truth: dict, config: dict) -> list[dict]:
             "ours": dotted_value(truth, "modulus.prony_rms_log10E"),
             "note": "virtual specimen only",
         },
+        *_measured_fit_rows(prony),
+    ]
+
+
+def _measured_fit_rows(prony: dict) -> list[dict]:
+    """Frequency inputs: the card against the measured E' and E'' and their noise."""
+    if prony.get("n_terms_noise_log10") is None:
+        return []
+    reached = "reached" if prony.get("n_terms_reached_noise") else "not reached (plateau)"
+    return [
+        {
+            "quantity": "RMS log10 E', E'' of the card vs the measured points",
+            "paper": None,
+            "ours": f"{fmt(prony.get('frequency_rms_log10_storage'))}, "
+            f"{fmt(prony.get('frequency_rms_log10_loss'))}",
+            "note": f"fitted to: {prony.get('fitted_to')}",
+        },
+        {
+            "quantity": "noise of the measured points [decades]",
+            "paper": None,
+            "ours": prony.get("n_terms_noise_log10"),
+            "note": f"scatter about the model-free master curve; at N: {reached}",
+        },
+        {
+            "quantity": "roughness of the card's E_i [decades]",
+            "paper": None,
+            "ours": prony.get("roughness_log10"),
+            "note": "RMS second difference of log10 E_i along tau (0: geometric decay)",
+        },
     ]
 
 
