@@ -115,7 +115,10 @@ def main(argv=None) -> None:
         timing, factors = pyvisco_once()
         theirs.append(timing)
     ours = [ours_once(cfg) for _ in range(args.repeats)]
-    print(f"pyvisco {pyvisco.__version__} against smpvisco on {EPLEXOR.name}, CPU time")
+    print(
+        f"pyvisco {pyvisco.__version__} on {EPLEXOR.name}, smpvisco on "
+        f"{cfg['dataset']['path']}, CPU time"
+    )
     t_theirs = _table(f"pyvisco {pyvisco.__version__}", theirs)
     t_ours = _table(f"smpvisco ({Path(args.config).name})", ours)
     print(f"\nratio pyvisco / ours (medians): {t_theirs / t_ours:.1f} x   (target >= 5 x)")

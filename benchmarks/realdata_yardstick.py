@@ -44,6 +44,7 @@ from smpvisco.identification.superposition import (  # noqa: E402
     scatter_noise,
     shifted,
 )
+from smpvisco.reporting.consistency_plots import kramers_kronig_figure  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = (
@@ -160,6 +161,15 @@ def run(path, figures=None):
         check = kramers_kronig_check(
             points["log10_omega_reduced"], points["log10_storage"], points["log10_loss"]
         )
+        if figures:
+            fig = kramers_kronig_figure(
+                points["log10_omega_reduced"],
+                points["log10_storage"],
+                points["log10_loss"],
+                check,
+                title=cfg["dataset"]["name"],
+            )
+            fig.savefig(Path(figures) / f"kramers_kronig_{cfg['dataset']['name']}.png", dpi=100)
         a, b = check["from_storage"], check["from_loss"]
         print(
             f"  Kramers-Kronig: E' alone fits to {a['fit_rms_log10']:.4f}, implies E'' "
@@ -169,11 +179,37 @@ def run(path, figures=None):
         )
 
 
+def user_master_check(figures=None):
+    """pyvisco's freq_user_master.csv (its units row skipped here by pandas): the
+    Kramers-Kronig check, and its figure when ``figures`` names a folder."""
+    import pandas as pd
+
+    path = ROOT / "tests" / "data" / "pyvisco" / "freq_user_master.csv"
+    frame = pd.read_csv(path, skiprows=[1], skipinitialspace=True, encoding="utf-8-sig")
+    lw = np.log10(2 * np.pi * frame["f"].to_numpy(float))
+    ys, yl = np.log10(frame["E_stor"].to_numpy(float)), np.log10(frame["E_loss"].to_numpy(float))
+    check = kramers_kronig_check(lw, ys, yl)
+    a, b = check["from_storage"], check["from_loss"]
+    print(f"\n== {path.relative_to(ROOT)} (master curve at -5 degC)")
+    print(
+        f"  Kramers-Kronig: E' alone fits to {a['fit_rms_log10']:.4f}, implies E'' "
+        f"{a['predicted_rms_log10']:.3f} off; E'' alone fits to {b['fit_rms_log10']:.4f}, "
+        f"implies E' {b['predicted_rms_log10']:.3f} off: "
+        f"{'consistent' if check['consistent'] else 'INCONSISTENT'}"
+    )
+    if figures:
+        fig = kramers_kronig_figure(lw, ys, yl, check, title="pyvisco freq_user_master.csv")
+        fig.savefig(Path(figures) / "kramers_kronig_pyvisco_user_master.png", dpi=100)
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--config", nargs="*", default=list(CONFIGS))
     parser.add_argument("--figures", default=None)
     args = parser.parse_args(argv)
+    if args.figures:
+        Path(args.figures).mkdir(parents=True, exist_ok=True)
+    user_master_check(args.figures)
     for path in args.config:
         run(path, args.figures)
 
