@@ -25,11 +25,11 @@ import yaml  # noqa: E402
 
 from smpvisco.identification import dma, spectrum  # noqa: E402
 from smpvisco.identification.by_format import ingest_by_format, shift_by_format
+from smpvisco.identification.card_choice import card_from_config  # noqa: E402
 from smpvisco.identification.dataset import load_dataset  # noqa: E402
 from smpvisco.identification.dma import temperature_range
 from smpvisco.identification.formats.temperature_sweep import read_temperature_sweep  # noqa: E402
 from smpvisco.identification.prony import equilibrium_modulus  # noqa: E402
-from smpvisco.identification.prony_fit import card_from_config  # noqa: E402
 from smpvisco.identification.shift.function import ShiftFunction  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -74,13 +74,14 @@ def _ingest(cfg):
     return ingest_by_format([str(f) for f in files], data, ingest)[0]
 
 
-def run_once(cfg) -> dict[str, float]:
+def run_once(cfg, clock=time.perf_counter, sweep=True) -> dict[str, float]:
+    """Seconds per stage by ``clock`` (wall by default); ``sweep=False`` stops after the card."""
     timings = {}
-    start = time.perf_counter()
+    start = clock()
 
     def lap(name):
         nonlocal start
-        now = time.perf_counter()
+        now = clock()
         timings[name] = now - start
         start = now
 
@@ -116,6 +117,8 @@ def run_once(cfg) -> dict[str, float]:
         master_frequency=shifted["master_frequency"],
     )
     lap("prony (both routes, RMS vs N)")
+    if not sweep:
+        return timings
     d = cfg["dma"]
     T_min, T_max = temperature_range(d, shifted["factors"]["temperature_C"])
     grid = (d["frequency_hz"], T_min, T_max, d["dT"])

@@ -32,6 +32,8 @@ with pipeline_step(snakemake) as log:
             "membrane",
             "uncertainty",
             "strip_uncertainty",
+            "consistency",
+            "shift_fit",
         )
     }
     # what the report says about the noise model and the reference cards of the bands

@@ -164,11 +164,11 @@ def test_missing_sweep_noise_stops_with_a_message():
 def test_references_of_a_staircase_card_on_sweeps_use_the_joint_least_squares_card():
     """For frequency inputs the model-form reference is the card ``prony_least_squares.card``
     would give (the joint E'/E'' fit), built by the chain's own copy of that choice:
-    compared with ``prony_fit.card_from_config`` itself."""
+    compared with ``card_choice.card_from_config`` itself."""
     import yaml
 
+    from smpvisco.identification.card_choice import card_from_config
     from smpvisco.identification.chain import shift_data
-    from smpvisco.identification.prony_fit import card_from_config
     from smpvisco.identification.spectrum import fit_log_polynomial
 
     config = yaml.safe_load((ROOT / "config.yaml").read_text())

@@ -1176,10 +1176,8 @@ ONE_CHANNEL = {
 }
 
 
-@pytest.mark.parametrize("channel", list(ONE_CHANNEL))
-def test_one_modulus_alone_is_read_with_the_others_nan(tmp_path, channel, references):
-    work, config = _base(tmp_path)
-    name, column, out = ONE_CHANNEL[channel]
+def _keep_one_channel(work, channel):
+    name = ONE_CHANNEL[channel][0]
     for file in SWEEP_FILES:
         lines = (work / "sweeps" / file).read_text().splitlines()
         k = FREQ_HEADER_LINE - 1
@@ -1191,6 +1189,13 @@ def test_one_modulus_alone_is_read_with_the_others_nan(tmp_path, channel, refere
             )
             lines[j] = f"{f},{T},{value}"
         (work / "sweeps" / file).write_text("\n".join(lines) + "\n")
+
+
+@pytest.mark.parametrize("channel", ["storage", "loss"])
+def test_one_modulus_alone_is_read_with_the_others_nan(tmp_path, channel, references):
+    work, config = _base(tmp_path)
+    _, column, out = ONE_CHANNEL[channel]
+    _keep_one_channel(work, channel)
     data = _read(config)
     frame, want = data["frame"], references["frequency"]["frame"]
     frame = frame.sort_values(["temperature_C", "omega_rad_s"], ignore_index=True)
@@ -1200,6 +1205,15 @@ def test_one_modulus_alone_is_read_with_the_others_nan(tmp_path, channel, refere
     missing = [c for c in ("storage_MPa", "loss_MPa") if c != out]
     assert all(frame[c].isna().all() for c in missing)
     assert {layout["channels"][0] for layout in data["report"]["files"].values()} == {channel}
+
+
+def test_complex_modulus_alone_is_refused_before_any_job(tmp_path):
+    """|E*| alone is read, but the shift needs E' or E'': the check before the first job
+    refuses it in one line instead of a later step failing."""
+    work, config = _base(tmp_path)
+    _keep_one_channel(work, "complex")
+    with pytest.raises(InputError, match=r"\|E\*\| alone is read but cannot be shifted"):
+        _read(config)
 
 
 def test_a_folder_of_22_bad_files_gives_one_line_per_file(tmp_path):

@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 
 from smpvisco.core.errors import InputError
-from smpvisco.identification import prony_fit as pf
+from smpvisco.identification import card_choice
 from smpvisco.identification.by_format import ingest_by_format, shift_by_format
 from smpvisco.identification.formats.domain import check_frequency
 from smpvisco.identification.formats.master_curve import read_master_curve
@@ -198,11 +198,11 @@ def test_time_and_frequency_cards_of_one_specimen_agree(nafion_both_domains):
     config = yaml.safe_load((ROOT / "config.yaml").read_text())
     config["prony_least_squares"]["card"] = True
     tm = timed.master_curve
-    t_card = pf.card_from_config(
+    t_card = card_choice.card_from_config(
         tm["log10_t_reduced"].to_numpy(), tm["log10_E"].to_numpy(), shift, 160.0, config=config
     )
     fm = out["master_curve"]
-    f_card = pf.card_from_config(
+    f_card = card_choice.card_from_config(
         fm["log10_t_reduced"].to_numpy(),
         fm["log10_E"].to_numpy(),
         shift,

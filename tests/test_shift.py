@@ -137,7 +137,8 @@ def test_best_picks_the_generating_law_and_recovers_its_parameters(law):
     truth = LAWS[law]
     fit = fit_given_factors(_factors(law, seed=0), 160.0, 3, "best")
     assert fit["selected"] == law
-    assert set(fit["selection"]["candidates"]) == set(LAWS)
+    # the three generating laws and the two laws across T_g are all candidates
+    assert set(fit["selection"]["candidates"]) == {*LAWS, "piecewise", "table"}
     assert fit["selection"]["candidates"][law]["delta_aicc"] == 0.0
     # The fit weights of the workflow: 1/sqrt(sigma^2 + (0.1 median sigma)^2).
     weights = 1.0 / np.sqrt(SIGMA**2 + (0.1 * np.median(SIGMA[SIGMA > 0])) ** 2)
@@ -154,8 +155,9 @@ def test_best_over_noise_seeds(law, at_least):
     Arrhenius: it is WLF with C2 = T_ref + 273.15 K (test above), so the nested 2-parameter
     WLF wins whenever the noise lowers chi^2 by more than the AICc penalty of one parameter
     plus the parsimony margin of 2 (shift.laws.PARSIMONY_AICC; chi^2 with one degree of freedom
-    above ~4.6: 3 %; measured 49 of 50).  Then the chosen WLF is the Arrhenius law again:
-    the shift it gives agrees with the truth within 3 x the largest sigma."""
+    above ~4.6: 3 %; measured 49 of 50 among the three smooth laws; with the laws across T_g
+    47 of 50: 2 draws give the piecewise law a lead of more than laws_tg.CHANGE_POINT_AICC).
+    The law chosen instead agrees with the truth within 3 x the largest sigma."""
     picks = 0
     for seed in range(50):
         fit = fit_given_factors(_factors(law, seed), 160.0, 3, "best")

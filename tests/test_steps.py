@@ -14,8 +14,8 @@ import pytest
 import yaml
 
 from smpvisco.identification import steps
+from smpvisco.identification.card_choice import CardChoice
 from smpvisco.identification.chain import identify
-from smpvisco.identification.prony_fit import CardChoice
 from smpvisco.mechanics.material import ViscoelasticMaterial
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -207,9 +207,10 @@ properties:
       polynomial_order: {type: integer, minimum: 1, maximum: 6, default: 3, description: "order of the polynomial shift law log10 a(T) (3: the cubic of the paper's eq. 10)"}
       selected_fit:
         type: string
-        enum: [polynomial, wlf, arrhenius, best]
+        enum: [polynomial, wlf, arrhenius, piecewise, table, best]
         default: best
-        description: "the shift law the card carries; best: lowest AICc of the weighted fits (docs/method.md)"
+        description: "the shift law the card carries; piecewise: Arrhenius below T_g, WLF above; table: the measured factors, monotone cubic between them; best: lowest AICc of the weighted fits, degenerate WLF and the table left out (docs/method.md)"
+      T_g: {type: [number, "null"], default: null, description: "transition temperature (degC) of the piecewise law; null: fitted inside the data"}
 
   spectrum:
     description: "continuous relaxation spectrum (eqs. 4-6) and its NNLS cross-check"
@@ -254,13 +255,14 @@ properties:
         default: auto
       refine_tau: {type: boolean, default: true, description: "after the fit on the fixed tau grid, free the relaxation times too (bounded least squares)"}
       E_eq: {type: string, enum: [rule, fitted], default: rule, description: "E_eq of the card: rule (by prony.E_eq_rule, as the staircase) or fitted with the other moduli"}
+      fit_to: {type: string, enum: [both, storage, loss], default: both, description: "frequency inputs: the card fitted to E' and E'' jointly or to one alone (the other implied and reported); storage-only data are fitted to E'"}
       auto:
         description: "how N is chosen when n_terms is auto"
         type: object
         default: {}
         additionalProperties: false
         properties:
-          criterion: {type: string, enum: [target, bic], default: target, description: "target: the smallest N whose RMS meets target_rms_log10E; bic: the smallest BIC"}
+          criterion: {type: string, enum: [target, bic, discrepancy], default: target, description: "target: the smallest N whose RMS meets target_rms_log10E, else the smallest within 5 % of the lowest RMS; bic: the smallest BIC; discrepancy: the smallest N at 1.1 x the measured points' noise (smpvisco.identification.n_choice)"}
           target_rms_log10E: {type: number, exclusiveMinimum: 0, default: 0.004, description: "RMS of log10 E (decades) that N must reach (criterion target)"}
           n_min: {type: integer, minimum: 2, default: 2, description: "smallest N tried"}
           max_per_decade: {type: number, exclusiveMinimum: 0, maximum: 10, default: 2.0, description: "largest N tried, per decade of the master curve's time span"}

@@ -99,7 +99,9 @@ def _shift_by_format(frame, dataset_format, mastercurve, *, shift_factors, sourc
         factors = shift_factors
     else:
         factors = None if not shift_factors else read_shift_factors(shift_factors)
-    options = {k: mastercurve[k] for k in ("polynomial_order", "selected_fit") if k in mastercurve}
+    options = {
+        k: mastercurve[k] for k in ("polynomial_order", "selected_fit", "T_g") if k in mastercurve
+    }
     if not frequency_frame(frame):
         out = master_curve_outputs(frame, T_ref, factors, **options)
         out["master_frequency"] = None

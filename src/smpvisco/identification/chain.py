@@ -23,8 +23,8 @@ import pandas as pd
 
 from smpvisco.identification import spectrum as sp
 from smpvisco.identification import steps
+from smpvisco.identification.card_choice import CardChoice
 from smpvisco.identification.prony import PronySeries
-from smpvisco.identification.prony_fit import CardChoice
 from smpvisco.identification.steps import (
     TIME_DOMAIN_FORMATS,
     ShiftedData,

@@ -18,6 +18,8 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import nnls
 
+from smpvisco.identification.kramers_kronig import log_nnls, prony_design
+
 LN10 = math.log(10.0)
 
 
@@ -124,9 +126,11 @@ def time_domain_master(
     lo, hi = -lw.max(), -lw.min()  # log10 t = -log10 omega
     n = max(2, math.ceil(dense_per_decade * (hi - lo)) + 1)
     tau = 10.0 ** np.linspace(hi, lo, n)
-    fit = fit_frequency_prony(
-        lw, master_frequency["log10_storage"], master_frequency["log10_loss"], tau
-    )
+    loss = master_frequency["log10_loss"].to_numpy(float)
+    if np.all(np.isfinite(loss)):
+        fit = fit_frequency_prony(lw, master_frequency["log10_storage"], loss, tau)
+    else:  # E' alone was measured: the conversion fits it alone
+        fit = _storage_only_fit(lw, master_frequency["log10_storage"].to_numpy(float), tau)
     log10_t = np.linspace(lo, hi, max(4, math.ceil(points_per_decade * (hi - lo)) + 1))
     curve = pd.DataFrame(
         {
@@ -137,3 +141,11 @@ def time_domain_master(
         }
     )
     return curve, fit
+
+
+def _storage_only_fit(log10_omega, log10_storage, tau) -> FrequencyFit:
+    """The conversion fit on E' alone (E'' not measured: its RMS is NaN)."""
+    S, _ = prony_design(10.0**log10_omega, tau)
+    x, fitted = log_nnls(S, log10_storage)
+    rms = float(np.sqrt(np.mean((fitted - log10_storage) ** 2)))
+    return FrequencyFit(tau, x[1:], float(x[0]), rms, float("nan"))

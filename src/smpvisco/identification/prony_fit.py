@@ -39,30 +39,27 @@ sum E_i, and the shear and bulk moduli follow the staircase's conversions
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 
 import numpy as np
-import pandas as pd
 from scipy.optimize import least_squares, nnls
 
 from smpvisco.core.errors import InputError
-from smpvisco.core.io import atomic_write_csv, atomic_write_json
-from smpvisco.identification.frequency_prony import fit_frequency_prony
+from smpvisco.identification.n_choice import PLATEAU_FRACTION, select_on_noise
 from smpvisco.identification.prony import (
     PronySeries,
     card_metrics,
     equilibrium_modulus,
     fit_error,
-    prony_from_config,
     relaxation_times,
     tau_bounds,
 )
 from smpvisco.identification.shift.function import ShiftFunction
+from smpvisco.identification.superposition import scatter_noise
 
 LN10 = math.log(10.0)
-CRITERIA = ("target", "bic")
+CRITERIA = ("target", "bic", "discrepancy")
 ROUTES = ("staircase", "least_squares")
 _MAX_GAUSS_NEWTON = 30
 
@@ -295,8 +292,17 @@ def choose_n_terms(
             return n, curve
     if auto.criterion == "bic":
         return curve[int(np.argmin(bic))][0], curve
-    best = min(curve, key=lambda item: item[1])
-    return best[0], curve
+    if auto.criterion == "discrepancy":
+        noise = scatter_noise(log10_t, log10_E)
+        return curve[select_on_noise(curve, noise, "discrepancy", log10_E.size)[0]][0], curve
+    return curve[_plateau(curve)][0], curve
+
+
+def _plateau(curve) -> int:
+    """Index of the smallest N within n_choice.PLATEAU_FRACTION of the lowest RMS: where a
+    target is out of reach, more terms that no longer improve the fit are not taken."""
+    rms = np.array([r for _, r in curve])
+    return int(np.argmax(rms <= (1.0 + PLATEAU_FRACTION) * rms.min()))
 
 
 def material_card(fit, *, shift, T_ref, nu_rubbery, nu_glassy) -> PronySeries:
@@ -479,6 +485,7 @@ def rms_versus_n(log10_t, log10_E, n_values, staircase=None, margin_decades=0.0,
     pandas.DataFrame
         ``n_terms, rms_log10E_least_squares, rms_log10E_staircase``.
     """
+    import pandas as pd
 
     log10_t, log10_E = _validated(log10_t, log10_E, "master curve")
     rows = []
@@ -515,215 +522,3 @@ def n_range(log10_t, max_per_decade=2.0, n_min=2) -> range:
     """
     span = float(np.ptp(np.asarray(log10_t, dtype=float)))
     return range(max(n_min, 2), max(n_min + 1, math.ceil(max_per_decade * span)) + 1)
-
-
-@dataclass(frozen=True, eq=False)
-class CardChoice:
-    """The material card of the configured route, its metrics, and both routes' RMS(N)."""
-
-    series: PronySeries
-    metrics: dict
-    rms_curve: object  # pandas.DataFrame of rms_versus_n (None: not computed)
-    negative_moduli: tuple  # staircase NegativeModulus records (empty for least squares)
-
-    def write(self, paths) -> None:
-        """``prony`` (the card, prony.json), ``table`` (prony.csv), ``rms_vs_n`` and
-        ``metrics`` of ``paths`` (discretise_prony's outputs; attributes or keys)."""
-        get = paths.__getitem__ if isinstance(paths, dict) else paths.__getattribute__
-        self.series.save_json(get("prony"))
-        self.series.to_csv(get("table"))
-        atomic_write_csv(get("rms_vs_n"), self.rms_curve)
-        atomic_write_json(get("metrics"), self.metrics)
-
-    @classmethod
-    def read(cls, paths) -> CardChoice:
-        """The card, metrics and RMS(N) ``write`` wrote (the negative-moduli records are
-        logged by the run, not stored: empty)."""
-        get = paths.__getitem__ if isinstance(paths, dict) else paths.__getattribute__
-        with open(get("metrics")) as handle:
-            metrics = json.load(handle)
-        return cls(PronySeries.load_json(get("prony")), metrics, pd.read_csv(get("rms_vs_n")), ())
-
-
-def card_from_config(
-    log10_t,
-    log10_E,
-    shift,
-    T_ref,
-    *,
-    config: dict,
-    poly=None,
-    master_frequency=None,
-    source="master curve",
-) -> CardChoice:
-    """The card of ``prony_least_squares.card`` (true: least squares, false: staircase).
-
-    Both routes run; the metrics are those of the card's route, plus the other's RMS
-    (``staircase_rms_log10E`` / ``least_squares_*``) and the route name. Beside a
-    staircase card the least-squares route runs without tau refinement (a comparison). A
-    staircase that is refused (InputError) only stops the run when it is the card.
-
-    Parameters
-    ----------
-    log10_t, log10_E, shift, T_ref
-        The master curve, the selected shift function, the reference temperature (degC).
-    config : dict
-        With the ``prony``, ``spectrum`` and ``prony_least_squares`` sections.
-    poly : LogPolynomial, optional
-        The spectrum's log-polynomial fit (refitted when None).
-    master_frequency : pandas.DataFrame, optional
-        Shifted frequency data (frequency inputs): the least-squares card is then fitted to
-        E' and E'' jointly (:func:`frequency_card`).
-    source : str
-        Names the input in error messages.
-
-    Returns
-    -------
-    CardChoice
-    """
-
-    prony, spectrum = config["prony"], config["spectrum"]
-    section = config["prony_least_squares"]
-
-    def staircase(n):
-        return prony_from_config(
-            log10_t,
-            log10_E,
-            shift,
-            T_ref,
-            {**prony, "n_terms": n},
-            spectrum,
-            poly=poly,
-            source=source,
-        )
-
-    # Beside a staircase card the least-squares route is a comparison only: its grid fit
-    # (ms) is reported, not the tau refinement (about 1.5 s on the shipped master curve).
-    compare_only = {**section, "refine_tau": False} if not section["card"] else section
-    lsq = least_squares_from_config(
-        log10_t, log10_E, shift, T_ref, section=compare_only, prony=prony, source=source, poly=poly
-    )
-    lsq_metrics = lsq.metrics(log10_t, log10_E)
-    try:
-        stair = staircase(prony["n_terms"])
-    except InputError:
-        if not section["card"]:
-            raise
-        stair = None
-    auto = AutoTerms.from_mapping(section.get("auto"))
-    curve = rms_versus_n(
-        log10_t,
-        log10_E,
-        n_range(log10_t, auto.max_per_decade, auto.n_min),
-        staircase=lambda n: staircase(n).series,
-        margin_decades=float(prony.get("margin_decades", 0.0)),
-        E_eq=lsq.series.E_eq if section.get("E_eq", "rule") == "rule" else None,
-    )
-    master = (log10_t, log10_E)
-    if master_frequency is not None and len(master_frequency):
-        lsq, lsq_metrics = _joint_route(lsq, master_frequency, master, curve, section, prony)
-    route = prony.get("spectrum_route", "schwarzl_staverman")
-    return _chosen(section["card"], lsq, lsq_metrics, stair, master, curve, spectrum_route=route)
-
-
-def _chosen(
-    least_squares_card, lsq, lsq_metrics, stair, master, curve, *, spectrum_route
-) -> CardChoice:
-    """The card of the configured route with both routes' numbers in its metrics, and
-    ``card_spectrum``: the spectrum the card's moduli come from (``none`` for least squares);
-    a gate on a spectrum route applies only to the route the card is built on
-    (tests/tolerances.yaml, not_applicable_when)."""
-    if least_squares_card:
-        metrics = dict(lsq_metrics)
-        metrics["staircase_rms_log10E"] = (
-            None if stair is None else stair.metrics(*master)["prony_rms_log10E"]
-        )
-        series, negatives = lsq.series, ()
-    else:
-        metrics = stair.metrics(*master)
-        metrics["route"] = "staircase"
-        series, negatives = stair.series, stair.negative_moduli
-    metrics["card_spectrum"] = "none" if least_squares_card else spectrum_route
-    for key in ("prony_rms_log10E", "prony_max_log10E", "n_terms", "n_terms_requested"):
-        metrics[f"least_squares_{key.removeprefix('prony_')}"] = lsq_metrics[key]
-    return CardChoice(series, metrics, curve, tuple(negatives))
-
-
-def _joint_route(lsq, master_frequency, master, curve, section, prony):
-    """The least-squares result replaced by the joint E'/E'' fit (frequency inputs); its
-    RMS(N) goes into ``curve``."""
-    log10_t, log10_E = master
-    series, fit, joint, n_joint = frequency_card(
-        lsq,
-        master_frequency,
-        log10_t,
-        section=section,
-        margin_decades=float(prony.get("margin_decades", 0.0)),
-    )
-    lsq = LeastSquaresProny(series, n_joint, False, tuple(joint), lsq.criterion, False)
-    joint_rms = dict(joint)
-    curve["rms_log10_joint_storage_loss"] = [joint_rms.get(n, np.nan) for n in curve.n_terms]
-    metrics = lsq.metrics(log10_t, log10_E)
-    metrics["fitted_to"] = "storage and loss moduli jointly"
-    metrics["frequency_rms_log10_storage"] = fit.rms_log10_storage
-    metrics["frequency_rms_log10_loss"] = fit.rms_log10_loss
-    return lsq, metrics
-
-
-def frequency_card(
-    lsq: LeastSquaresProny, master_frequency, log10_t, *, section: dict, margin_decades=0.0
-):
-    """The least-squares card fitted to E' and E'' jointly (frequency inputs).
-
-    On the tau grid of the time-domain route (same span rule), with N = ``n_terms`` or,
-    for ``auto``, the smallest N whose joint RMS over log10 E' and log10 E'' meets the
-    target (criterion ``target``; ``bic`` on the joint residuals). E_eq is always fitted
-    here: the smallest measured modulus of a frequency master curve is E' at the lowest
-    reduced frequency, which lies above the equilibrium modulus, so the time-domain rule
-    does not carry over. Relaxation times are not refined.
-
-    Parameters
-    ----------
-    lsq : LeastSquaresProny
-        The time-domain least-squares result (Poisson's ratios, shift, T_ref).
-    master_frequency : pandas.DataFrame
-        ``log10_omega_reduced, log10_storage, log10_loss``.
-    log10_t : array_like
-        Reduced times of the time-domain master curve (the tau span).
-    section : dict
-        ``prony_least_squares`` (``n_terms``, ``auto``).
-    margin_decades : float
-        As for the time-domain grid.
-
-    Returns
-    -------
-    (PronySeries, FrequencyFit, list of (int, float), int)
-        The card, its fit, the joint RMS against N and the N chosen.
-    """
-
-    s = lsq.series
-    log10_t = np.asarray(log10_t, dtype=float)
-    columns = [master_frequency[k] for k in ("log10_omega_reduced", "log10_storage", "log10_loss")]
-    auto = AutoTerms.from_mapping(section.get("auto"))
-    n_terms = section.get("n_terms", "auto")
-    candidates = (
-        n_range(log10_t, auto.max_per_decade, auto.n_min) if n_terms == "auto" else [int(n_terms)]
-    )
-    curve, fits, bic = [], [], []
-    m = 2 * len(master_frequency)
-    for n in candidates:
-        fit = fit_frequency_prony(*columns, _grid(log10_t, n, margin_decades))
-        rms = math.sqrt(0.5 * (fit.rms_log10_storage**2 + fit.rms_log10_loss**2))
-        curve.append((n, rms))
-        fits.append(fit)
-        bic.append(m * math.log(max(rms**2, 1e-300)) + (n + 1) * math.log(m))
-        if n_terms == "auto" and auto.criterion == "target" and rms <= auto.target_rms_log10E:
-            break
-    k = len(fits) - 1
-    if n_terms == "auto" and auto.criterion == "bic":
-        k = int(np.argmin(bic))
-    elif n_terms == "auto" and curve[-1][1] > auto.target_rms_log10E:
-        k = int(np.argmin([r for _, r in curve]))
-    fit = fits[k]
-    series = material_card(fit, shift=s.shift, T_ref=s.T_ref, nu_rubbery=s.nu_r, nu_glassy=s.nu_g)
-    return series, fit, curve, curve[k][0]

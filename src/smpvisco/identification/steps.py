@@ -27,14 +27,11 @@ from smpvisco.core.io import atomic_write_csv, atomic_write_json
 from smpvisco.identification import dma
 from smpvisco.identification import spectrum as sp
 from smpvisco.identification.by_format import ingest_by_format, shift_by_format
+from smpvisco.identification.card_choice import CardChoice, card_from_config
 from smpvisco.identification.dataset import load_dataset
+from smpvisco.identification.frequency_card import frequency_card
 from smpvisco.identification.prony import PronySeries, equilibrium_modulus, prony_from_config
-from smpvisco.identification.prony_fit import (
-    CardChoice,
-    card_from_config,
-    frequency_card,
-    least_squares_from_config,
-)
+from smpvisco.identification.prony_fit import least_squares_from_config
 from smpvisco.identification.shift.function import ShiftFunction
 
 TIME_DOMAIN_FORMATS = ("segments", "long")
@@ -281,7 +278,7 @@ def card(
     """The card of the configured route (``prony_least_squares.card``) on the shifted data.
 
     With ``compare`` (``discretise_prony``) both routes run and the metrics and RMS(N)
-    compare them (:func:`~smpvisco.identification.prony_fit.card_from_config`); without
+    compare them (:func:`~smpvisco.identification.card_choice.card_from_config`); without
     (the bootstrap) only the card's route runs, by the same functions with the same
     sections, so the card is the same: the staircase (eqs. 7-9) of ``prony`` and
     ``spectrum``, or the least-squares fit (jointly to E' and E'' for frequency inputs).
@@ -341,7 +338,7 @@ def least_squares_card_of_route(
 
     The fit to E(t) (``prony_fit.least_squares_from_config``); for frequency inputs (a
     non-empty ``master_frequency``) replaced by the joint fit to E' and E''
-    (``prony_fit.frequency_card``), as ``prony_fit.card_from_config`` does.
+    (``frequency_card.frequency_card``), as ``card_choice.card_from_config`` does.
 
     Parameters
     ----------
@@ -393,14 +390,14 @@ def least_squares_card_of_route(
             nu_g=float(prony["nu_glassy"]),
         )
     )
-    series, _, _, n_joint = frequency_card(
+    joint = frequency_card(
         carrier,
         master_frequency,
         log10_t,
         section=section,
         margin_decades=float(prony.get("margin_decades", 0.0)),
     )
-    return series, int(n_joint)
+    return joint.series, int(joint.n_terms)
 
 
 @dataclass(frozen=True, eq=False)

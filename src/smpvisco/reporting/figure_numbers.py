@@ -4,6 +4,7 @@
 
 from __future__ import annotations
 
+from smpvisco.reporting.law_rows import law_parameter_rows
 from smpvisco.reporting.report_inputs import ReportInputs, dotted_value, fmt
 
 E_EQ_RULE_WORDS = {
@@ -54,6 +55,35 @@ def _fig1_numbers(prony: dict, truth: dict, config: dict) -> list[dict]:
             "paper": None,
             "ours": dotted_value(truth, "modulus.prony_rms_log10E"),
             "note": "virtual specimen only",
+        },
+        *_measured_fit_rows(prony),
+    ]
+
+
+def _measured_fit_rows(prony: dict) -> list[dict]:
+    """Frequency inputs: the card against the measured E' and E'' and their noise."""
+    if prony.get("n_terms_noise_log10") is None:
+        return []
+    reached = "reached" if prony.get("n_terms_reached_noise") else "not reached (plateau)"
+    return [
+        {
+            "quantity": "RMS log10 E', E'' of the card vs the measured points",
+            "paper": None,
+            "ours": f"{fmt(prony.get('frequency_rms_log10_storage'))}, "
+            f"{fmt(prony.get('frequency_rms_log10_loss'))}",
+            "note": f"fitted to: {prony.get('fitted_to')}",
+        },
+        {
+            "quantity": "noise of the measured points [decades]",
+            "paper": None,
+            "ours": prony.get("n_terms_noise_log10"),
+            "note": f"scatter about the model-free master curve; at N: {reached}",
+        },
+        {
+            "quantity": "roughness of the card's E_i [decades]",
+            "paper": None,
+            "ours": prony.get("roughness_log10"),
+            "note": "RMS second difference of log10 E_i along tau (0: geometric decay)",
         },
     ]
 
@@ -158,7 +188,8 @@ def identification_numbers(inputs: ReportInputs) -> dict[int, list[dict]]:
     truth = m.get("truth", {})
     return {
         1: _fig1_numbers(m.get("prony", {}), truth, config),
-        2: _fig2_numbers(m.get("mastercurve", {}), truth, config),
+        2: _fig2_numbers(m.get("mastercurve", {}), truth, config)
+        + law_parameter_rows(m.get("shift_fit", {})),
         3: _fig3_numbers(m.get("dma", {}), config),
     }
 

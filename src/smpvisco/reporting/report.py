@@ -15,6 +15,7 @@ from pathlib import Path
 from smpvisco.analysis.claims import verdicts as claims_module
 from smpvisco.core.config_rules import has_paper_layer
 from smpvisco.reporting import html
+from smpvisco.reporting.consistency_section import consistency_section
 from smpvisco.reporting.figure_numbers import (
     identification_numbers,
     membrane_numbers,
@@ -269,6 +270,13 @@ def build_report(inputs: ReportInputs) -> str:
     if with_paper:
         band_checks = claim_band_checks(inputs.metrics, inputs.config)
         sections.append(("Claims of the paper, one by one", paper_table(verdicts, band_checks)))
+    if inputs.metrics.get("consistency"):
+        sections.append(
+            (
+                "Physical consistency of the measurements",
+                consistency_section(inputs.metrics["consistency"], inputs.extra_figures),
+            )
+        )
     if inputs.metrics.get("uncertainty"):
         sections.append(
             (

@@ -33,6 +33,7 @@ from smpvisco.identification.formats.sweeps import SWEEP_COLUMNS
 from smpvisco.identification.shift.given import fit_given_factors
 from smpvisco.identification.shift.laws import SELECTIONS, fit_metrics
 from smpvisco.identification.shift.pairs import chain_sums, fit_sigma, rereference, solve_on_overlap
+from smpvisco.identification.shift.sweep_scan import scan_shift
 
 
 @dataclass(frozen=True, eq=False)
@@ -78,9 +79,19 @@ def sweep_noise(frame: pd.DataFrame) -> dict:
         ``correlation``: the pooled residual correlation of the two channels.
     """
     sweeps, residuals = [], []
+    both = len(measured_channels(frame)) == 2
     for label, g in frame.groupby("segment", sort=False):
         x = -np.log10(g["omega_rad_s"].to_numpy(float))
         y = [np.log10(g[c].to_numpy(float)) for c in ("storage_MPa", "loss_MPa")]
+        if not both:  # E' alone: no loss noise, no correlation
+            sweeps.append(
+                {
+                    "segment": str(label),
+                    "noise_log10_storage": _noise(x, y[0]),
+                    "noise_log10_loss": float("nan"),
+                }
+            )
+            continue
         fits = [_smooth(x, channel) for channel in y]
         r = [channel - fit(x) for channel, fit in zip(y, fits, strict=True)]
         residuals.append(np.vstack(r))
@@ -91,6 +102,8 @@ def sweep_noise(frame: pd.DataFrame) -> dict:
                 "noise_log10_loss": _noise(x, y[1]),
             }
         )
+    if not both:
+        return {"sweeps": sweeps, "correlation": 0.0}
     r = np.hstack(residuals)
     scale = math.sqrt(float(r[0] @ r[0]) * float(r[1] @ r[1]))
     return {"sweeps": sweeps, "correlation": float(r[0] @ r[1]) / scale if scale > 0 else 0.0}
@@ -100,13 +113,12 @@ def _sweeps(frame: pd.DataFrame, source) -> list[_Sweep]:
     for name in SWEEP_COLUMNS:
         if name not in frame.columns:
             raise InputError(source, "missing column", where=f"column {name!r}")
+    channels = measured_channels(frame)
     raw = []
     for label, g in frame.groupby("segment", sort=False):
         g = g.sort_values("omega_rad_s", ascending=False)  # x = -log10 omega increasing
         x = -np.log10(g["omega_rad_s"].to_numpy(float))
-        y = np.vstack(
-            [np.log10(g["storage_MPa"].to_numpy(float)), np.log10(g["loss_MPa"].to_numpy(float))]
-        )
+        y = np.vstack([np.log10(g[c].to_numpy(float)) for c in channels])
         raw.append((str(label), float(g["temperature_C"].mean()), x, y))
     if len(raw) < 2:
         raise InputError(
@@ -115,16 +127,16 @@ def _sweeps(frame: pd.DataFrame, source) -> list[_Sweep]:
             "(one curve at T_ref is a master curve: dataset.format: master_curve)",
         )
     raw.sort(key=lambda r: r[1])
-    sig = np.array([[_noise(x, y[c]) for c in (0, 1)] for _, _, x, y in raw])
+    sig = np.array([[_noise(x, yc) for yc in y] for _, _, x, y in raw])
     floor = 0.1 * np.median(sig, axis=0)
     sig = np.maximum(sig, np.maximum(floor, 1e-12))
     sweeps, offset = [], 0
     for (label, T, x, y), s in zip(raw, sig, strict=True):
-        splines = tuple(CubicSpline(x, y[c]) for c in (0, 1))
-        bases = (CubicSpline(x, np.eye(x.size)),) * 2
-        slopes = tuple(_smooth(x, y[c]).deriv() for c in (0, 1))
+        splines = tuple(CubicSpline(x, yc) for yc in y)
+        bases = (CubicSpline(x, np.eye(x.size)),) * len(y)
+        slopes = tuple(_smooth(x, yc).deriv() for yc in y)
         sweeps.append(_Sweep(label, T, x, y, s, offset, splines, bases, slopes))
-        offset += 2 * x.size
+        offset += len(y) * x.size
     return sweeps
 
 
@@ -136,17 +148,17 @@ def _masks(a: _Sweep, b: _Sweep, d):
 def _pair(a: _Sweep, b: _Sweep, d, masks, with_data=False):
     """Residuals, dr/dd, the smoothed dr/dd (W) and (optionally) dr/dy."""
     ma, mb = masks
-    na = a.x.size
+    na, nb, C = a.x.size, b.x.size, len(a.splines)
     r, J, W, rows = [], [], [], []
-    for c in (0, 1):
+    for c in range(C):
         s = math.hypot(a.sigma[c], b.sigma[c])
         u, v = a.x[ma] - d, b.x[mb] + d
         r += [(a.y[c][ma] - b.splines[c](u)) / s, (b.y[c][mb] - a.splines[c](v)) / s]
         J += [b.splines[c](u, 1) / s, -a.splines[c](v, 1) / s]
         W += [b.slopes[c](u) / s, -a.slopes[c](v) / s]
         if with_data:
-            block = np.zeros((u.size + v.size, 2 * na + 2 * b.x.size))
-            ia, ib = c * na, 2 * na + c * b.x.size
+            block = np.zeros((u.size + v.size, C * (na + nb)))
+            ia, ib = c * na, C * na + c * nb
             block[np.arange(u.size), ia + np.flatnonzero(ma)] = 1.0 / s
             block[: u.size, ib : ib + b.x.size] = -b.bases[c](u) / s
             block[u.size + np.arange(v.size), ib + np.flatnonzero(mb)] = 1.0 / s
@@ -157,16 +169,7 @@ def _pair(a: _Sweep, b: _Sweep, d, masks, with_data=False):
 
 
 def _scan(a: _Sweep, b: _Sweep, min_points, step, source) -> float:
-    grid = np.arange(a.x[0] - b.x[-1], a.x[-1] - b.x[0] + 0.5 * step, step)
-    best, best_d = math.inf, None
-    for d in grid:
-        masks = _masks(a, b, d)
-        if min(np.count_nonzero(masks[0]), np.count_nonzero(masks[1])) < min_points:
-            continue
-        r = _pair(a, b, d, masks)[0]
-        value = float(r @ r) / r.size
-        if value < best:
-            best, best_d = value, float(d)
+    best_d = scan_shift(a, b, min_points, step)
     if best_d is None:
         raise InputError(
             source,
@@ -182,7 +185,7 @@ def _solve_pair(a, b, d, step):
 
 
 def _neighbour_shifts(sweeps, min_points, step, source):
-    n_data = sum(2 * s.x.size for s in sweeps)
+    n_data = sum(s.y.size for s in sweeps)
     d = np.empty(len(sweeps) - 1)
     G = np.zeros((d.size, n_data))
     sig2 = np.concatenate([np.repeat(s.sigma, s.x.size) for s in sweeps]) ** 2
@@ -192,9 +195,9 @@ def _neighbour_shifts(sweeps, min_points, step, source):
         d[k], masks = _solve_pair(a, b, _scan(a, b, min_points, step, source), step)
         r, J, W, dy = _pair(a, b, d[k], masks, with_data=True)
         g = -(W @ dy) / float(W @ J)
-        na = 2 * a.x.size
+        na = a.y.size
         G[k, a.offset : a.offset + na] = g[:na]
-        G[k, b.offset : b.offset + 2 * b.x.size] = g[na:]
+        G[k, b.offset : b.offset + b.y.size] = g[na:]
         chi2 += float(r @ r)
         n_res += r.size
     chi2_red = chi2 / max(n_res - d.size, 1)
@@ -211,6 +214,7 @@ def shift_sweeps(
     grid_step_decades=0.01,
     reference_tolerance_C=0.5,
     source="frequency sweeps",
+    T_g=None,
     **_ignored,
 ) -> dict:
     """Shift isothermal sweeps jointly on E' and E'' to T_ref (module docstring).
@@ -265,9 +269,10 @@ def shift_sweeps(
             "log10_aT_std": std,
         }
     )
-    shift_fit = fit_given_factors(factors, T_ref, polynomial_order, selected_fit)
-    shift_fit["source"] = "frequency sweeps, E' and E'' shifted jointly"
-    metrics, master = _sweep_outputs(sweeps, A, shift_fit, T_ref=T_ref)
+    shift_fit = fit_given_factors(factors, T_ref, polynomial_order, selected_fit, T_g=T_g)
+    channels = measured_channels(frame)
+    shift_fit["source"] = _source(channels)
+    metrics, master = _sweep_outputs(sweeps, A, shift_fit, T_ref=T_ref, channels=channels)
     metrics.update(
         log10_aT_std_max=float(std.max()),
         chain_chi2_reduced=chi2_red,
@@ -281,7 +286,7 @@ def shift_sweeps(
     }
 
 
-def _sweep_outputs(sweeps, A, shift_fit, *, T_ref):
+def _sweep_outputs(sweeps, A, shift_fit, *, T_ref, channels=("storage_MPa", "loss_MPa")):
     """Metrics of the shift fits and the shifted sweeps frame of :func:`shift_sweeps`."""
     metrics = {
         "input": "frequency",
@@ -296,8 +301,7 @@ def _sweep_outputs(sweeps, A, shift_fit, *, T_ref):
                     "segment": s.label,
                     "temperature_C": s.temperature,
                     "log10_omega_reduced": -(s.x - a),
-                    "log10_storage": s.y[0],
-                    "log10_loss": s.y[1],
+                    **_channel_columns(s.y, channels),
                 }
             )
             for s, a in zip(sweeps, A, strict=True)
@@ -305,3 +309,31 @@ def _sweep_outputs(sweeps, A, shift_fit, *, T_ref):
         ignore_index=True,
     )
     return metrics, master
+
+
+def _source(channels) -> str:
+    if len(channels) == 2:
+        return "frequency sweeps, E' and E'' shifted jointly"
+    return f"frequency sweeps, shifted on {channels[0].removesuffix('_MPa')} alone"
+
+
+def measured_channels(frame: pd.DataFrame) -> tuple[str, ...]:
+    """The modulus columns that were measured (``loss_MPa`` all NaN: E' alone)."""
+    channels = tuple(
+        c for c in ("storage_MPa", "loss_MPa") if c in frame and frame[c].notna().all()
+    )
+    if not channels:
+        raise InputError(
+            "frequency sweeps",
+            "neither E' nor E'' was measured (|E*| alone is read but cannot be shifted: "
+            "give E', alone or with E'' or tan delta)",
+        )
+    return channels
+
+
+def _channel_columns(y, channels) -> dict:
+    """log10 E' and log10 E'' of a shifted sweep; NaN for the one not measured."""
+    out = {"log10_storage": np.full(y.shape[1], np.nan), "log10_loss": np.full(y.shape[1], np.nan)}
+    for values, c in zip(y, channels, strict=True):
+        out["log10_" + c.removesuffix("_MPa")] = values
+    return out

@@ -23,11 +23,12 @@ from functools import lru_cache
 
 import numpy as np
 
-GAS_CONSTANT = 8.314462618  # J / (mol K), CODATA 2018 (exact since the 2019 SI)
-
-
-KELVIN_OFFSET = 273.15
-
+# the physical constants live with the laws across T_g, which this module's from_dict reads
+from smpvisco.identification.shift.function_tg import (  # noqa: E402
+    GAS_CONSTANT,
+    KELVIN_OFFSET,
+    LAW_CLASSES,
+)
 
 KINDS = ("polynomial", "wlf", "arrhenius")
 
@@ -116,6 +117,8 @@ class ShiftFunction:
             return cls.wlf(d["C1"], d["C2"], d["T_ref"])
         if kind == "arrhenius":
             return cls.arrhenius(d["Ea"], d["T_ref"])
+        if kind in LAW_CLASSES:  # the laws across T_g: same interface, their own classes
+            return LAW_CLASSES[kind].from_dict(d)
         raise ValueError(f"unknown shift function kind {kind!r}")
 
 

@@ -14,12 +14,12 @@ import pandas as pd
 
 from smpvisco.core.errors import InputError
 from smpvisco.identification.formats.master_curve import MASTER_LABEL
+from smpvisco.identification.shift.candidates import fit_shift_laws
 from smpvisco.identification.shift.function import ShiftFunction
 from smpvisco.identification.shift.laws import (
     LAWS,
     SELECTIONS,
     fit_metrics,
-    fit_shift_laws,
     select_law,
     shift_fit_content,
 )
@@ -33,7 +33,7 @@ def _weights(factors) -> np.ndarray | None:
     return 1.0 / np.sqrt(std**2 + floor**2)
 
 
-def fit_given_factors(factors, T_ref, polynomial_order=3, selected_fit="best") -> dict:
+def fit_given_factors(factors, T_ref, polynomial_order=3, selected_fit="best", T_g=None) -> dict:
     """Polynomial, WLF and Arrhenius shift functions fitted to given factors; the
     ``shift_fit`` dict (the law chosen as for shifting: configured, or lowest AICc).
 
@@ -59,7 +59,9 @@ def fit_given_factors(factors, T_ref, polynomial_order=3, selected_fit="best") -
     T = factors["temperature_C"].to_numpy(dtype=float)
     y = factors["log10_aT"].to_numpy(dtype=float)
     order = min(int(polynomial_order), T.size - 1)
-    laws, problems = fit_shift_laws(T, y, _weights(factors), T_ref=float(T_ref), order=order)
+    laws, problems = fit_shift_laws(
+        T, y, _weights(factors), T_ref=float(T_ref), order=order, T_g=T_g
+    )
     choice = select_law(laws, selected_fit)
     if laws[choice] is None:
         raise InputError(
@@ -71,7 +73,7 @@ def fit_given_factors(factors, T_ref, polynomial_order=3, selected_fit="best") -
 
 
 def master_curve_outputs(
-    master: pd.DataFrame, T_ref, factors=None, *, polynomial_order=3, selected_fit="best"
+    master: pd.DataFrame, T_ref, factors=None, *, polynomial_order=3, selected_fit="best", T_g=None
 ) -> dict:
     """What the shifting step writes, for a master-curve input (shifting skipped).
 
@@ -112,7 +114,7 @@ def master_curve_outputs(
             }
         )
     else:
-        shift_fit = fit_given_factors(factors, T_ref, polynomial_order, selected_fit)
+        shift_fit = fit_given_factors(factors, T_ref, polynomial_order, selected_fit, T_g=T_g)
     curve = pd.DataFrame(
         {
             "segment": MASTER_LABEL,

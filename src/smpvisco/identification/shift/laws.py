@@ -40,7 +40,7 @@ from scipy.optimize import least_squares
 
 from smpvisco.identification.shift.function import GAS_CONSTANT, KELVIN_OFFSET, ShiftFunction
 
-LAWS = ("polynomial", "wlf", "arrhenius")
+LAWS = ("polynomial", "wlf", "arrhenius", "piecewise", "table")
 
 
 # Laws within this AICc of the lowest are taken as equally supported by the data
@@ -49,6 +49,12 @@ PARSIMONY_AICC = 2.0
 
 
 SELECTIONS = (*LAWS, "best")
+# A law with a change point needs this AICc lead over every smooth law to be chosen by
+# best (Burnham & Anderson: > 10, essentially no support for the other). The scan over T_g
+# fits noise better than an ordinary parameter: with the plain margin of 2 the piecewise law
+# beat the generating Arrhenius law in 7 of 50 noise draws of tests/test_shift.py; on the
+# kinked factors of tests/test_shift_laws_tg.py it leads by far more than 10.
+CHANGE_POINT_AICC = 10.0
 
 
 @dataclass(frozen=True)
@@ -62,6 +68,7 @@ class ShiftFit:
     n_points: int
     n_parameters: int
     aicc: float = float("nan")  # the selection criterion (module docstring)
+    degenerate: str | None = None  # why the fit is no result (laws_tg.wlf_degeneracy)
 
     def summary(self) -> dict:
         return {
@@ -72,6 +79,7 @@ class ShiftFit:
             "aicc": self.aicc,
             "n_points": self.n_points,
             "n_parameters": self.n_parameters,
+            "degenerate": self.degenerate,
         }
 
 
@@ -93,11 +101,28 @@ def select_law(fits: dict, selected_fit: str) -> str:
     """
     if selected_fit != "best":
         return selected_fit
-    scored = {name: fit for name, fit in fits.items() if fit is not None}
+    # a degenerate fit is no result, and the table reproduces the factors themselves
+    scored = {
+        name: fit
+        for name, fit in fits.items()
+        if fit is not None and fit.degenerate is None and name != "table"
+    }
     finite = {name: fit for name, fit in scored.items() if math.isfinite(fit.aicc)} or scored
+    finite = _without_weak_change_point(finite)
     lowest = min(fit.aicc for fit in finite.values())
     supported = [n for n, fit in finite.items() if fit.aicc - lowest < PARSIMONY_AICC]
     return min(supported, key=lambda n: (finite[n].n_parameters, finite[n].aicc))
+
+
+def _without_weak_change_point(fits: dict) -> dict:
+    """The piecewise law stays a candidate of best only with a lead of
+    ``CHANGE_POINT_AICC`` over every smooth law (its T_g is a change point)."""
+    if "piecewise" not in fits or len(fits) < 2:
+        return fits
+    others = min(fit.aicc for name, fit in fits.items() if name != "piecewise")
+    if fits["piecewise"].aicc < others - CHANGE_POINT_AICC:
+        return fits
+    return {name: fit for name, fit in fits.items() if name != "piecewise"}
 
 
 def selection_record(fits: dict, selected_fit: str, chosen: str) -> dict:
@@ -137,6 +162,9 @@ def selection_record(fits: dict, selected_fit: str, chosen: str) -> dict:
         "criterion": "AICc on the residuals weighted by 1/sigma of each factor",
         "selected": chosen,
         "candidates": candidates,
+        "degenerate": {
+            name: fit.degenerate for name, fit in fits.items() if fit is not None and fit.degenerate
+        },
     }
 
 
@@ -188,6 +216,12 @@ def fit_metrics(shift_fit: dict) -> dict:
     wlf, arrhenius = shift_fit.get("wlf") or {}, shift_fit.get("arrhenius") or {}
     out["wlf_C1"], out["wlf_C2"] = wlf.get("C1"), wlf.get("C2")
     out["arrhenius_Ea_kJ_per_mol"] = arrhenius["Ea"] / 1e3 if arrhenius else None
+    piecewise = shift_fit.get("piecewise") or {}
+    out["piecewise_T_g"] = piecewise.get("T_g")
+    out["wlf_degenerate"] = ((shift_fit.get("selection") or {}).get("degenerate") or {}).get("wlf")
+    # the cubic's coefficients for every input (the report's Fig. 2 table)
+    for k, c in enumerate(((shift_fit.get("polynomial") or {}).get("coefficients") or [])[::-1]):
+        out[f"polynomial_c{k}"] = c
     return out
 
 
@@ -310,30 +344,3 @@ def fit_arrhenius_shift(T, log10a, weights=None, T_ref: float = float("nan")) ->
         raise ValueError("an Arrhenius fit needs a point away from T_ref")
     Ea = float(np.sum(w**2 * y * g) / np.sum(w**2 * g * g))
     return _shift_fit(ShiftFunction.arrhenius(Ea, T_ref), T, y, w, 1)
-
-
-def fit_shift_laws(T, log10a, weights, *, T_ref: float, order: int = 3):
-    """Every shift law fitted to the same factors: ``({law: ShiftFit or None}, {law: why})``.
-
-    Parameters
-    ----------
-    T, log10a, weights : array_like
-        Temperatures (degC), shift factors, 1/sigma per factor.
-    T_ref : float
-        Reference temperature (degC).
-    order : int
-        Order of the polynomial.
-
-    Returns
-    -------
-    (dict, dict)
-        The fits (None where a law cannot be fitted) and the reason for each None.
-    """
-    fits = {"polynomial": fit_polynomial_shift(T, log10a, weights, order)}
-    problems = {}
-    for name, fitter in (("wlf", fit_wlf_shift), ("arrhenius", fit_arrhenius_shift)):
-        try:
-            fits[name] = fitter(T, log10a, weights, T_ref)
-        except ValueError as exc:
-            fits[name], problems[name] = None, str(exc)
-    return fits, problems

@@ -48,6 +48,7 @@ import numpy as np
 import pandas as pd
 
 from smpvisco.core.errors import InputError
+from smpvisco.identification.shift.candidates import fit_shift_laws
 from smpvisco.identification.shift.curves import (
     Curve,
     curves_from_frame,
@@ -61,7 +62,6 @@ from smpvisco.identification.shift.laws import (
     SELECTIONS,
     ShiftFit,
     fit_metrics,
-    fit_shift_laws,
     select_law,
     shift_fit_content,
 )
@@ -280,6 +280,7 @@ def shift_segments(
     noise=None,
     source: str = "segments",
     start_log10_aT=None,
+    T_g=None,
 ) -> ShiftResult:
     """Shift the segments of ``df`` (``segment, temperature_C, time_s, modulus_MPa``) to T_ref.
 
@@ -309,9 +310,8 @@ def shift_segments(
     )
     if not on_grid:
         _rereference_estimate(est, T, T_ref)
-    laws, problems = fit_shift_laws(
-        T, est.A, 1.0 / est.sigma_fit, T_ref=T_ref, order=polynomial_order
-    )
+    weights = 1.0 / est.sigma_fit
+    laws, problems = fit_shift_laws(T, est.A, weights, T_ref=T_ref, order=polynomial_order, T_g=T_g)
     choice = select_law(laws, selected_fit)
     if laws[choice] is None:
         raise InputError(

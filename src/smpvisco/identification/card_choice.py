@@ -1,0 +1,190 @@
+"""The material card of the configured route, with both routes' numbers and RMS(N).
+
+:func:`card_from_config` runs the paper's staircase (:mod:`smpvisco.identification.prony`)
+and the least-squares route (:mod:`smpvisco.identification.prony_fit`; for frequency inputs
+the card fitted to the shifted sweeps, :mod:`smpvisco.identification.frequency_card`) and
+returns the card of ``prony_least_squares.card`` with the other route's numbers beside it.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from smpvisco.core.errors import InputError
+from smpvisco.core.io import atomic_write_csv, atomic_write_json
+from smpvisco.identification.frequency_card import frequency_card
+from smpvisco.identification.prony import PronySeries, prony_from_config
+from smpvisco.identification.prony_fit import (
+    AutoTerms,
+    LeastSquaresProny,
+    least_squares_from_config,
+    n_range,
+    rms_versus_n,
+)
+
+
+@dataclass(frozen=True, eq=False)
+class CardChoice:
+    """The material card of the configured route, its metrics, and both routes' RMS(N)."""
+
+    series: PronySeries
+    metrics: dict
+    rms_curve: object  # pandas.DataFrame of rms_versus_n (None: not computed)
+    negative_moduli: tuple  # staircase NegativeModulus records (empty for least squares)
+
+    def write(self, paths) -> None:
+        """``prony`` (the card, prony.json), ``table`` (prony.csv), ``rms_vs_n`` and
+        ``metrics`` of ``paths`` (discretise_prony's outputs; attributes or keys)."""
+        get = paths.__getitem__ if isinstance(paths, dict) else paths.__getattribute__
+        self.series.save_json(get("prony"))
+        self.series.to_csv(get("table"))
+        atomic_write_csv(get("rms_vs_n"), self.rms_curve)
+        atomic_write_json(get("metrics"), self.metrics)
+
+    @classmethod
+    def read(cls, paths) -> CardChoice:
+        """The card, metrics and RMS(N) ``write`` wrote (the negative-moduli records are
+        logged by the run, not stored: empty)."""
+        get = paths.__getitem__ if isinstance(paths, dict) else paths.__getattribute__
+        with open(get("metrics")) as handle:
+            metrics = json.load(handle)
+        return cls(PronySeries.load_json(get("prony")), metrics, pd.read_csv(get("rms_vs_n")), ())
+
+
+def card_from_config(
+    log10_t,
+    log10_E,
+    shift,
+    T_ref,
+    *,
+    config: dict,
+    poly=None,
+    master_frequency=None,
+    source="master curve",
+) -> CardChoice:
+    """The card of ``prony_least_squares.card`` (true: least squares, false: staircase).
+
+    Both routes run; the metrics are those of the card's route, plus the other's RMS
+    (``staircase_rms_log10E`` / ``least_squares_*``) and the route name. Beside a
+    staircase card the least-squares route runs without tau refinement (a comparison). A
+    staircase that is refused (InputError) only stops the run when it is the card.
+
+    Parameters
+    ----------
+    log10_t, log10_E, shift, T_ref
+        The master curve, the selected shift function, the reference temperature (degC).
+    config : dict
+        With the ``prony``, ``spectrum`` and ``prony_least_squares`` sections.
+    poly : LogPolynomial, optional
+        The spectrum's log-polynomial fit (refitted when None).
+    master_frequency : pandas.DataFrame, optional
+        Shifted frequency data (frequency inputs): the least-squares card is then fitted to
+        E' and E'' (:func:`smpvisco.identification.frequency_card.frequency_card`).
+    source : str
+        Names the input in error messages.
+
+    Returns
+    -------
+    CardChoice
+    """
+
+    prony, spectrum = config["prony"], config["spectrum"]
+    section = config["prony_least_squares"]
+
+    def staircase(n):
+        return prony_from_config(
+            log10_t,
+            log10_E,
+            shift,
+            T_ref,
+            {**prony, "n_terms": n},
+            spectrum,
+            poly=poly,
+            source=source,
+        )
+
+    # Beside a staircase card the least-squares route is a comparison only: its grid fit
+    # (ms) is reported, not the tau refinement (about 1.5 s on the shipped master curve).
+    compare_only = {**section, "refine_tau": False} if not section["card"] else section
+    lsq = least_squares_from_config(
+        log10_t, log10_E, shift, T_ref, section=compare_only, prony=prony, source=source, poly=poly
+    )
+    lsq_metrics = lsq.metrics(log10_t, log10_E)
+    try:
+        stair = staircase(prony["n_terms"])
+    except InputError:
+        if not section["card"]:
+            raise
+        stair = None
+    auto = AutoTerms.from_mapping(section.get("auto"))
+    curve = rms_versus_n(
+        log10_t,
+        log10_E,
+        n_range(log10_t, auto.max_per_decade, auto.n_min),
+        staircase=lambda n: staircase(n).series,
+        margin_decades=float(prony.get("margin_decades", 0.0)),
+        E_eq=lsq.series.E_eq if section.get("E_eq", "rule") == "rule" else None,
+    )
+    master = (log10_t, log10_E)
+    if master_frequency is not None and len(master_frequency):
+        lsq, lsq_metrics = _joint_route(lsq, master_frequency, master, curve, section, prony)
+    route = prony.get("spectrum_route", "schwarzl_staverman")
+    return _chosen(section["card"], lsq, lsq_metrics, stair, master, curve, spectrum_route=route)
+
+
+def _chosen(
+    least_squares_card, lsq, lsq_metrics, stair, master, curve, *, spectrum_route
+) -> CardChoice:
+    """The card of the configured route with both routes' numbers in its metrics, and
+    ``card_spectrum``: the spectrum the card's moduli come from (``none`` for least squares);
+    a gate on a spectrum route applies only to the route the card is built on
+    (tests/tolerances.yaml, not_applicable_when)."""
+    if least_squares_card:
+        metrics = dict(lsq_metrics)
+        metrics["staircase_rms_log10E"] = (
+            None if stair is None else stair.metrics(*master)["prony_rms_log10E"]
+        )
+        series, negatives = lsq.series, ()
+    else:
+        metrics = stair.metrics(*master)
+        metrics["route"] = "staircase"
+        series, negatives = stair.series, stair.negative_moduli
+    metrics["card_spectrum"] = "none" if least_squares_card else spectrum_route
+    for key in ("prony_rms_log10E", "prony_max_log10E", "n_terms", "n_terms_requested"):
+        metrics[f"least_squares_{key.removeprefix('prony_')}"] = lsq_metrics[key]
+    return CardChoice(series, metrics, curve, tuple(negatives))
+
+
+def _joint_route(lsq, master_frequency, master, curve, section, prony):
+    """The least-squares result replaced by the joint E'/E'' fit (frequency inputs); its
+    RMS(N) goes into ``curve``."""
+    log10_t, log10_E = master
+    card = frequency_card(
+        lsq,
+        master_frequency,
+        log10_t,
+        section=section,
+        margin_decades=float(prony.get("margin_decades", 0.0)),
+    )
+    series, joint, n_joint = card.series, card.rms_curve, card.n_terms
+    lsq = LeastSquaresProny(series, n_joint, False, tuple(joint), lsq.criterion, False)
+    joint_rms = dict(joint)
+    curve["rms_log10_joint_storage_loss"] = [joint_rms.get(n, np.nan) for n in curve.n_terms]
+    metrics = lsq.metrics(log10_t, log10_E)
+    record = card.record()
+    metrics["fitted_to"] = {
+        "both": "storage and loss moduli jointly",
+        "storage": "storage modulus alone (loss modulus implied)",
+        "loss": "loss modulus alone (storage modulus implied, E_eq from it)",
+    }[record["fit_to"]]
+    metrics["fit_to"] = record["fit_to"]
+    metrics["frequency_rms_log10_storage"] = record["rms_log10_storage"]
+    metrics["frequency_rms_log10_loss"] = record["rms_log10_loss"]
+    metrics["n_terms_noise_log10"] = record["noise_log10"]
+    metrics["n_terms_reached_noise"] = record["reached_noise"]
+    metrics["roughness_log10"] = record["roughness_log10"]
+    return lsq, metrics
