@@ -35,8 +35,9 @@ BLAS_ENV := OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
 test: $(STAMP)
 	$(BLAS_ENV) $(BIN)/pytest -n $(JOBS) --dist loadgroup -q
 
+# the unit tests: nothing slow, no Snakemake, no browser, no cluster
 test-fast: $(STAMP)
-	$(BLAS_ENV) $(BIN)/pytest -n $(JOBS) -q -m "not slow"
+	$(BLAS_ENV) $(BIN)/pytest -n $(JOBS) -q -m "not slow and not workflow and not browser and not slurm"
 
 lint: $(STAMP)
 	$(BIN)/ruff check src scripts tests benchmarks

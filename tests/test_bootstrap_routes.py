@@ -7,13 +7,12 @@ from __future__ import annotations
 
 import glob
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
+from helpers.workflow import make_workdir, snakemake
 
 from smpvisco.analysis.uncertainty import (
     card_references,
@@ -219,25 +218,6 @@ EXAMPLES = {
 }
 
 
-def make_workdir(path: Path) -> Path:
-    """A scratch directory linking the project (as tests/test_workflow.py does)."""
-    path.mkdir(parents=True, exist_ok=True)
-    for name in ("Snakefile", "config.yaml", "profiles", "workflow", "scripts", "data", "tests"):
-        (path / name).symlink_to(ROOT / name)
-    return path
-
-
-def snakemake(workdir: Path, *args: str) -> None:
-    result = subprocess.run(
-        [str(Path(sys.executable).with_name("snakemake")), "-j2", *args],
-        cwd=workdir,
-        capture_output=True,
-        text=True,
-        timeout=1800,
-    )
-    assert result.returncode == 0, result.stderr[-6000:]
-
-
 def _params(workdir: Path, rule: str) -> dict:
     return json.loads((workdir / f"results/provenance/{rule}.json").read_text())["params"]
 
@@ -271,6 +251,7 @@ def example(request, tmp_path_factory):
 
 
 @pytest.mark.slow
+@pytest.mark.workflow  # starts Snakemake
 def test_in_memory_chain_gives_the_workflow_card(example, monkeypatch):
     name, workdir, dataset_format, route = example
     monkeypatch.chdir(workdir)  # relative data paths of the config, as the workflow reads them
@@ -291,6 +272,7 @@ def test_in_memory_chain_gives_the_workflow_card(example, monkeypatch):
 
 
 @pytest.mark.slow
+@pytest.mark.workflow  # starts Snakemake
 def test_bands_are_finite_and_contain_the_card(example):
     name, workdir, dataset_format, route = example
     bands = json.loads((workdir / "results/uncertainty/bands.json").read_text())
@@ -330,6 +312,7 @@ def test_bands_are_finite_and_contain_the_card(example):
 
 
 @pytest.mark.slow
+@pytest.mark.workflow  # starts Snakemake
 def test_replicates_do_not_depend_on_batching_for_frequency_sweeps(example, monkeypatch):
     name, workdir, dataset_format, _ = example
     if dataset_format != "frequency":
@@ -347,6 +330,7 @@ def test_replicates_do_not_depend_on_batching_for_frequency_sweeps(example, monk
 
 
 @pytest.mark.slow
+@pytest.mark.workflow  # starts Snakemake
 def test_strip_bands_and_map_of_a_least_squares_card_use_its_references(example):
     """strip_bands and tm_map on a least-squares card: the total band widens by the 4 N
     least-squares card alone, the model-form error is absent (null), not zero."""

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from helpers.workflow import SNAKEMAKE, make_workdir
 
 from smpvisco.analysis.uncertainty import (
     coverage_judging,
@@ -207,26 +208,22 @@ def test_each_realisation_draws_its_own_replicates():
 
 
 @pytest.mark.slow
+@pytest.mark.workflow  # starts Snakemake
 def test_coverage_of_a_least_squares_card_on_the_data_span(tmp_path):
     # the virtual acrylate: least-squares card, dma range null (the data's span), no strips
     import json
     import subprocess
-    import sys
 
     import pandas as pd
 
-    workdir = tmp_path / "run"
-    workdir.mkdir()
-    for name in ("Snakefile", "config.yaml", "profiles", "workflow", "scripts", "data", "tests"):
-        (workdir / name).symlink_to(ROOT / name)
+    workdir = make_workdir(tmp_path / "run")
     small = workdir / "small.yaml"
     small.write_text(
         json.dumps({"uncertainty": {"coverage": {"realisations": 2, "replicates": 4}}})
     )
-    snakemake = str(Path(sys.executable).with_name("snakemake"))
     configs = ["tests/config.virtual_acrylate.yaml", str(small)]
     run = subprocess.run(
-        [snakemake, "-j2", "coverage", "--configfile", *configs],
+        [SNAKEMAKE, "-j2", "coverage", "--configfile", *configs],
         cwd=workdir,
         capture_output=True,
         text=True,
@@ -442,27 +439,23 @@ def test_realisation_truth_fixed_is_the_file_and_ensemble_draws_per_realisation(
 
 
 @pytest.mark.slow
+@pytest.mark.workflow  # starts Snakemake
 def test_an_ensemble_of_truths_runs_through_the_rules(tmp_path):
     # the virtual acrylate (least-squares card, no strips, about 10 s per realisation):
     # each realisation draws its own truth, recorded beside its judgements
     import json
     import subprocess
-    import sys
 
     import pandas as pd
 
     from smpvisco.synthetic import truth_ensemble, truth_file
 
-    workdir = tmp_path / "run"
-    workdir.mkdir()
-    for name in ("Snakefile", "config.yaml", "profiles", "workflow", "scripts", "data", "tests"):
-        (workdir / name).symlink_to(ROOT / name)
+    workdir = make_workdir(tmp_path / "run")
     small = workdir / "small.yaml"
     section = {"realisations": 2, "replicates": 3, "truths": "ensemble"}
     small.write_text(json.dumps({"uncertainty": {"coverage": section}}))
-    snakemake = str(Path(sys.executable).with_name("snakemake"))
     run = subprocess.run(
-        [snakemake, "-j2", "coverage", "--configfile", "tests/config.virtual_acrylate.yaml"]
+        [SNAKEMAKE, "-j2", "coverage", "--configfile", "tests/config.virtual_acrylate.yaml"]
         + [str(small)],
         cwd=workdir,
         capture_output=True,

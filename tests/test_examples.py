@@ -6,26 +6,19 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 from pathlib import Path
 
 import pandas as pd
 import pytest
+from helpers.workflow import REPO, SNAKEMAKE, make_workdir
 
-REPO = Path(__file__).resolve().parents[1]
-SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
-LINKED = ("Snakefile", "config.yaml", "workflow", "scripts", "data", "tests")
-
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.workflow]
 
 
 def run_example(
     tmp_path: Path, config: str, targets=("check",)
 ) -> tuple[Path, subprocess.CompletedProcess]:
-    workdir = tmp_path / "run"
-    workdir.mkdir()
-    for name in LINKED:
-        (workdir / name).symlink_to(REPO / name)
+    workdir = make_workdir(tmp_path / "run", profile=False)
     out = subprocess.run(
         [SNAKEMAKE, "-j2", *targets, "--configfile", config],
         cwd=workdir,
@@ -162,10 +155,7 @@ def readme_config() -> str:
 def test_the_readme_own_data_config_runs_as_shown(tmp_path):
     """The README's config, written as the user would (nothing else edited), runs to a
     material card and passes check; no paper claims, the measured temperature range."""
-    workdir = tmp_path / "run"
-    workdir.mkdir()
-    for name in LINKED:
-        (workdir / name).symlink_to(REPO / name)
+    workdir = make_workdir(tmp_path / "run", profile=False)
     (workdir / "my_specimen.yaml").write_text(readme_config())
     out = subprocess.run(
         [SNAKEMAKE, "-j2", "all", "check", "--configfile", "my_specimen.yaml"],

@@ -6,20 +6,16 @@ from __future__ import annotations
 
 import json
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
+from helpers.workflow import CI_CONFIG, dry_run_jobs, make_workdir, snakemake
 
 from smpvisco.analysis.claims import band_verdicts as bv
 from smpvisco.analysis.uncertainty import membrane_bands as mb
 from smpvisco.fe.holes import recovery_sequence
 from smpvisco.reporting import uncertainty_section as us
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_workflow import CI_CONFIG, dry_run_jobs, make_workdir, snakemake  # noqa: E402
 
 KEYS = ("onset_C", "most_open_vertex_C", "aspect_open")
 
@@ -200,6 +196,7 @@ def test_the_claim_bands_artifact_judges_claim_8_when_the_membrane_bands_exist()
 
 
 @pytest.mark.slow
+@pytest.mark.workflow  # starts Snakemake
 def test_default_run_leaves_the_membrane_bands_out(tmp_path):
     workdir = make_workdir(tmp_path / "run")
     jobs = dry_run_jobs(workdir, "--configfile", CI_CONFIG)
@@ -222,6 +219,7 @@ def test_default_run_leaves_the_membrane_bands_out(tmp_path):
 
 
 @pytest.mark.slow
+@pytest.mark.workflow  # starts Snakemake
 def test_membrane_bands_on_the_ci_mesh(tmp_path):
     workdir = make_workdir(tmp_path / "run")
     override = tmp_path / "membrane_bands.yaml"

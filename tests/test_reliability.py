@@ -1,7 +1,7 @@
 """Reliability of the workflow as a user meets it (slow: real Snakemake runs).
 
 - bad input stops the run with one ``InputError`` line naming file and place, exit != 0,
-  and no file under results/ (a sample of the corpus of tests/test_corpus.py, one case of
+  and no file under results/ (a sample of the corpus of tests/helpers/corpus.py, one case of
   each kind);
 - a run killed with SIGKILL in the middle of the membrane job resumes with a plain
   ``snakemake -j2`` (profiles/default: rerun-incomplete; stale locks and partial files
@@ -19,28 +19,24 @@ import copy
 import os
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
 import yaml
-
-from smpvisco.core.provenance import sha256_file
-
-sys.path.insert(0, str(Path(__file__).parent))
-import test_corpus as corpus  # noqa: E402
-from test_browser import (  # noqa: E402
+from helpers import corpus
+from helpers.browser import (
     assert_injected_errors_caught,
     check_report,
     inject_errors,
     needs_chromium,
 )
-from test_workflow import CI_CONFIG, SNAKEMAKE, make_workdir, snakemake  # noqa: E402
+from helpers.workflow import CI_CONFIG, SNAKEMAKE, make_workdir, snakemake
 
-# One worker runs the whole module (make test: --dist loadgroup), so the clean CI run of
-# the module fixture is made once, not once per xdist worker.
-pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("reliability")]
+from smpvisco.core.provenance import sha256_file
+
+# Every test here starts Snakemake or reads the shared CI run (ci_run, tests/conftest.py).
+pytestmark = [pytest.mark.slow, pytest.mark.workflow]
 
 SAMPLE = (
     "seg: set point 20 degC off",
@@ -61,7 +57,7 @@ def _files(root: Path) -> list[Path]:
 @pytest.mark.parametrize("name", SAMPLE)
 def test_bad_input_stops_the_run_before_any_output(tmp_path, name):
     case = next(c for c in corpus.BAD if c.name == name)
-    work, config = corpus._base(tmp_path)
+    work, config = corpus.base_dataset(tmp_path)
     config = copy.deepcopy(config)
     case.mutate(work, config)
     override = tmp_path / "case.yaml"
@@ -74,13 +70,6 @@ def test_bad_input_stops_the_run_before_any_output(tmp_path, name):
     assert len(lines) == 1, text[-3000:]  # once, not twice
     assert case.where in lines[0] and "Traceback" not in text, text[-3000:]
     assert not _files(workdir / "results"), _files(workdir / "results")
-
-
-@pytest.fixture(scope="module")
-def clean_run(tmp_path_factory):
-    workdir = make_workdir(tmp_path_factory.mktemp("clean") / "run")
-    snakemake(workdir, "--configfile", CI_CONFIG)
-    return workdir
 
 
 def _kill_during(workdir: Path, log: str, timeout_s: float = 1200.0) -> None:
@@ -104,7 +93,10 @@ def _kill_during(workdir: Path, log: str, timeout_s: float = 1200.0) -> None:
         process.wait()
 
 
-def test_killed_run_resumes_and_matches_a_clean_run_byte_for_byte(clean_run, tmp_path):
+def test_killed_run_resumes_and_matches_a_clean_run_byte_for_byte(request, tmp_path):
+    # The clean run is the session's shared CI run, asked for only after the kill and the
+    # resume: this test is not in the "ci_run" xdist group, so under make test it can run
+    # on the other worker at the same time as the shared run is made there.
     workdir = make_workdir(tmp_path / "killed")
     _kill_during(workdir, "logs/simulate_membrane.log")
     assert list((workdir / ".snakemake" / "locks").glob("*.lock"))  # the kill left its locks
@@ -120,6 +112,7 @@ def test_killed_run_resumes_and_matches_a_clean_run_byte_for_byte(clean_run, tmp
         timeout=1800,
     )
     assert not partial.exists()
+    clean_run = request.getfixturevalue("ci_run")
     clean = {
         p.relative_to(clean_run): p for d in ("results", "reports") for p in _files(clean_run / d)
     }
@@ -146,8 +139,8 @@ SECTIONS = (
 
 
 @needs_chromium
-def test_report_in_a_real_browser(clean_run, tmp_path):
-    findings, screenshot = check_report(clean_run / "reports/report.html", tmp_path)
+def test_report_in_a_real_browser(ci_run, tmp_path):
+    findings, screenshot = check_report(ci_run / "reports/report.html", tmp_path)
     # Figs. 1-8 and the two bootstrap figures of the uncertainty section
     assert len(findings["images"]) == 10
     assert all(image["width"] > 0 and image["height"] > 0 for image in findings["images"])
@@ -158,20 +151,20 @@ def test_report_in_a_real_browser(clean_run, tmp_path):
 
 
 @needs_chromium
-def test_browser_check_fails_on_a_report_with_injected_errors(clean_run, tmp_path):
+def test_browser_check_fails_on_a_report_with_injected_errors(ci_run, tmp_path):
     # the check above can fail: the same report with a console.error and a thrown error
-    copy = inject_errors(clean_run / "reports/report.html", tmp_path / "report_injected.html")
+    copy = inject_errors(ci_run / "reports/report.html", tmp_path / "report_injected.html")
     findings, _ = check_report(copy, tmp_path, screenshot_name="report_injected_errors.png")
     assert_injected_errors_caught(findings)
     assert len(findings["problems"]) == 2, findings["problems"]  # nothing else is wrong
 
 
-def test_changed_reference_temperature_or_raw_file_reruns_the_chain(clean_run, tmp_path):
+def test_changed_reference_temperature_or_raw_file_reruns_the_chain(ci_run, tmp_path):
     # Regression: with the stamp as an ancient() input, Snakemake reran only
     # validate_inputs and ignored the changed T_ref of shift_mastercurve.
     override = tmp_path / "tref.yaml"
     override.write_text("mastercurve:\n  T_ref: 154.0\n")
-    out = snakemake(clean_run, "-n", "--quiet", "rules", "--configfile", CI_CONFIG, str(override))
+    out = snakemake(ci_run, "-n", "--quiet", "rules", "--configfile", CI_CONFIG, str(override))
     text = out.stdout + out.stderr
     for rule in ("validate_inputs", "shift_mastercurve", "discretise_prony", "build_report"):
         assert rule in text, text[-2000:]

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import copy
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 import yaml
+from helpers.workflow import SNAKEMAKE, make_workdir
 
 from smpvisco.analysis.checks.run_config import RunPlan, prepare_config
 from smpvisco.core.errors import InputError
@@ -74,14 +74,13 @@ def test_a_bad_protocol_is_named_before_the_schema_runs(monkeypatch):
 
 
 @pytest.mark.slow
+@pytest.mark.workflow  # starts Snakemake
 def test_a_target_of_a_part_that_is_off_names_its_switch(tmp_path):
     """Every rule is defined in every run; a target of a part this run does not build
     (Fig. 4 without strips) stops the DAG with one line naming the config key."""
-    for name in ("Snakefile", "config.yaml", "workflow", "scripts", "data", "tests"):
-        (tmp_path / name).symlink_to(REPO / name)
-    snakemake = str(Path(sys.executable).with_name("snakemake"))
+    make_workdir(tmp_path, profile=False)
     out = subprocess.run(
-        [snakemake, "-n", "fig4", "--configfile", "tests/config.virtual_acrylate.yaml"],
+        [SNAKEMAKE, "-n", "fig4", "--configfile", "tests/config.virtual_acrylate.yaml"],
         cwd=tmp_path,
         capture_output=True,
         text=True,

@@ -4,11 +4,11 @@ import copy
 import dataclasses
 import inspect
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 import yaml
+from helpers.workflow import SNAKEMAKE, make_workdir
 from jsonschema import Draft202012Validator
 from snakemake.utils import update_config, validate
 
@@ -241,16 +241,16 @@ def test_discriminated_one_of_reports_the_selected_branch():
     )
 
 
+@pytest.mark.workflow  # starts Snakemake
 def test_the_workflow_stops_on_a_bad_protocol_with_key_and_problem(tmp_path):
     """Snakemake's own validate says only that a segment fails its oneOf; the Snakefile runs
     the package's check first."""
-    for name in ("Snakefile", "config.yaml", "workflow", "scripts", "data", "tests"):
-        (tmp_path / name).symlink_to(ROOT / name)
+    make_workdir(tmp_path, profile=False)
     config = yaml.safe_load((ROOT / "config.yaml").read_text())
     config["membrane"]["protocol"]["segments"][6]["duration_s"] = -60.0
     (tmp_path / "bad.yaml").write_text(yaml.safe_dump({"membrane": config["membrane"]}))
     out = subprocess.run(
-        [str(Path(sys.executable).with_name("snakemake")), "-n", "--configfile", "bad.yaml"],
+        [SNAKEMAKE, "-n", "--configfile", "bad.yaml"],
         cwd=tmp_path,
         capture_output=True,
         text=True,

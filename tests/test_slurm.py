@@ -15,15 +15,12 @@ import os
 import re
 import shutil
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
+from helpers.workflow import SNAKEMAKE, make_workdir
 
-REPO = Path(__file__).resolve().parents[1]
-SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
-LINKED = ("Snakefile", "config.yaml", "workflow", "scripts", "data", "tests")
 # a small replicate set (4 replicates in 2 jobs) and a 2 x 2 map from 2 replicate cards
 CONFIGS = ("tests/config.ci.yaml", "tests/config.slurm.yaml")
 TARGETS = (
@@ -34,7 +31,7 @@ TARGETS = (
 # input validation, ingest, shift, spectrum, Prony, 2 replicate batches, bands, 2 map rates
 EXPECTED_JOBS = 10
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.workflow, pytest.mark.slurm]
 
 
 def _cluster_problem() -> str | None:
@@ -60,10 +57,7 @@ def cluster():
 
 
 def workdir(path: Path) -> Path:
-    path.mkdir(parents=True)
-    for name in LINKED:
-        (path / name).symlink_to(REPO / name)
-    return path
+    return make_workdir(path, profile=False)
 
 
 def run(path: Path, *args: str) -> tuple[subprocess.CompletedProcess, float]:

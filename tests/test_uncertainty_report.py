@@ -3,9 +3,6 @@ of the band columns of the claims table, and of the bands in Figs. 1-6."""
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import matplotlib
 
 matplotlib.use("Agg")
@@ -14,6 +11,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 import yaml  # noqa: E402
+from helpers.workflow import CI_CONFIG, REPO, dry_run_jobs, make_workdir  # noqa: E402
 from matplotlib.collections import LineCollection, PolyCollection  # noqa: E402
 
 from smpvisco.analysis.claims.recovery import heating_curve  # noqa: E402
@@ -23,9 +21,6 @@ from smpvisco.reporting import plotting, recovery_plots  # noqa: E402
 from smpvisco.reporting import uncertainty_section as us  # noqa: E402
 from smpvisco.reporting.report import build_report  # noqa: E402
 from smpvisco.reporting.report_inputs import ReportInputs  # noqa: E402
-
-sys.path.insert(0, str(Path(__file__).parent))
-from test_workflow import CI_CONFIG, REPO, dry_run_jobs, make_workdir  # noqa: E402
 
 ENTRY = {"median": 1.0, "lo_95": 0.9, "hi_95": 1.1, "total_lo_95": 0.8, "total_hi_95": 1.2}
 
@@ -201,6 +196,7 @@ def test_the_claim_bands_artifact_carries_each_interval_and_verdict():
 
 
 @pytest.mark.slow  # three dry runs of the workflow: about 20 s of CPU
+@pytest.mark.workflow  # starts Snakemake
 def test_figures_take_the_bands_only_when_the_uncertainty_stage_runs(tmp_path):
     workdir = make_workdir(tmp_path / "run")
     off = tmp_path / "off.yaml"

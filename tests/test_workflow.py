@@ -1,74 +1,25 @@
 """End-to-end runs of the Snakemake workflow on the small CI configuration.
 
 The workflow runs in a scratch directory that links the project's Snakefile, config,
-rules, scripts, data and tests, so results/ of the working tree are never touched.
+rules, scripts, data and tests, so results/ of the working tree are never touched. The
+full CI run is made once per session (``ci_run``, tests/conftest.py) and shared with
+tests/test_reliability.py; the tests that rerun jobs in it work on a copy (``ci_run_copy``).
 """
 
 from __future__ import annotations
 
 import json
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pandas as pd
 import pytest
+from helpers.workflow import CI_CONFIG, REPO, dry_run_jobs, make_workdir, snakemake
 
 from smpvisco.core.provenance import sha256_file
 
-REPO = Path(__file__).resolve().parents[1]
-SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
-LINKED = ("Snakefile", "config.yaml", "profiles", "workflow", "scripts", "data", "tests")
-CI_CONFIG = "tests/config.ci.yaml"
-
-pytestmark = pytest.mark.slow
-
-
-def make_workdir(path: Path) -> Path:
-    path.mkdir(parents=True, exist_ok=True)
-    for name in LINKED:
-        (path / name).symlink_to(REPO / name)
-    return path
-
-
-def snakemake(
-    workdir: Path, *args: str, check: bool = True, env: dict | None = None
-) -> subprocess.CompletedProcess:
-    result = subprocess.run(
-        [SNAKEMAKE, "-j2", *args],
-        cwd=workdir,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=1800,
-    )
-    if check and result.returncode != 0:
-        raise AssertionError(f"snakemake {' '.join(args)} failed:\n{result.stderr[-6000:]}")
-    return result
-
-
-def dry_run_jobs(workdir: Path, *args: str, env: dict | None = None) -> dict[str, int]:
-    """Job counts of a dry run (the 'Job stats' table Snakemake prints)."""
-    out = snakemake(workdir, *args, "-n", "--quiet", "rules", env=env)
-    text = out.stdout + out.stderr
-    if "Nothing to be done" in text:
-        return {}
-    table = text.split("Job stats:")[1].splitlines()
-    jobs = {}
-    for line in table[3:]:
-        parts = line.split()
-        if not parts or parts[0] == "total":
-            break
-        jobs[parts[0]] = int(parts[1])
-    return jobs
-
-
-@pytest.fixture(scope="module")
-def ci_run(tmp_path_factory):
-    workdir = make_workdir(tmp_path_factory.mktemp("ci") / "run")
-    snakemake(workdir, "--configfile", CI_CONFIG)
-    return workdir
+# Every test here starts Snakemake; the shared CI run (ci_run) is tests/conftest.py's.
+pytestmark = [pytest.mark.slow, pytest.mark.workflow]
 
 
 def test_full_ci_run_passes_its_tolerance_checks(ci_run):
@@ -140,17 +91,14 @@ def test_dma_change_reruns_the_sweep_of_the_replicates_not_their_identification(
     assert not replicate_jobs & set(jobs), jobs
 
 
-def test_changed_parameter_changes_exactly_the_downstream_records(ci_run, tmp_path):
-    before = {p.name: p.read_text() for p in (ci_run / "results/provenance").glob("*.json")}
+def test_changed_parameter_changes_exactly_the_downstream_records(ci_run_copy, tmp_path):
+    # on a copy of the shared run: the rerun at 2 Hz leaves the shared run at 1 Hz
+    records = ci_run_copy / "results/provenance"
+    before = {p.name: p.read_text() for p in records.glob("*.json")}
     override = tmp_path / "frequency.yaml"
     override.write_text("dma:\n  frequency_hz: 2.0\n")
-    try:
-        snakemake(ci_run, "--configfile", CI_CONFIG, str(override))
-        after = {p.name: p.read_text() for p in (ci_run / "results/provenance").glob("*.json")}
-    finally:
-        # Restore the CI state for the other tests of this module, also when this one fails
-        # (a failure left the workdir at 2 Hz and failed four later tests).
-        snakemake(ci_run, "--configfile", CI_CONFIG)
+    snakemake(ci_run_copy, "--configfile", CI_CONFIG, str(override))
+    after = {p.name: p.read_text() for p in records.glob("*.json")}
     changed = {name for name in before if before[name] != after[name]}
     expected = {
         "predict_dma_sweep.json",
@@ -353,9 +301,12 @@ def test_long_table_input_gives_the_same_material_card(ci_run, tmp_path):
     assert long_card["prony_rms_log10E"] < 0.02
 
 
-def test_snakemake_report_builds(ci_run):
-    snakemake(ci_run, "--report", "reports/snakemake-report.html", "--configfile", CI_CONFIG)
-    assert (ci_run / "reports/snakemake-report.html").stat().st_size > 100_000
+def test_snakemake_report_builds(ci_run_copy):
+    # on a copy: the shared run's reports/ stays the set a fresh run writes
+    # (tests/test_reliability.py compares it file for file with a resumed run)
+    run = ci_run_copy
+    snakemake(run, "--report", "reports/snakemake-report.html", "--configfile", CI_CONFIG)
+    assert (run / "reports/snakemake-report.html").stat().st_size > 100_000
 
 
 def _with_touched_module(tmp_path: Path, module: str) -> dict:
@@ -404,22 +355,23 @@ def test_touched_module_reruns_only_its_jobs(ci_run, tmp_path, module, allowed):
     assert "simulate_membrane" not in jobs
 
 
-def test_check_fails_on_an_artifact_outside_its_band(ci_run):
+def test_check_fails_on_an_artifact_outside_its_band(ci_run_copy):
     """`snakemake check` exits non-zero and prints the failing row when a metric leaves its
     band: here a reported shift sigma overestimated tenfold (z_rms 0.11, band 0.5..2). Runs
-    last on the module's CI workdir and restores the artifact (the check passes again)."""
-    path = ci_run / "results/evaluation/identification_vs_truth.json"
+    on a copy of the shared CI run and restores the artifact (the check passes again)."""
+    run = ci_run_copy
+    path = run / "results/evaluation/identification_vs_truth.json"
     original = path.read_text()
     metrics = json.loads(original)
     metrics["shift"]["z_rms"] = 0.11
     path.write_text(json.dumps(metrics))
     try:
-        out = snakemake(ci_run, "check", "--configfile", CI_CONFIG, check=False)
+        out = snakemake(run, "check", "--configfile", CI_CONFIG, check=False)
     finally:
         path.write_text(original)
     assert out.returncode != 0
     row = next(line for line in out.stdout.splitlines() if line.startswith("shift_uncertainty"))
     assert row.split()[1:3] == ["0.11", "1.25"] and "FAIL" in row, row
     assert "1 tolerance check(s) failed (shift_uncertainty_calibration)" in out.stderr
-    restored = snakemake(ci_run, "check", "--configfile", CI_CONFIG)
+    restored = snakemake(run, "check", "--configfile", CI_CONFIG)
     assert "0 failed" in restored.stdout
