@@ -1,7 +1,8 @@
 """The self-contained report in a real browser (headless Chromium from Debian's package).
 
-``check_report`` drives headless Chromium over the DevTools protocol on a pipe
-(``--remote-debugging-pipe``: no port, no extra package) and loads the report unchanged.
+``check_report`` (tests/helpers/browser.py) drives headless Chromium over the DevTools
+protocol on a pipe (``--remote-debugging-pipe``: no port, no extra package) and loads the
+report unchanged.
 Chromium's own events are the record of what went wrong: ``Runtime.consoleAPICalled``
 of type error or assert, ``Runtime.exceptionThrown`` (uncaught errors, also in inline
 scripts) and ``Log.entryAdded`` of level error (a resource that failed to load or was

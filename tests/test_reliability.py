@@ -8,7 +8,7 @@
   cleared), and its artifacts are byte-identical to those of an uninterrupted run: every
   file under results/ and reports/ has the same sha256 (no clock reading is written into
   an artifact; timings live in logs/);
-- the report of the clean run in headless Chromium (tests/test_browser.py): every image
+- the report of the clean run in headless Chromium (tests/helpers/browser.py): every image
   decodes, every section is there, and Chromium reports no console error, exception or
   failed load; a copy with an injected ``console.error`` and thrown error must fail that.
 """
