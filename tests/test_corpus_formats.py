@@ -3,7 +3,7 @@
 The companion of ``tests/test_corpus.py`` (segments and long tables) for the other readers:
 frequency sweeps (four shipped sweeps, 190..172 degC), a master curve with its shift factors
 (the shipped virtual WLF master curve), instrument exports written from the same sweeps by
-``tests/instrument_fixtures.py``, and the config file itself.  Each case changes one thing
+``tests/helpers/instrument_fixtures.py``, and the config file itself.  Each case changes one thing
 and states one outcome: a bad case is refused by what a run checks before its first job,
 with the file (its raw path) or the config key, the row or column, and the problem on the
 first line of the error; a legitimate case gives the same ingested data as the clean base,
@@ -15,24 +15,20 @@ from __future__ import annotations
 import copy
 import re
 import shutil
-import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
+from helpers import corpus as seg_corpus
+from helpers import instrument_fixtures as fx
+from helpers.corpus import Case, cell, chain, edit, meta, remove, set_config
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
-sys.path.insert(0, str(Path(__file__).parent))
-
-import instrument_fixtures as fx  # noqa: E402
-import test_corpus as seg_corpus  # noqa: E402
-from test_corpus import Case, cell, chain, edit, meta, remove, set_config  # noqa: E402
-
-from smpvisco.core.config_rules import schema_error_line  # noqa: E402
-from smpvisco.core.errors import InputError  # noqa: E402
+from smpvisco.core.config_rules import schema_error_line
+from smpvisco.core.errors import InputError
 
 REPO = Path(__file__).resolve().parents[1]
 SCHEMA = REPO / "workflow/schemas/config.schema.yaml"
@@ -1014,16 +1010,16 @@ SEG_GOOD = [
 
 @pytest.fixture(scope="module")
 def seg_reference(tmp_path_factory):
-    work, config = seg_corpus._base(tmp_path_factory.mktemp("seg"))
-    return seg_corpus._run(work, config)[1]
+    work, config = seg_corpus.base_dataset(tmp_path_factory.mktemp("seg"))
+    return seg_corpus.checks_before_first_job(work, config)[1]
 
 
 @pytest.mark.parametrize("case", _params(SEG_BAD))
 def test_bad_segment_input_is_refused_on_the_first_line(tmp_path, case):
-    work, config = seg_corpus._base(tmp_path)
+    work, config = seg_corpus.base_dataset(tmp_path)
     case.mutate(work, config)
     with pytest.raises(InputError) as err:
-        seg_corpus._run(work, config, config_changed=False)
+        seg_corpus.checks_before_first_job(work, config, config_changed=False)
     first = str(err.value).splitlines()[0]
     assert re.search(case.problem, first) and case.where in first, first
     raw = work / ("long.csv" if case.kind == "long" else SEG)
@@ -1032,10 +1028,10 @@ def test_bad_segment_input_is_refused_on_the_first_line(tmp_path, case):
 
 @pytest.mark.parametrize("case", _params(SEG_GOOD))
 def test_legitimate_segment_variant_gives_the_same_segments(tmp_path, case, seg_reference):
-    work, config = seg_corpus._base(tmp_path)
+    work, config = seg_corpus.base_dataset(tmp_path)
     case.mutate(work, config)
-    _, frame = seg_corpus._run(work, config, config_changed=False)
-    a, b = seg_corpus._segment_only(frame), seg_corpus._segment_only(seg_reference)
+    _, frame = seg_corpus.checks_before_first_job(work, config, config_changed=False)
+    a, b = seg_corpus.segment_only(frame), seg_corpus.segment_only(seg_reference)
     assert list(a["segment"]) == list(b["segment"])
     for column in ("temperature_C", "time_s", "modulus_MPa"):
         np.testing.assert_allclose(a[column], b[column], rtol=1e-12)  # as tests/test_corpus.py

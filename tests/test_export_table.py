@@ -3,17 +3,13 @@ and each refusal naming the file line (smpvisco.identification.formats.export_ta
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import pytest
+from helpers import instrument_fixtures as fx
 
-sys.path.insert(0, str(Path(__file__).parent))
-
-import instrument_fixtures as fx  # noqa: E402
-
-from smpvisco.core.errors import InputError  # noqa: E402
-from smpvisco.identification.formats.export_table import read_export_table  # noqa: E402
+from smpvisco.core.errors import InputError
+from smpvisco.identification.formats.export_table import read_export_table
 
 REPO = Path(__file__).resolve().parents[1]
 SWEEPS = sorted((REPO / "data/raw/virtual_nafion_sweeps").glob("*.csv"))[:2]

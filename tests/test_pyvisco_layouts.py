@@ -10,14 +10,10 @@ from __future__ import annotations
 
 import hashlib
 import json
-import sys
 from pathlib import Path
 
 import pytest
-
-sys.path.insert(0, str(Path(__file__).parent))
-
-from test_workflow import make_workdir, snakemake  # noqa: E402
+from helpers.workflow import make_workdir, snakemake
 
 REPO = Path(__file__).resolve().parents[1]
 PYVISCO = REPO / "tests/data/pyvisco"
