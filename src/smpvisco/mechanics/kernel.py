@@ -303,12 +303,16 @@ def _spectral_tangent(x, n, spec, coef, a6, scratch):
     """Add one spectral branch's spatial tangent to a6 (6 x 9).
 
     spec = (em = expm1(2e), tau_p, inverse Jacobian); coef = (G, w, equal-eigenvalue
-    tolerance). c_ab = dtau_a/deps_tr,b and theta_ab as in the material module docstring.
+    tolerance); scratch = the branch scratch with the rank-one factors (left 6 x 6, right
+    6 x 9) last. c_ab = dtau_a/deps_tr,b and theta_ab as in the material module docstring.
+    The branch's tangent is six rank-one terms left_r (x) right_r: r = a < 3 the diagonal
+    terms N_aa (x) sum_b c_ab N_bb, r = 3 + (a, b) the pair terms; they are built first
+    and added to a6 in one pass (one load and store of a6 per entry instead of six).
     """
     em, tau_p, inv = spec
     G, w, eq_rtol = coef
-    vkn, left, right = scratch[3], scratch[6], scratch[7]
-    mq, c, nn = scratch[4], scratch[5], scratch[8]
+    mq, c = scratch[4], scratch[5]
+    left, right = scratch[9], scratch[10]
     for a in range(3):
         for b in range(3):
             mq[a, b] = _Q[a, 0] * (inv[0, 0] * _Q[b, 0] + inv[0, 1] * _Q[b, 1]) + _Q[a, 1] * (
@@ -318,18 +322,16 @@ def _spectral_tangent(x, n, spec, coef, a6, scratch):
         zm = ((1.0 + em[0]) * mq[0, b] + (1.0 + em[1]) * mq[1, b] + (1.0 + em[2]) * mq[2, b]) / 3.0
         for a in range(3):
             c[a, b] = 2.0 * G * w * ((1.0 + em[a]) * mq[a, b] - zm)
+    nn = scratch[8]
     for b in range(3):  # nn[b] = n_b (x) n_b as a 9-vector
         for kk in range(3):
             for m in range(3):
                 nn[b, 3 * kk + m] = n[kk, b] * n[m, b]
-    # diagonal terms: sum_a N_aa[im] (sum_b c_ab N_bb[kn])
-    for a in range(3):
-        for t in range(9):
-            vkn[t] = c[a, 0] * nn[0, t] + c[a, 1] * nn[1, t] + c[a, 2] * nn[2, t]
+    for a in range(3):  # diagonal terms: N_aa[im] (sum_b c_ab N_bb[kn])
         for s in range(6):
-            la = nn[a, 3 * _SYM_I[s] + _SYM_M[s]]
-            for t in range(9):
-                a6[s, t] += la * vkn[t]
+            left[a, s] = nn[a, 3 * _SYM_I[s] + _SYM_M[s]]
+        for t in range(9):
+            right[a, t] = c[a, 0] * nn[0, t] + c[a, 1] * nn[1, t] + c[a, 2] * nn[2, t]
     for pq in range(3):
         a = _PAIRS[pq, 0]
         b = _PAIRS[pq, 1]
@@ -345,16 +347,26 @@ def _spectral_tangent(x, n, spec, coef, a6, scratch):
             )
         else:
             theta = (tau_p[a] - tau_p[b]) / gap
+        r = 3 + pq
         for s in range(6):
             i = _SYM_I[s]
             m = _SYM_M[s]
-            left[s] = theta * (n[i, a] * n[m, b] + n[i, b] * n[m, a])
+            left[r, s] = theta * (n[i, a] * n[m, b] + n[i, b] * n[m, a])
         for kk in range(3):
             for m in range(3):
-                right[3 * kk + m] = xb * n[kk, a] * n[m, b] + xa * n[kk, b] * n[m, a]
-        for s in range(6):
-            for t in range(9):
-                a6[s, t] += left[s] * right[t]
+                right[r, 3 * kk + m] = xb * n[kk, a] * n[m, b] + xa * n[kk, b] * n[m, a]
+    for s in range(6):
+        l0, l1, l2 = left[0, s], left[1, s], left[2, s]
+        l3, l4, l5 = left[3, s], left[4, s], left[5, s]
+        for t in range(9):
+            a6[s, t] += (
+                l0 * right[0, t]
+                + l1 * right[1, t]
+                + l2 * right[2, t]
+                + l3 * right[3, t]
+                + l4 * right[4, t]
+                + l5 * right[5, t]
+            )
 
 
 @_inline
@@ -498,9 +510,9 @@ def piece(store, offset, shape):
     return numba.carray(_data_pointer(store[offset:]), shape)
 
 
-# Doubles of _buffers: point 81, branch kinematics 33, spectral results 13, scratch 78,
-# pull-back 162.
-BUFFER_SIZE = 367
+# Doubles of _buffers: point 81, branch kinematics 33, spectral results 13, scratch 168
+# (90 of them the tangent's rank-one factors), pull-back 162.
+BUFFER_SIZE = 457
 
 
 @_inline
@@ -544,8 +556,10 @@ def _buffers(store):
         piece(store, 163, (6,)),
         piece(store, 169, (9,)),
         piece(store, 178, (3, 9)),
+        piece(store, 205, (6, 6)),
+        piece(store, 241, (6, 9)),
     )
-    pull = (piece(store, 205, (3, 3, 3, 3)), piece(store, 286, (3, 3, 3, 3)))
+    pull = (piece(store, 295, (3, 3, 3, 3)), piece(store, 376, (3, 3, 3, 3)))
     return point, (kin, spec, scratch), pull
 
 
