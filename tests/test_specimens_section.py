@@ -31,6 +31,9 @@ def test_gap_change_per_number():
         "onset +4.7 degC, end -13.4 degC", "onset +0.5 degC, end -14.0 degC"
     ) == ("4.7 -> 0.5 (closer); 13.4 -> 14 (farther)")
     assert section.gap_change("–", "+1.0 %") == "–"
+    # claim 4's gap holds settings, not gaps: no pair of meaningless equal numbers
+    text = "ordered; steps 41.6 / 17.8 degC (need >= 8.75); middle 73.9 degC"
+    assert section.gap_change(text, text.replace("41.6", "40.2")) == "–"
 
 
 def test_side_by_side_judges_each_run_as_its_report(tmp_path):

@@ -81,11 +81,14 @@ def claim_rows(metrics: dict, config: dict) -> dict[str, dict]:
     return rows
 
 
-_NUMBER = re.compile(r"[-+]?\d+(?:\.\d+)?")
+# A gap's numbers are written with their sign (claims.verdicts: "+4.7 degC", "-1.2 %"); the
+# unsigned numbers of a gap text are settings or counts (claim 4's "need >= 8.75"), no gap.
+_NUMBER = re.compile(r"(?<![\w.])[-+]\d+(?:\.\d+)?")
 
 
 def gap_change(old: str, new: str) -> str:
-    """How each number of a gap text moved: ``|old| -> |new|`` per number, closer/farther."""
+    """How each signed number of a gap text moved: ``|old| -> |new|`` per number,
+    closer/farther; "–" where the gap is not numeric (claims 4-6: order, steps, counts)."""
     a, b = _NUMBER.findall(old or ""), _NUMBER.findall(new or "")
     if not a or len(a) != len(b):
         return "–"
