@@ -55,10 +55,10 @@ def _files(root: Path) -> list[Path]:
     return sorted(p for p in root.rglob("*") if p.is_file())
 
 
-@pytest.mark.parametrize("name", SAMPLE)
-def test_bad_input_stops_the_run_before_any_output(tmp_path, name):
-    case = next(c for c in corpus.BAD if c.name == name)
-    work, config = corpus.base_dataset(tmp_path)
+def _run_case(tmp_path, case, base) -> tuple[Path, str, list[str]]:
+    """The CI run with ``case`` applied to ``base``'s dataset: work folder, output and its
+    ``InputError`` lines, after asserting that it failed and wrote nothing under results/."""
+    work, config = base(tmp_path)
     config = copy.deepcopy(config)
     case.mutate(work, config)
     override = tmp_path / "case.yaml"
@@ -67,10 +67,16 @@ def test_bad_input_stops_the_run_before_any_output(tmp_path, name):
     out = snakemake(workdir, "--configfile", CI_CONFIG, str(override), check=False)
     text = out.stdout + out.stderr
     assert out.returncode != 0
-    lines = [line for line in text.splitlines() if line.startswith("InputError: ")]
+    assert not _files(workdir / "results"), _files(workdir / "results")
+    return work, text, [line for line in text.splitlines() if line.startswith("InputError: ")]
+
+
+@pytest.mark.parametrize("name", SAMPLE)
+def test_bad_input_stops_the_run_before_any_output(tmp_path, name):
+    case = next(c for c in corpus.BAD if c.name == name)
+    _, text, lines = _run_case(tmp_path, case, corpus.base_dataset)
     assert len(lines) == 1, text[-3000:]  # once, not twice
     assert case.where in lines[0] and "Traceback" not in text, text[-3000:]
-    assert not _files(workdir / "results"), _files(workdir / "results")
 
 
 # The cases of tests/test_corpus_formats.py that used to run to a wrong card or stop late,
@@ -93,22 +99,12 @@ def test_bad_table_input_stops_the_run_before_any_output(tmp_path, name):
     cases = formats_corpus.SEG_BAD + formats_corpus.BAD
     case = next(c for c in cases if c.name == name)
     base = corpus.base_dataset if name.startswith("seg:") else formats_corpus._base
-    work, config = base(tmp_path)
-    config = copy.deepcopy(config)
-    case.mutate(work, config)
-    override = tmp_path / "case.yaml"
-    override.write_text(yaml.safe_dump(config))
-    workdir = make_workdir(tmp_path / "run")
-    out = snakemake(workdir, "--configfile", CI_CONFIG, str(override), check=False)
-    text = out.stdout + out.stderr
-    assert out.returncode != 0
-    lines = [line for line in text.splitlines() if line.startswith("InputError: ")]
+    work, text, lines = _run_case(tmp_path, case, base)
     assert len(lines) == 1, text[-3000:]
     # the raw file by its path, or the config key
     assert case.where in lines[0], lines[0]
     assert str(work) in lines[0] or lines[0].startswith("InputError: config:"), lines[0]
     assert "Traceback" not in text, text[-3000:]
-    assert not _files(workdir / "results"), _files(workdir / "results")
 
 
 def _kill_during(workdir: Path, log: str, timeout_s: float = 1200.0) -> None:
