@@ -176,8 +176,9 @@ SECTIONS = (
 @needs_chromium
 def test_report_in_a_real_browser(ci_run, tmp_path):
     findings, screenshot = check_report(ci_run / "reports/report.html", tmp_path)
-    # Figs. 1-8 and the two bootstrap figures of the uncertainty section
-    assert len(findings["images"]) == 10
+    # Figs. 1-8, the two bootstrap figures of the uncertainty section and the two of the
+    # consistency checks
+    assert len(findings["images"]) == 12
     assert all(image["width"] > 0 and image["height"] > 0 for image in findings["images"])
     assert findings["problems"] == []
     for section in SECTIONS:

@@ -31,8 +31,11 @@ def test_full_ci_run_passes_its_tolerance_checks(ci_run):
     report = (ci_run / "reports/report.html").read_text()
     # the virtual Nafion truth carries the paper's kappa and eq. 10: claims 1-3 say so
     assert "circular: the synthetic specimen" in report
-    # Figs. 1-8 and the two figures of the uncertainty section
-    assert report.count("data:image/png;base64,") == 10
+    # Figs. 1-8, the two figures of the uncertainty section and the two of the consistency
+    # checks (Kramers-Kronig, superposition)
+    assert report.count("data:image/png;base64,") == 12
+    for figure in ("kramers_kronig", "superposition"):  # K-K: a note on time-domain data
+        assert (ci_run / f"reports/figures/{figure}.png").stat().st_size > 0
     assert (ci_run / "reports/figures/uncertainty.png").stat().st_size > 10_000
     for figure in ("fig1", "fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8"):
         assert (ci_run / f"reports/figures/{figure}.png").stat().st_size > 10_000
@@ -309,17 +312,19 @@ def test_snakemake_report_builds(ci_run_copy):
     assert (run / "reports/snakemake-report.html").stat().st_size > 100_000
 
 
-def test_reports_have_no_element_from_config_or_data(ci_run):
+def test_reports_have_no_element_from_config_or_data(ci_run_copy):
     """Both reports parsed with an HTML parser (tests/test_markup.py): Snakemake's holds only
     its template's elements (the rest is built by its scripts from the embedded JSON, where
     the config's free text lands), the project's no event handler and no outside image."""
     from test_markup import SNAKEMAKE_TEMPLATE_TAGS, assert_no_injected_element
 
-    snakemake_report = ci_run / "reports/snakemake-report.html"
-    if not snakemake_report.exists():
-        snakemake(ci_run, "--report", "reports/snakemake-report.html", "--configfile", CI_CONFIG)
+    # on a copy: the shared run's reports/ must stay as the run wrote it (the killed-run
+    # test compares it file for file)
+    run = ci_run_copy
+    snakemake(run, "--report", "reports/snakemake-report.html", "--configfile", CI_CONFIG)
+    snakemake_report = run / "reports/snakemake-report.html"
     assert_no_injected_element(snakemake_report.read_text(), SNAKEMAKE_TEMPLATE_TAGS)
-    assert_no_injected_element((ci_run / "reports/report.html").read_text())
+    assert_no_injected_element((run / "reports/report.html").read_text())
 
 
 def _with_touched_module(tmp_path: Path, module: str) -> dict:

@@ -168,6 +168,16 @@ def selection_record(fits: dict, selected_fit: str, chosen: str) -> dict:
     }
 
 
+def fits_record(laws: dict, problems: dict, choice: str, selected_fit: str) -> dict:
+    """The ``fits`` block of the shift diagnostics: every law's summary and the choice."""
+    return {
+        **{name: None if fit is None else fit.summary() for name, fit in laws.items()},
+        **{f"{name}_problem": why for name, why in problems.items()},
+        "selected": choice,
+        "selection_rule": selected_fit,
+    }
+
+
 def shift_fit_content(fits: dict, chosen: str, T_ref: float, selected_fit: str) -> dict:
     """``shift_fit.json``: each law's function (None: not fitted), the choice, the fits.
 

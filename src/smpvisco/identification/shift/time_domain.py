@@ -62,6 +62,7 @@ from smpvisco.identification.shift.laws import (
     SELECTIONS,
     ShiftFit,
     fit_metrics,
+    fits_record,
     select_law,
     shift_fit_content,
 )
@@ -83,14 +84,16 @@ class ShiftResult:
     master_curve: pd.DataFrame  # segment, temperature_C, log10_t_reduced, log10_E
     polynomial: ShiftFit
     wlf: ShiftFit | None  # None if the WLF fit was impossible (reason in diagnostics)
-    selected: str  # "polynomial", "wlf" or "arrhenius"
+    selected: str  # a key of ``fits``
     diagnostics: dict = field(default_factory=dict)
     arrhenius: ShiftFit | None = None
     selected_fit: str = "polynomial"  # the configured rule
+    other_laws: dict = field(default_factory=dict)  # the laws across T_g (shift.candidates)
 
     @property
     def fits(self) -> dict:
-        return {"polynomial": self.polynomial, "wlf": self.wlf, "arrhenius": self.arrhenius}
+        named = {"polynomial": self.polynomial, "wlf": self.wlf, "arrhenius": self.arrhenius}
+        return {**named, **self.other_laws}
 
     @property
     def shift_function(self) -> ShiftFunction:
@@ -331,7 +334,7 @@ def shift_segments(
         "how": _reference_note(curves[ref], T_ref, on_grid=on_grid, offset=est.offset, n=T.size),
     }
     diagnostics = _diagnostics(
-        curves, est, reference, _fits_record(laws, problems, choice, selected_fit)
+        curves, est, reference, fits_record(laws, problems, choice, selected_fit)
     )
     return ShiftResult(
         T_ref,
@@ -344,17 +347,8 @@ def shift_segments(
         diagnostics,
         arrhenius=laws["arrhenius"],
         selected_fit=selected_fit,
+        other_laws={k: v for k, v in laws.items() if k not in ("polynomial", "wlf", "arrhenius")},
     )
-
-
-def _fits_record(laws: dict, problems: dict, choice: str, selected_fit: str) -> dict:
-    """The ``fits`` block of the shift diagnostics: every law's summary and the choice."""
-    return {
-        **{name: None if fit is None else fit.summary() for name, fit in laws.items()},
-        **{f"{name}_problem": why for name, why in problems.items()},
-        "selected": choice,
-        "selection_rule": selected_fit,
-    }
 
 
 def _start_shifts(start, curves, source: str) -> dict | None:
