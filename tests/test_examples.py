@@ -104,7 +104,10 @@ def test_material_without_paper_claims(tmp_path):
     fit = json.loads((workdir / "results/mastercurve/shift_fit.json").read_text())
     assert fit["selected"] == "arrhenius"
     assert fit["arrhenius"]["Ea"] == pytest.approx(250e3, rel=0.01)  # measured 0.005 %
-    assert set(fit["selection"]["candidates"]) == {"polynomial", "wlf", "arrhenius"}
+    # every law is a candidate; the table reproduces the factors and is never "best"
+    assert set(fit["selection"]["candidates"]) == {
+        "polynomial", "wlf", "arrhenius", "piecewise", "table"
+    }  # fmt: skip
     sweep = json.loads((workdir / "results/dma_sweep/metrics.json").read_text())
     assert 40.0 <= sweep["T_min"] < sweep["T_max"] <= 130.0  # the measured range, not 40-172
     report = (workdir / "reports/report.html").read_text()
