@@ -20,10 +20,7 @@ from pathlib import Path
 import yaml
 
 from smpvisco.analysis.claims.recovery import recovery_metrics
-from smpvisco.identification import spectrum as sp
-from smpvisco.identification.dataset import load_dataset
-from smpvisco.identification.prony import equilibrium_modulus, prony_from_config
-from smpvisco.identification.shift.time_domain import shift_segments
+from smpvisco.identification import steps
 from smpvisco.mechanics.material import ViscoelasticMaterial
 from smpvisco.mechanics.protocols import protocols_from_config
 from smpvisco.mechanics.uniaxial import StepControl, run_protocol
@@ -35,32 +32,27 @@ def main(case: str = "tme_120") -> dict:
     config = yaml.safe_load((ROOT / "config.yaml").read_text())
     dataset = config["dataset"]
 
+    # The workflow's own step functions (smpvisco.identification.steps), without files:
+    # each rule's script is read -> step -> write around the same call.
     # 1. raw segment CSVs -> validated, trimmed, log-resampled segments (long table)
-    segments, _ = load_dataset(
-        ROOT / dataset["path"], dataset["format"], {**dataset, **config["ingest"]}
-    )
+    ingested = steps.ingest(ROOT / dataset["path"], dataset, config["ingest"])
+    segments = ingested.frame
     print(f"ingest: {segments['segment'].nunique()} segments, {len(segments)} points")
 
     # 2. automatic time-temperature shifting -> shift factors, shift function, master curve
-    shifted = shift_segments(segments, **config["mastercurve"])
-    master = shifted.master_curve
-    log10_t, log10_E = master["log10_t_reduced"].to_numpy(), master["log10_E"].to_numpy()
-    shift = shifted.shift_function  # the one config selects (eq. 10 cubic by default)
-    print(f"shift: {shifted.selected}, log10 a(40 degC) = {float(shift.log10a(40.0)):.2f}")
+    shifted = steps.shift(segments, dataset["format"], config["mastercurve"])
+    selected = shifted.shift_fit["selected"]  # the law config selects (eq. 10 cubic by default)
+    print(f"shift: {selected}, log10 a(40 degC) = {float(shifted.shift_function.log10a(40.0)):.2f}")
 
     # 3. 7th-order log-log fit and the Schwarzl-Staverman spectrum (eqs. 4-6)
-    spec = config["spectrum"]
-    poly = sp.fit_log_polynomial(log10_t, log10_E, spec["polynomial_order"])
-    E_eq = equilibrium_modulus(config["prony"]["E_eq_rule"], log10_E, poly)
-    continuous = sp.schwarzl_staverman_spectrum(
-        poly, E_eq, spec["grid_points_per_decade"], spec["ss_method"]
-    )
-    print(f"spectrum: H from {continuous.H.min():.3g} to {continuous.H.max():.4g} MPa")
+    spec = steps.spectrum(shifted.master_curve, config["spectrum"], config["prony"]["E_eq_rule"])
+    H = spec.table.loc[spec.table["route"].str.startswith("ss_"), "H_MPa"]
+    print(f"spectrum: H from {H.min():.3g} to {H.max():.4g} MPa")
 
-    # 4. staircase discretisation (eqs. 7-9): the material card every simulation reads
-    T_ref = config["mastercurve"]["T_ref"]
-    fit = prony_from_config(log10_t, log10_E, shift, T_ref, config["prony"], spec, poly=poly)
-    card = fit.series.to_dict()
+    # 4. staircase discretisation (eqs. 7-9): the material card every simulation reads; the
+    #    card carries its reference temperature and shift function
+    series = steps.card(shifted, spec.poly, config, compare=False).series
+    card = series.to_dict()
     print(
         f"card: N = {len(card['tau'])}, G_eq = {card['G_eq']:.4f} MPa, "
         f"kappa = {card['kappa']:.1f} MPa"
@@ -69,8 +61,8 @@ def main(case: str = "tme_120") -> dict:
     # 5. one strip protocol of config.yaml on that card (finite-strain model, eqs. 1-2)
     protocol = protocols_from_config(config["protocols"])[case]
     control = StepControl.from_dict(config["recovery"].get("step_control"))
-    material = ViscoelasticMaterial.from_prony(card)
-    result = run_protocol(material, fit.series.shift, protocol, control)
+    material = ViscoelasticMaterial.from_prony(series)
+    result = run_protocol(material, series.shift, protocol, control)
     m = config["recovery"]["metrics"]
     metrics = recovery_metrics(
         result.frame,

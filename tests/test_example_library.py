@@ -15,6 +15,7 @@ def test_example_runs_from_raw_segments_to_a_strip_simulation(capsys):
     printed = capsys.readouterr().out
     for stage in ("ingest:", "shift:", "spectrum:", "card:", "tme_120:"):
         assert stage in printed
+    assert "nan" not in printed.lower()  # every printed figure is a number
     card, metrics = out["card"], out["metrics"]
     # the staircase telescopes: E_eq + sum E_i = E_glassy to round-off
     assert card["E_eq"] + np.sum(card["E"]) == pytest.approx(card["E_glassy"], rel=1e-12)
