@@ -24,12 +24,13 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import yaml  # noqa: E402
 
 from smpvisco.identification import dma, spectrum  # noqa: E402
-from smpvisco.identification.by_format import ingest_by_format, shift_by_format
 from smpvisco.identification.card_choice import card_from_config  # noqa: E402
 from smpvisco.identification.dataset import load_dataset  # noqa: E402
 from smpvisco.identification.dma import temperature_range
+from smpvisco.identification.formats.by_format import ingest_by_format
 from smpvisco.identification.formats.temperature_sweep import read_temperature_sweep  # noqa: E402
 from smpvisco.identification.prony import equilibrium_modulus  # noqa: E402
+from smpvisco.identification.shift.by_format import shift_by_format
 from smpvisco.identification.shift.function import ShiftFunction  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

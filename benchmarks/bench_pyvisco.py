@@ -90,7 +90,7 @@ def _table(name, runs):
 def _factors(cfg, pyvisco_factors):
     from bench_identification import _ingest
 
-    from smpvisco.identification.by_format import shift_by_format
+    from smpvisco.identification.shift.by_format import shift_by_format
 
     frame = _ingest(cfg)
     ours = shift_by_format(frame, "frequency", cfg["mastercurve"])["factors"]

@@ -20,7 +20,10 @@ from pathlib import Path
 import yaml
 
 from smpvisco.analysis.claims.recovery import recovery_metrics
-from smpvisco.identification import steps
+from smpvisco.identification.steps.card import card as card_step
+from smpvisco.identification.steps.ingest import ingest as ingest_step
+from smpvisco.identification.steps.shift import shift as shift_step
+from smpvisco.identification.steps.spectrum import spectrum as spectrum_step
 from smpvisco.mechanics.material import ViscoelasticMaterial
 from smpvisco.mechanics.protocols import protocols_from_config
 from smpvisco.mechanics.uniaxial import StepControl, run_protocol
@@ -35,23 +38,23 @@ def main(case: str = "tme_120") -> dict:
     # The workflow's own step functions (smpvisco.identification.steps), without files:
     # each rule's script is read -> step -> write around the same call.
     # 1. raw segment CSVs -> validated, trimmed, log-resampled segments (long table)
-    ingested = steps.ingest(ROOT / dataset["path"], dataset, config["ingest"])
+    ingested = ingest_step(ROOT / dataset["path"], dataset, config["ingest"])
     segments = ingested.frame
     print(f"ingest: {segments['segment'].nunique()} segments, {len(segments)} points")
 
     # 2. automatic time-temperature shifting -> shift factors, shift function, master curve
-    shifted = steps.shift(segments, dataset["format"], config["mastercurve"])
+    shifted = shift_step(segments, dataset["format"], config["mastercurve"])
     selected = shifted.shift_fit["selected"]  # the law config selects (eq. 10 cubic by default)
     print(f"shift: {selected}, log10 a(40 degC) = {float(shifted.shift_function.log10a(40.0)):.2f}")
 
     # 3. 7th-order log-log fit and the Schwarzl-Staverman spectrum (eqs. 4-6)
-    spec = steps.spectrum(shifted.master_curve, config["spectrum"], config["prony"]["E_eq_rule"])
+    spec = spectrum_step(shifted.master_curve, config["spectrum"], config["prony"]["E_eq_rule"])
     H = spec.table.loc[spec.table["route"].str.startswith("ss_"), "H_MPa"]
     print(f"spectrum: H from {H.min():.3g} to {H.max():.4g} MPa")
 
     # 4. staircase discretisation (eqs. 7-9): the material card every simulation reads; the
     #    card carries its reference temperature and shift function
-    series = steps.card(shifted, spec.poly, config, compare=False).series
+    series = card_step(shifted, spec.poly, config, compare=False).series
     card = series.to_dict()
     print(
         f"card: N = {len(card['tau'])}, G_eq = {card['G_eq']:.4f} MPa, "

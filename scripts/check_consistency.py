@@ -7,7 +7,7 @@ import pandas as pd
 from smpvisco.core.io import atomic_write_json
 from smpvisco.core.provenance import pipeline_step
 from smpvisco.identification.consistency import consistency_checks
-from smpvisco.identification.shift.frequency import sweep_noise
+from smpvisco.identification.sweep_noise import sweep_noise
 from smpvisco.reporting.consistency_plots import (
     kramers_kronig_figure,
     not_applicable_figure,

@@ -3,11 +3,11 @@
 import pandas as pd
 
 from smpvisco.core.provenance import pipeline_step
-from smpvisco.identification import steps
+from smpvisco.identification.steps.spectrum import spectrum as spectrum_step
 
 with pipeline_step(snakemake) as log:
     master = pd.read_csv(snakemake.input.master_curve)
-    result = steps.spectrum(
+    result = spectrum_step(
         master,
         snakemake.params.spectrum,
         snakemake.params.E_eq_rule,

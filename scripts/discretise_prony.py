@@ -2,13 +2,14 @@
 or least squares) with both routes' RMS against N, and the FE exports."""
 
 from smpvisco.core.provenance import pipeline_step
-from smpvisco.identification import steps
 from smpvisco.identification.card_exports.write import context_from_run, write_cards
+from smpvisco.identification.steps.card import card as card_step
+from smpvisco.identification.steps.results import ShiftedData, read_polynomial
 
 with pipeline_step(snakemake) as log:
-    shifted = steps.ShiftedData.read(snakemake.input)
-    poly = steps.read_polynomial(snakemake.input.fit)
-    choice = steps.card(
+    shifted = ShiftedData.read(snakemake.input)
+    poly = read_polynomial(snakemake.input.fit)
+    choice = card_step(
         shifted,
         poly,
         {

@@ -1,10 +1,10 @@
 """Snakemake adapter: raw DMA relaxation files -> validated, trimmed, resampled segments."""
 
 from smpvisco.core.provenance import pipeline_step
-from smpvisco.identification import steps
+from smpvisco.identification.steps.ingest import ingest as ingest_step
 
 with pipeline_step(snakemake) as log:
-    ingested = steps.ingest(snakemake.input.raw, snakemake.params.dataset, snakemake.params.ingest)
+    ingested = ingest_step(snakemake.input.raw, snakemake.params.dataset, snakemake.params.ingest)
     for warning in ingested.report["warnings"]:
         log.warning("%s", warning)
     frame = ingested.frame

@@ -2,10 +2,10 @@
 results/segments/segments.csv holds for these formats, with the ingest report."""
 
 from smpvisco.core.provenance import pipeline_step
-from smpvisco.identification import steps
+from smpvisco.identification.steps.ingest import ingest as ingest_step
 
 with pipeline_step(snakemake) as log:
-    ingested = steps.ingest(snakemake.input.raw, snakemake.params.dataset, snakemake.params.ingest)
+    ingested = ingest_step(snakemake.input.raw, snakemake.params.dataset, snakemake.params.ingest)
     report = ingested.report
     log.info(
         "%s input: %d curves, %d points",

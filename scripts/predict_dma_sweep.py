@@ -3,15 +3,15 @@
 import pandas as pd
 
 from smpvisco.core.provenance import pipeline_step
-from smpvisco.identification import steps
 from smpvisco.identification.formats.temperature_sweep import read_temperature_sweep
 from smpvisco.identification.prony import PronySeries
+from smpvisco.identification.steps.sweep import sweep as sweep_step
 
 with pipeline_step(snakemake) as log:
     series = PronySeries.load_json(snakemake.input.prony)
     factors = pd.read_csv(snakemake.input.shift_factors)
     measured = snakemake.input.measured
-    result = steps.sweep(
+    result = sweep_step(
         series,
         factors["temperature_C"],
         snakemake.params.dma,

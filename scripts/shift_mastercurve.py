@@ -4,10 +4,10 @@ factors, shift-function fits, master curve."""
 import pandas as pd
 
 from smpvisco.core.provenance import pipeline_step
-from smpvisco.identification import steps
+from smpvisco.identification.steps.shift import shift as shift_step
 
 with pipeline_step(snakemake) as log:
-    shifted = steps.shift(
+    shifted = shift_step(
         pd.read_csv(snakemake.input.segments),
         snakemake.params.dataset_format,
         snakemake.params.mastercurve,

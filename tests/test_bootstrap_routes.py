@@ -20,9 +20,9 @@ from smpvisco.analysis.uncertainty import (
     replicate_predictions,
     replicate_runs,
 )
-from smpvisco.identification.by_format import ingest_by_format
 from smpvisco.identification.chain import identify
 from smpvisco.identification.curve_noise import curve_noise, local_cubic_residuals
+from smpvisco.identification.formats.by_format import ingest_by_format
 from smpvisco.identification.prony import PronySeries
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -1072,7 +1072,7 @@ def _read(config) -> dict:
     """What a run checks before its first job, and the data it ingests."""
     from smpvisco.analysis.checks.inputs import validate_run_inputs
     from smpvisco.core.config_rules import check_config
-    from smpvisco.identification.by_format import ingest_by_format
+    from smpvisco.identification.formats.by_format import ingest_by_format
     from smpvisco.identification.formats.shift_factors import read_shift_factors
 
     check_config(config)  # the paths, before the files are listed as inputs.smk lists them

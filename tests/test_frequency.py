@@ -13,12 +13,13 @@ import pytest
 
 from smpvisco.core.errors import InputError
 from smpvisco.identification import card_choice
-from smpvisco.identification.by_format import ingest_by_format, shift_by_format
+from smpvisco.identification.formats.by_format import ingest_by_format
 from smpvisco.identification.formats.domain import check_frequency
 from smpvisco.identification.formats.master_curve import read_master_curve
 from smpvisco.identification.formats.role_table import find_column, numeric, read_table
 from smpvisco.identification.formats.sweeps import read_frequency_sweeps
 from smpvisco.identification.frequency_prony import fit_frequency_prony
+from smpvisco.identification.shift.by_format import shift_by_format
 from smpvisco.identification.shift.function import ShiftFunction
 from smpvisco.synthetic import truth_file, truth_response, virtual
 

@@ -13,9 +13,20 @@ import pandas as pd
 import pytest
 import yaml
 
-from smpvisco.identification import steps
 from smpvisco.identification.card_choice import CardChoice
 from smpvisco.identification.chain import identify
+from smpvisco.identification.steps.card import card as card_step
+from smpvisco.identification.steps.ingest import ingest as ingest_step
+from smpvisco.identification.steps.results import (
+    Ingested,
+    ShiftedData,
+    SpectrumResult,
+    SweepResult,
+    read_polynomial,
+)
+from smpvisco.identification.steps.shift import shift as shift_step
+from smpvisco.identification.steps.spectrum import spectrum as spectrum_step
+from smpvisco.identification.steps.sweep import sweep as sweep_step
 from smpvisco.mechanics.material import ViscoelasticMaterial
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -38,11 +49,9 @@ def config():
 @pytest.fixture(scope="module")
 def shipped(config, tmp_path_factory):
     """The ingest and shift steps of the shipped segments, and the spectrum step."""
-    ingested = steps.ingest(SEGMENTS, config["dataset"], config["ingest"])
-    shifted = steps.shift(ingested.frame, "segments", config["mastercurve"])
-    spectrum = steps.spectrum(
-        shifted.master_curve, config["spectrum"], config["prony"]["E_eq_rule"]
-    )
+    ingested = ingest_step(SEGMENTS, config["dataset"], config["ingest"])
+    shifted = shift_step(ingested.frame, "segments", config["mastercurve"])
+    spectrum = spectrum_step(shifted.master_curve, config["spectrum"], config["prony"]["E_eq_rule"])
     return ingested, shifted, spectrum
 
 
@@ -65,7 +74,7 @@ def test_ingest_result_round_trips(shipped, tmp_path):
     ingested = shipped[0]
     paths = _paths(tmp_path, ("segments", "report", "metrics"))
     ingested.write(paths)
-    again = steps.Ingested.read(paths)
+    again = Ingested.read(paths)
     _frames_equal(again.frame, ingested.frame)
     assert again.metrics == ingested.metrics
     _rewrites_the_same_files(ingested, paths, tmp_path / "again")
@@ -76,7 +85,7 @@ def test_shift_result_round_trips_with_its_T_ref(shipped, config, tmp_path):
     shifted = shipped[1]
     paths = _paths(tmp_path, SHIFT_OUT)
     shifted.write(paths)
-    again = steps.ShiftedData.read(paths)
+    again = ShiftedData.read(paths)
     _frames_equal(again.factors, shifted.factors)
     _frames_equal(again.master_curve, shifted.master_curve)
     assert again.master_frequency is None and shifted.master_frequency is None
@@ -91,17 +100,17 @@ def test_spectrum_result_round_trips(shipped, tmp_path):
     spectrum = shipped[2]
     paths = _paths(tmp_path, ("spectrum", "fit", "metrics"))
     spectrum.write(paths)
-    again = steps.SpectrumResult.read(paths)
+    again = SpectrumResult.read(paths)
     assert again.poly.to_dict() == spectrum.poly.to_dict()
     assert again.metrics.keys() == spectrum.metrics.keys()
     _frames_equal(again.table, spectrum.table)
     _rewrites_the_same_files(spectrum, paths, tmp_path / "again")
-    assert steps.read_polynomial(paths["fit"]).to_dict() == spectrum.poly.to_dict()
+    assert read_polynomial(paths["fit"]).to_dict() == spectrum.poly.to_dict()
 
 
 def test_card_and_sweep_results_round_trip(shipped, config, tmp_path):
     _, shifted, spectrum = shipped
-    choice = steps.card(shifted, spectrum.poly, config)
+    choice = card_step(shifted, spectrum.poly, config)
     paths = _paths(tmp_path, CARD_OUT)
     choice.write(paths)
     again = CardChoice.read(paths)
@@ -109,10 +118,10 @@ def test_card_and_sweep_results_round_trip(shipped, config, tmp_path):
     assert again.metrics.keys() == choice.metrics.keys()
     _frames_equal(again.rms_curve, choice.rms_curve)
     _rewrites_the_same_files(choice, paths, tmp_path / "again")
-    result = steps.sweep(choice.series, shifted.factors["temperature_C"], config["dma"])
+    result = sweep_step(choice.series, shifted.factors["temperature_C"], config["dma"])
     sweep_paths = _paths(tmp_path, ("sweep", "metrics"), ".sweep")
     result.write(sweep_paths)
-    back = steps.SweepResult.read(sweep_paths)
+    back = SweepResult.read(sweep_paths)
     _frames_equal(back.frame, result.frame)
     assert back.metrics.keys() == result.metrics.keys()
     _rewrites_the_same_files(result, sweep_paths, tmp_path / "again_sweep")
@@ -120,14 +129,12 @@ def test_card_and_sweep_results_round_trip(shipped, config, tmp_path):
 
 def _through_files(frame, dataset_format, config, folder: Path) -> CardChoice:
     """The scripts' route: shift -> files -> spectrum -> files -> card with both routes."""
-    steps.shift(frame, dataset_format, config["mastercurve"]).write(_paths(folder, SHIFT_OUT))
-    shifted = steps.ShiftedData.read(_paths(folder, SHIFT_OUT))
-    spectrum = steps.spectrum(
-        shifted.master_curve, config["spectrum"], config["prony"]["E_eq_rule"]
-    )
+    shift_step(frame, dataset_format, config["mastercurve"]).write(_paths(folder, SHIFT_OUT))
+    shifted = ShiftedData.read(_paths(folder, SHIFT_OUT))
+    spectrum = spectrum_step(shifted.master_curve, config["spectrum"], config["prony"]["E_eq_rule"])
     spectrum.write(_paths(folder, ("spectrum", "fit", "metrics"), ".spectrum"))
-    poly = steps.read_polynomial(folder / "fit.spectrum")
-    return steps.card(shifted, poly, config)
+    poly = read_polynomial(folder / "fit.spectrum")
+    return card_step(shifted, poly, config)
 
 
 @pytest.mark.parametrize("least_squares", [False, True], ids=["staircase", "least_squares"])
@@ -163,7 +170,7 @@ def test_scripts_route_and_identify_give_the_same_card_on_sweeps(config, tmp_pat
         "mastercurve": {"T_ref": 160.0, "selected_fit": "best"},
         "prony_least_squares": {**config["prony_least_squares"], "card": True},
     }
-    frame = steps.ingest(SWEEPS, config["dataset"], {}).frame
+    frame = ingest_step(SWEEPS, config["dataset"], {}).frame
     written = _through_files(frame, "frequency", config, tmp_path)
     memory = identify(frame, config, dataset_format="frequency")
     assert memory.master_frequency is not None and len(memory.master_frequency)
@@ -172,7 +179,7 @@ def test_scripts_route_and_identify_give_the_same_card_on_sweeps(config, tmp_pat
 
 
 def test_material_from_the_card_object_is_the_material_from_its_file(shipped, config):
-    series = steps.card(shipped[1], shipped[2].poly, config, compare=False).series
+    series = card_step(shipped[1], shipped[2].poly, config, compare=False).series
     a = ViscoelasticMaterial.from_prony(series)
     b = ViscoelasticMaterial.from_prony(series.to_dict())
     assert a.G_eq == b.G_eq and a.kappa == b.kappa

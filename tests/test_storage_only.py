@@ -9,8 +9,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from smpvisco.identification.by_format import shift_by_format
 from smpvisco.identification.formats.sweeps import read_frequency_sweeps
+from smpvisco.identification.shift.by_format import shift_by_format
 from smpvisco.synthetic import virtual
 
 ROOT = Path(__file__).resolve().parents[1]

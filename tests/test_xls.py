@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from smpvisco.core.errors import InputError
-from smpvisco.identification.by_format import ingest_by_format, shift_by_format
+from smpvisco.identification.formats.by_format import ingest_by_format
 from smpvisco.identification.formats.role_table import read_table
+from smpvisco.identification.shift.by_format import shift_by_format
 
 xlwt = pytest.importorskip("xlwt")
 

@@ -6,10 +6,10 @@ workflow's rules run one by one with an artifact after each (``shift_mastercurve
 (``smpvisco.analysis.uncertainty``), the coverage study and library users get the same
 chain without files, so a replicate is identified exactly as the data are:
 
-* :func:`~smpvisco.identification.steps.shift` by the dataset's format;
-* :func:`~smpvisco.identification.steps.spectrum`: the log-log polynomial of the master
+* :func:`~smpvisco.identification.steps.shift.shift` by the dataset's format;
+* :func:`~smpvisco.identification.steps.spectrum.spectrum`: the log-log polynomial of the master
   curve (the spectra the card does not need are not computed);
-* :func:`~smpvisco.identification.steps.card` of the configured route
+* :func:`~smpvisco.identification.steps.card.card` of the configured route
   (``prony_least_squares.card``) without the other route's comparison and RMS(N), which
   do not change the card.
 """
@@ -22,15 +22,14 @@ import numpy as np
 import pandas as pd
 
 from smpvisco.identification import spectrum as sp
-from smpvisco.identification import steps
 from smpvisco.identification.card_choice import CardChoice
+from smpvisco.identification.formats.domain import TIME_DOMAIN_FORMATS
 from smpvisco.identification.prony import PronySeries
-from smpvisco.identification.steps import (
-    TIME_DOMAIN_FORMATS,
-    ShiftedData,
-    least_squares_card_of_route,
-    least_squares_route,
-)
+from smpvisco.identification.steps.card import card as card_step
+from smpvisco.identification.steps.card import least_squares_card_of_route, least_squares_route
+from smpvisco.identification.steps.results import ShiftedData
+from smpvisco.identification.steps.shift import shift as shift_step
+from smpvisco.identification.steps.spectrum import spectrum as spectrum_step
 
 __all__ = [
     "TIME_DOMAIN_FORMATS",
@@ -48,7 +47,7 @@ __all__ = [
 class Identification:
     """What one pass of the chain gives: the shift result, the polynomial and the card.
 
-    ``shift`` is the shift step's :class:`~smpvisco.identification.steps.ShiftedData`,
+    ``shift`` is the shift step's :class:`~smpvisco.identification.steps.results.ShiftedData`,
     ``poly`` the spectrum step's polynomial, ``choice`` the card step's result.
     """
 
@@ -76,9 +75,9 @@ class Identification:
 
 
 def shift_data(frame, config: dict, *, dataset_format="segments", shift_factors=None, source):
-    """:func:`steps.shift <smpvisco.identification.steps.shift>` with the workflow config
+    """:func:`~smpvisco.identification.steps.shift.shift` with the workflow config
     (section ``mastercurve``)."""
-    return steps.shift(
+    return shift_step(
         frame, dataset_format, config["mastercurve"], shift_factors=shift_factors, source=source
     )
 
@@ -116,10 +115,10 @@ def identify(
     shifted = shift_data(
         segments, config, dataset_format=dataset_format, shift_factors=shift_factors, source=source
     )
-    poly = steps.spectrum(
+    poly = spectrum_step(
         shifted.master_curve, config["spectrum"], spectra=False, source=source
     ).poly
-    choice = steps.card(shifted, poly, config, compare=False, source=source)
+    choice = card_step(shifted, poly, config, compare=False, source=source)
     return Identification(shifted, poly, choice)
 
 

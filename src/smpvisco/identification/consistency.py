@@ -6,7 +6,7 @@
   (:mod:`smpvisco.identification.kramers_kronig`), the van Gurp-Palmen mismatch of
   neighbouring isotherms, each isotherm's distance from the model-free master curve and the
   adjacent-isotherm mismatch (:mod:`smpvisco.identification.superposition`), each sweep
-  judged against its own noise (:func:`smpvisco.identification.shift.frequency.sweep_noise`'s
+  judged against its own noise (:func:`smpvisco.identification.sweep_noise.sweep_noise`'s
   definition, passed in);
 - relaxation segments (``master_curve``): the distance of each segment from the master curve.
 

@@ -12,8 +12,8 @@ from pathlib import Path
 
 from smpvisco.core.config_rules import check_config
 from smpvisco.core.provenance import sha256_file
-from smpvisco.identification.by_format import ingest_by_format
 from smpvisco.identification.dataset import check_reference_temperature, load_dataset
+from smpvisco.identification.formats.by_format import ingest_by_format
 from smpvisco.identification.formats.shift_factors import read_shift_factors
 from smpvisco.identification.formats.temperature_sweep import read_temperature_sweep
 from smpvisco.synthetic.truth_file import load_truth

@@ -24,7 +24,7 @@ shift function (:meth:`ReplicateModel.at_data_temperatures`). Residual resamplin
 used: its residuals would come from a global model (shift + Prony) whose misfit is not
 noise and would be counted twice.
 
-Frequency sweeps. ``smpvisco.identification.shift.frequency.sweep_noise`` estimates, per sweep
+Frequency sweeps. ``smpvisco.identification.sweep_noise.sweep_noise`` estimates, per sweep
 and channel, sigma of log10 E' and log10 E'' from the residual of the smooth polynomial the
 shift weights its pairs with. A replicate is log10 E'* = log10 E' + sigma' z',
 log10 E''* = log10 E'' + sigma'' z'', with z', z'' independent from point to point but
@@ -186,7 +186,7 @@ def sweep_noise_per_point(frame: pd.DataFrame, ingest_report: dict) -> tuple:
     frame : DataFrame
         The ingested sweeps (``segment``, ...).
     ingest_report : dict
-        With ``noise`` (``smpvisco.identification.shift.frequency.sweep_noise``).
+        With ``noise`` (``smpvisco.identification.sweep_noise.sweep_noise``).
 
     Returns
     -------

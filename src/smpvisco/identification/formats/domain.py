@@ -12,8 +12,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pandas as pd
 
 from smpvisco.core.errors import InputError
+
+# the formats read as relaxation segments (smpvisco.identification.dataset)
+TIME_DOMAIN_FORMATS = ("segments", "long")
 
 
 def _decade_grid(x) -> bool:
@@ -97,3 +101,8 @@ def check_frequency(source, omega, storage_MPa, label="") -> None:
             "column read as frequency); use dataset.format: segments, long or master_curve",
             where="column 'frequency'",
         )
+
+
+def frequency_frame(frame: pd.DataFrame) -> bool:
+    """True when an ingested frame holds frequency-domain data (``omega_rad_s`` column)."""
+    return "omega_rad_s" in frame.columns

@@ -3,7 +3,7 @@
 The table (CSV or spreadsheet, :mod:`smpvisco.identification.formats.role_table`) holds one
 curve at T_ref: ``time`` and ``modulus`` (relaxation), or ``frequency`` with ``storage``
 and ``loss`` (or ``complex`` and ``tan_delta``). Shifting is skipped; the rest of the chain
-runs on it (:mod:`smpvisco.identification.by_format`).
+runs on it (:mod:`smpvisco.identification.shift.by_format`).
 """
 
 from __future__ import annotations

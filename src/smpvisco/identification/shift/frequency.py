@@ -34,6 +34,11 @@ from smpvisco.identification.shift.given import fit_given_factors
 from smpvisco.identification.shift.laws import SELECTIONS, fit_metrics
 from smpvisco.identification.shift.pairs import chain_sums, fit_sigma, rereference, solve_on_overlap
 from smpvisco.identification.shift.sweep_scan import scan_shift
+from smpvisco.identification.sweep_noise import (
+    measured_channels,
+    polynomial_noise,
+    smooth_polynomial,
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -47,66 +52,6 @@ class _Sweep:
     splines: tuple
     bases: tuple
     slopes: tuple  # derivative of each channel's smooth polynomial: weights W
-
-
-def _smooth(x, y):
-    return np.polynomial.Polynomial.fit(x, y, min(5, x.size - 2))
-
-
-def _noise(x, y) -> float:
-    fit = _smooth(x, y)
-    return math.sqrt(float(np.sum((y - fit(x)) ** 2)) / max(x.size - fit.degree() - 1, 1))
-
-
-def sweep_noise(frame: pd.DataFrame) -> dict:
-    """Per-sweep, per-channel noise of log10 E' and log10 E'' (the shift's own estimate).
-
-    sigma of each channel is the residual standard deviation about the smooth polynomial
-    in log10(1/omega) that the shift uses (degree <= 5, :func:`shift_sweeps`); the
-    correlation of the two channels' residuals at the same points is pooled over all
-    sweeps (E' and E'' come from one amplitude ratio and one phase angle, so their errors
-    need not be independent).
-
-    Parameters
-    ----------
-    frame : pandas.DataFrame
-        ``segment, omega_rad_s, storage_MPa, loss_MPa``.
-
-    Returns
-    -------
-    dict
-        ``sweeps``: per sweep ``segment``, ``noise_log10_storage``, ``noise_log10_loss``;
-        ``correlation``: the pooled residual correlation of the two channels.
-    """
-    sweeps, residuals = [], []
-    both = len(measured_channels(frame)) == 2
-    for label, g in frame.groupby("segment", sort=False):
-        x = -np.log10(g["omega_rad_s"].to_numpy(float))
-        y = [np.log10(g[c].to_numpy(float)) for c in ("storage_MPa", "loss_MPa")]
-        if not both:  # E' alone: no loss noise, no correlation
-            sweeps.append(
-                {
-                    "segment": str(label),
-                    "noise_log10_storage": _noise(x, y[0]),
-                    "noise_log10_loss": float("nan"),
-                }
-            )
-            continue
-        fits = [_smooth(x, channel) for channel in y]
-        r = [channel - fit(x) for channel, fit in zip(y, fits, strict=True)]
-        residuals.append(np.vstack(r))
-        sweeps.append(
-            {
-                "segment": str(label),
-                "noise_log10_storage": _noise(x, y[0]),
-                "noise_log10_loss": _noise(x, y[1]),
-            }
-        )
-    if not both:
-        return {"sweeps": sweeps, "correlation": 0.0}
-    r = np.hstack(residuals)
-    scale = math.sqrt(float(r[0] @ r[0]) * float(r[1] @ r[1]))
-    return {"sweeps": sweeps, "correlation": float(r[0] @ r[1]) / scale if scale > 0 else 0.0}
 
 
 def _sweeps(frame: pd.DataFrame, source) -> list[_Sweep]:
@@ -127,14 +72,14 @@ def _sweeps(frame: pd.DataFrame, source) -> list[_Sweep]:
             "(one curve at T_ref is a master curve: dataset.format: master_curve)",
         )
     raw.sort(key=lambda r: r[1])
-    sig = np.array([[_noise(x, yc) for yc in y] for _, _, x, y in raw])
+    sig = np.array([[polynomial_noise(x, yc) for yc in y] for _, _, x, y in raw])
     floor = 0.1 * np.median(sig, axis=0)
     sig = np.maximum(sig, np.maximum(floor, 1e-12))
     sweeps, offset = [], 0
     for (label, T, x, y), s in zip(raw, sig, strict=True):
         splines = tuple(CubicSpline(x, yc) for yc in y)
         bases = (CubicSpline(x, np.eye(x.size)),) * len(y)
-        slopes = tuple(_smooth(x, yc).deriv() for yc in y)
+        slopes = tuple(smooth_polynomial(x, yc).deriv() for yc in y)
         sweeps.append(_Sweep(label, T, x, y, s, offset, splines, bases, slopes))
         offset += len(y) * x.size
     return sweeps
@@ -315,20 +260,6 @@ def _source(channels) -> str:
     if len(channels) == 2:
         return "frequency sweeps, E' and E'' shifted jointly"
     return f"frequency sweeps, shifted on {channels[0].removesuffix('_MPa')} alone"
-
-
-def measured_channels(frame: pd.DataFrame) -> tuple[str, ...]:
-    """The modulus columns that were measured (``loss_MPa`` all NaN: E' alone)."""
-    channels = tuple(
-        c for c in ("storage_MPa", "loss_MPa") if c in frame and frame[c].notna().all()
-    )
-    if not channels:
-        raise InputError(
-            "frequency sweeps",
-            "neither E' nor E'' was measured (|E*| alone is read but cannot be shifted: "
-            "give E', alone or with E'' or tan delta)",
-        )
-    return channels
 
 
 def _channel_columns(y, channels) -> dict:
