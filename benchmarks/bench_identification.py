@@ -29,8 +29,8 @@ from smpvisco.identification.card_choice import card_from_config  # noqa: E402
 from smpvisco.identification.dataset import load_dataset  # noqa: E402
 from smpvisco.identification.dma import temperature_range
 from smpvisco.identification.formats.temperature_sweep import read_temperature_sweep  # noqa: E402
-from smpvisco.identification.prony import equilibrium_modulus  # noqa: E402
 from smpvisco.identification.shift.function import ShiftFunction  # noqa: E402
+from smpvisco.identification.staircase import equilibrium_modulus  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -32,11 +32,13 @@ from smpvisco.identification.by_format import shift_by_format  # noqa: E402
 from smpvisco.identification.card_choice import card_from_config  # noqa: E402
 from smpvisco.identification.kramers_kronig import kramers_kronig_check  # noqa: E402
 from smpvisco.identification.n_choice import (  # noqa: E402
+    AutoTerms,
     choose_n_on_measurements,
+    choose_n_terms,
+    n_range,
     roughness,
     tikhonov_spectrum,
 )
-from smpvisco.identification.prony_fit import AutoTerms, choose_n_terms, n_range  # noqa: E402
 from smpvisco.identification.shift.function import ShiftFunction  # noqa: E402
 from smpvisco.identification.superposition import (  # noqa: E402
     adjacent_mismatch,

@@ -22,8 +22,8 @@ import yaml
 from smpvisco.analysis.claims.recovery import recovery_metrics
 from smpvisco.identification import spectrum as sp
 from smpvisco.identification.dataset import load_dataset
-from smpvisco.identification.prony import equilibrium_modulus, prony_from_config
 from smpvisco.identification.shift.time_domain import shift_segments
+from smpvisco.identification.staircase import equilibrium_modulus, prony_from_config
 from smpvisco.mechanics.material import ViscoelasticMaterial
 from smpvisco.mechanics.protocols import protocols_from_config
 from smpvisco.mechanics.uniaxial import StepControl, run_protocol

@@ -10,7 +10,7 @@ from smpvisco.analysis.studies.n_study import StaircaseInputs, StudyRuns, n_stud
 from smpvisco.core.io import atomic_write_csv, atomic_write_json
 from smpvisco.core.labels import VIRTUAL_LABEL
 from smpvisco.core.provenance import add_timings, pipeline_step
-from smpvisco.identification.prony import read_identification
+from smpvisco.identification.staircase import read_identification
 from smpvisco.mechanics.protocols import protocols_from_config
 from smpvisco.mechanics.uniaxial import StepControl
 

@@ -18,7 +18,7 @@ prony:
   # polynomial cannot follow its sharp transition between two plateaus, h turns negative and
   # the staircase is refused ("3 negative Prony moduli ... total 176 MPa exceeds 0.05 of
   # E_neq"; tests/test_workflow.py runs that too). The route for such a master curve is
-  # documented with `spectrum_route` (smpvisco.identification.prony.build_series: the NNLS
+  # documented with `spectrum_route` (smpvisco.identification.staircase.build_series: the NNLS
   # route has no such limit); the number of terms stays the default.
   spectrum_route: nnls
   nu_rubbery: 0.49            # the specimen's Poisson's ratios (material data, like the

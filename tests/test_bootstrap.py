@@ -327,9 +327,9 @@ def test_least_squares_card_is_the_model_form_reference_for_T10_at_155(shipped):
     noise or shift, which this curve does not have); the least-squares card within 0.1 degC
     (5x its measured error, far below the staircase's); the refined card between them."""
     from smpvisco.analysis.uncertainty.strip_bands import strip_predictions
-    from smpvisco.identification.prony import prony_from_config
     from smpvisco.identification.shift.function import ShiftFunction
     from smpvisco.identification.spectrum import fit_log_polynomial
+    from smpvisco.identification.staircase import prony_from_config
     from smpvisco.mechanics.protocols import protocols_from_config
 
     config, _, _, base, _ = shipped

@@ -238,6 +238,7 @@ def test_chain_on_the_virtual_nafion_truth_curve():
 
     from smpvisco.identification import prony as pr
     from smpvisco.identification import spectrum as sp
+    from smpvisco.identification import staircase as st
 
     path = Path(__file__).resolve().parents[1] / "data" / "reference" / "virtual_nafion.yaml"
     if not path.exists():
@@ -256,7 +257,7 @@ def test_chain_on_the_virtual_nafion_truth_curve():
     log10_t = np.linspace(-21.0, 6.0, 541)
     log10_E = np.log10(E_inf + np.exp(-(10.0**log10_t)[:, None] / 10.0**s) @ h10)
 
-    fit = pr.prony_from_master_curve(
+    fit = st.prony_from_master_curve(
         log10_t,
         log10_E,
         shift,

@@ -73,7 +73,7 @@ def test_lcurve_rule_gives_a_smooth_card_too():
 
 
 def test_relaxation_route_stops_at_the_noise_too():
-    from smpvisco.identification.prony_fit import AutoTerms, choose_n_terms
+    from smpvisco.identification.n_choice import AutoTerms, choose_n_terms
     from smpvisco.identification.superposition import scatter_noise
 
     lt = np.linspace(-3.0, 3.0, 200)

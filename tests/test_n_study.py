@@ -7,8 +7,8 @@ import pytest
 
 from smpvisco.analysis.claims.recovery import recovery_metrics
 from smpvisco.analysis.studies.n_study import StaircaseInputs, StudyRuns, n_study
-from smpvisco.identification.prony import prony_from_config
 from smpvisco.identification.shift.function import ShiftFunction
+from smpvisco.identification.staircase import prony_from_config
 from smpvisco.mechanics.material import ViscoelasticMaterial
 from smpvisco.mechanics.protocols import build_protocol
 from smpvisco.mechanics.uniaxial import StepControl, run_protocol

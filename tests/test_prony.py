@@ -1,5 +1,5 @@
-"""Tests of smpvisco.identification.prony: eqs. 8-9, the material card, exports, against
-independent forms."""
+"""Tests of the paper's staircase (smpvisco.identification.staircase, eqs. 8-9), its negative-
+modulus rule (negative_moduli) and the material card (prony), against independent forms."""
 
 from __future__ import annotations
 
@@ -10,8 +10,10 @@ import pytest
 from scipy.special import gamma, ndtr
 
 from smpvisco.core.errors import InputError
+from smpvisco.identification import negative_moduli as neg
 from smpvisco.identification import prony as pr
 from smpvisco.identification import spectrum as sp
+from smpvisco.identification import staircase as st
 from smpvisco.identification.shift.function import ShiftFunction
 
 LN10 = np.log(10.0)
@@ -64,28 +66,28 @@ def _series(tau=(1e3, 1e0, 1e-3), E=(5.0, 20.0, 100.0), nu_r=0.5, nu_g=0.35, shi
 
 
 def test_relaxation_times_are_log_uniform_from_tau_max_down_to_tau_min():
-    tau = pr.relaxation_times(5e5, 5e-22, 28)
+    tau = st.relaxation_times(5e5, 5e-22, 28)
     assert tau[0] == 5e5 and tau[-1] == pytest.approx(5e-22, rel=1e-12)
     ratios = tau[1:] / tau[:-1]
     np.testing.assert_allclose(ratios, (5e-22 / 5e5) ** (1 / 27), rtol=1e-12)
     with pytest.raises(ValueError):
-        pr.relaxation_times(1.0, 2.0, 5)
+        st.relaxation_times(1.0, 2.0, 5)
     with pytest.raises(ValueError):
-        pr.relaxation_times(2.0, 1.0, 1)
+        st.relaxation_times(2.0, 1.0, 1)
 
 
 def test_tau_bounds_follow_t_equals_two_tau_with_a_margin():
-    assert pr.tau_bounds(-21.0, 6.0) == pytest.approx((5e5, 5e-22))
-    assert pr.tau_bounds(-21.0, 6.0, margin_decades=1.0) == pytest.approx((5e6, 5e-23))
+    assert st.tau_bounds(-21.0, 6.0) == pytest.approx((5e5, 5e-22))
+    assert st.tau_bounds(-21.0, 6.0, margin_decades=1.0) == pytest.approx((5e6, 5e-23))
 
 
 def test_staircase_sums_to_E_neq_and_E_glassy_and_telescopes():
     rng = np.random.default_rng(7)
-    tau = pr.relaxation_times(1e4, 1e-10, 15)
+    tau = st.relaxation_times(1e4, 1e-10, 15)
     E_eq, E_glassy = 0.4, 700.0
     # any H rising towards short tau from E_eq (values need not reach E_glassy)
     H = E_eq + np.cumsum(rng.uniform(0.0, 40.0, tau.size))
-    E = pr.staircase_moduli(H, tau, E_eq, E_glassy - E_eq)
+    E = st.staircase_moduli(H, tau, E_eq, E_glassy - E_eq)
     assert E.sum() == pytest.approx(E_glassy - E_eq, rel=1e-14)
     assert E_eq + E.sum() == pytest.approx(E_glassy, rel=1e-14)
     assert E[0] == pytest.approx(0.5 * (H[0] + H[1]) - E_eq)
@@ -94,28 +96,28 @@ def test_staircase_sums_to_E_neq_and_E_glassy_and_telescopes():
     assert E[-1] == pytest.approx(E_glassy - 0.5 * (H[-2] + H[-1]), rel=1e-12)
     # callable and array forms agree
     np.testing.assert_array_equal(
-        pr.staircase_moduli(
+        st.staircase_moduli(
             lambda t: np.interp(-np.log(t), -np.log(tau), H), tau, E_eq, E_glassy - E_eq
         ),
         E,
     )
     with pytest.raises(ValueError, match="descending"):
-        pr.staircase_moduli(H, tau[::-1], E_eq, 1.0)
+        st.staircase_moduli(H, tau[::-1], E_eq, 1.0)
 
 
 def test_interior_staircase_of_a_uniform_spectrum_is_h_times_the_log_spacing():
     # h per ln tau constant => H linear in ln tau => E_i = h * (ln tau_{i-1} - ln tau_{i+1})/2
-    tau = pr.relaxation_times(1e2, 1e-8, 11)
+    tau = st.relaxation_times(1e2, 1e-8, 11)
     h = 3.0
     H = 1.0 + h * (np.log(1e2) - np.log(tau))
-    E = pr.staircase_moduli(H, tau, 1.0, 500.0)
+    E = st.staircase_moduli(H, tau, 1.0, 500.0)
     np.testing.assert_allclose(E[1:-1], h * LN10, rtol=1e-12)
 
 
 def test_prony_series_of_a_known_smooth_spectrum_reproduces_E_of_t():
     spec = LogNormalH(A=1000.0, mu=-5.0, sigma=3.5, E_eq=1.0)  # Nafion-like alpha width
-    tau = pr.relaxation_times(5e4, 5e-16, 21)  # one term per decade, span t = 1e-15..1e5
-    series, negatives = pr.build_series(
+    tau = st.relaxation_times(5e4, 5e-16, 21)  # one term per decade, span t = 1e-15..1e5
+    series, negatives = st.build_series(
         spec, SHIFT, 160.0, tau, E_eq=1.0, E_glassy=1001.0, nu_r=0.5, nu_g=0.35
     )
     assert negatives == []
@@ -157,10 +159,10 @@ def test_relaxation_modulus_obeys_time_temperature_superposition_and_broadcasts(
 
 
 def test_negative_moduli_are_merged_keeping_the_sum_or_refused():
-    tau = pr.relaxation_times(1e3, 1e-3, 7)
+    tau = st.relaxation_times(1e3, 1e-3, 7)
     E = np.array([2.0, 5.0, -0.5, 30.0, 40.0, 50.0, -1.0])
     E_neq = E.sum()
-    tau_m, E_m, records = pr.resolve_negative_moduli(tau, E, E_neq, "merge", tolerance=0.05)
+    tau_m, E_m, records = neg.resolve_negative_moduli(tau, E, E_neq, "merge", tolerance=0.05)
     assert np.all(E_m >= 0) and E_m.size == 5
     assert E_m.sum() == pytest.approx(E_neq, rel=1e-14)
     assert [r.i for r in records] == [3, 7]
@@ -168,10 +170,10 @@ def test_negative_moduli_are_merged_keeping_the_sum_or_refused():
     assert records[1].merged_into_tau == tau[5]
     np.testing.assert_array_equal(tau_m, tau[[0, 1, 3, 4, 5]])
     with pytest.raises(InputError, match="exceeds 0.001 of E_neq"):
-        pr.resolve_negative_moduli(tau, E, E_neq, "merge", tolerance=1e-3)
+        neg.resolve_negative_moduli(tau, E, E_neq, "merge", tolerance=1e-3)
     with pytest.raises(InputError, match=r"i=3 \(tau=10 s, E=-0.5 MPa\)"):
-        pr.resolve_negative_moduli(tau, E, E_neq, "raise")
-    tau_k, E_k, rec_k = pr.resolve_negative_moduli(tau, E, E_neq, "keep")
+        neg.resolve_negative_moduli(tau, E, E_neq, "raise")
+    tau_k, E_k, rec_k = neg.resolve_negative_moduli(tau, E, E_neq, "keep")
     np.testing.assert_array_equal(E_k, E)
     assert [r.merged_into_tau for r in rec_k] == [None, None]
 
@@ -188,19 +190,19 @@ def _master_curve():
 def test_modulus_rules_and_poisson_conversions():
     spec, log10_t, log10_E = _master_curve()
     poly = sp.fit_log_polynomial(log10_t, log10_E, 7)
-    assert pr.equilibrium_modulus("min_measured", log10_E) == pytest.approx(10 ** log10_E[-1])
-    assert pr.equilibrium_modulus("polynomial_at_tmax", log10_E, poly) == pytest.approx(
+    assert st.equilibrium_modulus("min_measured", log10_E) == pytest.approx(10 ** log10_E[-1])
+    assert st.equilibrium_modulus("polynomial_at_tmax", log10_E, poly) == pytest.approx(
         10 ** poly.value(5.0)
     )
-    assert pr.glassy_modulus("max_measured", log10_E) == pytest.approx(10 ** log10_E[0])
-    assert pr.glassy_modulus("polynomial_at_tmin", log10_E, poly) == pytest.approx(
+    assert st.glassy_modulus("max_measured", log10_E) == pytest.approx(10 ** log10_E[0])
+    assert st.glassy_modulus("polynomial_at_tmin", log10_E, poly) == pytest.approx(
         10 ** poly.value(-18.0)
     )
     with pytest.raises(ValueError, match="unknown E_eq rule"):
-        pr.equilibrium_modulus("median", log10_E)
+        st.equilibrium_modulus("median", log10_E)
     # the curve stops short of the glassy plateau, so the measured maximum is below what the
     # spectrum implies (E_N < 0 by 9 MPa with max_measured): use the polynomial rule
-    fit = pr.prony_from_master_curve(
+    fit = st.prony_from_master_curve(
         log10_t,
         log10_E,
         SHIFT,
@@ -223,13 +225,13 @@ def test_modulus_rules_and_poisson_conversions():
     assert m["n_terms"] == 24 and m["n_negative_moduli"] == 0
     # with the paper's max_measured rule the last term comes out negative (1.4 % of E_neq):
     # merged by default, keeping the sum; refused on request
-    merged = pr.prony_from_master_curve(log10_t, log10_E, SHIFT, 160.0, n_terms=24)
+    merged = st.prony_from_master_curve(log10_t, log10_E, SHIFT, 160.0, n_terms=24)
     assert [r.i for r in merged.negative_moduli] == [24]
     assert merged.series.E.size == 23 and np.all(merged.series.E > 0)
     assert merged.series.E.sum() == pytest.approx(merged.series.E_neq, rel=1e-12)
     assert merged.metrics(log10_t, log10_E)["negative_moduli_total"] < 0
     with pytest.raises(InputError, match="negative Prony moduli i=24"):
-        pr.prony_from_master_curve(log10_t, log10_E, SHIFT, 160.0, n_terms=24, on_negative="raise")
+        st.prony_from_master_curve(log10_t, log10_E, SHIFT, 160.0, n_terms=24, on_negative="raise")
     assert m["prony_rms_log10E"] < 0.02  # known smooth spectrum, about 1 term per decade
 
 

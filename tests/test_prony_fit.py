@@ -1,4 +1,4 @@
-"""Tests of smpvisco.identification.prony_fit: the least-squares Prony route against exact
+"""Tests of the least-squares Prony route (prony_fit, least_squares_grid, n_choice) against exact
 series, an independent optimiser, and the staircase on the shipped virtual specimens."""
 
 from __future__ import annotations
@@ -10,8 +10,11 @@ import pytest
 from scipy.optimize import least_squares
 
 from smpvisco.core.errors import InputError
+from smpvisco.identification import least_squares_grid as lsg
+from smpvisco.identification import n_choice as nc
 from smpvisco.identification import prony as pr
 from smpvisco.identification import prony_fit as pf
+from smpvisco.identification import staircase as st
 from smpvisco.identification.shift.function import ShiftFunction
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -25,9 +28,9 @@ def _curve(tau, E, E_eq, log10_t):
 
 def test_exact_series_on_the_grid_is_recovered():
     log10_t = np.linspace(-3.0, 5.0, 161)
-    tau = pf._grid(log10_t, 9, 0.0)
+    tau = lsg.prony_grid(log10_t, 9, 0.0)
     E = np.array([2.0, 0.0, 5.0, 11.0, 30.0, 0.0, 70.0, 150.0, 40.0])
-    fit = pf.fit_on_grid(log10_t, _curve(tau, E, 0.5, log10_t), tau)
+    fit = lsg.fit_on_grid(log10_t, _curve(tau, E, 0.5, log10_t), tau)
     # exact data on the grid: the NNLS Gauss-Newton reaches the zero residual (round-off)
     assert fit.rms_log10E < 1e-10
     np.testing.assert_allclose(fit.E, E, atol=1e-7 * E.max())
@@ -41,8 +44,8 @@ def test_grid_fit_is_the_log_space_optimum():
     true_tau = 10.0 ** np.array([3.3, 1.7, 0.4, -1.2])
     data = _curve(true_tau, [3.0, 10.0, 40.0, 100.0], 1.0, log10_t)
     data += rng.normal(0.0, 0.003, data.size)
-    tau = pf._grid(log10_t, 7, 0.0)
-    fit = pf.fit_on_grid(log10_t, data, tau)
+    tau = lsg.prony_grid(log10_t, 7, 0.0)
+    fit = lsg.fit_on_grid(log10_t, data, tau)
     t = 10.0**log10_t
     A = np.column_stack([np.ones_like(t), np.exp(-t[:, None] / tau[None, :])])
 
@@ -60,8 +63,8 @@ def test_refined_times_recover_an_off_grid_series():
     log10_t = np.linspace(-2.0, 4.0, 121)
     true_tau = 10.0 ** np.array([3.3, 1.7, 0.4, -1.2])
     data = _curve(true_tau, [3.0, 10.0, 40.0, 100.0], 1.0, log10_t)
-    grid = pf.fit_on_grid(log10_t, data, pf._grid(log10_t, 5, 0.0))
-    refined = pf.refine_times(log10_t, data, grid)
+    grid = lsg.fit_on_grid(log10_t, data, lsg.prony_grid(log10_t, 5, 0.0))
+    refined = lsg.refine_times(log10_t, data, grid)
     assert grid.rms_log10E > 1e-3  # the grid cannot represent the off-grid times
     # exact data: the freed times reach the data (optimiser tolerance, 1e-6 decades)
     assert refined.rms_log10E < 1e-6
@@ -72,8 +75,8 @@ def test_auto_takes_the_smallest_n_that_meets_the_target():
     log10_t = np.linspace(-3.0, 5.0, 161)
     spectrum_tau = 10.0 ** np.linspace(-3.5, 4.5, 60)
     data = _curve(spectrum_tau, np.full(60, 2.0), 0.5, log10_t)  # a broad smooth spectrum
-    auto = pf.AutoTerms(target_rms_log10E=0.002)
-    n, curve = pf.choose_n_terms(log10_t, data, auto)
+    auto = nc.AutoTerms(target_rms_log10E=0.002)
+    n, curve = nc.choose_n_terms(log10_t, data, auto)
     rms = dict(curve)
     assert rms[n] <= 0.002 and rms[n - 1] > 0.002
     fit = pf.least_squares_prony(log10_t, data, SHIFT, 20.0, n_terms="auto", auto=auto)
@@ -95,7 +98,7 @@ def test_card_is_consistent_and_bad_input_refused():
     with pytest.raises(InputError, match="n_terms"):
         pf.least_squares_prony(log10_t, data, SHIFT, 20.0, n_terms=1)
     with pytest.raises(InputError, match="criterion"):
-        pf.AutoTerms.from_mapping({"criterion": "aicc"})
+        nc.AutoTerms.from_mapping({"criterion": "aicc"})
     rising = -data  # a modulus that rises with time: no positive equilibrium modulus fits it
     with pytest.raises(InputError, match="equilibrium"):
         pf.least_squares_prony(log10_t, rising + 3.0, SHIFT, 20.0, n_terms=5)
@@ -129,11 +132,11 @@ def test_least_squares_beats_the_staircase_on_the_shipped_specimens(shipped_mast
     shift = res.shift_function
 
     def staircase(n):
-        return pr.prony_from_master_curve(
+        return st.prony_from_master_curve(
             log10_t, log10_E, shift, T_ref, n_terms=n, **STAIRCASE[name]
         ).series
 
-    table = pf.rms_versus_n(log10_t, log10_E, pf.n_range(log10_t), staircase=staircase)
+    table = nc.rms_versus_n(log10_t, log10_E, nc.n_range(log10_t), staircase=staircase)
     both = table.dropna()
     # same tau grid, and the staircase's moduli are a feasible point of the NNLS problem:
     # the least-squares optimum can never be worse (1e-9: round-off)

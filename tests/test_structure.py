@@ -156,8 +156,6 @@ MAX_LINES = 500
 # Modules over MAX_LINES still to be split or to say why they are one idea (the card code,
 # the mechanics kernel and material, the FE stepper).
 KNOWN_LONG = {
-    "identification/prony.py",
-    "identification/prony_fit.py",
     "mechanics/kernel.py",
     "mechanics/material.py",
     "fe/stepping.py",

@@ -1,6 +1,6 @@
 """The material card of the configured route, with both routes' numbers and RMS(N).
 
-:func:`card_from_config` runs the paper's staircase (:mod:`smpvisco.identification.prony`)
+:func:`card_from_config` runs the paper's staircase (:mod:`smpvisco.identification.staircase`)
 and the least-squares route (:mod:`smpvisco.identification.prony_fit`; for frequency inputs
 the card fitted to the shifted sweeps, :mod:`smpvisco.identification.frequency_card`) and
 returns the card of ``prony_least_squares.card`` with the other route's numbers beside it.
@@ -17,14 +17,10 @@ import pandas as pd
 from smpvisco.core.errors import InputError
 from smpvisco.core.io import atomic_write_csv, atomic_write_json
 from smpvisco.identification.frequency_card import frequency_card
-from smpvisco.identification.prony import PronySeries, prony_from_config
-from smpvisco.identification.prony_fit import (
-    AutoTerms,
-    LeastSquaresProny,
-    least_squares_from_config,
-    n_range,
-    rms_versus_n,
-)
+from smpvisco.identification.n_choice import AutoTerms, n_range, rms_versus_n
+from smpvisco.identification.prony import PronySeries
+from smpvisco.identification.prony_fit import LeastSquaresProny, least_squares_from_config
+from smpvisco.identification.staircase import prony_from_config
 
 
 @dataclass(frozen=True, eq=False)

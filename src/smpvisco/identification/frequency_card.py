@@ -15,15 +15,16 @@ import numpy as np
 from smpvisco.core.errors import InputError
 from smpvisco.identification.frequency_prony import FrequencyFit, fit_frequency_prony
 from smpvisco.identification.kramers_kronig import best_E_eq, log_nnls, prony_design
-from smpvisco.identification.n_choice import DISCREPANCY_FACTOR, roughness, select_on_noise
-from smpvisco.identification.prony_fit import (
+from smpvisco.identification.least_squares_grid import prony_grid
+from smpvisco.identification.n_choice import (
+    DISCREPANCY_FACTOR,
     AutoTerms,
-    LeastSquaresProny,
-    _grid,
-    _plateau,
-    material_card,
     n_range,
+    plateau_index,
+    roughness,
+    select_on_noise,
 )
+from smpvisco.identification.prony_fit import LeastSquaresProny, material_card
 from smpvisco.identification.superposition import noise_level
 
 FIT_TARGETS = ("both", "storage", "loss")
@@ -104,7 +105,7 @@ def frequency_card(
     curve, fits, bic = [], [], []
     m = len(channels) * len(master_frequency)
     for n in candidates:
-        fit = _channel_fit(master_frequency, _grid(log10_t, n, margin_decades), fit_to)
+        fit = _channel_fit(master_frequency, prony_grid(log10_t, n, margin_decades), fit_to)
         rms = _fitted_rms(fit, fit_to)
         curve.append((n, rms))
         fits.append(fit)
@@ -117,7 +118,7 @@ def frequency_card(
     elif n_terms == "auto" and auto.criterion == "discrepancy":
         k = select_on_noise(curve, noise, "discrepancy", m)[0]
     elif n_terms == "auto" and curve[-1][1] > auto.target_rms_log10E:
-        k = _plateau(curve)
+        k = plateau_index(curve)
     fit = fits[k]
     series = material_card(fit, shift=s.shift, T_ref=s.T_ref, nu_rubbery=s.nu_r, nu_glassy=s.nu_g)
     reached = bool(curve[k][1] <= DISCREPANCY_FACTOR * noise)

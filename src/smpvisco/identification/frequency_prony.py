@@ -3,7 +3,7 @@
 E'(omega) = E_eq + sum E_i x_i^2/(1 + x_i^2), E'' = sum E_i x_i/(1 + x_i^2),
 x_i = omega tau_i: non-negative moduli fitted to log10 E' and log10 E'' jointly on a
 fixed log-uniform tau grid, by the same Gauss-Newton NNLS steps as
-:mod:`smpvisco.identification.prony_fit`. The time-domain master curve the rest of the
+:mod:`smpvisco.identification.least_squares_grid`. The time-domain master curve the rest of the
 chain reads (spectrum, staircase, figures) is E(t) of a dense such fit (``dense_per_decade``
 terms per decade) on t = 1/omega over the span of the shifted data
 (:func:`time_domain_master`).

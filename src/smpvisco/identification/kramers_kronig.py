@@ -11,8 +11,8 @@ whether the two measured moduli can belong to one linear viscoelastic material:
   fixed by E'' only up to the constant E'(0)), so E_eq >= 0 is the one value chosen to
   match log10 E' best, and the E' implied is compared with the measured one.
 
-Both fits are the log-space Gauss-Newton NNLS steps of
-:mod:`smpvisco.identification.prony_fit` (:func:`log_nnls`), on a log-uniform tau grid of
+Both fits are the log-space Gauss-Newton NNLS steps (:func:`log_nnls`, as in
+:mod:`smpvisco.identification.least_squares_grid`), on a log-uniform tau grid of
 ``per_decade`` terms per decade over the reduced frequencies' span (tau from 1/(2 omega_max)
 to 2/omega_min, widened by ``margin_decades``). The prediction is weakest at the window's
 edges, where relaxation outside the window enters; ``interior`` RMS leaves out

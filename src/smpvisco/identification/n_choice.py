@@ -13,6 +13,16 @@ reached: more terms no longer improve the fit to the measurements (5 % of an RMS
 decade is 0.0025 decade, 0.6 % in modulus, invisible on any figure of the fit). The
 criterion ``bic`` (n ln(RSS/n) + (N + 1) ln n on the same points) is offered beside it.
 
+N on the master curve (:func:`choose_n_terms`, config ``prony_least_squares.auto``): the
+least-squares fit on the tau grid (:mod:`smpvisco.identification.least_squares_grid`) is
+repeated for N = ``n_min`` .. ceil(``max_per_decade`` x data span in decades) and N is the
+smallest whose RMS log10 E is at most ``target_rms_log10E`` (criterion ``target``; where no N
+reaches it, the plateau rule above), the one with the smallest BIC (criterion ``bic``; the
+master-curve points of overlapping segments are correlated, so BIC tends to larger N than
+needed), or the discrepancy rule at the scatter of the master curve's points (criterion
+``discrepancy``). The whole curve RMS(N) is returned for the report (:func:`rms_versus_n`
+tabulates it beside the staircase's).
+
 Smooth spectrum. :func:`tikhonov_spectrum` fits G_i >= 0 on a dense tau grid (the same
 log-space Gauss-Newton NNLS steps, with the rows lambda D2 appended, D2 the second
 difference along the grid: a smooth spectrum in tau), lambda chosen by generalised
@@ -32,9 +42,18 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import pandas as pd
 from scipy.optimize import nnls
 
+from smpvisco.core.errors import InputError
 from smpvisco.identification.kramers_kronig import log_nnls, prony_design, tau_grid
+from smpvisco.identification.least_squares_grid import (
+    checked_master_curve,
+    fit_on_grid,
+    prony_grid,
+)
+from smpvisco.identification.prony import fit_error
+from smpvisco.identification.superposition import scatter_noise
 
 DISCREPANCY_FACTOR = 1.1  # Morozov's tau > 1: the fit need not go below the noise
 PLATEAU_FRACTION = 0.05  # "no longer improves": within 5 % of the best RMS reached
@@ -154,6 +173,142 @@ def select_on_noise(curve, noise_log10, criterion, m) -> tuple[int, bool]:
     else:
         k = int(np.argmax(rms <= (1.0 + PLATEAU_FRACTION) * rms.min()))
     return k, bool(reached[k])
+
+
+# --------------------------------------------------------------------------- N on the master curve
+
+
+AUTO_CRITERIA = ("target", "bic", "discrepancy")
+
+
+@dataclass(frozen=True)
+class AutoTerms:
+    """How N is chosen when ``n_terms: auto`` (config ``prony.auto``)."""
+
+    criterion: str = "target"
+    target_rms_log10E: float = 0.004
+    n_min: int = 2
+    max_per_decade: float = 2.0
+
+    @classmethod
+    def from_mapping(cls, d) -> AutoTerms:
+        auto = cls(**(d or {}))
+        if auto.criterion not in AUTO_CRITERIA:
+            raise InputError(
+                "prony options", f"unknown criterion {auto.criterion!r}", "auto.criterion"
+            )
+        if not (auto.target_rms_log10E > 0 and auto.n_min >= 1 and auto.max_per_decade > 0):
+            raise InputError(
+                "prony options",
+                "need target_rms_log10E > 0, n_min >= 1 and max_per_decade > 0",
+                "auto",
+            )
+        return auto
+
+
+def n_range(log10_t, max_per_decade=2.0, n_min=2) -> range:
+    """N = n_min .. ceil(max_per_decade x span of the master curve in decades).
+
+    Parameters
+    ----------
+    log10_t : array_like
+        Reduced times of the master curve.
+    max_per_decade : float
+        Largest number of terms per decade.
+    n_min : int
+        Smallest N.
+
+    Returns
+    -------
+    range
+    """
+    span = float(np.ptp(np.asarray(log10_t, dtype=float)))
+    return range(max(n_min, 2), max(n_min + 1, math.ceil(max_per_decade * span)) + 1)
+
+
+def choose_n_terms(
+    log10_t, log10_E, auto: AutoTerms, margin_decades=0.0, source="master curve", E_eq=None
+):
+    """N by ``auto.criterion`` and the RMS(N) curve (fixed-grid fits for every N tried).
+
+    Parameters
+    ----------
+    log10_t, log10_E : array_like
+        The master curve.
+    auto : AutoTerms
+        Criterion, target and the range of N.
+    margin_decades : float
+        Widening of the tau span (as the staircase's ``margin_decades``).
+    source : str
+        Names the input in error messages.
+    E_eq : float, optional
+        Fixed equilibrium modulus (None: fitted).
+
+    Returns
+    -------
+    (int, list of (int, float))
+        The chosen N and ``[(N, rms_log10E), ...]``.
+    """
+    log10_t, log10_E = checked_master_curve(log10_t, log10_E, source)
+    curve, bic = [], []
+    for n in n_range(log10_t, auto.max_per_decade, auto.n_min):
+        fit = fit_on_grid(log10_t, log10_E, prony_grid(log10_t, n, margin_decades), source, E_eq)
+        curve.append((n, fit.rms_log10E))
+        m = log10_E.size
+        bic.append(m * math.log(max(fit.rms_log10E**2, 1e-300)) + (n + 1) * math.log(m))
+        if auto.criterion == "target" and fit.rms_log10E <= auto.target_rms_log10E:
+            return n, curve
+    if auto.criterion == "bic":
+        return curve[int(np.argmin(bic))][0], curve
+    if auto.criterion == "discrepancy":
+        noise = scatter_noise(log10_t, log10_E)
+        return curve[select_on_noise(curve, noise, "discrepancy", log10_E.size)[0]][0], curve
+    return curve[plateau_index(curve)][0], curve
+
+
+def plateau_index(curve) -> int:
+    """Index of the smallest N within PLATEAU_FRACTION of the lowest RMS: where a
+    target is out of reach, more terms that no longer improve the fit are not taken."""
+    rms = np.array([r for _, r in curve])
+    return int(np.argmax(rms <= (1.0 + PLATEAU_FRACTION) * rms.min()))
+
+
+def rms_versus_n(log10_t, log10_E, n_values, staircase=None, margin_decades=0.0, E_eq=None):
+    """RMS log10 E of the fixed-grid least-squares fit (and of the staircase) for each N.
+
+    Parameters
+    ----------
+    log10_t, log10_E : array_like
+        The master curve.
+    n_values : iterable of int
+        Numbers of terms (>= 2).
+    staircase : callable, optional
+        ``staircase(n) -> PronySeries`` (the paper's route); NaN where it is refused.
+    margin_decades : float
+        Widening of the tau span, as for the fits.
+    E_eq : float, optional
+        Fixed equilibrium modulus of the least-squares fits (None: fitted).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``n_terms, rms_log10E_least_squares, rms_log10E_staircase``.
+    """
+    log10_t, log10_E = checked_master_curve(log10_t, log10_E, "master curve")
+    rows = []
+    for n in n_values:
+        grid = prony_grid(log10_t, int(n), margin_decades)
+        fit = fit_on_grid(log10_t, log10_E, grid, E_eq=E_eq)
+        stair = float("nan")
+        if staircase is not None:
+            try:
+                stair = fit_error(staircase(int(n)), log10_t, log10_E)["rms_log10E"]
+            except InputError:
+                pass  # the staircase refused this N (negative moduli): no value
+        rows.append((int(n), fit.rms_log10E, stair))
+    return pd.DataFrame(
+        rows, columns=["n_terms", "rms_log10E_least_squares", "rms_log10E_staircase"]
+    )
 
 
 # --------------------------------------------------------------------------- Tikhonov

@@ -46,7 +46,7 @@ Negative h: near the ends of a polynomial fit eq. 5 can return h < 0. Nothing is
 clipped. The values are counted and their tau range and integral are reported
 (``NegativeSpectrum``); H integrates the signed h (so H is the exact integral of the eq.-5
 spectrum and is non-monotone where h < 0). A negative Prony modulus that results is
-then reported or refused by ``smpvisco.identification.prony`` (its ``on_negative`` rule).
+then reported or refused by ``smpvisco.identification.negative_moduli`` (the ``on_negative`` rule).
 
 Route 2, independent: regularised non-negative least squares on the master-curve data
 themselves (no polynomial, no derivatives). On a log-uniform tau grid with trapezoid

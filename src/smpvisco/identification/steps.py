@@ -30,9 +30,10 @@ from smpvisco.identification.by_format import ingest_by_format, shift_by_format
 from smpvisco.identification.card_choice import CardChoice, card_from_config
 from smpvisco.identification.dataset import load_dataset
 from smpvisco.identification.frequency_card import frequency_card
-from smpvisco.identification.prony import PronySeries, equilibrium_modulus, prony_from_config
+from smpvisco.identification.prony import PronySeries
 from smpvisco.identification.prony_fit import least_squares_from_config
 from smpvisco.identification.shift.function import ShiftFunction
+from smpvisco.identification.staircase import equilibrium_modulus, prony_from_config
 
 TIME_DOMAIN_FORMATS = ("segments", "long")
 # master_curve_frequency.csv of a time-domain input: no rows, these columns

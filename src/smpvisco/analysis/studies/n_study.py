@@ -20,8 +20,9 @@ import pandas as pd
 
 from smpvisco.analysis.claims.recovery import recovery_metrics
 from smpvisco.analysis.claims.recovery_claims import run_comparison
-from smpvisco.identification.prony import PronyFit, PronySeries, fit_error, prony_from_config
+from smpvisco.identification.prony import PronySeries, fit_error
 from smpvisco.identification.shift.function import ShiftFunction
+from smpvisco.identification.staircase import PronyFit, prony_from_config
 from smpvisco.mechanics.material import ViscoelasticMaterial
 from smpvisco.mechanics.protocols import Protocol
 from smpvisco.mechanics.uniaxial import StepControl, UniaxialResult, run_protocol

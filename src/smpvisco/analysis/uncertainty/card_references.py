@@ -42,8 +42,9 @@ from smpvisco.identification.chain import (
     least_squares_card_of_route,
     least_squares_route,
 )
-from smpvisco.identification.prony import PronySeries, prony_from_config, read_identification
+from smpvisco.identification.prony import PronySeries
 from smpvisco.identification.prony_fit import least_squares_from_config
+from smpvisco.identification.staircase import prony_from_config, read_identification
 
 
 def refined_card(log10_t, log10_E, shift, poly, config: dict, factor: int):
