@@ -37,7 +37,6 @@ from smpvisco.identification.n_choice import (  # noqa: E402
     choose_n_terms,
     n_range,
     roughness,
-    tikhonov_spectrum,
 )
 from smpvisco.identification.shift.function import ShiftFunction  # noqa: E402
 from smpvisco.identification.superposition import (  # noqa: E402
@@ -46,6 +45,7 @@ from smpvisco.identification.superposition import (  # noqa: E402
     scatter_noise,
     shifted,
 )
+from smpvisco.identification.tikhonov import tikhonov_spectrum  # noqa: E402
 from smpvisco.reporting.consistency_plots import kramers_kronig_figure  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -6,11 +6,8 @@ import numpy as np
 import pytest
 
 from smpvisco.identification.kramers_kronig import prony_design
-from smpvisco.identification.n_choice import (
-    choose_n_on_measurements,
-    roughness,
-    tikhonov_spectrum,
-)
+from smpvisco.identification.n_choice import choose_n_on_measurements, roughness
+from smpvisco.identification.tikhonov import tikhonov_spectrum
 
 TAU = 10.0 ** np.arange(5.0, -5.25, -0.25)
 E_I = 50.0 * np.exp(-0.5 * (np.log10(TAU) / 2.0) ** 2)

@@ -256,6 +256,8 @@ properties:
       refine_tau: {type: boolean, default: true, description: "after the fit on the fixed tau grid, free the relaxation times too (bounded least squares)"}
       E_eq: {type: string, enum: [rule, fitted], default: rule, description: "E_eq of the card: rule (by prony.E_eq_rule, as the staircase) or fitted with the other moduli"}
       fit_to: {type: string, enum: [both, storage, loss], default: both, description: "frequency inputs: the card fitted to E' and E'' jointly or to one alone (the other implied and reported); storage-only data are fitted to E'"}
+      smooth: {type: string, enum: [none, gcv, lcurve], default: none, description: "none: the least-squares card as fitted (sparse: NNLS keeps few terms); gcv or lcurve: a smooth card instead, non-negative moduli on smooth_terms_per_decade terms per decade with a second-difference (Tikhonov) penalty, lambda by generalised cross-validation (gcv, recommended) or the L-curve corner (lcurve); fitted to the same points, refine_tau not applied (smpvisco.identification.tikhonov)"}
+      smooth_terms_per_decade: {type: number, exclusiveMinimum: 0, maximum: 20, default: 5, description: "terms per decade of the smooth card's tau grid (smooth: gcv or lcurve)"}
       auto:
         description: "how N is chosen when n_terms is auto"
         type: object

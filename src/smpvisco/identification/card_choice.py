@@ -4,6 +4,10 @@
 and the least-squares route (:mod:`smpvisco.identification.prony_fit`; for frequency inputs
 the card fitted to the shifted sweeps, :mod:`smpvisco.identification.frequency_card`) and
 returns the card of ``prony_least_squares.card`` with the other route's numbers beside it.
+With ``prony_least_squares.smooth`` (``gcv`` | ``lcurve``) the least-squares card is the
+smooth one of :mod:`smpvisco.identification.tikhonov` (fitted to the same points: the
+master curve, or the shifted sweeps of frequency inputs), the unsmoothed card's RMS and
+roughness beside it in the metrics.
 """
 
 from __future__ import annotations
@@ -17,10 +21,15 @@ import pandas as pd
 from smpvisco.core.errors import InputError
 from smpvisco.core.io import atomic_write_csv, atomic_write_json
 from smpvisco.identification.frequency_card import frequency_card
-from smpvisco.identification.n_choice import AutoTerms, n_range, rms_versus_n
+from smpvisco.identification.n_choice import AutoTerms, n_range, rms_versus_n, roughness
 from smpvisco.identification.prony import PronySeries
 from smpvisco.identification.prony_fit import LeastSquaresProny, least_squares_from_config
 from smpvisco.identification.staircase import prony_from_config
+from smpvisco.identification.tikhonov import smooth_card, tikhonov_relaxation, tikhonov_spectrum
+
+SMOOTH_RULES = ("none", "gcv", "lcurve")
+# what a smooth card keeps of the joint frequency route's metrics: which points it is fitted to
+_FREQUENCY_KEYS = ("fitted_to", "fit_to", "n_terms_noise_log10")
 
 
 @dataclass(frozen=True, eq=False)
@@ -126,8 +135,14 @@ def card_from_config(
         E_eq=lsq.series.E_eq if section.get("E_eq", "rule") == "rule" else None,
     )
     master = (log10_t, log10_E)
-    if master_frequency is not None and len(master_frequency):
+    frequency = master_frequency is not None and len(master_frequency) > 0
+    if frequency:
         lsq, lsq_metrics = _joint_route(lsq, master_frequency, master, curve, section, prony)
+    lsq_metrics["card_roughness_log10"] = roughness(lsq.series.G)
+    if section.get("smooth", "none") != "none":
+        lsq, lsq_metrics = _smooth_route(
+            lsq, lsq_metrics, master, master_frequency if frequency else None, section, prony
+        )
     route = prony.get("spectrum_route", "schwarzl_staverman")
     return _chosen(section["card"], lsq, lsq_metrics, stair, master, curve, spectrum_route=route)
 
@@ -184,3 +199,49 @@ def _joint_route(lsq, master_frequency, master, curve, section, prony):
     metrics["n_terms_reached_noise"] = record["reached_noise"]
     metrics["roughness_log10"] = record["roughness_log10"]
     return lsq, metrics
+
+
+def _smooth_route(lsq, lsq_metrics, master, master_frequency, section, prony):
+    """The least-squares result replaced by the smooth (Tikhonov) card on the same points;
+    the unsmoothed card's RMS on the master curve and roughness stay in the metrics."""
+    rule = section["smooth"]
+    if rule not in SMOOTH_RULES:
+        raise InputError("prony_least_squares", f"unknown smooth rule {rule!r}", "smooth")
+    per_decade = float(section.get("smooth_terms_per_decade", 5.0))
+    s = lsq.series
+    if master_frequency is not None:
+        fit_to = lsq_metrics.get("fit_to", "both")
+        spec = tikhonov_spectrum(
+            master_frequency["log10_omega_reduced"].to_numpy(float),
+            master_frequency["log10_storage"].to_numpy(float),
+            master_frequency["log10_loss"].to_numpy(float),
+            channels=("storage", "loss") if fit_to == "both" else (fit_to,),
+            per_decade=per_decade,
+            rule=rule,
+        )
+    else:
+        spec = tikhonov_relaxation(
+            *master,
+            per_decade=per_decade,
+            rule=rule,
+            margin_decades=float(prony.get("margin_decades", 0.0)),
+            E_eq=s.E_eq if lsq.E_eq_fixed else None,
+        )
+    series = smooth_card(spec, shift=s.shift, T_ref=s.T_ref, nu_rubbery=s.nu_r, nu_glassy=s.nu_g)
+    smooth = LeastSquaresProny(
+        series, int(spec.tau.size), False, lsq.rms_curve, lsq.criterion, lsq.E_eq_fixed
+    )
+    carried = {k: v for k, v in lsq_metrics.items() if k in _FREQUENCY_KEYS}
+    metrics = {**smooth.metrics(*master), **carried}
+    metrics.update(
+        {
+            "card_roughness_log10": roughness(series.G),
+            "smooth": rule,
+            "smooth_lambda": spec.lam,
+            "smooth_rms_log10_fitted": spec.rms_log10,
+            "unsmoothed_n_terms": lsq_metrics["n_terms"],
+            "unsmoothed_rms_log10E": lsq_metrics["prony_rms_log10E"],
+            "unsmoothed_card_roughness_log10": lsq_metrics["card_roughness_log10"],
+        }
+    )
+    return smooth, metrics

@@ -1,4 +1,4 @@
-"""The number of Prony terms chosen on the measured points, and a smooth (Tikhonov) card.
+"""The number of Prony terms: chosen on the measured points at their noise, or on the master curve.
 
 N on the measurements. The card's RMS is measured on the points as measured (the shifted
 E' and E'' of the sweeps, or the shifted segments), not on a curve derived from them. No
@@ -23,13 +23,8 @@ needed), or the discrepancy rule at the scatter of the master curve's points (cr
 ``discrepancy``). The whole curve RMS(N) is returned for the report (:func:`rms_versus_n`
 tabulates it beside the staircase's).
 
-Smooth spectrum. :func:`tikhonov_spectrum` fits G_i >= 0 on a dense tau grid (the same
-log-space Gauss-Newton NNLS steps, with the rows lambda D2 appended, D2 the second
-difference along the grid: a smooth spectrum in tau), lambda chosen by generalised
-cross-validation on the linearised problem at the solution (GCV = n ||r||^2 / (n - df)^2,
-df the trace of the influence matrix on the active terms) or by the corner of the L-curve
-(largest curvature of log ||r|| against log ||D2 G||), as pyReSpect does for the continuous
-spectrum.
+The smooth (Tikhonov) card that a roughness penalty gives instead is
+:mod:`smpvisco.identification.tikhonov`.
 
 Roughness (:func:`roughness`): the RMS second difference of log10 G_i along the grid (terms
 below 1e-3 of the largest floored there), in decades. 0 for a geometric decay; neighbours
@@ -43,10 +38,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from scipy.optimize import nnls
 
 from smpvisco.core.errors import InputError
-from smpvisco.identification.kramers_kronig import log_nnls, prony_design, tau_grid
+from smpvisco.identification.kramers_kronig import log_nnls, prony_design
 from smpvisco.identification.least_squares_grid import (
     checked_master_curve,
     fit_on_grid,
@@ -59,7 +53,6 @@ DISCREPANCY_FACTOR = 1.1  # Morozov's tau > 1: the fit need not go below the noi
 PLATEAU_FRACTION = 0.05  # "no longer improves": within 5 % of the best RMS reached
 ROUGHNESS_FLOOR = 1e-3
 N_CRITERIA = ("discrepancy", "bic")
-LAMBDA_RULES = ("gcv", "lcurve")
 
 
 def roughness(G) -> float:
@@ -71,13 +64,13 @@ def roughness(G) -> float:
     return float(np.sqrt(np.mean(np.diff(logG, 2) ** 2)))
 
 
-def _stacked(log10_omega, channels, tau):
+def stacked_design(log10_omega, channels, tau):
     S, L = prony_design(10.0 ** np.asarray(log10_omega, float), tau)
     blocks = {"storage": S, "loss": L}
     return np.vstack([blocks[c] for c in channels])
 
 
-def _targets(log10_storage, log10_loss, channels):
+def stacked_targets(log10_storage, log10_loss, channels):
     values = {"storage": log10_storage, "loss": log10_loss}
     return np.concatenate([np.asarray(values[c], float) for c in channels])
 
@@ -139,7 +132,7 @@ def choose_n_on_measurements(
     if criterion not in N_CRITERIA:
         raise ValueError(f"unknown criterion {criterion!r} (one of {N_CRITERIA})")
     lw = np.asarray(log10_omega, float)
-    y = _targets(log10_storage, log10_loss, channels)
+    y = stacked_targets(log10_storage, log10_loss, channels)
     span_lo, span_hi = -lw.max(), -lw.min()
     curve, fits = [], []
     for n in n_values:
@@ -148,7 +141,7 @@ def choose_n_on_measurements(
             span_lo - margin_decades - math.log10(2.0),
             int(n),
         )
-        A = _stacked(lw, channels, tau)
+        A = stacked_design(lw, channels, tau)
         if "storage" not in channels:
             A = A[:, 1:]
         x, fitted = log_nnls(A, y)
@@ -309,116 +302,3 @@ def rms_versus_n(log10_t, log10_E, n_values, staircase=None, margin_decades=0.0,
     return pd.DataFrame(
         rows, columns=["n_terms", "rms_log10E_least_squares", "rms_log10E_staircase"]
     )
-
-
-# --------------------------------------------------------------------------- Tikhonov
-
-
-@dataclass(frozen=True, eq=False)
-class SmoothSpectrum:
-    """A Tikhonov-regularised Prony spectrum on a dense tau grid."""
-
-    tau: np.ndarray
-    E: np.ndarray
-    E_eq: float
-    lam: float
-    rule: str
-    rms_log10: float
-    roughness_log10: float
-    scan: tuple  # ((lambda, residual norm, roughness norm, gcv), ...)
-
-
-def _second_difference(n: int) -> np.ndarray:
-    return np.diff(np.eye(n), 2, axis=0)
-
-
-def _solve(Aw, rhs, D, lam):
-    M = np.vstack([Aw, lam * D])
-    b = np.concatenate([rhs, np.zeros(D.shape[0])])
-    x, _ = nnls(M, b, maxiter=50 * M.shape[1])
-    return x
-
-
-def _gcv(Aw, rhs, D, lam, x) -> float:
-    active = x > 0
-    Aa, Da = Aw[:, active], D[:, active]
-    r = Aw @ x - rhs
-    if not np.any(active):
-        return math.inf
-    H = Aa @ np.linalg.solve(Aa.T @ Aa + lam**2 * Da.T @ Da + 1e-14 * np.eye(Aa.shape[1]), Aa.T)
-    n = rhs.size
-    return float(n * (r @ r) / max(n - np.trace(H), 1e-9) ** 2)
-
-
-def _lcurve_corner(rho, eta) -> int:
-    x, y = np.log(np.maximum(rho, 1e-300)), np.log(np.maximum(eta, 1e-300))
-    dx, dy = np.gradient(x), np.gradient(y)
-    ddx, ddy = np.gradient(dx), np.gradient(dy)
-    kappa = (dx * ddy - dy * ddx) / np.maximum((dx * dx + dy * dy) ** 1.5, 1e-300)
-    return int(np.argmax(kappa[1:-1]) + 1) if kappa.size > 2 else 0
-
-
-def tikhonov_spectrum(
-    log10_omega,
-    log10_storage,
-    log10_loss,
-    *,
-    channels=("storage", "loss"),
-    per_decade=5.0,
-    rule="gcv",
-    lambdas=None,
-    outer_steps=8,
-) -> SmoothSpectrum:
-    """Smooth non-negative spectrum with lambda by GCV or L-curve (module docstring).
-
-    The log-space problem is linearised about the unregularised fit (model M: relative
-    residuals, rows divided by M), lambda scanned on that linear problem, then the chosen
-    lambda's problem relinearised about its own solution for ``outer_steps`` Gauss-Newton
-    steps.
-    """
-    if rule not in LAMBDA_RULES:
-        raise ValueError(f"unknown rule {rule!r} (one of {LAMBDA_RULES})")
-    lw = np.asarray(log10_omega, float)
-    y = _targets(log10_storage, log10_loss, channels) * math.log(10.0)
-    tau = tau_grid(lw, per_decade)
-    A = _stacked(lw, channels, tau)
-    has_eq = "storage" in channels
-    if not has_eq:
-        A = A[:, 1:]
-    D = _second_difference(A.shape[1] - (1 if has_eq else 0))
-    if has_eq:  # E_eq is not part of the spectrum's smoothness
-        D = np.column_stack([np.zeros(D.shape[0]), D])
-    x0, fitted = log_nnls(A, y / math.log(10.0))
-    model = 10.0**fitted
-    Aw, rhs = A / model[:, None], 1.0 + y - np.log(model)
-    scale = np.linalg.norm(Aw, 2)
-    lambdas = scale * np.logspace(-6, 0, 31) if lambdas is None else np.asarray(lambdas, float)
-    scan = []
-    for lam in lambdas:
-        x = _solve(Aw, rhs, D, lam)
-        scan.append(
-            (
-                float(lam),
-                float(np.linalg.norm(Aw @ x - rhs)),
-                float(np.linalg.norm(D @ x)),
-                _gcv(Aw, rhs, D, lam, x),
-            )
-        )
-    scan_arr = np.array(scan)
-    k = (
-        int(np.argmin(scan_arr[:, 3]))
-        if rule == "gcv"
-        else _lcurve_corner(scan_arr[:, 1], scan_arr[:, 2])
-    )
-    lam = float(scan_arr[k, 0])
-    x = _solve(Aw, rhs, D, lam)
-    for _ in range(outer_steps):
-        model = np.maximum(A @ x, 1e-300)
-        x_new = _solve(A / model[:, None], 1.0 + y - np.log(model), D, lam)
-        if np.allclose(x_new, x, rtol=1e-8, atol=1e-12 * max(x.max(), 1e-300)):
-            break
-        x = x_new
-    fitted = np.log10(np.maximum(A @ x, 1e-300))
-    rms = float(np.sqrt(np.mean((fitted - y / math.log(10.0)) ** 2)))
-    E_eq, E = (float(x[0]), x[1:]) if has_eq else (0.0, x)
-    return SmoothSpectrum(tau, E, E_eq, lam, rule, rms, roughness(E), tuple(map(tuple, scan)))
