@@ -175,3 +175,28 @@ def test_the_readme_own_data_config_runs_as_shown(tmp_path):
     assert "Claims of the paper" not in report
     sweep = json.loads((workdir / "results/dma_sweep/metrics.json").read_text())
     assert (sweep["T_min"], sweep["T_max"]) == (40.0, 190.0)
+
+
+def test_the_readme_own_data_config_reads_an_instrument_export_to_a_card(tmp_path):
+    """The README's config with only what it tells the user to change, ``path`` (here
+    pyvisco's Netzsch Eplexor export, an .xls with its sheet, header and units row as
+    exported) and ``T_ref`` (inside its temperatures), runs from the file to a card."""
+    config = readme_config()
+    for shipped, own in (
+        ("path: data/raw/virtual_nafion_sweeps", "path: tests/data/pyvisco/freq_Eplexor_raw.xls"),
+        ("T_ref: 120.0", "T_ref: -5.0"),
+    ):
+        assert shipped in config, f"README's config no longer holds {shipped!r}"
+        config = config.replace(shipped, own)
+    workdir = make_workdir(tmp_path / "run", profile=False)
+    (workdir / "my_specimen.yaml").write_text(config)
+    out = subprocess.run(
+        [SNAKEMAKE, "-j1", "results/prony/prony.json", "--configfile", "my_specimen.yaml"],
+        cwd=workdir, capture_output=True, text=True, timeout=1800,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr[-4000:]
+    card = json.loads((workdir / "results/prony/prony.json").read_text())
+    assert card["T_ref"] == -5.0 and len(card["tau"]) >= 2
+    assert min(card["G"]) > 0 and card["G_eq"] > 0  # a Prony card: positive moduli
+    segments = json.loads((workdir / "results/mastercurve/metrics.json").read_text())
+    assert segments["input"] == "frequency" and segments["n_segments"] == 21
