@@ -5,11 +5,12 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 import yaml
 
 from smpvisco.identification import card_choice
-from smpvisco.identification.kramers_kronig import log_nnls
+from smpvisco.identification.kramers_kronig import log_nnls, prony_design
 from smpvisco.identification.least_squares_grid import prony_grid
 from smpvisco.identification.prony import PronySeries
 from smpvisco.identification.shift.function import ShiftFunction
@@ -79,3 +80,30 @@ def test_smooth_card_by_config_is_a_prony_card(rule):
     assert m["n_terms"] > m["unsmoothed_n_terms"]
     assert m["card_roughness_log10"] < m["unsmoothed_card_roughness_log10"]
     assert m["prony_rms_log10E"] < 2.0 * SIGMA
+
+
+def test_smooth_card_of_sweeps_is_fitted_to_storage_and_loss():
+    lw = np.linspace(-3.0, 3.0, 121)
+    S, L = prony_design(10.0**lw, TAU)
+    x = np.concatenate([[E_EQ], E_I])
+    rng = np.random.default_rng(7)
+    sweeps = pd.DataFrame(
+        {
+            "log10_omega_reduced": lw,
+            "log10_storage": np.log10(S @ x) + rng.normal(0, SIGMA, lw.size),
+            "log10_loss": np.log10(L @ x) + rng.normal(0, SIGMA, lw.size),
+        }
+    )
+    lt = -lw[::-1]
+    lE = np.log10(E_EQ + np.exp(-(10.0 ** lt[:, None]) / TAU[None, :]) @ E_I)
+    config = yaml.safe_load((ROOT / "config.yaml").read_text())
+    config["prony_least_squares"].update(card=True, smooth="gcv")
+    choice = card_choice.card_from_config(
+        lt, lE, ShiftFunction.polynomial([0.0]), 20.0, config=config, master_frequency=sweeps
+    )
+    m = choice.metrics
+    assert m["smooth"] == "gcv" and m["fit_to"] == "both"
+    # fitted to E' and E'' pooled at their noise SIGMA: within 30 % above it
+    assert m["smooth_rms_log10_fitted"] < 1.3 * SIGMA
+    assert np.all(choice.series.G > 0)
+    assert m["card_roughness_log10"] <= m["unsmoothed_card_roughness_log10"]

@@ -23,6 +23,17 @@ needed), or the discrepancy rule at the scatter of the master curve's points (cr
 ``discrepancy``). The whole curve RMS(N) is returned for the report (:func:`rms_versus_n`
 tabulates it beside the staircase's).
 
+The default criterion of time-domain data stays ``target``; ``discrepancy`` is there on
+request. On the shipped time-domain datasets (``benchmarks/n_choice_table.py``, its table in
+docs/method.md) the scatter of the shifted segments about the model-free master curve is
+0.0005-0.002 decade, and the points of overlapping segments are correlated, so the
+discrepancy rule asks for fits below what the superposition itself resolves: it takes 1.15
+to 1.75 times the N of ``target`` (49 instead of 28 terms on the virtual Nafion) for at most
+0.0003 decade less RMS, and the extra terms alternate (roughness 0.97-1.28 decades against
+0.03-0.17): they fit noise. The target's cards are already within 2 times the noise. On
+frequency inputs the two differ little (N 44 against 37 on the virtual sweeps, 28 against
+31 on pyvisco's Eplexor export).
+
 The smooth (Tikhonov) card that a roughness penalty gives instead is
 :mod:`smpvisco.identification.tikhonov`.
 

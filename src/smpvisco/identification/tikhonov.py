@@ -19,8 +19,10 @@ relinearised about its own solution. Two rules:
   too.
 - ``lcurve``: the corner of the L-curve, the largest curvature of log ||r|| against
   log ||D2 x|| over the scan. It needs no noise model but a curvature from 31 points of a
-  non-negative (kinked) curve; on the shipped data it gives rougher or less well fitting
-  cards than GCV (docs/n-choice.md), so it is offered, not the default.
+  non-negative (kinked) curve, and it misses: on pyvisco's Eplexor sweeps its corner is at
+  lambda ~ 0 (the card as rough as without penalty), on the virtual Nafion's paper-DMA
+  variant it over-smooths (RMS 3.2 times the noise, GCV 2.0); elsewhere the two agree
+  (docs/method.md, table of benchmarks/n_choice_table.py). So it is offered, not the default.
 
 Front ends: :func:`tikhonov_spectrum` fits the shifted sweeps' E' and/or E'' (frequency
 inputs), :func:`tikhonov_relaxation` the master curve E(t) (time-domain inputs, E_eq held or
