@@ -4,7 +4,7 @@ For each config it builds the least-squares card as the workflow does
 (:func:`smpvisco.identification.card_choice.card_from_config`, ``prony_least_squares.card:
 true``) with N chosen by the ``target`` criterion and by the discrepancy principle, and the
 smooth (Tikhonov) card with lambda by GCV and by the L-curve, and prints one markdown table
-(docs/n-choice.md holds its output):
+(docs/method.md holds its output):
 
 - noise: the scatter of the measured points about the model-free master curve (the shifted
   segments for time-domain data, E' and E'' of the shifted sweeps for frequency data);

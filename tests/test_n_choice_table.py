@@ -26,6 +26,6 @@ def test_the_documented_rows_of_the_shipped_config_are_the_scripts():
     table = _table_module()
     rows = table.dataset_rows("config.yaml")
     assert [r["variant"] for r in rows] == ["target", "discrepancy", "gcv", "lcurve"]
-    documented = (ROOT / "docs" / "method.md").read_text()
+    documented = (ROOT / "docs/method.md").read_text()
     for line in table.markdown(rows).splitlines()[2:]:
         assert line in documented, f"docs/method.md lacks the script's row {line!r}"
