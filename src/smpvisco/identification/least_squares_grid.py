@@ -29,8 +29,6 @@ from smpvisco.core.errors import InputError
 from smpvisco.identification.staircase import relaxation_times, tau_bounds
 
 LN10 = math.log(10.0)
-
-
 _MAX_GAUSS_NEWTON = 30
 
 

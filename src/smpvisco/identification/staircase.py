@@ -42,11 +42,7 @@ from smpvisco.identification.shift.function import ShiftFunction
 from smpvisco.identification.spectrum import LogPolynomial
 
 SPECTRUM_ROUTES = ("schwarzl_staverman", "nnls")
-
-
 E_EQ_RULES = ("min_measured", "polynomial_at_tmax")
-
-
 E_GLASSY_RULES = ("max_measured", "polynomial_at_tmin")
 
 
