@@ -1,4 +1,4 @@
-"""The number of Prony terms chosen on the measured points, and a smooth (Tikhonov) card.
+"""The number of Prony terms: chosen on the measured points at their noise, or on the master curve.
 
 N on the measurements. The card's RMS is measured on the points as measured (the shifted
 E' and E'' of the sweeps, or the shifted segments), not on a curve derived from them. No
@@ -13,13 +13,29 @@ reached: more terms no longer improve the fit to the measurements (5 % of an RMS
 decade is 0.0025 decade, 0.6 % in modulus, invisible on any figure of the fit). The
 criterion ``bic`` (n ln(RSS/n) + (N + 1) ln n on the same points) is offered beside it.
 
-Smooth spectrum. :func:`tikhonov_spectrum` fits G_i >= 0 on a dense tau grid (the same
-log-space Gauss-Newton NNLS steps, with the rows lambda D2 appended, D2 the second
-difference along the grid: a smooth spectrum in tau), lambda chosen by generalised
-cross-validation on the linearised problem at the solution (GCV = n ||r||^2 / (n - df)^2,
-df the trace of the influence matrix on the active terms) or by the corner of the L-curve
-(largest curvature of log ||r|| against log ||D2 G||), as pyReSpect does for the continuous
-spectrum.
+N on the master curve (:func:`choose_n_terms`, config ``prony_least_squares.auto``): the
+least-squares fit on the tau grid (:mod:`smpvisco.identification.least_squares_grid`) is
+repeated for N = ``n_min`` .. ceil(``max_per_decade`` x data span in decades) and N is the
+smallest whose RMS log10 E is at most ``target_rms_log10E`` (criterion ``target``; where no N
+reaches it, the plateau rule above), the one with the smallest BIC (criterion ``bic``; the
+master-curve points of overlapping segments are correlated, so BIC tends to larger N than
+needed), or the discrepancy rule at the scatter of the master curve's points (criterion
+``discrepancy``). The whole curve RMS(N) is returned for the report (:func:`rms_versus_n`
+tabulates it beside the staircase's).
+
+The default criterion of time-domain data stays ``target``; ``discrepancy`` is there on
+request. On the shipped time-domain datasets (``benchmarks/n_choice_table.py``, its table in
+docs/method.md) the scatter of the shifted segments about the model-free master curve is
+0.0005-0.002 decade, and the points of overlapping segments are correlated, so the
+discrepancy rule asks for fits below what the superposition itself resolves: it takes 1.15
+to 1.75 times the N of ``target`` (49 instead of 28 terms on the virtual Nafion) for at most
+0.0003 decade less RMS, and the extra terms alternate (roughness 0.97-1.28 decades against
+0.03-0.17): they fit noise. The target's cards are already within 2 times the noise. On
+frequency inputs the two differ little (N 44 against 37 on the virtual sweeps, 28 against
+31 on pyvisco's Eplexor export).
+
+The smooth (Tikhonov) card that a roughness penalty gives instead is
+:mod:`smpvisco.identification.tikhonov`.
 
 Roughness (:func:`roughness`): the RMS second difference of log10 G_i along the grid (terms
 below 1e-3 of the largest floored there), in decades. 0 for a geometric decay; neighbours
@@ -32,15 +48,22 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import nnls
+import pandas as pd
 
-from smpvisco.identification.kramers_kronig import log_nnls, prony_design, tau_grid
+from smpvisco.core.errors import InputError
+from smpvisco.identification.kramers_kronig import log_nnls, prony_design
+from smpvisco.identification.least_squares_grid import (
+    checked_master_curve,
+    fit_on_grid,
+    prony_grid,
+)
+from smpvisco.identification.prony import fit_error
+from smpvisco.identification.superposition import scatter_noise
 
 DISCREPANCY_FACTOR = 1.1  # Morozov's tau > 1: the fit need not go below the noise
 PLATEAU_FRACTION = 0.05  # "no longer improves": within 5 % of the best RMS reached
 ROUGHNESS_FLOOR = 1e-3
 N_CRITERIA = ("discrepancy", "bic")
-LAMBDA_RULES = ("gcv", "lcurve")
 
 
 def roughness(G) -> float:
@@ -52,13 +75,13 @@ def roughness(G) -> float:
     return float(np.sqrt(np.mean(np.diff(logG, 2) ** 2)))
 
 
-def _stacked(log10_omega, channels, tau):
+def stacked_design(log10_omega, channels, tau):
     S, L = prony_design(10.0 ** np.asarray(log10_omega, float), tau)
     blocks = {"storage": S, "loss": L}
     return np.vstack([blocks[c] for c in channels])
 
 
-def _targets(log10_storage, log10_loss, channels):
+def stacked_targets(log10_storage, log10_loss, channels):
     values = {"storage": log10_storage, "loss": log10_loss}
     return np.concatenate([np.asarray(values[c], float) for c in channels])
 
@@ -120,7 +143,7 @@ def choose_n_on_measurements(
     if criterion not in N_CRITERIA:
         raise ValueError(f"unknown criterion {criterion!r} (one of {N_CRITERIA})")
     lw = np.asarray(log10_omega, float)
-    y = _targets(log10_storage, log10_loss, channels)
+    y = stacked_targets(log10_storage, log10_loss, channels)
     span_lo, span_hi = -lw.max(), -lw.min()
     curve, fits = [], []
     for n in n_values:
@@ -129,7 +152,7 @@ def choose_n_on_measurements(
             span_lo - margin_decades - math.log10(2.0),
             int(n),
         )
-        A = _stacked(lw, channels, tau)
+        A = stacked_design(lw, channels, tau)
         if "storage" not in channels:
             A = A[:, 1:]
         x, fitted = log_nnls(A, y)
@@ -156,114 +179,137 @@ def select_on_noise(curve, noise_log10, criterion, m) -> tuple[int, bool]:
     return k, bool(reached[k])
 
 
-# --------------------------------------------------------------------------- Tikhonov
+# --------------------------------------------------------------------------- N on the master curve
 
 
-@dataclass(frozen=True, eq=False)
-class SmoothSpectrum:
-    """A Tikhonov-regularised Prony spectrum on a dense tau grid."""
-
-    tau: np.ndarray
-    E: np.ndarray
-    E_eq: float
-    lam: float
-    rule: str
-    rms_log10: float
-    roughness_log10: float
-    scan: tuple  # ((lambda, residual norm, roughness norm, gcv), ...)
+AUTO_CRITERIA = ("target", "bic", "discrepancy")
 
 
-def _second_difference(n: int) -> np.ndarray:
-    return np.diff(np.eye(n), 2, axis=0)
+@dataclass(frozen=True)
+class AutoTerms:
+    """How N is chosen when ``n_terms: auto`` (config ``prony.auto``)."""
 
+    criterion: str = "target"
+    target_rms_log10E: float = 0.004
+    n_min: int = 2
+    max_per_decade: float = 2.0
 
-def _solve(Aw, rhs, D, lam):
-    M = np.vstack([Aw, lam * D])
-    b = np.concatenate([rhs, np.zeros(D.shape[0])])
-    x, _ = nnls(M, b, maxiter=50 * M.shape[1])
-    return x
-
-
-def _gcv(Aw, rhs, D, lam, x) -> float:
-    active = x > 0
-    Aa, Da = Aw[:, active], D[:, active]
-    r = Aw @ x - rhs
-    if not np.any(active):
-        return math.inf
-    H = Aa @ np.linalg.solve(Aa.T @ Aa + lam**2 * Da.T @ Da + 1e-14 * np.eye(Aa.shape[1]), Aa.T)
-    n = rhs.size
-    return float(n * (r @ r) / max(n - np.trace(H), 1e-9) ** 2)
-
-
-def _lcurve_corner(rho, eta) -> int:
-    x, y = np.log(np.maximum(rho, 1e-300)), np.log(np.maximum(eta, 1e-300))
-    dx, dy = np.gradient(x), np.gradient(y)
-    ddx, ddy = np.gradient(dx), np.gradient(dy)
-    kappa = (dx * ddy - dy * ddx) / np.maximum((dx * dx + dy * dy) ** 1.5, 1e-300)
-    return int(np.argmax(kappa[1:-1]) + 1) if kappa.size > 2 else 0
-
-
-def tikhonov_spectrum(
-    log10_omega,
-    log10_storage,
-    log10_loss,
-    *,
-    channels=("storage", "loss"),
-    per_decade=5.0,
-    rule="gcv",
-    lambdas=None,
-    outer_steps=8,
-) -> SmoothSpectrum:
-    """Smooth non-negative spectrum with lambda by GCV or L-curve (module docstring).
-
-    The log-space problem is linearised about the unregularised fit (model M: relative
-    residuals, rows divided by M), lambda scanned on that linear problem, then the chosen
-    lambda's problem relinearised about its own solution for ``outer_steps`` Gauss-Newton
-    steps.
-    """
-    if rule not in LAMBDA_RULES:
-        raise ValueError(f"unknown rule {rule!r} (one of {LAMBDA_RULES})")
-    lw = np.asarray(log10_omega, float)
-    y = _targets(log10_storage, log10_loss, channels) * math.log(10.0)
-    tau = tau_grid(lw, per_decade)
-    A = _stacked(lw, channels, tau)
-    has_eq = "storage" in channels
-    if not has_eq:
-        A = A[:, 1:]
-    D = _second_difference(A.shape[1] - (1 if has_eq else 0))
-    if has_eq:  # E_eq is not part of the spectrum's smoothness
-        D = np.column_stack([np.zeros(D.shape[0]), D])
-    x0, fitted = log_nnls(A, y / math.log(10.0))
-    model = 10.0**fitted
-    Aw, rhs = A / model[:, None], 1.0 + y - np.log(model)
-    scale = np.linalg.norm(Aw, 2)
-    lambdas = scale * np.logspace(-6, 0, 31) if lambdas is None else np.asarray(lambdas, float)
-    scan = []
-    for lam in lambdas:
-        x = _solve(Aw, rhs, D, lam)
-        scan.append(
-            (
-                float(lam),
-                float(np.linalg.norm(Aw @ x - rhs)),
-                float(np.linalg.norm(D @ x)),
-                _gcv(Aw, rhs, D, lam, x),
+    @classmethod
+    def from_mapping(cls, d) -> AutoTerms:
+        auto = cls(**(d or {}))
+        if auto.criterion not in AUTO_CRITERIA:
+            raise InputError(
+                "prony options", f"unknown criterion {auto.criterion!r}", "auto.criterion"
             )
-        )
-    scan_arr = np.array(scan)
-    k = (
-        int(np.argmin(scan_arr[:, 3]))
-        if rule == "gcv"
-        else _lcurve_corner(scan_arr[:, 1], scan_arr[:, 2])
+        if not (auto.target_rms_log10E > 0 and auto.n_min >= 1 and auto.max_per_decade > 0):
+            raise InputError(
+                "prony options",
+                "need target_rms_log10E > 0, n_min >= 1 and max_per_decade > 0",
+                "auto",
+            )
+        return auto
+
+
+def n_range(log10_t, max_per_decade=2.0, n_min=2) -> range:
+    """N = n_min .. ceil(max_per_decade x span of the master curve in decades).
+
+    Parameters
+    ----------
+    log10_t : array_like
+        Reduced times of the master curve.
+    max_per_decade : float
+        Largest number of terms per decade.
+    n_min : int
+        Smallest N.
+
+    Returns
+    -------
+    range
+    """
+    span = float(np.ptp(np.asarray(log10_t, dtype=float)))
+    return range(max(n_min, 2), max(n_min + 1, math.ceil(max_per_decade * span)) + 1)
+
+
+def choose_n_terms(
+    log10_t, log10_E, auto: AutoTerms, margin_decades=0.0, source="master curve", E_eq=None
+):
+    """N by ``auto.criterion`` and the RMS(N) curve (fixed-grid fits for every N tried).
+
+    Parameters
+    ----------
+    log10_t, log10_E : array_like
+        The master curve.
+    auto : AutoTerms
+        Criterion, target and the range of N.
+    margin_decades : float
+        Widening of the tau span (as the staircase's ``margin_decades``).
+    source : str
+        Names the input in error messages.
+    E_eq : float, optional
+        Fixed equilibrium modulus (None: fitted).
+
+    Returns
+    -------
+    (int, list of (int, float))
+        The chosen N and ``[(N, rms_log10E), ...]``.
+    """
+    log10_t, log10_E = checked_master_curve(log10_t, log10_E, source)
+    curve, bic = [], []
+    for n in n_range(log10_t, auto.max_per_decade, auto.n_min):
+        fit = fit_on_grid(log10_t, log10_E, prony_grid(log10_t, n, margin_decades), source, E_eq)
+        curve.append((n, fit.rms_log10E))
+        m = log10_E.size
+        bic.append(m * math.log(max(fit.rms_log10E**2, 1e-300)) + (n + 1) * math.log(m))
+        if auto.criterion == "target" and fit.rms_log10E <= auto.target_rms_log10E:
+            return n, curve
+    if auto.criterion == "bic":
+        return curve[int(np.argmin(bic))][0], curve
+    if auto.criterion == "discrepancy":
+        noise = scatter_noise(log10_t, log10_E)
+        return curve[select_on_noise(curve, noise, "discrepancy", log10_E.size)[0]][0], curve
+    return curve[plateau_index(curve)][0], curve
+
+
+def plateau_index(curve) -> int:
+    """Index of the smallest N within PLATEAU_FRACTION of the lowest RMS: where a
+    target is out of reach, more terms that no longer improve the fit are not taken."""
+    rms = np.array([r for _, r in curve])
+    return int(np.argmax(rms <= (1.0 + PLATEAU_FRACTION) * rms.min()))
+
+
+def rms_versus_n(log10_t, log10_E, n_values, staircase=None, margin_decades=0.0, E_eq=None):
+    """RMS log10 E of the fixed-grid least-squares fit (and of the staircase) for each N.
+
+    Parameters
+    ----------
+    log10_t, log10_E : array_like
+        The master curve.
+    n_values : iterable of int
+        Numbers of terms (>= 2).
+    staircase : callable, optional
+        ``staircase(n) -> PronySeries`` (the paper's route); NaN where it is refused.
+    margin_decades : float
+        Widening of the tau span, as for the fits.
+    E_eq : float, optional
+        Fixed equilibrium modulus of the least-squares fits (None: fitted).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``n_terms, rms_log10E_least_squares, rms_log10E_staircase``.
+    """
+    log10_t, log10_E = checked_master_curve(log10_t, log10_E, "master curve")
+    rows = []
+    for n in n_values:
+        grid = prony_grid(log10_t, int(n), margin_decades)
+        fit = fit_on_grid(log10_t, log10_E, grid, E_eq=E_eq)
+        stair = float("nan")
+        if staircase is not None:
+            try:
+                stair = fit_error(staircase(int(n)), log10_t, log10_E)["rms_log10E"]
+            except InputError:
+                pass  # the staircase refused this N (negative moduli): no value
+        rows.append((int(n), fit.rms_log10E, stair))
+    return pd.DataFrame(
+        rows, columns=["n_terms", "rms_log10E_least_squares", "rms_log10E_staircase"]
     )
-    lam = float(scan_arr[k, 0])
-    x = _solve(Aw, rhs, D, lam)
-    for _ in range(outer_steps):
-        model = np.maximum(A @ x, 1e-300)
-        x_new = _solve(A / model[:, None], 1.0 + y - np.log(model), D, lam)
-        if np.allclose(x_new, x, rtol=1e-8, atol=1e-12 * max(x.max(), 1e-300)):
-            break
-        x = x_new
-    fitted = np.log10(np.maximum(A @ x, 1e-300))
-    rms = float(np.sqrt(np.mean((fitted - y / math.log(10.0)) ** 2)))
-    E_eq, E = (float(x[0]), x[1:]) if has_eq else (0.0, x)
-    return SmoothSpectrum(tau, E, E_eq, lam, rule, rms, roughness(E), tuple(map(tuple, scan)))

@@ -7,8 +7,9 @@ from types import SimpleNamespace
 from smpvisco.identification import spectrum as sp
 from smpvisco.identification.card_choice import CardChoice, card_from_config
 from smpvisco.identification.frequency_card import frequency_card
-from smpvisco.identification.prony import PronySeries, prony_from_config
+from smpvisco.identification.prony import PronySeries
 from smpvisco.identification.prony_fit import least_squares_from_config
+from smpvisco.identification.staircase import prony_from_config
 from smpvisco.identification.steps.results import ShiftedData
 
 

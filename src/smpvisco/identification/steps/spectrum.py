@@ -5,7 +5,7 @@ from __future__ import annotations
 import pandas as pd
 
 from smpvisco.identification import spectrum as sp
-from smpvisco.identification.prony import equilibrium_modulus
+from smpvisco.identification.staircase import equilibrium_modulus
 from smpvisco.identification.steps.results import SpectrumResult
 
 
