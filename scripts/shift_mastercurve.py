@@ -5,6 +5,7 @@ import pandas as pd
 
 from smpvisco.core.provenance import pipeline_step
 from smpvisco.identification import steps
+from smpvisco.identification.shift.law_crossval import add_model_form
 
 with pipeline_step(snakemake) as log:
     shifted = steps.shift(
@@ -15,4 +16,12 @@ with pipeline_step(snakemake) as log:
         source=snakemake.input.segments,
     )
     log.info("selected shift function: %s", shifted.shift_fit["selected"])
+    model_form = add_model_form(
+        shifted.shift_fit, shifted.metrics, shifted.factors, snakemake.params.mastercurve
+    )
+    log.info(
+        "shift law model-form sigma %.3g decades (leave-one-out), chain misfit factor %.3g",
+        model_form["selected_model_form_sigma"],
+        model_form["birge_factor"],
+    )
     shifted.write(snakemake.output)

@@ -1,0 +1,271 @@
+"""Model-form error of the shift law: leave-one-isotherm-out cross-validation, the spread
+between the laws, and the misfit factor of the chain.
+
+The reported factor std is the point noise propagated through the pair fits; a law fitted
+to the factors has a residual of its own when it cannot follow them (a smooth law through
+the kink of a thermoset's factors at T_g). That residual is no noise of the factors and no
+band of the fitted law's parameters holds it. It is measured here, per law, without a truth:
+
+- Leave-one-out (:func:`loo_errors`). For each isotherm i (except the reference, whose
+  factor 0 the WLF, Arrhenius and piecewise laws reproduce by construction), the law is
+  fitted to the other factors and predicts log10 a(T_i); e_i = log10 a_i - prediction.
+  ``loo_rms`` = sqrt(mean e_i^2) holds the noise of the factors and the law's failure to
+  follow them; the model-form sigma is the part beyond the noise,
+  sqrt(max(0, mean e_i^2 - mean std_i^2)). For an exact law it is near 0 (the noise
+  alone, plus the small variance of the n - 1 point fit, which makes the estimate slightly
+  conservative); for a law that cannot follow the data it is about its misfit.
+- Choice among laws (:func:`choice_spread`). The laws within ``CHOICE_WINDOW_AICC`` of the
+  lowest AICc (non-degenerate; the table, which reproduces the factors, excluded) are
+  weighted by their Akaike weights w_l = exp(-dAICc_l / 2) / sum; the spread about the
+  selected law is sqrt(sum_l w_l (f_l(T) - f_sel(T))^2) at each factor's temperature.
+- Misfit of the chain (:func:`birge_factor`): sqrt(max(1, chi2_red)) of the neighbour
+  pairs (Birge's ratio). The factors' std already carries the chi^2 scale (the pair
+  covariance is multiplied by chi2_red); the factor says how far the overlap residuals
+  exceed the noise model, which a bootstrap of the point noise alone does not reproduce.
+
+The law's total sigma at T is sqrt(model_form^2 + choice(T)^2), combined in quadrature with
+the noise band of the factors (:func:`model_form_record`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from smpvisco.identification.shift.function import ShiftFunction
+from smpvisco.identification.shift.laws import (
+    fit_arrhenius_shift,
+    fit_polynomial_shift,
+    fit_wlf_shift,
+)
+from smpvisco.identification.shift.laws_tg import fit_piecewise_shift
+from smpvisco.identification.shift.pairs import fit_sigma
+
+# Laws cross-validated (the table interpolates the factors themselves: its leave-one-out
+# error is an interpolation error, not a law's)
+CROSS_VALIDATED_LAWS = ("polynomial", "wlf", "arrhenius", "piecewise")
+# Laws farther than this from the lowest AICc have essentially no support (Burnham &
+# Anderson: > 10) and do not enter the spread between laws.
+CHOICE_WINDOW_AICC = 10.0
+# A factor within this of T_ref is the reference (its factor is 0 by construction).
+REFERENCE_TOLERANCE_C = 0.5
+
+
+def birge_factor(chi2_reduced) -> float:
+    """sqrt(max(1, chi2_red)); 1 when the chi^2 is not finite."""
+    chi2 = float(chi2_reduced) if chi2_reduced is not None else float("nan")
+    return math.sqrt(max(1.0, chi2)) if math.isfinite(chi2) else 1.0
+
+
+def fit_law(name: str, T, log10a, weights, *, T_ref: float, order: int = 3, T_g=None):
+    """The :class:`~smpvisco.identification.shift.laws.ShiftFit` of one law by name
+    (ValueError when it cannot be fitted to these factors)."""
+    if name == "polynomial":
+        return fit_polynomial_shift(T, log10a, weights, min(int(order), len(T) - 1))
+    if name == "wlf":
+        return fit_wlf_shift(T, log10a, weights, T_ref)
+    if name == "arrhenius":
+        return fit_arrhenius_shift(T, log10a, weights, T_ref)
+    if name == "piecewise":
+        return fit_piecewise_shift(T, log10a, weights, T_ref=T_ref, T_g=T_g)
+    raise ValueError(f"no cross-validation for the {name!r} law")
+
+
+def loo_errors(name: str, T, log10a, weights, *, T_ref: float, order: int = 3, T_g=None):
+    """Leave-one-out prediction errors log10 a_i - f_(-i)(T_i) of one law (module docstring).
+
+    Parameters
+    ----------
+    name : str
+        A law of ``CROSS_VALIDATED_LAWS``.
+    T, log10a, weights : array_like
+        Temperatures (degC), factors (decades), 1/sigma per factor.
+    T_ref : float
+        Reference temperature (degC).
+    order : int
+        The polynomial's order.
+    T_g : float, optional
+        The piecewise law's given T_g (None: fitted in each fold).
+
+    Returns
+    -------
+    ndarray
+        One error per factor; NaN at the reference and where the law cannot be fitted
+        without that factor.
+    """
+    T = np.asarray(T, dtype=float)
+    y = np.asarray(log10a, dtype=float)
+    w = np.asarray(weights, dtype=float)
+    errors = np.full(T.size, np.nan)
+    for i in range(T.size):
+        if abs(T[i] - T_ref) <= REFERENCE_TOLERANCE_C:
+            continue
+        keep = np.arange(T.size) != i
+        try:
+            fit = fit_law(name, T[keep], y[keep], w[keep], T_ref=T_ref, order=order, T_g=T_g)
+        except ValueError:
+            continue
+        errors[i] = y[i] - float(fit.function.log10a(T[i]))
+    return errors
+
+
+def model_form_sigma(errors, std) -> tuple[float, float, float]:
+    """(loo_rms, noise_rms, model_form_sigma) of the finite errors: sqrt(mean e^2),
+    sqrt(mean std^2) over the same factors, sqrt(max(0, difference of the squares))."""
+    errors = np.asarray(errors, dtype=float)
+    std = np.asarray(std, dtype=float)
+    use = np.isfinite(errors)
+    if not np.any(use):
+        return float("nan"), float("nan"), float("nan")
+    loo = float(np.sqrt(np.mean(errors[use] ** 2)))
+    noise = float(np.sqrt(np.mean(np.where(np.isfinite(std[use]), std[use], 0.0) ** 2)))
+    return loo, noise, math.sqrt(max(0.0, loo**2 - noise**2))
+
+
+def akaike_weights(candidates: dict, window: float = CHOICE_WINDOW_AICC) -> dict:
+    """Akaike weights of the candidates (law -> AICc) within ``window`` of the lowest."""
+    finite = {k: float(v) for k, v in candidates.items() if v is not None and math.isfinite(v)}
+    if not finite:
+        return {}
+    lowest = min(finite.values())
+    raw = {k: math.exp(-(v - lowest) / 2) for k, v in finite.items() if v - lowest <= window}
+    total = sum(raw.values())
+    return {k: v / total for k, v in raw.items()}
+
+
+def choice_spread(functions: dict, weights: dict, selected: str, T) -> np.ndarray:
+    """sqrt(sum_l w_l (f_l(T) - f_selected(T))^2) at the temperatures ``T``."""
+    T = np.asarray(T, dtype=float)
+    base = np.asarray(functions[selected].log10a(T), dtype=float)
+    total = np.zeros(T.size)
+    for name, weight in weights.items():
+        total += weight * (np.asarray(functions[name].log10a(T), dtype=float) - base) ** 2
+    return np.sqrt(total)
+
+
+def model_form_record(
+    factors, shift_fit: dict, chain_chi2_reduced, *, order: int = 3, T_g=None, laws=None
+):
+    """The ``model_form`` block of ``shift_fit.json`` (module docstring).
+
+    Parameters
+    ----------
+    factors : DataFrame
+        ``temperature_C, log10_aT, log10_aT_std`` (a missing std: uniform weights, the
+        noise part counted 0).
+    shift_fit : dict
+        ``shift_fit.json`` content (its ``T_ref``, ``selected``, laws and ``selection``).
+    chain_chi2_reduced : float or None
+        The pairs' reduced chi^2 (None: the factors were given).
+    order : int
+        The polynomial's order.
+    T_g : float, optional
+        The piecewise law's given T_g.
+    laws : iterable of str, optional
+        The laws cross-validated (default ``CROSS_VALIDATED_LAWS``; the piecewise law's
+        T_g scan makes it the costly one).
+
+    Returns
+    -------
+    dict
+        ``birge_factor``, per law ``loo_errors``, ``loo_rms``, ``noise_rms``,
+        ``model_form_sigma``; the selected law's ``model_form_sigma`` and ``choice_sigma``
+        per factor, ``law_sigma`` = their quadrature sum, ``akaike_weights`` and how.
+    """
+    T = factors["temperature_C"].to_numpy(dtype=float)
+    y = factors["log10_aT"].to_numpy(dtype=float)
+    std = factors["log10_aT_std"].to_numpy(dtype=float)
+    weights = 1.0 / fit_sigma(std) if np.all(np.isfinite(std)) else np.ones(T.size)
+    T_ref = float(shift_fit["T_ref"])
+    names = CROSS_VALIDATED_LAWS if laws is None else tuple(laws)
+    laws = {}
+    for name in names:
+        if shift_fit.get(name) is None:
+            continue
+        errors = loo_errors(name, T, y, weights, T_ref=T_ref, order=order, T_g=T_g)
+        loo, noise, sigma = model_form_sigma(errors, std)
+        laws[name] = {
+            "loo_errors": [None if not math.isfinite(e) else float(e) for e in errors],
+            "loo_rms": loo,
+            "noise_rms": noise,
+            "model_form_sigma": sigma,
+        }
+    selected = shift_fit["selected"]
+    selection = shift_fit.get("selection") or {}
+    degenerate = selection.get("degenerate") or {}
+    candidates = {
+        name: (entry or {}).get("aicc")
+        for name, entry in (selection.get("candidates") or {}).items()
+        if name != "table" and name not in degenerate
+    }
+    weights_aicc = akaike_weights(candidates)
+    functions = {
+        name: ShiftFunction.from_dict(shift_fit[name])
+        for name in {*weights_aicc, selected}
+        if shift_fit.get(name) is not None
+    }
+    weights_aicc = {k: v for k, v in weights_aicc.items() if k in functions}
+    choice = choice_spread(functions, weights_aicc, selected, T)
+    own = (laws.get(selected) or {}).get("model_form_sigma")
+    own = 0.0 if own is None or not math.isfinite(own) else own
+    law_sigma = np.sqrt(own**2 + choice**2)
+    noise = float(np.sqrt(np.nanmean(std**2))) if np.any(np.isfinite(std)) else float("nan")
+    return {
+        "birge_factor": birge_factor(chain_chi2_reduced),
+        "chain_chi2_reduced": chain_chi2_reduced,
+        "laws": laws,
+        "selected": selected,
+        "selected_model_form_sigma": own,
+        "akaike_weights": weights_aicc,
+        "temperature_C": T.tolist(),
+        "choice_sigma": choice.tolist(),
+        "law_sigma": law_sigma.tolist(),
+        "factor_noise_rms": noise,
+        "model_form_dominates": bool(
+            math.isfinite(noise) and float(np.sqrt(np.mean(law_sigma**2))) > noise
+        ),
+        "how": "leave-one-isotherm-out prediction errors of each law; model-form sigma = "
+        "sqrt(max(0, mean e^2 - mean std^2)); choice sigma = Akaike-weighted spread about "
+        f"the selected law of the laws within {CHOICE_WINDOW_AICC:g} AICc; law sigma = "
+        "their quadrature sum; birge_factor = sqrt(max(1, chain chi2_red))",
+    }
+
+
+def model_form_metrics(record: dict) -> dict:
+    """Flat metrics of :func:`model_form_record`."""
+    selected = record["laws"].get(record["selected"]) or {}
+    return {
+        "birge_factor": record["birge_factor"],
+        "shift_law_loo_rms": selected.get("loo_rms"),
+        "shift_law_model_form_sigma": record["selected_model_form_sigma"],
+        "shift_law_choice_sigma_max": max(record["choice_sigma"], default=0.0),
+        "shift_law_sigma_rms": float(np.sqrt(np.mean(np.square(record["law_sigma"])))),
+        "shift_factor_noise_rms": record["factor_noise_rms"],
+        "shift_law_model_form_dominates": record["model_form_dominates"],
+    }
+
+
+def add_model_form(shift_fit: dict, metrics: dict, factors, mastercurve: dict) -> dict:
+    """``shift_fit["model_form"]`` (:func:`model_form_record`) and its flat metrics added
+    to the shift step's outputs, in place; returns the record.
+
+    Parameters
+    ----------
+    shift_fit, metrics : dict
+        The shift step's ``shift_fit.json`` and ``metrics.json`` contents.
+    factors : DataFrame
+        Its shift factors.
+    mastercurve : dict
+        The ``mastercurve`` config section (``polynomial_order``, ``T_g``).
+    """
+    record = model_form_record(
+        factors,
+        shift_fit,
+        metrics.get("chain_chi2_reduced"),
+        order=int(mastercurve.get("polynomial_order", 3)),
+        T_g=mastercurve.get("T_g"),
+    )
+    shift_fit["model_form"] = record
+    metrics.update(model_form_metrics(record))
+    return record

@@ -1,0 +1,105 @@
+"""Model-form error of the shift law (smpvisco.identification.shift.law_crossval) against
+cases with known answers: an exact law, a kinked truth no smooth law follows, Akaike
+weights and the Birge factor by hand."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from smpvisco.identification.shift.candidates import fit_shift_laws
+from smpvisco.identification.shift.function import ShiftFunction
+from smpvisco.identification.shift.function_tg import PiecewiseLaw
+from smpvisco.identification.shift.law_crossval import (
+    akaike_weights,
+    birge_factor,
+    choice_spread,
+    fit_law,
+    loo_errors,
+    model_form_record,
+    model_form_sigma,
+)
+from smpvisco.identification.shift.laws import shift_fit_content
+
+T = np.linspace(-20.0, 80.0, 15)
+T_REF = 30.0
+ARRHENIUS = ShiftFunction.arrhenius(200e3, T_REF)
+# Arrhenius below T_g = 30 degC, WLF above: the slope jumps at T_g (a thermoset's kink)
+KINKED = PiecewiseLaw(30.0, 400e3, 10.0, 60.0, T_ref=T_REF)
+
+
+def test_birge_factor_inflates_only_beyond_the_noise_model():
+    assert birge_factor(0.5) == 1.0
+    assert birge_factor(4.0) == 2.0
+    assert birge_factor(float("nan")) == 1.0
+    assert birge_factor(None) == 1.0
+
+
+def test_exact_law_predicts_the_left_out_factor_exactly():
+    y = ARRHENIUS.log10a(T)
+    errors = loo_errors("arrhenius", T, y, np.ones(T.size), T_ref=T_REF)
+    assert np.isnan(errors[np.argmin(np.abs(T - T_REF))])  # the reference is not predicted
+    # noise-free and the law exact: a closed-form fit, so only rounding is left
+    assert np.nanmax(np.abs(errors)) < 1e-10
+
+
+def test_exact_law_has_leave_one_out_errors_at_the_noise():
+    sigma = 0.05
+    ratios, model_forms = [], []
+    for seed in range(20):
+        y = ARRHENIUS.log10a(T) + np.random.default_rng(seed).normal(0.0, sigma, T.size)
+        errors = loo_errors("arrhenius", T, y, np.full(T.size, 1 / sigma), T_ref=T_REF)
+        loo, noise, model_form = model_form_sigma(errors, np.full(T.size, sigma))
+        ratios.append(loo / noise)
+        model_forms.append(model_form)
+    # E e_i^2 = sigma^2 (1 + h_i), h_i ~ 1/14 for a one-parameter law on 14 free factors:
+    # the mean ratio is ~1.03, its standard error over 20 x 14 errors ~0.04
+    assert 0.9 < np.mean(ratios) < 1.15
+    # the model-form part is what is left beyond the noise: small for the exact law
+    assert np.median(model_forms) < 0.5 * sigma
+
+
+def test_kinked_truth_gives_a_smooth_law_its_misfit():
+    y = KINKED.log10a(T)
+    weights = np.ones(T.size)
+    misfit = fit_law("arrhenius", T, y, weights, T_ref=T_REF).rms_log10a
+    errors = loo_errors("arrhenius", T, y, weights, T_ref=T_REF)
+    loo, _, model_form = model_form_sigma(errors, np.zeros(T.size))
+    assert misfit > 0.3  # the kink is far beyond any noise here
+    # a left-out factor lies off the law by its residual, enlarged by its leverage
+    # (1 / (1 - h_i) > 1); with 14 factors and one parameter the leverages stay small
+    assert misfit <= loo <= 1.5 * misfit
+    assert model_form == pytest.approx(loo)  # no noise: all of it is model form
+    # the law that can follow the kink (T_g given) predicts every factor
+    exact = loo_errors("piecewise", T, y, weights, T_ref=T_REF, T_g=30.0)
+    assert np.nanmax(np.abs(exact)) < 1e-6
+
+
+def test_akaike_weights_by_hand():
+    weights = akaike_weights({"a": 10.0, "b": 12.0, "c": 30.0, "d": math.inf, "e": None})
+    assert set(weights) == {"a", "b"}  # c is 20 beyond, d and e have no AICc
+    assert weights["a"] == pytest.approx(1 / (1 + math.exp(-1)))
+    assert weights["b"] == pytest.approx(math.exp(-1) / (1 + math.exp(-1)))
+
+
+def test_choice_spread_by_hand():
+    other = ShiftFunction.arrhenius(250e3, T_REF)
+    functions = {"arrhenius": ARRHENIUS, "other": other}
+    spread = choice_spread(functions, {"arrhenius": 0.75, "other": 0.25}, "arrhenius", T)
+    expected = 0.5 * np.abs(other.log10a(T) - ARRHENIUS.log10a(T))  # sqrt(0.25) |df|
+    np.testing.assert_allclose(spread, expected, rtol=1e-12, atol=1e-15)
+
+
+def test_model_form_record_on_kinked_factors_says_the_law_dominates():
+    y = KINKED.log10a(T) + np.random.default_rng(1).normal(0.0, 0.01, T.size)
+    std = np.full(T.size, 0.01)
+    std[np.argmin(np.abs(T - T_REF))] = 0.0
+    factors = pd.DataFrame({"temperature_C": T, "log10_aT": y, "log10_aT_std": std})
+    laws, _ = fit_shift_laws(T, y, 1 / np.sqrt(std**2 + 1e-6), T_ref=T_REF)
+    content = shift_fit_content(laws, "arrhenius", T_REF, "arrhenius")
+    record = model_form_record(factors, content, 9.0, laws=("arrhenius",))
+    assert record["birge_factor"] == 3.0
+    assert record["selected_model_form_sigma"] > 10 * 0.01
+    assert record["model_form_dominates"]
+    assert set(record["laws"]) == {"arrhenius"}
