@@ -10,3 +10,6 @@ dataset:
   sheet: Exported Data
 mastercurve:
   T_ref: -5.0
+evaluation:
+  # pyvisco's own shift factors of these sweeps (at -5 degC): `snakemake coverage_real`
+  independent_shift_factors: tests/data/pyvisco/freq_user_master__shift_factors.csv

@@ -9,3 +9,6 @@ dataset:
   path: tests/data/pyvisco/freq_user_raw.csv
 mastercurve:
   T_ref: -5.0
+evaluation:
+  # pyvisco's own shift factors of these sweeps (at -5 degC): `snakemake coverage_real`
+  independent_shift_factors: tests/data/pyvisco/freq_user_master__shift_factors.csv

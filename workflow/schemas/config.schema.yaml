@@ -292,6 +292,11 @@ properties:
         default: null
         pattern: "^[^<>]*$"
         description: truth YAML of a synthetic specimen (report and checks only), or null
+      independent_shift_factors:
+        type: [string, "null"]
+        default: null
+        pattern: "^[^<>]*$"
+        description: "shift factors of these data found independently of this workflow (another program's, the instrument's), at the same T_ref; the coverage_real target reports our factors' z-scores against them, or null"
 
   paper:
     type: [object, "null"]

@@ -30,6 +30,7 @@ CONFIG_PATHS = (
     ("dataset", "temperature_sweep"),
     ("dataset", "shift_factors"),
     ("evaluation", "truth"),
+    ("evaluation", "independent_shift_factors"),
     ("report", "tolerances"),
 )
 
