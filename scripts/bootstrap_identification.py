@@ -29,7 +29,10 @@ with pipeline_step(snakemake) as log:
     replicates = run_replicates(segments, report, config, log10_t, indices, seed=u["seed"], **data)
     log.info("replicates %d..%d identified", indices.start, indices.stop - 1)
     content = {"grid": {"log10_t": log10_t.tolist()}, "replicates": replicates}
-    notes = ReplicateModel.of(segments, report, **data).notes()
-    if notes:  # none for raw segments, whose batches keep their bytes
+    model = ReplicateModel.of(segments, report, **data).with_misfit(config)
+    notes = model.notes()
+    if notes:  # none for raw segments
         content["replicate_model"] = notes
+    if model.misfit is not None:  # the chain's chi^2 exceeds 1
+        content["misfit"] = model.misfit.notes()
     atomic_write_json(snakemake.output.replicates, content)

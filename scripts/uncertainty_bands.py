@@ -6,18 +6,20 @@ import json
 from smpvisco.analysis.uncertainty.card_references import reference_cards_of_run
 from smpvisco.analysis.uncertainty.percentile_bands import band_metrics, bands
 from smpvisco.analysis.uncertainty.replicate_predictions import PredictionGrid, with_sweep
+from smpvisco.analysis.uncertainty.shift_law_bands import with_shift_law_bands
 from smpvisco.analysis.uncertainty.total_bands import with_total_bands
 from smpvisco.core.io import atomic_write_json
 from smpvisco.core.provenance import pipeline_step
 from smpvisco.identification.prony import PronySeries
 
 with pipeline_step(snakemake) as log:
-    replicates, log10_t, notes = [], None, {}
+    replicates, log10_t, notes, misfit = [], None, {}, None
     for path in snakemake.input.batches:
         with open(path) as handle:
             batch = json.load(handle)
         log10_t = batch["grid"]["log10_t"]
         notes = batch.get("replicate_model", {})
+        misfit = batch.get("misfit")
         replicates.extend(batch["replicates"])
     u = snakemake.params.uncertainty
     config = snakemake.params.identification
@@ -30,6 +32,8 @@ with pipeline_step(snakemake) as log:
     errors = references.errors(card, grid)
     result = bands(replicates, levels=u["levels"])
     result = with_total_bands(result, errors["discretisation"], errors.get("model_form"))
+    with open(snakemake.input.shift_fit) as handle:
+        result = with_shift_law_bands(result, card, json.load(handle), grid)
     result.update(
         grid=grid.to_dict(),
         segment=replicates[0]["segment"],
@@ -40,6 +44,8 @@ with pipeline_step(snakemake) as log:
     # raw segments (whose bands keep their bytes)
     if notes:
         result["replicate_model"] = notes
+    if misfit:
+        result["misfit"] = misfit
     if references.notes:
         result["references"] = references.notes
     log.info(

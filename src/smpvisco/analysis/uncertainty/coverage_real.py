@@ -43,6 +43,7 @@ from smpvisco.analysis.uncertainty.coverage_statistics import (
     clopper_pearson,
     realisation_bootstrap_interval,
 )
+from smpvisco.core.errors import InputError
 from smpvisco.identification import dma
 from smpvisco.identification.chain import TIME_DOMAIN_FORMATS, identify
 from smpvisco.identification.shift.function import ShiftFunction
@@ -250,19 +251,27 @@ def leave_one_isotherm_out(frame: pd.DataFrame, config: dict, dataset_format: st
     Returns
     -------
     dict
-        ``folds``, ``coverage``, ``cpu_seconds`` and how the band was formed.
+        ``folds``, ``coverage``, ``cpu_seconds``, ``skipped`` (isotherm -> why the others
+        cannot be identified without it: in the time domain, neighbours that share no
+        modulus once it is gone) and how the band was formed.
     """
     if dataset_format == "master_curve":
         raise ValueError("a given master curve has no isotherms to leave out")
     start = time.process_time()
     labels = list(dict.fromkeys(frame.sort_values("temperature_C")["segment"].astype(str)))
-    folds = [hold_out(frame, label, config, dataset_format) for label in labels]
+    folds, skipped = [], {}
+    for label in labels:
+        try:
+            folds.append(hold_out(frame, label, config, dataset_format))
+        except InputError as exc:  # e.g. its neighbours share no modulus without it
+            skipped[label] = str(exc)
     return {
         "folds": folds,
         "coverage": coverage_summary(folds),
         "coverage_model_form_sigma": coverage_summary(folds, key="z_model_form"),
         "cpu_seconds": time.process_time() - start,
         "n_isotherms": len(labels),
+        "skipped": skipped,
         "how": "each isotherm left out of the whole identification and predicted by the "
         "card of the others; band +-z sigma in log10 modulus, sigma^2 = (slope x law "
         "sigma)^2 + local RMS residual of the others' master curve about their card^2; law "

@@ -44,15 +44,17 @@ are held fixed, and without shift factors a(T) = 1 is. The bands' metadata
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
 
+from smpvisco.analysis.uncertainty.misfit_draws import MisfitWalk, misfit_walk, offset_isotherms
 from smpvisco.core.errors import InputError
 from smpvisco.identification.chain import (
     TIME_DOMAIN_FORMATS,
     Identification,
+    shift_data,
 )
 from smpvisco.identification.formats.shift_factors import read_shift_factors
 from smpvisco.identification.noise_model import NoiseModel
@@ -268,6 +270,7 @@ class ReplicateModel:
     noise: object
     factors: pd.DataFrame | None = None  # given shift factors (master_curve)
     temperature_se: np.ndarray | None = None  # raw segments
+    misfit: MisfitWalk | None = None  # isotherm offsets for the chain's chi^2 > 1
 
     @classmethod
     def of(cls, frame, ingest_report, dataset_format="segments", shift_factors=None):
@@ -302,18 +305,35 @@ class ReplicateModel:
         factors = read_shift_factors(shift_factors) if shift_factors else None
         return cls(dataset_format, frame, master_noise(frame, ingest_report), factors)
 
+    def with_misfit(self, config: dict) -> ReplicateModel:
+        """This model with the isotherm offsets of the data's chain misfit
+        (:mod:`smpvisco.analysis.uncertainty.misfit_draws`): raw segments and sweeps whose
+        chain chi2_red exceeds 1; unchanged otherwise."""
+        if self.dataset_format not in (*TIME_DOMAIN_FORMATS, "frequency"):
+            return self
+        data = shift_data(self.frame, config, dataset_format=self.dataset_format, source="data")
+        walk = misfit_walk(data.factors, data.metrics.get("chain_chi2_reduced"))
+        return replace(self, misfit=walk)
+
     def draw(self, rng) -> tuple[pd.DataFrame, pd.DataFrame | None]:
-        """One replicate: the data and (``master_curve``) the shift factors."""
+        """One replicate: the data and (``master_curve``) the shift factors; with a misfit
+        walk, the isotherms offset along the axis after the point noise is drawn."""
         if self.dataset_format in TIME_DOMAIN_FORMATS:
-            return replicate_segments(self.frame, self.noise, rng, self.temperature_se), None
+            sample = replicate_segments(self.frame, self.noise, rng, self.temperature_se)
+            return self._offset(sample, rng), None
         if self.dataset_format == "frequency":
-            return replicate_frequency(self.frame, self.noise, rng), None
+            return self._offset(replicate_frequency(self.frame, self.noise, rng), rng), None
         domain, noise = self.noise
         if domain == "time":
             sample = replicate_segments(self.frame, np.full(len(self.frame), noise), rng)
         else:
             sample = replicate_frequency(self.frame, noise, rng)
         return sample, replicate_factors(self.factors, rng)
+
+    def _offset(self, sample: pd.DataFrame, rng) -> pd.DataFrame:
+        if self.misfit is None:
+            return sample
+        return offset_isotherms(sample, self.misfit.offsets(rng))
 
     def replicate_config(self, config: dict) -> dict:
         """The config a replicate is identified with: for raw segments, the data's own

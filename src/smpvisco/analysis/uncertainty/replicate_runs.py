@@ -57,6 +57,7 @@ def run_replicates(
     list of dict
     """
     model = ReplicateModel.of(segments, ingest_report, dataset_format, shift_factors)
+    model = model.with_misfit(config)
     replicate_config = model.replicate_config(config)
     out = []
     for r in replicates:

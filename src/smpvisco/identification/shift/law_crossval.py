@@ -269,3 +269,14 @@ def add_model_form(shift_fit: dict, metrics: dict, factors, mastercurve: dict) -
     shift_fit["model_form"] = record
     metrics.update(model_form_metrics(record))
     return record
+
+
+def law_sigma_at(record: dict, shift_fit: dict, T) -> np.ndarray:
+    """The law's sigma at temperatures ``T``: the selected law's model-form sigma and the
+    Akaike-weighted spread between laws there, in quadrature (:func:`model_form_record`)."""
+    weights = record["akaike_weights"]
+    functions = {
+        name: ShiftFunction.from_dict(shift_fit[name]) for name in {*weights, record["selected"]}
+    }
+    choice = choice_spread(functions, weights, record["selected"], T)
+    return np.hypot(record["selected_model_form_sigma"], choice)
