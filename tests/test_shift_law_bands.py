@@ -80,3 +80,18 @@ def test_an_exact_law_leaves_the_bands_alone():
     )
     assert result["log10_aT_fit"] == entry  # no total band where nothing widens it
     assert result["shift_law"]["max_law_sigma"] == 0.0
+
+
+def test_a_sweep_temperature_moves_by_the_law_error_over_its_slope():
+    # log10 a = -0.2 (T - 160): a law error of 0.2 decades moves a feature by 1 degC
+    result = {
+        "levels": [0.9],
+        "scalar:tan_delta_peak_C": {"median": [158.0], "lo_90": [157.5], "hi_90": [158.5]},
+    }
+    fit = {"polynomial": SHIFT.to_dict(), "model_form": _record(0.2)}
+    with_shift_law_bands(result, CARD, fit, GRID)
+    entry = result["scalar:tan_delta_peak_C"]
+    assert entry["shift_law_error"] == pytest.approx([1.0])
+    half = math.hypot(0.5, norm.ppf(0.95) * 1.0)
+    assert entry["total_lo_90"] == pytest.approx([158.0 - half])
+    assert entry["total_hi_90"] == pytest.approx([158.0 + half])

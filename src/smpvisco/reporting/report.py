@@ -22,6 +22,7 @@ from smpvisco.reporting.figure_numbers import (
     recovery_numbers,
 )
 from smpvisco.reporting.mesh_convergence_section import mesh_convergence_sections
+from smpvisco.reporting.reliability_lines import reliability_lines
 from smpvisco.reporting.report_inputs import ReportInputs, fmt
 from smpvisco.reporting.tables_section import (
     paper_table,
@@ -194,7 +195,8 @@ def _summary(inputs: ReportInputs, verdicts) -> str:
         if inputs.run
         else ""
     )
-    return intro + belongs + _ranges(inputs) + summary + _checks_line(inputs.tolerances)
+    warnings = "".join(html.note(f"Warning: {line}") for line in reliability_lines(inputs.metrics))
+    return warnings + intro + belongs + _ranges(inputs) + summary + _checks_line(inputs.tolerances)
 
 
 def _ranges(inputs: ReportInputs) -> str:

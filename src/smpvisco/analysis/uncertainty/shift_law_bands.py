@@ -11,7 +11,9 @@ each band at level p, on each side, in quadrature with the band's own half-width
 z_p the normal quantile of the level, dq/dlog10 a the sensitivity of the quantity to the
 law's value at T: 1 for log10 a(T) itself, and for E' and tan d at the sweep's frequency the
 card's derivative along the reduced frequency (a shift error moves the reduced frequency by
-it). h is the total half-width where the card's errors already widened the band
+it). The sweep's temperatures (tan d peak, transition onset and end) sit at a fixed reduced
+frequency omega a(T): a law error s there moves them by s / |d log10 a / dT|. h is the total
+half-width where the card's errors already widened the band
 (:mod:`smpvisco.analysis.uncertainty.total_bands`), the noise half-width otherwise. The
 two add in quadrature: the law's error and the card's and noise errors are independent.
 """
@@ -77,18 +79,48 @@ def with_shift_law_bands(result: dict, card, shift_fit: dict, grid: PredictionGr
     if not np.any(sigma > 0):
         return result
     levels = [float(level) for level in result["levels"]]
-    for key, sensitivity in sensitivities(card, grid).items():
-        if key not in result:
-            continue
-        entry = result[key]
-        error = np.abs(sensitivity) * sigma
-        entry["shift_law_error"] = error.tolist()
-        median = np.asarray(entry["median"], dtype=float)
-        for level in levels:
-            pct = int(round(100 * level))
-            extra = float(norm.ppf(0.5 + level / 2)) * error
-            lo = np.asarray(entry.get(f"total_lo_{pct}", entry[f"lo_{pct}"]), dtype=float)
-            hi = np.asarray(entry.get(f"total_hi_{pct}", entry[f"hi_{pct}"]), dtype=float)
-            entry[f"total_lo_{pct}"] = (median - np.hypot(median - lo, extra)).tolist()
-            entry[f"total_hi_{pct}"] = (median + np.hypot(hi - median, extra)).tolist()
+    errors = {
+        key: np.abs(sensitivity) * sigma
+        for key, sensitivity in sensitivities(card, grid).items()
+        if key in result
+    }
+    for key in TEMPERATURE_SCALARS:
+        if key in result:
+            errors[key] = _temperature_error(result[key], record, shift_fit, card)
+    for key, error in errors.items():
+        _widen(result[key], error, levels)
     return result
+
+
+# sweep scalars read at one reduced frequency: a law error d at T moves them by d / |f'(T)|
+TEMPERATURE_SCALARS = (
+    "scalar:tan_delta_peak_C",
+    "scalar:transition_onset_C",
+    "scalar:transition_end_C",
+)
+
+
+def _temperature_error(entry: dict, record: dict, shift_fit: dict, card) -> np.ndarray:
+    """sigma of a sweep temperature from the law's sigma there: s(T) / |d log10 a / dT|
+    (the sweep's features sit at fixed reduced frequency omega a(T))."""
+    T = np.asarray(entry["median"], dtype=float)
+    out = np.zeros(T.size)
+    finite = np.isfinite(T)
+    if np.any(finite):
+        slope = np.abs(np.asarray(card.shift.dlog10a_dT(T[finite]), dtype=float))
+        with np.errstate(divide="ignore"):
+            out[finite] = law_sigma_at(record, shift_fit, T[finite]) / slope
+    return np.where(np.isfinite(out), out, 0.0)
+
+
+def _widen(entry: dict, error: np.ndarray, levels) -> None:
+    """The entry's total band widened in quadrature by ``z error`` at each level."""
+    entry["shift_law_error"] = error.tolist()
+    median = np.asarray(entry["median"], dtype=float)
+    for level in levels:
+        pct = int(round(100 * level))
+        extra = float(norm.ppf(0.5 + level / 2)) * error
+        lo = np.asarray(entry.get(f"total_lo_{pct}", entry[f"lo_{pct}"]), dtype=float)
+        hi = np.asarray(entry.get(f"total_hi_{pct}", entry[f"hi_{pct}"]), dtype=float)
+        entry[f"total_lo_{pct}"] = (median - np.hypot(median - lo, extra)).tolist()
+        entry[f"total_hi_{pct}"] = (median + np.hypot(hi - median, extra)).tolist()

@@ -1,0 +1,54 @@
+"""The lines at the top of the report when the bands' premises fail on these data.
+
+The bands assume that the isotherms superpose (thermorheological simplicity) and that the
+shift law follows the factors. Three measured signs that they do not, each one line:
+
+- the superposition check of the consistency step names isotherms that do not superpose
+  (``results/consistency/consistency.json`` ``warnings``);
+- the shift law's model-form sigma (leave-one-isotherm-out,
+  :mod:`smpvisco.identification.shift.law_crossval`) exceeds the factors' noise
+  (``shift_law_model_form_dominates`` of the shift metrics);
+- the overlaps disagree by more than the noise model: Birge factor sqrt(chi2_red) of the
+  chain above ``BIRGE_NOTE``.
+
+Each line says what the bands do about it: the bootstrap draws the misfit, the sweep's total
+bands and the claim verdicts on them carry the law's model-form sigma.
+"""
+
+from __future__ import annotations
+
+from smpvisco.reporting.report_inputs import fmt
+
+# a Birge factor above this (chi2_red > 2.25) widens the factors' std by half or more
+BIRGE_NOTE = 1.5
+
+
+def reliability_lines(metrics: dict) -> list[str]:
+    """The lines for this run's metrics (``mastercurve``, ``consistency``); none when the
+    premises hold or were not checked."""
+    lines = []
+    for warning in (metrics.get("consistency") or {}).get("warnings") or []:
+        if "do not superpose" in warning:
+            lines.append(
+                "The data are not thermorheologically simple: "
+                f"{warning}. The master curve and every band built on it assume they are."
+            )
+    mc = metrics.get("mastercurve") or {}
+    if mc.get("shift_law_model_form_dominates"):
+        lines.append(
+            f"The shift law ({mc.get('selected')}) does not follow the shift factors: its "
+            "leave-one-isotherm-out model-form error, "
+            f"{fmt(mc.get('shift_law_model_form_sigma'))} decades (RMS law sigma "
+            f"{fmt(mc.get('shift_law_sigma_rms'))}), exceeds the factors' noise "
+            f"({fmt(mc.get('shift_factor_noise_rms'))} decades). The sweep's total bands and "
+            "the claim verdicts on them carry it."
+        )
+    birge = mc.get("birge_factor")
+    if isinstance(birge, int | float) and birge > BIRGE_NOTE:
+        lines.append(
+            "The isotherms' overlaps disagree by more than their noise: reduced chi^2 of the "
+            f"shift chain {fmt(mc.get('chain_chi2_reduced'))}, Birge factor "
+            f"{fmt(birge)}. The factors' std carries it, and the bootstrap offsets each "
+            "isotherm along the axis by the part of that std the point noise does not give."
+        )
+    return lines

@@ -1,0 +1,44 @@
+"""The report's top lines when the bands' premises fail (smpvisco.reporting.reliability_lines):
+each sign of failure gives its line, and data that meet the premises give none."""
+
+from smpvisco.reporting.reliability_lines import reliability_lines
+
+SIMPLE = {
+    "mastercurve": {
+        "selected": "polynomial",
+        "shift_law_model_form_dominates": False,
+        "birge_factor": 1.03,
+        "chain_chi2_reduced": 1.07,
+    },
+    "consistency": {"warnings": []},
+}
+
+
+def test_no_line_when_the_premises_hold():
+    assert reliability_lines(SIMPLE) == []
+    assert reliability_lines({}) == []  # nothing checked, nothing claimed
+
+
+def test_each_failed_premise_gives_its_line():
+    metrics = {
+        "mastercurve": {
+            **SIMPLE["mastercurve"],
+            "shift_law_model_form_dominates": True,
+            "shift_law_model_form_sigma": 0.4,
+            "shift_law_sigma_rms": 0.45,
+            "shift_factor_noise_rms": 0.05,
+            "birge_factor": 9.2,
+            "chain_chi2_reduced": 84.0,
+        },
+        "consistency": {
+            "warnings": [
+                "2 of 21 isotherms do not superpose (RMS log10 distance ...): s1 (0.0 degC): 0.3",
+                "Kramers-Kronig: E'' predicted from E' misses it",
+            ]
+        },
+    }
+    lines = reliability_lines(metrics)
+    assert len(lines) == 3  # the Kramers-Kronig warning is not a superposition failure
+    assert lines[0].startswith("The data are not thermorheologically simple: 2 of 21")
+    assert "polynomial" in lines[1] and "0.4 decades" in lines[1]
+    assert "Birge factor 9.2" in lines[2] and "84" in lines[2]
