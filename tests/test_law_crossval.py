@@ -103,3 +103,31 @@ def test_model_form_record_on_kinked_factors_says_the_law_dominates():
     assert record["selected_model_form_sigma"] > 10 * 0.01
     assert record["model_form_dominates"]
     assert set(record["laws"]) == {"arrhenius"}
+
+
+def test_virtual_kinked_specimen_gives_smooth_laws_their_misfit(tmp_path):
+    """The generated virtual specimen with a kink at T_g (data/reference/virtual_kinked.yaml):
+    no smooth law follows its factors, and their leave-one-out errors say so."""
+    from smpvisco.identification.dataset import load_dataset
+    from smpvisco.identification.shift.time_domain import shift_segments
+    from smpvisco.synthetic import truth_file, virtual
+
+    path = "data/reference/virtual_kinked.yaml"
+    virtual.generate(path, tmp_path, seed=1)
+    segments, _ = load_dataset(tmp_path / "relaxation", "segments", {})
+    shifted = shift_segments(segments, T_ref=85.0, selected_fit="arrhenius")
+    truth = truth_file.load_truth(path).shift
+    factors = shifted.factors
+    T = factors["temperature_C"].to_numpy()
+    # Arrhenius's distance from the truth over the interior factors (the hottest one sits
+    # on the rubbery plateau, where a shift is barely determined)
+    interior = T < 125.0
+    error = shifted.arrhenius.function.log10a(T[interior]) - truth.log10a(T[interior])
+    misfit = float(np.sqrt(np.mean(error**2)))
+    record = model_form_record(factors, shifted.shift_fit_dict(), 1.0, laws=("arrhenius",))
+    sigma = record["selected_model_form_sigma"]
+    assert record["model_form_dominates"]
+    # the law's error about the truth is what the leave-one-out measures, within a factor 2
+    # (leverage, the hottest factor, and the truth's own curvature between the factors)
+    assert 0.5 * misfit < sigma < 2.0 * misfit, (sigma, misfit)
+    assert sigma > 20 * record["factor_noise_rms"]

@@ -13,7 +13,7 @@ $defs:
   nonnegative: {type: number, minimum: 0}
   shift:
     title: shift function
-    description: a shift function (kind polynomial, wlf or arrhenius)
+    description: a shift function (kind polynomial, wlf, arrhenius or piecewise)
     type: object
     discriminator: {propertyName: kind}
     oneOf:
@@ -40,6 +40,17 @@ $defs:
         properties:
           kind: {const: arrhenius}
           Ea: {type: number, description: "activation energy, J/mol"}
+          T_ref: {type: number, exclusiveMinimum: -273.15}
+      - title: piecewise shift
+        type: object
+        additionalProperties: false
+        required: [kind, T_g, Ea, C1, C2, T_ref]
+        properties:
+          kind: {const: piecewise}
+          T_g: {type: number, exclusiveMinimum: -273.15, description: "transition temperature, degC: Arrhenius below, WLF above, continuous there"}
+          Ea: {type: number, description: "activation energy below T_g, J/mol"}
+          C1: {type: number, description: "WLF C1 above T_g, about T_g"}
+          C2: {type: number, exclusiveMinimum: 0, description: "WLF C2 above T_g, K"}
           T_ref: {type: number, exclusiveMinimum: -273.15}
 properties:
   specimen: {type: string, minLength: 1}
