@@ -11,9 +11,13 @@ card with its N), on ``--config`` (default benchmarks/config.pyvisco_eplexor.yam
 sweep, which pyvisco does not do, is left out. pyvisco is a benchmark-only requirement
 (requirements-bench.txt), as FElupe is.
 
-Besides the times it prints both programs' shift factors side by side.
+Besides the times it prints both programs' shift factors side by side. ``--write-factors
+FILE`` writes pyvisco's factors (``T, log_aT``) to FILE: tests/data/pyvisco/
+freq_Eplexor_raw__pyvisco_get_aT.csv is that output, which tests/test_pyvisco_layouts.py
+compares our factors with (and checks against pyvisco itself where it is installed).
 
     .venv/bin/python benchmarks/bench_pyvisco.py [--repeats 3] [--config FILE]
+        [--write-factors FILE]
 """
 
 from __future__ import annotations
@@ -106,6 +110,7 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--config", default=str(ROOT / "benchmarks/config.pyvisco_eplexor.yaml"))
+    parser.add_argument("--write-factors", default=None, help="write pyvisco's factors here")
     args = parser.parse_args(argv)
     cfg = load_config(args.config)
     import pyvisco
@@ -123,6 +128,8 @@ def main(argv=None) -> None:
     t_ours = _table(f"smpvisco ({Path(args.config).name})", ours)
     print(f"\nratio pyvisco / ours (medians): {t_theirs / t_ours:.1f} x   (target >= 5 x)")
     _factors(cfg, factors)
+    if args.write_factors:
+        factors[["T", "log_aT"]].to_csv(args.write_factors, index=False, float_format="%.6f")
 
 
 if __name__ == "__main__":

@@ -9,14 +9,18 @@ r = (y_ic - f_jc(x_i - d)) / s_c (and the mirror term), s_c = sqrt(sigma_ic^2 +
 sigma_jc^2), sigma the per-sweep, per-channel noise from the residual of a smooth
 polynomial (as for segments). Neighbour pairs: grid scan (every shift with at least
 ``min_overlap_points`` points of each sweep in the overlap), then Gauss-Newton on the fixed
-overlap set until the set is stable. Uncertainty as in the time domain: linear propagation
+overlap set until the set is stable: on each channel alone, then on both with each
+channel's variance scaled by its own lack of fit where the two agree, on E' alone where
+they do not (:func:`_channel_shift`; ``metrics['pairs_shifted_on_storage_alone']``).
+Uncertainty as in the time domain: linear propagation
 of the point noise through the estimating equation W^T r = 0, W the residual derivative
 taken from each channel's smooth polynomial model (degree <= 5) (sandwich; the splines are
 linear in the points, so each point counts as data and through its neighbour's
 interpolant), scaled by the reduced chi^2, then through the chain sums and, for an
 off-grid T_ref, through the local cubic re-referencing
 (:mod:`smpvisco.identification.shift.pairs`). No global all-pairs refinement (the time
-domain's ``refine``) is done.
+domain's ``refine``) is done: over neighbour pairs alone each pair's mismatch depends on
+its own shift only, so a joint solve over them returns the chain's shifts.
 """
 
 from __future__ import annotations
@@ -34,6 +38,10 @@ from smpvisco.identification.shift.given import fit_given_factors
 from smpvisco.identification.shift.laws import SELECTIONS, fit_metrics
 from smpvisco.identification.shift.pairs import chain_sums, fit_sigma, rereference, solve_on_overlap
 from smpvisco.identification.shift.sweep_scan import scan_shift
+
+# Two channels' shifts of one pair that differ by more than this many combined standard
+# errors do not come from one shift (the conventional 3-sigma bound; see _channel_shift).
+AGREEMENT_SIGMAS = 3.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -145,13 +153,18 @@ def _masks(a: _Sweep, b: _Sweep, d):
     return (u >= b.x[0]) & (u <= b.x[-1]), (v >= a.x[0]) & (v <= a.x[-1])
 
 
-def _pair(a: _Sweep, b: _Sweep, d, masks, with_data=False):
-    """Residuals, dr/dd, the smoothed dr/dd (W) and (optionally) dr/dy."""
+def _pair(a: _Sweep, b: _Sweep, d, masks, with_data=False, channels=None, inflation=None):
+    """Residuals, dr/dd, the smoothed dr/dd (W) and (optionally) dr/dy.
+
+    ``channels``: the channel indices that enter (default all); ``inflation``: per channel,
+    the factor on its variance (default 1; see :func:`_channel_shift`)."""
     ma, mb = masks
     na, nb, C = a.x.size, b.x.size, len(a.splines)
+    channels = range(C) if channels is None else channels
     r, J, W, rows = [], [], [], []
-    for c in range(C):
+    for c in channels:
         s = math.hypot(a.sigma[c], b.sigma[c])
+        s *= 1.0 if inflation is None else math.sqrt(inflation[c])
         u, v = a.x[ma] - d, b.x[mb] + d
         r += [(a.y[c][ma] - b.splines[c](u)) / s, (b.y[c][mb] - a.splines[c](v)) / s]
         J += [b.splines[c](u, 1) / s, -a.splines[c](v, 1) / s]
@@ -180,8 +193,48 @@ def _scan(a: _Sweep, b: _Sweep, min_points, step, source) -> float:
     return best_d
 
 
-def _solve_pair(a, b, d, step):
-    return solve_on_overlap(lambda d_: _masks(a, b, d_), lambda d_, m: _pair(a, b, d_, m), d, step)
+def _solve_pair(a, b, d, step, channels=None, inflation=None):
+    return solve_on_overlap(
+        lambda d_: _masks(a, b, d_),
+        lambda d_, m: _pair(a, b, d_, m, channels=channels, inflation=inflation),
+        d,
+        step,
+    )
+
+
+def _channel_shift(a, b, d_start, step):
+    """The pair's shift, its overlap, the channels it rests on and their variance factors.
+
+    Each channel is first solved alone from the joint scan's start: its shift d_c, its
+    reduced chi^2 chi_c at d_c (its lack of fit: how far the two sweeps' curves differ
+    beyond the point noise) and its standard error (the sandwich of the module docstring,
+    each point through its own residual and its neighbour's interpolant). If the two shifts
+    agree within ``AGREEMENT_SIGMAS`` combined standard errors, both channels shift the
+    pair jointly, each channel's variance multiplied by its own chi_c: the noise the joint
+    objective weights by then includes each channel's lack of fit, so a channel that
+    superposes poorly no longer outweighs one that superposes well (weighted by the point
+    noise alone, the joint shift of pyvisco's Eplexor sweeps sat 5 standard errors of E'
+    away from E''s own). If they disagree, the pair is not thermorheologically simple in
+    both channels (below T_g, E'' carries secondary relaxations of their own temperature
+    dependence) and E' alone shifts it: E(t) follows E'(1/t) to first order, so E' is the
+    channel the card's master curve rests on.
+    """
+    alone = []
+    sig2 = np.concatenate([np.repeat(a.sigma, a.x.size), np.repeat(b.sigma, b.x.size)]) ** 2
+    for c in range(len(a.splines)):
+        d_c, masks = _solve_pair(a, b, d_start, step, channels=(c,))
+        r, J, W, dy = _pair(a, b, d_c, masks, True, (c,))
+        chi = float(r @ r) / max(r.size - 1, 1)
+        slope = float(W @ J)
+        g = -(W @ dy) / slope if slope > 0 else np.full(sig2.size, np.inf)
+        alone.append((d_c, chi, math.sqrt(float(g**2 @ sig2) * chi)))
+    if len(alone) == 1:
+        return (*_solve_pair(a, b, d_start, step), None, None)
+    (d0, chi0, se0), (d1, chi1, se1) = alone
+    if abs(d0 - d1) <= AGREEMENT_SIGMAS * math.hypot(se0, se1):
+        inflation = (max(chi0, 1.0), max(chi1, 1.0))
+        return (*_solve_pair(a, b, 0.5 * (d0 + d1), step, inflation=inflation), None, inflation)
+    return (*_solve_pair(a, b, d0, step, channels=(0,)), (0,), None)
 
 
 def _neighbour_shifts(sweeps, min_points, step, source):
@@ -189,11 +242,15 @@ def _neighbour_shifts(sweeps, min_points, step, source):
     d = np.empty(len(sweeps) - 1)
     G = np.zeros((d.size, n_data))
     sig2 = np.concatenate([np.repeat(s.sigma, s.x.size) for s in sweeps]) ** 2
-    chi2, n_res = 0.0, 0
+    chi2, n_res, storage_alone = 0.0, 0, []
     for k in range(d.size):
         a, b = sweeps[k], sweeps[k + 1]
-        d[k], masks = _solve_pair(a, b, _scan(a, b, min_points, step, source), step)
-        r, J, W, dy = _pair(a, b, d[k], masks, with_data=True)
+        d0 = _scan(a, b, min_points, step, source)
+        d[k], masks, channels, inflation = _channel_shift(a, b, d0, step)
+        if channels is not None:
+            storage_alone.append(f"{a.label}/{b.label}")
+        _, J, W, dy = _pair(a, b, d[k], masks, True, channels, inflation)
+        r = _pair(a, b, d[k], masks, channels=channels)[0]  # point noise only: chi^2 below
         g = -(W @ dy) / float(W @ J)
         na = a.y.size
         G[k, a.offset : a.offset + na] = g[:na]
@@ -201,7 +258,7 @@ def _neighbour_shifts(sweeps, min_points, step, source):
         chi2 += float(r @ r)
         n_res += r.size
     chi2_red = chi2 / max(n_res - d.size, 1)
-    return d, (G * sig2) @ G.T * chi2_red, chi2_red
+    return d, (G * sig2) @ G.T * chi2_red, chi2_red, storage_alone
 
 
 def shift_sweeps(
@@ -251,7 +308,7 @@ def shift_sweeps(
             f"temperatures {T.min():.2f}..{T.max():.2f} degC",
             "T_ref",
         )
-    d, cov_d, chi2_red = _neighbour_shifts(
+    d, cov_d, chi2_red, storage_alone = _neighbour_shifts(
         sweeps, int(min_overlap_points), float(grid_step_decades), source
     )
     ref = int(np.argmin(np.abs(T - T_ref)))
@@ -277,6 +334,7 @@ def shift_sweeps(
         log10_aT_std_max=float(std.max()),
         chain_chi2_reduced=chi2_red,
         reference_on_grid=bool(on_grid),
+        pairs_shifted_on_storage_alone=storage_alone,
     )
     return {
         "factors": factors,
