@@ -143,7 +143,9 @@ def map_columns(path, names, header_units, roles, options):
     for role in list(columns) + list(units):
         if role not in roles:
             raise InputError(path, f"unknown column role {role!r}, expected {list(roles)}")
-    wanted = {role: str(columns.get(role, role)).strip().lower() for role in roles}
+    given_names = {role: str(columns.get(role, role)).strip() for role in roles}
+    # exact case first: a header may tell columns apart by case alone (header_units.parse_header)
+    wanted = {role: n if n in names else n.lower() for role, n in given_names.items()}
     for role, name in wanted.items():
         if name not in names:
             what = "missing column" if name == role else f"missing column (the {role} column)"

@@ -30,12 +30,7 @@ import numpy as np
 import pandas as pd
 
 from smpvisco.core.errors import InputError
-
-# ``name [unit]`` or ``name (unit)`` (the parenthesis after a space: ``E(t)`` is a name)
-_HEADER_CELL = re.compile(
-    r"^\s*(?P<name>[^\[\]]*?)\s*(?:\[(?P<unit>[^\[\]]*)\]|\s\((?P<punit>[^()]*)\))?\s*$"
-)
-
+from smpvisco.identification.formats.header_units import parse_header, units_row_fields
 
 # A cell quoted in a message is cut to this many characters: a corrupt export can hold
 # megabyte-long cells, and the message must stay one readable line.
@@ -57,7 +52,8 @@ class _Head:
     comments: list  # (1-based line number, stripped text)
     header_row: int
     header: str
-    body_offset: int  # byte offset of the first line after the header
+    body_offset: int  # byte offset of the first line after the header (and its units row)
+    units_row: list | None = None  # the fields of a units row under the names, if any
 
 
 def _read_bytes(path: Path) -> bytes:
@@ -102,7 +98,14 @@ def _read_head(path: Path) -> _Head:
             if line.startswith("#"):
                 comments.append((lineno, line))
                 continue
-            return _Head(comments, lineno, line, handle.tell())
+            head = _Head(comments, lineno, line, handle.tell())
+            # a units row under the names (header_units): the data start after it
+            units = units_row_fields(_decode(path, handle.readline().rstrip(b"\n"), lineno + 1))
+            if units is None:
+                handle.seek(head.body_offset)
+            else:
+                head.units_row, head.header_row, head.body_offset = units, lineno + 1, handle.tell()
+            return head
     raise InputError(path, "empty file: no header line and no data")
 
 
@@ -395,7 +398,7 @@ def read_text_table(path: Path, delimiter: str, choose, chunk_rows: int | None =
         return cr_only
     chunk_rows = chunk_rows or CHUNK_ROWS
     head = _read_head(path)
-    names, units = _parse_header(path, head.header, delimiter, head.header_row)
+    names, units = parse_header(path, head.header, delimiter, head.header_row, head.units_row)
     numeric, text = choose(names, units, head.comments)
     layout = _data_layout(path, head, len(names), delimiter)
     cells = None
@@ -417,28 +420,6 @@ def read_text_table(path: Path, delimiter: str, choose, chunk_rows: int | None =
             path, rows, texts, names, delimiter=delimiter, numeric=numeric, text=text
         )
     return TextTable(head.comments, head.header_row, names, units, rows, cells)
-
-
-def _parse_header(path: Path, header: str, delimiter: str, header_row: int):
-    names, units = [], []
-    for k, cell in enumerate(header.split(delimiter)):
-        cell = cell.strip().strip('"').strip("'")
-        match = _HEADER_CELL.match(cell)
-        if match is None or not match["name"]:
-            raise InputError(
-                path,
-                f"cannot read header cell {excerpt(cell)} (expected 'name [unit]')",
-                where=f"row {header_row}, column {k + 1}",
-            )
-        names.append(match["name"].strip().lower())
-        unit = match["unit"] if match["unit"] is not None else match["punit"]
-        units.append(unit.strip() if unit is not None else None)
-    seen = set()
-    for name in names:
-        if name in seen:
-            raise InputError(path, "duplicate column", where=f"column {excerpt(name)}")
-        seen.add(name)
-    return names, units
 
 
 def sort_by_time(path, time, rows, what="time", unit="s"):
