@@ -13,7 +13,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from smpvisco.core.errors import InputError
-from smpvisco.identification.frequency_prony import FrequencyFit, fit_frequency_prony
+from smpvisco.identification.frequency_prony import (
+    FrequencyFit,
+    fit_complex_prony,
+    fit_frequency_prony,
+    measured,
+)
 from smpvisco.identification.kramers_kronig import best_E_eq, log_nnls, prony_design
 from smpvisco.identification.n_choice import DISCREPANCY_FACTOR, roughness, select_on_noise
 from smpvisco.identification.prony_fit import (
@@ -46,6 +51,7 @@ class FrequencyCard:
             "fit_to": self.fit_to,
             "rms_log10_storage": _finite_or_none(self.fit.rms_log10_storage),
             "rms_log10_loss": _finite_or_none(self.fit.rms_log10_loss),
+            "rms_log10_complex": _finite_or_none(self.fit.rms_log10_complex),
             "noise_log10": self.noise_log10,
             "reached_noise": self.reached_noise,
             "roughness_log10": roughness(self.fit.E),
@@ -64,7 +70,9 @@ def frequency_card(
     On the tau grid of the time-domain route (same span rule). ``section["fit_to"]``:
     ``both`` fits log10 E' and log10 E'' jointly; ``storage`` (or ``loss``) fits that one
     alone, and the other is what the card implies, its RMS against the measured one reported
-    (a loss fit takes E_eq >= 0 from E', which E'' does not carry). N is ``n_terms`` or, for
+    (a loss fit takes E_eq >= 0 from E', which E'' does not carry; from E'' alone E_eq is 0).
+    With one of E', E'' measured, ``both`` fits that one; |E*| alone is fitted as |E*|
+    (:func:`smpvisco.identification.frequency_prony.fit_complex_prony`). N is ``n_terms`` or, for
     ``auto``, chosen on these measured points: ``target``, the smallest N whose RMS meets the
     target, else the smallest within ``PLATEAU_FRACTION`` of the lowest RMS; ``bic`` on the
     residuals; ``discrepancy``, the smallest N at 1.1 x the points' noise (their scatter
@@ -128,23 +136,14 @@ def _fit_target(section, master_frequency) -> str:
     fit_to = section.get("fit_to", "both")
     if fit_to not in FIT_TARGETS:
         raise InputError("prony_least_squares", f"unknown fit_to {fit_to!r}", "fit_to")
-    measured = {
-        c: "log10_" + c in master_frequency
-        and bool(np.all(np.isfinite(master_frequency["log10_" + c])))
-        for c in ("storage", "loss")
-    }
-    if fit_to == "both" and not measured["loss"]:
-        return "storage"  # E' alone was measured: the card is fitted to it
-    if fit_to == "both" and not measured["storage"]:
-        return "loss"
-    if fit_to == "both":
-        return fit_to
-    if not measured[fit_to] or (fit_to == "loss" and not measured["storage"]):
+    found = measured(master_frequency)
+    if found == ("complex",):
+        return "complex"  # |E*| alone was measured: the card is fitted to it
+    if fit_to == "both" and len(found) == 1:
+        return found[0]  # one of E', E'' alone: the card is fitted to it
+    if fit_to != "both" and fit_to not in found:
         raise InputError(
-            "prony_least_squares",
-            f"fit_to: {fit_to} needs the measured {fit_to} modulus"
-            + (" and E' (for E_eq)" if fit_to == "loss" else ""),
-            "fit_to",
+            "prony_least_squares", f"fit_to: {fit_to} needs the measured {fit_to} modulus", "fit_to"
         )
     return fit_to
 
@@ -152,7 +151,7 @@ def _fit_target(section, master_frequency) -> str:
 def _fitted_rms(fit, fit_to) -> float:
     if fit_to == "both":
         return math.sqrt(0.5 * (fit.rms_log10_storage**2 + fit.rms_log10_loss**2))
-    return fit.rms_log10_storage if fit_to == "storage" else fit.rms_log10_loss
+    return getattr(fit, f"rms_log10_{fit_to}")
 
 
 def _channel_fit(master_frequency, tau, fit_to):
@@ -163,13 +162,15 @@ def _channel_fit(master_frequency, tau, fit_to):
     yl = master_frequency["log10_loss"].to_numpy(float)
     if fit_to == "both":
         return fit_frequency_prony(lw, ys, yl, tau)
+    if fit_to == "complex":
+        return fit_complex_prony(lw, master_frequency["log10_complex"].to_numpy(float), tau)
     S, L = prony_design(10.0**lw, tau)
     if fit_to == "storage":
         x, _ = log_nnls(S, ys)
         E_eq, E = float(x[0]), x[1:]
-    else:
+    else:  # E_eq from E' where it was measured; E'' alone carries none (0)
         x, _ = log_nnls(L[:, 1:], yl)
-        E_eq, E = best_E_eq(S[:, 1:] @ x, ys), x
+        E_eq, E = (best_E_eq(S[:, 1:] @ x, ys) if np.all(np.isfinite(ys)) else 0.0), x
     full = np.concatenate([[E_eq], E])
     implied_s, implied_l = (np.log10(np.maximum(A @ full, 1e-300)) for A in (S, L))
 

@@ -35,6 +35,7 @@ class FrequencyFit:
     E_eq: float
     rms_log10_storage: float
     rms_log10_loss: float
+    rms_log10_complex: float = float("nan")  # set when |E*| alone was fitted
 
     def relaxation_modulus(self, t):
         t = np.asarray(t, dtype=float)
@@ -126,11 +127,7 @@ def time_domain_master(
     lo, hi = -lw.max(), -lw.min()  # log10 t = -log10 omega
     n = max(2, math.ceil(dense_per_decade * (hi - lo)) + 1)
     tau = 10.0 ** np.linspace(hi, lo, n)
-    loss = master_frequency["log10_loss"].to_numpy(float)
-    if np.all(np.isfinite(loss)):
-        fit = fit_frequency_prony(lw, master_frequency["log10_storage"], loss, tau)
-    else:  # E' alone was measured: the conversion fits it alone
-        fit = _storage_only_fit(lw, master_frequency["log10_storage"].to_numpy(float), tau)
+    fit = fit_measured(master_frequency, tau)
     log10_t = np.linspace(lo, hi, max(4, math.ceil(points_per_decade * (hi - lo)) + 1))
     curve = pd.DataFrame(
         {
@@ -141,6 +138,74 @@ def time_domain_master(
         }
     )
     return curve, fit
+
+
+def measured(master_frequency: pd.DataFrame) -> tuple[str, ...]:
+    """The channels measured: ``storage`` and/or ``loss``, else ``complex`` (|E*| alone)."""
+
+    def finite(c):
+        column = "log10_" + c
+        return column in master_frequency and bool(np.all(np.isfinite(master_frequency[column])))
+
+    found = tuple(c for c in ("storage", "loss") if finite(c))
+    return found or (("complex",) if finite("complex") else ())
+
+
+def fit_measured(master_frequency: pd.DataFrame, tau) -> FrequencyFit:
+    """The Prony fit on what was measured: E' and E'' jointly, else the one modulus there
+    is (E' alone, E'' alone with E_eq = 0, |E*| alone)."""
+    lw = master_frequency["log10_omega_reduced"].to_numpy(float)
+    channels = measured(master_frequency)
+    y = {c: master_frequency["log10_" + c].to_numpy(float) for c in channels}
+    if channels == ("storage", "loss"):
+        return fit_frequency_prony(lw, y["storage"], y["loss"], tau)
+    if channels == ("storage",):
+        return _storage_only_fit(lw, y["storage"], tau)
+    if channels == ("loss",):
+        return loss_only_fit(lw, y["loss"], tau)
+    return fit_complex_prony(lw, y["complex"], tau)
+
+
+def loss_only_fit(log10_omega, log10_loss, tau) -> FrequencyFit:
+    """E'' alone: the moduli E_i fitted to it; E_eq, which E'' does not carry (no term of
+    E'' holds it), is 0 and the E' the card implies is E' - E_eq (RMS of E' NaN)."""
+    _, L = prony_design(10.0 ** np.asarray(log10_omega, float), tau)
+    E, fitted = log_nnls(L[:, 1:], log10_loss)
+    rms = float(np.sqrt(np.mean((fitted - log10_loss) ** 2)))
+    return FrequencyFit(np.asarray(tau, float), E, 0.0, float("nan"), rms)
+
+
+def fit_complex_prony(log10_omega, log10_complex, tau) -> FrequencyFit:
+    """|E*| alone: non-negative E_eq, E_i minimising || log10 |E*|(x) - data ||.
+
+    |E*| = sqrt(E'^2 + E''^2) is not linear in the moduli, but at the model (E'_k, E''_k)
+    log |E*| = log |E*|_k - 1 + (E'_k S + E''_k L) x / |E*|_k^2 to first order (S x and L
+    x are E' and E''), an NNLS step of the form :func:`log_nnls` takes with the design
+    (E'_k S + E''_k L) / |E*|_k; the steps start from the fit of E' = |E*| and stop when
+    the RMS stops falling (``_MAX_GAUSS_NEWTON`` at most).
+    """
+    y = np.asarray(log10_complex, dtype=float)
+    S, L = prony_design(10.0 ** np.asarray(log10_omega, float), tau)
+    x, _ = log_nnls(S, y)
+    target = y * LN10
+
+    def rms_of(x_):
+        model = np.hypot(S @ x_, L @ x_)
+        return float(np.sqrt(np.mean((np.log10(np.maximum(model, 1e-300)) - y) ** 2)))
+
+    best, best_rms = x, rms_of(x)
+    for _ in range(_MAX_GAUSS_NEWTON):
+        e1, e2 = S @ best, L @ best
+        m2 = np.maximum(e1 * e1 + e2 * e2, 1e-300)
+        design = (e1[:, None] * S + e2[:, None] * L) / m2[:, None]
+        rhs = 1.0 + target - 0.5 * np.log(m2)
+        candidate, _ = nnls(design, rhs, maxiter=50 * design.shape[1])
+        rms = rms_of(candidate)
+        if not rms < best_rms * (1.0 - 1e-6):
+            break
+        best, best_rms = candidate, rms
+    nan = float("nan")
+    return FrequencyFit(np.asarray(tau, float), best[1:], float(best[0]), nan, nan, best_rms)
 
 
 def _storage_only_fit(log10_omega, log10_storage, tau) -> FrequencyFit:

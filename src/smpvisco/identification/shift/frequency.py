@@ -87,19 +87,23 @@ def sweep_noise(frame: pd.DataFrame) -> dict:
         ``correlation``: the pooled residual correlation of the two channels.
     """
     sweeps, residuals = [], []
-    both = len(measured_channels(frame)) == 2
+    channels = measured_channels(frame)
+    both = len(channels) == 2
     for label, g in frame.groupby("segment", sort=False):
         x = -np.log10(g["omega_rad_s"].to_numpy(float))
-        y = [np.log10(g[c].to_numpy(float)) for c in ("storage_MPa", "loss_MPa")]
-        if not both:  # E' alone: no loss noise, no correlation
+        if not both:  # one modulus alone: its noise, NaN for the others, no correlation
             sweeps.append(
                 {
                     "segment": str(label),
-                    "noise_log10_storage": _noise(x, y[0]),
+                    "noise_log10_storage": float("nan"),
                     "noise_log10_loss": float("nan"),
+                    "noise_log10_" + channels[0].removesuffix("_MPa"): _noise(
+                        x, np.log10(g[channels[0]].to_numpy(float))
+                    ),
                 }
             )
             continue
+        y = [np.log10(g[c].to_numpy(float)) for c in ("storage_MPa", "loss_MPa")]
         fits = [_smooth(x, channel) for channel in y]
         r = [channel - fit(x) for channel, fit in zip(y, fits, strict=True)]
         residuals.append(np.vstack(r))
@@ -205,7 +209,9 @@ def _solve_pair(a, b, d, step, channels=None, inflation=None):
 def _channel_shift(a, b, d_start, step):
     """The pair's shift, its overlap, the channels it rests on and their variance factors.
 
-    Each channel is first solved alone from the joint scan's start: its shift d_c, its
+    Each channel is first solved alone from the joint scan's shift (the local optimum a
+    channel alone has there; a scan of one channel alone may jump to another minimum where
+    that channel is flat, as E' is on the glassy plateau): its shift d_c, its
     reduced chi^2 chi_c at d_c (its lack of fit: how far the two sweeps' curves differ
     beyond the point noise) and its standard error (the sandwich of the module docstring,
     each point through its own residual and its neighbour's interpolant). If the two shifts
@@ -233,7 +239,9 @@ def _channel_shift(a, b, d_start, step):
     (d0, chi0, se0), (d1, chi1, se1) = alone
     if abs(d0 - d1) <= AGREEMENT_SIGMAS * math.hypot(se0, se1):
         inflation = (max(chi0, 1.0), max(chi1, 1.0))
-        return (*_solve_pair(a, b, 0.5 * (d0 + d1), step, inflation=inflation), None, inflation)
+        w0, w1 = 1.0 / max(se0, 1e-12) ** 2, 1.0 / max(se1, 1e-12) ** 2
+        start = (w0 * d0 + w1 * d1) / (w0 + w1)  # near the joint optimum: few Newton steps
+        return (*_solve_pair(a, b, start, step, inflation=inflation), None, inflation)
     return (*_solve_pair(a, b, d0, step, channels=(0,)), (0,), None)
 
 
@@ -376,21 +384,23 @@ def _source(channels) -> str:
 
 
 def measured_channels(frame: pd.DataFrame) -> tuple[str, ...]:
-    """The modulus columns that were measured (``loss_MPa`` all NaN: E' alone)."""
-    channels = tuple(
-        c for c in ("storage_MPa", "loss_MPa") if c in frame and frame[c].notna().all()
-    )
+    """The modulus columns that were measured: E' and/or E'' (``loss_MPa`` all NaN: E'
+    alone), else |E*| alone (``complex_MPa``), which the sweeps are then shifted on."""
+
+    def measured(c):
+        return c in frame and frame[c].notna().all()
+
+    channels = tuple(c for c in ("storage_MPa", "loss_MPa") if measured(c))
+    if not channels and measured("complex_MPa"):
+        channels = ("complex_MPa",)
     if not channels:
-        raise InputError(
-            "frequency sweeps",
-            "neither E' nor E'' was measured (|E*| alone is read but cannot be shifted: "
-            "give E', alone or with E'' or tan delta)",
-        )
+        raise InputError("frequency sweeps", "no modulus measured: give E', E'' or |E*|")
     return channels
 
 
 def _channel_columns(y, channels) -> dict:
-    """log10 E' and log10 E'' of a shifted sweep; NaN for the one not measured."""
+    """log10 E' and log10 E'' of a shifted sweep (NaN for one not measured), and
+    log10 |E*| when that is what was measured."""
     out = {"log10_storage": np.full(y.shape[1], np.nan), "log10_loss": np.full(y.shape[1], np.nan)}
     for values, c in zip(y, channels, strict=True):
         out["log10_" + c.removesuffix("_MPa")] = values
