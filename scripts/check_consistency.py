@@ -20,10 +20,10 @@ with pipeline_step(snakemake) as log:
     noise = None
     if len(master_frequency):
         segments = pd.read_csv(snakemake.input.segments)
-        # the channels' noise pooled (E' alone: its noise)
+        # the measured channels' noise pooled (one modulus alone: its noise)
         noise = {
             s["segment"]: float(
-                np.sqrt(np.nanmean([s["noise_log10_storage"] ** 2, s["noise_log10_loss"] ** 2]))
+                np.sqrt(np.nanmean([v**2 for k, v in s.items() if k.startswith("noise_log10")]))
             )
             for s in sweep_noise(segments)["sweeps"]
         }

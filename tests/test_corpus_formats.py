@@ -1163,8 +1163,8 @@ def test_corpus_table_lists_every_case():
 
 # --------------------------------------------------------------------------- one modulus
 # E' alone, E'' alone or |E*| alone (many literature datasets): read, the other channels
-# NaN, the channels measured in the ingest report. What the identification does with one
-# channel is decided downstream.
+# NaN, the channels measured in the ingest report. The identification of one channel is
+# tested in tests/test_storage_only.py and tests/test_one_modulus_alone.py.
 ONE_CHANNEL = {
     "storage": ("storage_modulus [MPa]", 2, "storage_MPa"),
     "loss": ("loss_modulus [MPa]", 3, "loss_MPa"),
@@ -1187,7 +1187,7 @@ def _keep_one_channel(work, channel):
         (work / "sweeps" / file).write_text("\n".join(lines) + "\n")
 
 
-@pytest.mark.parametrize("channel", ["storage", "loss"])
+@pytest.mark.parametrize("channel", ["storage", "loss", "complex"])
 def test_one_modulus_alone_is_read_with_the_others_nan(tmp_path, channel, references):
     work, config = _base(tmp_path)
     _, column, out = ONE_CHANNEL[channel]
@@ -1201,15 +1201,6 @@ def test_one_modulus_alone_is_read_with_the_others_nan(tmp_path, channel, refere
     missing = [c for c in ("storage_MPa", "loss_MPa") if c != out]
     assert all(frame[c].isna().all() for c in missing)
     assert {layout["channels"][0] for layout in data["report"]["files"].values()} == {channel}
-
-
-def test_complex_modulus_alone_is_refused_before_any_job(tmp_path):
-    """|E*| alone is read, but the shift needs E' or E'': the check before the first job
-    refuses it in one line instead of a later step failing."""
-    work, config = _base(tmp_path)
-    _keep_one_channel(work, "complex")
-    with pytest.raises(InputError, match=r"\|E\*\| alone is read but cannot be shifted"):
-        _read(config)
 
 
 def test_a_folder_of_22_bad_files_gives_one_line_per_file(tmp_path):

@@ -11,7 +11,8 @@
 - relaxation segments (``master_curve``): the distance of each segment from the master curve.
 
 Each check that fails adds one line to ``warnings``. Channels that were not measured (E''
-of a storage-only input: NaN) are left out of every check that needs them.
+of a storage-only input, E' of a loss-only one: NaN) are left out of every check that needs
+them; of |E*| alone only the isotherms' distances from the master curve are checked.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from smpvisco.identification.frequency_prony import measured
 from smpvisco.identification.kramers_kronig import kramers_kronig_check
 from smpvisco.identification.kramers_kronig import summary as kk_summary
 from smpvisco.identification.superposition import (
@@ -38,8 +40,8 @@ def _records(frame: pd.DataFrame) -> list[dict]:
 
 
 def _frequency_checks(mf: pd.DataFrame, noise) -> tuple[dict, dict]:
-    has_loss = "log10_loss" in mf and bool(np.all(np.isfinite(mf["log10_loss"])))
-    channels = ("log10_storage", "log10_loss") if has_loss else ("log10_storage",)
+    channels = tuple("log10_" + c for c in measured(mf))
+    has_loss = channels == ("log10_storage", "log10_loss")  # the checks that need both
     residuals = isotherm_residuals(mf, channels=channels)
     record = {
         "domain": "frequency",
