@@ -129,3 +129,31 @@ def test_consistency_checks_use_the_measured_modulus(identified):
     record, _ = consistency_checks(out["master_frequency"], out["master_curve"])
     assert record["channels"] == [f"log10_{channel}"]
     assert "kramers_kronig" not in record  # needs E' and E''
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("channel", ["loss", "complex"])
+def test_one_modulus_runs_to_a_card_by_config_alone(tmp_path, channel):
+    """The workflow from the sweep files to the card and the consistency checks, nothing
+    but a config (its ``dataset.path`` a folder of the one-modulus sweeps)."""
+    import json
+
+    from helpers.workflow import make_workdir, snakemake
+
+    workdir = make_workdir(tmp_path / "run")
+    (workdir / "sweeps").mkdir()
+    _one_modulus(workdir / "sweeps", channel)
+    (workdir / "one.yaml").write_text(
+        "base: null\nstages: {strips: false, membrane: false, uncertainty: false}\n"
+        f"dataset: {{name: {channel}_alone, format: frequency, path: sweeps}}\n"
+        f"mastercurve: {{T_ref: {T_REF}}}\n"
+    )
+    targets = ("results/prony/metrics.json", "results/consistency/consistency.json")
+    snakemake(workdir, "-j1", *targets, "--configfile", "one.yaml")
+    card = json.loads((workdir / targets[0]).read_text())
+    assert card["fit_to"] == channel
+    assert card[f"frequency_rms_log10_{channel}"] < 0.01  # measured 0.004 (noise 0.002)
+    # E'' carries no E_eq: the card says so and has none; |E*| holds E_eq (its low end)
+    assert (card["G_eq"] == 0.0) == (channel == "loss")
+    checks = json.loads((workdir / targets[1]).read_text())
+    assert checks["channels"] == [f"log10_{channel}"]

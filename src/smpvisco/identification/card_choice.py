@@ -180,10 +180,16 @@ def _joint_route(lsq, master_frequency, master, curve, section, prony):
         "both": "storage and loss moduli jointly",
         "storage": "storage modulus alone (loss modulus implied)",
         "loss": "loss modulus alone (storage modulus implied, E_eq from it)",
+        "complex": "complex modulus |E*| alone (storage and loss moduli implied)",
     }[record["fit_to"]]
+    if record["fit_to"] == "loss" and not np.all(np.isfinite(master_frequency["log10_storage"])):
+        metrics["fitted_to"] = (
+            "loss modulus alone (storage modulus implied, E_eq = 0: not measured)"
+        )
     metrics["fit_to"] = record["fit_to"]
     metrics["frequency_rms_log10_storage"] = record["rms_log10_storage"]
     metrics["frequency_rms_log10_loss"] = record["rms_log10_loss"]
+    metrics["frequency_rms_log10_complex"] = record["rms_log10_complex"]
     metrics["n_terms_noise_log10"] = record["noise_log10"]
     metrics["n_terms_reached_noise"] = record["reached_noise"]
     metrics["roughness_log10"] = record["roughness_log10"]

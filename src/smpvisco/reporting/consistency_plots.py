@@ -92,7 +92,12 @@ def van_gurp_palmen_figure(vgp, residuals, *, title=""):
     return fig
 
 
-_CHANNEL_NAMES = {"rms_log10_storage": "E'", "rms_log10_loss": "E''", "rms_log10_E": "E(t)"}
+_CHANNEL_NAMES = {
+    "rms_log10_storage": "E'",
+    "rms_log10_loss": "E''",
+    "rms_log10_complex": "|E*|",
+    "rms_log10_E": "E(t)",
+}
 
 
 def _residual_bars(ax, residuals):
