@@ -228,7 +228,10 @@ def _channel_shift(a, b, d_start, step):
     alone = []
     sig2 = np.concatenate([np.repeat(a.sigma, a.x.size), np.repeat(b.sigma, b.x.size)]) ** 2
     for c in range(len(a.splines)):
-        d_c, masks = _solve_pair(a, b, d_start, step, channels=(c,))
+        # Newton steps of up to 10 grid steps: a channel's own optimum may lie a decade
+        # from the joint scan's (E'' below T_g); 0.1 decade stays below the sweeps' point
+        # spacing, so the walk ends at the same local optimum in a tenth of the steps
+        d_c, masks = _solve_pair(a, b, d_start, 10 * step, channels=(c,))
         r, J, W, dy = _pair(a, b, d_c, masks, True, (c,))
         chi = float(r @ r) / max(r.size - 1, 1)
         slope = float(W @ J)
