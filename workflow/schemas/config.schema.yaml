@@ -255,7 +255,7 @@ properties:
         default: auto
       refine_tau: {type: boolean, default: true, description: "after the fit on the fixed tau grid, free the relaxation times too (bounded least squares)"}
       E_eq: {type: string, enum: [rule, fitted], default: rule, description: "E_eq of the card: rule (by prony.E_eq_rule, as the staircase) or fitted with the other moduli"}
-      fit_to: {type: string, enum: [both, storage, loss], default: both, description: "frequency inputs: the card fitted to E' and E'' jointly or to one alone (the other implied and reported); storage-only data are fitted to E'"}
+      fit_to: {type: string, enum: [both, storage, loss], default: both, description: "frequency inputs: the card fitted to E' and E'' jointly or to one alone (the other implied and reported); data of one modulus (E', E'' or |E*|) are fitted to it"}
       auto:
         description: "how N is chosen when n_terms is auto"
         type: object
