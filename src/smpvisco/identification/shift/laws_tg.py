@@ -80,9 +80,22 @@ def _piecewise_at(T, y, w, T_ref, T_g, start):
         f = np.where(below, Ea * g_below, -C1 * dT / (C2 + dT))
         return f - (Ea * g_ref if ref_below else -C1 * dT_ref / (C2 + dT_ref))
 
+    def jacobian(p):
+        """d(w (model - y))/dp, analytic (a numerical one costs three model calls more)."""
+        _, C1, C2 = p * scale
+        J = np.zeros((T.size, 3))
+        J[:, 0] = np.where(below, g_below, 0.0) - (g_ref if ref_below else 0.0)
+        J[:, 1] = np.where(below, 0.0, -dT / (C2 + dT))
+        J[:, 2] = np.where(below, 0.0, C1 * dT / (C2 + dT) ** 2)
+        if not ref_below:
+            J[:, 1] += dT_ref / (C2 + dT_ref)
+            J[:, 2] -= C1 * dT_ref / (C2 + dT_ref) ** 2
+        return w[:, None] * J * scale
+
     sol = least_squares(
         lambda p: w * (model(p) - y),
         np.asarray(start) / scale,
+        jac=jacobian,
         bounds=([0.0, 0.0, 1e-6], np.inf),
         xtol=1e-14,
         ftol=1e-14,
