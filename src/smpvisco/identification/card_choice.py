@@ -109,7 +109,11 @@ def card_from_config(
 
     # Beside a staircase card the least-squares route is a comparison only: its grid fit
     # (ms) is reported, not the tau refinement (about 1.5 s on the shipped master curve).
-    compare_only = {**section, "refine_tau": False} if not section["card"] else section
+    # Frequency inputs: the card is the fit to the sweeps (_joint_route), which takes only
+    # the Poisson's ratios, the shift and T_ref of this one, never its refined times.
+    frequency = master_frequency is not None and len(master_frequency) > 0
+    refined = section["card"] and not frequency
+    compare_only = section if refined else {**section, "refine_tau": False}
     lsq = least_squares_from_config(
         log10_t, log10_E, shift, T_ref, section=compare_only, prony=prony, source=source, poly=poly
     )
@@ -130,7 +134,7 @@ def card_from_config(
         E_eq=lsq.series.E_eq if section.get("E_eq", "rule") == "rule" else None,
     )
     master = (log10_t, log10_E)
-    if master_frequency is not None and len(master_frequency):
+    if frequency:
         lsq, lsq_metrics = _joint_route(lsq, master_frequency, master, curve, section, prony)
     route = prony.get("spectrum_route", "schwarzl_staverman")
     return _chosen(section["card"], lsq, lsq_metrics, stair, master, curve, spectrum_route=route)
