@@ -114,7 +114,11 @@ def card_from_config(
 
     # Beside a staircase card the least-squares route is a comparison only: its grid fit
     # (ms) is reported, not the tau refinement (about 1.5 s on the shipped master curve).
-    compare_only = {**section, "refine_tau": False} if not section["card"] else section
+    # Frequency inputs: the card is the fit to the sweeps (_joint_route), which takes only
+    # the Poisson's ratios, the shift and T_ref of this one, never its refined times.
+    frequency = master_frequency is not None and len(master_frequency) > 0
+    refined = section["card"] and not frequency
+    compare_only = section if refined else {**section, "refine_tau": False}
     lsq = least_squares_from_config(
         log10_t, log10_E, shift, T_ref, section=compare_only, prony=prony, source=source, poly=poly
     )
@@ -135,7 +139,6 @@ def card_from_config(
         E_eq=lsq.series.E_eq if section.get("E_eq", "rule") == "rule" else None,
     )
     master = (log10_t, log10_E)
-    frequency = master_frequency is not None and len(master_frequency) > 0
     if frequency:
         lsq, lsq_metrics = _joint_route(lsq, master_frequency, master, curve, section, prony)
     lsq_metrics["card_roughness_log10"] = roughness(lsq.series.G)
@@ -191,10 +194,16 @@ def _joint_route(lsq, master_frequency, master, curve, section, prony):
         "both": "storage and loss moduli jointly",
         "storage": "storage modulus alone (loss modulus implied)",
         "loss": "loss modulus alone (storage modulus implied, E_eq from it)",
+        "complex": "complex modulus |E*| alone (storage and loss moduli implied)",
     }[record["fit_to"]]
+    if record["fit_to"] == "loss" and not np.all(np.isfinite(master_frequency["log10_storage"])):
+        metrics["fitted_to"] = (
+            "loss modulus alone (storage modulus implied, E_eq = 0: not measured)"
+        )
     metrics["fit_to"] = record["fit_to"]
     metrics["frequency_rms_log10_storage"] = record["rms_log10_storage"]
     metrics["frequency_rms_log10_loss"] = record["rms_log10_loss"]
+    metrics["frequency_rms_log10_complex"] = record["rms_log10_complex"]
     metrics["n_terms_noise_log10"] = record["noise_log10"]
     metrics["n_terms_reached_noise"] = record["reached_noise"]
     metrics["roughness_log10"] = record["roughness_log10"]

@@ -26,16 +26,17 @@ def polynomial_noise(x, y) -> float:
 
 
 def measured_channels(frame: pd.DataFrame) -> tuple[str, ...]:
-    """The modulus columns that were measured (``loss_MPa`` all NaN: E' alone)."""
-    channels = tuple(
-        c for c in ("storage_MPa", "loss_MPa") if c in frame and frame[c].notna().all()
-    )
+    """The modulus columns that were measured: E' and/or E'' (``loss_MPa`` all NaN: E'
+    alone), else |E*| alone (``complex_MPa``), which the sweeps are then shifted on."""
+
+    def measured(c):
+        return c in frame and frame[c].notna().all()
+
+    channels = tuple(c for c in ("storage_MPa", "loss_MPa") if measured(c))
+    if not channels and measured("complex_MPa"):
+        channels = ("complex_MPa",)
     if not channels:
-        raise InputError(
-            "frequency sweeps",
-            "neither E' nor E'' was measured (|E*| alone is read but cannot be shifted: "
-            "give E', alone or with E'' or tan delta)",
-        )
+        raise InputError("frequency sweeps", "no modulus measured: give E', E'' or |E*|")
     return channels
 
 
@@ -60,19 +61,23 @@ def sweep_noise(frame: pd.DataFrame) -> dict:
         ``correlation``: the pooled residual correlation of the two channels.
     """
     sweeps, residuals = [], []
-    both = len(measured_channels(frame)) == 2
+    channels = measured_channels(frame)
+    both = len(channels) == 2
     for label, g in frame.groupby("segment", sort=False):
         x = -np.log10(g["omega_rad_s"].to_numpy(float))
-        y = [np.log10(g[c].to_numpy(float)) for c in ("storage_MPa", "loss_MPa")]
-        if not both:  # E' alone: no loss noise, no correlation
+        if not both:  # one modulus alone: its noise, NaN for the others, no correlation
             sweeps.append(
                 {
                     "segment": str(label),
-                    "noise_log10_storage": polynomial_noise(x, y[0]),
+                    "noise_log10_storage": float("nan"),
                     "noise_log10_loss": float("nan"),
+                    "noise_log10_" + channels[0].removesuffix("_MPa"): polynomial_noise(
+                        x, np.log10(g[channels[0]].to_numpy(float))
+                    ),
                 }
             )
             continue
+        y = [np.log10(g[c].to_numpy(float)) for c in ("storage_MPa", "loss_MPa")]
         fits = [smooth_polynomial(x, channel) for channel in y]
         r = [channel - fit(x) for channel, fit in zip(y, fits, strict=True)]
         residuals.append(np.vstack(r))
