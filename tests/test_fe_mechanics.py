@@ -215,7 +215,7 @@ def test_newton_rate_check_sees_a_halved_geometric_tangent(monkeypatch):
     -P_iL F^-1_Jk of the material tangent halved."""
     import types
 
-    from smpvisco.mechanics import material
+    from smpvisco.mechanics import material_reference
 
     shim = types.ModuleType("numpy_with_halved_geometric_term")
     shim.__dict__.update(np.__dict__)
@@ -225,7 +225,7 @@ def test_newton_rate_check_sees_a_halved_geometric_tangent(monkeypatch):
         return 0.5 * out if subscripts == "...il,...jk->...ijkl" else out
 
     shim.einsum = einsum
-    monkeypatch.setattr(material, "np", shim)
+    monkeypatch.setattr(material_reference, "np", shim)
     # the mutation is made in the NumPy reference route; the compiled kernel equals that
     # route to 1e-12 (tests/test_kernel.py), so the rate check judges both through it
     monkeypatch.setenv("SMPVISCO_MATERIAL_BACKEND", "numpy")

@@ -17,15 +17,12 @@ import pytest
 
 from smpvisco.mechanics import kernel
 from smpvisco.mechanics.material import (
-    _EQUAL_EIG_RTOL,
-    _MAX_ITER,
-    _MAX_STEP,
-    _STEP_TOL,
     ViscoelasticMaterial,
     evaluate,
     evaluate_point_first,
     initial_state,
 )
+from smpvisco.mechanics.material_reference import EQUAL_EIG_RTOL, MAX_ITER, MAX_STEP, STEP_TOL
 
 N = 12
 RNG = np.random.default_rng(17)
@@ -64,8 +61,8 @@ def run(routine, F, state, dt, *, limits=(0.0, np.inf), flags=(True, True, True)
         MAT._moduli,
         MAT.tau,
         MAT.kappa,
-        (_STEP_TOL, _MAX_STEP, _MAX_ITER),
-        (_EQUAL_EIG_RTOL, float(limits[0]), float(limits[1])),
+        (STEP_TOL, MAX_STEP, MAX_ITER),
+        (EQUAL_EIG_RTOL, float(limits[0]), float(limits[1])),
     )
     status = routine((F, state, dt), params, flags, outputs, **kw)
     return status, outputs

@@ -154,12 +154,10 @@ def test_no_import_cycles_between_modules():
 
 MAX_LINES = 500
 # Modules over MAX_LINES still to be split or to say why they are one idea (the card code,
-# the mechanics kernel and material, the FE stepper).
+# the FE stepper).
 KNOWN_LONG = {
     "identification/prony.py",
     "identification/prony_fit.py",
-    "mechanics/kernel.py",
-    "mechanics/material.py",
     "fe/stepping.py",
 }
 

@@ -29,7 +29,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from smpvisco.fe.assembly import material_at_points
-from smpvisco.mechanics.kernel import cached_njit, inverse_and_det, piece
+from smpvisco.mechanics.jit import cached_njit, piece
+from smpvisco.mechanics.tensor3 import inverse_and_det
 
 # Gauss-point helpers inlined into the element loop (as the material kernel's helpers: a
 # separate call increfs and decrefs every array it is handed, an atomic operation each).
@@ -182,7 +183,7 @@ def _store_size(n_loc):
 @cached_njit
 def _assemble_elements(inputs, element, options, outputs, store):
     """:func:`assemble` with its work buffers in ``store`` (``_store_size`` doubles), as
-    views without a memory owner (``kernel.piece``: no atomic reference count per binding;
+    views without a memory owner (``jit.piece``: no atomic reference count per binding;
     ``store``, an argument, outlives them). options = (scatter, tangent)."""
     scatter, tangent = options
     grads, macro, dp, volume = element

@@ -1,0 +1,196 @@
+"""Compiled (numba) update of one Maxwell branch at one point: the return map.
+
+The same integrator as the NumPy reference route (:mod:`smpvisco.mechanics.material_reference`):
+the trial tensor b_e^tr = F C_v^-1 F^T is diagonalised (``tensor3.jacobi``), and the local
+Newton of the exponential-map return map runs in the 2-D deviatoric plane for this point
+and branch until *its* update is below the step tolerance (the vectorised route iterates
+every point of a chunk until the slowest one has converged). Also the two limits the
+point loop takes without the return map: a fully relaxed branch's state, and the
+principal stresses added back in the lab frame. The status codes are the kernel's (turned
+into the reference route's exceptions by ``material``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from smpvisco.mechanics.jit import inline_jit
+from smpvisco.mechanics.tensor3 import jacobi, push_forward
+
+_S2 = 1.0 / np.sqrt(2.0)
+_S6 = 1.0 / np.sqrt(6.0)
+# Orthonormal basis of the deviatoric plane (the same as material_reference's).
+Q_DEV = np.array([[_S2, _S6], [-_S2, _S6], [0.0, -2.0 * _S6]])
+
+# Status codes of the kernel (turned into the reference's exceptions by the caller).
+OK = 0
+NON_POSITIVE_J = 1
+NOT_POSITIVE_DEFINITE = 2
+NOT_CONVERGED = 3
+
+
+@inline_jit
+def _weights(k):
+    """w = 1/(1+k), kw = k/(1+k), exact in both limits (as material_reference's)."""
+    if k == np.inf:
+        return 0.0, 1.0
+    w = 1.0 / (1.0 + k)
+    kw = k * w if k < 1.0 else 1.0 / (1.0 + 1.0 / k)
+    return w, kw
+
+
+@inline_jit
+def _jac_inv(z, w, kw, inv):
+    """Inverse of w I + 2 kw Q^T diag(z) Q into inv (2 x 2)."""
+    s00 = (
+        z[0] * Q_DEV[0, 0] * Q_DEV[0, 0]
+        + z[1] * Q_DEV[1, 0] * Q_DEV[1, 0]
+        + z[2] * Q_DEV[2, 0] * Q_DEV[2, 0]
+    )
+    s01 = (
+        z[0] * Q_DEV[0, 0] * Q_DEV[0, 1]
+        + z[1] * Q_DEV[1, 0] * Q_DEV[1, 1]
+        + z[2] * Q_DEV[2, 0] * Q_DEV[2, 1]
+    )
+    s11 = (
+        z[0] * Q_DEV[0, 1] * Q_DEV[0, 1]
+        + z[1] * Q_DEV[1, 1] * Q_DEV[1, 1]
+        + z[2] * Q_DEV[2, 1] * Q_DEV[2, 1]
+    )
+    a = w + 2.0 * kw * s00
+    b = 2.0 * kw * s01
+    d = w + 2.0 * kw * s11
+    det = a * d - b * b
+    inv[0, 0] = d / det
+    inv[0, 1] = -b / det
+    inv[1, 0] = -b / det
+    inv[1, 1] = a / det
+
+
+@inline_jit
+def return_map(e_tr, k, tol, out, scratch):
+    """Solve w (e - e_tr) + kw dev(exp(2e)) = 0 (material_reference.return_map) for one branch.
+
+    tol = (step tolerance, step limit, iteration limit). Writes e, em = expm1(2e) and the
+    inverse Jacobian at the solution into out = (e, em, inv); returns (w, converged, last
+    update size). The last update (<= step tolerance) is carried into exp(2e) to first
+    order, which is exact to round-off (the neglected term is ~ tolerance^2).
+    """
+    step_tol, max_step, max_iter = tol
+    e, em, inv = out
+    z, dq = scratch[0], scratch[1]
+    w, kw = _weights(k)
+    d0 = e_tr[0] * Q_DEV[0, 0] + e_tr[1] * Q_DEV[1, 0] + e_tr[2] * Q_DEV[2, 0]
+    d1 = e_tr[0] * Q_DEV[0, 1] + e_tr[1] * Q_DEV[1, 1] + e_tr[2] * Q_DEV[2, 1]
+    den = 1.0 + 2.0 * k
+    d0 = d0 / den
+    d1 = d1 / den
+    if not np.isfinite(d0) or not np.isfinite(d1):
+        d0 = 0.0
+        d1 = 0.0
+    biggest = np.inf
+    for _ in range(max_iter):
+        for a in range(3):
+            e[a] = d0 * Q_DEV[a, 0] + d1 * Q_DEV[a, 1]
+            em[a] = np.expm1(2.0 * e[a])
+            z[a] = 1.0 + em[a]
+        mean = (em[0] + em[1] + em[2]) / 3.0
+        r0 = 0.0
+        r1 = 0.0
+        for a in range(3):
+            ra = w * (e[a] - e_tr[a]) + kw * (em[a] - mean)
+            r0 += ra * Q_DEV[a, 0]
+            r1 += ra * Q_DEV[a, 1]
+        _jac_inv(z, w, kw, inv)
+        delta0 = -(inv[0, 0] * r0 + inv[0, 1] * r1)
+        delta1 = -(inv[1, 0] * r0 + inv[1, 1] * r1)
+        biggest = max(abs(delta0), abs(delta1))
+        if biggest > max_step:
+            delta0 *= max_step / biggest
+            delta1 *= max_step / biggest
+        d0 += delta0
+        d1 += delta1
+        if biggest <= step_tol:
+            for a in range(3):
+                dq[a] = delta0 * Q_DEV[a, 0] + delta1 * Q_DEV[a, 1]
+                e[a] = d0 * Q_DEV[a, 0] + d1 * Q_DEV[a, 1]
+                em[a] += 2.0 * z[a] * dq[a]
+                z[a] = 1.0 + em[a]
+            _jac_inv(z, w, kw, inv)
+            return w, True, biggest
+    return w, False, biggest
+
+
+@inline_jit
+def viscous_branch(Fp, Finv, cv, k, tol, work):
+    """Update of one branch by the spectral route: stress, new state, local Newton.
+
+    work = (kinematic buffers (b, x, n, f, e_tr), spectral results (e, em, inv, tau_p),
+    scratch). Writes the branch Kirchhoff stress into b (the trial tensor is consumed by
+    the eigen-solver) and the new C_v^-1 into f. Returns (status, w, last update).
+    """
+    kin, spec, scratch = work
+    b, x, n, f, e_tr = kin
+    e, em, inv, tau_p = spec
+    push_forward(Fp, cv, 1.0, b, scratch[4])
+    jacobi(b, x, n)
+    if not (x[0] > 0.0 and x[1] > 0.0 and x[2] > 0.0):
+        return NOT_POSITIVE_DEFINITE, 0.0, 0.0
+    for a in range(3):
+        e_tr[a] = 0.5 * np.log(x[a])
+    mean = (e_tr[0] + e_tr[1] + e_tr[2]) / 3.0
+    for a in range(3):
+        e_tr[a] -= mean
+    w, converged, last = return_map(e_tr, k, tol, (e, em, inv), scratch)
+    if not converged:
+        return NOT_CONVERGED, w, last
+    emean = (em[0] + em[1] + em[2]) / 3.0
+    for a in range(3):  # principal Kirchhoff stresses per unit modulus
+        tau_p[a] = em[a] - emean
+    # new state: F^-1 (sum_a exp(2 eps_a) n_a n_a^T) F^-T, exp(2 eps_a) = exp(2e_a) exp(2 mean)
+    vol = np.exp(2.0 * mean)
+    fa = scratch[5]
+    for a in range(3):
+        for r in range(3):
+            fa[r, a] = Finv[r, 0] * n[0, a] + Finv[r, 1] * n[1, a] + Finv[r, 2] * n[2, a]
+    for r in range(3):
+        for s in range(r, 3):
+            v = 0.0
+            for a in range(3):
+                v += (1.0 + em[a]) * vol * fa[r, a] * fa[s, a]
+            f[r, s] = v
+            f[s, r] = v
+    return OK, w, last
+
+
+@inline_jit
+def spectral_update(Fp, Finv, cv, k, tol, work):
+    """The spectral update of one active branch (viscous_branch), its stress scaled by the
+    branch modulus k[1] (k = (k, G)). Returns (status, w, last local-Newton update)."""
+    status, w, last = viscous_branch(Fp, Finv, cv, k[0], tol, work)
+    tau_p = work[1][3]
+    for a in range(3):
+        tau_p[a] *= k[1]
+    return status, w, last
+
+
+@inline_jit
+def add_principal(n, tau_p, tau, tau_br_row, branch_stress):
+    """tau += sum_a tau_p,a n_a n_a^T (and the branch's own stress if asked for)."""
+    for r in range(3):
+        for s in range(3):
+            v = n[r, 0] * tau_p[0] * n[s, 0]
+            v += n[r, 1] * tau_p[1] * n[s, 1]
+            v += n[r, 2] * tau_p[2] * n[s, 2]
+            tau[r, s] += v
+            if branch_stress:
+                tau_br_row[r, s] = v
+
+
+@inline_jit
+def relaxed_state(Finv, iso, out):
+    """C_v^-1 of a fully relaxed branch: J^(2/3) C^-1 = F^-1 F^-T / iso."""
+    for r in range(3):
+        for s in range(3):
+            c_rs = Finv[r, 0] * Finv[s, 0] + Finv[r, 1] * Finv[s, 1] + Finv[r, 2] * Finv[s, 2]
+            out[r, s] = c_rs / iso
