@@ -175,8 +175,10 @@ def spectral_update(Fp, Finv, cv, k, tol, work):
 
 
 @inline_jit
-def add_principal(n, tau_p, tau, tau_br_row, branch_stress):
-    """tau += sum_a tau_p,a n_a n_a^T (and the branch's own stress if asked for)."""
+def add_principal(n, tau_p, tau, branch_row, branch_stress):
+    """tau += sum_a tau_p,a n_a n_a^T (and, if asked for, the branch's own stress into
+    tau_br[p, i], branch_row = (tau_br, p, i))."""
+    tau_br, p, i = branch_row
     for r in range(3):
         for s in range(3):
             v = n[r, 0] * tau_p[0] * n[s, 0]
@@ -184,7 +186,7 @@ def add_principal(n, tau_p, tau, tau_br_row, branch_stress):
             v += n[r, 2] * tau_p[2] * n[s, 2]
             tau[r, s] += v
             if branch_stress:
-                tau_br_row[r, s] = v
+                tau_br[p, i, r, s] = v
 
 
 @inline_jit

@@ -48,9 +48,9 @@ from smpvisco.mechanics.jit import cached_njit, inline_jit, loop_jit, piece
 from smpvisco.mechanics.spatial_tangent import pull_back, spectral_tangent
 from smpvisco.mechanics.tensor3 import add_dev, inverse_and_det, positive_definite, push_forward
 
-# Doubles of _buffers: point 81, branch kinematics 33, spectral results 13, scratch 168
+# Doubles of _buffers: point 90, branch kinematics 33, spectral results 13, scratch 168
 # (90 of them the tangent's rank-one factors), pull-back 162.
-BUFFER_SIZE = 457
+BUFFER_SIZE = 466
 
 
 @inline_jit
@@ -70,34 +70,35 @@ def _buffers(store):
         piece(store, 9, (3, 3)),
         piece(store, 18, (3, 3)),
         piece(store, 27, (6, 9)),
+        piece(store, 81, (3, 3)),
     )
     kin = (
-        piece(store, 81, (3, 3)),
-        piece(store, 90, (3,)),
-        piece(store, 93, (3, 3)),
+        piece(store, 90, (3, 3)),
+        piece(store, 99, (3,)),
         piece(store, 102, (3, 3)),
-        piece(store, 111, (3,)),
+        piece(store, 111, (3, 3)),
+        piece(store, 120, (3,)),
     )
     spec = (
-        piece(store, 114, (3,)),
-        piece(store, 117, (3,)),
-        piece(store, 120, (2, 2)),
-        piece(store, 124, (3,)),
+        piece(store, 123, (3,)),
+        piece(store, 126, (3,)),
+        piece(store, 129, (2, 2)),
+        piece(store, 133, (3,)),
     )
     scratch = (
-        piece(store, 127, (3,)),
-        piece(store, 130, (3,)),
-        piece(store, 133, (3,)),
-        piece(store, 136, (9,)),
-        piece(store, 145, (3, 3)),
+        piece(store, 136, (3,)),
+        piece(store, 139, (3,)),
+        piece(store, 142, (3,)),
+        piece(store, 145, (9,)),
         piece(store, 154, (3, 3)),
-        piece(store, 163, (6,)),
-        piece(store, 169, (9,)),
-        piece(store, 178, (3, 9)),
-        piece(store, 205, (6, 6)),
-        piece(store, 241, (6, 9)),
+        piece(store, 163, (3, 3)),
+        piece(store, 172, (6,)),
+        piece(store, 178, (9,)),
+        piece(store, 187, (3, 9)),
+        piece(store, 214, (6, 6)),
+        piece(store, 250, (6, 9)),
     )
-    pull = (piece(store, 295, (3, 3, 3, 3)), piece(store, 376, (3, 3, 3, 3)))
+    pull = (piece(store, 304, (3, 3, 3, 3)), piece(store, 385, (3, 3, 3, 3)))
     return point, (kin, spec, scratch), pull
 
 
@@ -105,10 +106,10 @@ def _buffers(store):
 def _close_point(Fp, tau, coef, point, outputs, scratch):
     """Elastic sum, volumetric part, P and the pulled-back tangent of one point; False if
     the elastic sum is not positive definite. coef = (J, kappa, volumetric, tangent),
-    point = (F^-1, elastic sum C, its push-forward B, a6), outputs = (P row, A row,
+    point = (F^-1, elastic sum C, its push-forward B, a6, relaxed state), outputs = (P row, A row,
     pull-back scratch)."""
     Jp, kappa, volumetric, tangent = coef
-    Finv, csum, bsum, a6 = point
+    Finv, csum, bsum, a6, _ = point
     P, A, pull = outputs
     push_forward(Fp, csum, 1.0 / np.cbrt(Jp * Jp), bsum, scratch)
     if not positive_definite(bsum) and (bsum[0, 0] != 0.0 or bsum[1, 1] != 0.0):
@@ -140,20 +141,26 @@ def _evaluate_point(p, inputs, params, flags, outputs, buffers):
     volumetric, tangent, branch_stress = flags
     P, A, tau_tot, Cv_new, tau_br, J = outputs
     point, work, pull = buffers
-    Finv, csum, _, a6 = point
+    Finv, csum, _, a6, relaxed_cv = point
     scratch = work[2]
     b, x, n, f, _ = work[0]
     e, em, inv, tau_p = work[1]
-    Jp = inverse_and_det(F[p], Finv)
+    # The rows of point p are bound once per point, not per branch: each view of an
+    # argument array increfs and decrefs its owner, an atomic operation each. The branch
+    # rows are read and written entry by entry for the same reason.
+    Fp = F[p]
+    tau_p_tot = tau_tot[p]
+    Jp = inverse_and_det(Fp, Finv)
     J[p] = Jp
     if not (Jp > 0.0):
         return NON_POSITIVE_J, Jp
     iso = 1.0 / np.cbrt(Jp * Jp)
-    tau_tot[p] = 0.0
+    tau_p_tot[:, :] = 0.0
     a6[:, :] = 0.0
     for r in range(3):
         for s in range(3):
             csum[r, s] = G_all[0] if r == s else 0.0
+    relaxed_done = False  # the relaxed state J^(2/3) C^-1 is the same for all branches
     for i in range(tau_r.shape[0]):
         k = dt[p] / (2.0 * tau_r[i])
         G = G_all[i + 1]
@@ -161,24 +168,36 @@ def _evaluate_point(p, inputs, params, flags, outputs, buffers):
             for r in range(3):
                 for s in range(3):
                     csum[r, s] += G * Cv[p, i, r, s]
-            Cv_new[p, i] = Cv[p, i]
+            for r in range(3):
+                for s in range(3):
+                    Cv_new[p, i, r, s] = Cv[p, i, r, s]
             if branch_stress:
-                push_forward(F[p], Cv[p, i], G * iso, b, scratch[4])
+                push_forward(Fp, Cv[p, i], G * iso, b, scratch[4])
                 add_dev(b, tau_br[p, i], False)
         elif k > k_relaxed:  # fully relaxed: no stress
-            relaxed_state(Finv, iso, Cv_new[p, i])
+            if not relaxed_done:
+                relaxed_state(Finv, iso, relaxed_cv)
+                relaxed_done = True
+            for r in range(3):
+                for s in range(3):
+                    Cv_new[p, i, r, s] = relaxed_cv[r, s]
             if branch_stress:
                 tau_br[p, i] = 0.0
         else:
-            status, w, last = spectral_update(F[p], Finv, Cv[p, i], (k, G), tol, work)
+            for r in range(3):  # f: the state in, overwritten by the new state
+                for s in range(3):
+                    f[r, s] = Cv[p, i, r, s]
+            status, w, last = spectral_update(Fp, Finv, f, (k, G), tol, work)
             if status != OK:
                 return status, last
-            Cv_new[p, i] = f
-            add_principal(n, tau_p, tau_tot[p], tau_br[p, i], branch_stress)
+            for r in range(3):
+                for s in range(3):
+                    Cv_new[p, i, r, s] = f[r, s]
+            add_principal(n, tau_p, tau_p_tot, (tau_br, p, i), branch_stress)
             if tangent:
                 spectral_tangent(x, n, (em, tau_p, inv), (G, w, eq_rtol), a6, scratch)
     coef = (Jp, kappa, volumetric, tangent)
-    if not _close_point(F[p], tau_tot[p], coef, point, (P[p], A[p], pull), scratch[4]):
+    if not _close_point(Fp, tau_p_tot, coef, point, (P[p], A[p], pull), scratch[4]):
         return NOT_POSITIVE_DEFINITE, 0.0
     return OK, 0.0
 
