@@ -26,6 +26,10 @@ of ``--dt`` s (the compression increments of the protocol), where about half of 
 branches are neither frozen nor relaxed. FElupe is a benchmark-only requirement
 (requirements-bench.txt); without it only our figures are printed.
 
+``--viscous-felupe``: the same work on both sides at N = ``--terms``: FElupe's body with
+the card's branches as FElupe's finite-strain viscoelastic branches (tensortrax, in
+requirements-bench.txt) beside ours, pruned and unpruned (``bench_viscous_felupe``).
+
 ``--protocol``: the whole protocol per mesh (the previous benchmark): DOFs, time steps,
 Newton iterations per step, seconds per Newton iteration split into constitutive update,
 assembly and linear solve (protocol averages), the total time and the claim-8 temperatures.
@@ -40,6 +44,7 @@ truth's spectral range, G_eq and kappa from the paper's values in config.yaml ``
 and the truth's shift function (eq. 10); the pipeline later feeds the identified prony.json.
 
     .venv/bin/python benchmarks/bench_membrane.py                       # iteration ratios
+    .venv/bin/python benchmarks/bench_membrane.py --viscous-felupe --meshes mesh mesh_fine
     .venv/bin/python benchmarks/bench_membrane.py --protocol --meshes mesh
     .venv/bin/python benchmarks/bench_membrane.py --protocol --meshes mesh_ci --segments 1
     .venv/bin/python benchmarks/bench_membrane.py --protocol --meshes mesh --linear-solver pardiso
@@ -305,10 +310,12 @@ def felupe_solvers():
     return solvers
 
 
-def felupe_iteration(problem, displacement, shear, bulk, solver=None):
+def felupe_iteration(problem, displacement, shear, bulk, solver=None, *, branches=None):
     """One FElupe Newton iteration (assembly, solve) on the same mesh and state:
     (iteration, assembly, free DOFs) with the first two as callables, or None when FElupe is
     not installed. ``solver``: ``solver(K11, b)`` (default: FElupe's, scipy's spsolve).
+    ``branches`` = (G_i, tau_i, dt_r): the neo-Hooke body plus one viscous branch per term
+    (:func:`_felupe_prony`), else the neo-Hooke body of modulus ``shear`` alone.
 
     Boundary conditions as ours without the periodic constraints: the thickness fixed at the
     bottom face and prescribed at the top (z only), in-plane rigid motions removed by one
@@ -325,7 +332,13 @@ def felupe_iteration(problem, displacement, shear, bulk, solver=None):
     region = fem.RegionHexahedron(mesh)
     field = fem.FieldContainer([fem.Field(region, dim=3)])
     field[0].values[:] = displacement
-    body = fem.SolidBodyNearlyIncompressible(fem.NeoHooke(mu=shear), field, bulk=bulk)
+    if branches is None:
+        body = fem.SolidBodyNearlyIncompressible(fem.NeoHooke(mu=shear), field, bulk=bulk)
+    else:
+        umat, statevars = _felupe_prony(shear, branches, region)
+        if umat is None:
+            return None
+        body = fem.SolidBodyNearlyIncompressible(umat, field, bulk=bulk, statevars=statevars)
     z = mesh.points[:, 2]
     bottom, top = np.isclose(z, z.min()), np.isclose(z, z.max())
     first, second = np.flatnonzero(bottom)[[0, -1]]
@@ -354,6 +367,95 @@ def felupe_iteration(problem, displacement, shear, bulk, solver=None):
         return fem.solve.solve(*system, solver=solve)
 
     return iteration, assemble, int(dof1.size)
+
+
+def _prony_shutov_energy(C, statevars, shear_eq, shears, viscosities, dtime):
+    """Strain energy and new state of a neo-Hooke solid with one finite-strain viscoelastic
+    branch per term (FElupe's ``finite_strain_viscoelastic``, Shutov, Landgraf & Ihlemann
+    2013: explicit update of C_i, unimodular), written for several branches; tensortrax
+    differentiates it for stress and tangent."""
+    from tensortrax.math import concatenate, trace
+    from tensortrax.math.linalg import det, inv
+    from tensortrax.math.special import from_triu_1d, triu_1d
+
+    iso = det(C) ** (-1 / 3)
+    energy = shear_eq / 2 * (iso * trace(C) - 3)
+    states = []
+    for i, (mu, eta) in enumerate(zip(shears, viscosities, strict=True)):
+        Ci = from_triu_1d(statevars[6 * i : 6 * i + 6], like=C) + (mu / eta * dtime) * (iso * C)
+        Ci = det(Ci) ** (-1 / 3) * Ci
+        energy = energy + mu / 2 * (iso * trace(C @ inv(Ci)) - 3)
+        states.append(triu_1d(Ci))
+    return energy, concatenate(states, axis=0)
+
+
+def _felupe_prony(shear_eq, branches, region):
+    """FElupe material and virgin state of ``_prony_shutov_energy`` (automatic
+    differentiation by tensortrax, FElupe's route for materials with state), or (None, None)
+    when tensortrax is not installed. The state is the virgin one (C_i = 1), not our
+    compressed history: the cost of an evaluation does not depend on the values."""
+    try:
+        import felupe as fem
+        import tensortrax  # noqa: F401  (FElupe's Hyperelastic needs it)
+    except ImportError:
+        return None, None
+    shears, tau, dt = branches
+    umat = fem.Hyperelastic(
+        _prony_shutov_energy,
+        nstatevars=6 * len(shears),
+        shear_eq=float(shear_eq),
+        shears=np.asarray(shears, dtype=float),
+        viscosities=np.asarray(shears, dtype=float) * np.asarray(tau, dtype=float),
+        dtime=float(dt),
+    )
+    upper = np.tile([1.0, 0.0, 0.0, 1.0, 0.0, 1.0], len(shears))  # triu order of C_i = 1
+    statevars = np.broadcast_to(
+        upper[:, None, None], (upper.size, region.quadrature.npoints, region.mesh.ncells)
+    ).copy()
+    return umat, statevars
+
+
+def bench_viscous_felupe(section, paper, args):
+    """The same work on both sides: ours with the N-term card (pruned as in the protocol,
+    and every branch through the full update) against FElupe's Q1/P0 body with the
+    equilibrium neo-Hooke part and N finite-strain viscoelastic branches (tensortrax AD,
+    FElupe's route for viscoelastic materials; SuperLU as ours on both sides), one thread,
+    alternated pairs. FElupe's branches integrate another flow rule (Shutov's explicit
+    update), so the work is the same in kind (N branch updates with their tangents at
+    every Gauss point), not operation for operation."""
+    warm_up()
+    for mesh_key in args.meshes:
+        card = material_card(args.terms, paper)
+        problem, _, _, _ = build_membrane(section, card, mesh_key, threads=1)
+        point = compressed_state(problem, -0.02, args.dt)
+        fe = felupe_iteration(
+            problem,
+            problem.displacement(*point[:2]),
+            float(card["G_eq"]),
+            float(card["kappa"]),
+            felupe_solvers()["superlu_as_ours"],
+            branches=(card["G"], card["tau"], args.dt),
+        )
+        if fe is None:
+            print("FElupe or tensortrax not installed (requirements-bench.txt)")
+            return
+        mat = ViscoelasticMaterial(
+            float(card["G_eq"]),
+            float(card["kappa"]),
+            np.asarray(card["G"]),
+            np.asarray(card["tau"]),
+        )
+        full = dataclasses.replace(
+            problem, constitutive=constitutive_from_material(mat, prune=False)
+        )
+        for name, ours in (("pruned", problem), ("every branch full update", full)):
+            pair = interleaved(_our_iteration(ours, point, args.dt), fe[0], max(args.repeats, 5))
+            print(
+                f"{mesh_key:>10} N = {args.terms} ours ({name}) {pair['ours']:.4f} s, FElupe with "
+                f"{args.terms} viscous branches ({fe[2]} DOFs) {pair['theirs']:.4f} s, ratio "
+                f"{pair['ratio']:.3f} (MAD {pair['mad']:.3f})",
+                flush=True,
+            )
 
 
 def warm_up():
@@ -543,6 +645,11 @@ def main(argv=None):
         help="the material update per branch-point by route (pruned, no tangent, full, frozen)",
     )
     parser.add_argument(
+        "--viscous-felupe",
+        action="store_true",
+        help="FElupe with the card's branches as viscous branches beside ours (same work)",
+    )
+    parser.add_argument(
         "--threads",
         nargs="+",
         type=int,
@@ -560,6 +667,10 @@ def main(argv=None):
     if args.material_floor:
         args.meshes = args.meshes or ["mesh", "mesh_fine"]
         material_floor(section, config["paper"], args)
+        return
+    if args.viscous_felupe:
+        args.meshes = args.meshes or ["mesh"]
+        bench_viscous_felupe(section, config["paper"], args)
         return
     if not args.protocol:
         args.meshes = args.meshes or ["mesh", "mesh_fine"]
