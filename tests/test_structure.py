@@ -153,12 +153,10 @@ def test_no_import_cycles_between_modules():
 
 
 MAX_LINES = 500
-# Modules over MAX_LINES still to be split or to say why they are one idea (the card code,
-# the FE stepper).
+# Modules over MAX_LINES still to be split or to say why they are one idea (the card code).
 KNOWN_LONG = {
     "identification/prony.py",
     "identification/prony_fit.py",
-    "fe/stepping.py",
 }
 
 

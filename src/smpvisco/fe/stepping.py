@@ -27,26 +27,26 @@ converged steps of the same segment. Optional breakpoint temperatures are hit ex
 
 Structure: ``MembraneStepper.steps()`` is a generator of ``StepResult`` (one per accepted
 step: the converged ``Equilibrium``, Newton statistics, cut-backs, stability and
-branch-switch records); ``RunRecorder`` consumes them into a ``MembraneRun`` (steps.csv and
-holes.csv rows, snapshots); ``run_membrane_protocol`` connects the two. Segment durations and end
-values come from ``smpvisco.mechanics.segments`` (shared with the strip).
+branch-switch records); ``RunRecorder`` (``smpvisco.fe.run_record``) consumes them into a
+``MembraneRun`` (steps.csv and holes.csv rows, snapshots); ``run_membrane_protocol``
+connects the two. Segment durations and end values come from
+``smpvisco.mechanics.segments`` (shared with the strip).
 """
 
 from __future__ import annotations
 
 import logging
-import time
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from smpvisco.core.options import options_from_mapping
 from smpvisco.core.schema import schema_defaults
 from smpvisco.fe.buckling import BranchStart, BucklingOptions, switch_branch, unstable_modes
-from smpvisco.fe.holes import hole_shapes
 from smpvisco.fe.newton import Factorization, SolverOptions, newton
 from smpvisco.fe.problem import Problem
+from smpvisco.fe.run_record import MembraneRun, RunRecorder
 from smpvisco.identification.shift.function import reduced_time_increment
 from smpvisco.mechanics.segments import SegmentTargets
 
@@ -87,33 +87,6 @@ class MembraneSolveOptions:
     solver: SolverOptions | None = None
     buckling: BucklingOptions | None = None
     breakpoints_C: Sequence[float] = ()
-
-
-@dataclass
-class Snapshot:
-    step: int
-    time_s: float
-    temperature_C: float
-    label: str
-    displacement: np.ndarray
-    pressure: np.ndarray
-    theta: np.ndarray
-
-
-@dataclass
-class MembraneRun:
-    problem: Problem
-    steps: list = field(default_factory=list)  # per accepted step: dict of metadata
-    holes: list = field(default_factory=list)  # per accepted step and hole: dict
-    snapshots: list = field(default_factory=list)
-    branch_switches: list = field(default_factory=list)
-    status: str = "running"
-    message: str = ""
-    wall_time_s: float = 0.0
-    final_displacement: np.ndarray | None = None
-    final_state: object = None
-    final_a: np.ndarray | None = None
-    final_problem: Problem | None = None
 
 
 class FESolveError(RuntimeError):
@@ -482,119 +455,6 @@ def _breakpoint_fractions(T0, T1, breakpoints):
         if 1e-9 < f < 1.0 - 1e-9:
             out.append(float(f))
     return sorted(out)
-
-
-class RunRecorder:
-    """Consumer of ``StepResult``: writes the per-step and per-hole rows, the snapshots and
-    the branch-switch records of a ``MembraneRun``.
-
-    Parameters
-    ----------
-    problem
-        The problem the run was started with (``MembraneRun.problem``).
-    snapshot_every
-        Also keep every n-th step (0: only the states the protocol asks for).
-    progress
-        Called with each step's row after it is recorded (not for the initial state).
-    """
-
-    def __init__(self, problem: Problem, *, snapshot_every: int = 0, progress=None):
-        self.run = MembraneRun(problem=problem)
-        self.snapshot_every = snapshot_every
-        self.progress = progress
-        self._wall0 = time.perf_counter()
-
-    def record(self, result: StepResult) -> None:
-        run = self.run
-        run.branch_switches.extend(result.switch_attempts)
-        u = result.equilibrium.displacement()
-        shapes = hole_shapes(result.equilibrium.problem.cell, u)
-        run.steps.append(step_row(result, u, shapes))
-        run.holes.extend(hole_rows(result, shapes))
-        label = result.snapshot
-        every = self.snapshot_every
-        if label is None and every and result.step % every == 0:
-            label = f"{result.segment}@{result.equilibrium.temperature_C:.4g}C"
-        if label is not None:
-            run.snapshots.append(_snapshot(result.equilibrium, result.step, label))
-        if self.progress is not None and result.step > 0:
-            self.progress(run.steps[-1])
-
-    def finish(self, current: Equilibrium, step: int, *, status: str, message: str) -> MembraneRun:
-        """Close the run at ``current`` (the last converged state, step ``step``)."""
-        run = self.run
-        run.status, run.message = status, message
-        run.wall_time_s = time.perf_counter() - self._wall0
-        run.final_displacement = current.displacement()
-        run.final_state = current.internal
-        run.final_a = current.a
-        run.final_problem = current.problem
-        if not run.snapshots or run.snapshots[-1].step != step:
-            run.snapshots.append(_snapshot(current, step, "last converged"))
-        return run
-
-
-def step_row(result: StepResult, u: np.ndarray, shapes: dict) -> dict:
-    """The ``steps.csv`` row of a step; ``u`` its total nodal displacement, ``shapes``
-    its ``hole_shapes``."""
-    eq = result.equilibrium
-    cell = eq.problem.cell
-    res = list(result.residuals)
-    if eq.problem.dofmap.top_controlled:
-        strain = eq.strain
-    else:
-        strain = float(u[cell.top_nodes(), 2].mean()) / cell.geometry.thickness
-    negative = result.negative_eigenvalues
-    return {
-        "step": result.step,
-        "segment": result.segment,
-        "control": result.control,
-        "time_s": eq.time_s,
-        "temperature_C": eq.temperature_C,
-        "strain": strain,
-        "dt_s": result.dt_s,
-        "dt_reduced": result.dt_reduced,
-        "newton_iterations": result.newton_iterations,
-        "residual_first": res[0] if res else float("nan"),
-        "residual_last": res[-1] if res else float("nan"),
-        "residuals": " ".join(f"{r:.3e}" for r in res),
-        "cutbacks": result.cutbacks,
-        "negative_eigenvalues": -1 if negative is None else int(negative),
-        "branch_switch": bool(result.branch_switch),
-        "mean_aspect_ratio": (
-            float(shapes["aspect_ratio"].mean()) if shapes["aspect_ratio"].size else np.nan
-        ),
-    }
-
-
-def hole_rows(result: StepResult, shapes: dict) -> list[dict]:
-    """The ``holes.csv`` rows of a step, one per hole (``shapes``: its ``hole_shapes``)."""
-    eq = result.equilibrium
-    return [
-        {
-            "step": result.step,
-            "segment": result.segment,
-            "time_s": eq.time_s,
-            "temperature_C": eq.temperature_C,
-            "hole": k,
-            "aspect_ratio": float(shapes["aspect_ratio"][k]),
-            "orientation_deg": float(shapes["orientation_deg"][k]),
-            "area_ratio": float(shapes["area_ratio"][k]),
-        }
-        for k in range(len(shapes["aspect_ratio"]))
-    ]
-
-
-def _snapshot(eq: Equilibrium, step: int, label: str) -> Snapshot:
-    return Snapshot(
-        step=step,
-        time_s=eq.time_s,
-        temperature_C=eq.temperature_C,
-        label=label,
-        displacement=eq.displacement(),
-        pressure=np.array(eq.pressure, copy=True),
-        theta=np.array(eq.theta, copy=True),
-    )
 
 
 def run_membrane_protocol(
