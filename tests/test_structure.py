@@ -153,13 +153,6 @@ def test_no_import_cycles_between_modules():
 
 
 MAX_LINES = 500
-# Modules over MAX_LINES still to be split or to say why they are one idea (the card code,
-# the mechanics kernel and material, the FE stepper).
-KNOWN_LONG = {
-    "mechanics/kernel.py",
-    "mechanics/material.py",
-    "fe/stepping.py",
-}
 
 
 def too_long(path: Path) -> bool:
@@ -174,8 +167,6 @@ def too_long(path: Path) -> bool:
 
 @pytest.mark.parametrize("path", modules(), ids=lambda p: str(p.relative_to(PACKAGE)))
 def test_modules_are_short_or_say_why(path):
-    if str(path.relative_to(PACKAGE)) in KNOWN_LONG:
-        pytest.skip("known; split on another branch or still to do")
     assert not too_long(path), (
         f"{path.relative_to(PACKAGE)} has over {MAX_LINES} lines and no 'Length:' line in its "
         "docstring saying why"
