@@ -12,6 +12,7 @@ record is written only when the body succeeded.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import logging
 import subprocess
@@ -308,20 +309,29 @@ def _package_root() -> Path:
     return Path(__file__).resolve().parents[1]
 
 
-def _imported_modules(path: Path) -> set[str]:
+def _imported_modules(path: Path) -> frozenset[str]:
     """Names ``smpvisco.x.y`` a file imports (``from smpvisco.x import y`` gives both
     ``smpvisco.x`` and ``smpvisco.x.y``; the caller keeps those that are files)."""
+    return _imports_in_source(path.read_text(), str(path))
+
+
+@functools.lru_cache(maxsize=4096)
+def _imports_in_source(source: str, filename: str) -> frozenset[str]:
+    """The ``smpvisco`` imports of one module's source. Cached on the text itself: the
+    Snakefile takes the digest of some 40 scripts, which import mostly the same modules, and
+    parsing each module again for every script was two thirds of a dry run's CPU time; an
+    edited file is new text, so it is parsed again."""
     import ast
 
     names = set()
-    for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+    for node in ast.walk(ast.parse(source, filename=filename)):
         if isinstance(node, ast.Import):
             names.update(a.name for a in node.names if a.name.split(".")[0] == "smpvisco")
         elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
             if node.module.split(".")[0] == "smpvisco":
                 names.add(node.module)
                 names.update(f"{node.module}.{a.name}" for a in node.names)
-    return names
+    return frozenset(names)
 
 
 def _module_file(name: str, root: Path) -> Path | None:
