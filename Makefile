@@ -40,9 +40,14 @@ run: check-config
 # order (a multithreaded BLAS changes the last bits of the least-squares card), and the
 # -n $(JOBS) workers already use the cores.
 BLAS_ENV := OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
+# Work units in the order tests/conftest.py sorts them (the shared run's readers and the slow
+# modules first): pytest-xdist would otherwise put the groups with the most tests first,
+# whatever they cost. --dist loadgroup keeps each xdist group (the shared run's readers, a
+# module fixture's users) on one worker.
+XDIST := -n $(JOBS) --dist loadgroup --no-loadscope-reorder
 
 test: $(STAMP)
-	$(BLAS_ENV) $(BIN)/pytest -n $(JOBS) --dist loadgroup -q
+	$(BLAS_ENV) $(BIN)/pytest $(XDIST) -q
 
 # the unit tests: nothing slow, no Snakemake, no browser, no cluster
 test-fast: $(STAMP)

@@ -1,11 +1,11 @@
 """Wall and CPU time of a pytest run, with the machine's load beside them.
 
 Runs ``pytest ARGS`` (default: the whole suite as ``make test`` runs it, ``-n 2 --dist
-loadgroup``) with one BLAS thread per process, and prints the wall time, the CPU time of
-pytest and everything it started (``RUSAGE_CHILDREN``: the xdist workers, Snakemake and its
-jobs, Chromium), the load average before and after, and pytest's table of the slowest
-tests (``--durations``). CPU time is the figure to compare between runs on a shared
-machine; wall time depends on what else runs.
+loadgroup --no-loadscope-reorder``) with one BLAS thread per process, and prints the wall
+time, the CPU time of pytest and everything it started (``RUSAGE_CHILDREN``: the xdist
+workers, Snakemake and its jobs, Chromium), the load average before and after, and pytest's
+table of the slowest tests (``--durations``). CPU time is the figure to compare between runs
+on a shared machine; wall time depends on what else runs.
 
 Run:  .venv/bin/python benchmarks/bench_tests.py [--durations N] [-- PYTEST ARGS]
 e.g.  .venv/bin/python benchmarks/bench_tests.py -- -p no:xdist tests/test_workflow.py
@@ -23,7 +23,7 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 PYTEST = str(Path(sys.executable).with_name("pytest"))
-MAKE_TEST = ["-n", "2", "--dist", "loadgroup"]
+MAKE_TEST = ["-n", "2", "--dist", "loadgroup", "--no-loadscope-reorder"]
 
 
 def main() -> None:

@@ -220,8 +220,12 @@ def test_default_run_leaves_the_membrane_bands_out(tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.workflow  # starts Snakemake
-def test_membrane_bands_on_the_ci_mesh(tmp_path):
-    workdir = make_workdir(tmp_path / "run")
+def test_membrane_bands_on_the_ci_mesh(ci_run_copy, tmp_path):
+    """The opt-in target in a copy of the shared CI run (tests/conftest.py): the card, its
+    bootstrap and its own membrane run are the CI run's (the same configuration, so the same
+    jobs a fresh workdir would run first); the target adds the replicate and reference cards
+    and their FE runs."""
+    workdir = ci_run_copy
     override = tmp_path / "membrane_bands.yaml"
     override.write_text("uncertainty:\n  membrane:\n    replicates: 3\n")
     snakemake(workdir, "membrane_bands", "--configfile", CI_CONFIG, str(override))

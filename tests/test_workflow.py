@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from helpers.workflow import CI_CONFIG, REPO, dry_run_jobs, make_workdir, snakemake
+from helpers.workflow import CI_CONFIG, REPO, copy_run, dry_run_jobs, make_workdir, snakemake
 
 from smpvisco.core.provenance import sha256_file
 
@@ -304,24 +304,27 @@ def test_long_table_input_gives_the_same_material_card(ci_run, tmp_path):
     assert long_card["prony_rms_log10E"] < 0.02
 
 
-def test_snakemake_report_builds(ci_run_copy):
-    # on a copy: the shared run's reports/ stays the set a fresh run writes
-    # (tests/test_reliability.py compares it file for file with a resumed run)
-    run = ci_run_copy
+@pytest.fixture(scope="module")
+def reported_run(ci_run, tmp_path_factory):
+    """A copy of the shared run with Snakemake's report built in it, once for the two tests
+    that read that report. On a copy: the shared run's reports/ stays the set a fresh run
+    writes (tests/test_reliability.py compares it file for file with a resumed run)."""
+    run = copy_run(ci_run, tmp_path_factory.mktemp("reported") / "ci_run")
     snakemake(run, "--report", "reports/snakemake-report.html", "--configfile", CI_CONFIG)
-    assert (run / "reports/snakemake-report.html").stat().st_size > 100_000
+    return run
 
 
-def test_reports_have_no_element_from_config_or_data(ci_run_copy):
+def test_snakemake_report_builds(reported_run):
+    assert (reported_run / "reports/snakemake-report.html").stat().st_size > 100_000
+
+
+def test_reports_have_no_element_from_config_or_data(reported_run):
     """Both reports parsed with an HTML parser (tests/test_markup.py): Snakemake's holds only
     its template's elements (the rest is built by its scripts from the embedded JSON, where
     the config's free text lands), the project's no event handler and no outside image."""
     from test_markup import SNAKEMAKE_TEMPLATE_TAGS, assert_no_injected_element
 
-    # on a copy: the shared run's reports/ must stay as the run wrote it (the killed-run
-    # test compares it file for file)
-    run = ci_run_copy
-    snakemake(run, "--report", "reports/snakemake-report.html", "--configfile", CI_CONFIG)
+    run = reported_run
     snakemake_report = run / "reports/snakemake-report.html"
     assert_no_injected_element(snakemake_report.read_text(), SNAKEMAKE_TEMPLATE_TAGS)
     assert_no_injected_element((run / "reports/report.html").read_text())
