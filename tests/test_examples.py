@@ -16,11 +16,11 @@ pytestmark = [pytest.mark.slow, pytest.mark.workflow]
 
 
 def run_example(
-    tmp_path: Path, config: str, targets=("check",)
+    tmp_path: Path, config: str, targets=("check",), extra=()
 ) -> tuple[Path, subprocess.CompletedProcess]:
     workdir = make_workdir(tmp_path / "run", profile=False)
     out = subprocess.run(
-        [SNAKEMAKE, "-j2", *targets, "--configfile", config],
+        [SNAKEMAKE, "-j2", *targets, "--configfile", config, *extra],
         cwd=workdir,
         capture_output=True,
         text=True,
@@ -81,8 +81,15 @@ def test_material_without_paper_claims(tmp_path):
     are not applicable, and so is the paper's eq. 5 spectrum, which the card is not built
     on: it cannot follow this specimen's sharp transition between two plateaus (as on
     virtual_wlf; its error is reported); the card is the least-squares one and matches the
-    truth, and `check` passes."""
-    workdir, out = run_example(tmp_path, "tests/config.virtual_acrylate.yaml", ("all",))
+    truth, and `check` passes. The bootstrap behind the report's bands runs 4 replicates,
+    not the default 50: nothing here reads a band (the checks read no band, and the report's
+    uncertainty section is there with any R); the bootstrap at 50 replicates on a
+    least-squares card is the README example's (test_the_readme_own_data_config_runs_as_shown)."""
+    replicates = tmp_path / "replicates.yaml"
+    replicates.write_text("uncertainty: {replicates: 4, replicates_per_job: 4}\n")
+    workdir, out = run_example(
+        tmp_path, "tests/config.virtual_acrylate.yaml", ("all",), extra=(str(replicates),)
+    )
     assert out.returncode == 0, out.stderr[-4000:]
     table = pd.read_csv(workdir / "reports/tolerances.csv").set_index("metric")
     assert (table["status"] == "FAIL").sum() == 0
@@ -97,7 +104,8 @@ def test_material_without_paper_claims(tmp_path):
     truth = json.loads((workdir / "results/evaluation/identification_vs_truth.json").read_text())
     assert 0.1 < truth["spectrum"]["ss_paper"]["max_abs_log10H"] < 0.4
     check = subprocess.run(
-        [SNAKEMAKE, "-j2", "check", "--configfile", "tests/config.virtual_acrylate.yaml"],
+        [SNAKEMAKE, "-j2", "check", "--configfile", "tests/config.virtual_acrylate.yaml",
+         str(replicates)],
         cwd=workdir, capture_output=True, text=True, timeout=600,
     )  # fmt: skip
     assert check.returncode == 0, check.stderr[-2000:]
