@@ -157,3 +157,38 @@ def test_one_modulus_runs_to_a_card_by_config_alone(tmp_path, channel):
     assert (card["G_eq"] == 0.0) == (channel == "loss")
     checks = json.loads((workdir / targets[1]).read_text())
     assert checks["channels"] == [f"log10_{channel}"]
+
+
+@pytest.mark.parametrize(
+    "channel, stages, refused",
+    [
+        ("loss", {"strips": True, "membrane": True}, "strips and membrane stages need it"),
+        ("loss", {"strips": False, "membrane": True}, "membrane stage needs it"),
+        ("loss", {"strips": False, "membrane": False}, None),
+        ("complex", {"strips": True, "membrane": True}, None),  # |E*| holds E_eq
+    ],
+)
+def test_loss_alone_is_refused_before_the_first_job_where_a_stage_needs_E_eq(
+    tmp_path, channel, stages, refused
+):
+    """E'' alone gives a card with E_eq = 0 (no rubbery plateau), on which the strips and
+    the membrane would not recover: ``validate_inputs`` stops the run with one line naming
+    the file and the keys to change, before any job."""
+    from smpvisco.analysis.checks.inputs import validate_run_inputs
+    from smpvisco.core.errors import InputError
+
+    _one_modulus(tmp_path, channel)
+    files = [str(p) for p in sorted(tmp_path.glob("*.csv"))]
+    config = yaml.safe_load((ROOT / "config.yaml").read_text())
+    config["dataset"].update(format="frequency", path=str(tmp_path), temperature_sweep=None)
+    config["evaluation"]["truth"] = None
+    config["mastercurve"]["T_ref"] = T_REF
+    config["stages"].update(stages)
+    if refused is None:
+        assert validate_run_inputs(config, files)["n_segments"] == len(files)
+        return
+    with pytest.raises(InputError, match=refused) as error:
+        validate_run_inputs(config, files)
+    message = str(error.value)
+    assert message.startswith(files[0]) and "\n" not in message
+    assert "stages.membrane: false" in message

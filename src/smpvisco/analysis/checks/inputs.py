@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from smpvisco.core.config_rules import check_config
+from smpvisco.core.errors import InputError
 from smpvisco.core.provenance import sha256_file
 from smpvisco.identification.dataset import check_reference_temperature, load_dataset
 from smpvisco.identification.formats.by_format import ingest_by_format
@@ -26,11 +27,12 @@ TABLE_FORMATS = ("master_curve", "frequency")
 REFERENCE_TOLERANCE_C = 0.5
 
 
-def _table_report(source, dataset: dict, ingest: dict) -> dict:
+def _table_report(source, dataset: dict, ingest: dict, stages: dict) -> dict:
     """The stamp's view of a master-curve or frequency-sweep input, read by its reader.
     A master curve is at T_ref by construction: no temperature range to check."""
     files = [source] if isinstance(source, str | Path) else list(source)
     frame, report = ingest_by_format(files, dataset, ingest)
+    _check_equilibrium_measured(frame, files[0], stages)
     low, high = report["temperature_min_C"], report["temperature_max_C"]
     return {
         "files": report["files"],
@@ -38,6 +40,29 @@ def _table_report(source, dataset: dict, ingest: dict) -> dict:
         "temperature_range_C": None if low is None or high is None else [low, high],
         "warnings": [],
     }
+
+
+def _check_equilibrium_measured(frame, source, stages: dict) -> None:
+    """E'' alone carries no equilibrium modulus (no term of E'' survives omega -> 0), so its
+    card has E_eq = 0: a rubbery plateau of nothing, on which the strips and the membrane
+    would not recover. Refused before the first job when those stages are on."""
+
+    def measured(column):
+        return column in frame and frame[column].notna().any()
+
+    loss_alone = measured("loss_MPa") and not any(
+        measured(c) for c in ("storage_MPa", "complex_MPa", "modulus_MPa")
+    )
+    needing = [name for name in ("strips", "membrane") if stages.get(name)]
+    if loss_alone and needing:
+        raise InputError(
+            source,
+            "the data carry the loss modulus E'' alone, which does not determine the "
+            "equilibrium modulus (the card's E_eq would be 0); the "
+            f"{' and '.join(needing)} stage{'s need' if len(needing) > 1 else ' needs'} it: "
+            "give E' or |E*| as well, or set "
+            + " and ".join(f"stages.{name}: false" for name in needing),
+        )
 
 
 def validate_run_inputs(config: dict, raw_files=None) -> dict:
@@ -60,7 +85,7 @@ def validate_run_inputs(config: dict, raw_files=None) -> dict:
     dataset = config["dataset"]
     source = raw_files if raw_files is not None else dataset["path"]
     if dataset["format"] in TABLE_FORMATS:
-        report = _table_report(source, dataset, config["ingest"])
+        report = _table_report(source, dataset, config["ingest"], config.get("stages") or {})
     else:
         _, report = load_dataset(source, dataset["format"], {**dataset, **config["ingest"]})
     if report["temperature_range_C"] is not None:
