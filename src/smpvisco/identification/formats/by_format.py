@@ -60,6 +60,9 @@ def ingest_by_format(files, dataset: dict, ingest: dict) -> tuple[pd.DataFrame, 
             )
     else:
         raise InputError("dataset", f"format {fmt!r} is read by smpvisco.identification.dataset")
+    # the readers' notes go into the report; pandas deep-copies a frame's attrs on every
+    # operation, which made a third of the frequency shift's time on a 21-sweep export
+    attrs, frame.attrs = dict(frame.attrs), {}
     # the first modulus measured (a frequency file may give E'' or |E*| alone)
     modulus = next(
         frame[c]
@@ -80,10 +83,10 @@ def ingest_by_format(files, dataset: dict, ingest: dict) -> tuple[pd.DataFrame, 
         "noise": noise,
         # how each file was read (encoding, delimiter, header rows, channels measured,
         # temperature used) and each sweep's measured and set-point temperatures
-        **frame.attrs.get("ingest", {}),
+        **attrs.get("ingest", {}),
     }
-    if "channels" in frame.attrs:
-        report["channels"] = frame.attrs["channels"]
+    if "channels" in attrs:
+        report["channels"] = attrs["channels"]
     return frame, report
 
 
