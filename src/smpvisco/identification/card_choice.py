@@ -101,15 +101,9 @@ def card_from_config(
     section = config["prony_least_squares"]
 
     def staircase(n):
+        config_n = {**prony, "n_terms": n}
         return prony_from_config(
-            log10_t,
-            log10_E,
-            shift,
-            T_ref,
-            {**prony, "n_terms": n},
-            spectrum,
-            poly=poly,
-            source=source,
+            log10_t, log10_E, shift, T_ref, config_n, spectrum, poly=poly, source=source
         )
 
     # Beside a staircase card the least-squares route is a comparison only: its grid fit
@@ -139,15 +133,24 @@ def card_from_config(
         E_eq=lsq.series.E_eq if section.get("E_eq", "rule") == "rule" else None,
     )
     master = (log10_t, log10_E)
-    if frequency:
+    lsq, lsq_metrics = _finished_least_squares(
+        lsq, lsq_metrics, master, curve, section=section, prony=prony,
+        master_frequency=master_frequency if frequency else None,
+    )  # fmt: skip
+    route = prony.get("spectrum_route", "schwarzl_staverman")
+    return _chosen(section["card"], lsq, lsq_metrics, stair, master, curve, spectrum_route=route)
+
+
+def _finished_least_squares(lsq, lsq_metrics, master, curve, *, section, prony, master_frequency):
+    """The least-squares card as the config finishes it: refitted to E' and E'' for
+    frequency inputs (:func:`_joint_route`), its roughness, and the smooth card in its
+    place when ``smooth`` is set (:func:`_smooth_route`)."""
+    if master_frequency is not None:
         lsq, lsq_metrics = _joint_route(lsq, master_frequency, master, curve, section, prony)
     lsq_metrics["card_roughness_log10"] = roughness(lsq.series.G)
     if section.get("smooth", "none") != "none":
-        lsq, lsq_metrics = _smooth_route(
-            lsq, lsq_metrics, master, master_frequency if frequency else None, section, prony
-        )
-    route = prony.get("spectrum_route", "schwarzl_staverman")
-    return _chosen(section["card"], lsq, lsq_metrics, stair, master, curve, spectrum_route=route)
+        lsq, lsq_metrics = _smooth_route(lsq, lsq_metrics, master, master_frequency, section, prony)
+    return lsq, lsq_metrics
 
 
 def _chosen(

@@ -98,7 +98,7 @@ def _masks(a: _Sweep, b: _Sweep, d):
     return (u >= b.x[0]) & (u <= b.x[-1]), (v >= a.x[0]) & (v <= a.x[-1])
 
 
-def _pair(a: _Sweep, b: _Sweep, d, masks, with_data=False, channels=None, inflation=None):
+def _pair(a: _Sweep, b: _Sweep, d, masks, *, with_data=False, channels=None, inflation=None):
     """Residuals, dr/dd, the smoothed dr/dd (W) and (optionally) dr/dy.
 
     ``channels``: the channel indices that enter (default all); ``inflation``: per channel,
@@ -173,7 +173,7 @@ def _channel_shift(a, b, d_start, step):
         # from the joint scan's (E'' below T_g); 0.1 decade stays below the sweeps' point
         # spacing, so the walk ends at the same local optimum in a tenth of the steps
         d_c, masks = _solve_pair(a, b, d_start, 10 * step, channels=(c,))
-        r, J, W, dy = _pair(a, b, d_c, masks, True, (c,))
+        r, J, W, dy = _pair(a, b, d_c, masks, with_data=True, channels=(c,))
         chi = float(r @ r) / max(r.size - 1, 1)
         slope = float(W @ J)
         g = -(W @ dy) / slope if slope > 0 else np.full(sig2.size, np.inf)
@@ -201,7 +201,9 @@ def _neighbour_shifts(sweeps, min_points, step, source):
         d[k], masks, channels, inflation = _channel_shift(a, b, d0, step)
         if channels is not None:
             storage_alone.append(f"{a.label}/{b.label}")
-        _, J, W, dy = _pair(a, b, d[k], masks, True, channels, inflation)
+        _, J, W, dy = _pair(
+            a, b, d[k], masks, with_data=True, channels=channels, inflation=inflation
+        )
         r = _pair(a, b, d[k], masks, channels=channels)[0]  # point noise only: chi^2 below
         g = -(W @ dy) / float(W @ J)
         na = a.y.size
@@ -253,31 +255,12 @@ def shift_sweeps(
         raise InputError("mastercurve options", f"unknown selection {selected_fit!r}")
     sweeps = _sweeps(frame, source)
     T = np.array([s.temperature for s in sweeps])
-    if not (T.min() - reference_tolerance_C <= T_ref <= T.max() + reference_tolerance_C):
-        raise InputError(
-            "mastercurve options",
-            f"T_ref = {T_ref} degC lies outside the sweep "
-            f"temperatures {T.min():.2f}..{T.max():.2f} degC",
-            "T_ref",
-        )
+    _check_reference(T, T_ref, reference_tolerance_C)
     d, cov_d, chi2_red, storage_alone = _neighbour_shifts(
         sweeps, int(min_overlap_points), float(grid_step_decades), source
     )
-    ref = int(np.argmin(np.abs(T - T_ref)))
-    A, cov = chain_sums(d, cov_d, ref)
-    on_grid = abs(T[ref] - T_ref) <= reference_tolerance_C
-    if not on_grid:
-        sigma = fit_sigma(np.sqrt(np.clip(np.diag(cov), 0, None)))
-        A, cov, _ = rereference(T, A, cov, T_ref=T_ref, sigma=sigma)
-    std = np.sqrt(np.clip(np.diag(cov), 0.0, None))
-    factors = pd.DataFrame(
-        {
-            "segment": [s.label for s in sweeps],
-            "temperature_C": T,
-            "log10_aT": A,
-            "log10_aT_std": std,
-        }
-    )
+    factors, on_grid = _chained_factors(sweeps, T, d, cov_d, T_ref, reference_tolerance_C)
+    A, std = factors["log10_aT"].to_numpy(), factors["log10_aT_std"].to_numpy()
     shift_fit = fit_given_factors(factors, T_ref, polynomial_order, selected_fit, T_g=T_g)
     channels = measured_channels(frame)
     shift_fit["source"] = _source(channels)
@@ -294,6 +277,37 @@ def shift_sweeps(
         "master_frequency": master,
         "metrics": metrics,
     }
+
+
+def _check_reference(T, T_ref, tolerance_C) -> None:
+    if not (T.min() - tolerance_C <= T_ref <= T.max() + tolerance_C):
+        raise InputError(
+            "mastercurve options",
+            f"T_ref = {T_ref} degC lies outside the sweep "
+            f"temperatures {T.min():.2f}..{T.max():.2f} degC",
+            "T_ref",
+        )
+
+
+def _chained_factors(sweeps, T, d, cov_d, T_ref, tolerance_C):
+    """The factors at T_ref from the neighbour shifts (chain sums; re-referenced by a local
+    cubic when T_ref is off the sweep temperatures) and whether T_ref is on the grid."""
+    ref = int(np.argmin(np.abs(T - T_ref)))
+    A, cov = chain_sums(d, cov_d, ref)
+    on_grid = abs(T[ref] - T_ref) <= tolerance_C
+    if not on_grid:
+        sigma = fit_sigma(np.sqrt(np.clip(np.diag(cov), 0, None)))
+        A, cov, _ = rereference(T, A, cov, T_ref=T_ref, sigma=sigma)
+    std = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    factors = pd.DataFrame(
+        {
+            "segment": [s.label for s in sweeps],
+            "temperature_C": T,
+            "log10_aT": A,
+            "log10_aT_std": std,
+        }
+    )
+    return factors, on_grid
 
 
 def _sweep_outputs(sweeps, A, shift_fit, *, T_ref, channels=("storage_MPa", "loss_MPa")):

@@ -144,6 +144,25 @@ def choice_spread(functions: dict, weights: dict, selected: str, T) -> np.ndarra
     return np.sqrt(total)
 
 
+def _weighted_laws(shift_fit: dict) -> tuple[dict, dict]:
+    """The Akaike weights of the laws within the window (the table and degenerate fits
+    left out) and the shift functions of those laws and of the selected one."""
+    selection = shift_fit.get("selection") or {}
+    degenerate = selection.get("degenerate") or {}
+    candidates = {
+        name: (entry or {}).get("aicc")
+        for name, entry in (selection.get("candidates") or {}).items()
+        if name != "table" and name not in degenerate
+    }
+    weights = akaike_weights(candidates)
+    functions = {
+        name: ShiftFunction.from_dict(shift_fit[name])
+        for name in {*weights, shift_fit["selected"]}
+        if shift_fit.get(name) is not None
+    }
+    return {k: v for k, v in weights.items() if k in functions}, functions
+
+
 def model_form_record(
     factors, shift_fit: dict, chain_chi2_reduced, *, order: int = 3, T_g=None, laws=None
 ):
@@ -180,20 +199,7 @@ def model_form_record(
     weights = 1.0 / fit_sigma(std) if np.all(np.isfinite(std)) else np.ones(T.size)
     T_ref = float(shift_fit["T_ref"])
     selected = shift_fit["selected"]
-    selection = shift_fit.get("selection") or {}
-    degenerate = selection.get("degenerate") or {}
-    candidates = {
-        name: (entry or {}).get("aicc")
-        for name, entry in (selection.get("candidates") or {}).items()
-        if name != "table" and name not in degenerate
-    }
-    weights_aicc = akaike_weights(candidates)
-    functions = {
-        name: ShiftFunction.from_dict(shift_fit[name])
-        for name in {*weights_aicc, selected}
-        if shift_fit.get(name) is not None
-    }
-    weights_aicc = {k: v for k, v in weights_aicc.items() if k in functions}
+    weights_aicc, functions = _weighted_laws(shift_fit)
     if laws is None:
         # only the selected law's sigma enters the bands: the laws outside the AICc window
         # are not cross-validated (the piecewise law's T_g scan per fold costs seconds)
