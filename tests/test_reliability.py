@@ -23,9 +23,8 @@ import time
 from pathlib import Path
 
 import pytest
-import test_corpus_formats as formats_corpus
 import yaml
-from helpers import corpus
+from helpers import corpus, formats_corpus
 from helpers.browser import (
     assert_injected_errors_caught,
     check_report,
@@ -98,7 +97,7 @@ FORMATS_SAMPLE = (
 def test_bad_table_input_stops_the_run_before_any_output(tmp_path, name):
     cases = formats_corpus.SEG_BAD + formats_corpus.BAD
     case = next(c for c in cases if c.name == name)
-    base = corpus.base_dataset if name.startswith("seg:") else formats_corpus._base
+    base = corpus.base_dataset if name.startswith("seg:") else formats_corpus.base_dataset
     work, text, lines = _run_case(tmp_path, case, base)
     assert len(lines) == 1, text[-3000:]
     # the raw file by its path, or the config key
