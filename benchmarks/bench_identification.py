@@ -25,13 +25,13 @@ import yaml  # noqa: E402
 
 from smpvisco.identification import dma, spectrum  # noqa: E402
 from smpvisco.identification.card_choice import card_from_config  # noqa: E402
-from smpvisco.identification.dataset import load_dataset  # noqa: E402
 from smpvisco.identification.dma import temperature_range
-from smpvisco.identification.formats.by_format import ingest_by_format
 from smpvisco.identification.formats.temperature_sweep import read_temperature_sweep  # noqa: E402
+from smpvisco.identification.raw_files import raw_files
 from smpvisco.identification.shift.by_format import shift_by_format
 from smpvisco.identification.shift.function import ShiftFunction  # noqa: E402
 from smpvisco.identification.staircase import equilibrium_modulus  # noqa: E402
+from smpvisco.identification.steps.ingest import ingest as ingest_step
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -66,13 +66,8 @@ def load_config(path) -> dict:
 
 
 def _ingest(cfg):
-    data, ingest = cfg["dataset"], cfg["ingest"]
-    if data["format"] in ("segments", "long"):
-        frame, _ = load_dataset(data["path"], data["format"], {**data, **ingest})
-        return frame
-    source = Path(data["path"])
-    files = [source] if source.is_file() else sorted(source.glob(data.get("pattern", "*.csv")))
-    return ingest_by_format([str(f) for f in files], data, ingest)[0]
+    """The ingested frame of the workflow's ingest step on the config's raw files."""
+    return ingest_step(raw_files(cfg["dataset"]), cfg["dataset"], cfg["ingest"]).frame
 
 
 def run_once(cfg, clock=time.perf_counter, sweep=True) -> dict[str, float]:

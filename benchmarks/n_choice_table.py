@@ -33,8 +33,8 @@ from bench_identification import ROOT, _ingest, load_config  # noqa: E402
 
 from smpvisco.identification.card_choice import card_from_config  # noqa: E402
 from smpvisco.identification.n_choice import roughness  # noqa: E402
-from smpvisco.identification.shift.by_format import shift_by_format  # noqa: E402
 from smpvisco.identification.shift.function import ShiftFunction  # noqa: E402
+from smpvisco.identification.steps.shift import shift as shift_step  # noqa: E402
 from smpvisco.identification.superposition import scatter_noise  # noqa: E402
 from smpvisco.identification.tikhonov import tikhonov_relaxation, tikhonov_spectrum  # noqa: E402
 
@@ -99,17 +99,17 @@ def dataset_rows(path) -> list[dict]:
     """One row per variant for the config at ``path`` (relative to the repository)."""
     cfg = load_config(ROOT / path)
     frame = _ingest(cfg)
-    result = shift_by_format(
+    result = shift_step(
         frame,
         cfg["dataset"]["format"],
         cfg["mastercurve"],
         shift_factors=cfg["dataset"].get("shift_factors"),
     )
-    master = result["master_curve"]
+    master = result.master_curve
     lt, lE = master["log10_t_reduced"].to_numpy(), master["log10_E"].to_numpy()
-    fit = result["shift_fit"]
+    fit = result.shift_fit
     shift = ShiftFunction.from_dict(fit[fit["selected"]])
-    frequency = result.get("master_frequency")
+    frequency = result.master_frequency
     rows = []
     for name, change in VARIANTS:
         variant = copy.deepcopy(cfg)

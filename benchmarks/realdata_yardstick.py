@@ -37,8 +37,8 @@ from smpvisco.identification.n_choice import (  # noqa: E402
     n_range,
     roughness,
 )
-from smpvisco.identification.shift.by_format import shift_by_format  # noqa: E402
 from smpvisco.identification.shift.function import ShiftFunction  # noqa: E402
+from smpvisco.identification.steps.shift import shift as shift_step  # noqa: E402
 from smpvisco.identification.superposition import (  # noqa: E402
     adjacent_mismatch,
     noise_level,
@@ -89,14 +89,14 @@ def compare_with_pyvisco(frame, factors, figures=None):
 
 
 def measured_points(cfg, shifted_result):
-    mf = shifted_result.get("master_frequency")
+    mf = shifted_result.master_frequency
     if mf is not None and len(mf):
         return "frequency", mf
-    return "time", shifted_result["master_curve"]
+    return "time", shifted_result.master_curve
 
 
 def n_report(cfg, shifted_result, lt, lE):
-    fit = shifted_result["shift_fit"]
+    fit = shifted_result.shift_fit
     shift = ShiftFunction.from_dict(fit[fit["selected"]])
     card = card_from_config(
         lt,
@@ -104,7 +104,7 @@ def n_report(cfg, shifted_result, lt, lE):
         shift,
         cfg["mastercurve"]["T_ref"],
         config=cfg,
-        master_frequency=shifted_result.get("master_frequency"),
+        master_frequency=shifted_result.master_frequency,
     )
     s = card.series
     before = roughness(np.asarray(s.E))
@@ -148,16 +148,16 @@ def run(path, figures=None):
     cfg = load_config(ROOT / path)
     print(f"\n== {path} ({cfg['dataset']['format']}, {cfg['dataset']['path']})")
     frame = _ingest(cfg)
-    result = shift_by_format(
+    result = shift_step(
         frame,
         cfg["dataset"]["format"],
         cfg["mastercurve"],
         shift_factors=cfg["dataset"].get("shift_factors"),
     )
-    master = result["master_curve"]
+    master = result.master_curve
     lt, lE = master["log10_t_reduced"].to_numpy(), master["log10_E"].to_numpy()
     if cfg["dataset"]["name"] == "pyvisco_eplexor":
-        compare_with_pyvisco(frame, result["factors"], figures)
+        compare_with_pyvisco(frame, result.factors, figures)
     domain, points = n_report(cfg, result, lt, lE)
     if domain == "frequency":
         check = kramers_kronig_check(

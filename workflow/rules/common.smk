@@ -12,20 +12,6 @@ def script_code(name):
     return code_digest(Path(workflow.basedir) / "scripts" / f"{name}.py")
 
 
-def raw_relaxation_inputs(wildcards):
-    """The raw files of the configured dataset: a folder of segment CSVs or one long table."""
-    source = Path(config["dataset"]["path"])
-    if config["dataset"]["format"] == "long":
-        return [str(source)]
-    files = sorted(source.glob(config["dataset"]["pattern"]))
-    if not files:
-        raise ValueError(
-            f"config.yaml: dataset.path: no files matching "
-            f"{config['dataset']['pattern']!r} in {source}"
-        )
-    return [str(f) for f in files]
-
-
 def checked_metrics(wildcards):
     """Every metrics file the tolerance checks read (truth comparisons only when configured)."""
     files = [

@@ -15,12 +15,10 @@ from smpvisco.core.errors import InputError
 from smpvisco.core.provenance import sha256_file
 from smpvisco.identification.dataset import check_reference_temperature, load_dataset
 from smpvisco.identification.formats.by_format import ingest_by_format
+from smpvisco.identification.formats.domain import TABLE_FORMATS
 from smpvisco.identification.formats.shift_factors import read_shift_factors
 from smpvisco.identification.formats.temperature_sweep import read_temperature_sweep
 from smpvisco.synthetic.truth_file import load_truth
-
-# Read by their own readers (smpvisco.identification.formats), not by the segment readers.
-TABLE_FORMATS = ("master_curve", "frequency")
 
 # The shifting accepts a reference temperature this close to the nearest segment even
 # outside the span of the segment temperatures (``shift_segments`` default).

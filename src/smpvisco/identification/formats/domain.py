@@ -18,6 +18,8 @@ from smpvisco.core.errors import InputError
 
 # the formats read as relaxation segments (smpvisco.identification.dataset)
 TIME_DOMAIN_FORMATS = ("segments", "long")
+# the formats read as tables (smpvisco.identification.formats.by_format)
+TABLE_FORMATS = ("master_curve", "frequency")
 
 
 def _decade_grid(x) -> bool:
