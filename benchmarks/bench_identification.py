@@ -32,6 +32,7 @@ from smpvisco.identification.shift.by_format import shift_by_format
 from smpvisco.identification.shift.function import ShiftFunction  # noqa: E402
 from smpvisco.identification.staircase import equilibrium_modulus  # noqa: E402
 from smpvisco.identification.steps.ingest import ingest as ingest_step
+from smpvisco.identification.steps.shift import shift as shift_step
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -68,6 +69,16 @@ def load_config(path) -> dict:
 def _ingest(cfg):
     """The ingested frame of the workflow's ingest step on the config's raw files."""
     return ingest_step(raw_files(cfg["dataset"]), cfg["dataset"], cfg["ingest"]).frame
+
+
+def ingested_and_shifted(cfg):
+    """The workflow's ingest and shift steps on the config: ``(frame, ShiftedData)``."""
+    frame = _ingest(cfg)
+    dataset = cfg["dataset"]
+    shifted = shift_step(
+        frame, dataset["format"], cfg["mastercurve"], shift_factors=dataset.get("shift_factors")
+    )
+    return frame, shifted
 
 
 def run_once(cfg, clock=time.perf_counter, sweep=True) -> dict[str, float]:

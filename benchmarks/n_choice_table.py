@@ -29,12 +29,11 @@ from pathlib import Path
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from bench_identification import ROOT, _ingest, load_config  # noqa: E402
+from bench_identification import ROOT, ingested_and_shifted, load_config  # noqa: E402
 
 from smpvisco.identification.card_choice import card_from_config  # noqa: E402
 from smpvisco.identification.n_choice import roughness  # noqa: E402
 from smpvisco.identification.shift.function import ShiftFunction  # noqa: E402
-from smpvisco.identification.steps.shift import shift as shift_step  # noqa: E402
 from smpvisco.identification.superposition import scatter_noise  # noqa: E402
 from smpvisco.identification.tikhonov import tikhonov_relaxation, tikhonov_spectrum  # noqa: E402
 
@@ -98,15 +97,8 @@ def unpenalised_roughness(metrics, master, frequency, variant) -> float:
 def dataset_rows(path) -> list[dict]:
     """One row per variant for the config at ``path`` (relative to the repository)."""
     cfg = load_config(ROOT / path)
-    frame = _ingest(cfg)
-    result = shift_step(
-        frame,
-        cfg["dataset"]["format"],
-        cfg["mastercurve"],
-        shift_factors=cfg["dataset"].get("shift_factors"),
-    )
-    master = result.master_curve
-    lt, lE = master["log10_t_reduced"].to_numpy(), master["log10_E"].to_numpy()
+    _, result = ingested_and_shifted(cfg)
+    lt, lE = result.master_arrays
     fit = result.shift_fit
     shift = ShiftFunction.from_dict(fit[fit["selected"]])
     frequency = result.master_frequency

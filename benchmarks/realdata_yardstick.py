@@ -26,7 +26,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
-from bench_identification import _ingest, load_config  # noqa: E402
+from bench_identification import ingested_and_shifted, load_config  # noqa: E402
 
 from smpvisco.identification.card_choice import card_from_config  # noqa: E402
 from smpvisco.identification.kramers_kronig import kramers_kronig_check  # noqa: E402
@@ -38,7 +38,6 @@ from smpvisco.identification.n_choice import (  # noqa: E402
     roughness,
 )
 from smpvisco.identification.shift.function import ShiftFunction  # noqa: E402
-from smpvisco.identification.steps.shift import shift as shift_step  # noqa: E402
 from smpvisco.identification.superposition import (  # noqa: E402
     adjacent_mismatch,
     noise_level,
@@ -147,15 +146,8 @@ def n_report(cfg, shifted_result, lt, lE):
 def run(path, figures=None):
     cfg = load_config(ROOT / path)
     print(f"\n== {path} ({cfg['dataset']['format']}, {cfg['dataset']['path']})")
-    frame = _ingest(cfg)
-    result = shift_step(
-        frame,
-        cfg["dataset"]["format"],
-        cfg["mastercurve"],
-        shift_factors=cfg["dataset"].get("shift_factors"),
-    )
-    master = result.master_curve
-    lt, lE = master["log10_t_reduced"].to_numpy(), master["log10_E"].to_numpy()
+    frame, result = ingested_and_shifted(cfg)
+    lt, lE = result.master_arrays
     if cfg["dataset"]["name"] == "pyvisco_eplexor":
         compare_with_pyvisco(frame, result.factors, figures)
     domain, points = n_report(cfg, result, lt, lE)
