@@ -89,22 +89,14 @@ LAWS = {
 
 
 def _series(shift):
-    tau = np.logspace(6, -4, 11)
-    E = np.linspace(5.0, 120.0, 11)
-    nu_r, nu_g, E_eq = 0.5, 0.35, 0.9
-    return PronySeries(
+    return PronySeries.from_tensile_moduli(
         T_ref=120.0,
         shift=shift,
-        tau=tau,
-        E=E,
-        G=E / (2 * (1 + nu_g)),
-        E_eq=E_eq,
-        G_eq=E_eq / (2 * (1 + nu_r)),
-        E_glassy=E_eq + E.sum(),
-        E_neq=E.sum(),
-        kappa=E.sum() / (3 * (1 - 2 * nu_g)),
-        nu_r=nu_r,
-        nu_g=nu_g,
+        tau=np.logspace(6, -4, 11),
+        E=np.linspace(5.0, 120.0, 11),
+        E_eq=0.9,
+        nu_r=0.5,
+        nu_g=0.35,
     )
 
 

@@ -44,21 +44,8 @@ class LogNormalH:
 
 
 def _series(tau=(1e3, 1e0, 1e-3), E=(5.0, 20.0, 100.0), nu_r=0.5, nu_g=0.35, shift=SHIFT):
-    E = np.asarray(E, float)
-    E_eq = 0.3
-    return pr.PronySeries(
-        T_ref=160.0,
-        shift=shift,
-        tau=np.asarray(tau, float),
-        E=E,
-        G=E / (2 * (1 + nu_g)),
-        E_eq=E_eq,
-        G_eq=E_eq / (2 * (1 + nu_r)),
-        E_glassy=E_eq + E.sum(),
-        E_neq=E.sum(),
-        kappa=E.sum() / (3 * (1 - 2 * nu_g)),
-        nu_r=nu_r,
-        nu_g=nu_g,
+    return pr.PronySeries.from_tensile_moduli(
+        T_ref=160.0, shift=shift, tau=tau, E=E, E_eq=0.3, nu_r=nu_r, nu_g=nu_g
     )
 
 

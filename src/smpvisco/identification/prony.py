@@ -98,6 +98,34 @@ class PronySeries:
         }
 
     @classmethod
+    def from_tensile_moduli(
+        cls, *, T_ref, shift, tau, E, E_eq, nu_r, nu_g, E_neq=None, E_glassy=None
+    ) -> PronySeries:
+        """The card of the tensile branch moduli ``E`` and ``E_eq`` (MPa).
+
+        The shear moduli follow from G = E / (2 (1 + nu)), with the glassy Poisson ratio
+        ``nu_g`` for the branches and the rubbery ``nu_r`` for the equilibrium spring, and
+        the bulk modulus of the branches from kappa = E_neq / (3 (1 - 2 nu_g)).
+        ``E_neq`` defaults to sum(E) and ``E_glassy`` to E_eq + E_neq.
+        """
+        E = np.asarray(E, dtype=float)
+        E_neq = float(E.sum() if E_neq is None else E_neq)
+        return cls(
+            T_ref=float(T_ref),
+            shift=shift,
+            tau=np.asarray(tau, dtype=float),
+            E=E,
+            G=E / (2.0 * (1.0 + nu_g)),
+            E_eq=float(E_eq),
+            G_eq=float(E_eq / (2.0 * (1.0 + nu_r))),
+            E_glassy=float(E_eq + E_neq if E_glassy is None else E_glassy),
+            E_neq=E_neq,
+            kappa=float(E_neq / (3.0 * (1.0 - 2.0 * nu_g))),
+            nu_r=float(nu_r),
+            nu_g=float(nu_g),
+        )
+
+    @classmethod
     def from_dict(cls, d: dict, source="prony.json") -> PronySeries:
         missing = [k for k in PRONY_KEYS if k not in d]
         if missing:

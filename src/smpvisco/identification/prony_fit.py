@@ -84,19 +84,8 @@ def material_card(fit, *, shift, T_ref, nu_rubbery, nu_glassy) -> PronySeries:
     """
     keep = np.asarray(fit.E) > 0
     tau, E = np.asarray(fit.tau)[keep], np.asarray(fit.E)[keep]
-    return PronySeries(
-        T_ref=float(T_ref),
-        shift=shift,
-        tau=tau,
-        E=E,
-        G=E / (2.0 * (1.0 + nu_glassy)),
-        E_eq=float(fit.E_eq),
-        G_eq=float(fit.E_eq / (2.0 * (1.0 + nu_rubbery))),
-        E_glassy=float(fit.E_eq + E.sum()),
-        E_neq=float(E.sum()),
-        kappa=float(E.sum() / (3.0 * (1.0 - 2.0 * nu_glassy))),
-        nu_r=float(nu_rubbery),
-        nu_g=float(nu_glassy),
+    return PronySeries.from_tensile_moduli(
+        T_ref=T_ref, shift=shift, tau=tau, E=E, E_eq=fit.E_eq, nu_r=nu_rubbery, nu_g=nu_glassy
     )
 
 

@@ -126,20 +126,10 @@ def build_series(
     tau, E, negatives = resolve_negative_moduli(
         tau, E, E_neq, on_negative, negative_tolerance, source
     )
-    series = PronySeries(
-        T_ref=float(T_ref),
-        shift=shift,
-        tau=tau,
-        E=E,
-        G=E / (2.0 * (1.0 + nu_g)),
-        E_eq=float(E_eq),
-        G_eq=float(E_eq / (2.0 * (1.0 + nu_r))),
-        E_glassy=float(E_glassy),
-        E_neq=float(E_neq),
-        kappa=float(E_neq / (3.0 * (1.0 - 2.0 * nu_g))),
-        nu_r=float(nu_r),
-        nu_g=float(nu_g),
-    )
+    series = PronySeries.from_tensile_moduli(
+        T_ref=T_ref, shift=shift, tau=tau, E=E, E_eq=E_eq, nu_r=nu_r, nu_g=nu_g,
+        E_neq=E_neq, E_glassy=E_glassy,
+    )  # fmt: skip
     return series, negatives
 
 
