@@ -1,11 +1,15 @@
 """Benchmark: pyvisco 2.1.3 and this package identifying the same Eplexor sweeps, CPU time.
 
-Both run in this one process, one after the other, ``--repeats`` times each, and the
-ratio is taken within the run (the machine's load changes between runs). pyvisco's chain
-is the one its notebook runs on raw frequency data: read the Eplexor export
+Both run in this one process, alternated (pyvisco, ours, pyvisco, ours, ...) ``--repeats``
+times each after one uncounted run of each (imports, caches), and the ratios are taken
+within the run, pair by pair (the machine's load changes between runs and within one).
+pyvisco's chain is the one its notebook runs on raw frequency data: read the Eplexor export
 (``load.Eplexor_raw``), shift factors and master curve (``master.get_aT``, ``get_curve``),
 WLF and polynomial shift laws, the Prony fit on its default grid (``prony.discretize``,
-``prony.fit``) and the reduction of the number of terms (``opt.nprony``). Ours is the chain of
+``prony.fit``) and the reduction of the number of terms (``opt.nprony``). Two ratios are
+printed: against pyvisco's whole chain (its ``opt.nprony`` counted as the counterpart of
+our ``n_terms: auto``) and against its chain without ``opt.nprony`` (the reading hardest
+for us). Ours is the chain of
 benchmarks/bench_identification.py up to the card (ingest, shift and law fits, spectrum,
 card with its N), on ``--config`` (default benchmarks/config.pyvisco_eplexor.yaml); the DMA
 sweep, which pyvisco does not do, is left out. pyvisco is a benchmark-only requirement
@@ -88,7 +92,25 @@ def _table(name, runs):
         print(f"  {stage:32s} {min(values):9.3f} {statistics.median(values):11.3f}")
     totals = [sum(r.values()) for r in runs]
     print(f"  {'total':32s} {min(totals):9.3f} {statistics.median(totals):11.3f}")
-    return statistics.median(totals)
+
+
+NPRONY = "N reduction (opt.nprony)"
+
+
+def _ratios(theirs, ours) -> None:
+    """pyvisco / ours, with and without opt.nprony: the median of the per-pair ratios."""
+    print("\nratio pyvisco / ours (median of the per-pair ratios; target >= 5 x)")
+    ours_total = [sum(r.values()) for r in ours]
+    for label, keep in (
+        ("pyvisco whole chain (with opt.nprony)", lambda stage: True),
+        ("pyvisco without opt.nprony", lambda stage: stage != NPRONY),
+    ):
+        totals = [sum(v for k, v in r.items() if keep(k)) for r in theirs]
+        ratios = [a / b for a, b in zip(totals, ours_total, strict=True)]
+        print(
+            f"  {label:40s} {statistics.median(ratios):5.1f} x"
+            f"  (range {min(ratios):.1f}-{max(ratios):.1f})"
+        )
 
 
 def _factors(cfg, pyvisco_factors):
@@ -115,18 +137,20 @@ def main(argv=None) -> None:
     cfg = load_config(args.config)
     import pyvisco
 
-    theirs, factors = [], None
+    pyvisco_once()  # uncounted: imports and first-call costs of both programs
+    ours_once(cfg)
+    theirs, ours, factors = [], [], None
     for _ in range(args.repeats):
         timing, factors = pyvisco_once()
         theirs.append(timing)
-    ours = [ours_once(cfg) for _ in range(args.repeats)]
+        ours.append(ours_once(cfg))
     print(
         f"pyvisco {pyvisco.__version__} on {EPLEXOR.name}, smpvisco on "
-        f"{cfg['dataset']['path']}, CPU time"
+        f"{cfg['dataset']['path']}, CPU time, {args.repeats} alternated repeats"
     )
-    t_theirs = _table(f"pyvisco {pyvisco.__version__}", theirs)
-    t_ours = _table(f"smpvisco ({Path(args.config).name})", ours)
-    print(f"\nratio pyvisco / ours (medians): {t_theirs / t_ours:.1f} x   (target >= 5 x)")
+    _table(f"pyvisco {pyvisco.__version__}", theirs)
+    _table(f"smpvisco ({Path(args.config).name})", ours)
+    _ratios(theirs, ours)
     _factors(cfg, factors)
     if args.write_factors:
         factors[["T", "log_aT"]].to_csv(args.write_factors, index=False, float_format="%.6f")
