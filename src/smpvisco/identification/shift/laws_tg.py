@@ -22,8 +22,9 @@ with the same interface (``log10a``, ``dlog10a_dT``, ``a``, ``to_dict``/``from_d
 Fits (:func:`fit_piecewise_shift`, :func:`fit_table_shift`) take factors and weights 1/sigma
 like those of :mod:`smpvisco.identification.shift.laws` and return its ``ShiftFit``. The piecewise
 fit profiles T_g: for each T_g on a grid (the data temperatures and the midpoints between
-them) Ea, C1, C2 are fitted by bounded least squares, then the best grid cell is refined by
-a bounded scalar search of that profile; a given T_g skips the profile.
+them) Ea, C1, C2 are fitted by bounded least squares, each solve started from the previous
+grid point's solution, then the best grid cell is refined by a bounded scalar search of
+that profile; a given T_g skips the profile.
 
 Degeneracy (:func:`wlf_degeneracy`). WLF with C2 far beyond the data's temperature span is a
 straight line in T on the data: C1 and C2 grow together along the ridge C1/C2 = slope and
@@ -130,13 +131,9 @@ def fit_piecewise_shift(T, log10a, weights=None, T_ref=float("nan"), T_g=None) -
     if np.unique(T).size < 4:
         raise ValueError("a piecewise (Arrhenius / WLF) fit needs at least four temperatures")
     start = (1e5, *_WLF_START)
-
-    def profile(Tg):
-        return _piecewise_at(T, y, w, T_ref, Tg, start)
-
     if T_g is not None:
         T_g = float(T_g)
-        params, _ = profile(T_g)
+        params, _ = _piecewise_at(T, y, w, T_ref, T_g, start)
         law = PiecewiseLaw(T_g, *params, T_ref=T_ref)
         return _shift_fit(law, T, y, w, 3)
     levels = np.unique(T)
@@ -149,18 +146,35 @@ def fit_piecewise_shift(T, log10a, weights=None, T_ref=float("nan"), T_g=None) -
             f"({MIN_BELOW} below it, {MIN_ABOVE} above it)"
         )
     candidates = np.unique(np.concatenate([inner, 0.5 * (inner[1:] + inner[:-1])]))
-    wrss = np.array([profile(Tg)[1] for Tg in candidates])
+    best_Tg, params = _profiled_tg(T, y, w, T_ref, candidates, start)
+    return _shift_fit(PiecewiseLaw(best_Tg, *params, T_ref=T_ref), T, y, w, FITTED_TG_PARAMETERS)
+
+
+def _profiled_tg(T, y, w, T_ref, candidates, start):
+    """T_g of the smallest weighted RSS and its Ea, C1, C2: the profile on ``candidates``
+    (each solve started from the previous candidate's solution, which lies near it: about
+    half the model evaluations of starting each from ``start``), then a bounded scalar
+    search in the best cell, its solves started from the best candidate's solution."""
+    solutions = []
+    for Tg in candidates:
+        solutions.append(
+            _piecewise_at(T, y, w, T_ref, Tg, solutions[-1][0] if solutions else start)
+        )
+    wrss = np.array([rss for _, rss in solutions])
     k = int(np.argmin(wrss))
     lo, hi = candidates[max(k - 1, 0)], candidates[min(k + 1, candidates.size - 1)]
-    best_Tg = float(candidates[k])
+    best_Tg, params = float(candidates[k]), solutions[k][0]
     if hi > lo:
         search = minimize_scalar(
-            lambda Tg: profile(Tg)[1], bounds=(lo, hi), method="bounded", options={"xatol": 1e-6}
+            lambda Tg: _piecewise_at(T, y, w, T_ref, Tg, solutions[k][0])[1],
+            bounds=(lo, hi),
+            method="bounded",
+            options={"xatol": 1e-6},
         )
         if search.fun < wrss[k]:
             best_Tg = float(search.x)
-    params, _ = profile(best_Tg)
-    return _shift_fit(PiecewiseLaw(best_Tg, *params, T_ref=T_ref), T, y, w, FITTED_TG_PARAMETERS)
+            params, _ = _piecewise_at(T, y, w, T_ref, best_Tg, solutions[k][0])
+    return best_Tg, params
 
 
 def isotonic_decreasing(y, w) -> np.ndarray:
