@@ -37,6 +37,7 @@ from smpvisco.identification.formats.sweeps import SWEEP_COLUMNS
 from smpvisco.identification.shift.given import fit_given_factors
 from smpvisco.identification.shift.laws import SELECTIONS, fit_metrics
 from smpvisco.identification.shift.pairs import chain_sums, fit_sigma, rereference, solve_on_overlap
+from smpvisco.identification.shift.polynomial_eval import PolynomialEvaluator
 from smpvisco.identification.shift.sweep_scan import scan_shift
 from smpvisco.identification.sweep_noise import (
     measured_channels,
@@ -87,7 +88,7 @@ def _sweeps(frame: pd.DataFrame, source) -> list[_Sweep]:
     for (label, T, x, y), s in zip(raw, sig, strict=True):
         splines = tuple(CubicSpline(x, yc) for yc in y)
         bases = (CubicSpline(x, np.eye(x.size)),) * len(y)
-        slopes = tuple(smooth_polynomial(x, yc).deriv() for yc in y)
+        slopes = tuple(PolynomialEvaluator(smooth_polynomial(x, yc).deriv()) for yc in y)
         sweeps.append(_Sweep(label, T, x, y, s, offset, splines, bases, slopes))
         offset += len(y) * x.size
     return sweeps
