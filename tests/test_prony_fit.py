@@ -145,3 +145,35 @@ def test_least_squares_beats_the_staircase_on_the_shipped_specimens(shipped_mast
     n = int(np.ceil(np.ptp(log10_t)))
     fit = pf.least_squares_prony(log10_t, log10_E, shift, T_ref, n_terms=n, refine_tau=True)
     assert pr.fit_error(fit.series, log10_t, log10_E)["rms_log10E"] <= 0.004
+
+
+def test_staircase_by_terms_gives_the_cards_of_prony_from_config(shipped_master_curves):
+    """The spectrum shared between N (staircase_by_terms) changes no card: each N's card
+    equals the one prony_from_config builds alone, to the last bit."""
+    log10_t, log10_E, res, T_ref = shipped_master_curves["virtual_nafion"]
+    prony = {"E_eq_rule": "min_measured", "E_glassy_rule": "max_measured"}
+    spectrum = {
+        "polynomial_order": 7,
+        "grid_points_per_decade": 50,
+        "ss_method": "paper",
+        "nnls_points_per_decade": 4.0,
+    }
+    card = st.staircase_by_terms(log10_t, log10_E, res.shift_function, T_ref, prony, spectrum)
+    for n in (28, 5, 40):
+        alone = st.prony_from_config(
+            log10_t, log10_E, res.shift_function, T_ref, {**prony, "n_terms": n}, spectrum
+        )
+        assert card(n).series.to_dict() == alone.series.to_dict()
+
+
+def test_rms_versus_n_takes_known_fits_and_refits_the_rest(shipped_master_curves):
+    log10_t, log10_E, _, _ = shipped_master_curves["virtual_nafion"]
+    full = nc.rms_versus_n(log10_t, log10_E, range(2, 9))
+    known = {3: 0.125, 4: 0.25}  # not real fits: they must be taken as given
+    table = nc.rms_versus_n(log10_t, log10_E, range(2, 9), known=known)
+    by_n = dict(zip(table.n_terms, table.rms_log10E_least_squares, strict=True))
+    assert by_n[3] == 0.125 and by_n[4] == 0.25
+    others = table.n_terms.isin([2, 5, 6, 7, 8])
+    assert list(table.rms_log10E_least_squares[others]) == list(
+        full.rms_log10E_least_squares[others]
+    )

@@ -24,7 +24,7 @@ from smpvisco.identification.frequency_card import frequency_card
 from smpvisco.identification.n_choice import AutoTerms, n_range, rms_versus_n, roughness
 from smpvisco.identification.prony import PronySeries
 from smpvisco.identification.prony_fit import LeastSquaresProny, least_squares_from_config
-from smpvisco.identification.staircase import prony_from_config
+from smpvisco.identification.staircase import staircase_by_terms
 from smpvisco.identification.tikhonov import smooth_card, tikhonov_relaxation, tikhonov_spectrum
 
 SMOOTH_RULES = ("none", "gcv", "lcurve")
@@ -100,11 +100,9 @@ def card_from_config(
     prony, spectrum = config["prony"], config["spectrum"]
     section = config["prony_least_squares"]
 
-    def staircase(n):
-        config_n = {**prony, "n_terms": n}
-        return prony_from_config(
-            log10_t, log10_E, shift, T_ref, config_n, spectrum, poly=poly, source=source
-        )
+    staircase = staircase_by_terms(
+        log10_t, log10_E, shift, T_ref, prony, spectrum, poly=poly, source=source
+    )
 
     # Beside a staircase card the least-squares route is a comparison only: its grid fit
     # (ms) is reported, not the tau refinement (about 1.5 s on the shipped master curve).
@@ -131,6 +129,8 @@ def card_from_config(
         staircase=lambda n: staircase(n).series,
         margin_decades=float(prony.get("margin_decades", 0.0)),
         E_eq=lsq.series.E_eq if section.get("E_eq", "rule") == "rule" else None,
+        # the N choice's grid fits, the same fits (grids, E_eq): not made twice
+        known=dict(lsq.rms_curve) if lsq.criterion is not None else None,
     )
     master = (log10_t, log10_E)
     lsq, lsq_metrics = _finished_least_squares(

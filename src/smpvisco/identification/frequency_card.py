@@ -112,8 +112,9 @@ def frequency_card(
     noise = noise_level(master_frequency, channels)
     curve, fits, bic = [], [], []
     m = len(channels) * len(master_frequency)
+    points = _points(master_frequency)
     for n in candidates:
-        fit = _channel_fit(master_frequency, prony_grid(log10_t, n, margin_decades), fit_to)
+        fit = _channel_fit(points, prony_grid(log10_t, n, margin_decades), fit_to)
         rms = _fitted_rms(fit, fit_to)
         curve.append((n, rms))
         fits.append(fit)
@@ -155,16 +156,20 @@ def _fitted_rms(fit, fit_to) -> float:
     return getattr(fit, f"rms_log10_{fit_to}")
 
 
-def _channel_fit(master_frequency, tau, fit_to):
+def _points(master_frequency) -> dict:
+    """The shifted points' columns as arrays (read once, not once per N)."""
+    names = ("log10_omega_reduced", "log10_storage", "log10_loss", "log10_complex")
+    return {c: master_frequency[c].to_numpy(float) for c in names if c in master_frequency}
+
+
+def _channel_fit(points, tau, fit_to):
     """The Prony fit on the chosen channels; the other channel's RMS is that of the
     modulus the card implies (NaN where it was not measured)."""
-    lw = master_frequency["log10_omega_reduced"].to_numpy(float)
-    ys = master_frequency["log10_storage"].to_numpy(float)
-    yl = master_frequency["log10_loss"].to_numpy(float)
+    lw, ys, yl = points["log10_omega_reduced"], points["log10_storage"], points["log10_loss"]
     if fit_to == "both":
         return fit_frequency_prony(lw, ys, yl, tau)
     if fit_to == "complex":
-        return fit_complex_prony(lw, master_frequency["log10_complex"].to_numpy(float), tau)
+        return fit_complex_prony(lw, points["log10_complex"], tau)
     S, L = prony_design(10.0**lw, tau)
     if fit_to == "storage":
         x, _ = log_nnls(S, ys)

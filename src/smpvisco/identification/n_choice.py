@@ -277,7 +277,9 @@ def plateau_index(curve) -> int:
     return int(np.argmax(rms <= (1.0 + PLATEAU_FRACTION) * rms.min()))
 
 
-def rms_versus_n(log10_t, log10_E, n_values, staircase=None, margin_decades=0.0, E_eq=None):
+def rms_versus_n(
+    log10_t, log10_E, n_values, staircase=None, margin_decades=0.0, E_eq=None, *, known=None
+):
     """RMS log10 E of the fixed-grid least-squares fit (and of the staircase) for each N.
 
     Parameters
@@ -292,6 +294,9 @@ def rms_versus_n(log10_t, log10_E, n_values, staircase=None, margin_decades=0.0,
         Widening of the tau span, as for the fits.
     E_eq : float, optional
         Fixed equilibrium modulus of the least-squares fits (None: fitted).
+    known : mapping, optional
+        ``{N: rms}`` of least-squares fits already made of this master curve on the same
+        grids and E_eq (those :func:`choose_n_terms` made): taken, not refitted.
 
     Returns
     -------
@@ -299,17 +304,21 @@ def rms_versus_n(log10_t, log10_E, n_values, staircase=None, margin_decades=0.0,
         ``n_terms, rms_log10E_least_squares, rms_log10E_staircase``.
     """
     log10_t, log10_E = checked_master_curve(log10_t, log10_E, "master curve")
+    known = known or {}
     rows = []
     for n in n_values:
-        grid = prony_grid(log10_t, int(n), margin_decades)
-        fit = fit_on_grid(log10_t, log10_E, grid, E_eq=E_eq)
+        if int(n) in known:
+            rms = float(known[int(n)])
+        else:
+            grid = prony_grid(log10_t, int(n), margin_decades)
+            rms = fit_on_grid(log10_t, log10_E, grid, E_eq=E_eq).rms_log10E
         stair = float("nan")
         if staircase is not None:
             try:
                 stair = fit_error(staircase(int(n)), log10_t, log10_E)["rms_log10E"]
             except InputError:
                 pass  # the staircase refused this N (negative moduli): no value
-        rows.append((int(n), fit.rms_log10E, stair))
+        rows.append((int(n), rms, stair))
     return pd.DataFrame(
         rows, columns=["n_terms", "rms_log10E_least_squares", "rms_log10E_staircase"]
     )

@@ -189,11 +189,14 @@ def prony_from_master_curve(
     nnls_points_per_decade: float = 4.0,
     poly=None,
     source="master curve",
+    spec=None,
 ) -> PronyFit:
     """The whole identification chain of Sec. 3.2: polynomial, eq. 5, eq. 6, eqs. 8-9.
 
     ``poly`` may be passed in (e.g. read back from ``log_polynomial.json``) instead of
-    being refitted. The keyword names follow config.yaml's ``spectrum``/``prony`` sections.
+    being refitted, and ``spec``, the spectrum of an earlier call on the same master curve
+    and options (it does not depend on ``n_terms``: :func:`staircase_by_terms`). The keyword
+    names follow config.yaml's ``spectrum``/``prony`` sections.
 
     ``spectrum_route``: where the staircase takes H from: ``schwarzl_staverman`` (the
     paper: eq. 5 on the polynomial) or ``nnls`` (the regularised non-negative route of
@@ -215,7 +218,9 @@ def prony_from_master_curve(
     if spectrum_route not in SPECTRUM_ROUTES:
         raise ValueError(f"unknown spectrum route {spectrum_route!r} (one of {SPECTRUM_ROUTES})")
     E_eq = equilibrium_modulus(E_eq_rule, log10_E, poly)
-    if spectrum_route == "nnls":
+    if spec is not None:
+        pass  # given: the same master curve, rules and route
+    elif spectrum_route == "nnls":
         spec, _ = sp.nnls_spectrum(
             log10_t, log10_E, E_eq, points_per_decade=nnls_points_per_decade, source=source
         )
@@ -261,7 +266,16 @@ def read_identification(master_curve_csv, shift_fit_json, log_polynomial_json):
 
 
 def prony_from_config(
-    log10_t, log10_E, shift, T_ref, prony: dict, spectrum: dict, *, poly=None, source="master curve"
+    log10_t,
+    log10_E,
+    shift,
+    T_ref,
+    prony: dict,
+    spectrum: dict,
+    *,
+    poly=None,
+    source="master curve",
+    spec=None,
 ) -> PronyFit:
     """:func:`prony_from_master_curve` with the ``prony`` and ``spectrum`` config sections."""
     return prony_from_master_curve(
@@ -270,6 +284,7 @@ def prony_from_config(
         shift,
         T_ref,
         poly=poly,
+        spec=spec,
         polynomial_order=spectrum["polynomial_order"],
         grid_points_per_decade=spectrum["grid_points_per_decade"],
         ss_method=spectrum["ss_method"],
@@ -277,3 +292,32 @@ def prony_from_config(
         source=source,
         **prony,
     )
+
+
+def staircase_by_terms(
+    log10_t, log10_E, shift, T_ref, prony: dict, spectrum: dict, *, poly=None, source="master curve"
+):
+    """N -> :func:`prony_from_config` with ``n_terms = N``, for many N on one master curve.
+
+    The polynomial and the spectrum do not depend on N: the first call that succeeds
+    computes them, the later ones reuse them (the RMS(N) curve of the staircase builds a
+    card for every N of its range; the spectrum was most of each card's time).
+    """
+    shared = {"poly": poly, "spec": None}
+
+    def card(n) -> PronyFit:
+        fit = prony_from_config(
+            log10_t,
+            log10_E,
+            shift,
+            T_ref,
+            {**prony, "n_terms": n},
+            spectrum,
+            poly=shared["poly"],
+            source=source,
+            spec=shared["spec"],
+        )
+        shared["poly"], shared["spec"] = fit.poly, fit.spectrum
+        return fit
+
+    return card
