@@ -153,3 +153,50 @@ def test_best_on_kinked_factors_is_piecewise_and_degenerate_wlf_is_left_out():
     # a given T_g: three parameters
     fits, _ = fit_shift_laws(T_DATA, KINKED.log10a(T_DATA), None, T_ref=40.0, T_g=52.3)
     assert fits["piecewise"].n_parameters == 3
+
+
+@pytest.mark.parametrize("T_g", [33.0, 52.3, 71.0])
+def test_projected_fit_at_a_fixed_tg_is_the_bounded_least_squares_optimum(T_g):
+    """At a fixed T_g the variable projection (Ea, C1 solved for each C2, C2 scanned)
+    reaches the optimum a general bounded least-squares solver (scipy's trust-region
+    reflective, tight tolerances, from the universal WLF constants) reaches: parameters to
+    1e-6 relative (the parabola's vertex puts log C2 to ~1e-9; the solver's tolerance is
+    1e-14), the weighted RSS no larger than the solver's beyond round-off."""
+    from scipy.optimize import least_squares
+
+    from smpvisco.identification.shift.laws_tg import _piecewise_at
+
+    rng = np.random.default_rng(3)
+    y = KINKED.log10a(T_DATA) + rng.normal(0.0, 0.02, T_DATA.size)
+    w = np.full(T_DATA.size, 1.0 / 0.02)
+    params, rss = _piecewise_at(T_DATA, y, w, 40.0, T_g)
+
+    def residual(p):
+        law = PiecewiseLaw(T_g=T_g, Ea=p[0] * 1e5, C1=p[1] * 10.0, C2=p[2] * 50.0, T_ref=40.0)
+        return w * (law.log10a(T_DATA) - y)
+
+    sol = least_squares(
+        residual, [1.0, 1.744, 1.032], bounds=([0, 0, 2e-8], np.inf), xtol=1e-14, ftol=1e-14
+    )
+    np.testing.assert_allclose(params, sol.x * [1e5, 10.0, 50.0], rtol=1e-6)
+    assert rss <= float(sol.fun @ sol.fun) * (1.0 + 1e-9)
+
+
+def test_nonnegative_pair_matches_nnls_inside_and_on_the_bounds():
+    """The two-column non-negative least squares of the projection against scipy's NNLS,
+    on problems whose optimum is interior, on the Ea = 0 bound and on the C1 = 0 bound."""
+    from scipy.optimize import nnls
+
+    from smpvisco.identification.shift.laws_tg import _nonnegative_pair
+
+    rng = np.random.default_rng(7)
+    A = rng.normal(size=12)
+    for B, Y in (
+        (rng.normal(size=12), 2.0 * A + 3.0 * rng.normal(size=12)),
+        (A + 0.3 * rng.normal(size=12), -2.0 * A),  # both negative unconstrained: an edge
+        (rng.normal(size=12), -A + 0.1 * rng.normal(size=12)),
+    ):
+        Ea, C1, rss = _nonnegative_pair(A, B, Y)
+        x, norm = nnls(np.column_stack([A, B]), Y)
+        np.testing.assert_allclose([Ea, C1], x, atol=1e-12)
+        assert rss == pytest.approx(norm**2, rel=1e-10)

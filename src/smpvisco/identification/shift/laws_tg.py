@@ -22,9 +22,11 @@ with the same interface (``log10a``, ``dlog10a_dT``, ``a``, ``to_dict``/``from_d
 Fits (:func:`fit_piecewise_shift`, :func:`fit_table_shift`) take factors and weights 1/sigma
 like those of :mod:`smpvisco.identification.shift.laws` and return its ``ShiftFit``. The piecewise
 fit profiles T_g: for each T_g on a grid (the data temperatures and the midpoints between
-them) Ea, C1, C2 are fitted by bounded least squares, each solve started from the previous
-grid point's solution, then the best grid cell is refined by a bounded scalar search of
-that profile; a given T_g skips the profile.
+them) Ea, C1, C2 >= 0 are fitted by least squares, then the best grid cell is refined by a
+bounded scalar search of that profile; a given T_g skips the profile. At a fixed T_g the
+law is linear in Ea and C1, so these are projected out (variable projection: a
+non-negative pair for each C2) and the weighted RSS is minimised over log C2 alone, by
+vectorised scans refined to the vertex of a parabola.
 
 Degeneracy (:func:`wlf_degeneracy`). WLF with C2 far beyond the data's temperature span is a
 straight line in T on the data: C1 and C2 grow together along the ridge C1/C2 = slope and
@@ -39,7 +41,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.optimize import least_squares, minimize_scalar
+from scipy.optimize import minimize_scalar
 
 from smpvisco.identification.shift.function_tg import (
     GAS_CONSTANT,
@@ -59,51 +61,83 @@ DEGENERATE_RELATIVE_STD = 1.0
 FITTED_TG_PARAMETERS = 4
 # Temperatures a fitted T_g leaves on each side at least (itself counted on both)
 MIN_BELOW, MIN_ABOVE = 3, 4
-# Universal WLF constants (Williams, Landel & Ferry 1955): the start of the WLF branch.
-_WLF_START = (17.44, 51.6)
+# log C2 (K) scanned by the piecewise fit at each T_g (_piecewise_at): from the lower bound
+# 1e-6 K to 1e12 K, where the WLF branch is straight to 1e-10 over any data span
+_C2_SCAN = np.linspace(math.log(1e-6), math.log(1e12), 141)
+_REFINEMENTS, _REFINE_POINTS = 3, 41
 
 
 # --------------------------------------------------------------------------- fits
 
 
-def _piecewise_at(T, y, w, T_ref, T_g, start):
-    """Ea, C1, C2 by bounded least squares at a fixed T_g: (solution, weighted RSS)."""
-    TK = T + KELVIN_OFFSET
-    below = T < T_g
-    g_below = (1.0 / TK - 1.0 / (T_g + KELVIN_OFFSET)) / (GAS_CONSTANT * LN10)
-    g_ref = (1.0 / (T_ref + KELVIN_OFFSET) - 1.0 / (T_g + KELVIN_OFFSET)) / (GAS_CONSTANT * LN10)
+def _nonnegative_pair(A, B, Y):
+    """Least-squares Ea, C1 >= 0 of Ea A + C1 B ~ Y, columns over the last axis (one
+    problem per row): the normal equations, else the better of the two one-variable
+    solutions on the boundary (the problem is a convex quadratic)."""
+    AA, AB, BB = (np.sum(u * v, axis=-1) for u, v in ((A, A), (A, B), (B, B)))
+    AY, BY = np.sum(A * Y, axis=-1), np.sum(B * Y, axis=-1)
+    det = AA * BB - AB * AB
+    with np.errstate(divide="ignore", invalid="ignore"):
+        Ea, C1 = (BB * AY - AB * BY) / det, (AA * BY - AB * AY) / det
+        inside = (det > 0) & (Ea >= 0) & (C1 >= 0)
+        only_a, only_b = np.maximum(AY / AA, 0.0), np.maximum(BY / BB, 0.0)
+    only_a, only_b = np.nan_to_num(only_a), np.nan_to_num(only_b)
+    rss = [
+        np.sum((a[..., None] * A + c[..., None] * B - Y) ** 2, axis=-1)
+        for a, c in ((only_a, 0.0 * only_a), (0.0 * only_b, only_b))
+    ]
+    edge_a = rss[0] <= rss[1]
+    Ea = np.where(inside, Ea, np.where(edge_a, only_a, 0.0))
+    C1 = np.where(inside, C1, np.where(edge_a, 0.0, only_b))
+    return Ea, C1, np.sum((Ea[..., None] * A + C1[..., None] * B - Y) ** 2, axis=-1)
+
+
+def _scanned_minimum(f) -> float:
+    """The minimiser of f over ``_C2_SCAN``'s range: the scan, ``_REFINEMENTS`` finer scans
+    of ``_REFINE_POINTS`` across the best point's two cells of the one before (each one
+    vectorised call of f; the last step about 2e-5 in log C2), then the vertex of the
+    parabola through the best point and its neighbours, where f is quadratic to that step."""
+    grid = _C2_SCAN
+    values = f(grid)
+    k = int(np.argmin(values))
+    for _ in range(_REFINEMENTS):
+        grid = np.linspace(grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)], _REFINE_POINTS)
+        values = f(grid)
+        k = int(np.argmin(values))
+    if not 0 < k < grid.size - 1:
+        return float(grid[k])  # at a bound of the range
+    f0, f1, f2 = values[k - 1 : k + 2]
+    curvature = f0 - 2.0 * f1 + f2
+    step = grid[1] - grid[0]
+    return float(grid[k] - 0.5 * step * (f2 - f0) / curvature) if curvature > 0 else float(grid[k])
+
+
+def _piecewise_at(T, y, w, T_ref, T_g):
+    """Ea, C1, C2 >= 0 of least weighted RSS at a fixed T_g: (solution, weighted RSS).
+
+    The model is linear in Ea and C1 (variable projection): for a given C2 they are the
+    non-negative least-squares pair of :func:`_nonnegative_pair`, so the RSS is a function
+    of C2 alone, minimised over log C2 by a scan of ``_C2_SCAN`` (1e-6 K, the lower bound,
+    to 1e12 K) refined by :func:`_scanned_minimum`."""
+    kelvin = 1.0 / (T_g + KELVIN_OFFSET)
+    g_below = (1.0 / (T + KELVIN_OFFSET) - kelvin) / (GAS_CONSTANT * LN10)
+    g_ref = (1.0 / (T_ref + KELVIN_OFFSET) - kelvin) / (GAS_CONSTANT * LN10)
+    below, ref_below = T < T_g, T_ref < T_g
     dT, dT_ref = np.maximum(T - T_g, 0.0), max(T_ref - T_g, 0.0)
-    ref_below = T_ref < T_g
-    scale = np.array([1e5, 10.0, 50.0])  # J/mol, -, K: parameters of order one inside
+    A = w * (np.where(below, g_below, 0.0) - (g_ref if ref_below else 0.0))
+    Y = w * y
 
-    def model(p):
-        Ea, C1, C2 = p * scale
-        f = np.where(below, Ea * g_below, -C1 * dT / (C2 + dT))
-        return f - (Ea * g_ref if ref_below else -C1 * dT_ref / (C2 + dT_ref))
+    def wlf_column(C2):
+        C2 = np.asarray(C2, dtype=float)[..., None]
+        b = np.where(below, 0.0, -dT / (C2 + dT))
+        return w * (b if ref_below else b + dT_ref / (C2 + dT_ref))
 
-    def jacobian(p):
-        """d(w (model - y))/dp, analytic (a numerical one costs three model calls more)."""
-        _, C1, C2 = p * scale
-        J = np.zeros((T.size, 3))
-        J[:, 0] = np.where(below, g_below, 0.0) - (g_ref if ref_below else 0.0)
-        J[:, 1] = np.where(below, 0.0, -dT / (C2 + dT))
-        J[:, 2] = np.where(below, 0.0, C1 * dT / (C2 + dT) ** 2)
-        if not ref_below:
-            J[:, 1] += dT_ref / (C2 + dT_ref)
-            J[:, 2] -= C1 * dT_ref / (C2 + dT_ref) ** 2
-        return w[:, None] * J * scale
+    def rss(log_C2):
+        return _nonnegative_pair(A, wlf_column(np.exp(log_C2)), Y)[2]
 
-    sol = least_squares(
-        lambda p: w * (model(p) - y),
-        np.asarray(start) / scale,
-        jac=jacobian,
-        bounds=([0.0, 0.0, 1e-6], np.inf),
-        xtol=1e-14,
-        ftol=1e-14,
-        gtol=1e-14,
-        max_nfev=2000,
-    )
-    return sol.x * scale, float(np.sum(sol.fun**2))
+    log_C2 = _scanned_minimum(rss)
+    Ea, C1, total = _nonnegative_pair(A, wlf_column(math.exp(log_C2)), Y)
+    return np.array([float(Ea), float(C1), math.exp(log_C2)]), float(total)
 
 
 def fit_piecewise_shift(T, log10a, weights=None, T_ref=float("nan"), T_g=None) -> ShiftFit:
@@ -130,10 +164,9 @@ def fit_piecewise_shift(T, log10a, weights=None, T_ref=float("nan"), T_g=None) -
         raise ValueError("fit_piecewise_shift needs a finite T_ref")
     if np.unique(T).size < 4:
         raise ValueError("a piecewise (Arrhenius / WLF) fit needs at least four temperatures")
-    start = (1e5, *_WLF_START)
     if T_g is not None:
         T_g = float(T_g)
-        params, _ = _piecewise_at(T, y, w, T_ref, T_g, start)
+        params, _ = _piecewise_at(T, y, w, T_ref, T_g)
         law = PiecewiseLaw(T_g, *params, T_ref=T_ref)
         return _shift_fit(law, T, y, w, 3)
     levels = np.unique(T)
@@ -146,35 +179,27 @@ def fit_piecewise_shift(T, log10a, weights=None, T_ref=float("nan"), T_g=None) -
             f"({MIN_BELOW} below it, {MIN_ABOVE} above it)"
         )
     candidates = np.unique(np.concatenate([inner, 0.5 * (inner[1:] + inner[:-1])]))
-    best_Tg, params = _profiled_tg(T, y, w, T_ref, candidates, start)
+    best_Tg, params = _profiled_tg(T, y, w, T_ref, candidates)
     return _shift_fit(PiecewiseLaw(best_Tg, *params, T_ref=T_ref), T, y, w, FITTED_TG_PARAMETERS)
 
 
-def _profiled_tg(T, y, w, T_ref, candidates, start):
-    """T_g of the smallest weighted RSS and its Ea, C1, C2: the profile on ``candidates``
-    (each solve started from the previous candidate's solution, which lies near it: about
-    half the model evaluations of starting each from ``start``), then a bounded scalar
-    search in the best cell, its solves started from the best candidate's solution."""
-    solutions = []
-    for Tg in candidates:
-        solutions.append(
-            _piecewise_at(T, y, w, T_ref, Tg, solutions[-1][0] if solutions else start)
-        )
-    wrss = np.array([rss for _, rss in solutions])
+def _profiled_tg(T, y, w, T_ref, candidates):
+    """T_g of the smallest weighted RSS and its Ea, C1, C2: the profile on ``candidates``,
+    then a bounded scalar search in the best cell."""
+    wrss = np.array([_piecewise_at(T, y, w, T_ref, Tg)[1] for Tg in candidates])
     k = int(np.argmin(wrss))
     lo, hi = candidates[max(k - 1, 0)], candidates[min(k + 1, candidates.size - 1)]
-    best_Tg, params = float(candidates[k]), solutions[k][0]
+    best_Tg = float(candidates[k])
     if hi > lo:
         search = minimize_scalar(
-            lambda Tg: _piecewise_at(T, y, w, T_ref, Tg, solutions[k][0])[1],
+            lambda Tg: _piecewise_at(T, y, w, T_ref, Tg)[1],
             bounds=(lo, hi),
             method="bounded",
             options={"xatol": 1e-6},
         )
         if search.fun < wrss[k]:
             best_Tg = float(search.x)
-            params, _ = _piecewise_at(T, y, w, T_ref, best_Tg, solutions[k][0])
-    return best_Tg, params
+    return best_Tg, _piecewise_at(T, y, w, T_ref, best_Tg)[0]
 
 
 def isotonic_decreasing(y, w) -> np.ndarray:
