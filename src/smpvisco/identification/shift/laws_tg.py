@@ -71,25 +71,24 @@ _REFINEMENTS, _REFINE_POINTS = 3, 41
 
 
 def _nonnegative_pair(A, B, Y):
-    """Least-squares Ea, C1 >= 0 of Ea A + C1 B ~ Y, columns over the last axis (one
-    problem per row): the normal equations, else the better of the two one-variable
-    solutions on the boundary (the problem is a convex quadratic)."""
-    AA, AB, BB = (np.sum(u * v, axis=-1) for u, v in ((A, A), (A, B), (B, B)))
-    AY, BY = np.sum(A * Y, axis=-1), np.sum(B * Y, axis=-1)
+    """Least-squares Ea, C1 >= 0 of Ea A + C1 B ~ Y and its RSS, for each row of B (the
+    last axis runs over the data): the normal equations where their solution is feasible,
+    else the better of the two one-variable solutions on the boundary (the problem is a
+    convex quadratic; the better one gains more of Y's square, gain = coefficient x its
+    column's inner product with Y)."""
+    AA, AY = float(A @ A), float(A @ Y)
+    AB, BB, BY = B @ A, np.einsum("...i,...i->...", B, B), B @ Y
     det = AA * BB - AB * AB
     with np.errstate(divide="ignore", invalid="ignore"):
         Ea, C1 = (BB * AY - AB * BY) / det, (AA * BY - AB * AY) / det
         inside = (det > 0) & (Ea >= 0) & (C1 >= 0)
-        only_a, only_b = np.maximum(AY / AA, 0.0), np.maximum(BY / BB, 0.0)
-    only_a, only_b = np.nan_to_num(only_a), np.nan_to_num(only_b)
-    rss = [
-        np.sum((a[..., None] * A + c[..., None] * B - Y) ** 2, axis=-1)
-        for a, c in ((only_a, 0.0 * only_a), (0.0 * only_b, only_b))
-    ]
-    edge_a = rss[0] <= rss[1]
+    only_a = max(AY, 0.0) / AA if AA > 0 else 0.0
+    only_b = np.maximum(BY, 0.0) / np.where(BB > 0, BB, np.inf)
+    edge_a = only_a * AY >= only_b * BY
     Ea = np.where(inside, Ea, np.where(edge_a, only_a, 0.0))
     C1 = np.where(inside, C1, np.where(edge_a, 0.0, only_b))
-    return Ea, C1, np.sum((Ea[..., None] * A + C1[..., None] * B - Y) ** 2, axis=-1)
+    residual = Ea[..., None] * A + C1[..., None] * B - Y
+    return Ea, C1, np.einsum("...i,...i->...", residual, residual)
 
 
 def _scanned_minimum(f) -> float:
