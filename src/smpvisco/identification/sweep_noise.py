@@ -20,8 +20,10 @@ def smooth_polynomial(x, y):
     return np.polynomial.Polynomial.fit(x, y, min(5, x.size - 2))
 
 
-def polynomial_noise(x, y) -> float:
-    fit = smooth_polynomial(x, y)
+def polynomial_noise(x, y, fit=None) -> float:
+    """Residual standard deviation of y about its smooth polynomial (``fit``: that
+    polynomial, already fitted)."""
+    fit = smooth_polynomial(x, y) if fit is None else fit
     return math.sqrt(float(np.sum((y - fit(x)) ** 2)) / max(x.size - fit.degree() - 1, 1))
 
 
@@ -84,8 +86,8 @@ def sweep_noise(frame: pd.DataFrame) -> dict:
         sweeps.append(
             {
                 "segment": str(label),
-                "noise_log10_storage": polynomial_noise(x, y[0]),
-                "noise_log10_loss": polynomial_noise(x, y[1]),
+                "noise_log10_storage": polynomial_noise(x, y[0], fits[0]),
+                "noise_log10_loss": polynomial_noise(x, y[1], fits[1]),
             }
         )
     if not both:

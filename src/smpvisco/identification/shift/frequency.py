@@ -68,12 +68,17 @@ def _sweeps(frame: pd.DataFrame, source) -> list[_Sweep]:
         if name not in frame.columns:
             raise InputError(source, "missing column", where=f"column {name!r}")
     channels = measured_channels(frame)
+    # the columns as arrays once; each sweep's rows by index (pandas per group is slower)
+    segment = frame["segment"].to_numpy()
+    omega = frame["omega_rad_s"].to_numpy(float)
+    temperature = frame["temperature_C"].to_numpy(float)
+    moduli = np.vstack([frame[c].to_numpy(float) for c in channels])
     raw = []
-    for label, g in frame.groupby("segment", sort=False):
-        g = g.sort_values("omega_rad_s", ascending=False)  # x = -log10 omega increasing
-        x = -np.log10(g["omega_rad_s"].to_numpy(float))
-        y = np.vstack([np.log10(g[c].to_numpy(float)) for c in channels])
-        raw.append((str(label), float(g["temperature_C"].mean()), x, y))
+    for label in pd.unique(segment):
+        rows = np.flatnonzero(segment == label)
+        rows = rows[np.argsort(-omega[rows], kind="stable")]  # x = -log10 omega increasing
+        x = -np.log10(omega[rows])
+        raw.append((str(label), float(np.nanmean(temperature[rows])), x, np.log10(moduli[:, rows])))
     if len(raw) < 2:
         raise InputError(
             source,
@@ -81,14 +86,20 @@ def _sweeps(frame: pd.DataFrame, source) -> list[_Sweep]:
             "(one curve at T_ref is a master curve: dataset.format: master_curve)",
         )
     raw.sort(key=lambda r: r[1])
-    sig = np.array([[polynomial_noise(x, yc) for yc in y] for _, _, x, y in raw])
+    smooth = [[smooth_polynomial(x, yc) for yc in y] for _, _, x, y in raw]
+    sig = np.array(
+        [
+            [polynomial_noise(x, yc, fit) for yc, fit in zip(y, fits, strict=True)]
+            for (_, _, x, y), fits in zip(raw, smooth, strict=True)
+        ]
+    )
     floor = 0.1 * np.median(sig, axis=0)
     sig = np.maximum(sig, np.maximum(floor, 1e-12))
     sweeps, offset = [], 0
-    for (label, T, x, y), s in zip(raw, sig, strict=True):
+    for (label, T, x, y), s, fits in zip(raw, sig, smooth, strict=True):
         splines = tuple(CubicSpline(x, yc) for yc in y)
         bases = (CubicSpline(x, np.eye(x.size)),) * len(y)
-        slopes = tuple(PolynomialEvaluator(smooth_polynomial(x, yc).deriv()) for yc in y)
+        slopes = tuple(PolynomialEvaluator(fit.deriv()) for fit in fits)
         sweeps.append(_Sweep(label, T, x, y, s, offset, splines, bases, slopes))
         offset += len(y) * x.size
     return sweeps
