@@ -330,19 +330,16 @@ def _sweep_outputs(sweeps, A, shift_fit, *, T_ref, channels=("storage_MPa", "los
         "T_ref": float(T_ref),
         **fit_metrics(shift_fit),
     }
-    master = pd.concat(
-        [
-            pd.DataFrame(
-                {
-                    "segment": s.label,
-                    "temperature_C": s.temperature,
-                    "log10_omega_reduced": -(s.x - a),
-                    **_channel_columns(s.y, channels),
-                }
-            )
-            for s, a in zip(sweeps, A, strict=True)
-        ],
-        ignore_index=True,
+    sizes = [s.x.size for s in sweeps]
+    master = pd.DataFrame(  # one frame from the stacked sweeps (one frame each is slower)
+        {
+            "segment": [s.label for s, n in zip(sweeps, sizes, strict=True) for _ in range(n)],
+            "temperature_C": np.repeat([s.temperature for s in sweeps], sizes),
+            "log10_omega_reduced": np.concatenate(
+                [-(s.x - a) for s, a in zip(sweeps, A, strict=True)]
+            ),
+            **_channel_columns(np.hstack([s.y for s in sweeps]), channels),
+        }
     )
     return metrics, master
 
