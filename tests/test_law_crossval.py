@@ -130,4 +130,11 @@ def test_virtual_kinked_specimen_gives_smooth_laws_their_misfit(tmp_path):
     # the law's error about the truth is what the leave-one-out measures, within a factor 2
     # (leverage, the hottest factor, and the truth's own curvature between the factors)
     assert 0.5 * misfit < sigma < 2.0 * misfit, (sigma, misfit)
-    assert sigma > 20 * record["factor_noise_rms"]
+    # far above the noise of the factors it is judged on: the hottest factor's own std is
+    # decades (its pair's overlap is flat on the plateau, smpvisco.identification.shift.
+    # pair_profile), so the noise is taken over the interior factors, as the misfit is
+    noise = float(np.sqrt(np.mean(factors["log10_aT_std"].to_numpy()[interior] ** 2)))
+    assert sigma > 20 * noise, (sigma, noise)
+    assert shifted.metrics()["flat_overlap_pairs"] == [
+        f"{factors['segment'].iloc[-2]}/{factors['segment'].iloc[-1]}"
+    ]

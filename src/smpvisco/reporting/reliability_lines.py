@@ -9,7 +9,10 @@ shift law follows the factors. Three measured signs that they do not, each one l
   :mod:`smpvisco.identification.shift.law_crossval`) exceeds the factors' noise
   (``shift_law_model_form_dominates`` of the shift metrics);
 - the overlaps disagree by more than the noise model: Birge factor sqrt(chi2_red) of the
-  chain above ``BIRGE_NOTE``.
+  chain above ``BIRGE_NOTE``;
+- neighbour pairs whose overlap is flat, so that the mismatch fixes their shift only
+  loosely (``flat_overlap_pairs`` of the shift metrics,
+  :mod:`smpvisco.identification.shift.pair_profile`).
 
 Each line says what the bands do about it: the bootstrap draws the misfit, the sweep's total
 bands and the claim verdicts on them carry the law's model-form sigma.
@@ -50,5 +53,12 @@ def reliability_lines(metrics: dict) -> list[str]:
             f"shift chain {fmt(mc.get('chain_chi2_reduced'))}, Birge factor "
             f"{fmt(birge)}. The factors' std carries it, and the bootstrap offsets each "
             "isotherm along the axis by the part of that std the point noise does not give."
+        )
+    flat = mc.get("flat_overlap_pairs") or []
+    if flat:
+        lines.append(
+            f"The overlap of {len(flat)} isotherm pair(s) is flat ({', '.join(map(str, flat))}): "
+            "the mismatch stays within the noise over a wide range of shifts, so their shift "
+            "is loosely fixed. The factors' std carries the profile interval of each such pair."
         )
     return lines

@@ -48,6 +48,7 @@ import pandas as pd
 from scipy.interpolate import CubicSpline
 
 from smpvisco.core.errors import InputError
+from smpvisco.identification.shift.pair_profile import profile_interval
 from smpvisco.identification.shift.pairs import solve_on_overlap
 
 REQUIRED_COLUMNS = ("segment", "temperature_C", "time_s", "modulus_MPa")
@@ -205,20 +206,32 @@ def pair_eval(ci: Curve, cj: Curve, d: float, masks, data_jacobian: bool = False
     return r, jac, smooth, dy
 
 
-def scan_pair(ci: Curve, cj: Curve, min_points: int, step: float, source: str) -> float:
-    """Shift d with the smallest mean squared residual on a grid (vectorised over the grid)."""
-    lo, hi = ci.x[0] - cj.x[-1], ci.x[-1] - cj.x[0]
-    grid = np.arange(lo, hi + 0.5 * step, step)
+def mismatch_on_grid(ci: Curve, cj: Curve, shifts: np.ndarray):
+    """Per shift d: the sum of squared scaled residuals of both directions and the number of
+    points of ci and of cj inside the other's range (vectorised over the shifts)."""
     s = math.hypot(ci.sigma, cj.sigma)
 
-    def side(a, b, sign):
-        u = a.x[None, :] - sign * grid[:, None]
+    def side(a, b, moved):
+        u = a.x[None, :] - moved[:, None]
         inside = (u >= b.x[0]) & (u <= b.x[-1])
         res = np.where(inside, a.y[None, :] - b.spline(np.clip(u, b.x[0], b.x[-1])), 0.0)
         return np.sum(res**2, axis=1) / s**2, np.count_nonzero(inside, axis=1)
 
-    ss_i, n_i = side(ci, cj, 1.0)
-    ss_j, n_j = side(cj, ci, -1.0)
+    ss_i, n_i = side(ci, cj, shifts)
+    ss_j, n_j = side(cj, ci, -shifts)
+    return ss_i + ss_j, n_i, n_j
+
+
+def shift_range(ci: Curve, cj: Curve) -> tuple[float, float]:
+    """The shifts d at which ci and cj can overlap at all."""
+    return ci.x[0] - cj.x[-1], ci.x[-1] - cj.x[0]
+
+
+def scan_pair(ci: Curve, cj: Curve, min_points: int, step: float, source: str) -> float:
+    """Shift d with the smallest mean squared residual on a grid (vectorised over the grid)."""
+    lo, hi = shift_range(ci, cj)
+    grid = np.arange(lo, hi + 0.5 * step, step)
+    ss, n_i, n_j = mismatch_on_grid(ci, cj, grid)
     ok = (n_i >= min_points) & (n_j >= min_points)
     if not np.any(ok):
         raise InputError(
@@ -227,8 +240,30 @@ def scan_pair(ci: Curve, cj: Curve, min_points: int, step: float, source: str) -
             f"({cj.temperature:.2f} degC) overlap by fewer than {min_points} points of each at "
             "every shift: horizontal shifting between them is impossible",
         )
-    objective = np.where(ok, (ss_i + ss_j) / np.maximum(n_i + n_j, 1), np.inf)
+    objective = np.where(ok, ss / np.maximum(n_i + n_j, 1), np.inf)
     return float(grid[np.argmin(objective)])
+
+
+def pair_profile(
+    ci: Curve, cj: Curve, d: float, *, min_points: int, step: float, sigma: float, noise_scale2=None
+):
+    """The profile interval of the pair's shift d
+    (:func:`smpvisco.identification.shift.pair_profile.profile_interval`; ``sigma`` the
+    fit's standard error, ``noise_scale2`` the factor on the noise variance of its
+    noise-consistency test)."""
+
+    def mismatch(shifts):
+        ss, n_i, n_j = mismatch_on_grid(ci, cj, shifts)
+        return ss, n_i + n_j, (n_i >= min_points) & (n_j >= min_points)
+
+    return profile_interval(
+        mismatch,
+        shift_range(ci, cj),
+        d,
+        step=step,
+        curvature_sigma=sigma,
+        noise_scale2=noise_scale2,
+    )
 
 
 def fit_pair(ci: Curve, cj: Curve, d: float, step: float):

@@ -21,6 +21,11 @@ off-grid T_ref, through the local cubic re-referencing
 (:mod:`smpvisco.identification.shift.pairs`). No global all-pairs refinement (the time
 domain's ``refine``) is done: over neighbour pairs alone each pair's mismatch depends on
 its own shift only, so a joint solve over them returns the chain's shifts.
+Each pair's shift is also profiled on the objective it was fitted with (its channels and
+variance factors; :mod:`smpvisco.identification.shift.pair_profile`): where the profile
+interval is wider than the sandwich sigma (flat overlaps, the glassy plateau), its excess
+variance is added to the pair's, and flagged pairs are listed in
+``metrics['flat_overlap_pairs']`` with the reason in ``metrics['flat_overlap_reasons']``.
 """
 
 from __future__ import annotations
@@ -36,8 +41,9 @@ from smpvisco.core.errors import InputError
 from smpvisco.identification.formats.sweeps import SWEEP_COLUMNS
 from smpvisco.identification.shift.given import fit_given_factors
 from smpvisco.identification.shift.laws import SELECTIONS, fit_metrics
+from smpvisco.identification.shift.pair_profile import profile_interval, profiled_covariance
 from smpvisco.identification.shift.pairs import chain_sums, fit_sigma, rereference, solve_on_overlap
-from smpvisco.identification.shift.sweep_scan import scan_shift
+from smpvisco.identification.shift.sweep_scan import pair_mismatch, scan_shift, shift_range
 from smpvisco.identification.sweep_noise import (
     measured_channels,
     polynomial_noise,
@@ -194,11 +200,12 @@ def _neighbour_shifts(sweeps, min_points, step, source):
     d = np.empty(len(sweeps) - 1)
     G = np.zeros((d.size, n_data))
     sig2 = np.concatenate([np.repeat(s.sigma, s.x.size) for s in sweeps]) ** 2
-    chi2, n_res, storage_alone = 0.0, 0, []
+    chi2, n_res, storage_alone, objectives = 0.0, 0, [], []
     for k in range(d.size):
         a, b = sweeps[k], sweeps[k + 1]
         d0 = _scan(a, b, min_points, step, source)
         d[k], masks, channels, inflation = _channel_shift(a, b, d0, step)
+        objectives.append(pair_mismatch(a, b, min_points, channels, inflation))
         if channels is not None:
             storage_alone.append(f"{a.label}/{b.label}")
         _, J, W, dy = _pair(
@@ -212,7 +219,24 @@ def _neighbour_shifts(sweeps, min_points, step, source):
         chi2 += float(r @ r)
         n_res += r.size
     chi2_red = chi2 / max(n_res - d.size, 1)
-    return d, (G * sig2) @ G.T * chi2_red, chi2_red, storage_alone
+    cov_d = (G * sig2) @ G.T * chi2_red
+    profiles = [
+        profile_interval(
+            objective,
+            shift_range(sweeps[k], sweeps[k + 1]),
+            float(d[k]),
+            step=step,
+            curvature_sigma=float(math.sqrt(cov_d[k, k])),
+        )
+        for k, objective in enumerate(objectives)
+    ]
+    flat = {
+        f"{sweeps[k].label}/{sweeps[k + 1].label}": p.reason
+        for k, p in enumerate(profiles)
+        if p.flat
+    }
+    cov_d = profiled_covariance(cov_d, profiles)[0]
+    return d, cov_d, chi2_red, {"storage_alone": storage_alone, "flat_overlap": flat}
 
 
 def shift_sweeps(
@@ -256,7 +280,7 @@ def shift_sweeps(
     sweeps = _sweeps(frame, source)
     T = np.array([s.temperature for s in sweeps])
     _check_reference(T, T_ref, reference_tolerance_C)
-    d, cov_d, chi2_red, storage_alone = _neighbour_shifts(
+    d, cov_d, chi2_red, pairs = _neighbour_shifts(
         sweeps, int(min_overlap_points), float(grid_step_decades), source
     )
     factors, on_grid = _chained_factors(sweeps, T, d, cov_d, T_ref, reference_tolerance_C)
@@ -269,7 +293,9 @@ def shift_sweeps(
         log10_aT_std_max=float(std.max()),
         chain_chi2_reduced=chi2_red,
         reference_on_grid=bool(on_grid),
-        pairs_shifted_on_storage_alone=storage_alone,
+        pairs_shifted_on_storage_alone=pairs["storage_alone"],
+        flat_overlap_pairs=list(pairs["flat_overlap"]),
+        flat_overlap_reasons=pairs["flat_overlap"],
     )
     return {
         "factors": factors,

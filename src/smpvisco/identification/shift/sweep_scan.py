@@ -44,3 +44,34 @@ def scan_shift(a, b, min_points: int, step: float):
     channels = len(a.splines)
     objective = np.where(ok, (ss_a + ss_b) / np.maximum(channels * (n_a + n_b), 1), np.inf)
     return float(grid[np.argmin(objective)])
+
+
+def pair_mismatch(a, b, min_points: int, channels=None, inflation=None):
+    """shifts -> (sum of squared scaled residuals, residual count, admissible) of the pair's
+    objective on ``channels`` (default all), each channel's combined noise times
+    sqrt(``inflation``) (default 1), as the pair's fit weighs them; admissible where each
+    sweep has ``min_points`` points in the overlap."""
+    channels = list(range(len(a.splines)) if channels is None else channels)
+    scale = np.array(
+        [
+            math.hypot(a.sigma[c], b.sigma[c])
+            * math.sqrt(1.0 if inflation is None else inflation[c])
+            for c in channels
+        ]
+    )
+    ya, yb = a.y[channels], b.y[channels]
+    splines_a = [a.splines[c] for c in channels]
+    splines_b = [b.splines[c] for c in channels]
+
+    def mismatch(shifts):
+        ss_a, n_a = _side(a.x, ya, b.x, splines_b, shifts, scale)
+        ss_b, n_b = _side(b.x, yb, a.x, splines_a, -shifts, scale)
+        ok = (n_a >= min_points) & (n_b >= min_points)
+        return ss_a + ss_b, len(channels) * (n_a + n_b), ok
+
+    return mismatch
+
+
+def shift_range(a, b) -> tuple[float, float]:
+    """The shifts at which sweeps a and b can overlap at all."""
+    return a.x[0] - b.x[-1], a.x[-1] - b.x[0]

@@ -37,6 +37,18 @@ noise to the mismatch actually found (as ``curve_fit`` with ``absolute_sigma=Fal
 The chain covariance propagates the neighbour-shift covariance through the chain sums, the
 re-referencing through its linear map.  The reported log10_aT_std is relative to T_ref.
 Not included: the model error of the re-referencing polynomial at an off-grid T_ref.
+
+Flat overlaps.  The sandwich is a curvature sigma: where both curves of a pair are flat
+(a plateau) the mismatch can have a sharp local minimum while hardly rising over decades.
+Each neighbour pair's shift is therefore also profiled
+(:mod:`smpvisco.identification.shift.pair_profile`): the mismatch scanned over the pair's
+whole shift range, the interval where it stays within the 1-dof chi-square level (noise
+scaled by the pair's Birge factor). Where its half-width exceeds the sandwich sigma, the
+excess variance is added to the pair's (independently per pair), so the chain's factor std
+carries it, and with refinement the same excess, summed along the chain, is added to the
+all-pairs covariance. Pairs whose profile reaches the end of the overlap range, has another
+minimum within the noise or is far wider than the curvature sigma are flagged
+(``flat_overlap`` in ``diagnostics['pairwise']``, ``metrics()['flat_overlap_pairs']``).
 """
 
 from __future__ import annotations
@@ -48,13 +60,14 @@ import numpy as np
 import pandas as pd
 
 from smpvisco.core.errors import InputError
+from smpvisco.identification.shift.all_pairs import refine_all_pairs, sigma_vector
 from smpvisco.identification.shift.candidates import fit_shift_laws
 from smpvisco.identification.shift.curves import (
     Curve,
     curves_from_frame,
     fit_pair,
-    overlap_masks,
     pair_eval,
+    pair_profile,
     scan_pair,
 )
 from smpvisco.identification.shift.function import ShiftFunction
@@ -66,6 +79,7 @@ from smpvisco.identification.shift.laws import (
     select_law,
     shift_fit_content,
 )
+from smpvisco.identification.shift.pair_profile import flat_pair_names, profiled_covariance
 from smpvisco.identification.shift.pairs import (
     REREFERENCE_POINTS,
     chain_sums,
@@ -113,6 +127,7 @@ class ShiftResult:
             "chain_chi2_reduced": d["chain"]["chi2_reduced"],
             "reference_on_grid": d["reference"]["on_grid"],
             "reference_offset": d["reference"]["offset"],
+            "flat_overlap_pairs": flat_pair_names(d["pairwise"]),
         }
         for k, c in enumerate(self.polynomial.function.coefficients[::-1]):
             out[f"polynomial_c{k}"] = c
@@ -121,10 +136,6 @@ class ShiftResult:
             out["global_n_pairs"] = d["global"]["n_pairs"]
             out["max_abs_global_minus_chain"] = d["global"]["max_abs_minus_chain"]
         return out
-
-
-def sigma_vector(curves) -> np.ndarray:
-    return np.concatenate([np.full(c.x.size, c.sigma) for c in curves])
 
 
 def _pairwise(curves, min_points, step, source, start=None):
@@ -175,83 +186,35 @@ def _pairwise(curves, min_points, step, source, start=None):
     sig2 = sigma_vector(curves) ** 2
     with np.errstate(invalid="ignore"):
         cov_d = (G * sig2) @ G.T * chi2_red
-    for k, entry in enumerate(info):
-        entry["log10_shift_std"] = float(math.sqrt(cov_d[k, k]))
-    return d, cov_d, chi2_red, info
+    cov_d, extra = _profiled(
+        curves, d, cov_d, info, min_points=min_points, step=step, chi2_red=chi2_red
+    )
+    return d, cov_d, chi2_red, info, extra
 
 
-def _global(curves, A0, ref, min_points, step):
-    """All overlapping pairs at once; returns (A, cov, diagnostics)."""
-    n = len(curves)
-    free = np.array([k for k in range(n) if k != ref])
-    n_data = sum(c.x.size for c in curves)
-
-    def pair_set(A):
-        out = []
-        for i in range(n):
-            for j in range(i + 1, n):
-                masks = overlap_masks(curves[i], curves[j], A[i] - A[j])
-                if min(np.count_nonzero(masks[0]), np.count_nonzero(masks[1])) >= min_points:
-                    out.append((i, j, masks))
-        return out
-
-    def normal_equations(A, pairs, data_jacobian=False):
-        """K = W^T J, F = W^T r over the free parameters (and B = W^T dr/dy)."""
-        K = np.zeros((free.size, free.size))
-        F = np.zeros(free.size)
-        B = np.zeros((free.size, n_data)) if data_jacobian else None
-        chi2, n_res = 0.0, 0
-        for i, j, masks in pairs:
-            ci, cj = curves[i], curves[j]
-            r, jac, smooth, dy = pair_eval(ci, cj, A[i] - A[j], masks, data_jacobian)
-            # d = A_i - A_j: d r / d A_i = jac, d r / d A_j = -jac (same for the weights).
-            J = np.zeros((r.size, n))
-            Wt = np.zeros((r.size, n))
-            J[:, i], J[:, j], Wt[:, i], Wt[:, j] = jac, -jac, smooth, -smooth
-            J, Wt = J[:, free], Wt[:, free]
-            K += Wt.T @ J
-            F += Wt.T @ r
-            if data_jacobian:
-                cols = np.r_[ci.offset : ci.offset + ci.x.size, cj.offset : cj.offset + cj.x.size]
-                B[:, cols] += Wt.T @ dy
-            chi2 += float(r @ r)
-            n_res += r.size
-        return K, F, B, chi2, n_res
-
-    A = A0.copy()
-    pairs = pair_set(A)
-    iterations = 0
-    for _ in range(5):
-        for _ in range(100):
-            K, F, _, _, _ = normal_equations(A, pairs)
-            delta = np.clip(-np.linalg.lstsq(K, F, rcond=None)[0], -step, step)
-            A[free] += delta
-            iterations += 1
-            if np.max(np.abs(delta)) < 1e-13:
-                break
-        new = pair_set(A)
-        same = len(new) == len(pairs) and all(
-            a[:2] == b[:2] and np.array_equal(a[2][0], b[2][0]) and np.array_equal(a[2][1], b[2][1])
-            for a, b in zip(new, pairs, strict=True)
+def _profiled(curves, d, cov_d, info, *, min_points, step, chi2_red):
+    """Each pair's profile interval (:mod:`smpvisco.identification.shift.pair_profile`, its
+    noise scaled by at least the chain's ``chi2_red``) recorded in ``info``; returns the
+    pairs' covariance with the profiles' variance and the variance each pair's profile
+    added."""
+    profiles = [
+        pair_profile(
+            curves[k],
+            curves[k + 1],
+            float(d[k]),
+            min_points=min_points,
+            step=step,
+            sigma=float(math.sqrt(cov_d[k, k])),
+            noise_scale2=chi2_red,
         )
-        pairs = new
-        if same:
-            break
-
-    K, F, B, chi2, n_res = normal_equations(A, pairs, data_jacobian=True)
-    chi2_red = chi2 / max(n_res - free.size, 1)
-    Kinv = np.linalg.pinv(K)
-    G = -Kinv @ B  # d(free log10 aT) / d(points)
-    cov = np.zeros((n, n))
-    cov[np.ix_(free, free)] = (G * sigma_vector(curves) ** 2) @ G.T * chi2_red
-    info = {
-        "n_pairs": len(pairs),
-        "n_residuals": n_res,
-        "chi2_reduced": chi2_red,
-        "iterations": iterations,
-        "max_abs_last_step": float(np.max(np.abs(delta))),
-    }
-    return A, cov, info
+        for k in range(d.size)
+    ]
+    widened, extra = profiled_covariance(cov_d, profiles)
+    for k, (entry, profile) in enumerate(zip(info, profiles, strict=True)):
+        entry["log10_shift_curvature_std"] = float(math.sqrt(cov_d[k, k]))
+        entry["log10_shift_std"] = float(math.sqrt(widened[k, k]))
+        entry.update(profile.record())
+    return widened, extra
 
 
 @dataclass
@@ -404,11 +367,14 @@ def _estimate_shifts(
     curves, ref: int, *, refine: bool, min_points: int, step: float, source, start=None
 ):
     """Neighbour chain, then (``refine``, more than two segments) the global solution."""
-    d, cov_d, chain_chi2, pair_info = _pairwise(curves, min_points, step, source, start)
+    d, cov_d, chain_chi2, pair_info, extra = _pairwise(curves, min_points, step, source, start)
     A_chain, cov_chain = chain_sums(d, cov_d, ref)
     A, cov, global_info = A_chain, cov_chain, None
     if refine and len(curves) > 2:
-        A, cov, global_info = _global(curves, A_chain, ref, min_points, step)
+        A, cov, global_info = refine_all_pairs(curves, A_chain, ref, min_points, step)
+        # the all-pairs sandwich is a curvature sigma too: the neighbour profiles' excess
+        # variance, summed along the chain, is added to it (module docstring)
+        cov = cov + chain_sums(np.zeros_like(d), np.diag(extra), ref)[1]
     return _Estimate(
         A=A,
         cov=cov,
