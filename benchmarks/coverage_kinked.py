@@ -1,0 +1,135 @@
+"""Benchmark: coverage of the 90 % bands on the virtual kinked specimen over K realisations.
+
+The virtual kinked specimen (data/reference/virtual_kinked.yaml: Arrhenius below 85 degC,
+WLF above) has no raw data shipped and no protocols of its own for the strips, so the
+workflow's ``coverage`` target (built for the dataset of the run) does not apply; this
+script runs the same realisations in one process
+(:func:`smpvisco.analysis.uncertainty.coverage_realisations.realisation`: new raw data with
+noise seed ``seed + k``, the identification chain, R bootstrap replicates, bands judged
+against the truth) with the config.yaml sections set for this specimen (T_ref = T_g = 85
+degC, the law chosen by AICc among those across T_g, the DMA sweep over its protocol's
+30-140 degC, the least-squares card, the schema's default), no strips, and the replicate
+count of the Nafion study (``uncertainty.coverage.replicates``). Realisations already
+written to ``--out`` are read back, so a run can be resumed or extended; the table is
+:func:`smpvisco.analysis.uncertainty.coverage_tables.coverage_table`.
+
+Printed: per quantity the 90 % bands' covered/points, coverage and 95 % interval; pooled
+over all judged points, inside/total with its Clopper-Pearson interval (the points of one
+realisation are correlated: the per-quantity bootstrap intervals are the honest ones); CPU
+seconds per realisation.
+
+    OPENBLAS_NUM_THREADS=1 nice -n 19 .venv/bin/python benchmarks/coverage_kinked.py --K 20
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from bench_identification import ROOT, load_config  # noqa: E402
+
+from smpvisco.analysis.uncertainty.coverage_realisations import (  # noqa: E402
+    realisation,
+    realisation_seeds,
+)
+from smpvisco.analysis.uncertainty.coverage_statistics import clopper_pearson  # noqa: E402
+from smpvisco.analysis.uncertainty.coverage_tables import coverage_table  # noqa: E402
+from smpvisco.core.io import atomic_write_json  # noqa: E402
+from smpvisco.synthetic import truth_file  # noqa: E402
+
+TRUTH = ROOT / "data/reference/virtual_kinked.yaml"
+
+
+def kinked_config() -> dict:
+    """config.yaml with the sections a kinked-specimen realisation reads set for it."""
+    cfg = load_config(ROOT / "config.yaml")
+    spec = truth_file.load_truth(TRUTH)
+    cfg["dataset"] = {**cfg["dataset"], "name": "virtual_kinked", "temperature_sweep": None}
+    cfg["mastercurve"] = {
+        **cfg["mastercurve"],
+        "T_ref": spec.T_ref,
+        "T_g": 85.0,
+        "selected_fit": "best",
+    }
+    cfg["dma"] = {**cfg["dma"], "T_min": 30.0, "T_max": 140.0}
+    # the schema's default card: the paper's 28-term staircase of the Nafion has negative
+    # moduli on this master curve, the least-squares card fits E(t) itself
+    cfg["prony_least_squares"] = {**cfg["prony_least_squares"], "card": True}
+    return cfg
+
+
+def _run(cfg, k: int, replicates: int, out: Path) -> tuple[dict, float]:
+    path = out / f"realisation_{k}.json"
+    if path.exists():
+        return json.loads(path.read_text()), float("nan")
+    coverage = cfg["uncertainty"]["coverage"]
+    seed, bootstrap_seed = realisation_seeds(coverage, k)
+    start = time.process_time()
+    result = realisation(
+        TRUTH,
+        cfg,
+        seed,
+        replicates=replicates,
+        bootstrap_seed=bootstrap_seed,
+        refined_terms_factor=cfg["uncertainty"]["refined_terms_factor"],
+    )
+    cpu = time.process_time() - start
+    atomic_write_json(path, result)
+    return result, cpu
+
+
+def _pooled(realisations, kind: str) -> tuple[int, int]:
+    inside = total = 0
+    for r in realisations:
+        for entry in r["covered"].values():
+            values = np.asarray(entry.get(kind, []), dtype=float)
+            values = values[np.isfinite(values)]
+            inside += int(values.sum())
+            total += int(values.size)
+    return inside, total
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--K", type=int, default=20, help="realisations")
+    parser.add_argument("--replicates", type=int, default=None, help="R (default: config)")
+    parser.add_argument("--out", type=Path, default=ROOT / "results/coverage_kinked")
+    args = parser.parse_args(argv)
+    cfg = kinked_config()
+    replicates = args.replicates or int(cfg["uncertainty"]["coverage"]["replicates"])
+    args.out.mkdir(parents=True, exist_ok=True)
+    realisations = []
+    for k in range(args.K):
+        result, cpu = _run(cfg, k, replicates, args.out)
+        realisations.append(result)
+        print(f"realisation {k}: {cpu:.0f} s CPU" if np.isfinite(cpu) else f"realisation {k}: read")
+        sys.stdout.flush()
+    for row in coverage_table(realisations):
+        if not row["band"].endswith("_90"):
+            continue
+        print(
+            f"{row['quantity']:>28} {row['band']:>9}: {row['covered']:7.1f}/{row['K']} x "
+            f"{row['points']} points, coverage {row['coverage_mean']:.3f} "
+            f"[{row['interval_lo']:.3f}, {row['interval_hi']:.3f}] {row['verdict']}"
+        )
+    for kind in ("noise_90", "total_90"):
+        inside, total = _pooled(realisations, kind)
+        lo, hi = clopper_pearson(inside, total)
+        print(
+            f"pooled {kind}: {inside}/{total} = {inside / max(total, 1):.3f} "
+            f"(Clopper-Pearson [{lo:.3f}, {hi:.3f}])"
+        )
+
+
+if __name__ == "__main__":
+    main()
