@@ -15,8 +15,9 @@ z = (ours - theirs) / our log10_aT_std, the reference (std 0) left out. Three se
 
 A well-calibrated std gives an RMS near 1 (0.7-1.5 is the target of issue 21). Also printed:
 the pairs flagged as flat overlaps, how many pair sigmas their profile interval raised
-(smpvisco.identification.shift.pair_profile), whether the all-pairs Newton stalled, and the
-CPU time of each shift.
+(smpvisco.identification.shift.pair_profile), whether the all-pairs Newton stalled, the
+CPU time of each shift and, on the first data set of each specimen, of its pair profiles
+alone.
 
     OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/shift_zscores.py [--seeds 1000 1001]
 """
@@ -43,6 +44,7 @@ from smpvisco.analysis.uncertainty.coverage_real import factor_zscores  # noqa: 
 from smpvisco.identification.dataset import load_dataset  # noqa: E402
 from smpvisco.identification.formats.shift_factors import read_shift_factors  # noqa: E402
 from smpvisco.identification.shift.by_format import shift_by_format  # noqa: E402
+from smpvisco.identification.shift.curves import curves_from_frame, pair_profile  # noqa: E402
 from smpvisco.identification.shift.time_domain import shift_segments  # noqa: E402
 from smpvisco.synthetic import truth_file, virtual  # noqa: E402
 
@@ -122,8 +124,33 @@ def _virtual(name: str, spec_path, cfg, seeds) -> None:
             f"{len(pairs)} pair sigmas set by their profile; all-pairs Newton stalled: "
             f"{(result.diagnostics['global'] or {}).get('stalled')}; shift {cpu:.1f} s CPU"
         )
+        if label in ("shipped", f"seed {seeds[0]}" if seeds else None):
+            _profile_cost(frame, cfg, result, cpu)
     pooled = np.concatenate(z_all)
     print(f"{name} pooled: RMS z {np.sqrt(np.mean(pooled**2)):.2f} over {pooled.size} factors")
+
+
+def _profile_cost(frame, cfg, result, shift_cpu: float) -> None:
+    """CPU of the neighbour pairs' profiles alone, redone on the shift's own curves and
+    fitted shifts, against the whole shift's CPU."""
+    mc = cfg["mastercurve"]
+    curves = curves_from_frame(frame, "benchmark", None)
+    chi2 = result.diagnostics["chain"]["chi2_reduced"]
+    start = time.process_time()
+    pairs = zip(curves[:-1], curves[1:], result.diagnostics["pairwise"], strict=True)
+    for ci, cj, entry in pairs:
+        pair_profile(
+            ci,
+            cj,
+            entry["log10_shift"],
+            min_points=int(mc.get("min_overlap_points", 2)),
+            step=float(mc.get("grid_step_decades", 0.01)),
+            sigma=entry["log10_shift_curvature_std"],
+            noise_scale2=chi2,
+        )
+    cpu = time.process_time() - start
+    n = len(curves) - 1
+    print(f"  its {n} pair profiles: {cpu:.3f} s CPU of the shift's {shift_cpu:.3f} s")
 
 
 def main(argv=None) -> None:

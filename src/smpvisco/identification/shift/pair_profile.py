@@ -15,18 +15,19 @@ the 1-dof chi-square level (68.3 %, one standard error): msr(d) is the mean squa
 residual over the points in the overlap at d (the number of points changes with d, so the
 mismatch is compared per residual and scaled to the n_hat residuals of the minimum),
 chi2_min = n_hat * msr at its minimum next to the fitted shift d_hat (the fit solves the
-smoothed estimating equation, so the two differ within a grid step), and birge^2 = chi2_min
+smoothed estimating equation, so the two differ by a few grid steps at most; the minimum is
+located on a finer grid and refined by a parabola), and birge^2 = chi2_min
 / (n_hat - 1), the pair's reduced chi^2, scales the noise to the misfit found, up or down,
 as the chain's chi2_red scales the sandwich (scaled only up, a noise level that the
 segments' smooth models overestimate would widen the profile of every sharp pair beyond
 its sandwich sigma). Only shifts whose overlap keeps at least half of the minimum's
 residuals (``MIN_OVERLAP_FRACTION``) and ``min_points`` of each curve enter.
 
-The interval is the connected run of accepted shifts around d_hat, its ends refined between
-grid points by root finding on delta(d) - 1; its half-width is the profile sigma. For a
-mismatch quadratic in d, delta = (d - d_hat)^2 J^T J / birge^2 and the half-width is birge /
-sqrt(J^T J), the curvature sigma scaled by the pair's Birge factor
-(tests/test_pair_profile.py).
+The interval is the connected run of accepted shifts around the minimum (and d_hat), its
+ends refined between grid points by linear interpolation of delta(d) on a finer grid; its
+half-width is the profile sigma. For a mismatch quadratic in d, delta = (d - d_min)^2 J^T J
+/ birge^2 and the half-width is birge / sqrt(J^T J), the curvature sigma scaled by the
+pair's Birge factor (tests/test_pair_profile.py).
 
 Flat overlaps.  The profile compares shifts with the minimum's mismatch, and on a plateau
 that minimum is often a small overlap whose few residuals are small by chance (the virtual
@@ -47,7 +48,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq, minimize_scalar
 from scipy.stats import chi2 as chi2_distribution
 
 # Shifts whose overlap holds fewer than this fraction of the minimum's residuals are not
@@ -58,8 +58,10 @@ MIN_OVERLAP_FRACTION = 0.5
 # minimum the noise-consistent set reaches about (2 n)^(1/4) standard errors (n residuals,
 # 3-4 for the 50-100 of a pair), so 10 flags only a mismatch that stays flat far beyond.
 FLAT_RATIO = 10.0
-# How far (grid steps) from the fitted shift the mismatch's own minimum is looked for.
+# How far (grid steps) from the fitted shift the mismatch's own minimum is looked for, and
+# how much finer than the scan's grid the minimum and the interval's ends are resolved.
 LOCAL_MINIMUM_STEPS = 5
+FINE = 8
 # The quantile of chi^2 below which an overlap counts as superposing within the noise: the
 # one-standard-error probability of the profile's own 1-dof level.
 NOISE_LEVEL = 0.6827
@@ -122,17 +124,7 @@ def profile_interval(
         ss, n, ok = mismatch(np.atleast_1d(np.asarray(d, dtype=float)))
         return n_hat * ss / np.maximum(n, 1), ok & (n >= MIN_OVERLAP_FRACTION * n_hat)
 
-    # the fit solves the smoothed estimating equation, not the least-squares condition: the
-    # mismatch's own minimum lies near d_hat, not at it (``LOCAL_MINIMUM_STEPS`` grid steps)
-    near = d_hat + step * np.arange(-LOCAL_MINIMUM_STEPS, LOCAL_MINIMUM_STEPS + 1)
-    value, usable = chi2(near)
-    start = near[np.argmin(np.where(usable, value, np.inf))] if usable.any() else d_hat
-    local = minimize_scalar(
-        lambda d: float(chi2(d)[0][0]), bounds=(start - step, start + step), method="bounded"
-    )
-    d_min, chi2_min = d_hat, float(chi2(d_hat)[0][0])
-    if local.fun < chi2_min and chi2(local.x)[1][0]:
-        d_min, chi2_min = float(local.x), float(local.fun)
+    d_min, chi2_min = _local_minimum(chi2, d_hat, step)
     birge2 = max(chi2_min / max(n_hat - 1.0, 1.0), 1e-300)
     grid = np.union1d(np.arange(bounds[0], bounds[1] + 0.5 * step, step), [d_hat, d_min])
 
@@ -140,7 +132,12 @@ def profile_interval(
         value, usable = chi2(d)
         return np.where(usable, (value - chi2_min) / birge2, np.inf), usable
 
-    values, _ = delta(grid)
+    ss, n, ok = mismatch(grid)  # once: the profile and the noise test share it
+    values = np.where(
+        ok & (n >= MIN_OVERLAP_FRACTION * n_hat),
+        (n_hat * ss / np.maximum(n, 1) - chi2_min) / birge2,
+        np.inf,
+    )
     centre = int(np.searchsorted(grid, d_min))
     accepted = values <= 1.0
     accepted[centre] = True
@@ -153,7 +150,7 @@ def profile_interval(
     lo = min(_crossing(delta, grid, left, -1), d_hat)
     hi = max(_crossing(delta, grid, right, +1), d_hat)
     noise2 = max(birge2, 1.0) if noise_scale2 is None else max(birge2, float(noise_scale2))
-    noise_lo, noise_hi = _within_noise(mismatch, grid, d_hat, noise2)
+    noise_lo, noise_hi = _within_noise((ss, n, ok), grid, d_hat, noise2)
     reach = max(d_hat - noise_lo, noise_hi - d_hat)
     # a fit without a finite sigma (no slope in the overlap) is judged on its profile alone
     scale = max(0.5 * (hi - lo), curvature_sigma if np.isfinite(curvature_sigma) else 0.0)
@@ -167,32 +164,64 @@ def profile_interval(
     return PairProfile(float(lo), float(hi), float(np.sqrt(birge2)), False, "")
 
 
-def _within_noise(mismatch, grid, d_hat: float, noise2: float) -> tuple[float, float]:
-    """The smallest and largest admissible shift whose overlap superposes within the noise:
-    sum of squared residuals / noise2 at most the ``NOISE_LEVEL`` quantile of chi^2 with as
-    many degrees of freedom as residuals (d_hat itself always qualifies)."""
-    ss, n, ok = mismatch(grid)
+def _local_minimum(chi2, d_hat: float, step: float) -> tuple[float, float]:
+    """The mismatch's own minimum next to the fitted shift: the fit solves the smoothed
+    estimating equation, not the least-squares condition, so the two differ (by up to
+    ``LOCAL_MINIMUM_STEPS`` grid steps); found on a grid ``FINE`` times finer and refined by
+    the parabola through its neighbours. d_hat itself where nothing lower is found."""
+    fine = np.arange(-FINE * LOCAL_MINIMUM_STEPS, FINE * LOCAL_MINIMUM_STEPS + 1)
+    near = d_hat + (step / FINE) * fine
+    value, usable = chi2(near)
+    d_min, chi2_min = d_hat, float(chi2(d_hat)[0][0])
+    value = np.where(usable, value, np.inf)
+    best = int(np.argmin(value))
+    if 0 < best < near.size - 1 and np.all(np.isfinite(value[best - 1 : best + 2])):
+        d_vertex, chi2_vertex = _vertex(near[best - 1 : best + 2], value[best - 1 : best + 2])
+        if chi2_vertex < chi2_min:
+            d_min, chi2_min = d_vertex, chi2_vertex
+    return d_min, chi2_min
+
+
+def _within_noise(scan, grid, d_hat: float, noise2: float) -> tuple[float, float]:
+    """The smallest and largest admissible shift of ``grid`` whose overlap superposes within
+    the noise: sum of squared residuals / noise2 at most the ``NOISE_LEVEL`` quantile of
+    chi^2 with as many degrees of freedom as residuals (d_hat itself always qualifies).
+    ``scan``: the mismatch on the grid (sums, counts, admissible)."""
+    ss, n, ok = scan
     within = ok & (ss / noise2 <= chi2_distribution.ppf(NOISE_LEVEL, np.maximum(n, 1)))
     shifts = np.append(grid[within], d_hat)
     return float(shifts.min()), float(shifts.max())
 
 
 def _crossing(delta, grid, end: int, direction: int) -> float:
-    """Where delta - 1 changes sign between grid[end] (accepted) and its outer neighbour;
-    grid[end] itself when that neighbour is outside the grid or not usable."""
+    """Where delta first exceeds 1 between grid[end] (accepted) and its outer neighbour, by
+    linear interpolation on a grid ``FINE`` x 8 times finer; grid[end] itself when that
+    neighbour is outside the grid or not usable."""
     outer = end + direction
     if outer < 0 or outer >= grid.size:
         return float(grid[end])
-    if not delta(grid[outer])[1][0]:
+    shifts = np.linspace(grid[end], grid[outer], 8 * FINE + 1)
+    values, usable = delta(shifts)
+    if not usable[-1]:
         return float(grid[end])
-    a, b = sorted((float(grid[end]), float(grid[outer])))
-
-    def f(d):
-        return float(delta(d)[0][0]) - 1.0
-
-    if f(a) * f(b) > 0:
+    above = np.flatnonzero(values > 1.0)
+    if above.size == 0 or above[0] == 0:
         return float(grid[end])
-    return float(brentq(f, a, b, xtol=1e-6 * max(abs(b - a), 1e-12)))
+    k = int(above[0])
+    v0, v1 = values[k - 1], values[k]
+    weight = (1.0 - v0) / (v1 - v0) if np.isfinite(v1) and v1 > v0 else 0.0
+    return float(shifts[k - 1] + weight * (shifts[k] - shifts[k - 1]))
+
+
+def _vertex(x, y) -> tuple[float, float]:
+    """The vertex of the parabola through three equally spaced points (the middle one
+    lowest)."""
+    h = x[1] - x[0]
+    curvature = y[0] - 2.0 * y[1] + y[2]
+    if not curvature > 0:
+        return float(x[1]), float(y[1])
+    offset = 0.5 * h * (y[0] - y[2]) / curvature
+    return float(x[1] + offset), float(y[1] - 0.125 * (y[0] - y[2]) ** 2 / curvature)
 
 
 def profiled_covariance(cov_d: np.ndarray, profiles):
