@@ -2,7 +2,8 @@
 
 Neighbour pairs (sorted by temperature) give shifts d_k = log10 a_k - log10 a_{k+1}
 (:func:`solve_on_overlap`, Newton on w . r(d) = 0 with the overlap held fixed within a
-solve and recomputed until stable).
+solve and recomputed until stable; a walk that stalls is finished by Brent's method between
+its iterates, and a shift that is still not a root is flagged).
 
 Chain and reference.  log10 a of the curve nearest T_ref is 0; the others are sums of the
 neighbour shifts d along the chain (:func:`chain_sums`, covariance propagated through the
@@ -14,18 +15,118 @@ through the linear map.
 
 from __future__ import annotations
 
+import warnings
+from dataclasses import dataclass
+from itertools import pairwise
+
 import numpy as np
+from scipy.optimize import brentq
 
 # Floor of the fit sigma, as a fraction of the median positive std (see fit_sigma): the
 # zero-std reference point keeps a finite weight.
 _WEIGHT_FLOOR = 0.1
 # Segments used to interpolate log10 aT at an off-grid T_ref (see rereference).
 REREFERENCE_POINTS = 4
+# Newton steps per overlap (clipped to the caller's step, so also the reach of a walk), the
+# step below which a walk has converged, and the overlap updates before giving up on a
+# stable overlap.
+_NEWTON_STEPS = 50
+_NEWTON_TOL = 1e-13
+_OVERLAP_UPDATES = 10
+# Brent's tolerance on a stalled walk's root (decades): far below any shift's uncertainty.
+_BRACKET_XTOL = 1e-12
 
 
-def solve_on_overlap(overlap, evaluate, d: float, step: float):
-    """Newton on w . r(d) = 0 for one pair of curves, the overlap held fixed within a solve
+class PairSolveWarning(UserWarning):
+    """A pair's shift is not a root of w . r(d) (see :class:`PairSolve`)."""
+
+
+@dataclass(frozen=True)
+class PairSolve:
+    """One pair's solve: the shift ``d`` and the overlap ``masks`` it rests on.
+
+    ``converged`` says whether ``d`` is a root of g(d) = w . r(d) on ``masks``; ``how``
+    names the route: ``"newton"`` (the steps shrank below ``_NEWTON_TOL``), ``"bracketed"``
+    (Newton stalled; Brent's method between two iterates of opposite g), ``"best iterate"``
+    (no sign change of g among the iterates: the one of smallest |g|) or ``"overlap
+    unstable"`` (the overlap still changed after ``_OVERLAP_UPDATES`` solves).  It unpacks
+    as ``d, masks``.
+    """
+
+    d: float
+    masks: tuple
+    converged: bool
+    how: str
+
+    def __iter__(self):
+        return iter((self.d, self.masks))
+
+
+def _g(evaluate, masks, d: float) -> float:
+    r, _, smooth, _ = evaluate(d, masks)
+    return float(smooth @ r)
+
+
+def _newton_on_masks(evaluate, masks, d: float, step: float):
+    """Newton on g(d) = w . r(d) with the masks fixed, the slope w . dr/dd.
+
+    The slope leaves out dw/dd . r (the smooth weights move with d), so near a root the
+    steps shrink only linearly, and where that term is large they overshoot by more than a
+    factor two and oscillate about the root.  Returns ``(d, converged, iterates)``, the
+    iterates as ``(d, g)`` pairs, converged when a step fell below ``_NEWTON_TOL``.
+    """
+    iterates = []
+    for _ in range(_NEWTON_STEPS):
+        r, jac, smooth, _ = evaluate(d, masks)
+        g, slope = float(smooth @ r), float(smooth @ jac)
+        iterates.append((d, g))
+        if not slope > 0 or _oscillates(iterates):
+            return d, False, iterates
+        delta = float(np.clip(-g / slope, -step, step))
+        d += delta
+        if abs(delta) < _NEWTON_TOL:
+            return d, True, iterates
+    return d, False, iterates
+
+
+def _oscillates(iterates) -> bool:
+    """g changed sign at each of the last two steps and |g| did not shrink over them: the
+    walk circles the root (or leaves it) instead of closing in.  A walk that circles but
+    shrinks |g| is left to go on: it may still converge, slowly (one on pyvisco's Eplexor
+    sweeps shrinks |g| by 0.58 a step and meets the tolerance in 45 steps)."""
+    if len(iterates) < 3:
+        return False
+    (_, g0), (_, g1), (_, g2) = iterates[-3:]
+    alternating = (g0 < 0.0) != (g1 < 0.0) and (g1 < 0.0) != (g2 < 0.0)
+    return alternating and abs(g2) >= abs(g0)
+
+
+def _finish_stalled(evaluate, masks, iterates):
+    """A stalled Newton walk finished: ``(d, converged, how)``.
+
+    The last two consecutive iterates of opposite g bracket a root (g is continuous in d
+    with the masks fixed: splines and polynomials of the shifted abscissae), which Brent's
+    method finds to ``_BRACKET_XTOL``; without a sign change, the iterate of smallest |g|.
+    """
+    for (d0, g0), (d1, g1) in reversed(list(pairwise(iterates))):
+        if g0 == 0.0 or g1 == 0.0:
+            return (d0 if g0 == 0.0 else d1), True, "bracketed"
+        if (g0 < 0.0) != (g1 < 0.0):
+            lo, hi = min(d0, d1), max(d0, d1)
+            root = brentq(lambda x: _g(evaluate, masks, x), lo, hi, xtol=_BRACKET_XTOL)
+            return float(root), True, "bracketed"
+    d_best, _ = min(iterates, key=lambda it: abs(it[1]))
+    return d_best, False, "best iterate"
+
+
+def solve_on_overlap(overlap, evaluate, d: float, step: float) -> PairSolve:
+    """g(d) = w . r(d) = 0 for one pair of curves, the overlap held fixed within a solve
     and recomputed until it is stable.
+
+    On each overlap, Newton steps (:func:`_newton_on_masks`); if they stall (the step cap
+    reached, or a slope that is not positive), the root between the iterates by Brent's
+    method (:func:`_finish_stalled`).  A shift that is not a root is flagged in the result
+    and warned of (:class:`PairSolveWarning`).
 
     Parameters
     ----------
@@ -38,24 +139,28 @@ def solve_on_overlap(overlap, evaluate, d: float, step: float):
 
     Returns
     -------
-    (float, masks)
+    PairSolve
+        Unpacks as ``(d, masks)``.
     """
     masks = overlap(d)
-    for _ in range(10):
-        for _ in range(50):
-            r, jac, smooth, _ = evaluate(d, masks)
-            slope = float(smooth @ jac)
-            if not slope > 0:
-                break
-            delta = float(np.clip(-(smooth @ r) / slope, -step, step))
-            d += delta
-            if abs(delta) < 1e-13:
-                break
+    for _ in range(_OVERLAP_UPDATES):
+        d, converged, iterates = _newton_on_masks(evaluate, masks, d, step)
+        how = "newton"
+        if not converged:
+            d, converged, how = _finish_stalled(evaluate, masks, iterates)
         new = overlap(d)
         if all(np.array_equal(a, b) for a, b in zip(new, masks, strict=True)):
             break
         masks = new
-    return d, masks
+    else:
+        converged, how = False, "overlap unstable"
+    if not converged:
+        warnings.warn(
+            f"pair shift {d:.6g} decades is not a root of w . r(d) ({how})",
+            PairSolveWarning,
+            stacklevel=2,
+        )
+    return PairSolve(float(d), masks, converged, how)
 
 
 def chain_sums(d, cov_d, ref):
