@@ -1,7 +1,7 @@
 """Compiled (numba) update of one Maxwell branch at one point: the return map.
 
 The same integrator as the NumPy reference route (:mod:`smpvisco.mechanics.material_reference`):
-the trial tensor b_e^tr = F C_v^-1 F^T is diagonalised (``tensor3.jacobi``), and the local
+the trial tensor b_e^tr = F C_v^-1 F^T is diagonalised (``tensor3.jacobi_lanes``), and the local
 Newton of the exponential-map return map runs in the 2-D deviatoric plane for this point
 and branch until *its* update is below the step tolerance (the vectorised route iterates
 every point of a chunk until the slowest one has converged). Also the two limits the
@@ -15,7 +15,6 @@ from __future__ import annotations
 import numpy as np
 
 from smpvisco.mechanics.jit import inline_jit
-from smpvisco.mechanics.tensor3 import jacobi, push_forward
 
 _S2 = 1.0 / np.sqrt(2.0)
 _S6 = 1.0 / np.sqrt(6.0)
@@ -122,18 +121,19 @@ def return_map(e_tr, k, tol, out, scratch):
 
 
 @inline_jit
-def viscous_branch(Fp, Finv, cv, k, tol, work):
-    """Update of one branch by the spectral route: stress, new state, local Newton.
+def viscous_branch(eig, Finv, k, tol, work):
+    """Update of one branch by the spectral route from the eigen-decomposition eig = (x,
+    n) of its trial tensor b_e^tr = F C_v^-1 F^T (``tensor3.jacobi_lanes``): stress, new
+    state, local Newton.
 
     work = (kinematic buffers (b, x, n, f, e_tr), spectral results (e, em, inv, tau_p),
-    scratch). Writes the branch Kirchhoff stress into b (the trial tensor is consumed by
-    the eigen-solver) and the new C_v^-1 into f. Returns (status, w, last update).
+    scratch). Writes the principal stresses per unit modulus into tau_p and the new
+    C_v^-1 into f. Returns (status, w, last update).
     """
+    x, n = eig
     kin, spec, scratch = work
-    b, x, n, f, e_tr = kin
+    f, e_tr = kin[3], kin[4]
     e, em, inv, tau_p = spec
-    push_forward(Fp, cv, 1.0, b, scratch[4])
-    jacobi(b, x, n)
     if not (x[0] > 0.0 and x[1] > 0.0 and x[2] > 0.0):
         return NOT_POSITIVE_DEFINITE, 0.0, 0.0
     for a in range(3):
@@ -164,10 +164,10 @@ def viscous_branch(Fp, Finv, cv, k, tol, work):
 
 
 @inline_jit
-def spectral_update(Fp, Finv, cv, k, tol, work):
+def spectral_update(eig, Finv, k, tol, work):
     """The spectral update of one active branch (viscous_branch), its stress scaled by the
     branch modulus k[1] (k = (k, G)). Returns (status, w, last local-Newton update)."""
-    status, w, last = viscous_branch(Fp, Finv, cv, k[0], tol, work)
+    status, w, last = viscous_branch(eig, Finv, k[0], tol, work)
     tau_p = work[1][3]
     for a in range(3):
         tau_p[a] *= k[1]

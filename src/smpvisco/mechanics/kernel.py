@@ -46,11 +46,26 @@ from smpvisco.mechanics.branch_update import (
 )
 from smpvisco.mechanics.jit import cached_njit, inline_jit, loop_jit, piece
 from smpvisco.mechanics.spatial_tangent import pull_back, spectral_tangent
-from smpvisco.mechanics.tensor3 import add_dev, inverse_and_det, positive_definite, push_forward
+from smpvisco.mechanics.tensor3 import (
+    add_dev,
+    inverse_and_det,
+    jacobi_lanes,
+    positive_definite,
+    push_forward,
+)
 
 # Doubles of _buffers: point 90, branch kinematics 33, spectral results 13, scratch 168
 # (90 of them the tangent's rank-one factors), pull-back 162.
 BUFFER_SIZE = 466
+# Doubles of _lane_buffers per branch: trial tensor 9, eigenvalues 3, eigenvectors 9, the
+# Jacobi flag, k and the branch index.
+LANE_SIZE = 24
+
+
+@inline_jit
+def store_size(n_branches):
+    """Doubles of the work store of one point range with n_branches Maxwell branches."""
+    return BUFFER_SIZE + LANE_SIZE * n_branches
 
 
 @inline_jit
@@ -129,38 +144,43 @@ def _close_point(Fp, tau, coef, point, outputs, scratch):
 
 
 @inline_jit
-def _evaluate_point(p, inputs, params, flags, outputs, buffers):
-    """One point of :func:`evaluate_points` (arguments as there; buffers from _buffers).
+def _lane_buffers(store, n_branches):
+    """Per-branch work arrays for the active branches of one point, after the BUFFER_SIZE
+    doubles of :func:`_buffers` in ``store`` (LANE_SIZE doubles per branch, owner-less
+    views as there): (trial tensors (N, 3, 3), eigenvalues (N, 3), eigenvectors (N, 3, 3),
+    Jacobi flags, k, branch index), N = n_branches."""
+    nb = n_branches
+    return (
+        piece(store, BUFFER_SIZE, (nb, 3, 3)),
+        piece(store, BUFFER_SIZE + 9 * nb, (nb, 3)),
+        piece(store, BUFFER_SIZE + 12 * nb, (nb, 3, 3)),
+        piece(store, BUFFER_SIZE + 21 * nb, (nb,)),
+        piece(store, BUFFER_SIZE + 22 * nb, (nb,)),
+        piece(store, BUFFER_SIZE + 23 * nb, (nb,)),
+    )
 
-    Writes only row p of the outputs, so points are independent: the serial and the
-    parallel loop give bitwise the same results. Returns (status, value) as there.
-    """
+
+@inline_jit
+def _sort_branches(at, inputs, params, flags, outputs, buffers):
+    """First pass over the branches of one point (at = (p, J^(-2/3))): a frozen branch into
+    the elastic sum, a relaxed one to the relaxed state, an active one's trial tensor,
+    k and index into the next lane. Returns the number of active branches."""
+    p, iso = at
     F, Cv, dt = inputs
-    G_all, tau_r, kappa, tol, limits = params
-    eq_rtol, k_frozen, k_relaxed = limits
-    volumetric, tangent, branch_stress = flags
-    P, A, tau_tot, Cv_new, tau_br, J = outputs
-    point, work, pull = buffers
-    Finv, csum, _, a6, relaxed_cv = point
-    scratch = work[2]
-    b, x, n, f, _ = work[0]
-    e, em, inv, tau_p = work[1]
-    # The rows of point p are bound once per point, not per branch: each view of an
-    # argument array increfs and decrefs its owner, an atomic operation each. The branch
-    # rows are read and written entry by entry for the same reason.
+    G_all, tau_r = params[0], params[1]
+    k_frozen, k_relaxed = params[4][1], params[4][2]
+    branch_stress = flags[2]
+    Cv_new, tau_br = outputs[3], outputs[4]
+    point, work, _, lanes = buffers
+    Finv, csum, relaxed_cv = point[0], point[1], point[4]
+    b, f, fc = work[0][0], work[0][3], work[2][4]
+    trial, lane_k, lane_branch = lanes[0], lanes[4], lanes[5]
     Fp = F[p]
-    tau_p_tot = tau_tot[p]
-    Jp = inverse_and_det(Fp, Finv)
-    J[p] = Jp
-    if not (Jp > 0.0):
-        return NON_POSITIVE_J, Jp
-    iso = 1.0 / np.cbrt(Jp * Jp)
-    tau_p_tot[:, :] = 0.0
-    a6[:, :] = 0.0
     for r in range(3):
         for s in range(3):
             csum[r, s] = G_all[0] if r == s else 0.0
     relaxed_done = False  # the relaxed state J^(2/3) C^-1 is the same for all branches
+    active = 0
     for i in range(tau_r.shape[0]):
         k = dt[p] / (2.0 * tau_r[i])
         G = G_all[i + 1]
@@ -168,11 +188,9 @@ def _evaluate_point(p, inputs, params, flags, outputs, buffers):
             for r in range(3):
                 for s in range(3):
                     csum[r, s] += G * Cv[p, i, r, s]
-            for r in range(3):
-                for s in range(3):
                     Cv_new[p, i, r, s] = Cv[p, i, r, s]
             if branch_stress:
-                push_forward(Fp, Cv[p, i], G * iso, b, scratch[4])
+                push_forward(Fp, Cv[p, i], G * iso, b, fc)
                 add_dev(b, tau_br[p, i], False)
         elif k > k_relaxed:  # fully relaxed: no stress
             if not relaxed_done:
@@ -184,18 +202,65 @@ def _evaluate_point(p, inputs, params, flags, outputs, buffers):
             if branch_stress:
                 tau_br[p, i] = 0.0
         else:
-            for r in range(3):  # f: the state in, overwritten by the new state
+            for r in range(3):  # the state in, entry by entry (no view of Cv)
                 for s in range(3):
                     f[r, s] = Cv[p, i, r, s]
-            status, w, last = spectral_update(Fp, Finv, f, (k, G), tol, work)
-            if status != OK:
-                return status, last
-            for r in range(3):
-                for s in range(3):
-                    Cv_new[p, i, r, s] = f[r, s]
-            add_principal(n, tau_p, tau_p_tot, (tau_br, p, i), branch_stress)
-            if tangent:
-                spectral_tangent(x, n, (em, tau_p, inv), (G, w, eq_rtol), a6, scratch)
+            push_forward(Fp, f, 1.0, trial[active], fc)
+            lane_k[active] = k
+            lane_branch[active] = i
+            active += 1
+    return active
+
+
+@inline_jit
+def _evaluate_point(p, inputs, params, flags, outputs, buffers):
+    """One point of :func:`evaluate_points` (arguments as there; buffers from _buffers and
+    _lane_buffers).
+
+    Writes only row p of the outputs, so points are independent: the serial and the
+    parallel loop give bitwise the same results. Returns (status, value) as there.
+
+    Two passes over the branches: the first sorts them (:func:`_sort_branches`), then the
+    trial tensors of all active branches are diagonalised together
+    (``tensor3.jacobi_lanes``: the rotation chains of different branches overlap), and
+    the second pass runs each active branch's return map, stress and tangent in branch
+    order, so every sum is taken in the order of the single-pass loop.
+    """
+    F = inputs[0]
+    G_all, tau_r, kappa, tol, limits = params
+    volumetric, tangent, branch_stress = flags
+    P, A, tau_tot, Cv_new, tau_br, J = outputs
+    point, work, pull, lanes = buffers
+    Finv, a6 = point[0], point[3]
+    scratch = work[2]
+    em, inv, tau_p = work[1][1], work[1][2], work[1][3]
+    trial, x, n, lane_flags, lane_k, lane_branch = lanes
+    # The rows of point p are bound once per point, not per branch: each view of an
+    # argument array increfs and decrefs its owner, an atomic operation each. The branch
+    # rows are read and written entry by entry for the same reason.
+    Fp = F[p]
+    tau_p_tot = tau_tot[p]
+    Jp = inverse_and_det(Fp, Finv)
+    J[p] = Jp
+    if not (Jp > 0.0):
+        return NON_POSITIVE_J, Jp
+    tau_p_tot[:, :] = 0.0
+    a6[:, :] = 0.0
+    active = _sort_branches((p, 1.0 / np.cbrt(Jp * Jp)), inputs, params, flags, outputs, buffers)
+    jacobi_lanes(trial, x, n, active, lane_flags)
+    f = work[0][3]
+    for j in range(active):
+        i = int(lane_branch[j])
+        G = G_all[i + 1]
+        status, w, last = spectral_update((x[j], n[j]), Finv, (lane_k[j], G), tol, work)
+        if status != OK:
+            return status, last
+        for r in range(3):
+            for s in range(3):
+                Cv_new[p, i, r, s] = f[r, s]
+        add_principal(n[j], tau_p, tau_p_tot, (tau_br, p, i), branch_stress)
+        if tangent:
+            spectral_tangent(x[j], n[j], (em, tau_p, inv), (G, w, limits[0]), a6, scratch)
     coef = (Jp, kappa, volumetric, tangent)
     if not _close_point(Fp, tau_p_tot, coef, point, (P[p], A[p], pull), scratch[4]):
         return NOT_POSITIVE_DEFINITE, 0.0
@@ -205,8 +270,9 @@ def _evaluate_point(p, inputs, params, flags, outputs, buffers):
 @loop_jit
 def _evaluate_range(points, inputs, params, flags, outputs, store):
     """:func:`_evaluate_point` for points points[0] <= p < points[1], in order, with the
-    work buffers in ``store`` (BUFFER_SIZE doubles); returns as :func:`evaluate_points`."""
-    buffers = _buffers(store)
+    work buffers in ``store`` (:func:`store_size` doubles); returns as :func:`evaluate_points`."""
+    point, work, pull = _buffers(store)
+    buffers = (point, work, pull, _lane_buffers(store, params[1].shape[0]))
     for p in range(points[0], points[1]):
         status, value = _evaluate_point(p, inputs, params, flags, outputs, buffers)
         if status != OK:
@@ -233,7 +299,8 @@ def evaluate_points(inputs, params, flags, outputs):
     point and, for NOT_CONVERGED, the last local-Newton update there.
     """
     n_pts = inputs[0].shape[0]
-    return _evaluate_range((0, n_pts), inputs, params, flags, outputs, np.empty(BUFFER_SIZE))
+    store = np.empty(store_size(params[1].shape[0]))
+    return _evaluate_range((0, n_pts), inputs, params, flags, outputs, store)
 
 
 # Blocks per thread of the parallel loop: one set of work buffers per block (an allocation
@@ -292,8 +359,9 @@ def evaluate_points_parallel(inputs, params, flags, outputs, n_blocks):
         block_flags = (volumetric, tangent, branch_stress)
         block_outputs = (P, A, tau_tot, Cv_new, tau_br, J)
         points = (blk * n_pts // n_blocks, (blk + 1) * n_pts // n_blocks)
+        store = np.empty(store_size(tau_r.shape[0]))
         code, at, v = _evaluate_range(
-            points, block_inputs, block_params, block_flags, block_outputs, np.empty(BUFFER_SIZE)
+            points, block_inputs, block_params, block_flags, block_outputs, store
         )
         if code != OK:
             status[blk] = code

@@ -1,10 +1,10 @@
 """Compiled (numba) algebra of symmetric 3 x 3 tensors for the material kernel.
 
-The eigen-decomposition by cyclic Jacobi rotations (eigenvalues to high relative accuracy,
-no LAPACK call per 3 x 3 matrix), the inverse and determinant by cofactors, the
-push-forward b = s F C F^T, Sylvester's positive-definiteness test and the deviator. All
-are inlined into the loops that call them (``jit.inline_jit``); they write into arrays
-given by the caller and allocate nothing.
+The eigen-decomposition by cyclic Jacobi rotations of several matrices in lockstep
+(eigenvalues to high relative accuracy, no LAPACK call per 3 x 3 matrix), the inverse and
+determinant by cofactors, the push-forward b = s F C F^T, Sylvester's positive-definiteness
+test and the deviator. All are inlined into the loops that call them (``jit.inline_jit``);
+they write into arrays given by the caller and allocate nothing.
 """
 
 from __future__ import annotations
@@ -20,60 +20,86 @@ _JACOBI_SWEEPS = 50
 
 
 @inline_jit
-def jacobi(a, x, v):
-    """Eigenvalues x and eigenvectors v[:, j] of the symmetric 3 x 3 a (a is destroyed).
+def _rotation(app, aqq, apq, arp, arq):
+    """One Jacobi rotation annihilating a_pq of a symmetric 3 x 3 (r the third index).
 
-    Cyclic Jacobi rotations; an off-diagonal entry is set to zero once it is below
-    round-off / 100 of both diagonal entries (then a rotation would not change them), so
-    the loop ends with the diagonal exact to round-off.
+    Returns the new (a_pp, a_qq, a_rp, a_rq) and the rotation's (s, tau), s = 0 when no
+    rotation is needed (a_pq already zero, or below round-off / 100 of both diagonal
+    entries, when a rotation would not change them: a_pq is then set to zero).
     """
-    for i in range(3):
-        for j in range(3):
-            v[i, j] = 1.0 if i == j else 0.0
-    for _ in range(_JACOBI_SWEEPS):
-        if a[0, 1] == 0.0 and a[0, 2] == 0.0 and a[1, 2] == 0.0:
-            break
-        for pq in range(3):
-            p = PAIRS[pq, 0]
-            q = PAIRS[pq, 1]
-            apq = a[p, q]
-            if apq == 0.0:
-                continue
-            g = 100.0 * abs(apq)
-            if abs(a[p, p]) + g == abs(a[p, p]) and abs(a[q, q]) + g == abs(a[q, q]):
-                a[p, q] = 0.0
-                a[q, p] = 0.0
-                continue
-            h = a[q, q] - a[p, p]
-            if abs(h) + g == abs(h):
-                t = apq / h
-            else:
-                theta = 0.5 * h / apq
-                t = 1.0 / (abs(theta) + np.sqrt(1.0 + theta * theta))
-                if theta < 0.0:
-                    t = -t
-            c = 1.0 / np.sqrt(1.0 + t * t)
-            s = t * c
-            tau = s / (1.0 + c)
-            h = t * apq
-            a[p, p] -= h
-            a[q, q] += h
-            a[p, q] = 0.0
-            a[q, p] = 0.0
-            r = 3 - p - q
-            g = a[r, p]
-            h = a[r, q]
-            a[r, p] = g - s * (h + g * tau)
-            a[p, r] = a[r, p]
-            a[r, q] = h + s * (g - h * tau)
-            a[q, r] = a[r, q]
+    g = 100.0 * abs(apq)
+    if apq == 0.0 or (abs(app) + g == abs(app) and abs(aqq) + g == abs(aqq)):
+        return app, aqq, arp, arq, 0.0, 0.0
+    h = aqq - app
+    if abs(h) + g == abs(h):
+        t = apq / h
+    else:
+        theta = 0.5 * h / apq
+        t = 1.0 / (abs(theta) + np.sqrt(1.0 + theta * theta))
+        if theta < 0.0:
+            t = -t
+    c = 1.0 / np.sqrt(1.0 + t * t)
+    s = t * c
+    tau = s / (1.0 + c)
+    h = t * apq
+    return (app - h, aqq + h, arp - s * (arq + arp * tau), arq + s * (arp - arq * tau), s, tau)
+
+
+@inline_jit
+def _rotate_columns(vp, vq, s, tau):
+    """Columns p and q of the eigenvector matrix after the rotation (s, tau)."""
+    if s == 0.0:
+        return vp, vq
+    return vp - s * (vq + vp * tau), vq + s * (vp - vq * tau)
+
+
+@inline_jit
+def _rotate_lanes(a, v, flags, count, pqr):
+    """The Jacobi rotation of pair (p, q) (r the third index) for every flagged matrix."""
+    p, q, r = pqr
+    for lane in range(count):
+        if not flags[lane]:
+            continue
+        app, aqq, arp, arq, s, tau = _rotation(
+            a[lane, p, p], a[lane, q, q], a[lane, p, q], a[lane, r, p], a[lane, r, q]
+        )
+        a[lane, p, p], a[lane, q, q], a[lane, p, q], a[lane, q, p] = app, aqq, 0.0, 0.0
+        a[lane, r, p], a[lane, p, r], a[lane, r, q], a[lane, q, r] = arp, arp, arq, arq
+        if s != 0.0:
             for j in range(3):
-                g = v[j, p]
-                h = v[j, q]
-                v[j, p] = g - s * (h + g * tau)
-                v[j, q] = h + s * (g - h * tau)
-    for i in range(3):
-        x[i] = a[i, i]
+                vp, vq = _rotate_columns(v[lane, j, p], v[lane, j, q], s, tau)
+                v[lane, j, p], v[lane, j, q] = vp, vq
+
+
+@inline_jit
+def jacobi_lanes(a, x, v, count, flags):
+    """:func:`jacobi` of the matrices a[:count] (destroyed) in lockstep: x[l], v[l] of a[l].
+
+    Each matrix takes exactly the rotations it takes alone, so the results are bitwise
+    those of :func:`jacobi`; a matrix drops out at the sweep where its off-diagonal
+    entries are all zero. Why: the rotations of one matrix form a chain of dependent
+    divisions and square roots (latency-bound), those of different matrices are
+    independent, so rotating one pair of every matrix in turn lets the processor overlap
+    the chains. flags: int scratch of at least ``count`` entries.
+    """
+    for lane in range(count):
+        for i in range(3):
+            for j in range(3):
+                v[lane, i, j] = 1.0 if i == j else 0.0
+    for _ in range(_JACOBI_SWEEPS):
+        left = 0
+        for lane in range(count):
+            zero = a[lane, 0, 1] == 0.0 and a[lane, 0, 2] == 0.0 and a[lane, 1, 2] == 0.0
+            flags[lane] = not zero
+            left += flags[lane]
+        if left == 0:
+            break
+        _rotate_lanes(a, v, flags, count, (0, 1, 2))
+        _rotate_lanes(a, v, flags, count, (0, 2, 1))
+        _rotate_lanes(a, v, flags, count, (1, 2, 0))
+    for lane in range(count):
+        for i in range(3):
+            x[lane, i] = a[lane, i, i]
 
 
 @inline_jit
