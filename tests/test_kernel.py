@@ -235,3 +235,22 @@ def test_work_buffers_tile_their_store_without_overlap():
     assert sum(sizes) == kernel.BUFFER_SIZE
     expected = np.repeat(np.arange(1, n + 1), sizes)
     np.testing.assert_array_equal(store, expected)
+
+
+@njit
+def _lane_work_buffers(store, n_branches):
+    return kernel._lane_buffers(store, n_branches)
+
+
+@pytest.mark.parametrize("n_branches", [1, 27])
+def test_lane_buffers_tile_the_rest_of_the_store_without_overlap(n_branches):
+    """The per-branch lanes follow the point's buffers in the store (kernel.store_size):
+    each entry after BUFFER_SIZE belongs to exactly one lane array (labelled as above)."""
+    store = np.zeros(kernel.BUFFER_SIZE + kernel.LANE_SIZE * n_branches)
+    pieces = _flatten(_lane_work_buffers(store, n_branches))
+    n = _label_pieces(store, pieces)
+    sizes = [p.size for p in pieces]
+    assert sum(sizes) == kernel.LANE_SIZE * n_branches
+    expected = np.repeat(np.arange(1, n + 1), sizes)
+    np.testing.assert_array_equal(store[: kernel.BUFFER_SIZE], 0.0)
+    np.testing.assert_array_equal(store[kernel.BUFFER_SIZE :], expected)

@@ -1,14 +1,16 @@
-"""Compiled (numba) update of one Maxwell branch at one point: the return map.
+"""Compiled (numba) update of the Maxwell branches at one point: the return map.
 
 The same integrator as the NumPy reference route (:mod:`smpvisco.mechanics.material_reference`):
-the trial tensor b_e^tr = F C_v^-1 F^T is diagonalised (``tensor3.jacobi_lanes``), and the local
-Newton of the exponential-map return map runs in the 2-D deviatoric plane for this point
-and branch until *its* update is below the step tolerance (the vectorised route iterates
-every point of a chunk until the slowest one has converged). Also the two limits the
-point loop takes without the return map: a fully relaxed branch's state, and the
-principal stresses added back in the lab frame. The status codes are the kernel's (turned
-into the reference route's exceptions by ``material``).
-"""
+the trial tensor b_e^tr = F C_v^-1 F^T of each active branch is diagonalised
+(``tensor3.jacobi_lanes``), its trial strains taken (:func:`trial_strains`), and the local
+Newton of the exponential-map return map runs in the 2-D deviatoric plane for each branch
+until *its* update is below the step tolerance (the vectorised route iterates every point
+of a chunk until the slowest one has converged); the branches of a point iterate in
+lockstep (:func:`return_map_lanes`). Then each branch's stress and new state
+(:func:`branch_result`), and the two limits the point loop takes without the return map:
+a fully relaxed branch's state, and the principal stresses added back in the lab frame.
+The status codes are the kernel's (turned into the reference route's exceptions by
+``material``)."""
 
 from __future__ import annotations
 
@@ -67,89 +69,118 @@ def _jac_inv(z, w, kw, inv):
 
 
 @inline_jit
-def return_map(e_tr, k, tol, out, scratch):
-    """Solve w (e - e_tr) + kw dev(exp(2e)) = 0 (material_reference.return_map) for one branch.
-
-    tol = (step tolerance, step limit, iteration limit). Writes e, em = expm1(2e) and the
-    inverse Jacobian at the solution into out = (e, em, inv); returns (w, converged, last
-    update size). The last update (<= step tolerance) is carried into exp(2e) to first
-    order, which is exact to round-off (the neglected term is ~ tolerance^2).
-    """
-    step_tol, max_step, max_iter = tol
-    e, em, inv = out
-    z, dq = scratch[0], scratch[1]
-    w, kw = _weights(k)
-    d0 = e_tr[0] * Q_DEV[0, 0] + e_tr[1] * Q_DEV[1, 0] + e_tr[2] * Q_DEV[2, 0]
-    d1 = e_tr[0] * Q_DEV[0, 1] + e_tr[1] * Q_DEV[1, 1] + e_tr[2] * Q_DEV[2, 1]
-    den = 1.0 + 2.0 * k
-    d0 = d0 / den
-    d1 = d1 / den
-    if not np.isfinite(d0) or not np.isfinite(d1):
-        d0 = 0.0
-        d1 = 0.0
-    biggest = np.inf
-    for _ in range(max_iter):
-        for a in range(3):
-            e[a] = d0 * Q_DEV[a, 0] + d1 * Q_DEV[a, 1]
-            em[a] = np.expm1(2.0 * e[a])
-            z[a] = 1.0 + em[a]
-        mean = (em[0] + em[1] + em[2]) / 3.0
-        r0 = 0.0
-        r1 = 0.0
-        for a in range(3):
-            ra = w * (e[a] - e_tr[a]) + kw * (em[a] - mean)
-            r0 += ra * Q_DEV[a, 0]
-            r1 += ra * Q_DEV[a, 1]
-        _jac_inv(z, w, kw, inv)
-        delta0 = -(inv[0, 0] * r0 + inv[0, 1] * r1)
-        delta1 = -(inv[1, 0] * r0 + inv[1, 1] * r1)
-        biggest = max(abs(delta0), abs(delta1))
-        if biggest > max_step:
-            delta0 *= max_step / biggest
-            delta1 *= max_step / biggest
-        d0 += delta0
-        d1 += delta1
-        if biggest <= step_tol:
-            for a in range(3):
-                dq[a] = delta0 * Q_DEV[a, 0] + delta1 * Q_DEV[a, 1]
-                e[a] = d0 * Q_DEV[a, 0] + d1 * Q_DEV[a, 1]
-                em[a] += 2.0 * z[a] * dq[a]
-                z[a] = 1.0 + em[a]
-            _jac_inv(z, w, kw, inv)
-            return w, True, biggest
-    return w, False, biggest
+def _newton_iteration(e_tr, wk, d, row, tol):
+    """One local-Newton iteration of one branch (a row of the lanes of
+    :func:`return_map_lanes`): e from d, residual, update of d; on convergence the last
+    update carried into exp(2e) to first order. Returns (converged, update size)."""
+    step_tol, max_step = tol[0], tol[1]
+    w, kw = wk[0], wk[1]
+    e, em, z, inv, dq = row
+    d0, d1 = d[0], d[1]
+    for a in range(3):
+        e[a] = d0 * Q_DEV[a, 0] + d1 * Q_DEV[a, 1]
+        em[a] = np.expm1(2.0 * e[a])
+        z[a] = 1.0 + em[a]
+    mean = (em[0] + em[1] + em[2]) / 3.0
+    r0 = 0.0
+    r1 = 0.0
+    for a in range(3):
+        ra = w * (e[a] - e_tr[a]) + kw * (em[a] - mean)
+        r0 += ra * Q_DEV[a, 0]
+        r1 += ra * Q_DEV[a, 1]
+    _jac_inv(z, w, kw, inv)
+    delta0 = -(inv[0, 0] * r0 + inv[0, 1] * r1)
+    delta1 = -(inv[1, 0] * r0 + inv[1, 1] * r1)
+    biggest = max(abs(delta0), abs(delta1))
+    if biggest > max_step:
+        delta0 *= max_step / biggest
+        delta1 *= max_step / biggest
+    d[0] = d0 + delta0
+    d[1] = d1 + delta1
+    if biggest > step_tol:
+        return False, biggest
+    for a in range(3):
+        dq[a] = delta0 * Q_DEV[a, 0] + delta1 * Q_DEV[a, 1]
+        e[a] = d[0] * Q_DEV[a, 0] + d[1] * Q_DEV[a, 1]
+        em[a] += 2.0 * z[a] * dq[a]
+        z[a] = 1.0 + em[a]
+    _jac_inv(z, w, kw, inv)
+    return True, biggest
 
 
 @inline_jit
-def viscous_branch(eig, Finv, k, tol, work):
-    """Update of one branch by the spectral route from the eigen-decomposition eig = (x,
-    n) of its trial tensor b_e^tr = F C_v^-1 F^T (``tensor3.jacobi_lanes``): stress, new
-    state, local Newton.
+def return_map_lanes(e_tr, k, tol, lanes, count):
+    """Solve w (e - e_tr) + kw dev(exp(2e)) = 0 (material_reference.return_map) for the
+    branches (lanes) j < count whose status[j] is OK, in lockstep: one Newton iteration of
+    every unconverged branch in turn (their chains of exponentials and divisions overlap),
+    each branch iterating until *its* update is below the step tolerance.
 
-    work = (kinematic buffers (b, x, n, f, e_tr), spectral results (e, em, inv, tau_p),
-    scratch). Writes the principal stresses per unit modulus into tau_p and the new
-    C_v^-1 into f. Returns (status, w, last update).
+    e_tr (N, 3) deviatoric trial strains, k (N,); tol = (step tolerance, step limit,
+    iteration limit); lanes = (e, em = expm1(2e), z, inv (N, 2, 2) the inverse Jacobian at
+    the solution, dq, d (N, 2) the unknowns in the deviatoric plane, wk (N, 2) = (w, kw),
+    last (N,) the last update size, status (N,)). A branch that does not converge in the
+    iteration limit gets status NOT_CONVERGED. The last update (<= step tolerance) is
+    carried into exp(2e) to first order, exact to round-off (the neglected term is
+    ~ tolerance^2).
     """
-    x, n = eig
-    kin, spec, scratch = work
-    f, e_tr = kin[3], kin[4]
-    e, em, inv, tau_p = spec
+    e, em, z, inv, dq, d, wk, last, status = lanes
+    left = 0
+    for j in range(count):
+        if status[j] != OK:
+            continue
+        w, kw = _weights(k[j])
+        wk[j, 0], wk[j, 1] = w, kw
+        d0 = e_tr[j, 0] * Q_DEV[0, 0] + e_tr[j, 1] * Q_DEV[1, 0] + e_tr[j, 2] * Q_DEV[2, 0]
+        d1 = e_tr[j, 0] * Q_DEV[0, 1] + e_tr[j, 1] * Q_DEV[1, 1] + e_tr[j, 2] * Q_DEV[2, 1]
+        den = 1.0 + 2.0 * k[j]
+        d0 = d0 / den
+        d1 = d1 / den
+        if not np.isfinite(d0) or not np.isfinite(d1):
+            d0 = 0.0
+            d1 = 0.0
+        d[j, 0], d[j, 1] = d0, d1
+        last[j] = np.inf
+        status[j] = NOT_CONVERGED  # until its update is small enough
+        left += 1
+    for _ in range(tol[2]):
+        if left == 0:
+            break
+        for j in range(count):
+            if status[j] != NOT_CONVERGED:
+                continue
+            row = (e[j], em[j], z[j], inv[j], dq[j])
+            converged, last[j] = _newton_iteration(e_tr[j], wk[j], d[j], row, tol)
+            if converged:
+                status[j] = OK
+                left -= 1
+
+
+@inline_jit
+def trial_strains(x, e_tr):
+    """Deviatoric trial log strains e_tr = dev(log(x) / 2) of the trial eigenvalues x;
+    returns (status, mean log strain): NOT_POSITIVE_DEFINITE unless all x > 0."""
     if not (x[0] > 0.0 and x[1] > 0.0 and x[2] > 0.0):
-        return NOT_POSITIVE_DEFINITE, 0.0, 0.0
+        return NOT_POSITIVE_DEFINITE, 0.0
     for a in range(3):
         e_tr[a] = 0.5 * np.log(x[a])
     mean = (e_tr[0] + e_tr[1] + e_tr[2]) / 3.0
     for a in range(3):
         e_tr[a] -= mean
-    w, converged, last = return_map(e_tr, k, tol, (e, em, inv), scratch)
-    if not converged:
-        return NOT_CONVERGED, w, last
+    return OK, mean
+
+
+@inline_jit
+def branch_result(eig, em, G, Finv, out, fa):
+    """Principal Kirchhoff stresses tau_p = G dev(exp(2e) - 1) and the new state
+    C_v^-1 = F^-1 (sum_a exp(2 eps_a) n_a n_a^T) F^-T, exp(2 eps_a) = exp(2e_a) exp(2 mean),
+    of one branch after its return map; eig = (x, n, mean log strain), out = (tau_p, new
+    state), fa: 3 x 3 scratch."""
+    n, mean = eig[1], eig[2]
+    tau_p, f = out
     emean = (em[0] + em[1] + em[2]) / 3.0
-    for a in range(3):  # principal Kirchhoff stresses per unit modulus
+    for a in range(3):
         tau_p[a] = em[a] - emean
-    # new state: F^-1 (sum_a exp(2 eps_a) n_a n_a^T) F^-T, exp(2 eps_a) = exp(2e_a) exp(2 mean)
     vol = np.exp(2.0 * mean)
-    fa = scratch[5]
     for a in range(3):
         for r in range(3):
             fa[r, a] = Finv[r, 0] * n[0, a] + Finv[r, 1] * n[1, a] + Finv[r, 2] * n[2, a]
@@ -160,18 +191,8 @@ def viscous_branch(eig, Finv, k, tol, work):
                 v += (1.0 + em[a]) * vol * fa[r, a] * fa[s, a]
             f[r, s] = v
             f[s, r] = v
-    return OK, w, last
-
-
-@inline_jit
-def spectral_update(eig, Finv, k, tol, work):
-    """The spectral update of one active branch (viscous_branch), its stress scaled by the
-    branch modulus k[1] (k = (k, G)). Returns (status, w, last local-Newton update)."""
-    status, w, last = viscous_branch(eig, Finv, k[0], tol, work)
-    tau_p = work[1][3]
     for a in range(3):
-        tau_p[a] *= k[1]
-    return status, w, last
+        tau_p[a] *= G
 
 
 @inline_jit

@@ -38,11 +38,14 @@ import numpy as np
 
 from smpvisco.mechanics.branch_update import (
     NON_POSITIVE_J,
+    NOT_CONVERGED,
     NOT_POSITIVE_DEFINITE,
     OK,
     add_principal,
+    branch_result,
     relaxed_state,
-    spectral_update,
+    return_map_lanes,
+    trial_strains,
 )
 from smpvisco.mechanics.jit import cached_njit, inline_jit, loop_jit, piece
 from smpvisco.mechanics.spatial_tangent import pull_back, spectral_tangent
@@ -58,8 +61,9 @@ from smpvisco.mechanics.tensor3 import (
 # (90 of them the tangent's rank-one factors), pull-back 162.
 BUFFER_SIZE = 466
 # Doubles of _lane_buffers per branch: trial tensor 9, eigenvalues 3, eigenvectors 9, the
-# Jacobi flag, k and the branch index.
-LANE_SIZE = 24
+# Jacobi flag, k, the branch index, trial strains 3, mean log strain, and the return map's
+# 22 (e, expm1(2e), z, dq 3 each, the inverse Jacobian 4, d 2, (w, kw), last update, status).
+LANE_SIZE = 50
 
 
 @inline_jit
@@ -147,17 +151,34 @@ def _close_point(Fp, tau, coef, point, outputs, scratch):
 def _lane_buffers(store, n_branches):
     """Per-branch work arrays for the active branches of one point, after the BUFFER_SIZE
     doubles of :func:`_buffers` in ``store`` (LANE_SIZE doubles per branch, owner-less
-    views as there): (trial tensors (N, 3, 3), eigenvalues (N, 3), eigenvectors (N, 3, 3),
-    Jacobi flags, k, branch index), N = n_branches."""
+    views as there), N = n_branches: (eigen-decomposition (trial tensors (N, 3, 3),
+    eigenvalues (N, 3), eigenvectors (N, 3, 3), Jacobi flags), sorting (k, branch index),
+    return map (trial strains (N, 3), mean log strains, the lanes of
+    ``branch_update.return_map_lanes``))."""
     nb = n_branches
-    return (
-        piece(store, BUFFER_SIZE, (nb, 3, 3)),
-        piece(store, BUFFER_SIZE + 9 * nb, (nb, 3)),
-        piece(store, BUFFER_SIZE + 12 * nb, (nb, 3, 3)),
-        piece(store, BUFFER_SIZE + 21 * nb, (nb,)),
-        piece(store, BUFFER_SIZE + 22 * nb, (nb,)),
-        piece(store, BUFFER_SIZE + 23 * nb, (nb,)),
+    at = BUFFER_SIZE
+    eig = (
+        piece(store, at, (nb, 3, 3)),
+        piece(store, at + 9 * nb, (nb, 3)),
+        piece(store, at + 12 * nb, (nb, 3, 3)),
+        piece(store, at + 21 * nb, (nb,)),
     )
+    at += 22 * nb
+    sort = (piece(store, at, (nb,)), piece(store, at + nb, (nb,)))
+    at += 2 * nb
+    newton = (
+        piece(store, at, (nb, 3)),
+        piece(store, at + 3 * nb, (nb, 3)),
+        piece(store, at + 6 * nb, (nb, 3)),
+        piece(store, at + 9 * nb, (nb, 2, 2)),
+        piece(store, at + 13 * nb, (nb, 3)),
+        piece(store, at + 16 * nb, (nb, 2)),
+        piece(store, at + 18 * nb, (nb, 2)),
+        piece(store, at + 20 * nb, (nb,)),
+        piece(store, at + 21 * nb, (nb,)),
+    )
+    at += 22 * nb
+    return eig, sort, (piece(store, at, (nb, 3)), piece(store, at + 3 * nb, (nb,)), newton)
 
 
 @inline_jit
@@ -174,7 +195,8 @@ def _sort_branches(at, inputs, params, flags, outputs, buffers):
     point, work, _, lanes = buffers
     Finv, csum, relaxed_cv = point[0], point[1], point[4]
     b, f, fc = work[0][0], work[0][3], work[2][4]
-    trial, lane_k, lane_branch = lanes[0], lanes[4], lanes[5]
+    trial = lanes[0][0]
+    lane_k, lane_branch = lanes[1]
     Fp = F[p]
     for r in range(3):
         for s in range(3):
@@ -220,11 +242,13 @@ def _evaluate_point(p, inputs, params, flags, outputs, buffers):
     Writes only row p of the outputs, so points are independent: the serial and the
     parallel loop give bitwise the same results. Returns (status, value) as there.
 
-    Two passes over the branches: the first sorts them (:func:`_sort_branches`), then the
-    trial tensors of all active branches are diagonalised together
-    (``tensor3.jacobi_lanes``: the rotation chains of different branches overlap), and
-    the second pass runs each active branch's return map, stress and tangent in branch
-    order, so every sum is taken in the order of the single-pass loop.
+    Two passes over the branches: the first sorts them (:func:`_sort_branches`); the
+    active ones are then taken together, stage by stage: their trial tensors diagonalised
+    (``tensor3.jacobi_lanes``), their trial strains, their return maps
+    (``branch_update.return_map_lanes``), each stage in lockstep so that the dependent
+    chains of different branches overlap. The second pass adds each active branch's
+    stress and tangent in branch order, so every sum is taken in the order of a loop
+    that updates one branch after the other.
     """
     F = inputs[0]
     G_all, tau_r, kappa, tol, limits = params
@@ -233,8 +257,9 @@ def _evaluate_point(p, inputs, params, flags, outputs, buffers):
     point, work, pull, lanes = buffers
     Finv, a6 = point[0], point[3]
     scratch = work[2]
-    em, inv, tau_p = work[1][1], work[1][2], work[1][3]
-    trial, x, n, lane_flags, lane_k, lane_branch = lanes
+    f, tau_p = work[0][3], work[1][3]
+    (trial, x, n, lane_flags), (lane_k, lane_branch), (e_tr, mean, newton) = lanes
+    em, inv, wk, last, status = newton[1], newton[3], newton[6], newton[7], newton[8]
     # The rows of point p are bound once per point, not per branch: each view of an
     # argument array increfs and decrefs its owner, an atomic operation each. The branch
     # rows are read and written entry by entry for the same reason.
@@ -248,19 +273,22 @@ def _evaluate_point(p, inputs, params, flags, outputs, buffers):
     a6[:, :] = 0.0
     active = _sort_branches((p, 1.0 / np.cbrt(Jp * Jp)), inputs, params, flags, outputs, buffers)
     jacobi_lanes(trial, x, n, active, lane_flags)
-    f = work[0][3]
     for j in range(active):
+        status[j], mean[j] = trial_strains(x[j], e_tr[j])
+    return_map_lanes(e_tr, lane_k, tol, newton, active)
+    for j in range(active):
+        if status[j] != OK:
+            return int(status[j]), last[j] if status[j] == NOT_CONVERGED else 0.0
         i = int(lane_branch[j])
         G = G_all[i + 1]
-        status, w, last = spectral_update((x[j], n[j]), Finv, (lane_k[j], G), tol, work)
-        if status != OK:
-            return status, last
+        branch_result((x[j], n[j], mean[j]), em[j], G, Finv, (tau_p, f), scratch[5])
         for r in range(3):
             for s in range(3):
                 Cv_new[p, i, r, s] = f[r, s]
         add_principal(n[j], tau_p, tau_p_tot, (tau_br, p, i), branch_stress)
         if tangent:
-            spectral_tangent(x[j], n[j], (em, tau_p, inv), (G, w, limits[0]), a6, scratch)
+            spec = (em[j], tau_p, inv[j])
+            spectral_tangent(x[j], n[j], spec, (G, wk[j, 0], limits[0]), a6, scratch)
     coef = (Jp, kappa, volumetric, tangent)
     if not _close_point(Fp, tau_p_tot, coef, point, (P[p], A[p], pull), scratch[4]):
         return NOT_POSITIVE_DEFINITE, 0.0
