@@ -42,7 +42,8 @@ from __future__ import annotations
 
 import logging
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from functools import partial
 
 import numpy as np
 import scipy.sparse as sp
@@ -288,6 +289,14 @@ class NewtonResult:
     negative_pivots: int | None = None
     message: str = ""
     halvings: int = 0
+    # the evaluation at ``a`` with the tangent, when ``evaluation`` was made without it
+    reevaluate: object = None
+
+    def tangent(self):
+        """K at the returned state, evaluated again if Newton's lazy tangent left it out."""
+        if self.evaluation.K is None and self.reevaluate is not None:
+            self.evaluation = self.reevaluate()
+        return self.evaluation.K
 
 
 def _inertia(factorization) -> int | None:
@@ -295,6 +304,33 @@ def _inertia(factorization) -> int | None:
     SuperLU's count builds the whole U factor, about 4 ms on the default mesh, and only the
     last factorisation's count is reported."""
     return None if factorization is None else factorization.negative_pivots
+
+
+def _line_search(problem, step, args, options, *, tangent):
+    """The trial a + alpha du of a Newton step (step = (a, du, |r(a)|)): alpha halved while
+    the trial is invalid or, with ``options.line_search``, does not decrease the residual.
+    Returns (alpha, trial evaluation, its residual norm, halvings), None when it fails."""
+    a, du, rnorm = step
+    alpha = 1.0
+    for halved in range(options.max_halvings + 1):
+        trial = problem.evaluate(a + alpha * du, *args, tangent=tangent)
+        if trial.ok:
+            tnorm = float(np.linalg.norm(trial.r))
+            if not options.line_search or tnorm <= (1.0 - 1e-4 * alpha) * rnorm:
+                return alpha, trial, tnorm, halved
+        alpha *= 0.5
+    return None
+
+
+def _expects_convergence(residuals, tol: float) -> bool:
+    """Whether the next residual is predicted at or below ``tol``: quadratic convergence,
+    r_(k+1) = C r_k^2 with C = r_k / r_(k-1)^2 from the last two residuals."""
+    if len(residuals) < 2:
+        return False
+    previous, latest = residuals[-2], residuals[-1]
+    if not (0.0 < latest < previous):
+        return False
+    return latest**3 / previous**2 <= tol
 
 
 def newton(
@@ -306,13 +342,23 @@ def newton(
     *,
     f_ext: np.ndarray | None = None,
     options: SolverOptions | None = None,
+    lazy_tangent: bool = False,
 ) -> NewtonResult:
-    """Solve r(a) = 0 from a0 with the material history ``state_n`` over ``dt_reduced``."""
+    """Solve r(a) = 0 from a0 with the material history ``state_n`` over ``dt_reduced``.
+
+    ``lazy_tangent``: a trial that quadratic convergence predicts to converge
+    (:func:`_expects_convergence`) is evaluated without the tangent (about a third of the
+    material update and the matrix assembly), which a converged state does not need; if
+    it does not converge after all, it is evaluated again with the tangent. The iterates,
+    residuals and the inertia are bitwise those without it; the returned evaluation may
+    then have K = None.
+    """
     options = options or SolverOptions()
     timers = problem.timers
     atol = options.atol * problem.constitutive.shear_modulus * problem.length_scale**2
     a = a0.copy()
-    ev = problem.evaluate(a, prescribed, state_n, dt_reduced, f_ext)
+    args = (prescribed, state_n, dt_reduced, f_ext)
+    ev = problem.evaluate(a, *args)
     if not ev.ok:
         return NewtonResult(False, a, None, 0, [], message="invalid start (J <= 0)")
     residuals = [float(np.linalg.norm(ev.r))]
@@ -321,9 +367,8 @@ def newton(
     for it in range(1, options.max_iterations + 1):
         rnorm = residuals[-1]
         if rnorm <= max(options.rtol * ev.force_scale, atol):
-            return NewtonResult(
-                True, a, ev, it - 1, residuals, _inertia(last), "converged", halvings
-            )
+            out = NewtonResult(True, a, ev, it - 1, residuals, _inertia(last), "converged")
+            return replace(out, halvings=halvings, reevaluate=partial(problem.evaluate, a, *args))
         # an early rise is normal (the first step of a nearly incompressible solid); a
         # residual far above the best one after a few iterations is not
         if not np.isfinite(rnorm) or (
@@ -332,6 +377,8 @@ def newton(
             return NewtonResult(
                 False, a, ev, it - 1, residuals, _inertia(last), "diverged", halvings
             )
+        if ev.K is None:  # predicted to converge but did not: the tangent after all
+            ev = problem.evaluate(a, *args)
         t0 = time.process_time()
         try:
             lu = factorize(ev.K, options)
@@ -343,34 +390,20 @@ def newton(
         last = lu
         timers.newton_iterations += 1
 
-        alpha = 1.0
-        for _ in range(options.max_halvings + 1):
-            trial = problem.evaluate(a + alpha * du, prescribed, state_n, dt_reduced, f_ext)
-            if trial.ok:
-                tnorm = float(np.linalg.norm(trial.r))
-                if not options.line_search or tnorm <= (1.0 - 1e-4 * alpha) * rnorm:
-                    break
-            alpha *= 0.5
-            halvings += 1
-        else:
+        tol = max(options.rtol * ev.force_scale, atol)
+        tangent = not (lazy_tangent and _expects_convergence(residuals, tol))
+        step = _line_search(problem, (a, du, rnorm), args, options, tangent=tangent)
+        if step is None:
+            halvings += options.max_halvings + 1
             return NewtonResult(
                 False, a, ev, it, residuals, _inertia(last), "line search failed", halvings
             )
+        alpha, trial, tnorm, halved = step
+        halvings += halved
         a = a + alpha * du
         ev = trial
         residuals.append(tnorm)
-    rnorm = residuals[-1]
-    if rnorm <= max(options.rtol * ev.force_scale, atol):
-        return NewtonResult(
-            True, a, ev, options.max_iterations, residuals, _inertia(last), "converged", halvings
-        )
-    return NewtonResult(
-        False,
-        a,
-        ev,
-        options.max_iterations,
-        residuals,
-        _inertia(last),
-        "too many iterations",
-        halvings,
-    )
+    converged = residuals[-1] <= max(options.rtol * ev.force_scale, atol)
+    message = "converged" if converged else "too many iterations"
+    out = NewtonResult(converged, a, ev, options.max_iterations, residuals, _inertia(last), message)
+    return replace(out, halvings=halvings, reevaluate=partial(problem.evaluate, a, *args))

@@ -332,7 +332,7 @@ class MembraneStepper:
         if self.stepping.predictor == "secant" and self._a_prev is not None and self._dt_prev > 0:
             a0 = cur.a + (trial.dt / self._dt_prev) * (cur.a - self._a_prev)
         args = (trial.prescribed, cur.internal, trial.dt_reduced)
-        options = {"f_ext": trial.f_ext, "options": self.solver}
+        options = {"f_ext": trial.f_ext, "options": self.solver, "lazy_tangent": True}
         res = newton(cur.problem, a0, *args, **options)
         if not res.converged and a0 is not cur.a:
             res = newton(cur.problem, cur.a, *args, **options)
@@ -388,7 +388,7 @@ class MembraneStepper:
         if not self.buckling.monitor:
             return res, False, negative, ()
         if negative is None:
-            K = res.evaluation.K
+            K = res.tangent()
             negative = Factorization(K, self.solver.permc_spec, True).negative_pivots
         if (
             negative is None
@@ -404,7 +404,7 @@ class MembraneStepper:
         """Branch switching at a newly unstable equilibrium; returns (result, switched,
         negative, record)."""
         prob, opts = self.current.problem, self.buckling
-        modes = unstable_modes(prob, res.evaluation.K, max(opts.n_modes, negative + 1))
+        modes = unstable_modes(prob, res.tangent(), max(opts.n_modes, negative + 1))
         in_plane = [m for m in modes if m.antisymmetry <= opts.antisymmetry_max]
         entry = {
             "segment": seg.name,
