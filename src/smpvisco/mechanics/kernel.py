@@ -24,7 +24,9 @@ and the work arrays are owner-less views of one store (``_buffers``), since numb
 an array's reference count atomically each time it is bound or passed; on the
 512-hexahedra membrane (4,096 points, 27 branches of which 13 active and 14 relaxed) the
 update with the tangent went from 64.5 to 24.3 ms (one thread, CPU), the results bitwise
-unchanged.
+unchanged. The active branches of a point go through each stage together (eigen-solver,
+trial strains, local Newton: ``_evaluate_point``), so that the dependent chains of different
+branches overlap; each branch does the operations it did alone, the results bitwise the same.
 """
 
 from __future__ import annotations
@@ -166,6 +168,8 @@ def _lane_buffers(store, n_branches):
     at += 22 * nb
     sort = (piece(store, at, (nb,)), piece(store, at + nb, (nb,)))
     at += 2 * nb
+    strains = (piece(store, at, (nb, 3)), piece(store, at + 3 * nb, (nb,)))
+    at += 4 * nb
     newton = (
         piece(store, at, (nb, 3)),
         piece(store, at + 3 * nb, (nb, 3)),
@@ -177,8 +181,7 @@ def _lane_buffers(store, n_branches):
         piece(store, at + 20 * nb, (nb,)),
         piece(store, at + 21 * nb, (nb,)),
     )
-    at += 22 * nb
-    return eig, sort, (piece(store, at, (nb, 3)), piece(store, at + 3 * nb, (nb,)), newton)
+    return eig, sort, (strains[0], strains[1], newton)
 
 
 @inline_jit
