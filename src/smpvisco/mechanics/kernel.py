@@ -331,7 +331,10 @@ def evaluate_points(inputs, params, flags, outputs):
     """
     n_pts = inputs[0].shape[0]
     store = np.empty(store_size(params[1].shape[0]))
-    return _evaluate_range((0, n_pts), inputs, params, flags, outputs, store)
+    # np.int64(0), not the literal 0: the parallel route passes (int64, int64), and a tuple
+    # holding Literal[int](0) would make numba compile _evaluate_range a second time (~40 s).
+    points = (np.int64(0), n_pts)
+    return _evaluate_range(points, inputs, params, flags, outputs, store)
 
 
 # Blocks per thread of the parallel loop: one set of work buffers per block (an allocation
