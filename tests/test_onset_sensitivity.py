@@ -11,13 +11,12 @@ import pytest
 import yaml
 
 from smpvisco.analysis.studies.onset_sensitivity import (
-    VARIANTS,
     default_run_onsets,
     extrapolated_onset,
     onset_by_fraction,
     onset_rows,
-    variant_section,
 )
+from smpvisco.analysis.studies.onset_variants import VARIANTS, variant_section
 from smpvisco.mechanics.protocols import build_protocol
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -89,11 +89,12 @@ rule fig8:
 # `snakemake -j1 mesh_convergence`: the protocol on each mesh of membrane.convergence (about
 # 1 h of CPU, 46 min of it the 8,192-hexahedra mesh as last measured, before the kernel's
 # inlining); `snakemake -j2 onset_sensitivity`: protocol
-# variants on the default mesh (smpvisco.analysis.studies.onset_sensitivity).
-from smpvisco.analysis.studies import onset_sensitivity
+# variants on the default mesh (smpvisco.analysis.studies.onset_variants; the table:
+# smpvisco.analysis.studies.onset_sensitivity).
+from smpvisco.analysis.studies import onset_variants
 
 MESH_STUDY = config["membrane"]["convergence"]
-ONSET_VARIANTS = list(onset_sensitivity.VARIANTS)
+ONSET_VARIANTS = list(onset_variants.VARIANTS)
 # the study list is left out of the runs' params: adding a study mesh reruns no run
 MEMBRANE_RUN = {k: v for k, v in config["membrane"].items() if k != "convergence"}
 PROVENANCE_EXPANSIONS.update(
@@ -187,8 +188,8 @@ rule simulate_membrane_variant:
         "../envs/smpvisco.yaml"
     params:
         code=script_code("membrane_convergence_run"),
-        membrane=lambda wildcards: onset_sensitivity.variant_section(
-            MEMBRANE_RUN, **onset_sensitivity.VARIANTS[wildcards.variant]
+        membrane=lambda wildcards: onset_variants.variant_section(
+            MEMBRANE_RUN, **onset_variants.VARIANTS[wildcards.variant]
         ),
         mesh_key=config["membrane"]["mesh_key"],
     script:

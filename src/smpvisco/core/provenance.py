@@ -324,7 +324,7 @@ def _imports_in_source(source: str, filename: str) -> frozenset[str]:
     import ast
 
     names = set()
-    for node in ast.walk(ast.parse(source, filename=filename)):
+    for node in _statements(ast.parse(source, filename=filename).body):
         if isinstance(node, ast.Import):
             names.update(a.name for a in node.names if a.name.split(".")[0] == "smpvisco")
         elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
@@ -332,6 +332,17 @@ def _imports_in_source(source: str, filename: str) -> frozenset[str]:
                 names.add(node.module)
                 names.update(f"{node.module}.{a.name}" for a in node.names)
     return frozenset(names)
+
+
+def _statements(body):
+    """Every statement of ``body`` and of the blocks nested in it (if, try, with, def, class,
+    match), not descending into expressions: an import is a statement, so this finds the
+    imports ``ast.walk`` finds while visiting a small part of the nodes (the walk over every
+    expression node was most of a dry run's digest time)."""
+    for node in body:
+        yield node
+        for block in ("body", "orelse", "finalbody", "handlers", "cases"):
+            yield from _statements(getattr(node, block, ()))
 
 
 def _module_file(name: str, root: Path) -> Path | None:

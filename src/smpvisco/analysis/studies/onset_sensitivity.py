@@ -14,13 +14,13 @@ study varies, one at a time and never to match the paper, the choices that could
   zero force after the release, before the heating starts;
 - the mesh: from the mesh-convergence study (``smpvisco.analysis.studies.mesh_convergence``).
 
-``variant_section`` builds the ``membrane:`` section of one variant; ``onset_rows`` tabulates
-the claim-8 temperatures of each run against the default.
+The variants themselves are ``smpvisco.analysis.studies.onset_variants`` (``VARIANTS``,
+``variant_section``); ``onset_rows`` tabulates the claim-8 temperatures of each run against
+the default.
 """
 
 from __future__ import annotations
 
-import copy
 import math
 
 import numpy as np
@@ -30,66 +30,6 @@ from smpvisco.fe.holes import recovery_sequence
 
 TEMPERATURES = ("onset_C", "most_open_C", "most_closed_C", "complete_C")
 ONSET_FRACTIONS = (0.02, 0.05, 0.10, 0.20, 0.40)
-# one change at a time against the default protocol; durations in s
-VARIANTS = {
-    "default": {},
-    "release_6s": {"release_duration_s": 6.0},
-    "release_600s": {"release_duration_s": 600.0},
-    "hold_programming_300s": {"programming_hold_s": 300.0},
-    "hold_fixing_300s": {"fixing_hold_s": 300.0},
-    "hold_fixing_3000s": {"fixing_hold_s": 3000.0},
-    "rest_after_release_3000s": {"rest_after_release_s": 3000.0},
-}
-
-
-def _hold(name: str, duration_s: float, control: str = "strain") -> dict:
-    return {"name": f"hold_{name}", "kind": "hold", "control": control, "duration_s": duration_s}
-
-
-def variant_section(
-    section: dict,
-    *,
-    release_duration_s: float | None = None,
-    programming_hold_s: float | None = None,
-    fixing_hold_s: float | None = None,
-    rest_after_release_s: float | None = None,
-) -> dict:
-    """The ``membrane:`` section with one protocol choice changed.
-
-    Parameters
-    ----------
-    section : dict
-        The validated ``membrane:`` config section (not modified).
-    release_duration_s : float, optional
-        Duration of every ``release`` segment.
-    programming_hold_s : float, optional
-        A hold at constant strain after every strain ramp (the programming steps).
-    fixing_hold_s : float, optional
-        A hold at constant strain right before every ``release`` segment.
-    rest_after_release_s : float, optional
-        A hold at zero force right after every ``release`` segment.
-
-    Returns
-    -------
-    dict
-        A deep copy with the protocol's segments changed.
-    """
-    out = copy.deepcopy(section)
-    segments = []
-    for segment in out["protocol"]["segments"]:
-        name = segment.get("name", segment["kind"])
-        if segment["kind"] == "release":
-            if fixing_hold_s is not None:
-                segments.append(_hold(f"before_{name}", fixing_hold_s))
-            if release_duration_s is not None:
-                segment["duration_s"] = release_duration_s
-        segments.append(segment)
-        if segment["kind"] == "release" and rest_after_release_s is not None:
-            segments.append(_hold(f"after_{name}", rest_after_release_s, control="force"))
-        if segment["kind"] == "strain_ramp" and programming_hold_s is not None:
-            segments.append(_hold(name, programming_hold_s))
-    out["protocol"]["segments"] = segments
-    return out
 
 
 def onset_by_fraction(holes, section: dict, fractions=ONSET_FRACTIONS) -> list[dict]:
