@@ -5,10 +5,13 @@ test session: every test that asks for it, in any module, reads the same finishe
 Under pytest-xdist each worker is its own process with its own session, so the run is made
 in the directory all workers share (the parent of each worker's basetemp, as pytest-xdist
 documents) under a lock: the first worker runs it, another one waiting on the lock finds
-it done. The tests that ask for it are also put in one xdist group ("ci_run", make test's
-``--dist loadgroup``), so one worker makes the run and reads it while the other works
-through the rest of the suite instead of waiting on the lock. A test that reruns jobs asks
-for ``ci_run_copy`` and leaves the shared run as it was.
+it done. The tests that read it are also put in one xdist group ("ci_run", make test's
+``--dist loadgroup``), so one worker makes the run and reads it. A test that reruns jobs asks
+for ``ci_run_copy`` (or ``ci_run_copy_without``, some jobs undone) and leaves the shared run
+as it was; those tests (the FE runs of the membrane bands, the killed and resumed run: the
+longest of the suite) form the group "ci_run_copies", which the other worker takes at the
+start: it waits on the lock while the run is made (Snakemake's -j2 keeps both cores busy
+then) and reruns in its copies while the first worker goes on with the readers.
 
 The users of a module-scoped fixture form one xdist group per module (and per parameter of
 a parametrized one), so each such fixture is built once, not once per worker; and the
@@ -17,24 +20,78 @@ modules are sorted longest first (make test keeps that order: ``--no-loadscope-r
 
 from __future__ import annotations
 
+import json
 import os
+from pathlib import Path
 
 import pytest
-from helpers.workflow import CI_CONFIG, copy_run, shared_run, snakemake
+from helpers.workflow import (
+    CI_CONFIG,
+    EXAMPLE_REPLICATES,
+    EXAMPLE_RUNS,
+    copy_run,
+    remove_jobs,
+    shared_run,
+    snakemake,
+)
+
+
+def _shared_dir(tmp_path_factory) -> Path:
+    """The directory every process of the session shares: the basetemp, or under
+    pytest-xdist its parent (each worker's basetemp lies in it)."""
+    base = tmp_path_factory.getbasetemp()
+    return base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
 
 
 @pytest.fixture(scope="session")
 def ci_run(tmp_path_factory):
     """The finished CI-configuration run (read only: see ``ci_run_copy``)."""
-    base = tmp_path_factory.getbasetemp()
-    shared = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
-    return shared_run(shared / "ci_run", lambda run: snakemake(run, "--configfile", CI_CONFIG))
+
+    def build(run: Path) -> None:
+        snakemake(run, "--configfile", CI_CONFIG)
+
+    return shared_run(_shared_dir(tmp_path_factory) / "ci_run", build)
+
+
+@pytest.fixture(scope="session")
+def example_run(tmp_path_factory):
+    """``example_run(name)``: the finished run of the own-data example ``name`` of
+    ``helpers.workflow.EXAMPLE_RUNS`` with its bootstrap on 4 replicates (the override in the
+    run's ``replicates.yaml``), made once per session: tests/test_examples.py runs its
+    example (the acrylate's ``all``; ``check`` on the others) and
+    tests/test_bootstrap_routes.py reads the card and bands of the same configuration, so
+    one run serves both. Read only, but for the jobs a ``check`` adds."""
+
+    def run_of(name: str) -> Path:
+        config, targets = EXAMPLE_RUNS[name]
+
+        def build(run: Path) -> None:
+            (run / "replicates.yaml").write_text(json.dumps(EXAMPLE_REPLICATES))
+            snakemake(run, *targets, "--configfile", config, "replicates.yaml")
+
+        return shared_run(_shared_dir(tmp_path_factory) / f"example_{name}", build)
+
+    return run_of
 
 
 @pytest.fixture
 def ci_run_copy(ci_run, tmp_path):
     """A private copy of ``ci_run`` (same files, times and Snakemake metadata) to rerun in."""
     return copy_run(ci_run, tmp_path / "ci_run")
+
+
+@pytest.fixture
+def ci_run_copy_without(ci_run, tmp_path):
+    """``ci_run_copy_without(*prefixes)``: a private copy of ``ci_run`` in which the jobs
+    whose names start with ``prefixes`` are undone (``helpers.workflow.remove_jobs``), so
+    that the next run in it redoes them and what is downstream; returns the copy and the
+    names of the undone jobs."""
+
+    def copy_without(*prefixes: str) -> tuple:
+        run = copy_run(ci_run, tmp_path / "ci_run")
+        return run, remove_jobs(run, prefixes)
+
+    return copy_without
 
 
 def _module_fixture_group(item) -> str | None:
@@ -64,12 +121,14 @@ def _module(item) -> str:
 
 
 def pytest_collection_modifyitems(items):
-    # every reader of the shared run in one xdist group (pytest-xdist reads the groups once
-    # collection is finished), and marked as a workflow test; the users of a module fixture
-    # in one group per module (and fixture parameter)
+    # every reader of the shared run in one xdist group, those that rerun in a copy of it in
+    # another (pytest-xdist reads the groups once collection is finished), all marked as
+    # workflow tests; the users of a module fixture in one group per module (and parameter)
     for item in items:
-        if "ci_run" in getattr(item, "fixturenames", ()):
-            item.add_marker(pytest.mark.xdist_group("ci_run"))
+        fixtures = set(getattr(item, "fixturenames", ()))
+        if "ci_run" in fixtures:
+            copies = fixtures & {"ci_run_copy", "ci_run_copy_without"}
+            item.add_marker(pytest.mark.xdist_group("ci_run_copies" if copies else "ci_run"))
             item.add_marker(pytest.mark.workflow)
         elif group := _module_fixture_group(item):
             item.add_marker(pytest.mark.xdist_group(group))

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from helpers.workflow import make_workdir, snakemake
+from helpers.workflow import EXAMPLE_REPLICATES, EXAMPLE_RUNS, make_workdir, snakemake
 
 from smpvisco.analysis.uncertainty import (
     card_references,
@@ -238,6 +238,11 @@ def run_config(workdir: Path) -> dict:
 def example(request, tmp_path_factory):
     name = request.param
     configfiles, dataset_format, route = EXAMPLES[name]
+    if name in EXAMPLE_RUNS:
+        # the example's run that tests/test_examples.py runs too (the same configuration:
+        # its config file, the bootstrap on REPLICATES): the session's, tests/conftest.py
+        assert EXAMPLE_REPLICATES == REPLICATES and configfiles == (EXAMPLE_RUNS[name][0],)
+        return name, request.getfixturevalue("example_run")(name), dataset_format, route
     workdir = make_workdir(tmp_path_factory.mktemp(name) / "run")
     override = workdir / "replicates.yaml"
     targets = ["results/uncertainty/bands.json"]

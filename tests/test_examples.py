@@ -1,6 +1,7 @@
 """The own-data examples end to end: each `tests/config.*.yaml` example of another input
 format runs the identification chain and its checks from config alone (scratch workdir,
-as tests/test_workflow.py)."""
+as tests/test_workflow.py; the examples that tests/test_bootstrap_routes.py reads too run
+once per session, tests/conftest.py ``example_run``)."""
 
 from __future__ import annotations
 
@@ -15,18 +16,15 @@ from helpers.workflow import REPO, SNAKEMAKE, make_workdir
 pytestmark = [pytest.mark.slow, pytest.mark.workflow]
 
 
-def run_example(
-    tmp_path: Path, config: str, targets=("check",), extra=()
-) -> tuple[Path, subprocess.CompletedProcess]:
-    workdir = make_workdir(tmp_path / "run", profile=False)
-    out = subprocess.run(
+def run_in(workdir: Path, config: str, targets=("check",), extra=()) -> subprocess.CompletedProcess:
+    """``snakemake -j2 TARGETS --configfile CONFIG EXTRA`` in ``workdir``."""
+    return subprocess.run(
         [SNAKEMAKE, "-j2", *targets, "--configfile", config, *extra],
         cwd=workdir,
         capture_output=True,
         text=True,
         timeout=1800,
     )
-    return workdir, out
 
 
 def _failed(workdir, out) -> str:
@@ -37,8 +35,12 @@ def _failed(workdir, out) -> str:
     return out.stderr[-4000:]
 
 
-def test_frequency_sweeps_example(tmp_path):
-    workdir, out = run_example(tmp_path, "tests/config.virtual_nafion_frequency.yaml")
+def test_frequency_sweeps_example(example_run):
+    """`check` on the example's config alone, in the session's run of it (tests/conftest.py:
+    its card and 4-replicate bands, which tests/test_bootstrap_routes.py reads; `check` needs
+    no band, so it adds the sweep, the truth comparison and the checks)."""
+    workdir = example_run("nafion_frequency")
+    out = run_in(workdir, "tests/config.virtual_nafion_frequency.yaml")
     table = pd.read_csv(workdir / "reports/tolerances.csv").set_index("metric")
     assert out.returncode == 0, _failed(workdir, out)
     assert (table["status"] == "FAIL").sum() == 0
@@ -56,8 +58,11 @@ def test_frequency_sweeps_example(tmp_path):
     assert joint.iloc[-1] <= 0.004 < joint.iloc[-2]  # N: the first to meet the target
 
 
-def test_master_curve_example(tmp_path):
-    workdir, out = run_example(tmp_path, "tests/config.virtual_wlf_master.yaml")
+def test_master_curve_example(example_run):
+    """`check` on the example's config alone, in the session's run of it (as for the
+    frequency sweeps above)."""
+    workdir = example_run("wlf_master")
+    out = run_in(workdir, "tests/config.virtual_wlf_master.yaml")
     table = pd.read_csv(workdir / "reports/tolerances.csv").set_index("metric")
     # The paper's route (eq. 5 on the 7th-order log-log polynomial) cannot follow this
     # specimen's two plateaus, as on virtual_wlf (0.33 decades there; measured 0.281 here),
@@ -73,7 +78,7 @@ def test_master_curve_example(tmp_path):
     assert (sweep["T_min"], sweep["T_max"]) == (80.0, 170.0)
 
 
-def test_material_without_paper_claims(tmp_path):
+def test_material_without_paper_claims(example_run):
     """tests/config.virtual_acrylate.yaml stands alone (base: null): the schema's generic
     defaults, no paper layer. The shift law comes from the data (Arrhenius, as generated),
     the report has no paper claims and the dataset's title, and the checks whose inputs do
@@ -84,13 +89,10 @@ def test_material_without_paper_claims(tmp_path):
     truth, and `check` passes. The bootstrap behind the report's bands runs 4 replicates,
     not the default 50: nothing here reads a band (the checks read no band, and the report's
     uncertainty section is there with any R); the bootstrap at 50 replicates on a
-    least-squares card is the README example's (test_the_readme_own_data_config_runs_as_shown)."""
-    replicates = tmp_path / "replicates.yaml"
-    replicates.write_text("uncertainty: {replicates: 4, replicates_per_job: 4}\n")
-    workdir, out = run_example(
-        tmp_path, "tests/config.virtual_acrylate.yaml", ("all",), extra=(str(replicates),)
-    )
-    assert out.returncode == 0, out.stderr[-4000:]
+    least-squares card is the README example's (test_the_readme_own_data_config_runs_as_shown).
+    The `all` run is the session's (tests/conftest.py ``example_run``; a failed run fails
+    this test with Snakemake's stderr), which tests/test_bootstrap_routes.py reads too."""
+    workdir = example_run("acrylate")
     table = pd.read_csv(workdir / "reports/tolerances.csv").set_index("metric")
     assert (table["status"] == "FAIL").sum() == 0
     assert (table["status"] == "pass").sum() == 8
@@ -105,7 +107,7 @@ def test_material_without_paper_claims(tmp_path):
     assert 0.1 < truth["spectrum"]["ss_paper"]["max_abs_log10H"] < 0.4
     check = subprocess.run(
         [SNAKEMAKE, "-j2", "check", "--configfile", "tests/config.virtual_acrylate.yaml",
-         str(replicates)],
+         "replicates.yaml"],
         cwd=workdir, capture_output=True, text=True, timeout=600,
     )  # fmt: skip
     assert check.returncode == 0, check.stderr[-2000:]

@@ -224,13 +224,16 @@ def test_membrane_bands_on_the_ci_mesh(ci_run_copy, tmp_path):
     """The opt-in target in a copy of the shared CI run (tests/conftest.py): the card, its
     bootstrap and its own membrane run are the CI run's (the same configuration, so the same
     jobs a fresh workdir would run first); the target adds the replicate and reference cards
-    and their FE runs."""
+    and their FE runs. Two membrane replicates, the schema's minimum: every assertion here is
+    structural (counts, the card's own reading, bands that enclose their median, the widening
+    by the larger error, distinct replicates), none a tolerance that needs more draws, and
+    each FE run on the CI mesh is about a minute of CPU."""
     workdir = ci_run_copy
     override = tmp_path / "membrane_bands.yaml"
-    override.write_text("uncertainty:\n  membrane:\n    replicates: 3\n")
+    override.write_text("uncertainty:\n  membrane:\n    replicates: 2\n")
     snakemake(workdir, "membrane_bands", "--configfile", CI_CONFIG, str(override))
     bands = json.loads((workdir / "results/uncertainty/membrane_bands.json").read_text())
-    assert bands["n_replicates"] == 3 and sorted(bands["replicates"]) == ["0", "1", "2"]
+    assert bands["n_replicates"] == 2 and sorted(bands["replicates"]) == ["0", "1"]
     assert bands["resolution"]["mesh_key"] == "mesh_ci"
     assert 0.0 < bands["resolution"]["heating_increment_C"] <= 2.0 + 1e-9
     card = json.loads((workdir / "results/membrane/metrics.json").read_text())["recovery"]
@@ -247,6 +250,6 @@ def test_membrane_bands_on_the_ci_mesh(ci_run_copy, tmp_path):
     step = bands["resolution"]["heating_increment_C"]
     for key, vertex in mb.VERTEX.items():
         assert abs(bands["quantities"][vertex]["card"] - card[key]) <= step
-    # the replicate cards differ from each other and from the workflow's card
+    # the replicate cards differ from each other
     onsets = [r["onset_C"] for r in bands["replicates"].values()]
-    assert len(set(onsets)) == 3
+    assert len(set(onsets)) == 2

@@ -7,7 +7,9 @@
   ``snakemake -j2`` (profiles/default: rerun-incomplete; stale locks and partial files
   cleared), and its artifacts are byte-identical to those of an uninterrupted run: every
   file under results/ and reports/ has the same sha256 (no clock reading is written into
-  an artifact; timings live in logs/);
+  an artifact; timings live in logs/). The killed run is a copy of the session's CI run
+  with the membrane job, every figure and the report undone, so those jobs are computed
+  twice independently and must agree to the byte;
 - the report of the clean run in headless Chromium (tests/helpers/browser.py): every image
   decodes, every section is there, and Chromium reports no console error, exception or
   failed load; a copy with an injected ``console.error`` and thrown error must fail that.
@@ -128,11 +130,18 @@ def _kill_during(workdir: Path, log: str, timeout_s: float = 1200.0) -> None:
         process.wait()
 
 
-def test_killed_run_resumes_and_matches_a_clean_run_byte_for_byte(request, tmp_path):
-    # The clean run is the session's shared CI run, asked for only after the kill and the
-    # resume: this test is not in the "ci_run" xdist group, so under make test it can run
-    # on the other worker at the same time as the shared run is made there.
-    workdir = make_workdir(tmp_path / "killed")
+# What the killed run redoes (undone in its copy of the shared run, with everything downstream):
+# the membrane job it is killed in, and every job that draws a figure or writes the report,
+# where a clock reading, an unordered write or a threaded sum would show. The jobs upstream
+# (identification, bootstrap, strips) are computed twice independently, and compared byte for
+# byte, by tests/test_slurm.py (a SLURM run against a local run of the same jobs).
+REDONE = ("simulate_membrane", "plot_", "check_consistency", "evaluate_tolerances", "build_report")
+
+
+def test_killed_run_resumes_and_matches_a_clean_run_byte_for_byte(ci_run, ci_run_copy_without):
+    workdir, undone = ci_run_copy_without(*REDONE)
+    assert {"simulate_membrane", "plot_fig1", "plot_fig8", "build_report"} <= set(undone), undone
+    assert not (workdir / "results/membrane/metrics.json").exists()
     _kill_during(workdir, "logs/simulate_membrane.log")
     assert list((workdir / ".snakemake" / "locks").glob("*.lock"))  # the kill left its locks
     # what a SIGKILL inside atomic_write_* leaves behind
@@ -147,16 +156,16 @@ def test_killed_run_resumes_and_matches_a_clean_run_byte_for_byte(request, tmp_p
         timeout=1800,
     )
     assert not partial.exists()
-    clean_run = request.getfixturevalue("ci_run")
-    clean = {
-        p.relative_to(clean_run): p for d in ("results", "reports") for p in _files(clean_run / d)
-    }
+    clean = {p.relative_to(ci_run): p for d in ("results", "reports") for p in _files(ci_run / d)}
     resumed = {
         p.relative_to(workdir): p for d in ("results", "reports") for p in _files(workdir / d)
     }
     assert set(clean) == set(resumed)
     differing = sorted(str(k) for k in clean if sha256_file(clean[k]) != sha256_file(resumed[k]))
     assert not differing, differing
+    # the undone jobs did run again: their timings are this run's
+    for job in undone:
+        assert (workdir / f"logs/timings/{job}.json").is_file(), job
 
 
 # Sections every CI report must carry (the CI configuration runs every stage, with a truth).

@@ -2,17 +2,19 @@
 ``ci_run`` fixture of tests/conftest.py): made once however many processes ask for it at
 the same time (the pytest-xdist workers), and a failed build fails the others at once
 instead of being repeated; ``copy_run`` keeps the links and the modification times that
-Snakemake's up-to-date check reads."""
+Snakemake's up-to-date check reads; ``remove_jobs`` undoes the jobs it names, and only
+those."""
 
 from __future__ import annotations
 
+import json
 import multiprocessing
 import os
 import time
 from pathlib import Path
 
 import pytest
-from helpers.workflow import REPO, copy_run, shared_run
+from helpers.workflow import REPO, copy_run, remove_jobs, shared_run
 
 
 def _build(workdir: Path) -> None:
@@ -64,3 +66,32 @@ def test_copy_of_a_run_keeps_links_and_modification_times(tmp_path):
     assert (copy / "results/out.txt").stat().st_mtime == 1_000_000_000
     (copy / "results/out.txt").write_text("changed")
     assert out.read_text() == "done"  # a real copy: the shared run is untouched
+
+
+def _job(run: Path, job: str, outputs: list[str]) -> None:
+    """A finished job as a run leaves it: outputs, provenance record, log, timing."""
+    for name in outputs:
+        (run / name).parent.mkdir(parents=True, exist_ok=True)
+        (run / name).write_text(job)
+    record = run / f"results/provenance/{job}.json"
+    record.parent.mkdir(parents=True, exist_ok=True)
+    record.write_text(json.dumps({"rule": job, "outputs": {name: "0" * 64 for name in outputs}}))
+    for name in (f"logs/{job}.log", f"logs/timings/{job}.json"):
+        (run / name).parent.mkdir(parents=True, exist_ok=True)
+        (run / name).write_text(job)
+
+
+def test_removed_jobs_lose_outputs_record_and_logs_and_the_others_keep_theirs(tmp_path):
+    run = tmp_path / "run"
+    _job(run, "simulate_membrane", ["results/membrane/metrics.json", "results/membrane/a.h5"])
+    _job(run, "plot_fig1", ["reports/figures/fig1.png"])
+    _job(run, "discretise_prony", ["results/prony/prony.json"])
+    removed = remove_jobs(run, ("simulate_membrane", "plot_"))
+    assert removed == ["plot_fig1", "simulate_membrane"]
+    left = sorted(str(p.relative_to(run)) for p in run.rglob("*") if p.is_file())
+    assert left == [
+        "logs/discretise_prony.log",
+        "logs/timings/discretise_prony.json",
+        "results/prony/prony.json",
+        "results/provenance/discretise_prony.json",
+    ]

@@ -1,11 +1,13 @@
 """Scratch Snakemake runs: a directory linking the project (so results/ of the working
 tree is never touched), ``snakemake`` with the output kept for the assertion message, the
-job counts of a dry run, a copy of a finished run, and a run made once per test session
-even under pytest-xdist (``shared_run``: a lock file in the directory every worker shares)."""
+job counts of a dry run, a copy of a finished run and the undoing of some of its jobs, and
+a run made once per test session even under pytest-xdist (``shared_run``: a lock file in
+the directory every worker shares)."""
 
 from __future__ import annotations
 
 import fcntl
+import json
 import shutil
 import subprocess
 import sys
@@ -17,6 +19,19 @@ SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
 # profiles/default (cores, rerun-incomplete) is linked too unless a test runs without it
 LINKED = ("Snakefile", "config.yaml", "profiles", "workflow", "scripts", "data", "tests")
 CI_CONFIG = "tests/config.ci.yaml"
+# The own-data examples that tests/test_examples.py runs and tests/test_bootstrap_routes.py
+# reads (card and bootstrap bands), each run once per session (tests/conftest.py's
+# example_run) with its bootstrap on 4 replicates (EXAMPLE_REPLICATES, in the run's
+# replicates.yaml): name -> (config file, targets). The acrylate's `all` holds its bands.
+EXAMPLE_RUNS = {
+    "acrylate": ("tests/config.virtual_acrylate.yaml", ("all",)),
+    "nafion_frequency": (
+        "tests/config.virtual_nafion_frequency.yaml",
+        ("results/uncertainty/bands.json",),
+    ),
+    "wlf_master": ("tests/config.virtual_wlf_master.yaml", ("results/uncertainty/bands.json",)),
+}
+EXAMPLE_REPLICATES = {"uncertainty": {"replicates": 4, "replicates_per_job": 4}}
 
 
 def make_workdir(path: Path, profile: bool = True) -> Path:
@@ -70,6 +85,26 @@ def copy_run(run: Path, dest: Path) -> Path:
     leaves the shared run as it was."""
     shutil.copytree(run, dest, symlinks=True, copy_function=shutil.copy2)
     return dest
+
+
+def remove_jobs(run: Path, prefixes: tuple[str, ...]) -> list[str]:
+    """Undo, in the finished run ``run``, every job whose name starts with one of
+    ``prefixes``: its outputs (as its provenance record lists them), the record itself, its
+    log, timing and benchmark files. The next ``snakemake`` in ``run`` runs those jobs again,
+    and with them every job downstream (their inputs are then newer). Returns the names
+    (``rule`` or ``rule_wildcards``, as the records are named)."""
+    removed = []
+    for record in sorted((run / "results/provenance").glob("*.json")):
+        job = record.stem
+        if not job.startswith(prefixes):
+            continue
+        for artifact in json.loads(record.read_text())["outputs"]:
+            (run / artifact).unlink()
+        record.unlink()
+        for extra in (f"logs/{job}.log", f"logs/timings/{job}.json", f"logs/benchmarks/{job}.tsv"):
+            (run / extra).unlink(missing_ok=True)
+        removed.append(job)
+    return removed
 
 
 def shared_run(root: Path, build: Callable[[Path], object]) -> Path:
