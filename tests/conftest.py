@@ -9,9 +9,9 @@ it done. The tests that read it are also put in one xdist group ("ci_run", make 
 ``--dist loadgroup``), so one worker makes the run and reads it. A test that reruns jobs asks
 for ``ci_run_copy`` (or ``ci_run_copy_without``, some jobs undone) and leaves the shared run
 as it was; those tests (the FE runs of the membrane bands, the killed and resumed run: the
-longest of the suite) form the group "ci_run_copies", which the other worker takes at the
-start: it waits on the lock while the run is made (Snakemake's -j2 keeps both cores busy
-then) and reruns in its copies while the first worker goes on with the readers.
+longest of the suite) form the group "ci_run_copies", queued with the slow modules, so the
+other worker reaches it after the run is made and reruns in its copies while the first
+worker goes on with the readers.
 
 The users of a module-scoped fixture form one xdist group per module (and per parameter of
 a parametrized one), so each such fixture is built once, not once per worker; and the
@@ -124,20 +124,27 @@ def pytest_collection_modifyitems(items):
     # every reader of the shared run in one xdist group, those that rerun in a copy of it in
     # another (pytest-xdist reads the groups once collection is finished), all marked as
     # workflow tests; the users of a module fixture in one group per module (and parameter)
+    copies: set[str] = set()
     for item in items:
         fixtures = set(getattr(item, "fixturenames", ()))
         if "ci_run" in fixtures:
-            copies = fixtures & {"ci_run_copy", "ci_run_copy_without"}
-            item.add_marker(pytest.mark.xdist_group("ci_run_copies" if copies else "ci_run"))
+            if fixtures & {"ci_run_copy", "ci_run_copy_without"}:
+                copies.add(item.nodeid)
+            group = "ci_run_copies" if item.nodeid in copies else "ci_run"
+            item.add_marker(pytest.mark.xdist_group(group))
             item.add_marker(pytest.mark.workflow)
         elif group := _module_fixture_group(item):
             item.add_marker(pytest.mark.xdist_group(group))
     # Longest first, so that short tests fill the end on both workers instead of one long
     # test making the wall time at the end: the modules that read the shared run (its first
     # reader makes it), then those with slow tests, then the rest. Whole modules move (a
-    # stable sort by module), so a module fixture is still built once in a serial run.
+    # stable sort by module), so a module fixture is still built once in a serial run; the
+    # reruns in copies of the shared run (no module fixture) go with the slow modules, so
+    # that the worker that does not make the shared run starts on those and reaches the
+    # copies once the run is made, instead of waiting on its lock.
     rank: dict[str, int] = {}
     for item in items:
         own = 0 if "ci_run" in item.fixturenames else 1 if item.get_closest_marker("slow") else 2
+        own = 1 if item.nodeid in copies else own
         rank[_module(item)] = min(own, rank.get(_module(item), 2))
-    items.sort(key=lambda item: rank[_module(item)])
+    items.sort(key=lambda item: 1 if item.nodeid in copies else rank[_module(item)])
