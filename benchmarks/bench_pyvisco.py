@@ -16,9 +16,10 @@ sweep, which pyvisco does not do, is left out. pyvisco is a benchmark-only requi
 (requirements-bench.txt), as FElupe is.
 
 Besides the times it prints both programs' shift factors side by side. ``--write-factors
-FILE`` writes pyvisco's factors (``T, log_aT``) to FILE: tests/data/pyvisco/
-freq_Eplexor_raw__pyvisco_get_aT.csv is that output, which tests/test_pyvisco_layouts.py
-compares our factors with (and checks against pyvisco itself where it is installed).
+FILE`` writes pyvisco's factors (``T, log_aT``, then a units row ``C,-``) to FILE:
+tests/data/pyvisco/freq_Eplexor_raw__pyvisco_get_aT.csv is that output, which
+tests/test_pyvisco_shift.py compares our factors with (and checks against pyvisco itself
+where it is installed) and the pyvisco test configs name as their independent factors.
 
     .venv/bin/python benchmarks/bench_pyvisco.py [--repeats 3] [--config FILE]
         [--write-factors FILE]
@@ -153,7 +154,11 @@ def main(argv=None) -> None:
     _ratios(theirs, ours)
     _factors(cfg, factors)
     if args.write_factors:
-        factors[["T", "log_aT"]].to_csv(args.write_factors, index=False, float_format="%.6f")
+        # a units row under the names, as pyvisco's own factor files have: the workflow's
+        # reader takes the temperature unit from it (evaluation.independent_shift_factors)
+        with open(args.write_factors, "w", encoding="utf-8", newline="") as out:
+            out.write("T,log_aT\nC,-\n")
+            factors[["T", "log_aT"]].to_csv(out, index=False, header=False, float_format="%.6f")
 
 
 if __name__ == "__main__":

@@ -1,8 +1,8 @@
 """Census of the pair solves of the shift chain, against plain Newton, per config.
 
-For each ``tests/config.NAME.yaml`` given, the workflow's ingest and the shift by format
-run twice: with plain Newton (50 steps per overlap, the slope w . dr/dd, no safeguard:
-the pair solve before the Brent finish) and with
+For each configuration file given (``tests/config.*.yaml``), the workflow's ingest and the
+shift by format run twice: with plain Newton (50 steps per overlap, the slope w . dr/dd, no
+safeguard: the pair solve before the Brent finish) and with
 :func:`smpvisco.identification.shift.pairs.solve_on_overlap`.  It prints how the solves
 ended (plain: ``newton`` / ``cap`` / ``slope<=0``; now: ``PairSolve.how``), how many of the
 solves plain Newton converged are bit-identical now, the largest change of log10 aT and of

@@ -72,7 +72,7 @@ def pyvisco() -> None:
         f"{out['metrics'].get('flat_overlap_reasons')}"
     )
     for name, path in PYVISCO_SETS.items():
-        theirs = read_shift_factors(path, units={"temperature": "degC"})
+        theirs = read_shift_factors(path)
         z = factor_zscores(out["factors"], theirs)
         T, zz = np.array(z["temperature_C"]), np.array(z["z"])
         window = (T >= PYVISCO_WINDOW_C[0]) & (T <= PYVISCO_WINDOW_C[1])

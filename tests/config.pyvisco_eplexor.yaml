@@ -11,5 +11,7 @@ dataset:
 mastercurve:
   T_ref: -5.0
 evaluation:
-  # pyvisco's own shift factors of these sweeps (at -5 degC): `snakemake coverage_real`
-  independent_shift_factors: tests/data/pyvisco/freq_user_master__shift_factors.csv
+  # pyvisco 2.1.3's own shift factors of these sweeps (master.get_aT, at -5 degC), the
+  # z-scores of `snakemake coverage_real`. Not freq_user_master__shift_factors.csv: that
+  # master curve is not made of these sweeps (tests/data/pyvisco/README.md)
+  independent_shift_factors: tests/data/pyvisco/freq_Eplexor_raw__pyvisco_get_aT.csv

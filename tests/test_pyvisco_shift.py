@@ -60,7 +60,7 @@ def test_recorded_factors_are_what_pyvisco_gives():
     from bench_pyvisco import pyvisco_once
 
     _, live = pyvisco_once()
-    recorded = pd.read_csv(GET_AT)
+    recorded = pd.read_csv(GET_AT, skiprows=[1])  # the units row
     np.testing.assert_allclose(live["T"], recorded["T"])
     # written with 6 decimals
     np.testing.assert_allclose(live["log_aT"], recorded["log_aT"], atol=1e-6)
@@ -69,7 +69,7 @@ def test_recorded_factors_are_what_pyvisco_gives():
 @pytest.mark.parametrize("source", [GET_AT, EXAMPLE], ids=["get_aT", "example_master"])
 def test_our_factors_superpose_the_sweeps_no_worse_than_pyviscos(eplexor, source):
     frame, factors = eplexor
-    theirs = pd.read_csv(source, skiprows=[1] if source == EXAMPLE else None, encoding="utf-8-sig")
+    theirs = pd.read_csv(source, skiprows=[1], encoding="utf-8-sig")  # both have a units row
     ours = dict(zip(factors["segment"].astype(str), factors["log10_aT"], strict=True))
     pyvisco = _by_segment(factors, theirs)
     print("T [degC]   ours   pyvisco")
