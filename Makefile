@@ -46,8 +46,9 @@ BLAS_ENV := OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
 # module fixture's users) on one worker.
 XDIST := -n $(JOBS) --dist loadgroup --no-loadscope-reorder
 
+# --durations: the slowest tests named in every run's log, where the suite's minutes go
 test: $(STAMP)
-	$(BLAS_ENV) $(BIN)/pytest $(XDIST) -q
+	$(BLAS_ENV) $(BIN)/pytest $(XDIST) -q --durations=30
 
 # the unit tests: nothing slow, no Snakemake, no browser, no cluster
 test-fast: $(STAMP)
