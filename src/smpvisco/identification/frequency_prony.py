@@ -19,6 +19,7 @@ import pandas as pd
 from scipy.optimize import nnls
 
 from smpvisco.identification.kramers_kronig import log_nnls, prony_design
+from smpvisco.identification.scaled_nnls import RowScaledNNLS
 
 LN10 = math.log(10.0)
 
@@ -79,9 +80,10 @@ def fit_frequency_prony(log10_omega, log10_storage, log10_loss, tau, E_eq=None) 
     target = np.concatenate(ys) * LN10
     model = 10.0 ** np.concatenate(ys)
     best, best_rms = None, math.inf
+    solver = RowScaledNNLS(A)
     for _ in range(_MAX_GAUSS_NEWTON):
         rhs = 1.0 + target - np.log(model) - fixed / model
-        x, _ = nnls(A / model[:, None], rhs, maxiter=50 * A.shape[1])
+        x = solver.solve(model, rhs)
         candidate = np.maximum(fixed + A @ x, 1e-300)
         rms = float(np.sqrt(np.mean((np.log10(candidate) - target / LN10) ** 2)))
         if not rms < best_rms * (1.0 - 1e-6):

@@ -10,11 +10,11 @@ t/2 at each end of the master curve, widened by ``margin_decades``). The moduli 
 linearly but the residual is in log space, so the problem is solved by Gauss-Newton with a
 non-negativity constraint: at iterate M_k (the current model, M_0 = the data)
 log10 E(t) ~ log10 M_k + (E(t) - M_k) / (M_k ln 10), which makes each step one NNLS problem
-(``scipy.optimize.nnls``) in the relative residual ``(A x - M_k) / M_k - ln(E_j / M_k)``. It
-is iterated until the log-space objective stops falling (usually 3-6 steps). Optionally
-(:func:`refine_times`) the relaxation times are then freed too: bounded least squares
-(``scipy.optimize.least_squares``) in (log10 tau_i, sqrt E_i), started from the grid
-solution, keeping the grid span as bounds.
+(:mod:`smpvisco.identification.scaled_nnls`) in the relative residual
+``(A x - M_k) / M_k - ln(E_j / M_k)``. It is iterated until the log-space objective stops
+falling (usually 3-6 steps). Optionally (:func:`refine_times`) the relaxation times are then
+freed too: bounded least squares (``scipy.optimize.least_squares``) in (log10 tau_i,
+sqrt E_i), started from the grid solution, keeping the grid span as bounds.
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ import numpy as np
 from scipy.optimize import least_squares, nnls
 
 from smpvisco.core.errors import InputError
+from smpvisco.identification.scaled_nnls import RowScaledNNLS
 from smpvisco.identification.staircase import relaxation_times, tau_bounds
 
 LN10 = math.log(10.0)
@@ -58,7 +59,9 @@ def _rms(model, log10_E) -> float:
     return float(np.sqrt(np.mean(d**2)))
 
 
-def fit_on_grid(log10_t, log10_E, tau, source="master curve", E_eq=None) -> GridFit:
+def fit_on_grid(
+    log10_t, log10_E, tau, source="master curve", E_eq=None, *, reduced=True
+) -> GridFit:
     """Non-negative E_eq, E_i on the fixed grid ``tau`` minimising the log10 E residuals.
 
     Parameters
@@ -71,6 +74,11 @@ def fit_on_grid(log10_t, log10_E, tau, source="master curve", E_eq=None) -> Grid
         Names the input in error messages.
     E_eq : float, optional
         Equilibrium modulus held fixed (None: fitted, >= 0).
+    reduced : bool
+        Solve each step through the design's QR (:mod:`smpvisco.identification.scaled_nnls`);
+        False: by ``scipy.optimize.nnls`` on the full design, for a fit that
+        :func:`refine_times` starts from (its stopping tolerances turn round-off in the start
+        into differences in the refined card far above round-off).
 
     Returns
     -------
@@ -89,9 +97,10 @@ def fit_on_grid(log10_t, log10_E, tau, source="master curve", E_eq=None) -> Grid
     ln_E = log10_E * LN10
     model = 10.0**log10_E
     best_x, best_rms, iterations = None, math.inf, 0
+    solve = RowScaledNNLS(A).solve if reduced else _full_nnls(A)
     for iterations in range(1, _MAX_GAUSS_NEWTON + 1):  # noqa: B007 (count is reported)
         rhs = 1.0 + ln_E - np.log(model) - fixed / model
-        x, _ = nnls(A / model[:, None], rhs, maxiter=50 * A.shape[1])
+        x = solve(model, rhs)
         candidate = fixed + A @ x
         rms = _rms(candidate, log10_E)
         if not rms < best_rms * (1.0 - 1e-6):
@@ -103,6 +112,13 @@ def fit_on_grid(log10_t, log10_E, tau, source="master curve", E_eq=None) -> Grid
     if E_eq is not None:
         best_x = np.concatenate([[fixed], best_x])
     return GridFit(tau, best_x[1:], float(best_x[0]), best_rms, iterations)
+
+
+def _full_nnls(A):
+    def solve(weights, b):
+        return nnls(A / weights[:, None], b, maxiter=50 * A.shape[1])[0]
+
+    return solve
 
 
 def refine_times(log10_t, log10_E, grid: GridFit, fixed_E_eq: bool = False) -> GridFit:

@@ -143,7 +143,8 @@ def least_squares_prony(
         n, curve = int(n_terms), None
     else:
         raise InputError("prony options", f"n_terms must be >= 2 or 'auto', got {n_terms!r}")
-    fit = fit_on_grid(log10_t, log10_E, prony_grid(log10_t, n, margin_decades), source, E_eq)
+    grid = prony_grid(log10_t, n, margin_decades)
+    fit = fit_on_grid(log10_t, log10_E, grid, source, E_eq, reduced=not refine_tau)
     if refine_tau:
         fit = refine_times(log10_t, log10_E, fit, fixed_E_eq=E_eq is not None)
     if curve is None:

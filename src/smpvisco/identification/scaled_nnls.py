@@ -1,0 +1,79 @@
+"""Non-negative least squares through the QR factors of a tall design.
+
+The Gauss-Newton loops of the Prony fits on a fixed grid
+(:mod:`smpvisco.identification.least_squares_grid`, the joint E'/E'' fit of
+:mod:`smpvisco.identification.frequency_prony`) solve, at every step,
+min || (A / w) x - b ||_2 over x >= 0 with the design A fixed and the row weights w (the
+current model) changing. With m rows and n < m columns, the Householder QR of the
+augmented [A / w | b] = Q R gives an n x n triangle R and c = (Q^T b)[:n] with
+
+    || (A / w) x - b ||^2 = || R x - c ||^2 + r_(n+1)^2
+
+for every x, so both problems have the same minimiser under x >= 0. Householder QR is
+backward stable, so the reduced problem is the original one perturbed by O(eps) relative,
+as the Lawson-Hanson solver (``scipy.optimize.nnls``, itself Householder-based) perturbs it:
+the two solutions agree to round-off times the condition of the passive columns
+(tests/test_scaled_nnls.py). No normal equations are formed (they would square the
+condition of these ill-conditioned designs).
+
+On the reduced problem the unconstrained minimiser R^-1 c is tried first: when all its
+entries are positive it is the constrained minimiser as well (the problem is convex and
+the minimiser is feasible), which is the case at most steps of these fits, where nearly
+every term is active. Otherwise Lawson-Hanson runs on the n x n problem instead of the
+m x n one. A triangle with a vanishing diagonal (a design of, numerically, lower rank) is
+left to Lawson-Hanson on the original problem, as before.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg.lapack import dgeqrf, dtrtrs
+from scipy.optimize import nnls
+
+# |R_jj| below this fraction of the largest, times n: treated as rank-deficient
+_RANK_TOLERANCE = np.finfo(float).eps
+
+
+class RowScaledNNLS:
+    """min || (A / w[:, None]) x - b ||_2, x >= 0, for one design A and many (w, b).
+
+    Parameters
+    ----------
+    A : array_like
+        The (m, n) design.
+    maxiter : int, optional
+        Lawson-Hanson's iteration limit (default 50 n); reaching it raises RuntimeError.
+    """
+
+    def __init__(self, A, maxiter=None):
+        self._A = np.asfortranarray(A, dtype=float)
+        m, n = self._A.shape
+        self.maxiter = 50 * n if maxiter is None else int(maxiter)
+        # one buffer for all steps: the factorisation overwrites it in place
+        self._work = np.empty((m, n + 1), order="F") if m > n else None
+
+    def solve(self, weights, b) -> np.ndarray:
+        """The non-negative solution for row weights ``weights`` (None: all 1) and rhs ``b``."""
+        m, n = self._A.shape
+        b = np.asarray(b, dtype=float)
+        w = np.ones(m) if weights is None else np.asarray(weights, dtype=float)
+        if self._work is None:  # no more rows than columns: nothing to reduce
+            return nnls(self._A / w[:, None], b, maxiter=self.maxiter)[0]
+        work = self._work
+        np.divide(self._A, w[:, None], out=work[:, :n])
+        work[:, n] = b
+        qr, _, _, info = dgeqrf(work, overwrite_a=1)
+        R = np.triu(qr[:n, :n])
+        c = qr[:n, n].copy()
+        diagonal = np.abs(np.diag(R))
+        if info != 0 or not diagonal.min() > n * _RANK_TOLERANCE * diagonal.max():
+            return nnls(self._A / w[:, None], b, maxiter=self.maxiter)[0]
+        z, info = dtrtrs(R, c)
+        if info == 0 and np.all(z > 0.0):
+            return z
+        return nnls(R, c, maxiter=self.maxiter)[0]
+
+
+def nnls_qr(A, b, maxiter=None) -> np.ndarray:
+    """min || A x - b ||_2 over x >= 0 through the QR of A (module docstring)."""
+    return RowScaledNNLS(A, maxiter).solve(None, b)
