@@ -44,6 +44,7 @@ from smpvisco.identification.shift.laws import SELECTIONS, fit_metrics
 from smpvisco.identification.shift.pair_profile import profile_interval, profiled_covariance
 from smpvisco.identification.shift.pairs import chain_sums, fit_sigma, rereference, solve_on_overlap
 from smpvisco.identification.shift.polynomial_eval import PolynomialEvaluator
+from smpvisco.identification.shift.spline_eval import SplineEvaluator
 from smpvisco.identification.shift.sweep_scan import pair_mismatch, scan_shift, shift_range
 from smpvisco.identification.sweep_noise import (
     measured_channels,
@@ -103,8 +104,8 @@ def _sweeps(frame: pd.DataFrame, source) -> list[_Sweep]:
     sig = np.maximum(sig, np.maximum(floor, 1e-12))
     sweeps, offset = [], 0
     for (label, T, x, y), s, fits in zip(raw, sig, smooth, strict=True):
-        splines = tuple(CubicSpline(x, yc) for yc in y)
-        bases = (CubicSpline(x, np.eye(x.size)),) * len(y)
+        splines = tuple(SplineEvaluator(CubicSpline(x, yc)) for yc in y)
+        bases = (SplineEvaluator(CubicSpline(x, np.eye(x.size))),) * len(y)
         slopes = tuple(PolynomialEvaluator(fit.deriv()) for fit in fits)
         sweeps.append(_Sweep(label, T, x, y, s, offset, splines, bases, slopes))
         offset += len(y) * x.size

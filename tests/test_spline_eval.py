@@ -1,0 +1,41 @@
+"""The frequency shift's light spline evaluator against scipy's CubicSpline, bit for bit."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.interpolate import CubicSpline
+
+from smpvisco.identification.shift.spline_eval import SplineEvaluator
+
+
+@pytest.mark.parametrize("seed", range(5))
+@pytest.mark.parametrize("nu", [0, 1])
+def test_values_and_slopes_are_scipys_to_the_last_bit(seed, nu):
+    rng = np.random.default_rng(seed)
+    x = np.sort(rng.uniform(-4.0, 2.0, 12))
+    spline = CubicSpline(x, rng.normal(size=x.size))
+    u = np.concatenate([x, rng.uniform(-6.0, 4.0, 40)])  # on the knots, between, beyond
+    # equal floats, not close ones: a last-bit difference would reach the pair shifts'
+    # Newton iterations and the shift factors
+    np.testing.assert_array_equal(SplineEvaluator(spline)(u, nu), spline(u, nu))
+    grid = u[None, :] - rng.uniform(-1.0, 1.0, 7)[:, None]  # the scans' (shifts, points)
+    np.testing.assert_array_equal(SplineEvaluator(spline)(grid, nu), spline(grid, nu))
+    assert SplineEvaluator(spline)(u[:0], nu).shape == (0,)
+
+
+def test_vector_valued_basis_spline_is_scipys():
+    x = np.linspace(-3.0, 1.0, 9)
+    basis = CubicSpline(x, np.eye(x.size))  # the sweeps' interpolation weights
+    u = np.linspace(-3.5, 1.5, 23)
+    out = SplineEvaluator(basis)(u)
+    assert out.shape == (u.size, x.size)
+    np.testing.assert_array_equal(out, basis(u))
+
+
+def test_periodic_or_other_axis_refused():
+    x = np.linspace(0.0, 1.0, 6)
+    with pytest.raises(ValueError):
+        SplineEvaluator(CubicSpline(x, np.sin(2 * np.pi * x).round(12), bc_type="periodic"))
+    with pytest.raises(ValueError):
+        SplineEvaluator(CubicSpline(x, np.ones((3, x.size)), axis=1))
