@@ -25,10 +25,10 @@ from smpvisco.identification.scaled_nnls import RowScaledNNLS, nnls_qr
 EPS = np.finfo(float).eps
 
 
-def _check_against_scipy(A, weights, b):
+def _check_against_scipy(A, weights, b, solver=None):
     scaled = A / weights[:, None]
     reference, r_ref = nnls(scaled, b, maxiter=50 * A.shape[1])
-    x = RowScaledNNLS(A).solve(weights, b)
+    x = (solver or RowScaledNNLS(A)).solve(weights, b)
     assert np.all(x >= 0.0)
     passive = reference > 0
     np.testing.assert_array_equal(x > 0, passive)
@@ -98,12 +98,16 @@ def test_rank_deficient_and_wide_designs_are_scipy_on_the_full_problem():
 
 
 def test_one_solver_serves_successive_steps():
-    """The work buffer is overwritten at each step: later solves do not see earlier ones."""
+    """The work buffer is overwritten and the last passive set is the next step's guess:
+    each solve of one solver is still scipy's solution of its own problem, whether the
+    guess holds (similar weights) or not (unrelated rhs)."""
     rng = np.random.default_rng(11)
-    A = rng.random((60, 5))
+    tau = 10.0 ** np.linspace(4.0, -4.0, 17)
+    S, L = prony_design(10.0 ** np.linspace(-4.0, 4.0, 81), tau)
+    A = np.vstack([S, L])
     solver = RowScaledNNLS(A)
-    problems = [(np.exp(rng.normal(size=60)), rng.normal(size=60)) for _ in range(4)]
-    first = [solver.solve(w, b) for w, b in problems]
-    again = [RowScaledNNLS(A).solve(w, b) for w, b in problems]
-    for x, y in zip(first, again, strict=True):
-        np.testing.assert_array_equal(x, y)
+    model = A @ np.exp(rng.normal(0.0, 0.3, tau.size + 1))
+    for step in range(6):
+        weights = model * np.exp(rng.normal(0.0, 0.05, A.shape[0]))
+        spread = 1e-3 if step < 3 else 0.05  # later steps: sparser solutions
+        _check_against_scipy(A, weights, rng.normal(1.0, spread, A.shape[0]), solver)

@@ -19,7 +19,10 @@ condition of these ill-conditioned designs).
 On the reduced problem the unconstrained minimiser R^-1 c is tried first: when all its
 entries are positive it is the constrained minimiser as well (the problem is convex and
 the minimiser is feasible), which is the case at most steps of these fits, where nearly
-every term is active. Otherwise Lawson-Hanson runs on the n x n problem instead of the
+every term is active. Otherwise the terms positive at the previous step (or in R^-1 c, at
+the first) are tried: their least-squares solution is the NNLS solution when it is positive
+and no other term's gradient points into the feasible side (the optimality conditions of
+the convex problem). Failing that, Lawson-Hanson runs on the n x n problem instead of the
 m x n one. A triangle with a vanishing diagonal (a design of, numerically, lower rank) is
 left to Lawson-Hanson on the original problem, as before.
 """
@@ -51,6 +54,7 @@ class RowScaledNNLS:
         self.maxiter = 50 * n if maxiter is None else int(maxiter)
         # one buffer for all steps: the factorisation overwrites it in place
         self._work = np.empty((m, n + 1), order="F") if m > n else None
+        self._passive = None  # the last solution's positive terms: the next step's guess
 
     def solve(self, weights, b) -> np.ndarray:
         """The non-negative solution for row weights ``weights`` (None: all 1) and rhs ``b``."""
@@ -65,13 +69,49 @@ class RowScaledNNLS:
         qr, _, _, info = dgeqrf(work, overwrite_a=1)
         R = np.triu(qr[:n, :n])
         c = qr[:n, n].copy()
-        diagonal = np.abs(np.diag(R))
-        if info != 0 or not diagonal.min() > n * _RANK_TOLERANCE * diagonal.max():
+        if info != 0 or not _full_rank(R):
             return nnls(self._A / w[:, None], b, maxiter=self.maxiter)[0]
         z, info = dtrtrs(R, c)
         if info == 0 and np.all(z > 0.0):
+            self._passive = None
             return z
-        return nnls(R, c, maxiter=self.maxiter)[0]
+        guess = (z > 0.0) if self._passive is None else self._passive
+        x = _on_passive_set(R, c, guess)
+        if x is None:
+            x = nnls(R, c, maxiter=self.maxiter)[0]
+        self._passive = x > 0.0
+        return x
+
+
+def _full_rank(R) -> bool:
+    diagonal = np.abs(np.diag(R))
+    return bool(diagonal.min() > diagonal.size * _RANK_TOLERANCE * diagonal.max())
+
+
+def _on_passive_set(R, c, passive):
+    """The least-squares solution on the columns ``passive`` if it is the NNLS solution,
+    else None: it must be positive there, and the gradient R^T (c - R x) must be <= 0 on
+    every other column (no zero term could grow and lower the residual), as computed; a
+    tie at round-off is left to Lawson-Hanson."""
+    columns = np.flatnonzero(passive)
+    k = columns.size
+    if k == 0 or k >= R.shape[0]:
+        return None
+    work = np.empty((R.shape[0], k + 1), order="F")
+    work[:, :k] = R[:, columns]
+    work[:, k] = c
+    qr, _, _, info = dgeqrf(work, overwrite_a=1)
+    T = np.triu(qr[:k, :k])
+    if info != 0 or not _full_rank(T):
+        return None
+    y, info = dtrtrs(T, qr[:k, k].copy())
+    if info != 0 or not np.all(y > 0.0):
+        return None
+    x = np.zeros(R.shape[1])
+    x[columns] = y
+    gradient = R.T @ (c - R @ x)
+    gradient[columns] = 0.0
+    return x if np.all(gradient <= 0.0) else None
 
 
 def nnls_qr(A, b, maxiter=None) -> np.ndarray:
