@@ -67,14 +67,14 @@ class RowScaledNNLS:
         np.divide(self._A, w[:, None], out=work[:, :n])
         work[:, n] = b
         qr, _, _, info = dgeqrf(work, overwrite_a=1)
-        R = np.triu(qr[:n, :n])
         c = qr[:n, n].copy()
-        if info != 0 or not _full_rank(R):
+        if info != 0 or not _full_rank(qr[:n, :n]):
             return nnls(self._A / w[:, None], b, maxiter=self.maxiter)[0]
-        z, info = dtrtrs(R, c)
+        z, info = dtrtrs(qr[:n, :n], c)  # reads the upper triangle only
         if info == 0 and np.all(z > 0.0):
             self._passive = None
             return z
+        R = np.triu(qr[:n, :n])
         guess = (z > 0.0) if self._passive is None else self._passive
         x = _on_passive_set(R, c, guess)
         if x is None:
@@ -101,10 +101,9 @@ def _on_passive_set(R, c, passive):
     work[:, :k] = R[:, columns]
     work[:, k] = c
     qr, _, _, info = dgeqrf(work, overwrite_a=1)
-    T = np.triu(qr[:k, :k])
-    if info != 0 or not _full_rank(T):
+    if info != 0 or not _full_rank(qr[:k, :k]):
         return None
-    y, info = dtrtrs(T, qr[:k, k].copy())
+    y, info = dtrtrs(qr[:k, :k], qr[:k, k].copy())
     if info != 0 or not np.all(y > 0.0):
         return None
     x = np.zeros(R.shape[1])
