@@ -19,3 +19,11 @@ def test_values_are_numpys_to_the_last_bit(seed):
     # difference would reach the Newton iterations of the pair shifts)
     np.testing.assert_array_equal(PolynomialEvaluator(polynomial)(u), polynomial(u))
     assert PolynomialEvaluator(polynomial)(u[:0]).shape == (0,)
+
+
+@pytest.mark.parametrize("degree", range(6))
+def test_every_degree_is_numpys_to_the_last_bit(degree):
+    rng = np.random.default_rng(degree)
+    polynomial = np.polynomial.Polynomial(rng.normal(size=degree + 1), domain=[-4.0, 2.0])
+    u = rng.uniform(-6.0, 4.0, 50)
+    np.testing.assert_array_equal(PolynomialEvaluator(polynomial)(u), polynomial(u))

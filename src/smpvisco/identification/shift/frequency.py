@@ -126,10 +126,10 @@ def _pair(a: _Sweep, b: _Sweep, d, masks, *, with_data=False, channels=None, inf
     na, nb, C = a.x.size, b.x.size, len(a.splines)
     channels = range(C) if channels is None else channels
     r, J, W, rows = [], [], [], []
+    u, v = a.x[ma] - d, b.x[mb] + d
     for c in channels:
         s = math.hypot(a.sigma[c], b.sigma[c])
         s *= 1.0 if inflation is None else math.sqrt(inflation[c])
-        u, v = a.x[ma] - d, b.x[mb] + d
         r += [(a.y[c][ma] - b.splines[c](u)) / s, (b.y[c][mb] - a.splines[c](v)) / s]
         J += [b.splines[c](u, 1) / s, -a.splines[c](v, 1) / s]
         W += [b.slopes[c](u) / s, -a.slopes[c](v) / s]

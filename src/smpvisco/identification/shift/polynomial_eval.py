@@ -23,7 +23,13 @@ class PolynomialEvaluator:
 
     def __call__(self, x):
         z = self.offset + self.scale * np.asarray(x, dtype=float)
-        value = np.full_like(z, self.coef[-1])
-        for c in self.coef[-2::-1]:
-            value = c + value * z
+        coef = self.coef
+        if coef.size == 1:
+            return np.full_like(z, coef[0])
+        # Horner in place: c + v z and (v z) + c are the same rounded numbers
+        value = z * coef[-1]
+        value += coef[-2]
+        for c in coef[-3::-1]:
+            value *= z
+            value += c
         return value
