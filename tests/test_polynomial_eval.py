@@ -27,3 +27,9 @@ def test_every_degree_is_numpys_to_the_last_bit(degree):
     polynomial = np.polynomial.Polynomial(rng.normal(size=degree + 1), domain=[-4.0, 2.0])
     u = rng.uniform(-6.0, 4.0, 50)
     np.testing.assert_array_equal(PolynomialEvaluator(polynomial)(u), polynomial(u))
+    for size in (1, 4, 16, 17):  # Python floats up to 16 points, arrays beyond
+        np.testing.assert_array_equal(
+            PolynomialEvaluator(polynomial)(u[:size]), polynomial(u[:size])
+        )
+    grid = u[:40].reshape(5, 8)
+    np.testing.assert_array_equal(PolynomialEvaluator(polynomial)(grid), polynomial(grid))

@@ -188,7 +188,10 @@ def _within_noise(scan, grid, d_hat: float, noise2: float) -> tuple[float, float
     chi^2 with as many degrees of freedom as residuals (d_hat itself always qualifies).
     ``scan``: the mismatch on the grid (sums, counts, admissible)."""
     ss, n, ok = scan
-    within = ok & (ss / noise2 <= chi2_distribution.ppf(NOISE_LEVEL, np.maximum(n, 1)))
+    # the quantile once per distinct count: the grid's thousands of shifts share a few dozen
+    counts, where = np.unique(np.maximum(n, 1), return_inverse=True)
+    quantile = chi2_distribution.ppf(NOISE_LEVEL, counts)[where]
+    within = ok & (ss / noise2 <= quantile)
     shifts = np.append(grid[within], d_hat)
     return float(shifts.min()), float(shifts.max())
 

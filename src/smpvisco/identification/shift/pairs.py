@@ -82,7 +82,8 @@ def _newton_on_masks(evaluate, masks, d: float, step: float):
         iterates.append((d, g))
         if not slope > 0 or _oscillates(iterates):
             return d, False, iterates
-        delta = float(np.clip(-g / slope, -step, step))
+        delta = -g / slope  # clipped to the step as np.clip would (a NaN stays NaN)
+        delta = step if delta > step else (-step if delta < -step else delta)
         d += delta
         if abs(delta) < _NEWTON_TOL:
             return d, True, iterates

@@ -5,13 +5,18 @@ about two thousand times per identification, on a handful of points each time, a
 ``numpy.polynomial.Polynomial.__call__`` spends most of such a call on argument handling.
 :class:`PolynomialEvaluator` takes the polynomial's window map and coefficients and repeats
 its arithmetic in the same order (z = off + scl x, then Horner from the highest
-coefficient), so its values are the same floating-point numbers
+coefficient), on Python floats for a handful of points and on arrays otherwise (both are
+IEEE double operations), so its values are the same floating-point numbers
 (tests/test_polynomial_eval.py compares them bit for bit).
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+# Up to this many points the polynomial is evaluated on Python floats (the same IEEE
+# operations in the same order, without numpy's per-call cost on a handful of points).
+_SMALL = 16
 
 
 class PolynomialEvaluator:
@@ -20,9 +25,13 @@ class PolynomialEvaluator:
     def __init__(self, polynomial):
         self.offset, self.scale = polynomial.mapparms()
         self.coef = np.asarray(polynomial.coef, dtype=float)
+        self._floats = (float(self.offset), float(self.scale), self.coef[::-1].tolist())
 
     def __call__(self, x):
-        z = self.offset + self.scale * np.asarray(x, dtype=float)
+        x = np.asarray(x, dtype=float)
+        if x.size <= _SMALL:
+            return np.array([self._at(xi) for xi in x.ravel().tolist()]).reshape(x.shape)
+        z = self.offset + self.scale * x
         coef = self.coef
         if coef.size == 1:
             return np.full_like(z, coef[0])
@@ -32,4 +41,12 @@ class PolynomialEvaluator:
         for c in coef[-3::-1]:
             value *= z
             value += c
+        return value
+
+    def _at(self, x: float) -> float:
+        offset, scale, descending = self._floats
+        z = offset + scale * x
+        value = descending[0]
+        for c in descending[1:]:
+            value = c + value * z
         return value
