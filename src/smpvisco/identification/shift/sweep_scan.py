@@ -20,10 +20,14 @@ def _side(x, y, x_other, splines_other, shifts, scale):
     and the number of points inside its range."""
     u = x[None, :] - shifts[:, None]
     inside = (u >= x_other[0]) & (u <= x_other[-1])
-    clipped = np.clip(u, x_other[0], x_other[-1])
+    # the splines only at the points inside (an elementwise evaluation: the same values),
+    # zeros elsewhere, so each shift's row sums the same numbers in the same order
+    points = u[inside]
+    data = np.broadcast_to(y[:, None, :], (len(y), *u.shape))
     total = np.zeros(shifts.size)
     for c, spline in enumerate(splines_other):
-        res = np.where(inside, (y[c][None, :] - spline(clipped)) / scale[c], 0.0)
+        res = np.zeros(u.shape)
+        res[inside] = (data[c][inside] - spline(points)) / scale[c]
         total += np.sum(res * res, axis=1)
     return total, np.count_nonzero(inside, axis=1)
 
