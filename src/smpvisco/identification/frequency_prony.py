@@ -81,11 +81,12 @@ def fit_frequency_prony(log10_omega, log10_storage, log10_loss, tau, E_eq=None) 
     model = 10.0 ** np.concatenate(ys)
     best, best_rms = None, math.inf
     solver = RowScaledNNLS(A)
+    target_log10 = target / LN10
     for _ in range(_MAX_GAUSS_NEWTON):
         rhs = 1.0 + target - np.log(model) - fixed / model
         x = solver.solve(model, rhs)
         candidate = np.maximum(fixed + A @ x, 1e-300)
-        rms = float(np.sqrt(np.mean((np.log10(candidate) - target / LN10) ** 2)))
+        rms = float(np.sqrt(np.mean((np.log10(candidate) - target_log10) ** 2)))
         if not rms < best_rms * (1.0 - 1e-6):
             if rms < best_rms:
                 best, best_rms = x, rms

@@ -76,8 +76,9 @@ class PronySeries:
     def relaxation_modulus(self, t, T=None):
         """E(t) by eq. 3; at temperature T the times are tau_i a(T) (T=None: reference)."""
         t = np.asarray(t, dtype=float)
-        a = np.ones_like(t) if T is None else self.shift.a(T)
-        t, a = np.broadcast_arrays(t, a)
+        if T is None:  # tau_i a with a = 1 is tau_i exactly: no factor to apply
+            return self.E_eq + np.exp(-(t[..., None] / self.tau)) @ self.E
+        t, a = np.broadcast_arrays(t, self.shift.a(T))
         reduced = t[..., None] / (self.tau * a[..., None])
         return self.E_eq + np.exp(-reduced) @ self.E
 

@@ -68,10 +68,10 @@ class RowScaledNNLS:
         work[:, n] = b
         qr, _, _, info = dgeqrf(work, overwrite_a=1)
         c = qr[:n, n].copy()
-        if info != 0 or not _full_rank(qr[:n, :n]):
+        if info != 0 or not _full_rank(qr, n):
             return nnls(self._A / w[:, None], b, maxiter=self.maxiter)[0]
         z, info = dtrtrs(qr[:n, :n], c)  # reads the upper triangle only
-        if info == 0 and np.all(z > 0.0):
+        if info == 0 and z.min() > 0.0:  # NaN fails too
             self._passive = None
             return z
         R = np.triu(qr[:n, :n])
@@ -83,9 +83,10 @@ class RowScaledNNLS:
         return x
 
 
-def _full_rank(R) -> bool:
-    diagonal = np.abs(np.diag(R))
-    return bool(diagonal.min() > diagonal.size * _RANK_TOLERANCE * diagonal.max())
+def _full_rank(qr, n) -> bool:
+    """Whether the leading n x n triangle of the factorisation ``qr`` has no vanishing pivot."""
+    diagonal = np.abs(qr.diagonal()[:n])
+    return bool(diagonal.min() > n * _RANK_TOLERANCE * diagonal.max())
 
 
 def _on_passive_set(R, c, passive):
@@ -101,10 +102,10 @@ def _on_passive_set(R, c, passive):
     work[:, :k] = R[:, columns]
     work[:, k] = c
     qr, _, _, info = dgeqrf(work, overwrite_a=1)
-    if info != 0 or not _full_rank(qr[:k, :k]):
+    if info != 0 or not _full_rank(qr, k):
         return None
     y, info = dtrtrs(qr[:k, :k], qr[:k, k].copy())
-    if info != 0 or not np.all(y > 0.0):
+    if info != 0 or not y.min() > 0.0:
         return None
     x = np.zeros(R.shape[1])
     x[columns] = y
