@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import nnls
 
+from smpvisco.identification.decay import decay
 from smpvisco.identification.kramers_kronig import log_nnls, prony_design
 from smpvisco.identification.scaled_nnls import RowScaledNNLS
 
@@ -40,7 +41,7 @@ class FrequencyFit:
 
     def relaxation_modulus(self, t):
         t = np.asarray(t, dtype=float)
-        return self.E_eq + np.exp(-t[:, None] / self.tau[None, :]) @ self.E
+        return self.E_eq + decay(t[:, None] / self.tau[None, :]) @ self.E
 
 
 def _design(omega, tau):

@@ -26,6 +26,7 @@ import numpy as np
 from scipy.optimize import least_squares, nnls
 
 from smpvisco.core.errors import InputError
+from smpvisco.identification.decay import decay
 from smpvisco.identification.scaled_nnls import RowScaledNNLS
 from smpvisco.identification.staircase import relaxation_times, tau_bounds
 
@@ -90,7 +91,7 @@ def fit_on_grid(
     if tau.ndim != 1 or tau.size < 1 or np.any(np.diff(tau) >= 0) or np.any(tau <= 0):
         raise ValueError("tau must be positive and strictly descending")
     t = 10.0**log10_t
-    A = np.exp(-t[:, None] / tau[None, :])
+    A = decay(t[:, None] / tau[None, :])
     if E_eq is None:
         A = np.column_stack([np.ones_like(t), A])
     fixed = 0.0 if E_eq is None else float(E_eq)
@@ -151,18 +152,18 @@ def refine_times(log10_t, log10_E, grid: GridFit, fixed_E_eq: bool = False) -> G
 
     def model(p):
         tau, s = unpack(p)
-        return np.exp(-t[:, None] / tau[None, :]) @ s[1:] ** 2 + s[0] ** 2
+        return decay(t[:, None] / tau[None, :]) @ s[1:] ** 2 + s[0] ** 2
 
     def residual(p):
         return np.log10(np.maximum(model(p), 1e-300)) - log10_E
 
     def jacobian(p):
         tau, s = unpack(p)
-        decay = np.exp(-t[:, None] / tau[None, :])
+        decays = decay(t[:, None] / tau[None, :])
         J = np.empty((t.size, 2 * n + 1))
-        J[:, :n] = decay * (t[:, None] / tau[None, :]) * s[1:] ** 2 * LN10
+        J[:, :n] = decays * (t[:, None] / tau[None, :]) * s[1:] ** 2 * LN10
         J[:, n] = 2.0 * s[0]
-        J[:, n + 1 :] = decay * 2.0 * s[1:]
+        J[:, n + 1 :] = decays * 2.0 * s[1:]
         if fixed_E_eq:
             J = np.delete(J, n, axis=1)
         return J / (np.maximum(model(p), 1e-300) * LN10)[:, None]

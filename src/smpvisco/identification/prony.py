@@ -21,6 +21,7 @@ import pandas as pd
 
 from smpvisco.core.errors import InputError
 from smpvisco.core.io import atomic_write_csv, atomic_write_json
+from smpvisco.identification.decay import decay
 from smpvisco.identification.shift.function import ShiftFunction
 
 PRONY_KEYS = (
@@ -77,10 +78,10 @@ class PronySeries:
         """E(t) by eq. 3; at temperature T the times are tau_i a(T) (T=None: reference)."""
         t = np.asarray(t, dtype=float)
         if T is None:  # tau_i a with a = 1 is tau_i exactly: no factor to apply
-            return self.E_eq + np.exp(-(t[..., None] / self.tau)) @ self.E
+            return self.E_eq + decay(t[..., None] / self.tau) @ self.E
         t, a = np.broadcast_arrays(t, self.shift.a(T))
         reduced = t[..., None] / (self.tau * a[..., None])
-        return self.E_eq + np.exp(-reduced) @ self.E
+        return self.E_eq + decay(reduced) @ self.E
 
     def to_dict(self) -> dict:
         return {

@@ -75,6 +75,7 @@ from numpy.polynomial import Polynomial
 from scipy.optimize import nnls
 
 from smpvisco.core.errors import InputError
+from smpvisco.identification.decay import decay
 
 LN10 = np.log(10.0)
 EULER_GAMMA = 0.5772156649015329
@@ -258,7 +259,7 @@ class Spectrum:
         """E(t) = E_eq + integral h exp(-t/tau) d ln tau over the grid (trapezoid, eq. 4)."""
         t = np.asarray(t, dtype=float)
         w = _trapezoid_weights(np.log(self.tau)) * self.h
-        return self.E_eq + np.exp(-t[..., None] / self.tau) @ w
+        return self.E_eq + decay(t[..., None] / self.tau) @ w
 
     def to_frame(self):
         import pandas as pd
@@ -404,7 +405,7 @@ def nnls_spectrum(
     E = 10.0**lE
     t = 10.0**lt
     w = _trapezoid_weights(np.log(tau))
-    A = np.exp(-t[:, None] / tau[None, :]) * w[None, :] / E[:, None]
+    A = decay(t[:, None] / tau[None, :]) * w[None, :] / E[:, None]
     b = (E - E_eq) / E
     E_ref = 10.0 ** np.interp(np.log10(2.0 * tau), lt[np.argsort(lt)], lE[np.argsort(lt)])
     n = tau.size

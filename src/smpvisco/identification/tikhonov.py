@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import nnls
 
+from smpvisco.identification.decay import decay
 from smpvisco.identification.kramers_kronig import best_E_eq, log_nnls, prony_design, tau_grid
 from smpvisco.identification.least_squares_grid import checked_master_curve, prony_grid
 from smpvisco.identification.n_choice import roughness, stacked_design, stacked_targets
@@ -210,16 +211,16 @@ def tikhonov_relaxation(
     log10_t, log10_E = checked_master_curve(log10_t, log10_E, source)
     span = float(np.ptp(log10_t)) + 2.0 * margin_decades
     tau = prony_grid(log10_t, max(3, math.ceil(per_decade * span) + 1), margin_decades)
-    decay = np.exp(-(10.0**log10_t)[:, None] / tau[None, :])
+    decays = decay((10.0**log10_t)[:, None] / tau[None, :])
     if E_eq is None:
-        A = np.column_stack([np.ones(log10_t.size), decay])
+        A = np.column_stack([np.ones(log10_t.size), decays])
         x, lam, scan, rms = regularised_log_fit(
             A, log10_E, smooth_from=1, rule=rule, lambdas=lambdas, outer_steps=outer_steps
         )
         fitted_eq, E = float(x[0]), x[1:]
     else:
         E, lam, scan, rms = regularised_log_fit(
-            decay, log10_E, fixed=float(E_eq), rule=rule, lambdas=lambdas, outer_steps=outer_steps
+            decays, log10_E, fixed=float(E_eq), rule=rule, lambdas=lambdas, outer_steps=outer_steps
         )
         fitted_eq = float(E_eq)
     return SmoothSpectrum(tau, E, fitted_eq, lam, rule, rms, roughness(E), scan)
