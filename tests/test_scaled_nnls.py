@@ -20,7 +20,7 @@ import pytest
 from scipy.optimize import nnls
 
 from smpvisco.identification.kramers_kronig import prony_design
-from smpvisco.identification.scaled_nnls import RowScaledNNLS, nnls_qr
+from smpvisco.identification.scaled_nnls import RowScaledNNLS, _passive_set_search, nnls_qr
 
 EPS = np.finfo(float).eps
 
@@ -111,3 +111,25 @@ def test_one_solver_serves_successive_steps():
         weights = model * np.exp(rng.normal(0.0, 0.05, A.shape[0]))
         spread = 1e-3 if step < 3 else 0.05  # later steps: sparser solutions
         _check_against_scipy(A, weights, rng.normal(1.0, spread, A.shape[0]), solver)
+
+
+@pytest.mark.parametrize("start", ["empty", "full", "wrong"])
+def test_passive_set_search_returns_the_solution_or_nothing(start):
+    """From a poor guess the search either meets the optimality conditions (then it is
+    scipy's solution) or gives up (None): it never returns a non-optimal point."""
+    rng = np.random.default_rng(5)
+    tau = 10.0 ** np.linspace(4.0, -4.0, 25)
+    S, _ = prony_design(10.0 ** np.linspace(-4.0, 4.0, 161), tau)
+    b = rng.normal(1.0, 0.05, 161)
+    reference, _ = nnls(S, b, maxiter=50 * S.shape[1])
+    R = np.linalg.qr(np.column_stack([S, b]), mode="r")
+    guess = {
+        "empty": np.zeros(S.shape[1], bool),
+        "full": np.ones(S.shape[1], bool),
+        "wrong": ~(reference > 0),
+    }[start]
+    found = _passive_set_search(R[:-1, :-1], R[:-1, -1], guess, tries=40)
+    if found is not None:
+        np.testing.assert_array_equal(found > 0, reference > 0)
+        # a handful of active terms, their columns far from singular: round-off is below 1e-13
+        np.testing.assert_allclose(found, reference, rtol=0, atol=1e-12 * reference.max())

@@ -19,12 +19,13 @@ condition of these ill-conditioned designs).
 On the reduced problem the unconstrained minimiser R^-1 c is tried first: when all its
 entries are positive it is the constrained minimiser as well (the problem is convex and
 the minimiser is feasible), which is the case at most steps of these fits, where nearly
-every term is active. Otherwise the terms positive at the previous step (or in R^-1 c, at
-the first) are tried: their least-squares solution is the NNLS solution when it is positive
-and no other term's gradient points into the feasible side (the optimality conditions of
-the convex problem). Failing that, Lawson-Hanson runs on the n x n problem instead of the
-m x n one. A triangle with a vanishing diagonal (a design of, numerically, lower rank) is
-left to Lawson-Hanson on the original problem, as before.
+every term is active. Otherwise the search starts from the terms positive at the previous
+step (or in R^-1 c, at the first): a set's least-squares solution is the NNLS solution when
+it is positive and no other term's gradient points into the feasible side (the optimality
+conditions of the convex problem, checked as computed); else terms that went <= 0 leave
+the set or the one of largest gradient joins, a few times. Failing that, Lawson-Hanson
+runs on the n x n problem instead of the m x n one. A triangle with a vanishing diagonal
+(a design of, numerically, lower rank) is left to Lawson-Hanson on the original problem.
 """
 
 from __future__ import annotations
@@ -35,6 +36,8 @@ from scipy.optimize import nnls
 
 # |R_jj| below this fraction of the largest, times n: treated as rank-deficient
 _RANK_TOLERANCE = np.finfo(float).eps
+# passive sets tried from the guess before Lawson-Hanson takes over
+_GUESSES = 6
 
 
 class RowScaledNNLS:
@@ -76,7 +79,7 @@ class RowScaledNNLS:
             return z
         R = np.triu(qr[:n, :n])
         guess = (z > 0.0) if self._passive is None else self._passive
-        x = _on_passive_set(R, c, guess)
+        x = _passive_set_search(R, c, guess)
         if x is None:
             x = nnls(R, c, maxiter=self.maxiter)[0]
         self._passive = x > 0.0
@@ -89,15 +92,38 @@ def _full_rank(qr, n) -> bool:
     return bool(diagonal.min() > n * _RANK_TOLERANCE * diagonal.max())
 
 
-def _on_passive_set(R, c, passive):
-    """The least-squares solution on the columns ``passive`` if it is the NNLS solution,
-    else None: it must be positive there, and the gradient R^T (c - R x) must be <= 0 on
-    every other column (no zero term could grow and lower the residual), as computed; a
-    tie at round-off is left to Lawson-Hanson."""
-    columns = np.flatnonzero(passive)
+def _passive_set_search(R, c, passive, tries=_GUESSES):
+    """The NNLS solution of (R, c) found from the columns ``passive``, or None.
+
+    Each set's least-squares solution is tried: terms it makes <= 0 leave the set; if all
+    are positive and the gradient R^T (c - R x) is <= 0 on every other column (no zero
+    term could grow and lower the residual), as computed, x meets the optimality
+    conditions and is returned; otherwise the column of largest gradient joins. None after
+    ``tries`` sets (or a singular one): Lawson-Hanson decides (a tie at round-off too)."""
+    passive = np.array(passive, dtype=bool)
+    for _ in range(tries):
+        columns = np.flatnonzero(passive)
+        y = _least_squares_on(R, c, columns)
+        if y is None:
+            return None
+        if y.size and not y.min() > 0.0:
+            passive[columns[~(y > 0.0)]] = False  # NaN leaves too
+            continue
+        x = np.zeros(R.shape[1])
+        x[columns] = y
+        gradient = R.T @ (c - R @ x)
+        gradient[columns] = 0.0
+        if np.all(gradient <= 0.0):
+            return x
+        passive[int(np.argmax(gradient))] = True
+    return None
+
+
+def _least_squares_on(R, c, columns):
+    """min || R[:, columns] y - c || by Householder QR, None if that block is singular."""
     k = columns.size
-    if k == 0 or k >= R.shape[0]:
-        return None
+    if k == 0:
+        return np.zeros(0)
     work = np.empty((R.shape[0], k + 1), order="F")
     work[:, :k] = R[:, columns]
     work[:, k] = c
@@ -105,13 +131,7 @@ def _on_passive_set(R, c, passive):
     if info != 0 or not _full_rank(qr, k):
         return None
     y, info = dtrtrs(qr[:k, :k], qr[:k, k].copy())
-    if info != 0 or not y.min() > 0.0:
-        return None
-    x = np.zeros(R.shape[1])
-    x[columns] = y
-    gradient = R.T @ (c - R @ x)
-    gradient[columns] = 0.0
-    return x if np.all(gradient <= 0.0) else None
+    return y if info == 0 else None
 
 
 def nnls_qr(A, b, maxiter=None) -> np.ndarray:
