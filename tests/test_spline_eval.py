@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from scipy.interpolate import CubicSpline
 
+from smpvisco.identification.shift import spline_eval
 from smpvisco.identification.shift.spline_eval import SplineEvaluator
 
 
@@ -39,3 +40,11 @@ def test_periodic_or_other_axis_refused():
         SplineEvaluator(CubicSpline(x, np.sin(2 * np.pi * x).round(12), bc_type="periodic"))
     with pytest.raises(ValueError):
         SplineEvaluator(CubicSpline(x, np.ones((3, x.size)), axis=1))
+
+
+def test_without_the_private_kernel_the_spline_is_called(monkeypatch):
+    monkeypatch.setattr(spline_eval, "_ppoly", None)
+    x = np.linspace(0.0, 2.0, 7)
+    spline = CubicSpline(x, np.cos(x))
+    u = np.linspace(-0.5, 2.5, 11)
+    np.testing.assert_array_equal(SplineEvaluator(spline)(u, 1), spline(u, 1))

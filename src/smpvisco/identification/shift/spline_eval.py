@@ -11,7 +11,11 @@ coefficients, breakpoints and points to the compiled kernel that ``__call__`` en
 from __future__ import annotations
 
 import numpy as np
-from scipy.interpolate import _ppoly
+
+try:
+    from scipy.interpolate import _ppoly
+except ImportError:  # a scipy without the private kernel: the spline's own call
+    _ppoly = None
 
 
 class SplineEvaluator:
@@ -21,6 +25,7 @@ class SplineEvaluator:
     def __init__(self, spline):
         if spline.axis != 0 or spline.extrapolate == "periodic":
             raise ValueError("only splines along axis 0 without periodic extrapolation")
+        self._spline = spline
         c = np.ascontiguousarray(spline.c)
         self._trailing = c.shape[2:]
         self._c = c.reshape(c.shape[0], c.shape[1], -1)
@@ -28,6 +33,8 @@ class SplineEvaluator:
         self._extrapolate = bool(spline.extrapolate)
 
     def __call__(self, x, nu=0):
+        if _ppoly is None:
+            return self._spline(x, nu)
         x = np.asarray(x, dtype=float)
         flat = np.ascontiguousarray(x.ravel())
         out = np.empty((flat.size, self._c.shape[2]), dtype=self._c.dtype)
