@@ -18,7 +18,9 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import nnls
 
+from smpvisco.identification.decay import decay
 from smpvisco.identification.kramers_kronig import log_nnls, prony_design
+from smpvisco.identification.scaled_nnls import RowScaledNNLS
 
 LN10 = math.log(10.0)
 
@@ -39,7 +41,7 @@ class FrequencyFit:
 
     def relaxation_modulus(self, t):
         t = np.asarray(t, dtype=float)
-        return self.E_eq + np.exp(-t[:, None] / self.tau[None, :]) @ self.E
+        return self.E_eq + decay(t[:, None] / self.tau[None, :]) @ self.E
 
 
 def _design(omega, tau):
@@ -79,11 +81,13 @@ def fit_frequency_prony(log10_omega, log10_storage, log10_loss, tau, E_eq=None) 
     target = np.concatenate(ys) * LN10
     model = 10.0 ** np.concatenate(ys)
     best, best_rms = None, math.inf
+    solver = RowScaledNNLS(A)
+    target_log10 = target / LN10
     for _ in range(_MAX_GAUSS_NEWTON):
         rhs = 1.0 + target - np.log(model) - fixed / model
-        x, _ = nnls(A / model[:, None], rhs, maxiter=50 * A.shape[1])
+        x = solver.solve(model, rhs)
         candidate = np.maximum(fixed + A @ x, 1e-300)
-        rms = float(np.sqrt(np.mean((np.log10(candidate) - target / LN10) ** 2)))
+        rms = float(np.sqrt(np.mean((np.log10(candidate) - target_log10) ** 2)))
         if not rms < best_rms * (1.0 - 1e-6):
             if rms < best_rms:
                 best, best_rms = x, rms

@@ -10,11 +10,11 @@ t/2 at each end of the master curve, widened by ``margin_decades``). The moduli 
 linearly but the residual is in log space, so the problem is solved by Gauss-Newton with a
 non-negativity constraint: at iterate M_k (the current model, M_0 = the data)
 log10 E(t) ~ log10 M_k + (E(t) - M_k) / (M_k ln 10), which makes each step one NNLS problem
-(``scipy.optimize.nnls``) in the relative residual ``(A x - M_k) / M_k - ln(E_j / M_k)``. It
-is iterated until the log-space objective stops falling (usually 3-6 steps). Optionally
-(:func:`refine_times`) the relaxation times are then freed too: bounded least squares
-(``scipy.optimize.least_squares``) in (log10 tau_i, sqrt E_i), started from the grid
-solution, keeping the grid span as bounds.
+(:mod:`smpvisco.identification.scaled_nnls`) in the relative residual
+``(A x - M_k) / M_k - ln(E_j / M_k)``. It is iterated until the log-space objective stops
+falling (usually 3-6 steps). Optionally (:func:`refine_times`) the relaxation times are then
+freed too: bounded least squares (``scipy.optimize.least_squares``) in (log10 tau_i,
+sqrt E_i), started from the grid solution, keeping the grid span as bounds.
 """
 
 from __future__ import annotations
@@ -26,6 +26,8 @@ import numpy as np
 from scipy.optimize import least_squares, nnls
 
 from smpvisco.core.errors import InputError
+from smpvisco.identification.decay import decay
+from smpvisco.identification.scaled_nnls import RowScaledNNLS
 from smpvisco.identification.staircase import relaxation_times, tau_bounds
 
 LN10 = math.log(10.0)
@@ -58,7 +60,9 @@ def _rms(model, log10_E) -> float:
     return float(np.sqrt(np.mean(d**2)))
 
 
-def fit_on_grid(log10_t, log10_E, tau, source="master curve", E_eq=None) -> GridFit:
+def fit_on_grid(
+    log10_t, log10_E, tau, source="master curve", E_eq=None, *, reduced=True
+) -> GridFit:
     """Non-negative E_eq, E_i on the fixed grid ``tau`` minimising the log10 E residuals.
 
     Parameters
@@ -71,6 +75,11 @@ def fit_on_grid(log10_t, log10_E, tau, source="master curve", E_eq=None) -> Grid
         Names the input in error messages.
     E_eq : float, optional
         Equilibrium modulus held fixed (None: fitted, >= 0).
+    reduced : bool
+        Solve each step through the design's QR (:mod:`smpvisco.identification.scaled_nnls`);
+        False: by ``scipy.optimize.nnls`` on the full design, for a fit that
+        :func:`refine_times` starts from (its stopping tolerances turn round-off in the start
+        into differences in the refined card far above round-off).
 
     Returns
     -------
@@ -82,16 +91,17 @@ def fit_on_grid(log10_t, log10_E, tau, source="master curve", E_eq=None) -> Grid
     if tau.ndim != 1 or tau.size < 1 or np.any(np.diff(tau) >= 0) or np.any(tau <= 0):
         raise ValueError("tau must be positive and strictly descending")
     t = 10.0**log10_t
-    A = np.exp(-t[:, None] / tau[None, :])
+    A = decay(t[:, None] / tau[None, :])
     if E_eq is None:
         A = np.column_stack([np.ones_like(t), A])
     fixed = 0.0 if E_eq is None else float(E_eq)
     ln_E = log10_E * LN10
     model = 10.0**log10_E
     best_x, best_rms, iterations = None, math.inf, 0
+    solve = RowScaledNNLS(A).solve if reduced else _full_nnls(A)
     for iterations in range(1, _MAX_GAUSS_NEWTON + 1):  # noqa: B007 (count is reported)
         rhs = 1.0 + ln_E - np.log(model) - fixed / model
-        x, _ = nnls(A / model[:, None], rhs, maxiter=50 * A.shape[1])
+        x = solve(model, rhs)
         candidate = fixed + A @ x
         rms = _rms(candidate, log10_E)
         if not rms < best_rms * (1.0 - 1e-6):
@@ -103,6 +113,13 @@ def fit_on_grid(log10_t, log10_E, tau, source="master curve", E_eq=None) -> Grid
     if E_eq is not None:
         best_x = np.concatenate([[fixed], best_x])
     return GridFit(tau, best_x[1:], float(best_x[0]), best_rms, iterations)
+
+
+def _full_nnls(A):
+    def solve(weights, b):
+        return nnls(A / weights[:, None], b, maxiter=50 * A.shape[1])[0]
+
+    return solve
 
 
 def refine_times(log10_t, log10_E, grid: GridFit, fixed_E_eq: bool = False) -> GridFit:
@@ -135,18 +152,18 @@ def refine_times(log10_t, log10_E, grid: GridFit, fixed_E_eq: bool = False) -> G
 
     def model(p):
         tau, s = unpack(p)
-        return np.exp(-t[:, None] / tau[None, :]) @ s[1:] ** 2 + s[0] ** 2
+        return decay(t[:, None] / tau[None, :]) @ s[1:] ** 2 + s[0] ** 2
 
     def residual(p):
         return np.log10(np.maximum(model(p), 1e-300)) - log10_E
 
     def jacobian(p):
         tau, s = unpack(p)
-        decay = np.exp(-t[:, None] / tau[None, :])
+        decays = decay(t[:, None] / tau[None, :])
         J = np.empty((t.size, 2 * n + 1))
-        J[:, :n] = decay * (t[:, None] / tau[None, :]) * s[1:] ** 2 * LN10
+        J[:, :n] = decays * (t[:, None] / tau[None, :]) * s[1:] ** 2 * LN10
         J[:, n] = 2.0 * s[0]
-        J[:, n + 1 :] = decay * 2.0 * s[1:]
+        J[:, n + 1 :] = decays * 2.0 * s[1:]
         if fixed_E_eq:
             J = np.delete(J, n, axis=1)
         return J / (np.maximum(model(p), 1e-300) * LN10)[:, None]

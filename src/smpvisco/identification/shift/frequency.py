@@ -44,6 +44,7 @@ from smpvisco.identification.shift.laws import SELECTIONS, fit_metrics
 from smpvisco.identification.shift.pair_profile import profile_interval, profiled_covariance
 from smpvisco.identification.shift.pairs import chain_sums, fit_sigma, rereference, solve_on_overlap
 from smpvisco.identification.shift.polynomial_eval import PolynomialEvaluator
+from smpvisco.identification.shift.spline_eval import SplineEvaluator
 from smpvisco.identification.shift.sweep_scan import pair_mismatch, scan_shift, shift_range
 from smpvisco.identification.sweep_noise import (
     measured_channels,
@@ -103,8 +104,8 @@ def _sweeps(frame: pd.DataFrame, source) -> list[_Sweep]:
     sig = np.maximum(sig, np.maximum(floor, 1e-12))
     sweeps, offset = [], 0
     for (label, T, x, y), s, fits in zip(raw, sig, smooth, strict=True):
-        splines = tuple(CubicSpline(x, yc) for yc in y)
-        bases = (CubicSpline(x, np.eye(x.size)),) * len(y)
+        splines = tuple(SplineEvaluator(CubicSpline(x, yc)) for yc in y)
+        bases = (SplineEvaluator(CubicSpline(x, np.eye(x.size))),) * len(y)
         slopes = tuple(PolynomialEvaluator(fit.deriv()) for fit in fits)
         sweeps.append(_Sweep(label, T, x, y, s, offset, splines, bases, slopes))
         offset += len(y) * x.size
@@ -125,10 +126,10 @@ def _pair(a: _Sweep, b: _Sweep, d, masks, *, with_data=False, channels=None, inf
     na, nb, C = a.x.size, b.x.size, len(a.splines)
     channels = range(C) if channels is None else channels
     r, J, W, rows = [], [], [], []
+    u, v = a.x[ma] - d, b.x[mb] + d
     for c in channels:
         s = math.hypot(a.sigma[c], b.sigma[c])
         s *= 1.0 if inflation is None else math.sqrt(inflation[c])
-        u, v = a.x[ma] - d, b.x[mb] + d
         r += [(a.y[c][ma] - b.splines[c](u)) / s, (b.y[c][mb] - a.splines[c](v)) / s]
         J += [b.splines[c](u, 1) / s, -a.splines[c](v, 1) / s]
         W += [b.slopes[c](u) / s, -a.slopes[c](v) / s]
