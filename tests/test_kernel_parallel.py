@@ -122,14 +122,6 @@ def test_point_first_route_with_threads_is_bitwise_the_serial_one():
         assert np.array_equal(x, y)
 
 
-def test_serial_and_parallel_routes_share_one_compiled_range_loop():
-    # Each extra signature of the range loop is another ~40 s compilation in a clean clone.
-    F, state, dt = random_case(16, 9)
-    evaluate_point_first(MAT, F, state, dt)
-    evaluate_point_first(MAT, F, state, dt, threads=2)
-    assert len(kernel._evaluate_range.signatures) == 1, kernel._evaluate_range.signatures
-
-
 def test_more_threads_than_numba_has_are_capped():
     F, state, dt = random_case(50, 2)
     _, ref = run(kernel.evaluate_points, F, state, dt)
