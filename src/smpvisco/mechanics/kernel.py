@@ -25,7 +25,7 @@ an array's reference count atomically each time it is bound or passed; on the
 512-hexahedra membrane (4,096 points, 27 branches of which 13 active and 14 relaxed) the
 update with the tangent went from 64.5 to 24.3 ms (one thread, CPU), the results bitwise
 unchanged. The active branches of a point go through each stage together (eigen-solver,
-trial strains, local Newton: ``_evaluate_point``), so that the dependent chains of different
+trial strains, local Newton: ``_evaluate_range``), so that the dependent chains of different
 branches overlap; each branch does the operations it did alone, the results bitwise the same.
 """
 
@@ -237,77 +237,71 @@ def _sort_branches(at, inputs, params, flags, outputs, buffers):
     return active
 
 
-@inline_jit
-def _evaluate_point(p, inputs, params, flags, outputs, buffers):
-    """One point of :func:`evaluate_points` (arguments as there; buffers from _buffers and
-    _lane_buffers).
+@loop_jit
+def _evaluate_range(points, inputs, params, flags, outputs, store):
+    """The points points[0] <= p < points[1] of :func:`evaluate_points`, in order, with the
+    work buffers in ``store`` (:func:`store_size` doubles); returns as there.
 
-    Writes only row p of the outputs, so points are independent: the serial and the
-    parallel loop give bitwise the same results. Returns (status, value) as there.
-
-    Two passes over the branches: the first sorts them (:func:`_sort_branches`); the
-    active ones are then taken together, stage by stage: their trial tensors diagonalised
+    Each point writes only its own rows of the outputs, so points are independent: the
+    serial and the parallel loop give bitwise the same results. Two passes over the
+    branches of a point: the first sorts them (:func:`_sort_branches`); the active ones
+    are then taken together, stage by stage: their trial tensors diagonalised
     (``tensor3.jacobi_lanes``), their trial strains, their return maps
     (``branch_update.return_map_lanes``), each stage in lockstep so that the dependent
     chains of different branches overlap. The second pass adds each active branch's
     stress and tangent in branch order, so every sum is taken in the order of a loop
     that updates one branch after the other.
+
+    The point's body is written out here rather than in an inlined helper: numba copies
+    an inlined function's IR block by block, a cost that grows with the square of its
+    size, and for the whole point that copy dominated the compilation.
     """
     F = inputs[0]
     G_all, tau_r, kappa, tol, limits = params
     volumetric, tangent, branch_stress = flags
     P, A, tau_tot, Cv_new, tau_br, J = outputs
-    point, work, pull, lanes = buffers
+    point, work, pull = _buffers(store)
+    lanes = _lane_buffers(store, tau_r.shape[0])
+    buffers = (point, work, pull, lanes)
     Finv, a6 = point[0], point[3]
     scratch = work[2]
     f, tau_p = work[0][3], work[1][3]
     (trial, x, n, lane_flags), (lane_k, lane_branch), (e_tr, mean, newton) = lanes
     em, inv, wk, last, status = newton[1], newton[3], newton[6], newton[7], newton[8]
-    # The rows of point p are bound once per point, not per branch: each view of an
-    # argument array increfs and decrefs its owner, an atomic operation each. The branch
-    # rows are read and written entry by entry for the same reason.
-    Fp = F[p]
-    tau_p_tot = tau_tot[p]
-    Jp = inverse_and_det(Fp, Finv)
-    J[p] = Jp
-    if not (Jp > 0.0):
-        return NON_POSITIVE_J, Jp
-    tau_p_tot[:, :] = 0.0
-    a6[:, :] = 0.0
-    active = _sort_branches((p, 1.0 / np.cbrt(Jp * Jp)), inputs, params, flags, outputs, buffers)
-    jacobi_lanes(trial, x, n, active, lane_flags)
-    for j in range(active):
-        status[j], mean[j] = trial_strains(x[j], e_tr[j])
-    return_map_lanes(e_tr, lane_k, tol, newton, active)
-    for j in range(active):
-        if status[j] != OK:
-            return int(status[j]), last[j] if status[j] == NOT_CONVERGED else 0.0
-        i = int(lane_branch[j])
-        G = G_all[i + 1]
-        branch_result((x[j], n[j], mean[j]), em[j], G, Finv, (tau_p, f), scratch[5])
-        for r in range(3):
-            for s in range(3):
-                Cv_new[p, i, r, s] = f[r, s]
-        add_principal(n[j], tau_p, tau_p_tot, (tau_br, p, i), branch_stress)
-        if tangent:
-            spec = (em[j], tau_p, inv[j])
-            spectral_tangent(x[j], n[j], spec, (G, wk[j, 0], limits[0]), a6, scratch)
-    coef = (Jp, kappa, volumetric, tangent)
-    if not _close_point(Fp, tau_p_tot, coef, point, (P[p], A[p], pull), scratch[4]):
-        return NOT_POSITIVE_DEFINITE, 0.0
-    return OK, 0.0
-
-
-@loop_jit
-def _evaluate_range(points, inputs, params, flags, outputs, store):
-    """:func:`_evaluate_point` for points points[0] <= p < points[1], in order, with the
-    work buffers in ``store`` (:func:`store_size` doubles); returns as :func:`evaluate_points`."""
-    point, work, pull = _buffers(store)
-    buffers = (point, work, pull, _lane_buffers(store, params[1].shape[0]))
     for p in range(points[0], points[1]):
-        status, value = _evaluate_point(p, inputs, params, flags, outputs, buffers)
-        if status != OK:
-            return status, p, value
+        # The rows of point p are bound once per point, not per branch: each view of an
+        # argument array increfs and decrefs its owner, an atomic operation each. The
+        # branch rows are read and written entry by entry for the same reason.
+        Fp = F[p]
+        tau_p_tot = tau_tot[p]
+        Jp = inverse_and_det(Fp, Finv)
+        J[p] = Jp
+        if not (Jp > 0.0):
+            return NON_POSITIVE_J, p, Jp
+        tau_p_tot[:, :] = 0.0
+        a6[:, :] = 0.0
+        iso = 1.0 / np.cbrt(Jp * Jp)
+        active = _sort_branches((p, iso), inputs, params, flags, outputs, buffers)
+        jacobi_lanes(trial, x, n, active, lane_flags)
+        for j in range(active):
+            status[j], mean[j] = trial_strains(x[j], e_tr[j])
+        return_map_lanes(e_tr, lane_k, tol, newton, active)
+        for j in range(active):
+            if status[j] != OK:
+                return int(status[j]), p, last[j] if status[j] == NOT_CONVERGED else 0.0
+            i = int(lane_branch[j])
+            G = G_all[i + 1]
+            branch_result((x[j], n[j], mean[j]), em[j], G, Finv, (tau_p, f), scratch[5])
+            for r in range(3):
+                for s in range(3):
+                    Cv_new[p, i, r, s] = f[r, s]
+            add_principal(n[j], tau_p, tau_p_tot, (tau_br, p, i), branch_stress)
+            if tangent:
+                spec = (em[j], tau_p, inv[j])
+                spectral_tangent(x[j], n[j], spec, (G, wk[j, 0], limits[0]), a6, scratch)
+        coef = (Jp, kappa, volumetric, tangent)
+        if not _close_point(Fp, tau_p_tot, coef, point, (P[p], A[p], pull), scratch[4]):
+            return NOT_POSITIVE_DEFINITE, p, 0.0
     return OK, -1, 0.0
 
 
