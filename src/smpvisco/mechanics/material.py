@@ -312,11 +312,10 @@ def evaluate_point_first(
         np.empty((n_pts, N, 3, 3) if branch_stress else (1, 1, 3, 3)),
         np.empty(n_pts),
     )
-    inputs = (
-        np.ascontiguousarray(F, dtype=float),
-        np.ascontiguousarray(state, dtype=float),
-        np.ascontiguousarray(dt_reduced, dtype=float),
-    )
+    # Contiguous and writable (a copy only when not): numba types a read-only array apart
+    # from a writable one, so a read-only input (evaluate's broadcast dt_reduced, a
+    # caller's frozen array) would compile the whole kernel a second time.
+    inputs = tuple(np.require(x, float, ("C", "W")) for x in (F, state, dt_reduced))
     params = (
         mat._moduli,
         mat.tau,
