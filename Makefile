@@ -46,12 +46,18 @@ BLAS_ENV := OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
 # module fixture's users) on one worker.
 XDIST := -n $(JOBS) --dist loadgroup --no-loadscope-reorder
 
+# The numba kernels compiled (or loaded) once before the workers start: else in a clean
+# clone both xdist workers, and Snakemake's jobs, compile the same kernels at the same time.
+WARM := $(BLAS_ENV) $(BIN)/python -m smpvisco.fe.warm
+
 # --durations: the slowest tests named in every run's log, where the suite's minutes go
 test: $(STAMP)
+	$(WARM)
 	$(BLAS_ENV) $(BIN)/pytest $(XDIST) -q --durations=30
 
 # the unit tests: nothing slow, no Snakemake, no browser, no cluster
 test-fast: $(STAMP)
+	$(WARM)
 	$(BLAS_ENV) $(BIN)/pytest -n $(JOBS) -q -m "not slow and not workflow and not browser and not slurm"
 
 lint: $(STAMP)
