@@ -18,13 +18,15 @@ from smpvisco.mechanics.material import (
     evaluate_point_first,
 )
 
+# The entry points called from Python. A kernel called only from compiled code
+# (kernel._evaluate_range, assembly_kernel._assemble_elements) lists no signature when its
+# caller is loaded from numba's on-disk cache, as after make test's warm-up: a new argument
+# type still shows as a new signature of the entry point it comes through.
 DISPATCHERS = (
     kernel.evaluate_points,
-    kernel._evaluate_range,
     kernel.evaluate_points_parallel,
     assembly_kernel.kinematics,
     assembly_kernel.assemble,
-    assembly_kernel._assemble_elements,
 )
 MAT = ViscoelasticMaterial(0.1, 700.0, G=np.array([5.0, 20.0]), tau=np.array([1e3, 1.0]))
 
