@@ -18,8 +18,7 @@ from smpvisco.fe import assembly_kernel
 from smpvisco.fe.assembly import discretise
 from smpvisco.fe.mesh import build_block_cell
 from smpvisco.mechanics import kernel
-from smpvisco.mechanics import material_reference as reference
-from smpvisco.mechanics.material import ViscoelasticMaterial
+from smpvisco.mechanics.material import ViscoelasticMaterial, kernel_params
 
 
 def _material_call(n_points: int = 2):
@@ -30,13 +29,7 @@ def _material_call(n_points: int = 2):
     F = np.tile(np.eye(3), (n_points, 1, 1))
     F[:, 0, 1] = 0.1
     inputs = (F, np.tile(np.eye(3), (n_points, N, 1, 1)), np.ones(n_points))
-    params = (
-        mat._moduli,
-        mat.tau,
-        mat.kappa,
-        (reference.STEP_TOL, reference.MAX_STEP, reference.MAX_ITER),
-        (reference.EQUAL_EIG_RTOL, 0.0, float(np.inf)),
-    )
+    params = kernel_params(mat)
     outputs = (
         np.empty((n_points, 3, 3)),
         np.empty((n_points, 3, 3, 3, 3)),

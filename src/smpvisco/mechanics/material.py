@@ -266,6 +266,19 @@ def _evaluate_compiled(mat, Fp, Cv, dt, volumetric, tangent):
     return evaluate_point_first(mat, Fp, Cv, dt, volumetric=volumetric, tangent=tangent)
 
 
+def kernel_params(mat: ViscoelasticMaterial, limits: tuple = (0.0, np.inf)) -> tuple:
+    """The compiled kernel's ``params`` for ``mat`` (``kernel.evaluate_points``): moduli,
+    relaxation times, kappa, the local Newton's controls and the pruning ``limits``
+    (k_frozen, k_relaxed; (0, inf) is the exact update)."""
+    return (
+        mat._moduli,
+        mat.tau,
+        mat.kappa,
+        (reference.STEP_TOL, reference.MAX_STEP, reference.MAX_ITER),
+        (reference.EQUAL_EIG_RTOL, float(limits[0]), float(limits[1])),
+    )
+
+
 def evaluate_point_first(
     mat: ViscoelasticMaterial,
     F,
@@ -316,13 +329,7 @@ def evaluate_point_first(
     # from a writable one, so a read-only input (evaluate's broadcast dt_reduced, a
     # caller's frozen array) would compile the whole kernel a second time.
     inputs = tuple(np.require(x, float, ("C", "W")) for x in (F, state, dt_reduced))
-    params = (
-        mat._moduli,
-        mat.tau,
-        mat.kappa,
-        (reference.STEP_TOL, reference.MAX_STEP, reference.MAX_ITER),
-        (reference.EQUAL_EIG_RTOL, float(limits[0]), float(limits[1])),
-    )
+    params = kernel_params(mat, limits)
     flags = (bool(volumetric), bool(tangent), bool(branch_stress))
     status, point, value = kernel.evaluate_points_threaded(
         inputs, params, flags, outputs, threads=threads
@@ -370,13 +377,7 @@ class PointEvaluator:
     def __init__(self, mat: ViscoelasticMaterial):
         self.mat = mat
         N = mat.n_branches
-        self._params = (
-            mat._moduli,
-            mat.tau,
-            mat.kappa,
-            (reference.STEP_TOL, reference.MAX_STEP, reference.MAX_ITER),
-            (reference.EQUAL_EIG_RTOL, 0.0, np.inf),
-        )
+        self._params = kernel_params(mat)
         self._inputs = (np.empty((1, 3, 3)), np.empty((1, N, 3, 3)), np.empty(1))
         self._outputs = (
             np.empty((1, 3, 3)),
