@@ -73,6 +73,7 @@ class Curve:
     spline: CubicSpline
     basis: CubicSpline  # spline of the identity: basis(u) @ y == spline(u)
     slope: np.polynomial.Polynomial  # smooth d(log E)/d(log t), weights the residuals
+    curvature: np.polynomial.Polynomial  # its derivative: how the weights move with a shift
 
 
 def curves_from_frame(df: pd.DataFrame, source: str, noise) -> list[Curve]:
@@ -93,6 +94,7 @@ def curves_from_frame(df: pd.DataFrame, source: str, noise) -> list[Curve]:
                 CubicSpline(x, y),
                 CubicSpline(x, np.eye(x.size)),
                 fit.deriv(),
+                fit.deriv(2),
             )
         )
         offset += x.size
@@ -187,23 +189,33 @@ def overlap_masks(ci: Curve, cj: Curve, d: float):
     return (xi >= cj.x[0]) & (xi <= cj.x[-1]), (xj >= ci.x[0]) & (xj <= ci.x[-1])
 
 
-def pair_eval(ci: Curve, cj: Curve, d: float, masks, data_jacobian: bool = False):
-    """Weighted residuals r, dr/dd, the smoothed dr/dd (W, module docstring) and dr/dy."""
+def pair_eval(
+    ci: Curve, cj: Curve, d: float, masks, data_jacobian: bool = False, weight_slope=False
+):
+    """Weighted residuals r, dr/dd, the smoothed dr/dd (W, module docstring), dr/dy
+    (``data_jacobian``) and dW/dd (``weight_slope``: a fifth entry, for the pair solve's
+    Newton slope)."""
     mi, mj = masks
     s = math.hypot(ci.sigma, cj.sigma)
     ui, uj = ci.x[mi] - d, cj.x[mj] + d
     r = np.concatenate([ci.y[mi] - cj.spline(ui), cj.y[mj] - ci.spline(uj)]) / s
     jac = np.concatenate([cj.spline(ui, 1), -ci.spline(uj, 1)]) / s
     smooth = np.concatenate([cj.slope(ui), -ci.slope(uj)]) / s
-    if not data_jacobian:
-        return r, jac, smooth, None
+    dy = _data_jacobian(ci, cj, masks, ui, uj, s) if data_jacobian else None
+    if weight_slope:  # dui/dd = -1, duj/dd = +1
+        return r, jac, smooth, dy, -np.concatenate([cj.curvature(ui), ci.curvature(uj)]) / s
+    return r, jac, smooth, dy
+
+
+def _data_jacobian(ci: Curve, cj: Curve, masks, ui, uj, s):
+    mi, mj = masks
     ni, na = ci.x.size, ui.size
-    dy = np.zeros((r.size, ni + cj.x.size))
+    dy = np.zeros((na + uj.size, ni + cj.x.size))
     dy[np.arange(na), np.flatnonzero(mi)] = 1.0 / s
     dy[:na, ni:] = -cj.basis(ui) / s
     dy[na + np.arange(uj.size), ni + np.flatnonzero(mj)] = 1.0 / s
     dy[na:, :ni] = -ci.basis(uj) / s
-    return r, jac, smooth, dy
+    return dy
 
 
 def mismatch_on_grid(ci: Curve, cj: Curve, shifts: np.ndarray):
@@ -269,5 +281,8 @@ def pair_profile(
 def fit_pair(ci: Curve, cj: Curve, d: float, step: float):
     """Solve w . r(d) = 0 by Newton on a fixed overlap set, repeated until the set is stable."""
     return solve_on_overlap(
-        lambda d_: overlap_masks(ci, cj, d_), lambda d_, m: pair_eval(ci, cj, d_, m), d, step
+        lambda d_: overlap_masks(ci, cj, d_),
+        lambda d_, m: pair_eval(ci, cj, d_, m, weight_slope=True),
+        d,
+        step,
     )

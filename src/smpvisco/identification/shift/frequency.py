@@ -68,6 +68,7 @@ class _Sweep:
     splines: tuple
     bases: tuple
     slopes: tuple  # derivative of each channel's smooth polynomial: weights W
+    curvatures: tuple  # its second derivative: how W moves with the shift
 
 
 def _sweeps(frame: pd.DataFrame, source) -> list[_Sweep]:
@@ -107,7 +108,8 @@ def _sweeps(frame: pd.DataFrame, source) -> list[_Sweep]:
         splines = tuple(SplineEvaluator(CubicSpline(x, yc)) for yc in y)
         bases = (SplineEvaluator(CubicSpline(x, np.eye(x.size))),) * len(y)
         slopes = tuple(PolynomialEvaluator(fit.deriv()) for fit in fits)
-        sweeps.append(_Sweep(label, T, x, y, s, offset, splines, bases, slopes))
+        curvatures = tuple(PolynomialEvaluator(fit.deriv(2)) for fit in fits)
+        sweeps.append(_Sweep(label, T, x, y, s, offset, splines, bases, slopes, curvatures))
         offset += len(y) * x.size
     return sweeps
 
@@ -117,15 +119,26 @@ def _masks(a: _Sweep, b: _Sweep, d):
     return (u >= b.x[0]) & (u <= b.x[-1]), (v >= a.x[0]) & (v <= a.x[-1])
 
 
-def _pair(a: _Sweep, b: _Sweep, d, masks, *, with_data=False, channels=None, inflation=None):
-    """Residuals, dr/dd, the smoothed dr/dd (W) and (optionally) dr/dy.
+def _pair(
+    a: _Sweep,
+    b: _Sweep,
+    d,
+    masks,
+    *,
+    with_data=False,
+    channels=None,
+    inflation=None,
+    weight_slope=False,
+):
+    """Residuals, dr/dd, the smoothed dr/dd (W), dr/dy (``with_data``) and dW/dd
+    (``weight_slope``: a fifth entry, for the pair solve's Newton slope).
 
     ``channels``: the channel indices that enter (default all); ``inflation``: per channel,
     the factor on its variance (default 1; see :func:`_channel_shift`)."""
     ma, mb = masks
     na, nb, C = a.x.size, b.x.size, len(a.splines)
     channels = range(C) if channels is None else channels
-    r, J, W, rows = [], [], [], []
+    r, J, W, dW, rows = [], [], [], [], []
     u, v = a.x[ma] - d, b.x[mb] + d
     for c in channels:
         s = math.hypot(a.sigma[c], b.sigma[c])
@@ -133,6 +146,8 @@ def _pair(a: _Sweep, b: _Sweep, d, masks, *, with_data=False, channels=None, inf
         r += [(a.y[c][ma] - b.splines[c](u)) / s, (b.y[c][mb] - a.splines[c](v)) / s]
         J += [b.splines[c](u, 1) / s, -a.splines[c](v, 1) / s]
         W += [b.slopes[c](u) / s, -a.slopes[c](v) / s]
+        if weight_slope:  # du/dd = -1, dv/dd = +1
+            dW += [-b.curvatures[c](u) / s, -a.curvatures[c](v) / s]
         if with_data:
             block = np.zeros((u.size + v.size, C * (na + nb)))
             ia, ib = c * na, C * na + c * nb
@@ -142,7 +157,8 @@ def _pair(a: _Sweep, b: _Sweep, d, masks, *, with_data=False, channels=None, inf
             block[u.size :, ia : ia + na] = -a.bases[c](v) / s
             rows.append(block)
     r, J, W = np.concatenate(r), np.concatenate(J), np.concatenate(W)
-    return r, J, W, (np.vstack(rows) if with_data else None)
+    dy = np.vstack(rows) if with_data else None
+    return (r, J, W, dy, np.concatenate(dW)) if weight_slope else (r, J, W, dy)
 
 
 def _scan(a: _Sweep, b: _Sweep, min_points, step, source) -> float:
@@ -160,7 +176,7 @@ def _scan(a: _Sweep, b: _Sweep, min_points, step, source) -> float:
 def _solve_pair(a, b, d, step, channels=None, inflation=None):
     return solve_on_overlap(
         lambda d_: _masks(a, b, d_),
-        lambda d_, m: _pair(a, b, d_, m, channels=channels, inflation=inflation),
+        lambda d_, m: _pair(a, b, d_, m, channels=channels, inflation=inflation, weight_slope=True),
         d,
         step,
     )

@@ -68,17 +68,24 @@ def _g(evaluate, masks, d: float) -> float:
 
 
 def _newton_on_masks(evaluate, masks, d: float, step: float):
-    """Newton on g(d) = w . r(d) with the masks fixed, the slope w . dr/dd.
+    """Newton on g(d) = w . r(d) with the masks fixed.
 
-    The slope leaves out dw/dd . r (the smooth weights move with d), so near a root the
-    steps shrink only linearly, and where that term is large they overshoot by more than a
-    factor two and oscillate about the root.  Returns ``(d, converged, iterates)``, the
-    iterates as ``(d, g)`` pairs, converged when a step fell below ``_NEWTON_TOL``.
+    The slope is g'(d) = w . dr/dd + dw/dd . r where the evaluation gives dw/dd (its
+    fifth entry; the smooth weights move with d), so near a root the steps shrink
+    quadratically; where that slope is not positive, or dw/dd is not given, the
+    Gauss-Newton slope w . dr/dd alone. That one leaves out dw/dd . r, so its steps shrink
+    only linearly, and where that term is large they overshoot by more than a factor two
+    and oscillate about the root. Returns ``(d, converged, iterates)``, the iterates as
+    ``(d, g)`` pairs, converged when a step fell below ``_NEWTON_TOL``.
     """
     iterates = []
     for _ in range(_NEWTON_STEPS):
-        r, jac, smooth, _ = evaluate(d, masks)
+        terms = evaluate(d, masks)
+        r, jac, smooth = terms[0], terms[1], terms[2]
         g, slope = float(smooth @ r), float(smooth @ jac)
+        if len(terms) > 4:
+            exact = slope + float(terms[4] @ r)
+            slope = exact if exact > 0 else slope
         iterates.append((d, g))
         if not slope > 0 or _oscillates(iterates):
             return d, False, iterates
@@ -134,7 +141,8 @@ def solve_on_overlap(overlap, evaluate, d: float, step: float) -> PairSolve:
     overlap : callable
         d -> the masks of the overlapping points.
     evaluate : callable
-        (d, masks) -> (r, jacobian, weights, ...) of the pair's residuals.
+        (d, masks) -> (r, jacobian, weights, data jacobian or None[, d weights/dd]) of
+        the pair's residuals; with the fifth entry Newton takes the exact slope of g.
     d, step : float
         Start shift (decades) and the largest Newton step.
 
