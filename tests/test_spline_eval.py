@@ -34,6 +34,33 @@ def test_vector_valued_basis_spline_is_scipys():
     np.testing.assert_array_equal(out, basis(u))
 
 
+@pytest.mark.parametrize("seed", range(20))
+def test_columns_of_one_joint_spline_are_the_separate_splines(seed):
+    # the frequency shift builds one spline of E', E'' and the identity per sweep: each
+    # column must be the spline of that column alone, to the last bit (values and slopes)
+    rng = np.random.default_rng(seed)
+    x = np.unique(rng.uniform(-4.0, 2.0, int(rng.integers(4, 30))))
+    y = rng.normal(size=(2, x.size))
+    joint = CubicSpline(x, np.column_stack([*y, np.eye(x.size)]))
+    u = np.concatenate([x, rng.uniform(-6.0, 4.0, 40)])
+    for nu in (0, 1):
+        for c in range(2):
+            alone = CubicSpline(x, y[c])
+            np.testing.assert_array_equal(SplineEvaluator(joint, c)(u, nu), alone(u, nu))
+        basis = CubicSpline(x, np.eye(x.size))
+        np.testing.assert_array_equal(SplineEvaluator(joint, slice(2, None))(u, nu), basis(u, nu))
+
+
+def test_columns_without_the_private_kernel(monkeypatch):
+    monkeypatch.setattr(spline_eval, "_ppoly", None)
+    x = np.linspace(0.0, 2.0, 7)
+    joint = CubicSpline(x, np.column_stack([np.cos(x), np.eye(x.size)]))
+    u = np.linspace(-0.5, 2.5, 11)
+    np.testing.assert_array_equal(SplineEvaluator(joint, 0)(u, 1), CubicSpline(x, np.cos(x))(u, 1))
+    basis = SplineEvaluator(joint, slice(1, None))(u)
+    np.testing.assert_array_equal(basis, CubicSpline(x, np.eye(x.size))(u))
+
+
 def test_periodic_or_other_axis_refused():
     x = np.linspace(0.0, 1.0, 6)
     with pytest.raises(ValueError):

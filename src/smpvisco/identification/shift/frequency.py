@@ -105,8 +105,10 @@ def _sweeps(frame: pd.DataFrame, source) -> list[_Sweep]:
     sig = np.maximum(sig, np.maximum(floor, 1e-12))
     sweeps, offset = [], 0
     for (label, T, x, y), s, fits in zip(raw, sig, smooth, strict=True):
-        splines = tuple(SplineEvaluator(CubicSpline(x, yc)) for yc in y)
-        bases = (SplineEvaluator(CubicSpline(x, np.eye(x.size))),) * len(y)
+        # one spline of the channels and of the identity (the interpolation weights)
+        joint = CubicSpline(x, np.column_stack([*y, np.eye(x.size)]))
+        splines = tuple(SplineEvaluator(joint, c) for c in range(len(y)))
+        bases = (SplineEvaluator(joint, slice(len(y), None)),) * len(y)
         slopes = tuple(PolynomialEvaluator(fit.deriv()) for fit in fits)
         curvatures = tuple(PolynomialEvaluator(fit.deriv(2)) for fit in fits)
         sweeps.append(_Sweep(label, T, x, y, s, offset, splines, bases, slopes, curvatures))

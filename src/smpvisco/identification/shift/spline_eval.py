@@ -20,13 +20,21 @@ except ImportError:  # a scipy without the private kernel: the spline's own call
 
 class SplineEvaluator:
     """A ``scipy.interpolate.CubicSpline`` (any ``PPoly`` on axis 0), evaluated with less
-    overhead per call; ``nu`` is the derivative order, as for the spline."""
+    overhead per call; ``nu`` is the derivative order, as for the spline.
 
-    def __init__(self, spline):
+    ``columns`` (an index or a slice of a vector-valued spline's values): only those are
+    evaluated. Each column of a vector-valued spline has the coefficients of its own scalar
+    spline (scipy solves the one tridiagonal system for every right-hand side; bit for bit,
+    tests/test_spline_eval.py), so one spline of several curves on the same abscissae is
+    built once and evaluated per curve."""
+
+    def __init__(self, spline, columns=None):
         if spline.axis != 0 or spline.extrapolate == "periodic":
             raise ValueError("only splines along axis 0 without periodic extrapolation")
         self._spline = spline
-        c = np.ascontiguousarray(spline.c)
+        self._columns = columns
+        c = spline.c if columns is None else spline.c[:, :, columns]
+        c = np.ascontiguousarray(c)
         self._trailing = c.shape[2:]
         self._c = c.reshape(c.shape[0], c.shape[1], -1)
         self._x = np.ascontiguousarray(spline.x, dtype=float)
@@ -34,7 +42,8 @@ class SplineEvaluator:
 
     def __call__(self, x, nu=0):
         if _ppoly is None:
-            return self._spline(x, nu)
+            values = self._spline(x, nu)
+            return values if self._columns is None else values[..., self._columns]
         x = np.asarray(x, dtype=float)
         flat = np.ascontiguousarray(x.ravel())
         out = np.empty((flat.size, self._c.shape[2]), dtype=self._c.dtype)
