@@ -69,6 +69,15 @@ def test_periodic_or_other_axis_refused():
         SplineEvaluator(CubicSpline(x, np.ones((3, x.size)), axis=1))
 
 
+def test_the_pinned_scipy_has_the_private_kernel():
+    # the fast path rests on scipy's private scipy.interpolate._ppoly.evaluate; a scipy
+    # without it falls back to the spline's own call, correct but slower (the frequency
+    # route's speed against pyvisco, benchmarks/bench_pyvisco.py): an upgrade of the pinned
+    # scipy that drops it fails here instead of slowing down unnoticed
+    assert spline_eval._ppoly is not None
+    assert callable(spline_eval._ppoly.evaluate)
+
+
 def test_without_the_private_kernel_the_spline_is_called(monkeypatch):
     monkeypatch.setattr(spline_eval, "_ppoly", None)
     x = np.linspace(0.0, 2.0, 7)
