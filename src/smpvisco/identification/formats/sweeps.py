@@ -202,7 +202,8 @@ def _file_sweeps(path, options: Mapping, tolerance: float):
         isotherms.append(isotherm)
         entries.append(entry)
     layout = {**table.layout, "channels": mod["channels"], "temperature_used": temps["used_name"]}
-    return pd.concat(parts, ignore_index=True), isotherms, entries, layout
+    frame = pd.DataFrame({name: np.concatenate([p[name] for p in parts]) for name in parts[0]})
+    return frame, isotherms, entries, layout
 
 
 def _one_sweep(table, label, take, omega, *, mod, temps, tolerances):
@@ -234,15 +235,15 @@ def _one_sweep(table, label, take, omega, *, mod, temps, tolerances):
     first = next(iter(measured.values()))
     if "storage" in measured:
         check_frequency(path, omega[order], mod["storage"][order], label)
-    frame = pd.DataFrame(
-        {
-            "segment": label,
-            "temperature_C": float(np.mean(T)),
-            "omega_rad_s": omega[order],
-            "storage_MPa": mod["storage"][order],
-            "loss_MPa": mod["loss"][order],
-        }
-    )
+    # the sweep's columns as arrays: one frame per file is built from them (a frame per
+    # sweep cost more than the sweep's checks)
+    frame = {
+        "segment": np.full(order.size, label, dtype=object),
+        "temperature_C": np.full(order.size, float(np.mean(T))),
+        "omega_rad_s": omega[order],
+        "storage_MPa": mod["storage"][order],
+        "loss_MPa": mod["loss"][order],
+    }
     if mod["complex"] is not None:
         frame["complex_MPa"] = mod["complex"][order]
     isotherm = checks.Isotherm(
