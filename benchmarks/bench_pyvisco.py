@@ -99,7 +99,8 @@ NPRONY = "N reduction (opt.nprony)"
 
 
 def _ratios(theirs, ours) -> None:
-    """pyvisco / ours, with and without opt.nprony: the median of the per-pair ratios."""
+    """pyvisco / ours, with and without opt.nprony: the median of the per-pair ratios, and
+    the ratio of the two programs' fastest runs (each at its best)."""
     print("\nratio pyvisco / ours (median of the per-pair ratios; target >= 5 x)")
     ours_total = [sum(r.values()) for r in ours]
     for label, keep in (
@@ -110,7 +111,8 @@ def _ratios(theirs, ours) -> None:
         ratios = [a / b for a, b in zip(totals, ours_total, strict=True)]
         print(
             f"  {label:40s} {statistics.median(ratios):5.1f} x"
-            f"  (range {min(ratios):.1f}-{max(ratios):.1f})"
+            f"  (range {min(ratios):.1f}-{max(ratios):.1f};"
+            f" best against best {min(totals) / min(ours_total):.1f} x)"
         )
 
 
