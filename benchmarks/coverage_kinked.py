@@ -13,12 +13,26 @@ count of the Nafion study (``uncertainty.coverage.replicates``). Realisations al
 written to ``--out`` are read back, so a run can be resumed or extended; the table is
 :func:`smpvisco.analysis.uncertainty.coverage_tables.coverage_table`.
 
-Printed: per quantity the 90 % bands' covered/points, coverage and 95 % interval; pooled
+``--truths fixed`` (the default): every realisation the truth file's specimen, new noise
+only. ``--truths ensemble``: realisation k its own truth,
+:func:`smpvisco.analysis.uncertainty.coverage_realisations.realisation_truth` with the
+config's ``uncertainty.coverage.truth_perturbation`` (the spreads of the Nafion study; the
+piecewise law's Ea and C1 scaled together, T_g kept:
+:func:`smpvisco.synthetic.truth_ensemble.perturbed_truth`), so that the card's
+deterministic error varies from one realisation to the next and a total band's coverage is
+a frequency (docs/uncertainty.md). Use another ``--out`` for each mode: the records of one
+are not those of the other.
+
+Printed: per quantity the 90 % bands' covered/points, coverage and 95 % interval, the
+row's regime (bias- or noise-dominated) and for a total band the median tightness
+|card - truth| / total_error at its bias-dominated points; pooled
 over all judged points, inside/total with its Clopper-Pearson interval (the points of one
 realisation are correlated: the per-quantity bootstrap intervals are the honest ones); CPU
 seconds per realisation.
 
     OPENBLAS_NUM_THREADS=1 nice -n 19 .venv/bin/python benchmarks/coverage_kinked.py --K 20
+    OPENBLAS_NUM_THREADS=1 nice -n 19 .venv/bin/python benchmarks/coverage_kinked.py --K 24 \
+        --truths ensemble --out results/coverage_kinked_ensemble
 """
 
 from __future__ import annotations
@@ -41,9 +55,13 @@ from bench_identification import ROOT, load_config  # noqa: E402
 from smpvisco.analysis.uncertainty.coverage_realisations import (  # noqa: E402
     realisation,
     realisation_seeds,
+    realisation_truth,
 )
 from smpvisco.analysis.uncertainty.coverage_statistics import clopper_pearson  # noqa: E402
-from smpvisco.analysis.uncertainty.coverage_tables import coverage_table  # noqa: E402
+from smpvisco.analysis.uncertainty.coverage_tables import (  # noqa: E402
+    coverage_table,
+    identified,
+)
 from smpvisco.core.io import atomic_write_json  # noqa: E402
 from smpvisco.synthetic import truth_file  # noqa: E402
 
@@ -70,18 +88,23 @@ def kinked_config() -> dict:
 
 def _run(cfg, k: int, replicates: int, out: Path) -> tuple[dict, float]:
     path = out / f"realisation_{k}.json"
-    if path.exists():
-        return json.loads(path.read_text()), float("nan")
     coverage = cfg["uncertainty"]["coverage"]
+    truths = coverage.get("truths", "fixed")
+    if path.exists():
+        result = json.loads(path.read_text())
+        if result.get("truths", "fixed") != truths:
+            raise SystemExit(f"{path} is of a {result.get('truths')} study, not {truths}")
+        return result, float("nan")
     seed, bootstrap_seed = realisation_seeds(coverage, k)
     start = time.process_time()
     result = realisation(
-        TRUTH,
+        realisation_truth(TRUTH, coverage, k),
         cfg,
         seed,
         replicates=replicates,
         bootstrap_seed=bootstrap_seed,
         refined_terms_factor=cfg["uncertainty"]["refined_terms_factor"],
+        truths=truths,
     )
     cpu = time.process_time() - start
     atomic_write_json(path, result)
@@ -90,7 +113,7 @@ def _run(cfg, k: int, replicates: int, out: Path) -> tuple[dict, float]:
 
 def _pooled(realisations, kind: str) -> tuple[int, int]:
     inside = total = 0
-    for r in realisations:
+    for r in identified(realisations):
         for entry in r["covered"].values():
             values = np.asarray(entry.get(kind, []), dtype=float)
             values = values[np.isfinite(values)]
@@ -104,23 +127,41 @@ def main(argv=None) -> None:
     parser.add_argument("--K", type=int, default=20, help="realisations")
     parser.add_argument("--replicates", type=int, default=None, help="R (default: config)")
     parser.add_argument("--out", type=Path, default=ROOT / "results/coverage_kinked")
+    parser.add_argument(
+        "--truths", choices=("fixed", "ensemble"), default="fixed", help="one truth or drawn"
+    )
     args = parser.parse_args(argv)
     cfg = kinked_config()
+    cfg["uncertainty"] = {
+        **cfg["uncertainty"],
+        "coverage": {**cfg["uncertainty"]["coverage"], "truths": args.truths},
+    }
     replicates = args.replicates or int(cfg["uncertainty"]["coverage"]["replicates"])
     args.out.mkdir(parents=True, exist_ok=True)
     realisations = []
     for k in range(args.K):
         result, cpu = _run(cfg, k, replicates, args.out)
         realisations.append(result)
-        print(f"realisation {k}: {cpu:.0f} s CPU" if np.isfinite(cpu) else f"realisation {k}: read")
+        state = " (identification stopped)" if "failed" in result else ""
+        print(
+            f"realisation {k}: {cpu:.0f} s CPU{state}"
+            if np.isfinite(cpu)
+            else f"realisation {k}: read{state}"
+        )
         sys.stdout.flush()
-    for row in coverage_table(realisations):
+    rows = coverage_table(realisations)
+    print(f"truths {args.truths}: K = {rows[0]['K']} judged, {rows[0]['failed']} failed")
+    for row in rows:
         if not row["band"].endswith("_90"):
             continue
+        tight = row.get("tightness_median", float("nan"))
         print(
             f"{row['quantity']:>28} {row['band']:>9}: {row['covered']:7.1f}/{row['K']} x "
             f"{row['points']} points, coverage {row['coverage_mean']:.3f} "
-            f"[{row['interval_lo']:.3f}, {row['interval_hi']:.3f}] {row['verdict']}"
+            f"[{row['interval_lo']:.3f}, {row['interval_hi']:.3f}] {row['regime']} "
+            f"({row['bias_dominated_points']} bias-dominated"
+            + (f", tightness {tight:.2f}" if np.isfinite(tight) else "")
+            + f") {row['verdict']}"
         )
     for kind in ("noise_90", "total_90"):
         inside, total = _pooled(realisations, kind)

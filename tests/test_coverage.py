@@ -363,7 +363,9 @@ PERTURBATION = {
 }
 
 
-@pytest.mark.parametrize("name", ["virtual_nafion", "virtual_acrylate", "virtual_wlf"])
+@pytest.mark.parametrize(
+    "name", ["virtual_nafion", "virtual_acrylate", "virtual_wlf", "virtual_kinked"]
+)
 def test_perturbed_truth_is_deterministic_decreasing_and_keeps_a_positive_spectrum(name):
     from smpvisco.synthetic import truth_ensemble, truth_file, truth_response
 

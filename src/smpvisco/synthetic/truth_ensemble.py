@@ -19,17 +19,26 @@ from smpvisco.synthetic.truth_file import VirtualSpecimen, sweep_temperatures
 from smpvisco.synthetic.truth_response import centres_widths_weights, dynamic_moduli
 
 
-def _scaled_shift(shift: ShiftFunction, factor: float, T_ref: float) -> ShiftFunction:
-    """log10 a -> factor (log10 a - log10 a(T_ref)) + log10 a(T_ref) (exactly, for every
-    kind: the cubic's constant keeps a(T_ref); WLF's C1 and Arrhenius' Ea scale about the
-    law's own reference, where log10 a = 0, which is the same relative to T_ref)."""
+def _scaled_shift(shift, factor: float, T_ref: float):
+    """log10 a -> factor (log10 a - log10 a(T_ref)) + log10 a(T_ref), exactly, for every
+    kind a truth file may hold (truth.schema.yaml): the cubic's constant keeps a(T_ref);
+    WLF's C1 and Arrhenius' Ea scale about the law's own reference, where log10 a = 0,
+    which is the same relative to T_ref; the piecewise law (Arrhenius below T_g, WLF
+    above, each branch 0 at T_g: ``function_tg.PiecewiseLaw``) is linear in Ea below T_g
+    and in C1 above, so Ea and C1 scale together, T_g, C2 and its T_ref kept: the law stays
+    continuous at T_g, its kink where it was, and the slope ratio across T_g the same.
+    Any other kind raises rather than be replaced by another law."""
     if shift.kind == "polynomial":
         c = factor * np.asarray(shift.coefficients, dtype=float)
         c[-1] += (1.0 - factor) * float(shift.log10a(T_ref))
         return ShiftFunction.polynomial(c)
     if shift.kind == "wlf":
         return ShiftFunction.wlf(factor * shift.C1, shift.C2, shift.T_ref)
-    return ShiftFunction.arrhenius(factor * shift.Ea, shift.T_ref)
+    if shift.kind == "arrhenius":
+        return ShiftFunction.arrhenius(factor * shift.Ea, shift.T_ref)
+    if shift.kind == "piecewise":
+        return replace(shift, Ea=factor * shift.Ea, C1=factor * shift.C1)
+    raise ValueError(f"perturbed_truth: cannot scale a {shift.kind!r} shift law")
 
 
 def visited_temperatures(spec: VirtualSpecimen) -> np.ndarray:
@@ -55,7 +64,8 @@ def perturbed_truth(
     * weight_k exp(weight_log_sd z), renormalised to add up to 1 (a single process keeps
       weight 1);
     * E_inf exp(E_inf_log_sd z) (E_neq_total, hence E_glassy - E_inf and kappa, kept);
-    * log10 a(T) - log10 a(T_ref) scaled by 1 + shift_relative_sd z.
+    * log10 a(T) - log10 a(T_ref) scaled by 1 + shift_relative_sd z (a piecewise law:
+      its Ea and C1 by that factor, T_g and C2 kept, :func:`_scaled_shift`).
 
     Widths, weights and E_inf stay positive by construction (so the spectrum's mass does).
     A draw is rejected, and the next one from the same generator taken (so the result
