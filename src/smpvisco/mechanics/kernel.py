@@ -35,10 +35,18 @@ import os
 import threading
 import time
 
-import numba
-import numpy as np
+# An OpenMP thread that has finished its share of the points sleeps instead of spinning
+# until the next launch (read by the OpenMP runtime when numba first loads its omp layer,
+# at the first threaded call; a user's own setting is kept): between two launches the
+# serial assembly and solve run for longer than the launch itself, and a spinning thread
+# burns a core that another job or test worker could use (benchmarks/bench_membrane.py
+# --protocol --threads 1 2 prints the CPU time beside the wall time).
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
-from smpvisco.mechanics.branch_update import (
+import numba  # noqa: E402
+import numpy as np  # noqa: E402
+
+from smpvisco.mechanics.branch_update import (  # noqa: E402
     NON_POSITIVE_J,
     NOT_CONVERGED,
     NOT_POSITIVE_DEFINITE,
