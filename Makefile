@@ -39,7 +39,13 @@ run: check-config
 # compare in-memory results with the workflow's digit for digit need the same summation
 # order (a multithreaded BLAS changes the last bits of the least-squares card), and the
 # -n $(JOBS) workers already use the cores.
-BLAS_ENV := OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
+# The FE material update keeps its membrane.solver.threads (2) on numba's OpenMP layer, but
+# its idle threads sleep instead of spinning (OMP_WAIT_POLICY=PASSIVE): with both cores
+# taken by the workers, a spinning thread only burns the other worker's CPU (the CI-mesh
+# protocol of tests/test_fe_protocol.py: 19-26 s of CPU spinning, 13 s passive, bitwise the
+# same results). Not set in the Snakefile: a run alone on the machine gains wall time from
+# the spinning (docs/fe-membrane.md).
+BLAS_ENV := OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 OMP_WAIT_POLICY=PASSIVE
 # Work units in the order tests/conftest.py sorts them (the shared run's readers and the slow
 # modules first): pytest-xdist would otherwise put the groups with the most tests first,
 # whatever they cost. --dist loadgroup keeps each xdist group (the shared run's readers, a

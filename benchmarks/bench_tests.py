@@ -1,8 +1,9 @@
 """Wall and CPU time of a pytest run, with the machine's load beside them.
 
 Runs ``pytest ARGS`` (default: the whole suite as ``make test`` runs it, ``-n 2 --dist
-loadgroup --no-loadscope-reorder``) with one BLAS thread per process, and prints the wall
-time, the CPU time of pytest and everything it started (``RUSAGE_CHILDREN``: the xdist
+loadgroup --no-loadscope-reorder``) with make test's environment (one BLAS thread per
+process, OpenMP's idle threads asleep: OMP_WAIT_POLICY=PASSIVE), and prints the wall time,
+the CPU time of pytest and everything it started (``RUSAGE_CHILDREN``: the xdist
 workers, Snakemake and its jobs, Chromium), the load average before and after, and pytest's
 table of the slowest tests (``--durations``). CPU time is the figure to compare between runs
 on a shared machine; wall time depends on what else runs.
@@ -32,6 +33,7 @@ def main() -> None:
     parser.add_argument("pytest_args", nargs="*", help="after --: arguments for pytest")
     args = parser.parse_args()
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+    env["OMP_WAIT_POLICY"] = "PASSIVE"  # as make test (Makefile BLAS_ENV)
     command = [PYTEST, "-q", f"--durations={args.durations}", *(args.pytest_args or MAKE_TEST)]
     load_before = os.getloadavg()
     started = time.monotonic()
