@@ -99,6 +99,46 @@ def test_code_digest_follows_imports_transitively(tmp_path):
     assert code_digest(script, pkg) != first  # imported through a -> sub.b -> c
 
 
+@pytest.fixture
+def imports_file(tmp_path, monkeypatch):
+    """The imports kept between processes (provenance._stored_imports) in a file of
+    tmp_path, read afresh as by a new process; the package's own file is read again after."""
+    from smpvisco.core import provenance
+
+    path = tmp_path / "__pycache__" / "code_imports.json"
+    monkeypatch.setattr(provenance, "_imports_path", lambda: path)
+    monkeypatch.setattr(provenance, "_used_imports", set())
+    monkeypatch.setattr(provenance, "_unsaved_imports", set())
+    provenance._stored_imports.cache_clear()
+    yield path
+    provenance._stored_imports.cache_clear()
+
+
+def test_kept_imports_are_the_parsed_ones_and_a_bad_file_is_parsed_again(imports_file):
+    from smpvisco.core import provenance
+
+    script = Path(__file__).resolve().parents[1] / "scripts" / "simulate_membrane.py"
+    files = provenance.code_files(script)
+    kept = json.loads(imports_file.read_text())["imports"]
+    assert len(kept) == len(files)  # one entry per file read, the script's too
+    for path in files:
+        text = path.read_text()
+        key = hashlib.sha256(text.encode()).hexdigest()
+        assert kept[key] == sorted(provenance._imports_in_source(text, str(path)))
+    # a new process reads the file and finds the same files; an entry is keyed on the text,
+    # so an entry written under another module's text is never read for this one
+    provenance._stored_imports.cache_clear()
+    assert provenance.code_files(script) == files
+    for bad in ("{not json", json.dumps({"version": 0, "imports": {}}), json.dumps([1])):
+        imports_file.write_text(bad)
+        provenance._stored_imports.cache_clear()
+        assert provenance.code_files(script) == files
+    wrong = {key: ["smpvisco.nothing"] for key in kept}
+    imports_file.write_text(json.dumps({"version": 1, "imports": wrong}))
+    provenance._stored_imports.cache_clear()
+    assert provenance.code_files(script) == [script]  # the file is trusted on its key
+
+
 def _covered(script: str) -> set[str]:
     from smpvisco.core.provenance import _package_root, code_files
 

@@ -312,7 +312,66 @@ def _package_root() -> Path:
 def _imported_modules(path: Path) -> frozenset[str]:
     """Names ``smpvisco.x.y`` a file imports (``from smpvisco.x import y`` gives both
     ``smpvisco.x`` and ``smpvisco.x.y``; the caller keeps those that are files)."""
-    return _imports_in_source(path.read_text(), str(path))
+    source = path.read_text()
+    key = hashlib.sha256(source.encode()).hexdigest()
+    stored = _stored_imports()
+    names = stored.get(key)
+    if isinstance(names, list) and all(isinstance(name, str) for name in names):
+        _used_imports.add(key)
+        return frozenset(names)
+    found = _imports_in_source(source, str(path))
+    stored[key] = sorted(found)
+    _used_imports.add(key)
+    _unsaved_imports.add(key)
+    return found
+
+
+# The imports of each module, kept between processes: every Snakemake start takes the
+# digest of some 40 scripts, which means parsing the ~200 modules they import (0.85 s of
+# CPU, a quarter of a dry run), and a test session starts Snakemake ~100 times. Keyed on
+# the sha256 of the module's text, as _imports_in_source is on the text: an edited module
+# is new text, so it is parsed again, and a stale entry can never be read for it. The file
+# lies in the package's __pycache__ (where numba keeps its compiled kernels); a package
+# folder that cannot be written keeps no file, and a missing or unreadable file is empty.
+_IMPORTS_FILE = "code_imports.json"
+_IMPORTS_VERSION = 1
+_IMPORTS_KEPT = 4096  # entries beyond it: only those of this process are written back
+_used_imports: set[str] = set()
+_unsaved_imports: set[str] = set()
+
+
+def _imports_path() -> Path:
+    return _package_root() / "__pycache__" / _IMPORTS_FILE
+
+
+@functools.cache
+def _stored_imports() -> dict:
+    import json
+
+    try:
+        data = json.loads(_imports_path().read_text())
+    except (OSError, ValueError):
+        return {}
+    if not isinstance(data, dict) or data.get("version") != _IMPORTS_VERSION:
+        return {}
+    imports = data.get("imports")
+    return imports if isinstance(imports, dict) else {}
+
+
+def _save_imports() -> None:
+    """Write the entries parsed in this process to the file (atomically: a concurrent
+    Snakemake start reads the old file or the new one; the last writer's file stays)."""
+    if not _unsaved_imports:
+        return
+    stored = _stored_imports()
+    if len(stored) > _IMPORTS_KEPT:
+        stored = {key: stored[key] for key in _used_imports}
+    try:
+        _imports_path().parent.mkdir(exist_ok=True)
+        atomic_write_json(_imports_path(), {"version": _IMPORTS_VERSION, "imports": stored})
+    except OSError:
+        return
+    _unsaved_imports.clear()
 
 
 @functools.lru_cache(maxsize=4096)
@@ -380,6 +439,7 @@ def code_files(script, package_root=None) -> list[Path]:
                 seen[name] = path
                 pending.append(path)
                 files.append(path)
+    _save_imports()
     return files
 
 
