@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from helpers.specimens import PERTURBATION
 from helpers.workflow import SNAKEMAKE, make_workdir
 
 from smpvisco.analysis.uncertainty import (
@@ -351,16 +352,6 @@ def test_an_ensemble_of_truths_keeps_the_coverage_verdict():
     noisy = _bias_records(np.random.default_rng(15), K=50, bias=[0.0], widen=[0.0])
     row = {r["band"]: r for r in coverage_tables.coverage_table(noisy)}["noise_90"]
     assert row["regime"] == "noise-dominated" and not row["verdict"].startswith("bound")
-
-
-PERTURBATION = {
-    "seed": 2015,
-    "centre_sd_decades": 0.5,
-    "width_log_sd": 0.1,
-    "weight_log_sd": 0.2,
-    "E_inf_log_sd": 0.1,
-    "shift_relative_sd": 0.05,
-}
 
 
 @pytest.mark.parametrize(

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers.specimens import PERTURBATION
 
 from smpvisco.identification.shift.function_tg import GAS_CONSTANT, KELVIN_OFFSET, PiecewiseLaw
 from smpvisco.synthetic import truth_ensemble, truth_file
@@ -45,23 +46,15 @@ def test_a_scaled_piecewise_law_is_the_same_kink_with_the_span_scaled():
 
 def test_the_kinked_truth_is_drawn_with_a_piecewise_law_and_its_kink_at_T_g():
     spec = truth_file.load_truth(KINKED)
-    perturbation = {
-        "seed": 2015,
-        "centre_sd_decades": 0.5,
-        "width_log_sd": 0.1,
-        "weight_log_sd": 0.2,
-        "E_inf_log_sd": 0.1,
-        "shift_relative_sd": 0.05,
-    }
     below, above = _slopes_at_kink(spec.shift)
     assert above / below == pytest.approx(3.0, rel=0.02)  # the truth file's kink: 2.95
     for k in range(3):
-        drawn = truth_ensemble.perturbed_truth(spec, perturbation, k).shift
+        drawn = truth_ensemble.perturbed_truth(spec, PERTURBATION, k).shift
         assert drawn.kind == "piecewise" and (drawn.T_g, drawn.C2) == (85.0, 50.0)
         assert drawn.C1 / spec.shift.C1 == pytest.approx(drawn.Ea / spec.shift.Ea, rel=1e-14)
         assert np.divide(*_slopes_at_kink(drawn)[::-1]) == pytest.approx(above / below, rel=1e-12)
     # without spread the law is the truth's
-    still = dict.fromkeys(perturbation, 0.0) | {"seed": 1}
+    still = dict.fromkeys(PERTURBATION, 0.0) | {"seed": 1}
     assert truth_ensemble.perturbed_truth(spec, still, 0).shift == spec.shift
 
 
