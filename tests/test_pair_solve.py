@@ -133,6 +133,19 @@ def test_with_the_weights_slope_newton_closes_in_quadratically(m):
     assert len(calls) <= 8
 
 
+@pytest.mark.parametrize("m", [-1.5, -3.0])
+def test_a_walk_bracketed_with_five_entries_ends_on_the_root(m):
+    # dw/dd given as 0 (the evaluation's fifth entry): Newton's slope is then the
+    # Gauss-Newton one, the walk oscillates outwards as in the four-entry test above, and
+    # Brent's method, which evaluates g through the same five-entry evaluation, brackets it
+    overlap, evaluate = _analytic_pair(_cubic(m), lambda d: 1.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", PairSolveWarning)
+        solve = solve_on_overlap(overlap, evaluate, D_ROOT + 0.08, 0.1)
+    assert solve.converged and solve.how == "bracketed"
+    assert abs(solve.d - D_ROOT) < 1e-10
+
+
 def test_without_a_sign_change_the_best_iterate_is_flagged():
     # g(d) = (d - d0)^2 + 1 >= 1 has no root; the walk steps down by the clip (0.1) from
     # d0 + 1 through d0, so the iterate of smallest |g| lies within half a step of d0.

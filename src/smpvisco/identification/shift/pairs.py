@@ -63,8 +63,8 @@ class PairSolve:
 
 
 def _g(evaluate, masks, d: float) -> float:
-    r, _, smooth, _ = evaluate(d, masks)
-    return float(smooth @ r)
+    terms = evaluate(d, masks)  # four entries, or five with dw/dd
+    return float(terms[2] @ terms[0])
 
 
 def _newton_on_masks(evaluate, masks, d: float, step: float):
