@@ -4,7 +4,6 @@ factors, shift-function fits, master curve."""
 import pandas as pd
 
 from smpvisco.core.provenance import pipeline_step
-from smpvisco.identification.shift.law_crossval import add_model_form
 from smpvisco.identification.steps.shift import shift as shift_step
 
 with pipeline_step(snakemake) as log:
@@ -16,9 +15,7 @@ with pipeline_step(snakemake) as log:
         source=snakemake.input.segments,
     )
     log.info("selected shift function: %s", shifted.shift_fit["selected"])
-    model_form = add_model_form(
-        shifted.shift_fit, shifted.metrics, shifted.factors, snakemake.params.mastercurve
-    )
+    model_form = shifted.shift_fit["model_form"]
     log.info(
         "shift law model-form sigma %.3g decades (leave-one-out), chain misfit factor %.3g",
         model_form["selected_model_form_sigma"],

@@ -4,10 +4,9 @@ their metrics."""
 import json
 
 from smpvisco.analysis.uncertainty.card_references import reference_cards_of_run
-from smpvisco.analysis.uncertainty.percentile_bands import band_metrics, bands
+from smpvisco.analysis.uncertainty.combined_bands import combined_bands
+from smpvisco.analysis.uncertainty.percentile_bands import band_metrics
 from smpvisco.analysis.uncertainty.replicate_predictions import PredictionGrid, with_sweep
-from smpvisco.analysis.uncertainty.shift_law_bands import with_shift_law_bands
-from smpvisco.analysis.uncertainty.total_bands import with_total_bands
 from smpvisco.core.io import atomic_write_json
 from smpvisco.core.provenance import pipeline_step
 from smpvisco.identification.prony import PronySeries
@@ -29,11 +28,11 @@ with pipeline_step(snakemake) as log:
     replicates = [with_sweep(r, grid) for r in replicates]
     card = PronySeries.load_json(snakemake.input.prony)
     references = reference_cards_of_run(snakemake.input, config, u["refined_terms_factor"])
-    errors = references.errors(card, grid)
-    result = bands(replicates, levels=u["levels"])
-    result = with_total_bands(result, errors["discretisation"], errors.get("model_form"))
     with open(snakemake.input.shift_fit) as handle:
-        result = with_shift_law_bands(result, card, json.load(handle), grid)
+        shift_fit = json.load(handle)
+    result = combined_bands(
+        replicates, u["levels"], references.errors(card, grid), card, shift_fit, grid
+    )
     result.update(
         grid=grid.to_dict(),
         segment=replicates[0]["segment"],

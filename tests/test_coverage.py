@@ -19,6 +19,7 @@ from smpvisco.analysis.uncertainty import (
     coverage_tables,
     percentile_bands,
 )
+from smpvisco.identification.shift.law_crossval import CROSS_VALIDATED_LAWS
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -160,6 +161,18 @@ def test_one_realisation_runs_and_judges_every_quantity():
     # the truth of a new realisation differs from the shipped data's identification by
     # the identification error, which is of the order of the shipped one (0.1 decade)
     assert np.max(np.abs(result["point_error"]["log10_aT"])) < 0.1
+    # the bands judged are the workflow's (combined_bands): the shift step's model-form
+    # record reaches them, and where the law's sigma is positive E' and tan d are widened
+    # by it, so that their total margin is at least the noise margin
+    law = result["shift_law"]
+    assert law is not None and law["law"] in CROSS_VALIDATED_LAWS
+    assert law["max_law_sigma"] >= law["model_form_sigma"] >= 0
+    if law["max_law_sigma"] > 0:
+        assert set(result["shift_law_error"]) == {"storage_MPa", "tan_delta"}
+        for key in ("storage_MPa", "tan_delta"):
+            noise = np.array(result["margin"][key]["noise_90"], dtype=float)
+            total = np.array(result["margin"][key]["total_90"], dtype=float)
+            assert np.all(total >= noise - 1e-12)
 
 
 def test_calibrated_percentile_coverage_matches_the_order_statistics():

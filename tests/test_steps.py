@@ -185,3 +185,29 @@ def test_material_from_the_card_object_is_the_material_from_its_file(shipped, co
     assert a.G_eq == b.G_eq and a.kappa == b.kappa
     assert np.array_equal(a.G, b.G) and np.array_equal(a.tau, b.tau)
     assert a.n_branches == series.tau.size
+
+
+def test_the_shift_step_carries_the_laws_model_form_record_unless_told_not_to(shipped, config):
+    """Every banded identification (the workflow's shift rule, identify, a coverage
+    realisation) gets the record its bands read; a bootstrap replicate skips it and is
+    otherwise the same shift."""
+    from smpvisco.identification.shift.law_crossval import model_form_record
+
+    frame, shifted = shipped[0].frame, shipped[1]
+    record = shifted.shift_fit["model_form"]
+    mastercurve = config["mastercurve"]
+    again = model_form_record(
+        shifted.factors,
+        {k: v for k, v in shifted.shift_fit.items() if k != "model_form"},
+        shifted.metrics["chain_chi2_reduced"],
+        order=int(mastercurve.get("polynomial_order", 3)),
+        T_g=mastercurve.get("T_g"),
+    )
+    assert record == again
+    assert shifted.metrics["shift_law_model_form_sigma"] == record["selected_model_form_sigma"]
+    bare = shift_step(frame, "segments", mastercurve, model_form=False)
+    assert "model_form" not in bare.shift_fit
+    assert "shift_law_model_form_sigma" not in bare.metrics
+    assert bare.shift_fit == {k: v for k, v in shifted.shift_fit.items() if k != "model_form"}
+    pd.testing.assert_frame_equal(bare.factors, shifted.factors, check_exact=True)
+    assert identify(frame, config).shift.shift_fit["model_form"] == record

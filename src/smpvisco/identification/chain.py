@@ -74,11 +74,18 @@ class Identification:
         return self.shift.master_frequency
 
 
-def shift_data(frame, config: dict, *, dataset_format="segments", shift_factors=None, source):
+def shift_data(
+    frame, config: dict, *, dataset_format="segments", shift_factors=None, source, model_form=True
+):
     """:func:`~smpvisco.identification.steps.shift.shift` with the workflow config
     (section ``mastercurve``)."""
     return shift_step(
-        frame, dataset_format, config["mastercurve"], shift_factors=shift_factors, source=source
+        frame,
+        dataset_format,
+        config["mastercurve"],
+        shift_factors=shift_factors,
+        source=source,
+        model_form=model_form,
     )
 
 
@@ -89,6 +96,7 @@ def identify(
     *,
     dataset_format: str = "segments",
     shift_factors=None,
+    model_form: bool = True,
 ) -> Identification:
     """Run shift, log-log polynomial and the configured card on ingested data.
 
@@ -107,13 +115,21 @@ def identify(
         ``dataset.format`` of the data.
     shift_factors : str, Path or DataFrame, optional
         ``master_curve`` only: the shift factors the curve was built with.
+    model_form : bool
+        With the shift law's model-form record, as the workflow's shift step writes it
+        (:func:`~smpvisco.identification.steps.shift.shift`); a bootstrap replicate skips it.
 
     Returns
     -------
     Identification
     """
     shifted = shift_data(
-        segments, config, dataset_format=dataset_format, shift_factors=shift_factors, source=source
+        segments,
+        config,
+        dataset_format=dataset_format,
+        shift_factors=shift_factors,
+        source=source,
+        model_form=model_form,
     )
     poly = spectrum_step(
         shifted.master_curve, config["spectrum"], spectra=False, source=source

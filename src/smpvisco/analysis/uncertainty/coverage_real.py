@@ -155,8 +155,13 @@ def hold_out(frame: pd.DataFrame, label, config: dict, dataset_format: str) -> d
     held = frame[frame["segment"].astype(str) == str(label)]
     rest = frame[frame["segment"].astype(str) != str(label)]
     T = float(held["temperature_C"].mean())
+    # the fold's law sigma is the selected law's alone (_law_sigma), not the step's record
     result = identify(
-        rest, config, source=f"without isotherm {label}", dataset_format=dataset_format
+        rest,
+        config,
+        source=f"without isotherm {label}",
+        dataset_format=dataset_format,
+        model_form=False,
     )
     series = result.series
     a_pred = float(series.shift.log10a(T))

@@ -15,7 +15,9 @@ T_ref and at T.
 
 Two bands are judged: ``noise``, the percentile band of the replicates, and ``total``, the
 noise band widened by the card's discretisation or model-form error, whichever is larger
-(:mod:`smpvisco.analysis.uncertainty.total_bands`). A point whose band has zero width by
+(:mod:`smpvisco.analysis.uncertainty.total_bands`), and for E' and tan d in quadrature by
+the shift law's model-form error: the workflow's own bands
+(:mod:`smpvisco.analysis.uncertainty.combined_bands`). A point whose band has zero width by
 construction is left out (the reference segment's shift factor when the replicates keep
 its temperature).
 
@@ -36,8 +38,8 @@ from smpvisco.analysis.uncertainty import (
     percentile_bands,
     replicate_predictions,
     replicate_runs,
-    total_bands,
 )
+from smpvisco.analysis.uncertainty.combined_bands import combined_bands
 from smpvisco.analysis.uncertainty.coverage_judging import band_margins, judge
 from smpvisco.analysis.uncertainty.strip_bands import strip_predictions
 from smpvisco.core.errors import InputError
@@ -190,7 +192,10 @@ def realisation(
     dict
         ``covered`` and ``margin`` (:func:`judge`, :func:`band_margins`: per quantity, band
         kind and level, per point), ``point_error`` (card - truth), ``total_error`` (the
-        widening of the total band), the noise band's half-width and the grid. For a drawn
+        card's widening of the total band), ``shift_law_error`` (the law's sigma added in
+        quadrature, per quantity it widens) with ``shift_law`` (the law's record in brief,
+        :func:`~smpvisco.analysis.uncertainty.shift_law_bands.with_shift_law_bands`), the
+        noise band's half-width and the grid. For a drawn
         truth on whose data the chain stops with an ``InputError``: the seeds, the truth
         and ``failed`` (the message) only.
     """
@@ -238,9 +243,7 @@ def _judged(spec, config: dict, seed: int, **options) -> dict:
     levels = (0.9, 0.95)
     references = _references(base, config, options["refined_terms_factor"])
     errors = references.errors(base.series, grid)
-    band = total_bands.with_total_bands(
-        percentile_bands.bands(draws, levels), errors["discretisation"], errors.get("model_form")
-    )
+    band = combined_bands(draws, levels, errors, base.series, base.shift.shift_fit, grid)
     truth = truth_values(spec, grid, point["temperature_C"], config["mastercurve"]["T_ref"])
     covered = judge(band, truth, levels)
     margin = band_margins(band, truth, levels)
@@ -256,6 +259,7 @@ def _judged(spec, config: dict, seed: int, **options) -> dict:
         "temperature_C_segments": point["temperature_C"],
         "covered": covered,
         "strip_values": strip_values,
+        "shift_law": band.get("shift_law"),
         **_errors_and_widths(point, band, truth),
         "margin": margin,
     }
@@ -281,6 +285,9 @@ def _errors_and_widths(point: dict, band: dict, truth: dict) -> dict:
             for key in truth
         },
         "total_error": {key: band[key]["total_error"] for key in truth},
+        "shift_law_error": {
+            key: band[key]["shift_law_error"] for key in truth if "shift_law_error" in band[key]
+        },
     }
 
 

@@ -311,7 +311,9 @@ class ReplicateModel:
         chain chi2_red exceeds 1; unchanged otherwise."""
         if self.dataset_format not in (*TIME_DOMAIN_FORMATS, "frequency"):
             return self
-        data = shift_data(self.frame, config, dataset_format=self.dataset_format, source="data")
+        data = shift_data(
+            self.frame, config, dataset_format=self.dataset_format, source="data", model_form=False
+        )
         walk = misfit_walk(data.factors, data.metrics.get("chain_chi2_reduced"))
         return replace(self, misfit=walk)
 

@@ -69,6 +69,7 @@ def run_replicates(
             source=f"replicate {r}",
             dataset_format=dataset_format,
             shift_factors=factors,
+            model_form=False,
         )
         prediction = model.at_data_temperatures(
             identification_predictions(result, log10_t, spectrum=config["spectrum"]), result
