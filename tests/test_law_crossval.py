@@ -60,6 +60,37 @@ def test_exact_law_has_leave_one_out_errors_at_the_noise():
     assert np.median(model_forms) < 0.5 * sigma
 
 
+def test_model_form_sigma_with_one_noise_is_the_difference_of_the_squares():
+    """With one std for every factor the excess-dispersion root has a closed form."""
+    rng = np.random.default_rng(3)
+    for sigma in (0.01, 0.1):
+        for scale in (0.5, 1.5, 4.0):
+            errors = rng.normal(0.0, scale * sigma, 12)
+            _, _, model_form = model_form_sigma(errors, np.full(12, sigma))
+            expected = math.sqrt(max(0.0, np.mean(errors**2) - sigma**2))
+            # brentq's rtol 1e-12 on s^2
+            assert model_form == pytest.approx(expected, rel=1e-9, abs=1e-15)
+
+
+def test_model_form_sigma_is_not_the_noise_of_a_barely_determined_factor():
+    """Factors whose std spans three decades (as on a rubbery plateau): the law's own error
+    s0 is recovered, and pure noise gives no model form. The difference of the unweighted
+    mean squares would take the noisiest factor's scatter for model form (at s0 it is 0 in
+    most draws and 0.2-0.45 in a quarter of them)."""
+    std = np.logspace(-3.0, 0.0, 15)
+    s0 = 0.05
+    draws = [np.random.default_rng(seed).normal(size=std.size) for seed in range(400)]
+    with_law_error = [model_form_sigma(z * np.hypot(std, s0), std)[2] for z in draws]
+    noise_only = [model_form_sigma(z * std, std)[2] for z in draws]
+    # the estimate's spread over draws is about 0.016 (its 5-95 % range 0.025-0.089), so the
+    # median of 400 is known to about 0.001: +-20 % is some ten of its standard errors
+    assert np.median(with_law_error) == pytest.approx(s0, rel=0.2)
+    assert np.percentile(with_law_error, 95) < 2.0 * s0
+    # no law error: 0 in about half the draws, and small beside s0 in nearly all
+    assert np.median(noise_only) < 1e-3
+    assert np.percentile(noise_only, 90) < 0.5 * s0
+
+
 def test_kinked_truth_gives_a_smooth_law_its_misfit():
     y = KINKED.log10a(T)
     weights = np.ones(T.size)

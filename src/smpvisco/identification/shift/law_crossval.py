@@ -10,9 +10,14 @@ band of the fitted law's parameters holds it. It is measured here, per law, with
   factor 0 the WLF, Arrhenius and piecewise laws reproduce by construction), the law is
   fitted to the other factors and predicts log10 a(T_i); e_i = log10 a_i - prediction.
   ``loo_rms`` = sqrt(mean e_i^2) holds the noise of the factors and the law's failure to
-  follow them; the model-form sigma is the part beyond the noise,
-  sqrt(max(0, mean e_i^2 - mean std_i^2)). For an exact law it is near 0 (the noise
-  alone, plus the small variance of the n - 1 point fit, which makes the estimate slightly
+  follow them; the model-form sigma s is the part beyond the noise: the s >= 0 at which
+  the errors in units of their own noise and s have unit mean square,
+  mean(e_i^2 / (std_i^2 + s^2)) = 1 (0 where they already have it at s = 0), the
+  excess-dispersion estimate of Paule and Mandel. With one std for every factor this is
+  s^2 = mean e_i^2 - std^2; the factors' std spans decades (a factor on the rubbery
+  plateau is barely determined), and the difference of the unweighted means would let that
+  factor's noise pass as model form. For an exact law s is near 0 (the noise alone, plus
+  the small variance of the n - 1 point fit, which makes the estimate slightly
   conservative); for a law that cannot follow the data it is about its misfit.
 - Choice among laws (:func:`choice_spread`). The laws within ``CHOICE_WINDOW_AICC`` of the
   lowest AICc (non-degenerate; the table, which reproduces the factors, excluded) are
@@ -25,6 +30,11 @@ band of the fitted law's parameters holds it. It is measured here, per law, with
 
 The law's total sigma at T is sqrt(model_form^2 + choice(T)^2), combined in quadrature with
 the noise band of the factors (:func:`model_form_record`).
+
+References
+----------
+Paule, R. C. and Mandel, J. (1982). Consensus values and weighting factors. Journal of
+Research of the National Bureau of Standards 87, 377-385.
 """
 
 from __future__ import annotations
@@ -32,6 +42,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.optimize import brentq
 
 from smpvisco.identification.shift.function import ShiftFunction
 from smpvisco.identification.shift.laws import (
@@ -112,15 +123,41 @@ def loo_errors(name: str, T, log10a, weights, *, T_ref: float, order: int = 3, T
 
 def model_form_sigma(errors, std) -> tuple[float, float, float]:
     """(loo_rms, noise_rms, model_form_sigma) of the finite errors: sqrt(mean e^2),
-    sqrt(mean std^2) over the same factors, sqrt(max(0, difference of the squares))."""
+    sqrt(mean std^2) over the same factors, and the s >= 0 of
+    mean(e^2 / (std^2 + s^2)) = 1 (module docstring; a missing std counts 0)."""
     errors = np.asarray(errors, dtype=float)
     std = np.asarray(std, dtype=float)
     use = np.isfinite(errors)
     if not np.any(use):
         return float("nan"), float("nan"), float("nan")
-    loo = float(np.sqrt(np.mean(errors[use] ** 2)))
-    noise = float(np.sqrt(np.mean(np.where(np.isfinite(std[use]), std[use], 0.0) ** 2)))
-    return loo, noise, math.sqrt(max(0.0, loo**2 - noise**2))
+    e2 = errors[use] ** 2
+    v = np.where(np.isfinite(std[use]), std[use], 0.0) ** 2
+    loo = float(np.sqrt(np.mean(e2)))
+    return loo, float(np.sqrt(np.mean(v))), excess_dispersion(e2, v)
+
+
+def excess_dispersion(e2, v) -> float:
+    """sqrt(t) of mean(e2 / (v + t)) = 1, t >= 0 (0 when the mean at t = 0 is at most 1).
+
+    The mean decreases in t, and at t = mean(e2) it is at most 1, so the root is
+    bracketed by [0, mean(e2)]; an error of zero with a variance of zero counts 0.
+    """
+    e2 = np.asarray(e2, dtype=float)
+    v = np.asarray(v, dtype=float)
+
+    def excess(t: float) -> float:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.where(e2 > 0, e2 / (v + t), 0.0)
+        return float(np.mean(ratio)) - 1.0
+
+    upper = float(np.mean(e2))
+    if upper == 0.0 or excess(0.0) <= 0.0:
+        return 0.0
+    # t > 0 where some v is 0: the root lies above the smallest positive scale there is
+    lower = upper * 1e-30
+    if excess(lower) <= 0.0:
+        return math.sqrt(lower)
+    return math.sqrt(brentq(excess, lower, upper, xtol=upper * 1e-14, rtol=1e-12))
 
 
 def akaike_weights(candidates: dict, window: float = CHOICE_WINDOW_AICC) -> dict:
@@ -238,7 +275,8 @@ def model_form_record(
             math.isfinite(noise) and float(np.sqrt(np.mean(law_sigma**2))) > noise
         ),
         "how": "leave-one-isotherm-out prediction errors of each law; model-form sigma = "
-        "sqrt(max(0, mean e^2 - mean std^2)); choice sigma = Akaike-weighted spread about "
+        "s >= 0 of mean(e^2 / (std^2 + s^2)) = 1 (Paule-Mandel); choice sigma = "
+        "Akaike-weighted spread about "
         f"the selected law of the laws within {CHOICE_WINDOW_AICC:g} AICc; law sigma = "
         "their quadrature sum; birge_factor = sqrt(max(1, chain chi2_red))",
     }
