@@ -70,6 +70,12 @@ def test_model_form_sigma_with_one_noise_is_the_difference_of_the_squares():
             expected = math.sqrt(max(0.0, np.mean(errors**2) - sigma**2))
             # brentq's rtol 1e-12 on s^2
             assert model_form == pytest.approx(expected, rel=1e-9, abs=1e-15)
+    # no noise at all: every error is model form, s = RMS (at the bracket's end, where
+    # rounding decides the sign of the root function: a given master curve's factors)
+    for seed in range(50):
+        errors = np.random.default_rng(seed).normal(0.0, 0.3, 9)
+        loo, _, model_form = model_form_sigma(errors, np.zeros(9))
+        assert model_form == pytest.approx(loo, rel=1e-9)
 
 
 def test_model_form_sigma_is_not_the_noise_of_a_barely_determined_factor():

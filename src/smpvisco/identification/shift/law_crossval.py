@@ -139,8 +139,9 @@ def model_form_sigma(errors, std) -> tuple[float, float, float]:
 def excess_dispersion(e2, v) -> float:
     """sqrt(t) of mean(e2 / (v + t)) = 1, t >= 0 (0 when the mean at t = 0 is at most 1).
 
-    The mean decreases in t, and at t = mean(e2) it is at most 1, so the root is
-    bracketed by [0, mean(e2)]; an error of zero with a variance of zero counts 0.
+    The mean decreases in t, and at t = mean(e2) it is at most 1 (at most 1/2 at twice
+    that, which rounding cannot move across 1), so the root is bracketed by
+    [0, 2 mean(e2)]; an error of zero with a variance of zero counts 0.
     """
     e2 = np.asarray(e2, dtype=float)
     v = np.asarray(v, dtype=float)
@@ -150,7 +151,7 @@ def excess_dispersion(e2, v) -> float:
             ratio = np.where(e2 > 0, e2 / (v + t), 0.0)
         return float(np.mean(ratio)) - 1.0
 
-    upper = float(np.mean(e2))
+    upper = 2.0 * float(np.mean(e2))
     if upper == 0.0 or excess(0.0) <= 0.0:
         return 0.0
     # t > 0 where some v is 0: the root lies above the smallest positive scale there is
