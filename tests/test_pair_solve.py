@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 from smpvisco.identification.shift import frequency
-from smpvisco.identification.shift.pairs import PairSolveWarning, solve_on_overlap
+from smpvisco.identification.shift.pairs import PairSolveWarning, PairTerms, solve_on_overlap
 
 ROOT = Path(__file__).resolve().parents[1]
 D_ROOT, C = 0.7318, -0.25
@@ -37,8 +37,8 @@ def _analytic_pair(q, dq=None):
         jac = np.array([0.0, 1.0])
         smooth = np.array([q(d) - (d - C), 1.0])
         if dq is None:
-            return r, jac, smooth, None
-        return r, jac, smooth, None, np.array([dq(d) - 1.0, 0.0])
+            return PairTerms(r, jac, smooth)
+        return PairTerms(r, jac, smooth, None, np.array([dq(d) - 1.0, 0.0]))
 
     return (lambda d: MASKS), evaluate
 

@@ -58,7 +58,7 @@ def refine_all_pairs(curves, A0, ref, min_points, step):
         chi2, n_res = 0.0, 0
         for i, j, masks in pairs:
             ci, cj = curves[i], curves[j]
-            r, jac, smooth, dy = pair_eval(ci, cj, A[i] - A[j], masks, data_jacobian)
+            r, jac, smooth, dy, _ = pair_eval(ci, cj, A[i] - A[j], masks, data_jacobian)
             # d = A_i - A_j: d r / d A_i = jac, d r / d A_j = -jac (same for the weights).
             J = np.zeros((r.size, n))
             Wt = np.zeros((r.size, n))

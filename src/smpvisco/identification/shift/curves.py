@@ -49,7 +49,7 @@ from scipy.interpolate import CubicSpline
 
 from smpvisco.core.errors import InputError
 from smpvisco.identification.shift.pair_profile import profile_interval
-from smpvisco.identification.shift.pairs import solve_on_overlap
+from smpvisco.identification.shift.pairs import PairTerms, solve_on_overlap
 
 REQUIRED_COLUMNS = ("segment", "temperature_C", "time_s", "modulus_MPa")
 
@@ -192,9 +192,9 @@ def overlap_masks(ci: Curve, cj: Curve, d: float):
 def pair_eval(
     ci: Curve, cj: Curve, d: float, masks, data_jacobian: bool = False, weight_slope=False
 ):
-    """Weighted residuals r, dr/dd, the smoothed dr/dd (W, module docstring), dr/dy
-    (``data_jacobian``) and dW/dd (``weight_slope``: a fifth entry, for the pair solve's
-    Newton slope)."""
+    """:class:`~smpvisco.identification.shift.pairs.PairTerms`: weighted residuals r, dr/dd,
+    the smoothed dr/dd (W, module docstring), dr/dy (``data_jacobian``) and dW/dd
+    (``weight_slope``, for the pair solve's Newton slope)."""
     mi, mj = masks
     s = math.hypot(ci.sigma, cj.sigma)
     ui, uj = ci.x[mi] - d, cj.x[mj] + d
@@ -202,9 +202,10 @@ def pair_eval(
     jac = np.concatenate([cj.spline(ui, 1), -ci.spline(uj, 1)]) / s
     smooth = np.concatenate([cj.slope(ui), -ci.slope(uj)]) / s
     dy = _data_jacobian(ci, cj, masks, ui, uj, s) if data_jacobian else None
+    dw = None
     if weight_slope:  # dui/dd = -1, duj/dd = +1
-        return r, jac, smooth, dy, -np.concatenate([cj.curvature(ui), ci.curvature(uj)]) / s
-    return r, jac, smooth, dy
+        dw = -np.concatenate([cj.curvature(ui), ci.curvature(uj)]) / s
+    return PairTerms(r, jac, smooth, dy, dw)
 
 
 def _data_jacobian(ci: Curve, cj: Curve, masks, ui, uj, s):

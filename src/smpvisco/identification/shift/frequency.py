@@ -42,7 +42,13 @@ from smpvisco.identification.formats.sweeps import SWEEP_COLUMNS
 from smpvisco.identification.shift.given import fit_given_factors
 from smpvisco.identification.shift.laws import SELECTIONS, fit_metrics
 from smpvisco.identification.shift.pair_profile import profile_interval, profiled_covariance
-from smpvisco.identification.shift.pairs import chain_sums, fit_sigma, rereference, solve_on_overlap
+from smpvisco.identification.shift.pairs import (
+    PairTerms,
+    chain_sums,
+    fit_sigma,
+    rereference,
+    solve_on_overlap,
+)
 from smpvisco.identification.shift.polynomial_eval import PolynomialEvaluator
 from smpvisco.identification.shift.spline_eval import SplineEvaluator
 from smpvisco.identification.shift.sweep_scan import pair_mismatch, scan_shift, shift_range
@@ -132,8 +138,9 @@ def _pair(
     inflation=None,
     weight_slope=False,
 ):
-    """Residuals, dr/dd, the smoothed dr/dd (W), dr/dy (``with_data``) and dW/dd
-    (``weight_slope``: a fifth entry, for the pair solve's Newton slope).
+    """:class:`~smpvisco.identification.shift.pairs.PairTerms`: residuals, dr/dd, the
+    smoothed dr/dd (W), dr/dy (``with_data``) and dW/dd (``weight_slope``, for the pair
+    solve's Newton slope).
 
     ``channels``: the channel indices that enter (default all); ``inflation``: per channel,
     the factor on its variance (default 1; see :func:`_channel_shift`)."""
@@ -160,7 +167,7 @@ def _pair(
             rows.append(block)
     r, J, W = np.concatenate(r), np.concatenate(J), np.concatenate(W)
     dy = np.vstack(rows) if with_data else None
-    return (r, J, W, dy, np.concatenate(dW)) if weight_slope else (r, J, W, dy)
+    return PairTerms(r, J, W, dy, np.concatenate(dW) if weight_slope else None)
 
 
 def _scan(a: _Sweep, b: _Sweep, min_points, step, source) -> float:
@@ -210,7 +217,7 @@ def _channel_shift(a, b, d_start, step):
         # from the joint scan's (E'' below T_g); 0.1 decade stays below the sweeps' point
         # spacing, so the walk ends at the same local optimum in a tenth of the steps
         d_c, masks = _solve_pair(a, b, d_start, 10 * step, channels=(c,))
-        r, J, W, dy = _pair(a, b, d_c, masks, with_data=True, channels=(c,))
+        r, J, W, dy, _ = _pair(a, b, d_c, masks, with_data=True, channels=(c,))
         chi = float(r @ r) / max(r.size - 1, 1)
         slope = float(W @ J)
         g = -(W @ dy) / slope if slope > 0 else np.full(sig2.size, np.inf)
@@ -239,10 +246,10 @@ def _neighbour_shifts(sweeps, min_points, step, source):
         objectives.append(pair_mismatch(a, b, min_points, channels, inflation))
         if channels is not None:
             storage_alone.append(f"{a.label}/{b.label}")
-        _, J, W, dy = _pair(
+        _, J, W, dy, _ = _pair(
             a, b, d[k], masks, with_data=True, channels=channels, inflation=inflation
         )
-        r = _pair(a, b, d[k], masks, channels=channels)[0]  # point noise only: chi^2 below
+        r = _pair(a, b, d[k], masks, channels=channels).residual  # point noise only: chi^2 below
         g = -(W @ dy) / float(W @ J)
         na = a.y.size
         G[k, a.offset : a.offset + na] = g[:na]

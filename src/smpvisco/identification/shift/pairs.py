@@ -18,6 +18,7 @@ from __future__ import annotations
 import warnings
 from dataclasses import dataclass
 from itertools import pairwise
+from typing import NamedTuple
 
 import numpy as np
 from scipy.optimize import brentq
@@ -35,6 +36,21 @@ _NEWTON_TOL = 1e-13
 _OVERLAP_UPDATES = 10
 # Brent's tolerance on a stalled walk's root (decades): far below any shift's uncertainty.
 _BRACKET_XTOL = 1e-12
+
+
+class PairTerms(NamedTuple):
+    """One evaluation of a pair of curves at shift d on fixed overlap masks.
+
+    ``residual`` r (weighted), ``slope`` dr/dd, ``weights`` w (the smoothed dr/dd whose
+    product with r is the solve's g(d) = w . r), ``data_jacobian`` dr/dy (None unless
+    asked for) and ``weight_slope`` dw/dd (None unless asked for: Newton's exact slope).
+    """
+
+    residual: np.ndarray
+    slope: np.ndarray
+    weights: np.ndarray
+    data_jacobian: np.ndarray | None = None
+    weight_slope: np.ndarray | None = None
 
 
 class PairSolveWarning(UserWarning):
@@ -63,15 +79,15 @@ class PairSolve:
 
 
 def _g(evaluate, masks, d: float) -> float:
-    terms = evaluate(d, masks)  # four entries, or five with dw/dd
-    return float(terms[2] @ terms[0])
+    terms = evaluate(d, masks)
+    return float(terms.weights @ terms.residual)
 
 
 def _newton_on_masks(evaluate, masks, d: float, step: float):
     """Newton on g(d) = w . r(d) with the masks fixed.
 
-    The slope is g'(d) = w . dr/dd + dw/dd . r where the evaluation gives dw/dd (its
-    fifth entry; the smooth weights move with d), so near a root the steps shrink
+    The slope is g'(d) = w . dr/dd + dw/dd . r where the evaluation (:class:`PairTerms`)
+    gives dw/dd (the smooth weights move with d), so near a root the steps shrink
     quadratically; where that slope is not positive, or dw/dd is not given, the
     Gauss-Newton slope w . dr/dd alone. That one leaves out dw/dd . r, so its steps shrink
     only linearly, and where that term is large they overshoot by more than a factor two
@@ -81,10 +97,10 @@ def _newton_on_masks(evaluate, masks, d: float, step: float):
     iterates = []
     for _ in range(_NEWTON_STEPS):
         terms = evaluate(d, masks)
-        r, jac, smooth = terms[0], terms[1], terms[2]
-        g, slope = float(smooth @ r), float(smooth @ jac)
-        if len(terms) > 4:
-            exact = slope + float(terms[4] @ r)
+        r, smooth = terms.residual, terms.weights
+        g, slope = float(smooth @ r), float(smooth @ terms.slope)
+        if terms.weight_slope is not None:
+            exact = slope + float(terms.weight_slope @ r)
             slope = exact if exact > 0 else slope
         iterates.append((d, g))
         if not slope > 0 or _oscillates(iterates):

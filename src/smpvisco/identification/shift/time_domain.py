@@ -159,7 +159,7 @@ def _pairwise(curves, min_points, step, source, start=None):
         else:
             d0 = float(start[ci.label]) - float(start[cj.label])
         d[k], masks = fit_pair(ci, cj, d0, step)
-        r, jac, smooth, dy = pair_eval(ci, cj, d[k], masks, data_jacobian=True)
+        r, jac, smooth, dy, _ = pair_eval(ci, cj, d[k], masks, data_jacobian=True)
         slope = float(smooth @ jac)
         g = -(smooth @ dy) / slope if slope > 0 else np.full(dy.shape[1], np.inf)
         G[k, ci.offset : ci.offset + ci.x.size] = g[: ci.x.size]
