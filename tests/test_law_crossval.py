@@ -17,6 +17,7 @@ from smpvisco.identification.shift.law_crossval import (
     choice_spread,
     fit_law,
     loo_errors,
+    loo_noise_variance,
     model_form_record,
     model_form_sigma,
 )
@@ -95,6 +96,86 @@ def test_model_form_sigma_is_not_the_noise_of_a_barely_determined_factor():
     # no law error: 0 in about half the draws, and small beside s0 in nearly all
     assert np.median(noise_only) < 1e-3
     assert np.percentile(noise_only, 90) < 0.5 * s0
+
+
+def _chain(rng, step_sd):
+    """Factors as a chain gives them: sums of independent neighbour shifts from the
+    reference (T_REF's neighbour), with their covariance L diag(sd^2) L^T."""
+    ref = int(np.argmin(np.abs(T - T_REF)))
+    L = np.zeros((T.size, T.size - 1))
+    for k in range(T.size):
+        if k < ref:
+            L[k, k:ref] = 1.0
+        elif k > ref:
+            L[k, ref:k] = -1.0
+    cov = (L * step_sd**2) @ L.T
+    walk = L @ rng.normal(0.0, step_sd, T.size - 1) if rng is not None else None
+    return walk, cov, ref
+
+
+@pytest.mark.parametrize("law", ["polynomial", "arrhenius", "wlf"])
+def test_loo_noise_variance_is_the_errors_linear_map_on_the_covariance(law):
+    """diag(M C M^T) from the hat matrix against M taken by refitting without each factor
+    (loo_errors moved one factor at a time): the same map, so the same variances."""
+    rng = np.random.default_rng(5)
+    walk, cov, _ = _chain(rng, np.full(T.size - 1, 0.02))
+    y = ARRHENIUS.log10a(T) + walk
+    w = 1.0 / np.sqrt(np.diag(cov) + 1e-4)
+    v = loo_noise_variance(law, T, y, w, cov, T_ref=T_REF)
+    base = loo_errors(law, T, y, w, T_ref=T_REF)
+    M = np.zeros((T.size, T.size))
+    for j in range(T.size):
+        moved = y.copy()
+        moved[j] += 1e-5
+        M[:, j] = (loo_errors(law, T, moved, w, T_ref=T_REF) - base) / 1e-5
+    use = np.isfinite(base)
+    direct = np.einsum("ij,jk,ik->i", M[use][:, use], cov[use][:, use], M[use][:, use])
+    # polynomial and Arrhenius are linear in their parameters: the leave-one-out identity
+    # e_i = r_i / (1 - h_ii) is exact, only the differences' rounding (~1e-10 relative)
+    # is left; WLF is fitted iteratively, first order in the 1e-4 and 1e-5 decade steps
+    rel = 1e-6 if law != "wlf" else 2e-2
+    np.testing.assert_allclose(v[use], direct, rtol=rel)
+
+
+def test_loo_errors_of_an_exact_law_on_chained_factors_have_unit_variance():
+    """Chained factors around an exact Arrhenius law: over 1,000 chains each error's mean
+    square is its loo_noise_variance, and no model form is found; the factors' std would
+    overstate that noise (neighbours share it)."""
+    step_sd = np.linspace(0.03, 0.005, T.size - 1)
+    _, cov, _ = _chain(None, step_sd)
+    w = 1.0 / np.sqrt(np.diag(cov) + 1e-6)
+    std = np.sqrt(np.diag(cov))
+    # Arrhenius is linear in its parameter: M, so v, does not depend on the factors
+    v = loo_noise_variance("arrhenius", T, ARRHENIUS.log10a(T), w, cov, T_ref=T_REF)
+    free = np.abs(T - T_REF) > 0.5
+    assert np.all(np.isfinite(v[free])) and np.mean(v[free] / std[free] ** 2) < 0.8
+    chains = [_chain(np.random.default_rng(seed), step_sd)[0] for seed in range(1000)]
+    errors = np.array(
+        [loo_errors("arrhenius", T, ARRHENIUS.log10a(T) + c, w, T_ref=T_REF) for c in chains]
+    )
+    # the pooled ratio over three blocks of 1,000 chains measured 0.95-1.04: +-0.15 is
+    # three of their standard deviations
+    ratio = np.mean(np.mean(errors[:, free] ** 2, axis=0) / v[free])
+    assert ratio == pytest.approx(1.0, abs=0.15)
+    sigmas = [model_form_sigma(e, std, v) for e in errors[:200]]
+    noise = np.mean([n for _, n, _ in sigmas])
+    sigmas = [s for _, _, s in sigmas]
+    # no law error: s is 0 in most chains; an excess dispersion of 14 correlated errors has
+    # a sampling spread of the order of their noise, so it may reach that noise in the
+    # upper tail but not beyond it (measured: 75th percentile 0.004-0.010, 90th
+    # 0.020-0.027, against a noise RMS of 0.033)
+    assert np.median(sigmas) < 1e-3
+    assert np.percentile(sigmas, 90) < noise
+    # the same chains off the law by 0.05 decades per factor (the reference stays 0): it
+    # is recovered (measured median 0.049-0.0496, 5-95 % 0.025-0.078; the median of 200 is
+    # known to about 0.003)
+    rng = np.random.default_rng(99)
+    recovered = []
+    for c in chains[:200]:
+        off = np.where(free, rng.normal(0.0, 0.05, T.size), 0.0)
+        e = loo_errors("arrhenius", T, ARRHENIUS.log10a(T) + c + off, w, T_ref=T_REF)
+        recovered.append(model_form_sigma(e, std, v)[2])
+    assert np.median(recovered) == pytest.approx(0.05, rel=0.2)
 
 
 def test_kinked_truth_gives_a_smooth_law_its_misfit():

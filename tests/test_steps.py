@@ -192,18 +192,29 @@ def test_the_shift_step_carries_the_laws_model_form_record_unless_told_not_to(sh
     realisation) gets the record its bands read; a bootstrap replicate skips it and is
     otherwise the same shift."""
     from smpvisco.identification.shift.law_crossval import model_form_record
+    from smpvisco.identification.shift.time_domain import shift_segments
 
     frame, shifted = shipped[0].frame, shipped[1]
     record = shifted.shift_fit["model_form"]
     mastercurve = config["mastercurve"]
+    # with the factors' covariance: the leave-one-out errors' noise is the chain's
+    covariance = shift_segments(frame, **mastercurve).covariance
     again = model_form_record(
         shifted.factors,
         {k: v for k, v in shifted.shift_fit.items() if k != "model_form"},
         shifted.metrics["chain_chi2_reduced"],
         order=int(mastercurve.get("polynomial_order", 3)),
         T_g=mastercurve.get("T_g"),
+        covariance=covariance,
     )
     assert record == again
+    noise = record["laws"][record["selected"]]["loo_noise_std"]
+    std = shifted.factors["log10_aT_std"].to_numpy()
+    noise = np.array([np.nan if n is None else n for n in noise])
+    judged = np.isfinite(noise)
+    assert judged.sum() == len(std) - 1  # every factor but the reference
+    # below the std (neighbours share the chain's noise), never far above it
+    assert np.all(noise[judged] < 1.5 * std[judged]) and np.mean(noise[judged] / std[judged]) < 1
     assert shifted.metrics["shift_law_model_form_sigma"] == record["selected_model_form_sigma"]
     bare = shift_step(frame, "segments", mastercurve, model_form=False)
     assert "model_form" not in bare.shift_fit

@@ -52,7 +52,8 @@ def shift_by_format(
     -------
     dict
         ``factors``, ``shift_fit``, ``master_curve`` (time domain, at T_ref),
-        ``master_frequency`` (frequency inputs, else None), ``metrics``.
+        ``master_frequency`` (frequency inputs, else None), ``metrics`` and
+        ``factor_covariance`` (the shifted factors' covariance; None for given factors).
     """
     out = _shift_by_format(
         frame, dataset_format, mastercurve, shift_factors=shift_factors, source=source
@@ -77,6 +78,7 @@ def _shift_by_format(frame, dataset_format, mastercurve, *, shift_factors, sourc
             "master_curve": result.master_curve,
             "master_frequency": None,
             "metrics": result.metrics(),
+            "factor_covariance": result.covariance,
         }
     if dataset_format == "frequency":
         options = {k: v for k, v in mastercurve.items() if k != "T_ref"}

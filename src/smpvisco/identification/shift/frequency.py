@@ -308,7 +308,8 @@ def shift_sweeps(
     Returns
     -------
     dict
-        ``factors`` (segment, temperature_C, log10_aT, log10_aT_std), ``shift_fit`` dict,
+        ``factors`` (segment, temperature_C, log10_aT, log10_aT_std),
+        ``factor_covariance`` (theirs, std its diagonal's root), ``shift_fit`` dict,
         ``master_frequency`` (segment, temperature_C, log10_omega_reduced, log10_storage,
         log10_loss) and ``metrics``.
     """
@@ -321,7 +322,9 @@ def shift_sweeps(
     d, cov_d, chi2_red, pairs = _neighbour_shifts(
         sweeps, int(min_overlap_points), float(grid_step_decades), source
     )
-    factors, on_grid = _chained_factors(sweeps, T, d, cov_d, T_ref, reference_tolerance_C)
+    factors, on_grid, covariance = _chained_factors(
+        sweeps, T, d, cov_d, T_ref, reference_tolerance_C
+    )
     A, std = factors["log10_aT"].to_numpy(), factors["log10_aT_std"].to_numpy()
     shift_fit = fit_given_factors(factors, T_ref, polynomial_order, selected_fit, T_g=T_g)
     channels = measured_channels(frame)
@@ -337,6 +340,7 @@ def shift_sweeps(
     )
     return {
         "factors": factors,
+        "factor_covariance": covariance,
         "shift_fit": shift_fit,
         "master_frequency": master,
         "metrics": metrics,
@@ -355,7 +359,8 @@ def _check_reference(T, T_ref, tolerance_C) -> None:
 
 def _chained_factors(sweeps, T, d, cov_d, T_ref, tolerance_C):
     """The factors at T_ref from the neighbour shifts (chain sums; re-referenced by a local
-    cubic when T_ref is off the sweep temperatures) and whether T_ref is on the grid."""
+    cubic when T_ref is off the sweep temperatures), whether T_ref is on the grid, and the
+    factors' covariance."""
     ref = int(np.argmin(np.abs(T - T_ref)))
     A, cov = chain_sums(d, cov_d, ref)
     on_grid = abs(T[ref] - T_ref) <= tolerance_C
@@ -371,7 +376,7 @@ def _chained_factors(sweeps, T, d, cov_d, T_ref, tolerance_C):
             "log10_aT_std": std,
         }
     )
-    return factors, on_grid
+    return factors, on_grid, cov
 
 
 def _sweep_outputs(sweeps, A, shift_fit, *, T_ref, channels=("storage_MPa", "loss_MPa")):

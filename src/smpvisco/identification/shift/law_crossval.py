@@ -11,14 +11,20 @@ band of the fitted law's parameters holds it. It is measured here, per law, with
   fitted to the other factors and predicts log10 a(T_i); e_i = log10 a_i - prediction.
   ``loo_rms`` = sqrt(mean e_i^2) holds the noise of the factors and the law's failure to
   follow them; the model-form sigma s is the part beyond the noise: the s >= 0 at which
-  the errors in units of their own noise and s have unit mean square,
-  mean(e_i^2 / (std_i^2 + s^2)) = 1 (0 where they already have it at s = 0), the
-  excess-dispersion estimate of Paule and Mandel. With one std for every factor this is
-  s^2 = mean e_i^2 - std^2; the factors' std spans decades (a factor on the rubbery
-  plateau is barely determined), and the difference of the unweighted means would let that
-  factor's noise pass as model form. For an exact law s is near 0 (the noise alone, plus
-  the small variance of the n - 1 point fit, which makes the estimate slightly
-  conservative); for a law that cannot follow the data it is about its misfit.
+  the errors in units of their noise and s have unit mean square,
+  mean(e_i^2 / (v_i + s^2)) = 1 (0 where they already have it at s = 0), the
+  excess-dispersion estimate of Paule and Mandel. With one noise variance v for every
+  factor this is s^2 = mean e_i^2 - v; the factors' std spans decades (a factor on the
+  rubbery plateau is barely determined), and the difference of the unweighted means would
+  let that factor's noise pass as model form. For an exact law s is near 0; for a law that
+  cannot follow the data it is about its misfit.
+- The noise of a leave-one-out error (:func:`loo_noise_variance`). v_i is the variance
+  e_i has from the factors' noise alone, diag(M C M^T), C the factors' covariance and
+  e = M y the errors as a linear map of the factors (the n - 1 point fit's own variance
+  included). Chained factors are sums of the neighbour shifts, so neighbours share most of
+  their noise and a left-out factor moves with the law through its neighbours: v_i is
+  below std_i^2, by up to half on the virtual specimens. Without a covariance (given
+  factors, or a caller that has none) v_i = std_i^2, which overstates the noise.
 - Choice among laws (:func:`choice_spread`). The laws within ``CHOICE_WINDOW_AICC`` of the
   lowest AICc (non-degenerate; the table, which reproduces the factors, excluded) are
   weighted by their Akaike weights w_l = exp(-dAICc_l / 2) / sum; the spread about the
@@ -61,6 +67,12 @@ CROSS_VALIDATED_LAWS = ("polynomial", "wlf", "arrhenius", "piecewise")
 CHOICE_WINDOW_AICC = 10.0
 # A factor within this of T_ref is the reference (its factor is 0 by construction).
 REFERENCE_TOLERANCE_C = 0.5
+# Step of the hat matrix's differences (decades): far below the factors' noise, far above
+# the nonlinear fits' tolerance
+HAT_STEP = 1e-4
+# 1 - h_ii below this: the factor alone fixes a parameter, its leave-one-out error has no
+# noise variance to speak of
+LEVERAGE_FLOOR = 1e-9
 
 
 def birge_factor(chi2_reduced) -> float:
@@ -121,19 +133,75 @@ def loo_errors(name: str, T, log10a, weights, *, T_ref: float, order: int = 3, T
     return errors
 
 
-def model_form_sigma(errors, std) -> tuple[float, float, float]:
+def model_form_sigma(errors, std, noise_variance=None) -> tuple[float, float, float]:
     """(loo_rms, noise_rms, model_form_sigma) of the finite errors: sqrt(mean e^2),
-    sqrt(mean std^2) over the same factors, and the s >= 0 of
-    mean(e^2 / (std^2 + s^2)) = 1 (module docstring; a missing std counts 0)."""
+    sqrt(mean v) over the same factors, and the s >= 0 of mean(e^2 / (v + s^2)) = 1
+    (module docstring). v is ``noise_variance`` (:func:`loo_noise_variance`; an error
+    whose v is not finite is left out) or, without it, std^2 (a missing std counts 0)."""
     errors = np.asarray(errors, dtype=float)
-    std = np.asarray(std, dtype=float)
-    use = np.isfinite(errors)
+    if noise_variance is None:
+        std = np.asarray(std, dtype=float)
+        variance = np.where(np.isfinite(std), std, 0.0) ** 2
+        use = np.isfinite(errors)
+    else:
+        variance = np.asarray(noise_variance, dtype=float)
+        use = np.isfinite(errors) & np.isfinite(variance)
     if not np.any(use):
         return float("nan"), float("nan"), float("nan")
     e2 = errors[use] ** 2
-    v = np.where(np.isfinite(std[use]), std[use], 0.0) ** 2
+    v = variance[use]
     loo = float(np.sqrt(np.mean(e2)))
     return loo, float(np.sqrt(np.mean(v))), excess_dispersion(e2, v)
+
+
+def loo_noise_variance(
+    name: str, T, log10a, weights, covariance, *, T_ref: float, order: int = 3, T_g=None
+) -> np.ndarray:
+    """Variance of each leave-one-out error from the factors' noise alone (module docstring).
+
+    The errors are e = M y with M = diag(1 / (1 - h_ii)) (I - H), H = d fitted / d y the
+    hat matrix of the law's fit to all the factors (weighted least squares: the
+    leave-one-out residual is the residual over 1 - h_ii), so their noise covariance is
+    M C M^T. H is taken by differences of ``HAT_STEP`` decades per factor: exact for the
+    laws linear in their parameters (polynomial, Arrhenius), to first order for WLF and the
+    piecewise law.
+
+    Parameters
+    ----------
+    name : str
+        A law of ``CROSS_VALIDATED_LAWS``.
+    T, log10a, weights : array_like
+        As :func:`loo_errors`.
+    covariance : array_like
+        The factors' covariance (n x n).
+    T_ref, order, T_g
+        As :func:`loo_errors`.
+
+    Returns
+    -------
+    ndarray
+        v_i per factor; NaN where the law cannot be fitted or 1 - h_ii is not positive
+        (a factor that alone fixes a parameter).
+    """
+    T = np.asarray(T, dtype=float)
+    y = np.asarray(log10a, dtype=float)
+    w = np.asarray(weights, dtype=float)
+    C = np.asarray(covariance, dtype=float)
+    options = {"T_ref": T_ref, "order": order, "T_g": T_g}
+    try:
+        fitted = np.asarray(fit_law(name, T, y, w, **options).function.log10a(T), dtype=float)
+        hat = np.empty((T.size, T.size))
+        for j in range(T.size):
+            moved = y.copy()
+            moved[j] += HAT_STEP
+            refit = fit_law(name, T, moved, w, **options).function.log10a(T)
+            hat[:, j] = (np.asarray(refit, dtype=float) - fitted) / HAT_STEP
+    except ValueError:
+        return np.full(T.size, np.nan)
+    leverage = 1.0 - np.diag(hat)
+    positive = leverage > LEVERAGE_FLOOR
+    M = (np.eye(T.size) - hat) / np.where(positive, leverage, np.nan)[:, None]
+    return np.where(positive, np.einsum("ij,jk,ik->i", M, C, M), np.nan)
 
 
 def excess_dispersion(e2, v) -> float:
@@ -202,7 +270,14 @@ def _weighted_laws(shift_fit: dict) -> tuple[dict, dict]:
 
 
 def model_form_record(
-    factors, shift_fit: dict, chain_chi2_reduced, *, order: int = 3, T_g=None, laws=None
+    factors,
+    shift_fit: dict,
+    chain_chi2_reduced,
+    *,
+    order: int = 3,
+    T_g=None,
+    laws=None,
+    covariance=None,
 ):
     """The ``model_form`` block of ``shift_fit.json`` (module docstring).
 
@@ -223,6 +298,9 @@ def model_form_record(
         The laws cross-validated (default: those of ``CROSS_VALIDATED_LAWS`` that are
         selected or within the AICc window of the choice; the piecewise law's T_g scan
         makes it the costly one).
+    covariance : array_like, optional
+        The factors' covariance: the leave-one-out errors' noise is then
+        :func:`loo_noise_variance`; without it, each factor's std^2.
 
     Returns
     -------
@@ -249,9 +327,20 @@ def model_form_record(
         if shift_fit.get(name) is None:
             continue
         errors = loo_errors(name, T, y, weights, T_ref=T_ref, order=order, T_g=T_g)
-        loo, noise, sigma = model_form_sigma(errors, std)
+        variance = None
+        if covariance is not None:
+            variance = loo_noise_variance(
+                name, T, y, weights, covariance, T_ref=T_ref, order=order, T_g=T_g
+            )
+        loo, noise, sigma = model_form_sigma(errors, std, variance)
         laws[name] = {
             "loo_errors": [None if not math.isfinite(e) else float(e) for e in errors],
+            "loo_noise_std": None
+            if variance is None
+            else [
+                math.sqrt(max(v, 0.0)) if math.isfinite(v) and math.isfinite(e) else None
+                for v, e in zip(variance, errors, strict=True)
+            ],
             "loo_rms": loo,
             "noise_rms": noise,
             "model_form_sigma": sigma,
@@ -276,7 +365,8 @@ def model_form_record(
             math.isfinite(noise) and float(np.sqrt(np.mean(law_sigma**2))) > noise
         ),
         "how": "leave-one-isotherm-out prediction errors of each law; model-form sigma = "
-        "s >= 0 of mean(e^2 / (std^2 + s^2)) = 1 (Paule-Mandel); choice sigma = "
+        "s >= 0 of mean(e^2 / (v + s^2)) = 1 (Paule-Mandel), v = the error's variance from "
+        "the factors' covariance (or std^2 without one); choice sigma = "
         "Akaike-weighted spread about "
         f"the selected law of the laws within {CHOICE_WINDOW_AICC:g} AICc; law sigma = "
         "their quadrature sum; birge_factor = sqrt(max(1, chain chi2_red))",
@@ -297,7 +387,9 @@ def model_form_metrics(record: dict) -> dict:
     }
 
 
-def add_model_form(shift_fit: dict, metrics: dict, factors, mastercurve: dict) -> dict:
+def add_model_form(
+    shift_fit: dict, metrics: dict, factors, mastercurve: dict, *, covariance=None
+) -> dict:
     """``shift_fit["model_form"]`` (:func:`model_form_record`) and its flat metrics added
     to the shift step's outputs, in place; returns the record.
 
@@ -309,6 +401,8 @@ def add_model_form(shift_fit: dict, metrics: dict, factors, mastercurve: dict) -
         Its shift factors.
     mastercurve : dict
         The ``mastercurve`` config section (``polynomial_order``, ``T_g``).
+    covariance : array_like, optional
+        The factors' covariance (:func:`model_form_record`).
     """
     record = model_form_record(
         factors,
@@ -316,6 +410,7 @@ def add_model_form(shift_fit: dict, metrics: dict, factors, mastercurve: dict) -
         metrics.get("chain_chi2_reduced"),
         order=int(mastercurve.get("polynomial_order", 3)),
         T_g=mastercurve.get("T_g"),
+        covariance=covariance,
     )
     shift_fit["model_form"] = record
     metrics.update(model_form_metrics(record))

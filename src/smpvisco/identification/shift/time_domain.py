@@ -103,6 +103,9 @@ class ShiftResult:
     arrhenius: ShiftFit | None = None
     selected_fit: str = "polynomial"  # the configured rule
     other_laws: dict = field(default_factory=dict)  # the laws across T_g (shift.candidates)
+    # the final factors' covariance (their std is its diagonal's root): neighbours share the
+    # chain's sums, which the leave-one-isotherm-out noise of a law needs (law_crossval)
+    covariance: np.ndarray | None = None
 
     @property
     def fits(self) -> dict:
@@ -311,6 +314,7 @@ def shift_segments(
         arrhenius=laws["arrhenius"],
         selected_fit=selected_fit,
         other_laws={k: v for k, v in laws.items() if k not in ("polynomial", "wlf", "arrhenius")},
+        covariance=est.cov,
     )
 
 

@@ -44,7 +44,13 @@ def shift(
         frame, dataset_format, mastercurve, shift_factors=shift_factors, source=source
     )
     if model_form:
-        add_model_form(out["shift_fit"], out["metrics"], out["factors"], mastercurve)
+        add_model_form(
+            out["shift_fit"],
+            out["metrics"],
+            out["factors"],
+            mastercurve,
+            covariance=out.get("factor_covariance"),
+        )
     return ShiftedData(
         out["factors"], out["master_curve"], out["master_frequency"], out["shift_fit"],
         out["metrics"],
