@@ -65,7 +65,8 @@ def perturbed_truth(
       weight 1);
     * E_inf exp(E_inf_log_sd z) (E_neq_total, hence E_glassy - E_inf and kappa, kept);
     * log10 a(T) - log10 a(T_ref) scaled by 1 + shift_relative_sd z (a piecewise law:
-      its Ea and C1 by that factor, T_g and C2 kept, :func:`_scaled_shift`).
+      its Ea and C1 by that factor, T_g and C2 kept, :func:`_scaled_shift`); in a
+      thermorheologically complex truth every process's own law by the same factor.
 
     Widths, weights and E_inf stay positive by construction (so the spectrum's mass does).
     A draw is rejected, and the next one from the same generator taken (so the result
@@ -97,7 +98,7 @@ def perturbed_truth(
     visited = visited_temperatures(spec)
     for _ in range(int(max_draws)):
         drawn = _draw_truth(spec, perturbation, rng)
-        if drawn is None or not _decreasing(drawn.shift, visited):
+        if drawn is None or not all(_decreasing(law, visited) for law, _ in drawn.shift_groups()):
             continue
         if _distinct_transition(drawn):
             return drawn
@@ -128,10 +129,16 @@ def _draw_truth(spec: VirtualSpecimen, p: dict, rng) -> VirtualSpecimen | None:
         return None
     weights = weights / weights.sum()
     processes = tuple(
-        replace(proc, center_log10_tau=float(ci), width_decades=float(wi), weight=float(mi))
+        replace(
+            proc,
+            center_log10_tau=float(ci),
+            width_decades=float(wi),
+            weight=float(mi),
+            shift=None if proc.shift is None else _scaled_shift(proc.shift, factor, spec.T_ref),
+        )
         for proc, ci, wi, mi in zip(spec.processes, centres, widths, weights, strict=True)
     )
-    shift = _scaled_shift(spec.shift, factor, spec.T_ref)
+    shift = None if spec.shift is None else _scaled_shift(spec.shift, factor, spec.T_ref)
     return replace(spec, shift=shift, E_inf=float(E_inf), processes=processes)
 
 
@@ -155,18 +162,20 @@ def truth_parameters(spec: VirtualSpecimen) -> dict:
     Returns
     -------
     dict
-        ``E_inf_MPa``, ``shift`` (ShiftFunction dict) and per process its ``name``,
-        ``center_log10_tau``, ``width_decades``, ``weight``.
+        ``E_inf_MPa``, ``shift`` (ShiftFunction dict; None for a thermorheologically
+        complex truth) and per process its ``name``, ``center_log10_tau``,
+        ``width_decades``, ``weight`` and, in a complex truth, its own ``shift``.
     """
     return {
         "E_inf_MPa": spec.E_inf,
-        "shift": spec.shift.to_dict(),
+        "shift": None if spec.shift is None else spec.shift.to_dict(),
         "processes": [
             {
                 "name": p.name,
                 "center_log10_tau": p.center_log10_tau,
                 "width_decades": p.width_decades,
                 "weight": p.weight,
+                **({} if p.shift is None else {"shift": p.shift.to_dict()}),
             }
             for p in spec.processes
         ],

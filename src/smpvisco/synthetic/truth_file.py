@@ -17,6 +17,15 @@ eqs. 3-4)::
 one :class:`LogNormalProcess` per term of the sum. At temperature T every relaxation time
 becomes ``tau a(T)`` with ``log10 a(T)`` from the truth's ``ShiftFunction`` used exactly as
 written (it need not vanish at T_ref).
+
+A thermorheologically complex truth gives each process its own shift law instead (a
+``shift`` entry per process and none for the specimen): the relaxation times of process p
+become ``tau a_p(T)``, so that::
+
+    E(t, T) = E_inf + sum_p integral h10_p(s) exp(-t / (10^s a_p(T))) ds
+
+and no single a(T) superposes its isotherms. Such a truth has no ``VirtualSpecimen.shift``
+(None): there is no true log10 a(T) to compare a recovered one with.
 """
 
 from __future__ import annotations
@@ -33,12 +42,17 @@ from smpvisco.identification.shift.function import ShiftFunction
 
 @dataclass(frozen=True)
 class LogNormalProcess:
-    """One relaxation process: weight * E_neq_total * N(log10 tau; center, width)."""
+    """One relaxation process: weight * E_neq_total * N(log10 tau; center, width).
+
+    ``shift``: the process's own shift law in a thermorheologically complex truth, None
+    where the specimen's shift moves every process.
+    """
 
     name: str
     center_log10_tau: float
     width_decades: float
     weight: float
+    shift: ShiftFunction | None = None
 
 
 @dataclass(frozen=True)
@@ -76,8 +90,11 @@ class InstrumentNoise:
 
 @dataclass(frozen=True)
 class VirtualSpecimen:
+    """A truth: ``shift`` is None for a thermorheologically complex one (each process
+    then carries its own, :attr:`thermorheologically_simple`)."""
+
     name: str
-    shift: ShiftFunction
+    shift: ShiftFunction | None
     T_ref: float
     E_inf: float
     E_neq_total: float
@@ -96,6 +113,26 @@ class VirtualSpecimen:
     @property
     def kappa(self) -> float:
         return self.E_neq_total / (3.0 * (1.0 - 2.0 * self.nu_g))
+
+    @property
+    def thermorheologically_simple(self) -> bool:
+        """One shift law for every process (the specimen's ``shift``)?"""
+        return self.shift is not None
+
+    def shift_groups(self) -> list[tuple[ShiftFunction, tuple[LogNormalProcess, ...]]]:
+        """The processes grouped by the shift law that moves them, in file order: one
+        group (the specimen's law, every process) for a thermorheologically simple truth."""
+        if self.thermorheologically_simple:
+            return [(self.shift, self.processes)]
+        groups: list[tuple[ShiftFunction, list[LogNormalProcess]]] = []
+        for process in self.processes:
+            for law, members in groups:
+                if law.to_dict() == process.shift.to_dict():  # some laws compare by identity
+                    members.append(process)
+                    break
+            else:
+                groups.append((process.shift, [process]))
+        return [(law, tuple(members)) for law, members in groups]
 
 
 def _instrument(raw: dict, path) -> tuple[RelaxationProtocol, SweepProtocol, InstrumentNoise]:
@@ -137,7 +174,8 @@ def load_truth(path) -> VirtualSpecimen:
 
     Keys, types and ranges are checked against ``smpvisco/core/schemas/truth.schema.yaml``;
     here only what a schema cannot say: weights that add up to 1, a sampling that ends at
-    the record length, a shift function finite at every temperature the instrument visits.
+    the record length, a shift function finite at every temperature the instrument visits,
+    and a shift law either for the specimen or for every process (module docstring).
 
     Parameters
     ----------
@@ -151,18 +189,16 @@ def load_truth(path) -> VirtualSpecimen:
     """
     path = Path(path)
     raw = load_yaml(path, "truth")
-    try:
-        shift = ShiftFunction.from_dict(raw["shift"])
-    except ValueError as exc:
-        raise InputError(path, f"bad shift function: {exc}", where="shift") from None
+    shift, own = _shift_laws(raw, path)
     processes = tuple(
         LogNormalProcess(
             name=str(p.get("name", f"process_{i}")),
             center_log10_tau=float(p["center_log10_tau"]),
             width_decades=float(p["width_decades"]),
             weight=float(p["weight"]),
+            shift=law,
         )
-        for i, p in enumerate(raw["processes"])
+        for i, (p, law) in enumerate(zip(raw["processes"], own, strict=True))
     )
     total_weight = sum(p.weight for p in processes)
     # Weights are fractions of E_neq_total written with a few digits: demand they add up.
@@ -185,15 +221,53 @@ def load_truth(path) -> VirtualSpecimen:
         seed=int(raw["seed"]),
     )
     # A WLF shift is singular below T_ref - C2: every temperature the virtual instrument
-    # visits must lie above it (ShiftFunction raises there).
+    # visits must lie above it (ShiftFunction raises there), for each law of the truth.
     visited = [*protocol.temperatures, sweep.T_start, sweep.T_end]
-    try:
-        log10a = shift.log10a(np.array(visited))
-    except ValueError as exc:
-        raise InputError(path, f"protocol temperatures: {exc}", where="protocol") from None
-    if not np.all(np.isfinite(log10a)):
-        raise InputError(path, "shift factor not finite at a protocol temperature", "protocol")
+    for law, _ in spec.shift_groups():
+        try:
+            log10a = law.log10a(np.array(visited))
+        except ValueError as exc:
+            raise InputError(path, f"protocol temperatures: {exc}", where="protocol") from None
+        if not np.all(np.isfinite(log10a)):
+            raise InputError(path, "shift factor not finite at a protocol temperature", "protocol")
     return spec
+
+
+def _shift_law(entry: dict, path, where: str) -> ShiftFunction:
+    try:
+        return ShiftFunction.from_dict(entry)
+    except ValueError as exc:
+        raise InputError(path, f"bad shift function: {exc}", where=where) from None
+
+
+def _shift_laws(raw: dict, path) -> tuple[ShiftFunction | None, list[ShiftFunction | None]]:
+    """The specimen's shift and each process's own: either the specimen has one and no
+    process has its own (thermorheologically simple), or every process has its own and the
+    specimen none (complex). Anything else is an ``InputError`` naming the key."""
+    own = [p.get("shift") for p in raw["processes"]]
+    if "shift" in raw:
+        for i, entry in enumerate(own):
+            if entry is not None:
+                raise InputError(
+                    path,
+                    "a process has its own shift law while the specimen has one: give either "
+                    "the specimen's shift or one per process",
+                    f"processes[{i}].shift",
+                )
+        return _shift_law(raw["shift"], path, "shift"), [None] * len(own)
+    if all(entry is None for entry in own):
+        raise InputError(
+            path, "no shift law: give the specimen's shift, or one per process", "shift"
+        )
+    for i, entry in enumerate(own):
+        if entry is None:
+            raise InputError(
+                path,
+                "a thermorheologically complex truth (the other processes name their own shift "
+                "law, the specimen none) needs one for every process",
+                f"processes[{i}].shift",
+            )
+    return None, [_shift_law(e, path, f"processes[{i}].shift") for i, e in enumerate(own)]
 
 
 def segment_times(protocol: RelaxationProtocol) -> np.ndarray:

@@ -3,6 +3,12 @@
 ``T=None`` in the functions below means the unshifted spectrum, i.e. the master curve at
 T_ref.
 
+A thermorheologically complex truth (each process with its own shift law,
+:mod:`smpvisco.synthetic.truth_file`) responds as the sum of its shift groups
+(:func:`_groupwise`): each group a simple truth of its own processes, with its law, its share
+of E_neq_total and no E_inf, which is added once. Every response below is linear in the
+spectrum, so the sum is exact.
+
 Notes
 -----
 Spectrum per unit ln tau (paper eqs. 4, 5) is h10 / ln 10, and the cumulative spectrum
@@ -37,6 +43,7 @@ E'' deep in the glass). tests/test_virtual.py checks the grid against one twice 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 from scipy.optimize import brentq
@@ -134,8 +141,37 @@ def _exp_clipped(x):
     return np.exp(np.minimum(x, _MAX_EXPONENT))
 
 
+def _group_truths(spec: VirtualSpecimen) -> list[VirtualSpecimen]:
+    """A complex truth's shift groups, each a simple truth with E_inf = 0: its law, its
+    processes (weights renormalised) and its share of E_neq_total."""
+    out = []
+    for law, members in spec.shift_groups():
+        share = sum(p.weight for p in members)
+        processes = tuple(replace(p, weight=p.weight / share, shift=None) for p in members)
+        out.append(
+            replace(
+                spec,
+                shift=law,
+                E_inf=0.0,
+                E_neq_total=spec.E_neq_total * share,
+                processes=processes,
+            )
+        )
+    return out
+
+
+def _groupwise(response, spec: VirtualSpecimen, *args, **kwargs):
+    """``response`` of a complex truth: the sum over its shift groups (module docstring)."""
+    parts = [response(group, *args, **kwargs) for group in _group_truths(spec)]
+    if isinstance(parts[0], tuple):
+        return tuple(sum(p[i] for p in parts) for i in range(len(parts[0])))
+    return sum(parts)
+
+
 def relaxation_modulus(spec: VirtualSpecimen, t, T=None, step: float = QUAD_STEP_DECADES):
     """Exact E(t) at temperature T (times tau a(T)); T=None: the master curve at T_ref."""
+    if not spec.thermorheologically_simple:
+        return spec.E_inf + _groupwise(relaxation_modulus, spec, t, T, step)
     t = np.asarray(t, dtype=float)
     log10a = _log10_shift(spec, T)
     t, log10a = np.broadcast_arrays(t, log10a)
@@ -166,6 +202,10 @@ def ramp_stress(spec: VirtualSpecimen, t, T, strain_step, rise_time, step=QUAD_S
     t = np.asarray(t, dtype=float)
     if np.any(t < 0):
         raise ValueError("ramp_stress: times must be >= 0 (origin at the start of the rise)")
+    if not spec.thermorheologically_simple:
+        width = t - np.maximum(t - rise_time, 0.0)
+        parts = _groupwise(ramp_stress, spec, t, T, strain_step, rise_time, step)
+        return strain_step * (width / rise_time) * spec.E_inf + parts
     start = np.maximum(t - rise_time, 0.0)
     width = t - start
     log10a = np.broadcast_to(_log10_shift(spec, T), t.shape)
@@ -184,6 +224,9 @@ def ramp_stress(spec: VirtualSpecimen, t, T, strain_step, rise_time, step=QUAD_S
 
 def dynamic_moduli(spec: VirtualSpecimen, omega, T, step: float = QUAD_STEP_DECADES):
     """Exact (E', E'') in MPa at angular frequency omega (rad/s) and temperature T."""
+    if not spec.thermorheologically_simple:
+        storage, loss = _groupwise(dynamic_moduli, spec, omega, T, step)
+        return spec.E_inf + storage, loss
     omega = np.asarray(omega, dtype=float)
     log10a = _log10_shift(spec, T)
     log10_omega, log10a = np.broadcast_arrays(np.log10(omega), log10a)
@@ -230,7 +273,15 @@ def dense_prony(spec: VirtualSpecimen, n_branches: int = 240, log10_tau_range=No
     Default range: the 1e-6 tail quantiles of the spectral mass; those tails (lumped, plus
     the trapezoid's end-point term) then set the accuracy: < 1e-4 relative in E(t) over
     the master curves of the shipped specimens (tests demand < 0.5 %).
+
+    A thermorheologically complex truth has no such card (a card carries one shift law):
+    ``ValueError``.
     """
+    if not spec.thermorheologically_simple:
+        raise ValueError(
+            f"dense_prony: {spec.name} is thermorheologically complex (a shift law per "
+            "process); a Prony card with one shift law does not represent it"
+        )
     if n_branches < 2:
         raise ValueError("dense_prony needs at least 2 branches")
     lo, hi = spectrum_quantile_range(spec) if log10_tau_range is None else log10_tau_range

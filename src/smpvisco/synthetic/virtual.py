@@ -293,8 +293,15 @@ def generate_master_curve(
     Returns
     -------
     list of Path
+        A thermorheologically complex truth (a shift law per process) has neither:
+        ``ValueError``.
     """
     spec = load_truth(truth_yaml)
+    if not spec.thermorheologically_simple:
+        raise ValueError(
+            f"generate_master_curve: {spec.name} is thermorheologically complex (a shift law "
+            "per process): it has no master curve and no shift factors to write"
+        )
     T_ref = spec.T_ref if T_ref is None else float(T_ref)
     rng = np.random.default_rng([spec.seed, 2])
     lo, hi = log10_t_range

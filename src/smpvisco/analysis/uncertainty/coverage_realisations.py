@@ -103,13 +103,22 @@ def realisation_truth(truth_yaml, coverage: dict, k: int) -> truth_file.VirtualS
 def truth_values(
     spec, grid: replicate_predictions.PredictionGrid, temperatures_segments, T_ref
 ) -> dict:
-    """The truth of each banded quantity on the prediction grid."""
-    offset = float(spec.shift.log10a(T_ref))
+    """The truth of each banded quantity on the prediction grid.
+
+    A thermorheologically complex truth (a shift law per process) has no log10 a(T): only
+    E(t) at T_ref, E' and tan d of the sweep are judged, and ``log10_aT`` is left out (a
+    quantity without a truth has nothing to cover).
+    """
     omega = 2.0 * np.pi * grid.frequency_hz
     storage, loss = truth_response.dynamic_moduli(spec, omega, grid.temperatures_C)
     t = 10.0**grid.log10_t
+    shift = {}
+    if spec.thermorheologically_simple:
+        offset = float(spec.shift.log10a(T_ref))
+        T = np.asarray(temperatures_segments)
+        shift = {"log10_aT": np.asarray(spec.shift.log10a(T)) - offset}
     return {
-        "log10_aT": np.asarray(spec.shift.log10a(np.asarray(temperatures_segments))) - offset,
+        **shift,
         "log10_E": np.log10(truth_response.relaxation_modulus(spec, t, T=T_ref)),
         "storage_MPa": np.asarray(storage),
         "tan_delta": np.asarray(loss) / np.asarray(storage),

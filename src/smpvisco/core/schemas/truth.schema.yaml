@@ -4,10 +4,12 @@ description: >-
   Truth of a synthetic specimen (data/reference/*.yaml, read by
   smpvisco.synthetic.truth_file.load_truth). Units: MPa, s, degC. What a schema cannot say is
   checked in load_truth: process weights add up to 1, the sampling ends at record_length_s,
-  the shift function is finite at every visited temperature.
+  the shift function is finite at every visited temperature, and there is a shift law either
+  for the specimen (shift) or for every process (processes[i].shift: a thermorheologically
+  complex truth), not both.
 type: object
 additionalProperties: false
-required: [specimen, T_ref_C, shift, E_inf_MPa, E_neq_total_MPa, processes, nu_r, nu_g, protocol, noise, seed]
+required: [specimen, T_ref_C, E_inf_MPa, E_neq_total_MPa, processes, nu_r, nu_g, protocol, noise, seed]
 $defs:
   positive: {type: number, exclusiveMinimum: 0}
   nonnegative: {type: number, minimum: 0}
@@ -56,7 +58,7 @@ properties:
   specimen: {type: string, minLength: 1}
   description: {type: string}
   T_ref_C: {type: number}
-  shift: {$ref: "#/$defs/shift"}
+  shift: {$ref: "#/$defs/shift", description: "the shift law of every process (absent when each process has its own)"}
   E_inf_MPa: {$ref: "#/$defs/positive"}
   E_neq_total_MPa: {$ref: "#/$defs/positive"}
   processes:
@@ -72,6 +74,7 @@ properties:
         center_log10_tau: {type: number}
         width_decades: {$ref: "#/$defs/positive", description: standard deviation of the normal density in log10 tau}
         weight: {$ref: "#/$defs/positive", description: fraction of E_neq_total (the weights add up to 1)}
+        shift: {$ref: "#/$defs/shift", description: "the process's own shift law (every process one, the specimen none: thermorheologically complex)"}
   nu_r: {type: number, exclusiveMinimum: -1, maximum: 0.5}
   nu_g: {type: number, exclusiveMinimum: -1, exclusiveMaximum: 0.5}
   protocol:
