@@ -68,11 +68,12 @@ from smpvisco.synthetic import truth_file  # noqa: E402
 TRUTH = ROOT / "data/reference/virtual_kinked.yaml"
 
 
-def kinked_config() -> dict:
-    """config.yaml with the sections a kinked-specimen realisation reads set for it."""
+def kinked_config(truth=TRUTH) -> dict:
+    """config.yaml with the sections a kinked-specimen realisation reads set for it (and for
+    another truth of the same protocol and T_g, ``truth``)."""
     cfg = load_config(ROOT / "config.yaml")
-    spec = truth_file.load_truth(TRUTH)
-    cfg["dataset"] = {**cfg["dataset"], "name": "virtual_kinked", "temperature_sweep": None}
+    spec = truth_file.load_truth(truth)
+    cfg["dataset"] = {**cfg["dataset"], "name": spec.name, "temperature_sweep": None}
     cfg["mastercurve"] = {
         **cfg["mastercurve"],
         "T_ref": spec.T_ref,
@@ -86,7 +87,7 @@ def kinked_config() -> dict:
     return cfg
 
 
-def _run(cfg, k: int, replicates: int, out: Path) -> tuple[dict, float]:
+def _run(cfg, k: int, replicates: int, out: Path, truth=TRUTH) -> tuple[dict, float]:
     path = out / f"realisation_{k}.json"
     coverage = cfg["uncertainty"]["coverage"]
     truths = coverage.get("truths", "fixed")
@@ -98,7 +99,7 @@ def _run(cfg, k: int, replicates: int, out: Path) -> tuple[dict, float]:
     seed, bootstrap_seed = realisation_seeds(coverage, k)
     start = time.process_time()
     result = realisation(
-        realisation_truth(TRUTH, coverage, k),
+        realisation_truth(truth, coverage, k),
         cfg,
         seed,
         replicates=replicates,
@@ -122,25 +123,12 @@ def _pooled(realisations, kind: str) -> tuple[int, int]:
     return inside, total
 
 
-def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--K", type=int, default=20, help="realisations")
-    parser.add_argument("--replicates", type=int, default=None, help="R (default: config)")
-    parser.add_argument("--out", type=Path, default=ROOT / "results/coverage_kinked")
-    parser.add_argument(
-        "--truths", choices=("fixed", "ensemble"), default="fixed", help="one truth or drawn"
-    )
-    args = parser.parse_args(argv)
-    cfg = kinked_config()
-    cfg["uncertainty"] = {
-        **cfg["uncertainty"],
-        "coverage": {**cfg["uncertainty"]["coverage"], "truths": args.truths},
-    }
-    replicates = args.replicates or int(cfg["uncertainty"]["coverage"]["replicates"])
-    args.out.mkdir(parents=True, exist_ok=True)
+def run_study(cfg, K: int, replicates: int, out: Path, truth=TRUTH) -> list[dict]:
+    """K realisations (read back where ``out`` has them), with one line each."""
+    out.mkdir(parents=True, exist_ok=True)
     realisations = []
-    for k in range(args.K):
-        result, cpu = _run(cfg, k, replicates, args.out)
+    for k in range(K):
+        result, cpu = _run(cfg, k, replicates, out, truth)
         realisations.append(result)
         state = " (identification stopped)" if "failed" in result else ""
         print(
@@ -149,8 +137,13 @@ def main(argv=None) -> None:
             else f"realisation {k}: read{state}"
         )
         sys.stdout.flush()
+    return realisations
+
+
+def print_table(realisations: list[dict], truths: str) -> None:
+    """The 90 % rows of the coverage table and the pooled counts (module docstring)."""
     rows = coverage_table(realisations)
-    print(f"truths {args.truths}: K = {rows[0]['K']} judged, {rows[0]['failed']} failed")
+    print(f"truths {truths}: K = {rows[0]['K']} judged, {rows[0]['failed']} failed")
     for row in rows:
         if not row["band"].endswith("_90"):
             continue
@@ -170,6 +163,25 @@ def main(argv=None) -> None:
             f"pooled {kind}: {inside}/{total} = {inside / max(total, 1):.3f} "
             f"(Clopper-Pearson [{lo:.3f}, {hi:.3f}])"
         )
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--K", type=int, default=20, help="realisations")
+    parser.add_argument("--replicates", type=int, default=None, help="R (default: config)")
+    parser.add_argument("--out", type=Path, default=ROOT / "results/coverage_kinked")
+    parser.add_argument(
+        "--truths", choices=("fixed", "ensemble"), default="fixed", help="one truth or drawn"
+    )
+    args = parser.parse_args(argv)
+    cfg = kinked_config()
+    cfg["uncertainty"] = {
+        **cfg["uncertainty"],
+        "coverage": {**cfg["uncertainty"]["coverage"], "truths": args.truths},
+    }
+    replicates = args.replicates or int(cfg["uncertainty"]["coverage"]["replicates"])
+    realisations = run_study(cfg, args.K, replicates, args.out)
+    print_table(realisations, args.truths)
 
 
 if __name__ == "__main__":

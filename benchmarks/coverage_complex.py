@@ -1,0 +1,111 @@
+"""Benchmark: coverage of the 90 % bands on the thermorheologically complex virtual specimen.
+
+The virtual complex specimen (data/reference/virtual_complex.yaml) has two relaxation
+processes with shift laws of their own, so that no single a(T) superposes its isotherms
+and it has no true log10 a(T). This script runs the realisations of
+``benchmarks/coverage_kinked.py`` on it (the same protocol, T_ref = T_g = 85 degC, the
+law chosen by AICc among those across T_g, the least-squares card, the DMA sweep over
+30-140 degC, no strips, R of ``uncertainty.coverage.replicates``): new raw data with
+noise seed ``seed + k``, the identification chain, R bootstrap replicates, bands judged
+against the truth. Judged are E(t) at T_ref, E' and tan d of the sweep; log10 a(T) is not
+(:func:`smpvisco.analysis.uncertainty.coverage_realisations.truth_values`).
+
+For each realisation it also records what the chain's own checks say of the same raw
+data (``consistency_<k>.json``): the shift step's selected law and reduced chi^2 (chain
+and global), and the superposition check of
+:func:`smpvisco.identification.consistency.consistency_checks` on the master curve (its
+warnings and each isotherm's RMS distance from the model-free master curve).
+
+Printed: the table of ``coverage_kinked.py`` (per quantity the 90 % bands' covered/points,
+coverage and interval; pooled counts with Clopper-Pearson intervals), CPU seconds per
+realisation, and a summary of the checks.
+
+    OPENBLAS_NUM_THREADS=1 nice -n 19 .venv/bin/python benchmarks/coverage_complex.py --K 20
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from bench_identification import ROOT  # noqa: E402
+from coverage_kinked import kinked_config, print_table, run_study  # noqa: E402
+
+from smpvisco.analysis.uncertainty.coverage_realisations import (  # noqa: E402
+    _raw_data,
+    realisation_seeds,
+)
+from smpvisco.core.io import atomic_write_json  # noqa: E402
+from smpvisco.identification.chain import shift_data  # noqa: E402
+from smpvisco.identification.consistency import consistency_checks  # noqa: E402
+from smpvisco.synthetic import truth_file  # noqa: E402
+
+TRUTH = ROOT / "data/reference/virtual_complex.yaml"
+
+
+def checks(cfg, seed: int) -> dict:
+    """The shift step's fit and the superposition check on realisation ``seed``'s data."""
+    spec = truth_file.load_truth(TRUTH)
+    segments, _ = _raw_data(spec, cfg, seed)
+    shifted = shift_data(segments, cfg, source=f"realisation {seed}")
+    record, _ = consistency_checks(master_curve=shifted.master_curve)
+    metrics = shifted.metrics
+    return {
+        "seed": int(seed),
+        "selected_law": shifted.shift_fit["selected"],
+        "chain_chi2_reduced": metrics.get("chain_chi2_reduced"),
+        "global_chi2_reduced": metrics.get("global_chi2_reduced"),
+        "warnings": record["warnings"],
+        "isotherm_rms_log10": {
+            f"{r['temperature_C']:.0f}": r["rms_log10"] for r in record["isotherm_residuals"]
+        },
+    }
+
+
+def _checks_summary(records: list[dict]) -> None:
+    laws = sorted({r["selected_law"] for r in records})
+    warned = sum(bool(r["warnings"]) for r in records)
+    chi2 = np.array([r["global_chi2_reduced"] for r in records], dtype=float)
+    rms = np.array([max(r["isotherm_rms_log10"].values()) for r in records])
+    print(
+        f"checks: law {laws}; superposition warnings in {warned} of {len(records)}; "
+        f"global chi2_red {np.min(chi2):.2f}-{np.max(chi2):.2f} (median {np.median(chi2):.2f}); "
+        f"largest isotherm RMS {np.min(rms):.4f}-{np.max(rms):.4f} decades"
+    )
+    worst = max(records, key=lambda r: max(r["isotherm_rms_log10"].values()))
+    ranked = sorted(worst["isotherm_rms_log10"].items(), key=lambda kv: -kv[1])[:4]
+    print(f"  seed {worst['seed']}, largest isotherm RMS (degC: decades): {ranked}")
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--K", type=int, default=20, help="realisations")
+    parser.add_argument("--replicates", type=int, default=None, help="R (default: config)")
+    parser.add_argument("--out", type=Path, default=ROOT / "results/coverage_complex")
+    args = parser.parse_args(argv)
+    cfg = kinked_config(TRUTH)
+    replicates = args.replicates or int(cfg["uncertainty"]["coverage"]["replicates"])
+    realisations = run_study(cfg, args.K, replicates, args.out, TRUTH)
+    print_table(realisations, "fixed")
+    records = []
+    for k in range(args.K):
+        path = args.out / f"consistency_{k}.json"
+        if not path.exists():
+            atomic_write_json(
+                path, checks(cfg, realisation_seeds(cfg["uncertainty"]["coverage"], k)[0])
+            )
+        records.append(json.loads(path.read_text()))
+    _checks_summary(records)
+
+
+if __name__ == "__main__":
+    main()
