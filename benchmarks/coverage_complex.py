@@ -12,9 +12,13 @@ against the truth. Judged are E(t) at T_ref, E' and tan d of the sweep; log10 a(
 
 For each realisation it also records what the chain's own checks say of the same raw
 data (``consistency_<k>.json``): the shift step's selected law and reduced chi^2 (chain
-and global), and the superposition check of
+and global), the shift law's model-form record
+(:func:`smpvisco.identification.shift.law_crossval.add_model_form`: Birge factor,
+model-form sigma), the superposition check of
 :func:`smpvisco.identification.consistency.consistency_checks` on the master curve (its
-warnings and each isotherm's RMS distance from the model-free master curve).
+warnings and each isotherm's RMS distance from the model-free master curve), and the lines
+the report would print above the bands
+(:func:`smpvisco.reporting.reliability_lines.reliability_lines`).
 
 Printed: the table of ``coverage_kinked.py`` (per quantity the 90 % bands' covered/points,
 coverage and interval; pooled counts with Clopper-Pearson intervals), CPU seconds per
@@ -47,6 +51,8 @@ from smpvisco.analysis.uncertainty.coverage_realisations import (  # noqa: E402
 from smpvisco.core.io import atomic_write_json  # noqa: E402
 from smpvisco.identification.chain import shift_data  # noqa: E402
 from smpvisco.identification.consistency import consistency_checks  # noqa: E402
+from smpvisco.identification.shift.law_crossval import add_model_form  # noqa: E402
+from smpvisco.reporting.reliability_lines import reliability_lines  # noqa: E402
 from smpvisco.synthetic import truth_file  # noqa: E402
 
 TRUTH = ROOT / "data/reference/virtual_complex.yaml"
@@ -58,13 +64,18 @@ def checks(cfg, seed: int) -> dict:
     segments, _ = _raw_data(spec, cfg, seed)
     shifted = shift_data(segments, cfg, source=f"realisation {seed}")
     record, _ = consistency_checks(master_curve=shifted.master_curve)
-    metrics = shifted.metrics
+    shift_fit, metrics = dict(shifted.shift_fit), dict(shifted.metrics)
+    add_model_form(shift_fit, metrics, shifted.factors, cfg["mastercurve"])
     return {
         "seed": int(seed),
-        "selected_law": shifted.shift_fit["selected"],
+        "selected_law": shift_fit["selected"],
         "chain_chi2_reduced": metrics.get("chain_chi2_reduced"),
         "global_chi2_reduced": metrics.get("global_chi2_reduced"),
+        "birge_factor": metrics.get("birge_factor"),
+        "shift_law_model_form_sigma": metrics.get("shift_law_model_form_sigma"),
+        "shift_law_model_form_dominates": metrics.get("shift_law_model_form_dominates"),
         "warnings": record["warnings"],
+        "reliability_lines": reliability_lines({"mastercurve": metrics, "consistency": record}),
         "isotherm_rms_log10": {
             f"{r['temperature_C']:.0f}": r["rms_log10"] for r in record["isotherm_residuals"]
         },
@@ -76,11 +87,22 @@ def _checks_summary(records: list[dict]) -> None:
     warned = sum(bool(r["warnings"]) for r in records)
     chi2 = np.array([r["global_chi2_reduced"] for r in records], dtype=float)
     rms = np.array([max(r["isotherm_rms_log10"].values()) for r in records])
+    birge = np.array([r["birge_factor"] for r in records], dtype=float)
+    sigma = np.array([r["shift_law_model_form_sigma"] for r in records], dtype=float)
+    dominates = sum(bool(r["shift_law_model_form_dominates"]) for r in records)
+    lines = sum(bool(r["reliability_lines"]) for r in records)
     print(
         f"checks: law {laws}; superposition warnings in {warned} of {len(records)}; "
         f"global chi2_red {np.min(chi2):.2f}-{np.max(chi2):.2f} (median {np.median(chi2):.2f}); "
         f"largest isotherm RMS {np.min(rms):.4f}-{np.max(rms):.4f} decades"
     )
+    print(
+        f"  Birge factor {np.min(birge):.2f}-{np.max(birge):.2f}; law model-form sigma "
+        f"{np.min(sigma):.4f}-{np.max(sigma):.4f} decades, dominating the factors' noise in "
+        f"{dominates}; report reliability lines in {lines} of {len(records)}"
+    )
+    kinds = sorted({line.split(":")[0][:60] for r in records for line in r["reliability_lines"]})
+    print(f"  their kinds: {kinds}")
     worst = max(records, key=lambda r: max(r["isotherm_rms_log10"].values()))
     ranked = sorted(worst["isotherm_rms_log10"].items(), key=lambda kv: -kv[1])[:4]
     print(f"  seed {worst['seed']}, largest isotherm RMS (degC: decades): {ranked}")
