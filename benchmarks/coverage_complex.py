@@ -24,7 +24,14 @@ Printed: the table of ``coverage_kinked.py`` (per quantity the 90 % bands' cover
 coverage and interval; pooled counts with Clopper-Pearson intervals), CPU seconds per
 realisation, and a summary of the checks.
 
+``--chain-factor F`` runs the same study on the truth with the chain modes' law F times the
+segmental one (:func:`scaled_truth`; the shipped truth has 0.9), written beside the records:
+how the bands and the checks depend on the size of the complexity. Use another ``--out``
+for each factor.
+
     OPENBLAS_NUM_THREADS=1 nice -n 19 .venv/bin/python benchmarks/coverage_complex.py --K 20
+    OPENBLAS_NUM_THREADS=1 nice -n 19 .venv/bin/python benchmarks/coverage_complex.py --K 5 \
+        --chain-factor 0.97 --out results/coverage_complex_0.97
 """
 
 from __future__ import annotations
@@ -38,6 +45,7 @@ from pathlib import Path
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
+import yaml  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
@@ -48,7 +56,7 @@ from smpvisco.analysis.uncertainty.coverage_realisations import (  # noqa: E402
     _raw_data,
     realisation_seeds,
 )
-from smpvisco.core.io import atomic_write_json  # noqa: E402
+from smpvisco.core.io import atomic_write_json, atomic_write_text  # noqa: E402
 from smpvisco.identification.chain import shift_data  # noqa: E402
 from smpvisco.identification.consistency import consistency_checks  # noqa: E402
 from smpvisco.identification.shift.law_crossval import add_model_form  # noqa: E402
@@ -58,9 +66,23 @@ from smpvisco.synthetic import truth_file  # noqa: E402
 TRUTH = ROOT / "data/reference/virtual_complex.yaml"
 
 
-def checks(cfg, seed: int) -> dict:
+def scaled_truth(factor: float, out: Path) -> Path:
+    """``virtual_complex.yaml`` with the chain modes' law ``factor`` times the segmental one
+    (Ea and C1 scaled, T_g and C2 kept), written to ``out/truth.yaml``: how the study's
+    figures depend on the difference between the two laws (0.9 in the shipped truth)."""
+    raw = yaml.safe_load(TRUTH.read_text())
+    segmental, chain = (p["shift"] for p in raw["processes"])
+    chain.update(Ea=factor * segmental["Ea"], C1=factor * segmental["C1"])
+    raw["description"] = f"virtual_complex.yaml with the chain modes' law {factor:g} x segmental"
+    path = out / "truth.yaml"
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(path, yaml.safe_dump(raw, sort_keys=False))
+    return path
+
+
+def checks(cfg, seed: int, truth=TRUTH) -> dict:
     """The shift step's fit and the superposition check on realisation ``seed``'s data."""
-    spec = truth_file.load_truth(TRUTH)
+    spec = truth_file.load_truth(truth)
     segments, _ = _raw_data(spec, cfg, seed)
     shifted = shift_data(segments, cfg, source=f"realisation {seed}")
     record, _ = consistency_checks(master_curve=shifted.master_curve)
@@ -113,18 +135,24 @@ def main(argv=None) -> None:
     parser.add_argument("--K", type=int, default=20, help="realisations")
     parser.add_argument("--replicates", type=int, default=None, help="R (default: config)")
     parser.add_argument("--out", type=Path, default=ROOT / "results/coverage_complex")
+    parser.add_argument(
+        "--chain-factor",
+        type=float,
+        default=None,
+        help="the chain modes' law as this factor times the segmental one (default: the file's)",
+    )
     args = parser.parse_args(argv)
     cfg = kinked_config(TRUTH)
     replicates = args.replicates or int(cfg["uncertainty"]["coverage"]["replicates"])
-    realisations = run_study(cfg, args.K, replicates, args.out, TRUTH)
+    truth = TRUTH if args.chain_factor is None else scaled_truth(args.chain_factor, args.out)
+    realisations = run_study(cfg, args.K, replicates, args.out, truth)
     print_table(realisations, "fixed")
     records = []
     for k in range(args.K):
         path = args.out / f"consistency_{k}.json"
         if not path.exists():
-            atomic_write_json(
-                path, checks(cfg, realisation_seeds(cfg["uncertainty"]["coverage"], k)[0])
-            )
+            seed = realisation_seeds(cfg["uncertainty"]["coverage"], k)[0]
+            atomic_write_json(path, checks(cfg, seed, truth))
         records.append(json.loads(path.read_text()))
     _checks_summary(records)
 
