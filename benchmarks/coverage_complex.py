@@ -13,7 +13,7 @@ against the truth. Judged are E(t) at T_ref, E' and tan d of the sweep; log10 a(
 For each realisation it also records what the chain's own checks say of the same raw
 data (``consistency_<k>.json``): the shift step's selected law and reduced chi^2 (chain
 and global), the shift law's model-form record
-(:func:`smpvisco.identification.shift.law_crossval.add_model_form`: Birge factor,
+(the shift step's ``model_form``, :mod:`smpvisco.identification.shift.law_crossval`: Birge factor,
 model-form sigma), the superposition check of
 :func:`smpvisco.identification.consistency.consistency_checks` on the master curve (its
 warnings and each isotherm's RMS distance from the model-free master curve), and the lines
@@ -59,7 +59,6 @@ from smpvisco.analysis.uncertainty.coverage_realisations import (  # noqa: E402
 from smpvisco.core.io import atomic_write_json, atomic_write_text  # noqa: E402
 from smpvisco.identification.chain import shift_data  # noqa: E402
 from smpvisco.identification.consistency import consistency_checks  # noqa: E402
-from smpvisco.identification.shift.law_crossval import add_model_form  # noqa: E402
 from smpvisco.reporting.reliability_lines import reliability_lines  # noqa: E402
 from smpvisco.synthetic import truth_file  # noqa: E402
 
@@ -86,8 +85,8 @@ def checks(cfg, seed: int, truth=TRUTH) -> dict:
     segments, _ = _raw_data(spec, cfg, seed)
     shifted = shift_data(segments, cfg, source=f"realisation {seed}")
     record, _ = consistency_checks(master_curve=shifted.master_curve)
-    shift_fit, metrics = dict(shifted.shift_fit), dict(shifted.metrics)
-    add_model_form(shift_fit, metrics, shifted.factors, cfg["mastercurve"])
+    # the shift step's own model-form record (with the chain's covariance)
+    shift_fit, metrics = shifted.shift_fit, shifted.metrics
     return {
         "seed": int(seed),
         "selected_law": shift_fit["selected"],
