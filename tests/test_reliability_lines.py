@@ -42,3 +42,17 @@ def test_each_failed_premise_gives_its_line():
     assert lines[0].startswith("The data are not thermorheologically simple: 2 of 21")
     assert "polynomial" in lines[1] and "0.4 decades" in lines[1]
     assert "Birge factor 9.2" in lines[2] and "84" in lines[2]
+    assert "not thermorheologically simple" in lines[2]
+
+
+def test_a_small_complexity_is_named_and_the_simple_specimens_are_not():
+    """The Birge line's threshold between the chi^2 of data that superpose (the virtual
+    specimens: up to 1.07) and of a two-process specimen whose laws differ by 3 % (1.3)."""
+    for chi2 in (0.77, 1.07):
+        metrics = {"mastercurve": {**SIMPLE["mastercurve"], "chain_chi2_reduced": chi2,
+                                   "birge_factor": max(1.0, chi2) ** 0.5}}  # fmt: skip
+        assert reliability_lines(metrics) == []
+    metrics = {"mastercurve": {**SIMPLE["mastercurve"], "chain_chi2_reduced": 1.3,
+                               "birge_factor": 1.3**0.5}}  # fmt: skip
+    (line,) = reliability_lines(metrics)
+    assert "Birge factor 1.14" in line

@@ -9,7 +9,9 @@ shift law follows the factors. Three measured signs that they do not, each one l
   :mod:`smpvisco.identification.shift.law_crossval`) exceeds the factors' noise
   (``shift_law_model_form_dominates`` of the shift metrics);
 - the overlaps disagree by more than the noise model: Birge factor sqrt(chi2_red) of the
-  chain above ``BIRGE_NOTE``;
+  chain above ``BIRGE_NOTE``, the sign that a thermorheologically complex material gives
+  (two processes with their own shift laws: their isotherms fan out about any master
+  curve, while each law on its own follows the factors);
 - neighbour pairs whose overlap is flat, so that the mismatch fixes their shift only
   loosely (``flat_overlap_pairs`` of the shift metrics,
   :mod:`smpvisco.identification.shift.pair_profile`).
@@ -22,8 +24,11 @@ from __future__ import annotations
 
 from smpvisco.reporting.report_inputs import fmt
 
-# a Birge factor above this (chi2_red > 2.25) widens the factors' std by half or more
-BIRGE_NOTE = 1.5
+# A Birge factor above this (chi2_red > 1.21) is named. The virtual specimens that superpose
+# by construction reach chi2_red 0.77-1.07 (the noise model's own error); a two-process
+# specimen whose laws differ by 3 % gives 1.3-1.56 and already bands that cover 0.56 of the
+# truth (docs/uncertainty.md), which a threshold of 1.5 let pass without a line.
+BIRGE_NOTE = 1.1
 
 
 def reliability_lines(metrics: dict) -> list[str]:
@@ -51,8 +56,13 @@ def reliability_lines(metrics: dict) -> list[str]:
         lines.append(
             "The isotherms' overlaps disagree by more than their noise: reduced chi^2 of the "
             f"shift chain {fmt(mc.get('chain_chi2_reduced'))}, Birge factor "
-            f"{fmt(birge)}. The factors' std carries it, and the bootstrap offsets each "
-            "isotherm along the axis by the part of that std the point noise does not give."
+            f"{fmt(birge)}. Either the noise is larger than measured or the data are not "
+            "thermorheologically simple (relaxation processes with shift laws of their own); "
+            "then no single shift law superposes them, the card is biased where the master "
+            "curve joins isotherms that do not match, and the bands need not bound that "
+            "error (docs/uncertainty.md, the thermorheologically complex specimen). The "
+            "factors' std carries the misfit, and the bootstrap offsets each isotherm along "
+            "the axis by the part of that std the point noise does not give."
         )
     flat = mc.get("flat_overlap_pairs") or []
     if flat:
