@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from helpers.specimens import truth_variant
 from scipy import integrate
 from scipy.stats import norm
 
@@ -179,14 +180,6 @@ def test_processes_sharing_one_law_respond_as_the_simple_truth():
     )
 
 
-def _variant(tmp_path, edit):
-    raw = yaml.safe_load(COMPLEX.read_text())
-    edit(raw)
-    path = tmp_path / "variant.yaml"
-    path.write_text(yaml.safe_dump(raw))
-    return path
-
-
 def test_bad_complex_truth_files_name_the_file_and_the_key(tmp_path):
     def both(raw):
         raw["shift"] = {"kind": "arrhenius", "Ea": 1.0e5, "T_ref": 85.0}
@@ -211,7 +204,7 @@ def test_bad_complex_truth_files_name_the_file_and_the_key(tmp_path):
         (bad_kind, "processes[1].shift.kind", "unknown shift function kind 'vogel_fulcher'"),
         (singular, "protocol", "protocol temperatures: WLF shift evaluated at or below"),
     ]:
-        path = _variant(tmp_path, edit)
+        path = truth_variant(COMPLEX, tmp_path, edit)
         with pytest.raises(InputError) as info:
             truth_file.load_truth(path)
         assert str(info.value).startswith(f"{path}:{where}: {words}"), str(info.value)

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from helpers.specimens import truth_variant
 from scipy import integrate, optimize
 from scipy.stats import norm
 
@@ -455,14 +456,6 @@ def test_dense_prony_reproduces_the_truth(name):
 # ----------------------------------------------------------------- truth-file validation
 
 
-def _write_variant(tmp_path, edit):
-    raw = yaml.safe_load(TRUTH["virtual_wlf"].read_text())
-    edit(raw)
-    path = tmp_path / "variant.yaml"
-    path.write_text(yaml.safe_dump(raw))
-    return path
-
-
 def test_bad_truth_files_are_rejected(tmp_path):
     def weights(raw):
         raw["processes"][0]["weight"] = 0.9
@@ -482,7 +475,7 @@ def test_bad_truth_files_are_rejected(tmp_path):
         (unit, "psi"),
         (sampling, "record_length_s"),
     ]:
-        path = _write_variant(tmp_path, edit)
+        path = truth_variant(TRUTH["virtual_wlf"], tmp_path, edit)
         with pytest.raises(InputError, match=message) as info:
             truth_file.load_truth(path)
         assert str(path) in str(info.value)
@@ -503,7 +496,7 @@ def test_truth_errors_name_file_and_key_path(tmp_path):
         (negative, "processes[1].width_decades", "must be > 0"),
         (shift_kind, "shift.kind", "unknown shift function kind 'vogel_fulcher'"),
     ]:
-        path = _write_variant(tmp_path, edit)
+        path = truth_variant(TRUTH["virtual_wlf"], tmp_path, edit)
         with pytest.raises(InputError) as info:
             truth_file.load_truth(path)
         assert str(info.value).startswith(f"{path}:{where}: {words}")
