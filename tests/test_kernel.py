@@ -14,7 +14,7 @@ import pytest
 from numba import literal_unroll, njit
 
 from smpvisco.fe.assembly import constitutive_from_material
-from smpvisco.mechanics import kernel
+from smpvisco.mechanics import kernel, lanes
 from smpvisco.mechanics.material import ViscoelasticMaterial, evaluate, initial_state
 
 N = 12
@@ -237,20 +237,12 @@ def test_work_buffers_tile_their_store_without_overlap():
     np.testing.assert_array_equal(store, expected)
 
 
-@njit
-def _lane_work_buffers(store, n_branches):
-    return kernel._lane_buffers(store, n_branches)
-
-
-@pytest.mark.parametrize("n_branches", [1, 27])
-def test_lane_buffers_tile_the_rest_of_the_store_without_overlap(n_branches):
-    """The per-branch lanes follow the point's buffers in the store (kernel.store_size):
-    each entry after BUFFER_SIZE belongs to exactly one lane array (labelled as above)."""
-    store = np.zeros(kernel.BUFFER_SIZE + kernel.LANE_SIZE * n_branches)
-    pieces = _flatten(_lane_work_buffers(store, n_branches))
-    n = _label_pieces(store, pieces)
-    sizes = [p.size for p in pieces]
-    assert sum(sizes) == kernel.LANE_SIZE * n_branches
-    expected = np.repeat(np.arange(1, n + 1), sizes)
-    np.testing.assert_array_equal(store[: kernel.BUFFER_SIZE], 0.0)
-    np.testing.assert_array_equal(store[kernel.BUFFER_SIZE :], expected)
+def test_lane_rows_tile_the_rest_of_the_store_without_overlap():
+    """The lanes' rows follow the point's buffers in the store (kernel.store_size), and the
+    named blocks of rows tile them: each row belongs to exactly one block."""
+    assert kernel.store_size(27) == kernel.BUFFER_SIZE + lanes.ROWS * lanes.W
+    starts = sorted(lanes._ROWS.values())
+    sizes = dict(lanes._LAYOUT)
+    ends = sorted(start + sizes[name] for name, start in lanes._ROWS.items())
+    assert starts[0] == 0 and ends[-1] == lanes.ROWS
+    assert starts[1:] == ends[:-1]

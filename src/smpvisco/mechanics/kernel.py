@@ -46,47 +46,39 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
 
+from smpvisco.mechanics import lanes  # noqa: E402
 from smpvisco.mechanics.branch_update import (  # noqa: E402
     NON_POSITIVE_J,
     NOT_CONVERGED,
     NOT_POSITIVE_DEFINITE,
     OK,
-    add_principal,
-    branch_result,
-    relaxed_state,
-    return_map_lanes,
-    trial_strains,
 )
-from smpvisco.mechanics.jit import cached_njit, inline_jit, loop_jit, piece
-from smpvisco.mechanics.spatial_tangent import pull_back, spectral_tangent
-from smpvisco.mechanics.tensor3 import (
+from smpvisco.mechanics.jit import cached_njit, inline_jit, loop_jit, piece  # noqa: E402
+from smpvisco.mechanics.spatial_tangent import pull_back  # noqa: E402
+from smpvisco.mechanics.tensor3 import (  # noqa: E402
     add_dev,
     inverse_and_det,
-    jacobi_lanes,
     positive_definite,
     push_forward,
 )
 
-# Doubles of _buffers: point 90, branch kinematics 33, spectral results 13, scratch 168
-# (90 of them the tangent's rank-one factors), pull-back 162.
-BUFFER_SIZE = 466
-# Doubles of _lane_buffers per branch: trial tensor 9, eigenvalues 3, eigenvectors 9, the
-# Jacobi flag, k, the branch index, trial strains 3, mean log strain, and the return map's
-# 22 (e, expm1(2e), z, dq 3 each, the inverse Jacobian 4, d 2, (w, kw), last update, status).
-LANE_SIZE = 50
+# Doubles of _buffers: point 90 (F^-1, elastic sum, its push-forward, a6, relaxed state),
+# the frozen branches' stress 18, _close_point's scratch 9, pull-back 162.
+BUFFER_SIZE = 279
 
 
 @inline_jit
 def store_size(n_branches):
-    """Doubles of the work store of one point range with n_branches Maxwell branches."""
-    return BUFFER_SIZE + LANE_SIZE * n_branches
+    """Doubles of the work store of one point range (the same for any n_branches: the
+    branches of a group of points are taken one after the other)."""
+    return BUFFER_SIZE + lanes.ROWS * lanes.W
 
 
 @inline_jit
 def _buffers(store):
     """Work arrays of one point carved out of ``store`` (BUFFER_SIZE doubles, allocated once
-    per point range: a heap allocation per branch would cost more than its arithmetic):
-    (point, branch work, pull-back scratch).
+    per point range: a heap allocation per point would cost more than its arithmetic):
+    (point, frozen-branch scratch, close scratch, pull-back scratch).
 
     The pieces are views without a memory owner (``numba.carray`` on store's data), so that
     binding and passing them costs no atomic reference-count update: with arrays of their
@@ -101,34 +93,10 @@ def _buffers(store):
         piece(store, 27, (6, 9)),
         piece(store, 81, (3, 3)),
     )
-    kin = (
-        piece(store, 90, (3, 3)),
-        piece(store, 99, (3,)),
-        piece(store, 102, (3, 3)),
-        piece(store, 111, (3, 3)),
-        piece(store, 120, (3,)),
-    )
-    spec = (
-        piece(store, 123, (3,)),
-        piece(store, 126, (3,)),
-        piece(store, 129, (2, 2)),
-        piece(store, 133, (3,)),
-    )
-    scratch = (
-        piece(store, 136, (3,)),
-        piece(store, 139, (3,)),
-        piece(store, 142, (3,)),
-        piece(store, 145, (9,)),
-        piece(store, 154, (3, 3)),
-        piece(store, 163, (3, 3)),
-        piece(store, 172, (6,)),
-        piece(store, 178, (9,)),
-        piece(store, 187, (3, 9)),
-        piece(store, 214, (6, 6)),
-        piece(store, 250, (6, 9)),
-    )
-    pull = (piece(store, 304, (3, 3, 3, 3)), piece(store, 385, (3, 3, 3, 3)))
-    return point, (kin, spec, scratch), pull
+    frozen = (piece(store, 90, (3, 3)), piece(store, 99, (3, 3)))
+    close = piece(store, 108, (3, 3))
+    pull = (piece(store, 117, (3, 3, 3, 3)), piece(store, 198, (3, 3, 3, 3)))
+    return point, frozen, close, pull
 
 
 @inline_jit
@@ -158,158 +126,215 @@ def _close_point(Fp, tau, coef, point, outputs, scratch):
 
 
 @inline_jit
-def _lane_buffers(store, n_branches):
-    """Per-branch work arrays for the active branches of one point, after the BUFFER_SIZE
-    doubles of :func:`_buffers` in ``store`` (LANE_SIZE doubles per branch, owner-less
-    views as there), N = n_branches: (eigen-decomposition (trial tensors (N, 3, 3),
-    eigenvalues (N, 3), eigenvectors (N, 3, 3), Jacobi flags), sorting (k, branch index),
-    return map (trial strains (N, 3), mean log strains, the lanes of
-    ``branch_update.return_map_lanes``))."""
-    nb = n_branches
-    at = BUFFER_SIZE
-    eig = (
-        piece(store, at, (nb, 3, 3)),
-        piece(store, at + 9 * nb, (nb, 3)),
-        piece(store, at + 12 * nb, (nb, 3, 3)),
-        piece(store, at + 21 * nb, (nb,)),
-    )
-    at += 22 * nb
-    sort = (piece(store, at, (nb,)), piece(store, at + nb, (nb,)))
-    at += 2 * nb
-    strains = (piece(store, at, (nb, 3)), piece(store, at + 3 * nb, (nb,)))
-    at += 4 * nb
-    newton = (
-        piece(store, at, (nb, 3)),
-        piece(store, at + 3 * nb, (nb, 3)),
-        piece(store, at + 6 * nb, (nb, 3)),
-        piece(store, at + 9 * nb, (nb, 2, 2)),
-        piece(store, at + 13 * nb, (nb, 3)),
-        piece(store, at + 16 * nb, (nb, 2)),
-        piece(store, at + 18 * nb, (nb, 2)),
-        piece(store, at + 20 * nb, (nb,)),
-        piece(store, at + 21 * nb, (nb,)),
-    )
-    return eig, sort, (strains[0], strains[1], newton)
+def _fail(S, lane, code, value):
+    """Keep the first failure of a lane's point (the one the one-point loop returned)."""
+    if S[lanes.R_PST, lane] == OK:
+        S[lanes.R_PST, lane] = code
+        S[lanes.R_PVAL, lane] = value
 
 
 @inline_jit
-def _sort_branches(at, inputs, params, flags, outputs, buffers):
-    """First pass over the branches of one point (at = (p, J^(-2/3))): a frozen branch into
-    the elastic sum, a relaxed one to the relaxed state, an active one's trial tensor,
-    k and index into the next lane. Returns the number of active branches."""
-    p, iso = at
+def _start_group(S, group, F, J, G_eq, finv):
+    """The points p0 <= p < p0 + m (group = (p0, m)) into the lanes: F, F^-1 (J into J[p]),
+    J^(-2/3), the elastic sum G_eq I, zero stress and tangent; lanes past m get the
+    identity and no point. finv: 3 x 3 scratch."""
+    p0, m = group
+    for lane in range(lanes.W):
+        Jp = 1.0
+        if lane < m:
+            p = p0 + lane
+            Fp = F[p]
+            Jp = inverse_and_det(Fp, finv)
+            J[p] = Jp
+        for r in range(3):
+            for s in range(3):
+                eye = 1.0 if r == s else 0.0
+                S[lanes.R_F + 3 * r + s, lane] = F[p0 + lane, r, s] if lane < m else eye
+                S[lanes.R_FI + 3 * r + s, lane] = finv[r, s] if lane < m else eye
+                S[lanes.R_CSUM + 3 * r + s, lane] = G_eq if r == s else 0.0
+                S[lanes.R_TAU + 3 * r + s, lane] = 0.0
+        for r in range(54):
+            S[lanes.R_A6 + r, lane] = 0.0
+        S[lanes.R_RELF, lane] = 0.0
+        S[lanes.R_PST, lane] = OK
+        S[lanes.R_ISO, lane] = 1.0 / np.cbrt(Jp * Jp)
+        if not (Jp > 0.0):
+            _fail(S, lane, NON_POSITIVE_J, Jp)
+
+
+@inline_jit
+def _relaxed_lane(S, lane, cv_new, branch):
+    """A fully relaxed branch: C_v^-1 = J^(2/3) C^-1 (``branch_update.relaxed_state``,
+    taken once per point) into its new state, branch = (p, i)."""
+    p, i = branch
+    if S[lanes.R_RELF, lane] == 0.0:
+        iso = S[lanes.R_ISO, lane]
+        for r in range(3):
+            for s in range(3):
+                c_rs = (
+                    S[lanes.R_FI + 3 * r, lane] * S[lanes.R_FI + 3 * s, lane]
+                    + S[lanes.R_FI + 3 * r + 1, lane] * S[lanes.R_FI + 3 * s + 1, lane]
+                    + S[lanes.R_FI + 3 * r + 2, lane] * S[lanes.R_FI + 3 * s + 2, lane]
+                )
+                S[lanes.R_REL + 3 * r + s, lane] = c_rs / iso
+        S[lanes.R_RELF, lane] = 1.0
+    for r in range(3):
+        for s in range(3):
+            cv_new[p, i, r, s] = S[lanes.R_REL + 3 * r + s, lane]
+
+
+@inline_jit
+def _sort_lanes(S, at, inputs, params, outputs, frozen):
+    """Branch i at the group's points (at = (p0, m, i, branch stresses)): a frozen branch
+    into the elastic sum, a relaxed one to the relaxed state, an active one's state and k
+    into its lane (status PENDING, else INACTIVE). Returns the number of active lanes.
+    frozen: the 3 x 3 scratch of a frozen branch's own stress."""
+    p0, m, i, branch_stress = at
     F, Cv, dt = inputs
     G_all, tau_r = params[0], params[1]
     k_frozen, k_relaxed = params[4][1], params[4][2]
-    branch_stress = flags[2]
     Cv_new, tau_br = outputs[3], outputs[4]
-    point, work, _, lanes = buffers
-    Finv, csum, relaxed_cv = point[0], point[1], point[4]
-    b, f, fc = work[0][0], work[0][3], work[2][4]
-    trial = lanes[0][0]
-    lane_k, lane_branch = lanes[1]
-    Fp = F[p]
-    for r in range(3):
-        for s in range(3):
-            csum[r, s] = G_all[0] if r == s else 0.0
-    relaxed_done = False  # the relaxed state J^(2/3) C^-1 is the same for all branches
+    G = G_all[i + 1]
     active = 0
-    for i in range(tau_r.shape[0]):
+    for lane in range(lanes.W):
+        S[lanes.R_LST, lane] = lanes.INACTIVE
+        if lane >= m or S[lanes.R_PST, lane] != OK:
+            continue
+        p = p0 + lane
         k = dt[p] / (2.0 * tau_r[i])
-        G = G_all[i + 1]
         if k <= k_frozen:  # elastic over the step: into the elastic sum
             for r in range(3):
                 for s in range(3):
-                    csum[r, s] += G * Cv[p, i, r, s]
+                    S[lanes.R_CSUM + 3 * r + s, lane] += G * Cv[p, i, r, s]
                     Cv_new[p, i, r, s] = Cv[p, i, r, s]
             if branch_stress:
-                push_forward(Fp, Cv[p, i], G * iso, b, fc)
-                add_dev(b, tau_br[p, i], False)
+                push_forward(F[p], Cv[p, i], G * S[lanes.R_ISO, lane], frozen[0], frozen[1])
+                add_dev(frozen[0], tau_br[p, i], False)
         elif k > k_relaxed:  # fully relaxed: no stress
-            if not relaxed_done:
-                relaxed_state(Finv, iso, relaxed_cv)
-                relaxed_done = True
-            for r in range(3):
-                for s in range(3):
-                    Cv_new[p, i, r, s] = relaxed_cv[r, s]
+            _relaxed_lane(S, lane, Cv_new, (p, i))
             if branch_stress:
                 tau_br[p, i] = 0.0
         else:
-            for r in range(3):  # the state in, entry by entry (no view of Cv)
-                for s in range(3):
-                    f[r, s] = Cv[p, i, r, s]
-            push_forward(Fp, f, 1.0, trial[active], fc)
-            lane_k[active] = k
-            lane_branch[active] = i
+            for r in range(9):  # the state in, entry by entry (no view of Cv)
+                S[lanes.R_CV + r, lane] = Cv[p, i, r // 3, r % 3]
+            S[lanes.R_K, lane] = k
+            S[lanes.R_LST, lane] = lanes.PENDING
             active += 1
     return active
 
 
-@loop_jit
-def _evaluate_range(points, inputs, params, flags, outputs, store):
-    """The points points[0] <= p < points[1] of :func:`evaluate_points`, in order, with the
-    work buffers in ``store`` (:func:`store_size` doubles); returns as there.
-
-    Each point writes only its own rows of the outputs, so points are independent: the
-    serial and the parallel loop give bitwise the same results. Two passes over the
-    branches of a point: the first sorts them (:func:`_sort_branches`); the active ones
-    are then taken together, stage by stage: their trial tensors diagonalised
-    (``tensor3.jacobi_lanes``), their trial strains, their return maps
-    (``branch_update.return_map_lanes``), each stage in lockstep so that the dependent
-    chains of different branches overlap. The second pass adds each active branch's
-    stress and tangent in branch order, so every sum is taken in the order of a loop
-    that updates one branch after the other.
-
-    The point's body is written out here rather than in an inlined helper: numba copies
-    an inlined function's IR block by block, a cost that grows with the square of its
-    size, and for the whole point that copy dominated the compilation.
-    """
-    F = inputs[0]
-    G_all, tau_r, kappa, tol, limits = params
-    volumetric, tangent, branch_stress = flags
-    P, A, tau_tot, Cv_new, tau_br, J = outputs
-    point, work, pull = _buffers(store)
-    lanes = _lane_buffers(store, tau_r.shape[0])
-    buffers = (point, work, pull, lanes)
-    Finv, a6 = point[0], point[3]
-    scratch = work[2]
-    f, tau_p = work[0][3], work[1][3]
-    (trial, x, n, lane_flags), (lane_k, lane_branch), (e_tr, mean, newton) = lanes
-    em, inv, wk, last, status = newton[1], newton[3], newton[6], newton[7], newton[8]
-    for p in range(points[0], points[1]):
-        # The rows of point p are bound once per point, not per branch: each view of an
-        # argument array increfs and decrefs its owner, an atomic operation each. The
-        # branch rows are read and written entry by entry for the same reason.
-        Fp = F[p]
-        tau_p_tot = tau_tot[p]
-        Jp = inverse_and_det(Fp, Finv)
-        J[p] = Jp
-        if not (Jp > 0.0):
-            return NON_POSITIVE_J, p, Jp
-        tau_p_tot[:, :] = 0.0
-        a6[:, :] = 0.0
-        iso = 1.0 / np.cbrt(Jp * Jp)
-        active = _sort_branches((p, iso), inputs, params, flags, outputs, buffers)
-        jacobi_lanes(trial, x, n, active, lane_flags)
-        for j in range(active):
-            status[j], mean[j] = trial_strains(x[j], e_tr[j])
-        return_map_lanes(e_tr, lane_k, tol, newton, active)
-        for j in range(active):
-            if status[j] != OK:
-                return int(status[j]), p, last[j] if status[j] == NOT_CONVERGED else 0.0
-            i = int(lane_branch[j])
-            G = G_all[i + 1]
-            branch_result((x[j], n[j], mean[j]), em[j], G, Finv, (tau_p, f), scratch[5])
+@inline_jit
+def _finish_branch(S, at, outputs):
+    """The active lanes of branch i (at = (p0, m, i, branch stresses)): a failure kept for
+    its point, else the new state (and the branch's own stress) written out."""
+    p0, m, i, branch_stress = at
+    Cv_new, tau_br = outputs[3], outputs[4]
+    for lane in range(m):
+        code = S[lanes.R_LST, lane]
+        if code == lanes.INACTIVE:
+            continue
+        if code != OK:
+            last = S[lanes.R_LAST, lane] if code == NOT_CONVERGED else 0.0
+            _fail(S, lane, code, last)
+            continue
+        p = p0 + lane
+        for r in range(3):
+            for s in range(3):
+                Cv_new[p, i, r, s] = S[lanes.R_NCV + 3 * r + s, lane]
+        if branch_stress:
             for r in range(3):
                 for s in range(3):
-                    Cv_new[p, i, r, s] = f[r, s]
-            add_principal(n[j], tau_p, tau_p_tot, (tau_br, p, i), branch_stress)
+                    v = (
+                        S[lanes.R_V + 3 * r, lane]
+                        * S[lanes.R_TP, lane]
+                        * S[lanes.R_V + 3 * s, lane]
+                    )
+                    v += (
+                        S[lanes.R_V + 3 * r + 1, lane]
+                        * S[lanes.R_TP + 1, lane]
+                        * S[lanes.R_V + 3 * s + 1, lane]
+                    )
+                    v += (
+                        S[lanes.R_V + 3 * r + 2, lane]
+                        * S[lanes.R_TP + 2, lane]
+                        * S[lanes.R_V + 3 * s + 2, lane]
+                    )
+                    tau_br[p, i, r, s] = v
+
+
+@inline_jit
+def _close_group(S, group, call, buffers):
+    """_close_point of each point of the group that has not failed (its stress, elastic
+    sum and spatial tangent out of the lanes); call = (inputs, params, flags, outputs)."""
+    p0, m = group
+    inputs, params, flags, outputs = call
+    F = inputs[0]
+    kappa = params[2]
+    volumetric, tangent = flags[0], flags[1]
+    P, A, tau_tot, J = outputs[0], outputs[1], outputs[2], outputs[5]
+    point, close, pull = buffers
+    Finv, csum, a6 = point[0], point[1], point[3]
+    for lane in range(m):
+        if S[lanes.R_PST, lane] != OK:
+            continue
+        p = p0 + lane
+        tau_p = tau_tot[p]
+        for r in range(3):
+            for s in range(3):
+                Finv[r, s] = S[lanes.R_FI + 3 * r + s, lane]
+                csum[r, s] = S[lanes.R_CSUM + 3 * r + s, lane]
+                tau_p[r, s] = S[lanes.R_TAU + 3 * r + s, lane]
+        if tangent:
+            for s in range(6):
+                for t in range(9):
+                    a6[s, t] = S[lanes.R_A6 + 9 * s + t, lane]
+        coef = (J[p], kappa, volumetric, tangent)
+        if not _close_point(F[p], tau_p, coef, point, (P[p], A[p], pull), close):
+            _fail(S, lane, NOT_POSITIVE_DEFINITE, 0.0)
+
+
+@loop_jit
+def _evaluate_range(points, inputs, params, flags, outputs, store):
+    """The points points[0] <= p < points[1] of :func:`evaluate_points`, with the work
+    buffers in ``store`` (:func:`store_size` doubles); returns as there.
+
+    The points are taken in groups of ``lanes.W``, each point one lane; per group, branch
+    after branch, the lanes at which the branch is active go through the return map
+    together (``mechanics.lanes``, packed arithmetic across the lanes), and each lane adds
+    the branch's stress and tangent to its own point, in branch order: every sum is taken
+    in the order of the one-point loop, so the results are bitwise its own. Each point
+    writes only its own rows of the outputs, so points are independent: the serial and
+    the parallel loop give bitwise the same results. A failing point is reported as the
+    one-point loop did (its first failure, the first failing point in point order); the
+    outputs are then undefined.
+    """
+    F = inputs[0]
+    G_all, tau_r, tol = params[0], params[1], params[3]
+    eq_rtol = params[4][0]
+    tangent, branch_stress = flags[1], flags[2]
+    point, frozen, close, pull = _buffers(store)
+    S = lanes.rows(store, BUFFER_SIZE)
+    for p0 in range(points[0], points[1], lanes.W):
+        m = min(lanes.W, points[1] - p0)
+        _start_group(S, (p0, m), F, outputs[5], G_all[0], point[0])
+        for i in range(tau_r.shape[0]):
+            at = (p0, m, i, branch_stress)
+            if _sort_lanes(S, at, inputs, params, outputs, frozen) == 0:
+                continue
+            lanes.trial_tensors(S)
+            lanes.jacobi(S)
+            lanes.trial_strains(S)
+            lanes.return_map(S, tol)
+            lanes.branch_results(S, G_all[i + 1])
             if tangent:
-                spec = (em[j], tau_p, inv[j])
-                spectral_tangent(x[j], n[j], spec, (G, wk[j, 0], limits[0]), a6, scratch)
-        coef = (Jp, kappa, volumetric, tangent)
-        if not _close_point(Fp, tau_p_tot, coef, point, (P[p], A[p], pull), scratch[4]):
-            return NOT_POSITIVE_DEFINITE, p, 0.0
+                lanes.tangents(S, G_all[i + 1], eq_rtol)
+            _finish_branch(S, at, outputs)
+        call = (inputs, params, flags, outputs)
+        _close_group(S, (p0, m), call, (point, close, pull))
+        for lane in range(m):
+            code = S[lanes.R_PST, lane]
+            if code != OK:
+                return int(code), p0 + lane, S[lanes.R_PVAL, lane]
     return OK, -1, 0.0
 
 
