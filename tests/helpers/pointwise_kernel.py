@@ -21,12 +21,12 @@ from smpvisco.mechanics.branch_update import (
     trial_strains,
 )
 from smpvisco.mechanics.jit import inline_jit, loop_jit, piece
-from smpvisco.mechanics.kernel import _close_point
-from smpvisco.mechanics.spatial_tangent import spectral_tangent
+from smpvisco.mechanics.spatial_tangent import pull_back, spectral_tangent
 from smpvisco.mechanics.tensor3 import (
     add_dev,
     inverse_and_det,
     jacobi_lanes,
+    positive_definite,
     push_forward,
 )
 
@@ -92,6 +92,32 @@ def _buffers(store):
     )
     pull = (piece(store, 304, (3, 3, 3, 3)), piece(store, 385, (3, 3, 3, 3)))
     return point, (kin, spec, scratch), pull
+
+
+@inline_jit
+def _close_point(Fp, tau, coef, point, outputs, scratch):
+    """Elastic sum, volumetric part, P and the pulled-back tangent of one point; False if
+    the elastic sum is not positive definite. coef = (J, kappa, volumetric, tangent),
+    point = (F^-1, elastic sum C, its push-forward B, a6, relaxed state), outputs = (P row, A row,
+    pull-back scratch)."""
+    Jp, kappa, volumetric, tangent = coef
+    Finv, csum, bsum, a6, _ = point
+    P, A, pull = outputs
+    push_forward(Fp, csum, 1.0 / np.cbrt(Jp * Jp), bsum, scratch)
+    if not positive_definite(bsum) and (bsum[0, 0] != 0.0 or bsum[1, 1] != 0.0):
+        return False
+    add_dev(bsum, tau, True)
+    if volumetric:
+        pv = 0.5 * kappa * (Jp * Jp - 1.0)
+        for r in range(3):
+            tau[r, r] += pv
+    for r in range(3):
+        for s in range(3):
+            P[r, s] = tau[r, 0] * Finv[s, 0] + tau[r, 1] * Finv[s, 1] + tau[r, 2] * Finv[s, 2]
+    if tangent:
+        kj2 = kappa * Jp * Jp if volumetric else 0.0
+        pull_back(a6, bsum, tau, Finv, kj2, (A, pull[0], pull[1]))
+    return True
 
 
 @inline_jit

@@ -54,17 +54,14 @@ from smpvisco.mechanics.branch_update import (  # noqa: E402
     OK,
 )
 from smpvisco.mechanics.jit import cached_njit, inline_jit, loop_jit, piece  # noqa: E402
-from smpvisco.mechanics.spatial_tangent import pull_back  # noqa: E402
 from smpvisco.mechanics.tensor3 import (  # noqa: E402
     add_dev,
     inverse_and_det,
-    positive_definite,
     push_forward,
 )
 
-# Doubles of _buffers: point 90 (F^-1, elastic sum, its push-forward, a6, relaxed state),
-# the frozen branches' stress 18, _close_point's scratch 9, pull-back 162.
-BUFFER_SIZE = 279
+# Doubles of _buffers: F^-1 of a point 9, a frozen branch's own stress 18.
+BUFFER_SIZE = 27
 
 
 @inline_jit
@@ -77,52 +74,14 @@ def store_size(n_branches):
 @inline_jit
 def _buffers(store):
     """Work arrays of one point carved out of ``store`` (BUFFER_SIZE doubles, allocated once
-    per point range: a heap allocation per point would cost more than its arithmetic):
-    (point, frozen-branch scratch, close scratch, pull-back scratch).
+    per point range, before the lanes' rows): (F^-1, (push-forward, its scratch)).
 
     The pieces are views without a memory owner (``numba.carray`` on store's data), so that
     binding and passing them costs no atomic reference-count update: with arrays of their
-    own, those updates took about half of the material update's time (several per array
-    per branch, the work buffers travelling in tuples). ``store`` must outlive them: it is
-    an argument of the function that uses them (:func:`_evaluate_range`).
+    own, those updates took about half of the material update's time. ``store`` must
+    outlive them: it is an argument of the function that uses them (:func:`_evaluate_range`).
     """
-    point = (
-        piece(store, 0, (3, 3)),
-        piece(store, 9, (3, 3)),
-        piece(store, 18, (3, 3)),
-        piece(store, 27, (6, 9)),
-        piece(store, 81, (3, 3)),
-    )
-    frozen = (piece(store, 90, (3, 3)), piece(store, 99, (3, 3)))
-    close = piece(store, 108, (3, 3))
-    pull = (piece(store, 117, (3, 3, 3, 3)), piece(store, 198, (3, 3, 3, 3)))
-    return point, frozen, close, pull
-
-
-@inline_jit
-def _close_point(Fp, tau, coef, point, outputs, scratch):
-    """Elastic sum, volumetric part, P and the pulled-back tangent of one point; False if
-    the elastic sum is not positive definite. coef = (J, kappa, volumetric, tangent),
-    point = (F^-1, elastic sum C, its push-forward B, a6, relaxed state), outputs = (P row, A row,
-    pull-back scratch)."""
-    Jp, kappa, volumetric, tangent = coef
-    Finv, csum, bsum, a6, _ = point
-    P, A, pull = outputs
-    push_forward(Fp, csum, 1.0 / np.cbrt(Jp * Jp), bsum, scratch)
-    if not positive_definite(bsum) and (bsum[0, 0] != 0.0 or bsum[1, 1] != 0.0):
-        return False
-    add_dev(bsum, tau, True)
-    if volumetric:
-        pv = 0.5 * kappa * (Jp * Jp - 1.0)
-        for r in range(3):
-            tau[r, r] += pv
-    for r in range(3):
-        for s in range(3):
-            P[r, s] = tau[r, 0] * Finv[s, 0] + tau[r, 1] * Finv[s, 1] + tau[r, 2] * Finv[s, 2]
-    if tangent:
-        kj2 = kappa * Jp * Jp if volumetric else 0.0
-        pull_back(a6, bsum, tau, Finv, kj2, (A, pull[0], pull[1]))
-    return True
+    return piece(store, 0, (3, 3)), (piece(store, 9, (3, 3)), piece(store, 18, (3, 3)))
 
 
 @inline_jit
@@ -134,11 +93,13 @@ def _fail(S, lane, code, value):
 
 
 @inline_jit
-def _start_group(S, group, F, J, G_eq, finv):
+def _start_group(S, group, F, J, moduli, finv):
     """The points p0 <= p < p0 + m (group = (p0, m)) into the lanes: F, F^-1 (J into J[p]),
-    J^(-2/3), the elastic sum G_eq I, zero stress and tangent; lanes past m get the
-    identity and no point. finv: 3 x 3 scratch."""
+    J^(-2/3), kappa J^2 (0 without the volumetric part), the elastic sum G_eq I, zero
+    stress and tangent; lanes past m get the identity and no point. moduli = (G_eq, kappa
+    or 0); finv: 3 x 3 scratch."""
     p0, m = group
+    G_eq, kj2 = moduli
     for lane in range(lanes.W):
         Jp = 1.0
         if lane < m:
@@ -158,6 +119,8 @@ def _start_group(S, group, F, J, G_eq, finv):
         S[lanes.R_RELF, lane] = 0.0
         S[lanes.R_PST, lane] = OK
         S[lanes.R_ISO, lane] = 1.0 / np.cbrt(Jp * Jp)
+        S[lanes.R_J, lane] = Jp
+        S[lanes.R_KJ2, lane] = kj2 * Jp * Jp
         if not (Jp > 0.0):
             _fail(S, lane, NON_POSITIVE_J, Jp)
 
@@ -263,34 +226,31 @@ def _finish_branch(S, at, outputs):
 
 
 @inline_jit
-def _close_group(S, group, call, buffers):
-    """_close_point of each point of the group that has not failed (its stress, elastic
-    sum and spatial tangent out of the lanes); call = (inputs, params, flags, outputs)."""
+def _close_group(S, group, call):
+    """The close of each of the group's points (elastic sum, volumetric part, P, tangent pulled
+    back), lane by lane (``lanes.close_stresses``,
+    ``lanes.pull_backs``), and P, the Kirchhoff stress and A of each point that has not
+    failed written out; call = (inputs, params, flags, outputs)."""
     p0, m = group
-    inputs, params, flags, outputs = call
-    F = inputs[0]
-    kappa = params[2]
+    _, params, flags, outputs = call
     volumetric, tangent = flags[0], flags[1]
-    P, A, tau_tot, J = outputs[0], outputs[1], outputs[2], outputs[5]
-    point, close, pull = buffers
-    Finv, csum, a6 = point[0], point[1], point[3]
+    P, A, tau_tot = outputs[0], outputs[1], outputs[2]
+    lanes.close_stresses(S, params[2], volumetric)
+    if tangent:
+        lanes.pull_backs(S)
     for lane in range(m):
+        if S[lanes.R_BAD, lane] != 0.0:
+            _fail(S, lane, NOT_POSITIVE_DEFINITE, 0.0)
         if S[lanes.R_PST, lane] != OK:
             continue
         p = p0 + lane
-        tau_p = tau_tot[p]
         for r in range(3):
             for s in range(3):
-                Finv[r, s] = S[lanes.R_FI + 3 * r + s, lane]
-                csum[r, s] = S[lanes.R_CSUM + 3 * r + s, lane]
-                tau_p[r, s] = S[lanes.R_TAU + 3 * r + s, lane]
+                P[p, r, s] = S[lanes.R_P + 3 * r + s, lane]
+                tau_tot[p, r, s] = S[lanes.R_TAU + 3 * r + s, lane]
         if tangent:
-            for s in range(6):
-                for t in range(9):
-                    a6[s, t] = S[lanes.R_A6 + 9 * s + t, lane]
-        coef = (J[p], kappa, volumetric, tangent)
-        if not _close_point(F[p], tau_p, coef, point, (P[p], A[p], pull), close):
-            _fail(S, lane, NOT_POSITIVE_DEFINITE, 0.0)
+            for r in range(81):
+                A[p, r // 27, (r // 9) % 3, (r // 3) % 3, r % 3] = S[lanes.R_FULL + r, lane]
 
 
 @loop_jit
@@ -312,11 +272,12 @@ def _evaluate_range(points, inputs, params, flags, outputs, store):
     G_all, tau_r, tol = params[0], params[1], params[3]
     eq_rtol = params[4][0]
     tangent, branch_stress = flags[1], flags[2]
-    point, frozen, close, pull = _buffers(store)
+    finv, frozen = _buffers(store)
     S = lanes.rows(store, BUFFER_SIZE)
+    moduli = (G_all[0], params[2] if flags[0] else 0.0)
     for p0 in range(points[0], points[1], lanes.W):
         m = min(lanes.W, points[1] - p0)
-        _start_group(S, (p0, m), F, outputs[5], G_all[0], point[0])
+        _start_group(S, (p0, m), F, outputs[5], moduli, finv)
         for i in range(tau_r.shape[0]):
             at = (p0, m, i, branch_stress)
             if _sort_lanes(S, at, inputs, params, outputs, frozen) == 0:
@@ -329,8 +290,7 @@ def _evaluate_range(points, inputs, params, flags, outputs, store):
             if tangent:
                 lanes.tangents(S, G_all[i + 1], eq_rtol)
             _finish_branch(S, at, outputs)
-        call = (inputs, params, flags, outputs)
-        _close_group(S, (p0, m), call, (point, close, pull))
+        _close_group(S, (p0, m), (inputs, params, flags, outputs))
         for lane in range(m):
             code = S[lanes.R_PST, lane]
             if code != OK:

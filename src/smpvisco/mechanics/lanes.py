@@ -59,21 +59,25 @@ _LAYOUT = [
     ("PST", 1),
     ("PVAL", 1),
     ("ISO", 1),
+    ("BAD", 1),
+    ("J", 1),
+    ("KJ2", 1),
+    ("B", 9),
+    ("P", 9),
+    ("HALF", 81),
     # the branch at hand
     ("K", 1),
-    ("LST", 1),
+    # the local Newton's state, twice (NEWTON0 the one read after it, see return_map)
+    ("NEWTON0", 11),
+    ("NEWTON1", 11),
     ("CV", 9),
     ("A", 6),
     ("V", 9),
     ("ETR", 3),
     ("MEAN", 1),
     ("W", 2),
-    ("D", 2),
     ("E", 3),
     ("EM", 3),
-    ("EMF", 3),
-    ("INV", 4),
-    ("LAST", 1),
     ("VOL", 1),
     ("TP", 3),
     ("FA", 9),
@@ -87,11 +91,24 @@ _LAYOUT = [
 _ROWS, ROWS = _layout(_LAYOUT)
 R_F, R_FI, R_CSUM, R_TAU, R_A6 = (_ROWS[k] for k in ("F", "FI", "CSUM", "TAU", "A6"))
 R_REL, R_RELF, R_PST, R_PVAL, R_ISO = (_ROWS[k] for k in ("REL", "RELF", "PST", "PVAL", "ISO"))
-R_K, R_LST, R_CV, R_V, R_ETR = (_ROWS[k] for k in ("K", "LST", "CV", "V", "ETR"))
-R_MEAN, R_W, R_D, R_E, R_EM = (_ROWS[k] for k in ("MEAN", "W", "D", "E", "EM"))
-R_EMF, R_INV, R_LAST, R_VOL, R_TP = (_ROWS[k] for k in ("EMF", "INV", "LAST", "VOL", "TP"))
+R_K, R_CV, R_V, R_ETR = (_ROWS[k] for k in ("K", "CV", "V", "ETR"))
+R_MEAN, R_W, R_E, R_EM = (_ROWS[k] for k in ("MEAN", "W", "E", "EM"))
+R_VOL, R_TP = _ROWS["VOL"], _ROWS["TP"]
+# A block of the local Newton's state: d (2), last update, expm1(2e) and the inverse
+# Jacobian at the solution (3, 4), the lane status.
+N_D, N_LAST, N_EMF, N_INV, N_LST = 0, 2, 3, 6, 10
+R_NEWTON0, R_NEWTON1 = _ROWS["NEWTON0"], _ROWS["NEWTON1"]
+R_D, R_LAST, R_EMF = R_NEWTON0 + N_D, R_NEWTON0 + N_LAST, R_NEWTON0 + N_EMF
+R_INV, R_LST = R_NEWTON0 + N_INV, R_NEWTON0 + N_LST
 R_FA, R_NCV, R_MQ, R_C, R_NN = (_ROWS[k] for k in ("FA", "NCV", "MQ", "C", "NN"))
 R_LEFT, R_RIGHT = _ROWS["LEFT"], _ROWS["RIGHT"]
+R_J, R_KJ2, R_B, R_P, R_HALF = (_ROWS[k] for k in ("J", "KJ2", "B", "P", "HALF"))
+R_BAD = _ROWS["BAD"]
+# The pull-back's full spatial tangent, and then A, in the rows of the rank-one factors
+# (LEFT and RIGHT, adjacent: 90 rows), free once every branch is added.
+R_FULL = R_LEFT
+# Row of a6 (6 x 9) of the symmetric pair (i, m): spatial_tangent.SYM_I/SYM_M inverted.
+SYM = np.array([[0, 3, 4], [3, 1, 5], [4, 5, 2]])
 # The symmetric trial tensor, Jacobi's working matrix: a_rs at row A_RS.
 A00, A11, A22 = _ROWS["A"], _ROWS["A"] + 1, _ROWS["A"] + 2
 A01, A02, A12 = _ROWS["A"] + 3, _ROWS["A"] + 4, _ROWS["A"] + 5
@@ -167,18 +184,23 @@ def _rotate(S, entries, cols):
         s = t * c
         tau = s / (1.0 + c)
         h = t * apq
-        # skipped, the entries are kept as they are (not a - 0 * x, which turns -0.0 to 0.0)
-        S[pp, lane] = app if skip else app - h
-        S[qq, lane] = aqq if skip else aqq + h
-        S[rp, lane] = arp if skip else arp - s * (arq + arp * tau)
-        S[rq, lane] = arq if skip else arq + s * (arp - arq * tau)
+        # Written unconditionally, without a select (which LLVM turns into masked loads and
+        # stores, slow): a skipped rotation has t = 0, so s = tau = +-0 and h = +-0, and
+        # x - (+-0) is x except for x = -0.0. The eigenvectors start as the identity and a
+        # sum or difference is -0.0 only with a -0.0 operand, so they never hold one; an
+        # eigenvalue of -0.0 fails as 0.0 does (not > 0); a zero off-diagonal entry may
+        # change the sign of its zero, which only zero tests (equal for both) and further
+        # zero products read. So the results are bitwise those of a skipped rotation.
+        S[pp, lane] = app - h
+        S[qq, lane] = aqq + h
+        S[rp, lane] = arp - s * (arq + arp * tau)
+        S[rq, lane] = arq + s * (arp - arq * tau)
         S[pq, lane] = 0.0
-        still = s == 0.0
         for j in range(3):
             vp = S[vp0 + 3 * j, lane]
             vq = S[vq0 + 3 * j, lane]
-            S[vp0 + 3 * j, lane] = vp if still else vp - s * (vq + vp * tau)
-            S[vq0 + 3 * j, lane] = vq if still else vq + s * (vp - vq * tau)
+            S[vp0 + 3 * j, lane] = vp - s * (vq + vp * tau)
+            S[vq0 + 3 * j, lane] = vq + s * (vp - vq * tau)
 
 
 @inline_jit
@@ -267,7 +289,9 @@ def _start_return_map(S):
         S[R_D, lane] = d0 if finite else 0.0
         S[R_D + 1, lane] = d1 if finite else 0.0
         S[R_LAST, lane] = np.inf
-        S[R_LST, lane] = NOT_CONVERGED if on else S[R_LST, lane]
+        # old + (new - old) * 1 or 0, exact for these small integers: a select that stores
+        # back what it read becomes a masked store (slow)
+        S[R_LST, lane] += (NOT_CONVERGED - S[R_LST, lane]) * on
         for a in range(3):
             S[R_EMF + a, lane] = 0.0
         for a in range(4):
@@ -277,16 +301,19 @@ def _start_return_map(S):
 
 
 @inline_jit
-def _newton_iteration(S, tol):
-    """``branch_update._newton_iteration`` at every running lane; returns how many
-    converged."""
+def _newton_iteration(S, tol, blocks):
+    """``branch_update._newton_iteration`` at every running lane, from the Newton block
+    blocks[0] into blocks[1] (a lane that is not running copied as it is: a select whose
+    value goes to another row is a blend, one that stores back what it read a masked
+    store); returns how many converged."""
     step_tol, max_step = tol[0], tol[1]
+    src, dst = blocks
     for lane in range(W):
-        d0, d1 = S[R_D, lane], S[R_D + 1, lane]
+        d0, d1 = S[src + N_D, lane], S[src + N_D + 1, lane]
         for a in range(3):
             S[R_E + a, lane] = d0 * Q_DEV[a, 0] + d1 * Q_DEV[a, 1]
     for lane in range(W):  # expm1 is a call: a loop of its own, the running lanes only
-        if S[R_LST, lane] == NOT_CONVERGED:
+        if S[src + N_LST, lane] == NOT_CONVERGED:
             for a in range(3):
                 S[R_EM + a, lane] = np.expm1(2.0 * S[R_E + a, lane])
         else:
@@ -294,7 +321,7 @@ def _newton_iteration(S, tol):
                 S[R_EM + a, lane] = 0.0
     done = 0
     for lane in range(W):
-        run = S[R_LST, lane] == NOT_CONVERGED
+        run = S[src + N_LST, lane] == NOT_CONVERGED
         w, kw = S[R_W, lane], S[R_W + 1, lane]
         em0, em1, em2 = S[R_EM, lane], S[R_EM + 1, lane], S[R_EM + 2, lane]
         z0, z1, z2 = 1.0 + em0, 1.0 + em1, 1.0 + em2
@@ -321,18 +348,17 @@ def _newton_iteration(S, tol):
         f0 = em0 + 2.0 * z0 * dq0
         f1 = em1 + 2.0 * z1 * dq1
         f2 = em2 + 2.0 * z2 * dq2
-        j00, j01, j10, j11 = _jac_inv(1.0 + f0, 1.0 + f1, 1.0 + f2, w, kw)
-        S[R_D, lane] = S[R_D, lane] + delta0 if run else S[R_D, lane]
-        S[R_D + 1, lane] = S[R_D + 1, lane] + delta1 if run else S[R_D + 1, lane]
-        S[R_LAST, lane] = biggest if run else S[R_LAST, lane]
-        S[R_EMF, lane] = f0 if converged else S[R_EMF, lane]
-        S[R_EMF + 1, lane] = f1 if converged else S[R_EMF + 1, lane]
-        S[R_EMF + 2, lane] = f2 if converged else S[R_EMF + 2, lane]
-        S[R_INV, lane] = j00 if converged else S[R_INV, lane]
-        S[R_INV + 1, lane] = j01 if converged else S[R_INV + 1, lane]
-        S[R_INV + 2, lane] = j10 if converged else S[R_INV + 2, lane]
-        S[R_INV + 3, lane] = j11 if converged else S[R_INV + 3, lane]
-        S[R_LST, lane] = OK if converged else S[R_LST, lane]
+        j = _jac_inv(1.0 + f0, 1.0 + f1, 1.0 + f2, w, kw)
+        d_old0, d_old1 = S[src + N_D, lane], S[src + N_D + 1, lane]
+        S[dst + N_D, lane] = d_old0 + delta0 if run else d_old0
+        S[dst + N_D + 1, lane] = d_old1 + delta1 if run else d_old1
+        S[dst + N_LAST, lane] = biggest if run else S[src + N_LAST, lane]
+        S[dst + N_EMF, lane] = f0 if converged else S[src + N_EMF, lane]
+        S[dst + N_EMF + 1, lane] = f1 if converged else S[src + N_EMF + 1, lane]
+        S[dst + N_EMF + 2, lane] = f2 if converged else S[src + N_EMF + 2, lane]
+        for a in range(4):
+            S[dst + N_INV + a, lane] = j[a] if converged else S[src + N_INV + a, lane]
+        S[dst + N_LST, lane] = OK if converged else S[src + N_LST, lane]
         done += converged
     return done
 
@@ -341,12 +367,24 @@ def _newton_iteration(S, tol):
 def return_map(S, tol):
     """``branch_update.return_map_lanes`` of the pending lanes: each iterates until *its*
     update is below the step tolerance (a converged lane is left as it is), NOT_CONVERGED
-    after the iteration limit; the last update size in LAST."""
+    after the iteration limit; the last update size in LAST. The iterations go from one
+    Newton block to the other and back, the result copied to NEWTON0 if it ends in
+    NEWTON1."""
     left = _start_return_map(S)
-    for _ in range(tol[2]):
+    in_first = True
+    for it in range(0, tol[2], 2):
         if left == 0:
             break
-        left -= _newton_iteration(S, tol)
+        left -= _newton_iteration(S, tol, (R_NEWTON0, R_NEWTON1))
+        in_first = False
+        if left == 0 or it + 1 >= tol[2]:
+            break
+        left -= _newton_iteration(S, tol, (R_NEWTON1, R_NEWTON0))
+        in_first = True
+    if not in_first:
+        for r in range(11):
+            for lane in range(W):
+                S[R_NEWTON0 + r, lane] = S[R_NEWTON1 + r, lane]
 
 
 @inline_jit
@@ -356,7 +394,7 @@ def branch_results(S, G):
     for lane in range(W):  # exp is a call: a loop of its own
         S[R_VOL, lane] = np.exp(2.0 * S[R_MEAN, lane])
     for lane in range(W):
-        ok = S[R_LST, lane] == OK
+        keep = 1.0 if S[R_LST, lane] == OK else 0.0  # see _accumulate
         em0, em1, em2 = S[R_EMF, lane], S[R_EMF + 1, lane], S[R_EMF + 2, lane]
         emean = (em0 + em1 + em2) / 3.0
         vol = S[R_VOL, lane]
@@ -382,8 +420,7 @@ def branch_results(S, G):
                 v = S[R_V + 3 * r, lane] * S[R_TP, lane] * S[R_V + 3 * s, lane]
                 v += S[R_V + 3 * r + 1, lane] * S[R_TP + 1, lane] * S[R_V + 3 * s + 1, lane]
                 v += S[R_V + 3 * r + 2, lane] * S[R_TP + 2, lane] * S[R_V + 3 * s + 2, lane]
-                row = R_TAU + 3 * r + s
-                S[row, lane] = S[row, lane] + v if ok else S[row, lane]
+                S[R_TAU + 3 * r + s, lane] += v * keep
 
 
 @inline_jit
@@ -468,7 +505,11 @@ def _accumulate(S, s):
     """Row s of A6 += the six rank-one terms LEFT_r[s] RIGHT_r at the lanes that
     converged."""
     for lane in range(W):
-        ok = S[R_LST, lane] == OK
+        # v * 0.0 at a lane that is not OK instead of a select, which LLVM turns into masked
+        # loads and stores of every operand (slow): exact, since a sum that starts at 0.0
+        # is never -0.0, so adding +-0.0 leaves it as it is, and v is finite there (an
+        # inactive lane holds the identity and zeros; a failed lane's point is not output)
+        keep = 1.0 if S[R_LST, lane] == OK else 0.0
         for t in range(9):
             row = R_A6 + 9 * s + t
             v = (
@@ -479,7 +520,7 @@ def _accumulate(S, s):
                 + S[R_LEFT + 24 + s, lane] * S[R_RIGHT + 36 + t, lane]
                 + S[R_LEFT + 30 + s, lane] * S[R_RIGHT + 45 + t, lane]
             )
-            S[row, lane] = S[row, lane] + v if ok else S[row, lane]
+            S[row, lane] += v * keep
 
 
 @inline_jit
@@ -503,3 +544,135 @@ def tangents(S, G, eq_rtol):
     _accumulate(S, 3)
     _accumulate(S, 4)
     _accumulate(S, 5)
+
+
+@inline_jit
+def close_stresses(S, kappa, volumetric):
+    """``kernel._close_point`` without the tangent at every lane: the elastic sum pushed
+    forward (B), its deviator and the volumetric pressure added to TAU, P = tau F^-T;
+    BAD = 1 at a lane whose elastic sum is not positive definite (a failure of its point,
+    kept by the caller)."""
+    for lane in range(W):
+        for i in range(3):
+            for j in range(3):
+                S[R_FA + 3 * i + j, lane] = (
+                    S[R_F + 3 * i, lane] * S[R_CSUM + j, lane]
+                    + S[R_F + 3 * i + 1, lane] * S[R_CSUM + 3 + j, lane]
+                    + S[R_F + 3 * i + 2, lane] * S[R_CSUM + 6 + j, lane]
+                )
+    for lane in range(W):
+        scale = S[R_ISO, lane]
+        for i in range(3):
+            for j in range(i, 3):
+                v = (
+                    0.5
+                    * scale
+                    * (
+                        S[R_FA + 3 * i, lane] * S[R_F + 3 * j, lane]
+                        + S[R_FA + 3 * i + 1, lane] * S[R_F + 3 * j + 1, lane]
+                        + S[R_FA + 3 * i + 2, lane] * S[R_F + 3 * j + 2, lane]
+                        + S[R_FA + 3 * j, lane] * S[R_F + 3 * i, lane]
+                        + S[R_FA + 3 * j + 1, lane] * S[R_F + 3 * i + 1, lane]
+                        + S[R_FA + 3 * j + 2, lane] * S[R_F + 3 * i + 2, lane]
+                    )
+                )
+                S[R_B + 3 * i + j, lane] = v
+                S[R_B + 3 * j + i, lane] = v
+    for lane in range(W):
+        b00, b01, b02 = S[R_B, lane], S[R_B + 1, lane], S[R_B + 2, lane]
+        b10, b11, b12 = S[R_B + 3, lane], S[R_B + 4, lane], S[R_B + 5, lane]
+        b20, b21, b22 = S[R_B + 6, lane], S[R_B + 7, lane], S[R_B + 8, lane]
+        minor2 = b00 * b11 - b01 * b10
+        det = (
+            b00 * (b11 * b22 - b12 * b21)
+            - b01 * (b10 * b22 - b12 * b20)
+            + b02 * (b10 * b21 - b11 * b20)
+        )
+        definite = b00 > 0.0 and minor2 > 0.0 and det > 0.0
+        S[R_BAD, lane] = 0.0 if definite or (b00 == 0.0 and b11 == 0.0) else 1.0
+        third = (b00 + b11 + b22) / 3.0
+        Jp = S[R_J, lane]
+        pv = 0.5 * kappa * (Jp * Jp - 1.0)
+        for i in range(3):
+            for j in range(3):
+                b = S[R_B + 3 * i + j, lane]
+                v = S[R_TAU + 3 * i + j, lane] + (b - third if i == j else b)
+                if i == j and volumetric:
+                    v += pv
+                S[R_TAU + 3 * i + j, lane] = v
+        for r in range(3):
+            for c in range(3):
+                S[R_P + 3 * r + c, lane] = (
+                    S[R_TAU + 3 * r, lane] * S[R_FI + 3 * c, lane]
+                    + S[R_TAU + 3 * r + 1, lane] * S[R_FI + 3 * c + 1, lane]
+                    + S[R_TAU + 3 * r + 2, lane] * S[R_FI + 3 * c + 2, lane]
+                )
+
+
+@inline_jit
+def _full_tangent(S, i, m):
+    """Row (i, m) of the spatial tangent with the elastic sum, volumetric and geometric
+    terms (``spatial_tangent.pull_back``'s ``full``) into FULL."""
+    dim = 1.0 if i == m else 0.0
+    sym = R_A6 + 9 * SYM[i, m]
+    for lane in range(W):
+        trb = S[R_B, lane] + S[R_B + 4, lane] + S[R_B + 8, lane]
+        kj2 = S[R_KJ2, lane]
+        for kk in range(3):
+            for nn in range(3):
+                dkn = 1.0 if kk == nn else 0.0
+                v = S[sym + 3 * kk + nn, lane]
+                if i == kk:
+                    v += S[R_B + 3 * m + nn, lane]
+                if m == kk:
+                    v += S[R_B + 3 * nn + i, lane] - S[R_TAU + 3 * i + nn, lane]
+                v -= 2.0 / 3.0 * (S[R_B + 3 * i + m, lane] * dkn + dim * S[R_B + 3 * nn + kk, lane])
+                v += (2.0 / 9.0 * trb + kj2) * dim * dkn
+                S[R_FULL + 27 * i + 9 * m + 3 * kk + nn, lane] = v
+
+
+@inline_jit
+def _half_pull(S, i):
+    """half[i, J, k, n] = sum_m full[i, m, k, n] F^-1_Jm (``pull_back``)."""
+    for lane in range(W):
+        for jj in range(3):
+            for kn in range(9):
+                h = 0.0
+                for m in range(3):
+                    h += S[R_FULL + 27 * i + 9 * m + kn, lane] * S[R_FI + 3 * jj + m, lane]
+                S[R_HALF + 27 * i + 9 * jj + kn, lane] = h
+
+
+@inline_jit
+def _last_pull(S, i):
+    """A[i, J, k, L] = sum_n half[i, J, k, n] F^-1_Ln into the FULL rows."""
+    for lane in range(W):
+        for jk in range(9):
+            row = R_HALF + 27 * i + 3 * jk
+            for ll in range(3):
+                S[R_FULL + 27 * i + 3 * jk + ll, lane] = (
+                    S[row, lane] * S[R_FI + 3 * ll, lane]
+                    + S[row + 1, lane] * S[R_FI + 3 * ll + 1, lane]
+                    + S[row + 2, lane] * S[R_FI + 3 * ll + 2, lane]
+                )
+
+
+@inline_jit
+def pull_backs(S):
+    """``spatial_tangent.pull_back`` at every lane (after :func:`close_stresses`): A of
+    each lane in the 81 FULL rows, in C order."""
+    _full_tangent(S, 0, 0)
+    _full_tangent(S, 0, 1)
+    _full_tangent(S, 0, 2)
+    _full_tangent(S, 1, 0)
+    _full_tangent(S, 1, 1)
+    _full_tangent(S, 1, 2)
+    _full_tangent(S, 2, 0)
+    _full_tangent(S, 2, 1)
+    _full_tangent(S, 2, 2)
+    _half_pull(S, 0)
+    _half_pull(S, 1)
+    _half_pull(S, 2)
+    _last_pull(S, 0)
+    _last_pull(S, 1)
+    _last_pull(S, 2)
