@@ -249,8 +249,12 @@ def _close_group(S, group, call):
                 P[p, r, s] = S[lanes.R_P + 3 * r + s, lane]
                 tau_tot[p, r, s] = S[lanes.R_TAU + 3 * r + s, lane]
         if tangent:
-            for r in range(81):
-                A[p, r // 27, (r // 9) % 3, (r // 3) % 3, r % 3] = S[lanes.R_FULL + r, lane]
+            for i in range(3):
+                for j in range(3):
+                    for k in range(3):
+                        for n in range(3):
+                            row = lanes.R_FULL + 27 * i + 9 * j + 3 * k + n
+                            A[p, i, j, k, n] = S[row, lane]
 
 
 @loop_jit

@@ -64,7 +64,6 @@ _LAYOUT = [
     ("KJ2", 1),
     ("B", 9),
     ("P", 9),
-    ("HALF", 81),
     # the branch at hand
     ("K", 1),
     # the local Newton's state, twice (NEWTON0 the one read after it, see return_map)
@@ -102,11 +101,14 @@ R_D, R_LAST, R_EMF = R_NEWTON0 + N_D, R_NEWTON0 + N_LAST, R_NEWTON0 + N_EMF
 R_INV, R_LST = R_NEWTON0 + N_INV, R_NEWTON0 + N_LST
 R_FA, R_NCV, R_MQ, R_C, R_NN = (_ROWS[k] for k in ("FA", "NCV", "MQ", "C", "NN"))
 R_LEFT, R_RIGHT = _ROWS["LEFT"], _ROWS["RIGHT"]
-R_J, R_KJ2, R_B, R_P, R_HALF = (_ROWS[k] for k in ("J", "KJ2", "B", "P", "HALF"))
+R_J, R_KJ2, R_B, R_P = (_ROWS[k] for k in ("J", "KJ2", "B", "P"))
 R_BAD = _ROWS["BAD"]
 # The pull-back's full spatial tangent, and then A, in the rows of the rank-one factors
 # (LEFT and RIGHT, adjacent: 90 rows), free once every branch is added.
 R_FULL = R_LEFT
+# The pull-back's half-way product in the rows of the branch at hand (from K to NN: 126
+# rows), free then too.
+R_HALF = _ROWS["K"]
 # Row of a6 (6 x 9) of the symmetric pair (i, m): spatial_tangent.SYM_I/SYM_M inverted.
 SYM = np.array([[0, 3, 4], [3, 1, 5], [4, 5, 2]])
 # The symmetric trial tensor, Jacobi's working matrix: a_rs at row A_RS.
