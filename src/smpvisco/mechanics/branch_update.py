@@ -10,7 +10,12 @@ lockstep (:func:`return_map_lanes`). Then each branch's stress and new state
 (:func:`branch_result`), and the two limits the point loop takes without the return map:
 a fully relaxed branch's state, and the principal stresses added back in the lab frame.
 The status codes are the kernel's (turned into the reference route's exceptions by
-``material``)."""
+``material``).
+
+The kernel runs these steps on groups of points in packed arithmetic
+(:mod:`smpvisco.mechanics.lanes`, operation for operation the same); the one-branch forms
+here are its specification and, through the one-point loop of
+``tests/helpers/pointwise_kernel.py``, the route it is tested against bitwise."""
 
 from __future__ import annotations
 

@@ -1,8 +1,8 @@
 """Compiled (numba) point loop of the viscoelastic material: update, stress and tangent.
 
 The same model and integrator as :mod:`smpvisco.mechanics.material` (whose NumPy route,
-:mod:`smpvisco.mechanics.material_reference`, stays the reference), written as one serial
-loop over points x branches, so that nothing is done for a point that does not need it:
+:mod:`smpvisco.mechanics.material_reference`, stays the reference), written as a loop over
+groups of points x branches, so that nothing is done for a point that does not need it:
 
 - a branch with k = 0 (the equilibrium branch, and every branch in a step with
   dt_reduced = 0) is elastic: its stress G dev(b_bar) and its tangent are linear in
@@ -14,19 +14,19 @@ loop over points x branches, so that nothing is done for a point that does not n
   over the branches and pulled back once per point; it is not computed at all when it is
   not asked for.
 
+The points go through in groups of ``lanes.W``, one point per lane: for each branch, the
+lanes at which it is active take every stage of the update together in packed (SIMD)
+arithmetic (:mod:`smpvisco.mechanics.lanes`), each lane doing the operations of the
+one-branch helpers in their order, so the results are bitwise those of a loop over one
+point and one branch at a time (``tests/test_lanes.py``). Why: one branch-point is a chain
+of dependent divisions, square roots and multiply-adds that a scalar loop cannot overlap.
+
 The points are independent: :func:`evaluate_points_threaded` shares them over numba's
 threads with bitwise the results of the serial loop. Compilation and its on-disk cache:
 :mod:`smpvisco.mechanics.jit`; :func:`warm_up` compiles or loads the kernel and returns
-the seconds spent.
-
-Speed: per point the cost is the arithmetic, not its bookkeeping. The helpers are inlined
-and the work arrays are owner-less views of one store (``_buffers``), since numba updates
-an array's reference count atomically each time it is bound or passed; on the
-512-hexahedra membrane (4,096 points, 27 branches of which 13 active and 14 relaxed) the
-update with the tangent went from 64.5 to 24.3 ms (one thread, CPU), the results bitwise
-unchanged. The active branches of a point go through each stage together (eigen-solver,
-trial strains, local Newton: ``_evaluate_range``), so that the dependent chains of different
-branches overlap; each branch does the operations it did alone, the results bitwise the same.
+the seconds spent. The work arrays are owner-less views of one store (``_buffers``,
+``lanes.rows``), since numba updates an array's reference count atomically each time it
+is bound or passed.
 """
 
 from __future__ import annotations
@@ -147,17 +147,65 @@ def _relaxed_lane(S, lane, cv_new, branch):
 
 
 @inline_jit
-def _sort_lanes(S, at, inputs, params, outputs, frozen):
-    """Branch i at the group's points (at = (p0, m, i, branch stresses)): a frozen branch
-    into the elastic sum, a relaxed one to the relaxed state, an active one's state and k
-    into its lane (status PENDING, else INACTIVE). Returns the number of active lanes.
-    frozen: the 3 x 3 scratch of a frozen branch's own stress."""
+def _frozen_branches(S, group, call, frozen):
+    """The branches frozen over the step (k <= k_frozen) at each point of the group, point
+    by point (their state read once, summed in registers): G_i C_v,i^-1 added to the
+    elastic sum in branch order, the state carried over, and the branch's own stress if
+    asked for. call = (inputs, params, flags, outputs); frozen: two 3 x 3 scratch arrays."""
+    p0, m = group
+    (F, Cv, dt), params, flags, outputs = call
+    G_all, tau_r, k_frozen = params[0], params[1], params[4][1]
+    Cv_new, tau_br = outputs[3], outputs[4]
+    for lane in range(m):
+        if S[lanes.R_PST, lane] != OK:
+            continue
+        p = p0 + lane
+        c = (
+            S[lanes.R_CSUM, lane],
+            S[lanes.R_CSUM + 1, lane],
+            S[lanes.R_CSUM + 2, lane],
+            S[lanes.R_CSUM + 3, lane],
+            S[lanes.R_CSUM + 4, lane],
+            S[lanes.R_CSUM + 5, lane],
+            S[lanes.R_CSUM + 6, lane],
+            S[lanes.R_CSUM + 7, lane],
+            S[lanes.R_CSUM + 8, lane],
+        )
+        for i in range(tau_r.shape[0]):
+            if not (dt[p] / (2.0 * tau_r[i]) <= k_frozen):
+                continue
+            G = G_all[i + 1]
+            c = (
+                c[0] + G * Cv[p, i, 0, 0],
+                c[1] + G * Cv[p, i, 0, 1],
+                c[2] + G * Cv[p, i, 0, 2],
+                c[3] + G * Cv[p, i, 1, 0],
+                c[4] + G * Cv[p, i, 1, 1],
+                c[5] + G * Cv[p, i, 1, 2],
+                c[6] + G * Cv[p, i, 2, 0],
+                c[7] + G * Cv[p, i, 2, 1],
+                c[8] + G * Cv[p, i, 2, 2],
+            )
+            for r in range(9):
+                Cv_new[p, i, r // 3, r % 3] = Cv[p, i, r // 3, r % 3]
+            if flags[2]:
+                push_forward(F[p], Cv[p, i], G * S[lanes.R_ISO, lane], frozen[0], frozen[1])
+                add_dev(frozen[0], tau_br[p, i], False)
+        for r in range(9):
+            S[lanes.R_CSUM + r, lane] = c[r]
+
+
+@inline_jit
+def _sort_lanes(S, at, inputs, params, outputs):
+    """Branch i at the group's points (at = (p0, m, i, branch stresses)): a relaxed branch
+    to the relaxed state, an active one's state and k into its lane (status PENDING, else
+    INACTIVE; a frozen one is in the elastic sum already). Returns the number of active
+    lanes."""
     p0, m, i, branch_stress = at
-    F, Cv, dt = inputs
-    G_all, tau_r = params[0], params[1]
+    Cv, dt = inputs[1], inputs[2]
+    tau_r = params[1]
     k_frozen, k_relaxed = params[4][1], params[4][2]
     Cv_new, tau_br = outputs[3], outputs[4]
-    G = G_all[i + 1]
     active = 0
     for lane in range(lanes.W):
         S[lanes.R_LST, lane] = lanes.INACTIVE
@@ -165,14 +213,8 @@ def _sort_lanes(S, at, inputs, params, outputs, frozen):
             continue
         p = p0 + lane
         k = dt[p] / (2.0 * tau_r[i])
-        if k <= k_frozen:  # elastic over the step: into the elastic sum
-            for r in range(3):
-                for s in range(3):
-                    S[lanes.R_CSUM + 3 * r + s, lane] += G * Cv[p, i, r, s]
-                    Cv_new[p, i, r, s] = Cv[p, i, r, s]
-            if branch_stress:
-                push_forward(F[p], Cv[p, i], G * S[lanes.R_ISO, lane], frozen[0], frozen[1])
-                add_dev(frozen[0], tau_br[p, i], False)
+        if k <= k_frozen:  # in the elastic sum already (_frozen_branches)
+            continue
         elif k > k_relaxed:  # fully relaxed: no stress
             _relaxed_lane(S, lane, Cv_new, (p, i))
             if branch_stress:
@@ -227,10 +269,10 @@ def _finish_branch(S, at, outputs):
 
 @inline_jit
 def _close_group(S, group, call):
-    """The close of each of the group's points (elastic sum, volumetric part, P, tangent pulled
-    back), lane by lane (``lanes.close_stresses``,
-    ``lanes.pull_backs``), and P, the Kirchhoff stress and A of each point that has not
-    failed written out; call = (inputs, params, flags, outputs)."""
+    """The close of the group's points on the lanes (``lanes.close_stresses``: elastic sum,
+    volumetric part, P; ``lanes.pull_backs``: the tangent), then P, the Kirchhoff stress and
+    A of each point that has not failed written out; call = (inputs, params, flags,
+    outputs)."""
     p0, m = group
     _, params, flags, outputs = call
     volumetric, tangent = flags[0], flags[1]
@@ -282,9 +324,10 @@ def _evaluate_range(points, inputs, params, flags, outputs, store):
     for p0 in range(points[0], points[1], lanes.W):
         m = min(lanes.W, points[1] - p0)
         _start_group(S, (p0, m), F, outputs[5], moduli, finv)
+        _frozen_branches(S, (p0, m), (inputs, params, flags, outputs), frozen)
         for i in range(tau_r.shape[0]):
             at = (p0, m, i, branch_stress)
-            if _sort_lanes(S, at, inputs, params, outputs, frozen) == 0:
+            if _sort_lanes(S, at, inputs, params, outputs) == 0:
                 continue
             lanes.trial_tensors(S)
             lanes.jacobi(S)

@@ -3,20 +3,27 @@
 The material kernel (:mod:`smpvisco.mechanics.kernel`) takes its points in groups of
 :data:`W`; for each branch, the points of a group at which it is active go through the
 return map together, each quantity of the W points one row of a (rows, W) work array
-(:func:`rows`). Every stage is a loop over the W lanes with no branch in its body (a
-condition is a select), so that LLVM packs the lanes into SIMD registers: the update of
-one branch-point is a chain of dependent divisions, square roots and exponentials that a
-scalar loop cannot overlap, and the same chain at W points can share one packed
-instruction. The transcendentals (log, exp, expm1) are calls that LLVM does not pack (no
-vector math library), so they run in scalar loops of their own.
+(:func:`rows`). Why: the update of one branch-point is a chain of dependent divisions,
+square roots and multiply-adds that a scalar loop cannot overlap, and the same chain at W
+points can share one packed (SIMD) instruction. The transcendentals (log, exp, expm1) are
+calls that LLVM does not pack (no vector math library), so they run in scalar loops of
+their own.
+
+What LLVM needs to pack a loop over the lanes, found by reading the compiled code: every
+row index in its body a constant (a row index that is a loop variable hides from it that
+the rows read and written are disjoint, and it leaves the lanes unpacked: hence the calls
+with constant arguments, one per term or row), and no select that stores back the value
+it read (which becomes masked loads and stores of every operand, slower than the
+arithmetic): such updates are written in exact arithmetic forms instead (the comments
+say why each is exact).
 
 Each lane does exactly the operations of the one-branch helpers
 (``tensor3.jacobi_lanes``, ``branch_update.return_map_lanes``, ``branch_result``,
-``add_principal``, ``spatial_tangent.spectral_tangent``) in their order; a lane that has
-converged or is not active gets a rotation by zero or no write at all. So every result is
-bitwise theirs (``tests/test_lanes.py`` checks the kernel against the one-point loop it
-replaced). A masked lane (a branch frozen or relaxed at that point, or a point past the
-end of the range) is given the identity, so that its arithmetic stays finite.
+``add_principal``, ``spatial_tangent.spectral_tangent`` and ``pull_back``) in their order;
+a lane that has converged or is not active gets a rotation by zero or adds zero. So every
+result is bitwise theirs (``tests/test_lanes.py`` checks the kernel against the one-point
+loop it replaced). A masked lane (a branch frozen or relaxed at that point, or a point past
+the end of the range) is given the identity, so that its arithmetic stays finite.
 """
 
 from __future__ import annotations

@@ -4,7 +4,10 @@ The eigen-decomposition by cyclic Jacobi rotations of several matrices in lockst
 (eigenvalues to high relative accuracy, no LAPACK call per 3 x 3 matrix), the inverse and
 determinant by cofactors, the push-forward b = s F C F^T, Sylvester's positive-definiteness
 test and the deviator. All are inlined into the loops that call them (``jit.inline_jit``);
-they write into arrays given by the caller and allocate nothing.
+they write into arrays given by the caller and allocate nothing. The material kernel runs
+the Jacobi rotations on groups of points in packed arithmetic
+(:mod:`smpvisco.mechanics.lanes`, bitwise :func:`jacobi_lanes`, which the tests keep as
+its reference).
 """
 
 from __future__ import annotations
