@@ -246,3 +246,10 @@ def test_lane_rows_tile_the_rest_of_the_store_without_overlap():
     ends = sorted(start + sizes[name] for name, start in lanes._ROWS.items())
     assert starts[0] == 0 and ends[-1] == lanes.ROWS
     assert starts[1:] == ends[:-1]
+    # the pull-back's 81 + 81 rows reuse the rows of the branch at hand (from K on), free
+    # once every branch is added; what it reads (the point's rows) lies before them
+    assert lanes.R_HALF >= lanes.R_K and lanes.R_HALF + 81 <= lanes.R_NN + 27
+    assert lanes.R_FULL >= lanes.R_K and lanes.R_FULL + 81 <= lanes.ROWS
+    assert lanes.R_FULL >= lanes.R_HALF + 81 or lanes.R_FULL + 81 <= lanes.R_HALF
+    point_rows = ("F", "FI", "CSUM", "TAU", "A6", "PST", "BAD", "J", "KJ2", "B", "P")
+    assert all(lanes._ROWS[name] + sizes[name] <= lanes.R_K for name in point_rows)

@@ -105,3 +105,7 @@ def test_failures_are_reported_as_by_the_one_point_loop():
     assert new[0] == old[0] and new[0][:2] == (kernel.NOT_POSITIVE_DEFINITE, lanes.W + 5)
     new, old = both(F, state, dt, tol=(1e-300, MAX_STEP, 1))  # one iteration, never enough
     assert new[0] == old[0] and new[0][0] == kernel.NOT_CONVERGED
+    bad_sum = state.copy()
+    bad_sum[2 * lanes.W + 2] = -np.eye(3)  # every branch frozen: an elastic sum not definite
+    new, old = both(F, bad_sum, np.zeros(n))
+    assert new[0] == old[0] == (kernel.NOT_POSITIVE_DEFINITE, 2 * lanes.W + 2, 0.0)
