@@ -601,12 +601,14 @@ def close_stresses(S, kappa, volumetric):
         S[R_BAD, lane] = 0.0 if definite or (b00 == 0.0 and b11 == 0.0) else 1.0
         third = (b00 + b11 + b22) / 3.0
         Jp = S[R_J, lane]
-        pv = 0.5 * kappa * (Jp * Jp - 1.0)
+        # + 0.0 without the volumetric part rather than a select (a masked store): exact,
+        # since tau + dev(b) is never -0.0 (a sum from 0.0, with a non-zero or +0.0 term)
+        pv = 0.5 * kappa * (Jp * Jp - 1.0) if volumetric else 0.0
         for i in range(3):
             for j in range(3):
                 b = S[R_B + 3 * i + j, lane]
                 v = S[R_TAU + 3 * i + j, lane] + (b - third if i == j else b)
-                if i == j and volumetric:
+                if i == j:
                     v += pv
                 S[R_TAU + 3 * i + j, lane] = v
         for r in range(3):
