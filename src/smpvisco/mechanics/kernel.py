@@ -27,6 +27,10 @@ threads with bitwise the results of the serial loop. Compilation and its on-disk
 the seconds spent. The work arrays are owner-less views of one store (``_buffers``,
 ``lanes.rows``), since numba updates an array's reference count atomically each time it
 is bound or passed.
+
+Length: one compiled loop and the group stages it inlines (start, sort, frozen sum, finish,
+close), which share the work store's layout; the threaded and serial drivers and the
+warm-up sit beside it because they call that loop with the same arguments.
 """
 
 from __future__ import annotations

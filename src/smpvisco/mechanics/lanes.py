@@ -24,6 +24,10 @@ a lane that has converged or is not active gets a rotation by zero or adds zero.
 result is bitwise theirs (``tests/test_lanes.py`` checks the kernel against the one-point
 loop it replaced). A masked lane (a branch frozen or relaxed at that point, or a point past
 the end of the range) is given the identity, so that its arithmetic stays finite.
+
+Length: one return map written out for W lanes. Each term is its own small inlined call with
+constant row arguments (what LLVM needs to pack it), so the map's stages take many short
+functions that share the work rows' layout; split over modules they would share it still.
 """
 
 from __future__ import annotations

@@ -75,6 +75,16 @@ HAT_STEP = 1e-4
 LEVERAGE_FLOOR = 1e-9
 
 
+# the record's own statement of how it was made
+RECORD_HOW = (
+    "leave-one-isotherm-out prediction errors of each law; model-form sigma = s >= 0 of "
+    "mean(e^2 / (v + s^2)) = 1 (Paule-Mandel), v = the error's variance from the factors' "
+    "covariance (or std^2 without one); choice sigma = Akaike-weighted spread about the "
+    f"selected law of the laws within {CHOICE_WINDOW_AICC:g} AICc; law sigma = their "
+    "quadrature sum; birge_factor = sqrt(max(1, chain chi2_red))"
+)
+
+
 def birge_factor(chi2_reduced) -> float:
     """sqrt(max(1, chi2_red)); 1 when the chi^2 is not finite."""
     chi2 = float(chi2_reduced) if chi2_reduced is not None else float("nan")
@@ -269,6 +279,31 @@ def _weighted_laws(shift_fit: dict) -> tuple[dict, dict]:
     return {k: v for k, v in weights.items() if k in functions}, functions
 
 
+def law_record(name: str, T, y, std, weights, covariance, **options) -> dict:
+    """One law's entry of :func:`model_form_record`: its leave-one-out errors, their noise
+    (:func:`loo_noise_variance` with a covariance, None without), ``loo_rms``,
+    ``noise_rms`` and ``model_form_sigma`` (:func:`model_form_sigma`). ``options``:
+    ``T_ref``, ``order``, ``T_g`` as for :func:`loo_errors`."""
+    errors = loo_errors(name, T, y, weights, **options)
+    variance = None
+    if covariance is not None:
+        variance = loo_noise_variance(name, T, y, weights, covariance, **options)
+    loo, noise, sigma = model_form_sigma(errors, std, variance)
+    noise_std = None
+    if variance is not None:
+        noise_std = [
+            math.sqrt(max(v, 0.0)) if math.isfinite(v) and math.isfinite(e) else None
+            for v, e in zip(variance, errors, strict=True)
+        ]
+    return {
+        "loo_errors": [None if not math.isfinite(e) else float(e) for e in errors],
+        "loo_noise_std": noise_std,
+        "loo_rms": loo,
+        "noise_rms": noise,
+        "model_form_sigma": sigma,
+    }
+
+
 def model_form_record(
     factors,
     shift_fit: dict,
@@ -322,29 +357,12 @@ def model_form_record(
         names = tuple(n for n in CROSS_VALIDATED_LAWS if n == selected or n in weights_aicc)
     else:
         names = tuple(laws)
-    laws = {}
-    for name in names:
-        if shift_fit.get(name) is None:
-            continue
-        errors = loo_errors(name, T, y, weights, T_ref=T_ref, order=order, T_g=T_g)
-        variance = None
-        if covariance is not None:
-            variance = loo_noise_variance(
-                name, T, y, weights, covariance, T_ref=T_ref, order=order, T_g=T_g
-            )
-        loo, noise, sigma = model_form_sigma(errors, std, variance)
-        laws[name] = {
-            "loo_errors": [None if not math.isfinite(e) else float(e) for e in errors],
-            "loo_noise_std": None
-            if variance is None
-            else [
-                math.sqrt(max(v, 0.0)) if math.isfinite(v) and math.isfinite(e) else None
-                for v, e in zip(variance, errors, strict=True)
-            ],
-            "loo_rms": loo,
-            "noise_rms": noise,
-            "model_form_sigma": sigma,
-        }
+    options = {"T_ref": T_ref, "order": order, "T_g": T_g}
+    laws = {
+        name: law_record(name, T, y, std, weights, covariance, **options)
+        for name in names
+        if shift_fit.get(name) is not None
+    }
     choice = choice_spread(functions, weights_aicc, selected, T)
     own = (laws.get(selected) or {}).get("model_form_sigma")
     own = 0.0 if own is None or not math.isfinite(own) else own
@@ -364,12 +382,7 @@ def model_form_record(
         "model_form_dominates": bool(
             math.isfinite(noise) and float(np.sqrt(np.mean(law_sigma**2))) > noise
         ),
-        "how": "leave-one-isotherm-out prediction errors of each law; model-form sigma = "
-        "s >= 0 of mean(e^2 / (v + s^2)) = 1 (Paule-Mandel), v = the error's variance from "
-        "the factors' covariance (or std^2 without one); choice sigma = "
-        "Akaike-weighted spread about "
-        f"the selected law of the laws within {CHOICE_WINDOW_AICC:g} AICc; law sigma = "
-        "their quadrature sum; birge_factor = sqrt(max(1, chain chi2_red))",
+        "how": RECORD_HOW,
     }
 
 
