@@ -31,9 +31,14 @@ from smpvisco.core.errors import InputError
 SCHEMA_DIR = Path(str(files("smpvisco.core") / "schemas"))
 
 
+# PyYAML's C parser where it is built in: the same safe constructor, so the same values, and
+# every Snakemake start and many jobs parse the schemas, mostly in the pure-Python parser
+_SCHEMA_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
 @cache
 def _contents(path: Path) -> dict:
-    return yaml.safe_load(path.read_text())
+    return yaml.load(path.read_text(), Loader=_SCHEMA_LOADER)
 
 
 def _retrieve(uri: str) -> Resource:

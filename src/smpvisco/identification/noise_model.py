@@ -42,7 +42,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import nnls
 
 LN10 = math.log(10.0)
 # Fisher scoring stops when no bin's variance changes by more than this fraction.
@@ -138,6 +137,9 @@ def fit_noise_model(modulus_MPa, ssr, dof) -> NoiseModel | None:
     pooled = max(float(ssr.sum() / dof.sum()), np.finfo(float).tiny)
     v = np.full(E.size, pooled)
     coef = np.array([pooled, 0.0])
+    # imported here, not at the top: the jobs that only read a noise model skip scipy.optimize
+    from scipy.optimize import nnls
+
     for _ in range(_MAX_ITERATIONS):
         root_w = np.sqrt(dof) / v
         scaled, _ = nnls(x * root_w[:, None], s2 * root_w)

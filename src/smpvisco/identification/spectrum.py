@@ -72,7 +72,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.polynomial import Polynomial
-from scipy.optimize import nnls
 
 from smpvisco.core.errors import InputError
 from smpvisco.identification.decay import decay
@@ -416,6 +415,10 @@ def nnls_spectrum(
         scale = np.sqrt(np.trace(A.T @ A) / np.trace(L.T @ L))
         choice = _choose_lambda(A, b, L, rule, scale * np.logspace(-6, 1, 36))
         lam = choice.lam
+    # imported here: the modules that import this one for the spectrum's other routes and
+    # its data types (the FE and strip jobs among them) then load no scipy.optimize
+    from scipy.optimize import nnls
+
     h, _ = nnls(np.vstack([A, lam * L]), np.concatenate([b, np.zeros(n - 2)]), maxiter=50 * n)
     spec = Spectrum(
         tau, h, cumulative_spectrum(tau, h, E_eq), float(E_eq), "nnls", negative_report(tau, h)

@@ -34,7 +34,6 @@ import math
 
 import numpy as np
 import pandas as pd
-from scipy.interpolate import LSQUnivariateSpline
 
 OUTLIER_FACTOR = 4.0
 NOISE_FACTOR = 3.0
@@ -119,6 +118,9 @@ def shifted(frame: pd.DataFrame, log10_aT: dict) -> pd.DataFrame:
 
 
 def _master_spline(x, y, points_per_knot):
+    # imported here: most jobs that import this module never fit a master spline
+    from scipy.interpolate import LSQUnivariateSpline
+
     order = np.argsort(x)
     x, y = x[order], y[order]
     n_knots = max(0, min(x.size // points_per_knot, x.size - 5))

@@ -39,8 +39,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.optimize import brentq
-from scipy.special import ndtr
 
 from smpvisco.synthetic.truth_file import VirtualSpecimen
 
@@ -87,12 +85,16 @@ def _mass_above(spec, log10_tau) -> np.ndarray:
     """Fraction of E_neq_total carried by relaxation times above tau (no cancellation)."""
     s = np.asarray(log10_tau, dtype=float)[..., None]
     c, w, m = centres_widths_weights(spec)
+    from scipy.special import ndtr
+
     return np.sum(m * ndtr((c - s) / w), axis=-1)
 
 
 def _mass_below(spec, log10_tau) -> np.ndarray:
     s = np.asarray(log10_tau, dtype=float)[..., None]
     c, w, m = centres_widths_weights(spec)
+    from scipy.special import ndtr
+
     return np.sum(m * ndtr((s - c) / w), axis=-1)
 
 
@@ -213,6 +215,10 @@ def spectrum_quantile_range(spec: VirtualSpecimen, tail_mass: float = 1e-6):
     c, w, _ = centres_widths_weights(spec)
     a = float(np.min(c - 40 * w))
     b = float(np.max(c + 40 * w))
+    # scipy imported in the functions that use it: the strip jobs on an identified card
+    # import this module but call none of them, and load no scipy.optimize or special
+    from scipy.optimize import brentq
+
     lo = brentq(lambda s: float(_mass_below(spec, s)) - tail_mass, a, b, xtol=1e-12)
     hi = brentq(lambda s: float(_mass_above(spec, s)) - tail_mass, a, b, xtol=1e-12)
     return lo, hi

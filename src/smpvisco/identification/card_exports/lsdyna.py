@@ -15,7 +15,6 @@ deviation is smallest); the exact law goes with the JSON card.
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from smpvisco.identification.card_exports.context import (
     GAS_CONSTANT,
@@ -48,6 +47,9 @@ def nearest_wlf(law, T_min: float, T_max: float):
     errors = [solve(g)[1] for g in grid]
     k = int(np.argmin(errors))
     lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
+    # imported here: the card jobs import the exporters, only this fit needs scipy.optimize
+    from scipy.optimize import minimize_scalar
+
     best = minimize_scalar(lambda g: solve(g)[1], bounds=(lo, hi), method="bounded").x
     best = best if solve(best)[1] <= errors[k] else grid[k]
     (A, B), err = solve(best)

@@ -24,7 +24,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator
 
 GAS_CONSTANT = 8.314462618  # J / (mol K), CODATA 2018 (exact since the 2019 SI)
 KELVIN_OFFSET = 273.15
@@ -112,6 +111,10 @@ class MonotoneTableLaw:
             raise ValueError("a shift table needs finite factors at increasing temperatures")
         if np.any(np.diff(y) > 0):
             raise ValueError("a shift table must be non-increasing in temperature")
+        # imported here: every card's shift function comes through this module, and only a
+        # table law needs scipy (a job that never builds one does not load it)
+        from scipy.interpolate import PchipInterpolator
+
         interpolant = PchipInterpolator(T, y, extrapolate=False)
         object.__setattr__(self, "_spline", interpolant)
         object.__setattr__(self, "_ends", (T[0], T[-1]))
