@@ -429,14 +429,17 @@ def code_files(script, package_root=None) -> list[Path]:
         The script first, then the modules (``__init__`` files included where imported).
     """
     root = Path(package_root) if package_root is not None else _package_root()
-    seen: dict[str, Path] = {}
+    # each name looked up once (a file or not): most modules import the same core modules,
+    # and the file-system lookups of the names already found were most of the walk
+    resolved: dict[str, Path | None] = {}
     pending = [Path(script)]
     files = [Path(script)]
     while pending:
         for name in sorted(_imported_modules(pending.pop())):
-            path = _module_file(name, root)
-            if path is not None and name not in seen:
-                seen[name] = path
+            if name in resolved:
+                continue
+            path = resolved[name] = _module_file(name, root)
+            if path is not None:
                 pending.append(path)
                 files.append(path)
     _save_imports()
