@@ -31,8 +31,8 @@ from smpvisco.core.errors import InputError
 SCHEMA_DIR = Path(str(files("smpvisco.core") / "schemas"))
 
 
-# PyYAML's C parser where it is built in: the same safe constructor, so the same values, and
-# every Snakemake start and many jobs parse the schemas, mostly in the pure-Python parser
+# PyYAML's C parser where it is built in (the same safe constructor, so the same values):
+# every Snakemake start and many of its jobs parse these schemas again
 _SCHEMA_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
