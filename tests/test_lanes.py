@@ -20,6 +20,10 @@ from test_kernel_parallel import MAT, N, random_case
 from smpvisco.mechanics import kernel, lanes
 from smpvisco.mechanics.material_reference import EQUAL_EIG_RTOL, MAX_ITER, MAX_STEP, STEP_TOL
 
+# one worker: the one-point loop compiles (tens of seconds) on first use, so in a clean
+# clone the two xdist workers would each compile it
+pytestmark = pytest.mark.xdist_group("lanes")
+
 
 def run(routine, F, state, dt, *, limits=(0.0, np.inf), flags=(True, True, True), tol=None):
     n = F.shape[0]
