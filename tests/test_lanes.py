@@ -15,31 +15,14 @@ check of the tangent (tests/test_material.py) and the NumPy reference route
 import numpy as np
 import pytest
 from helpers import pointwise_kernel
-from test_kernel_parallel import MAT, N, random_case
+from helpers.kernel_cases import N, random_case, run
 
 from smpvisco.mechanics import kernel, lanes
-from smpvisco.mechanics.material_reference import EQUAL_EIG_RTOL, MAX_ITER, MAX_STEP, STEP_TOL
+from smpvisco.mechanics.material_reference import MAX_STEP
 
 # one worker: the one-point loop compiles (tens of seconds) on first use, so in a clean
 # clone the two xdist workers would each compile it
 pytestmark = pytest.mark.xdist_group("lanes")
-
-
-def run(routine, F, state, dt, *, limits=(0.0, np.inf), flags=(True, True, True), tol=None):
-    n = F.shape[0]
-    outputs = tuple(
-        np.full(shape, np.nan)
-        for shape in ((n, 3, 3), (n, 3, 3, 3, 3), (n, 3, 3), (n, N, 3, 3), (n, N, 3, 3), (n,))
-    )
-    params = (
-        MAT._moduli,
-        MAT.tau,
-        MAT.kappa,
-        tol or (STEP_TOL, MAX_STEP, MAX_ITER),
-        (EQUAL_EIG_RTOL, float(limits[0]), float(limits[1])),
-    )
-    status = routine((F, state, dt), params, flags, outputs)
-    return status, outputs
 
 
 def both(F, state, dt, **kw):
