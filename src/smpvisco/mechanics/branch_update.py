@@ -15,12 +15,15 @@ The status codes are the kernel's (turned into the reference route's exceptions 
 The kernel runs these steps on groups of points in packed arithmetic
 (:mod:`smpvisco.mechanics.lanes`, operation for operation the same); the one-branch forms
 here are its specification and, through the one-point loop of
-``tests/helpers/pointwise_kernel.py``, the route it is tested against bitwise."""
+``tests/helpers/pointwise_kernel.py``, the route it is tested against bitwise. Both take
+exp, expm1 and log from :mod:`smpvisco.mechanics.lane_math` (the kernel needs them packed;
+within 2 ulp of numpy's, which the NumPy reference route keeps)."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from smpvisco.mechanics import lane_math
 from smpvisco.mechanics.jit import inline_jit
 
 _S2 = 1.0 / np.sqrt(2.0)
@@ -84,7 +87,7 @@ def _newton_iteration(e_tr, wk, d, row, tol):
     d0, d1 = d[0], d[1]
     for a in range(3):
         e[a] = d0 * Q_DEV[a, 0] + d1 * Q_DEV[a, 1]
-        em[a] = np.expm1(2.0 * e[a])
+        em[a] = lane_math.expm1(2.0 * e[a])
         z[a] = 1.0 + em[a]
     mean = (em[0] + em[1] + em[2]) / 3.0
     r0 = 0.0
@@ -167,7 +170,7 @@ def trial_strains(x, e_tr):
     if not (x[0] > 0.0 and x[1] > 0.0 and x[2] > 0.0):
         return NOT_POSITIVE_DEFINITE, 0.0
     for a in range(3):
-        e_tr[a] = 0.5 * np.log(x[a])
+        e_tr[a] = 0.5 * lane_math.log(x[a])
     mean = (e_tr[0] + e_tr[1] + e_tr[2]) / 3.0
     for a in range(3):
         e_tr[a] -= mean
@@ -185,7 +188,7 @@ def branch_result(eig, em, G, Finv, out, fa):
     emean = (em[0] + em[1] + em[2]) / 3.0
     for a in range(3):
         tau_p[a] = em[a] - emean
-    vol = np.exp(2.0 * mean)
+    vol = lane_math.exp(2.0 * mean)
     for a in range(3):
         for r in range(3):
             fa[r, a] = Finv[r, 0] * n[0, a] + Finv[r, 1] * n[1, a] + Finv[r, 2] * n[2, a]

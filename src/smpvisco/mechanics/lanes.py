@@ -5,9 +5,9 @@ The material kernel (:mod:`smpvisco.mechanics.kernel`) takes its points in group
 return map together, each quantity of the W points one row of a (rows, W) work array
 (:func:`rows`). Why: the update of one branch-point is a chain of dependent divisions,
 square roots and multiply-adds that a scalar loop cannot overlap, and the same chain at W
-points can share one packed (SIMD) instruction. The transcendentals (log, exp, expm1) are
-calls that LLVM does not pack (no vector math library), so they run in scalar loops of
-their own.
+points can share one packed (SIMD) instruction. The transcendentals are
+:mod:`smpvisco.mechanics.lane_math`'s, plain arithmetic that packs as well (numpy's are
+calls, which LLVM leaves scalar).
 
 What LLVM needs to pack a loop over the lanes, found by reading the compiled code: every
 row index in its body a constant (a row index that is a loop variable hides from it that
@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from smpvisco.mechanics import lane_math
 from smpvisco.mechanics.branch_update import NOT_CONVERGED, NOT_POSITIVE_DEFINITE, OK, Q_DEV
 from smpvisco.mechanics.jit import inline_jit, piece
 from smpvisco.mechanics.spatial_tangent import SYM_I, SYM_M
@@ -105,7 +106,8 @@ R_K, R_CV, R_V, R_ETR = (_ROWS[k] for k in ("K", "CV", "V", "ETR"))
 R_MEAN, R_W, R_E, R_EM = (_ROWS[k] for k in ("MEAN", "W", "E", "EM"))
 R_VOL, R_TP = _ROWS["VOL"], _ROWS["TP"]
 # A block of the local Newton's state: d (2), last update, expm1(2e) and the inverse
-# Jacobian at the solution (3, 4), the lane status.
+# Jacobian at the solution (3, 4; the latter written into NEWTON0's after the iterations,
+# see return_map), the lane status.
 N_D, N_LAST, N_EMF, N_INV, N_LST = 0, 2, 3, 6, 10
 R_NEWTON0, R_NEWTON1 = _ROWS["NEWTON0"], _ROWS["NEWTON1"]
 R_D, R_LAST, R_EMF = R_NEWTON0 + N_D, R_NEWTON0 + N_LAST, R_NEWTON0 + N_EMF
@@ -238,14 +240,17 @@ def trial_strains(S):
     all eigenvalues are positive, else the deviatoric trial strains and their mean."""
     for lane in range(W):
         x0, x1, x2 = S[A00, lane], S[A11, lane], S[A22, lane]
-        if S[R_LST, lane] == INACTIVE:
-            x0, x1, x2 = 1.0, 1.0, 1.0
-        elif not (x0 > 0.0 and x1 > 0.0 and x2 > 0.0):
-            S[R_LST, lane] = NOT_POSITIVE_DEFINITE
-            x0, x1, x2 = 1.0, 1.0, 1.0
-        e0 = 0.5 * np.log(x0)
-        e1 = 0.5 * np.log(x1)
-        e2 = 0.5 * np.log(x2)
+        inactive = S[R_LST, lane] == INACTIVE
+        bad = not inactive and not (x0 > 0.0 and x1 > 0.0 and x2 > 0.0)
+        # old + (new - old) * 1 or 0 (exact, see _start_return_map): not a masked store
+        S[R_LST, lane] += (NOT_POSITIVE_DEFINITE - S[R_LST, lane]) * bad
+        skip = inactive or bad
+        x0 = 1.0 if skip else x0
+        x1 = 1.0 if skip else x1
+        x2 = 1.0 if skip else x2
+        e0 = 0.5 * lane_math.log(x0)
+        e1 = 0.5 * lane_math.log(x1)
+        e2 = 0.5 * lane_math.log(x2)
         mean = (e0 + e1 + e2) / 3.0
         S[R_ETR, lane] = e0 - mean
         S[R_ETR + 1, lane] = e1 - mean
@@ -323,15 +328,12 @@ def _newton_iteration(S, tol, blocks):
     src, dst = blocks
     for lane in range(W):
         d0, d1 = S[src + N_D, lane], S[src + N_D + 1, lane]
+        run = S[src + N_LST, lane] == NOT_CONVERGED
         for a in range(3):
-            S[R_E + a, lane] = d0 * Q_DEV[a, 0] + d1 * Q_DEV[a, 1]
-    for lane in range(W):  # expm1 is a call: a loop of its own, the running lanes only
-        if S[src + N_LST, lane] == NOT_CONVERGED:
-            for a in range(3):
-                S[R_EM + a, lane] = np.expm1(2.0 * S[R_E + a, lane])
-        else:
-            for a in range(3):
-                S[R_EM + a, lane] = 0.0
+            e = d0 * Q_DEV[a, 0] + d1 * Q_DEV[a, 1]
+            S[R_E + a, lane] = e
+            em = lane_math.expm1(2.0 * e)
+            S[R_EM + a, lane] = em if run else 0.0
     done = 0
     for lane in range(W):
         run = S[src + N_LST, lane] == NOT_CONVERGED
@@ -361,7 +363,6 @@ def _newton_iteration(S, tol, blocks):
         f0 = em0 + 2.0 * z0 * dq0
         f1 = em1 + 2.0 * z1 * dq1
         f2 = em2 + 2.0 * z2 * dq2
-        j = _jac_inv(1.0 + f0, 1.0 + f1, 1.0 + f2, w, kw)
         d_old0, d_old1 = S[src + N_D, lane], S[src + N_D + 1, lane]
         S[dst + N_D, lane] = d_old0 + delta0 if run else d_old0
         S[dst + N_D + 1, lane] = d_old1 + delta1 if run else d_old1
@@ -369,8 +370,6 @@ def _newton_iteration(S, tol, blocks):
         S[dst + N_EMF, lane] = f0 if converged else S[src + N_EMF, lane]
         S[dst + N_EMF + 1, lane] = f1 if converged else S[src + N_EMF + 1, lane]
         S[dst + N_EMF + 2, lane] = f2 if converged else S[src + N_EMF + 2, lane]
-        for a in range(4):
-            S[dst + N_INV + a, lane] = j[a] if converged else S[src + N_INV + a, lane]
         S[dst + N_LST, lane] = OK if converged else S[src + N_LST, lane]
         done += converged
     return done
@@ -398,14 +397,25 @@ def return_map(S, tol):
         for r in range(11):
             for lane in range(W):
                 S[R_NEWTON0 + r, lane] = S[R_NEWTON1 + r, lane]
+    # The inverse Jacobian at the solution once, from the carried exp(2e) - 1 (EMF), and
+    # not in every iteration for the lanes that converge in it: the same operations on the
+    # same values, so the same numbers. 0 at the other lanes, as the start set it.
+    for lane in range(W):
+        ok = S[R_LST, lane] == OK
+        w, kw = S[R_W, lane], S[R_W + 1, lane]
+        j = _jac_inv(
+            1.0 + S[R_EMF, lane], 1.0 + S[R_EMF + 1, lane], 1.0 + S[R_EMF + 2, lane], w, kw
+        )
+        for a in range(4):
+            S[R_INV + a, lane] = j[a] if ok else 0.0
 
 
 @inline_jit
 def branch_results(S, G):
     """``branch_update.branch_result`` and ``add_principal`` at the lanes that converged:
     principal stresses TP, new state NCV, the stress added to the TAU rows."""
-    for lane in range(W):  # exp is a call: a loop of its own
-        S[R_VOL, lane] = np.exp(2.0 * S[R_MEAN, lane])
+    for lane in range(W):
+        S[R_VOL, lane] = lane_math.exp(2.0 * S[R_MEAN, lane])
     for lane in range(W):
         keep = 1.0 if S[R_LST, lane] == OK else 0.0  # see _accumulate
         em0, em1, em2 = S[R_EMF, lane], S[R_EMF + 1, lane], S[R_EMF + 2, lane]
