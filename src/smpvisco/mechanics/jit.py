@@ -6,8 +6,8 @@ happens once per checkout, the cache landing in ``NUMBA_CACHE_DIR`` if set, else
 the source in ``__pycache__`` (ignored by git), or, in a read-only checkout, in numba's
 per-user cache directory; with none writable, once per process. numba keys a cached
 function on its own source file only: after an edit of a helper module (``tensor3``,
-``branch_update``, ``spatial_tangent``, ``lanes``, this one) clear the ``__pycache__`` caches
-(``*.nbi``, ``*.nbc``) of the modules that inline it.
+``branch_update``, ``spatial_tangent``, ``lanes``, ``lane_math``, this one) clear the
+``__pycache__`` caches (``*.nbi``, ``*.nbc``) of the modules that inline it.
 
 Two decorators: :data:`loop_jit` for the loops called from Python, :data:`inline_jit` for
 the branch and point helpers, which are inlined into the loops at numba's IR level. As
