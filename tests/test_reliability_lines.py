@@ -56,3 +56,17 @@ def test_a_small_complexity_is_named_and_the_simple_specimens_are_not():
                                "birge_factor": 1.3**0.5}}  # fmt: skip
     (line,) = reliability_lines(metrics)
     assert "Birge factor 1.14" in line
+
+
+def test_the_two_process_line_follows_the_akaike_weight():
+    """A weight above one half (the data prefer two processes) gives the line; the simple
+    specimens' weights (3e-8 to 0.3 measured, tests/test_two_process.py) do not."""
+
+    def lines(weight):
+        mc = {**SIMPLE["mastercurve"], "two_process_weight": weight}
+        mc["two_process_delta_aicc"] = -1500.0
+        return reliability_lines({**SIMPLE, "mastercurve": mc})
+
+    assert lines(0.3) == [] and lines(0.5) == []
+    (line,) = lines(1.0)
+    assert "two relaxation processes" in line and "-1500" in line and "weight 1" in line

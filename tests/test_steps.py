@@ -174,6 +174,7 @@ def test_scripts_route_and_identify_give_the_same_card_on_sweeps(config, tmp_pat
     written = _through_files(frame, "frequency", config, tmp_path)
     memory = identify(frame, config, dataset_format="frequency")
     assert memory.master_frequency is not None and len(memory.master_frequency)
+    assert "two_process" not in memory.shift.shift_fit  # fitted to relaxation segments only
     assert memory.series.to_dict() == written.series.to_dict()
     assert written.metrics["fitted_to"] == "storage and loss moduli jointly"
 
@@ -217,8 +218,22 @@ def test_the_shift_step_carries_the_laws_model_form_record_unless_told_not_to(sh
     assert np.all(noise[judged] < 1.5 * std[judged]) and np.mean(noise[judged] / std[judged]) < 1
     assert shifted.metrics["shift_law_model_form_sigma"] == record["selected_model_form_sigma"]
     bare = shift_step(frame, "segments", mastercurve, model_form=False)
-    assert "model_form" not in bare.shift_fit
+    assert "model_form" not in bare.shift_fit and "two_process" not in bare.shift_fit
     assert "shift_law_model_form_sigma" not in bare.metrics
-    assert bare.shift_fit == {k: v for k, v in shifted.shift_fit.items() if k != "model_form"}
+    assert "two_process_weight" not in bare.metrics
+    records = ("model_form", "two_process")
+    assert bare.shift_fit == {k: v for k, v in shifted.shift_fit.items() if k not in records}
     pd.testing.assert_frame_equal(bare.factors, shifted.factors, check_exact=True)
     assert identify(frame, config).shift.shift_fit["model_form"] == record
+
+
+def test_the_shift_step_fits_two_processes_to_relaxation_segments(shipped, config):
+    """The two-process record is the module's on the same factors and master curve."""
+    from smpvisco.identification.shift.two_process import two_process_record
+
+    shifted = shipped[1]
+    record = shifted.shift_fit["two_process"]
+    base = {k: v for k, v in shifted.shift_fit.items() if k not in ("model_form", "two_process")}
+    assert record == two_process_record(shifted.master_curve, shifted.factors, base)
+    assert shifted.metrics["two_process_weight"] == record["weight_two"]
+    assert shifted.metrics["two_process_delta_aicc"] == record["delta_aicc"]

@@ -14,10 +14,14 @@ shift law follows the factors. Three measured signs that they do not, each one l
   curve, while each law on its own follows the factors);
 - neighbour pairs whose overlap is flat, so that the mismatch fixes their shift only
   loosely (``flat_overlap_pairs`` of the shift metrics,
-  :mod:`smpvisco.identification.shift.pair_profile`).
+  :mod:`smpvisco.identification.shift.pair_profile`);
+- the relaxation segments prefer two processes with shift laws of their own over one
+  master curve (``two_process_weight`` above ``TWO_PROCESS_NOTE``,
+  :mod:`smpvisco.identification.shift.two_process`).
 
 Each line says what the bands do about it: the bootstrap draws the misfit, the sweep's total
-bands and the claim verdicts on them carry the law's model-form sigma.
+bands and the claim verdicts on them carry the law's model-form sigma, the total bands of
+E(t), E' and tan d carry the two processes' difference.
 """
 
 from __future__ import annotations
@@ -29,6 +33,8 @@ from smpvisco.reporting.report_inputs import fmt
 # specimen whose laws differ by 3 % gives 1.3-1.56 and already bands that cover 0.56 of the
 # truth (docs/uncertainty.md), which a threshold of 1.5 let pass without a line.
 BIRGE_NOTE = 1.1
+# The two-process model's Akaike weight above which its line is printed: the data prefer it
+TWO_PROCESS_NOTE = 0.5
 
 
 def reliability_lines(metrics: dict) -> list[str]:
@@ -63,6 +69,16 @@ def reliability_lines(metrics: dict) -> list[str]:
             "error (docs/uncertainty.md, the thermorheologically complex specimen). The "
             "factors' std carries the misfit, and the bootstrap offsets each isotherm along "
             "the axis by the part of that std the point noise does not give."
+        )
+    weight = mc.get("two_process_weight")
+    if isinstance(weight, int | float) and weight > TWO_PROCESS_NOTE:
+        lines.append(
+            "The relaxation segments prefer two relaxation processes, each with a shift law "
+            "of its own, over one master curve: delta AICc "
+            f"{fmt(mc.get('two_process_delta_aicc'))}, Akaike weight {fmt(weight)}. The card "
+            "is built on one master curve and is off where the two models differ; the total "
+            "bands of E(t), E' and tan d are widened by that difference times the weight "
+            "(docs/uncertainty.md, the two-process check)."
         )
     flat = mc.get("flat_overlap_pairs") or []
     if flat:

@@ -203,8 +203,10 @@ def realisation(
         kind and level, per point), ``point_error`` (card - truth), ``total_error`` (the
         card's widening of the total band), ``shift_law_error`` (the law's sigma added in
         quadrature, per quantity it widens) with ``shift_law`` (the law's record in brief,
-        :func:`~smpvisco.analysis.uncertainty.shift_law_bands.with_shift_law_bands`), the
-        noise band's half-width and the grid. For a drawn
+        :func:`~smpvisco.analysis.uncertainty.shift_law_bands.with_shift_law_bands`),
+        ``superposition_error`` (the two-process widening) with ``superposition``
+        (:func:`~smpvisco.analysis.uncertainty.superposition_bands.
+        with_superposition_bands`), the noise band's half-width and the grid. For a drawn
         truth on whose data the chain stops with an ``InputError``: the seeds, the truth
         and ``failed`` (the message) only.
     """
@@ -269,6 +271,7 @@ def _judged(spec, config: dict, seed: int, **options) -> dict:
         "covered": covered,
         "strip_values": strip_values,
         "shift_law": band.get("shift_law"),
+        "superposition": band.get("superposition"),
         **_errors_and_widths(point, band, truth),
         "margin": margin,
     }
@@ -296,6 +299,11 @@ def _errors_and_widths(point: dict, band: dict, truth: dict) -> dict:
         "total_error": {key: band[key]["total_error"] for key in truth},
         "shift_law_error": {
             key: band[key]["shift_law_error"] for key in truth if "shift_law_error" in band[key]
+        },
+        "superposition_error": {
+            key: band[key]["superposition_error"]
+            for key in truth
+            if "superposition_error" in band[key]
         },
     }
 

@@ -32,7 +32,7 @@ def _card_predictions(series, grid: PredictionGrid) -> dict:
     }
 
 
-def _envelope(values: np.ndarray, position: np.ndarray, half_window: float) -> np.ndarray:
+def local_envelope(values: np.ndarray, position: np.ndarray, half_window: float) -> np.ndarray:
     """Running maximum of ``values`` over the points within ``half_window`` of each."""
     near = np.abs(position[:, None] - position[None, :]) <= half_window
     return np.max(np.where(near, values[None, :], 0.0), axis=1)
@@ -67,7 +67,9 @@ def card_difference(card, other, grid: PredictionGrid) -> dict:
     ours, theirs = _card_predictions(card, dense), _card_predictions(other, dense)
     log10a = np.asarray(card.shift.log10a(grid.temperatures_C), dtype=float)
     position = {"log10_E": dense.log10_t, "storage_MPa": log10a, "tan_delta": log10a}
-    out = {key: _envelope(np.abs(ours[key] - theirs[key]), position[key], half) for key in ours}
+    out = {
+        key: local_envelope(np.abs(ours[key] - theirs[key]), position[key], half) for key in ours
+    }
     out["log10_E"] = np.interp(grid.log10_t, dense.log10_t, out["log10_E"])
     return {key: value.tolist() for key, value in out.items()}
 

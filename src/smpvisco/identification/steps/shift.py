@@ -6,7 +6,11 @@ import pandas as pd
 
 from smpvisco.identification.shift.by_format import shift_by_format
 from smpvisco.identification.shift.law_crossval import add_model_form
+from smpvisco.identification.shift.two_process import two_process_record
 from smpvisco.identification.steps.results import ShiftedData
+
+# the formats whose master curve is made of relaxation segments at their own temperatures
+SEGMENT_FORMATS = ("segments", "long")
 
 
 def shift(
@@ -37,7 +41,10 @@ def shift(
         Add the shift law's model-form record (``shift_fit["model_form"]``: leave-one-
         isotherm-out errors of each law, the spread between laws, the chain's misfit factor;
         :func:`~smpvisco.identification.shift.law_crossval.add_model_form`) and its metrics.
-        Every banded identification needs it; a bootstrap replicate, whose bands come from
+        Relaxation segments also get the two-process record (``shift_fit["two_process"]``:
+        one master curve against two processes with shift laws of their own,
+        :func:`~smpvisco.identification.shift.two_process.two_process_record`). Every
+        banded identification needs them; a bootstrap replicate, whose bands come from
         the spread over replicates, does not.
     """
     out = shift_by_format(
@@ -51,7 +58,18 @@ def shift(
             mastercurve,
             covariance=out.get("factor_covariance"),
         )
+        if dataset_format in SEGMENT_FORMATS:
+            _add_two_process(out)
     return ShiftedData(
         out["factors"], out["master_curve"], out["master_frequency"], out["shift_fit"],
         out["metrics"],
     )  # fmt: skip
+
+
+def _add_two_process(out: dict) -> None:
+    record = two_process_record(out["master_curve"], out["factors"], out["shift_fit"])
+    if record is None:
+        return
+    out["shift_fit"]["two_process"] = record
+    out["metrics"]["two_process_delta_aicc"] = record["delta_aicc"]
+    out["metrics"]["two_process_weight"] = record["weight_two"]
