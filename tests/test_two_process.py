@@ -220,22 +220,69 @@ def test_the_bands_widen_by_the_weighted_envelope_inside_the_data(complex_run):
     superposition_bands.with_superposition_bands(result, shifted.shift_fit, grid)
     single = two_process.model_predictions(record, "single", grid)
     two = two_process.model_predictions(record, "two", grid)
+    spread = two_process.model_spread(record, grid)
     inside = two_process.within_data(record, grid)
     law = two_process.single_shift(record)
+    z90 = 1.6448536269514722  # the normal 95th percentile: each side of a 90 % band
     for key in n:
         position = grid.log10_t if key == "log10_E" else law.log10a(grid.temperatures_C)
-        difference = np.where(inside[key], np.abs(two[key] - single[key]), 0.0)
-        # the running maximum written out: max over the points within a quarter decade
-        expected = np.array(
-            [
-                np.max(difference[np.abs(position - x) <= 0.125 + 1e-12])
-                for x in np.asarray(position)
-            ]
-        )
+
+        def running_max(values, position=position, key=key):
+            # the running maximum written out: over the points within a quarter decade
+            values = np.where(inside[key], values, 0.0)
+            return np.array(
+                [
+                    np.max(values[np.abs(position - x) <= 0.125 + 1e-12])
+                    for x in np.asarray(position)
+                ]
+            )
+
+        expected = running_max(np.abs(two[key] - single[key])) + z90 * running_max(spread[key])
         expected *= record["weight_two"]
         assert np.allclose(np.asarray(result[key]["total_hi_90"]) - 1.0, expected, atol=1e-12)
         assert np.allclose(np.asarray(result[key]["total_lo_90"]) + 1.0, -expected, atol=1e-12)
     assert result["superposition"]["weight_two"] == record["weight_two"]
+
+
+def test_the_sigma_models_give_the_linearised_standard_error(complex_run):
+    """The spread of the sigma models (one standard deviation along each principal axis)
+    against the delta-method standard error built independently: s^2 (J^T J)^-1 from the
+    fit's Jacobian and central-difference derivatives of E(t) with the moduli re-solved."""
+    _, shifted = complex_run
+    record = shifted.shift_fit["two_process"]
+    grid = _grid(record)
+    spread = two_process.model_spread(record, grid)["log10_E"]
+    problem, p = _exact_problem(record, shifted, True)
+    points = two_process.SegmentPoints.from_master_curve(shifted.master_curve, shifted.factors)
+    problem = two_process._Problem(replace(problem.hypothesis, points=points), problem.log10_tau)
+    jacobian = problem.jacobian(p)
+    r = problem.residual(p)
+    covariance = float(r @ r) / (points.E.size - record["two"]["parameters"])
+    covariance *= np.linalg.inv(jacobian.T @ jacobian)
+
+    def predict(q):
+        return two_process.model_predictions(record, two_process._model(problem, q), grid)
+
+    derivative = np.zeros((grid.log10_t.size, p.size))
+    for k in range(p.size):
+        h = 1e-4 * max(abs(p[k]), 1e-2)
+        up, down = p.copy(), p.copy()
+        up[k] += h
+        down[k] -= h
+        derivative[:, k] = (predict(up)["log10_E"] - predict(down)["log10_E"]) / (2 * h)
+    delta_method = np.sqrt(np.einsum("ik,kl,il->i", derivative, covariance, derivative))
+    # one-sigma steps against infinitesimal ones: they differ by the predictions' curvature
+    # over one standard deviation and by active-set changes of the moduli (measured ratios
+    # 0.57-1.26 where the error is above a tenth of its largest). A factor 2 holds that and
+    # still fails an axis lost or mis-scaled (unscaled axes gave 0.08 at short times)
+    judged = delta_method > 0.1 * np.max(delta_method)
+    ratio = spread[judged] / delta_method[judged]
+    assert np.all((ratio > 0.5) & (ratio < 2.0)), ratio
+    # and it bounds the estimated difference loosely: far below it in the transition
+    # (measured 0.0046 against 0.054 decades), not zero
+    two = two_process.model_predictions(record, "two", grid)["log10_E"]
+    single = two_process.model_predictions(record, "single", grid)["log10_E"]
+    assert 0 < np.max(spread) < 0.5 * np.max(np.abs(two - single))
 
 
 def test_without_a_record_the_bands_are_unchanged():

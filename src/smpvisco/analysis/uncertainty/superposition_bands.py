@@ -6,13 +6,19 @@ The shift step fits both hypotheses to the segments
 difference of their predictions, |two - single|, is what the single master curve gets wrong
 if the two-process model is right; weighted by that model's Akaike weight w, it is the
 superposition's error of the card. Like the card's deterministic errors
-(:mod:`smpvisco.analysis.uncertainty.total_bands`) it is a bias, not a spread: it widens
-each side of the total band by
+(:mod:`smpvisco.analysis.uncertainty.total_bands`) it is a bias, not a spread. The
+two-process model is itself estimated from noisy points, and where its second law rests on
+few isotherms its prediction is loose: its linearised standard error s_two
+(:func:`~smpvisco.identification.shift.two_process.model_spread`) bounds how far the
+estimated difference may be from the card's actual error. Each side of the total band at
+level p is widened by
 
-    w max |two - single|, over half a tau spacing either side in reduced position,
+    w (max |two - single| + z_p max s_two), each maximum over half a tau spacing either
+    side in reduced position,
 
-(the running maximum, since the difference crosses zero where the card's error need not),
-for E(t) at T_ref, E' and tan d of the sweep, where the reduced time lies inside the data's
+(running maxima, since the difference crosses zero where the card's error need not; z_p
+the normal quantile of the level), for E(t) at T_ref, E' and tan d of the sweep, where the
+reduced time lies inside the data's
 (:func:`~smpvisco.identification.shift.two_process.within_data`): outside it both models
 extrapolate. The scalars read off the sweep are not widened.
 """
@@ -20,11 +26,13 @@ extrapolate. The scalars read off the sweep are not widened.
 from __future__ import annotations
 
 import numpy as np
+from scipy.stats import norm
 
 from smpvisco.analysis.uncertainty.replicate_predictions import PredictionGrid
 from smpvisco.analysis.uncertainty.total_bands import local_envelope
 from smpvisco.identification.shift.two_process import (
     model_predictions,
+    model_spread,
     single_shift,
     within_data,
 )
@@ -32,53 +40,74 @@ from smpvisco.identification.shift.two_process import (
 QUANTITIES = ("log10_E", "storage_MPa", "tan_delta")
 
 
-def superposition_errors(record: dict, grid: PredictionGrid) -> dict:
-    """w x the local envelope of |two - single| per quantity on ``grid`` (module docstring),
-    0 outside the data's reduced times."""
+def superposition_errors(record: dict, grid: PredictionGrid, level: float = 0.9) -> dict:
+    """w x the local envelope of |two - single| + z_p s_two per quantity on ``grid``
+    (module docstring), 0 outside the data's reduced times."""
+    parts = superposition_parts(record, grid)
+    z = float(norm.ppf(0.5 + level / 2))
+    return {key: parts["difference"][key] + z * parts["spread"][key] for key in QUANTITIES}
+
+
+def superposition_parts(record: dict, grid: PredictionGrid) -> dict:
+    """``difference`` (w x envelope of |two - single|) and ``spread`` (w x envelope of the
+    two-process model's standard error), per quantity, 0 outside the data's reduced times."""
     single = model_predictions(record, "single", grid)
     two = model_predictions(record, "two", grid)
+    spread = model_spread(record, grid)
     inside = within_data(record, grid)
-    law = single_shift(record)
-    log10a = np.asarray(law.log10a(grid.temperatures_C), dtype=float)
+    log10a = np.asarray(single_shift(record).log10a(grid.temperatures_C), dtype=float)
     position = {"log10_E": np.asarray(grid.log10_t, dtype=float)}
     position.update(storage_MPa=log10a, tan_delta=log10a)
     half = 0.5 * float(np.median(np.diff(record["log10_tau"])))
     weight = float(record["weight_two"])
-    out = {}
-    for key in QUANTITIES:
-        difference = np.where(inside[key], np.abs(two[key] - single[key]), 0.0)
-        out[key] = weight * local_envelope(difference, position[key], half)
-    return out
+
+    def envelope(values, key):
+        values = np.where(inside[key], values, 0.0)
+        return weight * local_envelope(values, position[key], half)
+
+    return {
+        "difference": {k: envelope(np.abs(two[k] - single[k]), k) for k in QUANTITIES},
+        "spread": {k: envelope(spread[k], k) for k in QUANTITIES},
+    }
 
 
 def with_superposition_bands(result: dict, shift_fit: dict, grid: PredictionGrid) -> dict:
     """``result`` (the bands after the card's and the shift law's widening) with each
-    quantity's total band widened by :func:`superposition_errors`, in place.
+    quantity's total band widened by :func:`superposition_errors` at each level, in place.
 
-    Each widened entry gets ``superposition_error``; ``result["superposition"]`` says by
-    how much (the Akaike weight, delta AICc, the largest widening per quantity). Without a
-    ``two_process`` record (frequency sweeps, a given master curve, a run before it
-    existed) nothing changes.
+    Each widened entry gets ``superposition_difference`` and ``superposition_spread`` (the
+    two parts, :func:`superposition_parts`) and ``superposition_error`` (their sum at the
+    first level); ``result["superposition"]`` says by how much (the Akaike weight, delta
+    AICc, the largest widening per quantity). Without a ``two_process`` record (frequency
+    sweeps, a given master curve, a run before it existed) nothing changes.
     """
     record = shift_fit.get("two_process")
     if not record:
         return result
-    errors = superposition_errors(record, grid)
-    levels = [int(round(100 * level)) for level in result["levels"]]
-    result["superposition"] = {
-        "family": record["family"],
-        "weight_two": record["weight_two"],
-        "delta_aicc": record["delta_aicc"],
-        "max_error": {key: float(np.max(value)) for key, value in errors.items()},
-    }
-    for key, error in errors.items():
+    parts = superposition_parts(record, grid)
+    levels = [float(level) for level in result["levels"]]
+    widening = {}
+    for key in QUANTITIES:
         if key not in result:
             continue
         entry = result[key]
-        entry["superposition_error"] = error.tolist()
-        for pct in levels:
+        entry["superposition_difference"] = parts["difference"][key].tolist()
+        entry["superposition_spread"] = parts["spread"][key].tolist()
+        for level in levels:
+            pct = int(round(100 * level))
+            z = float(norm.ppf(0.5 + level / 2))
+            error = parts["difference"][key] + z * parts["spread"][key]
+            if level == levels[0]:
+                entry["superposition_error"] = error.tolist()
+                widening[key] = float(np.max(error))
             lo = np.asarray(entry.get(f"total_lo_{pct}", entry[f"lo_{pct}"]), dtype=float)
             hi = np.asarray(entry.get(f"total_hi_{pct}", entry[f"hi_{pct}"]), dtype=float)
             entry[f"total_lo_{pct}"] = (lo - error).tolist()
             entry[f"total_hi_{pct}"] = (hi + error).tolist()
+    result["superposition"] = {
+        "family": record["family"],
+        "weight_two": record["weight_two"],
+        "delta_aicc": record["delta_aicc"],
+        "max_error": widening,
+    }
     return result

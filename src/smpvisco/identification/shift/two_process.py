@@ -47,6 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from smpvisco.identification import dma
 from smpvisco.identification.shift.function import ShiftFunction
 
 TAU_PER_DECADE = 4
@@ -61,6 +62,8 @@ ACTIVE_SET_STEPS = 3
 # relative change of the cost at which the iteration stops: AICc needs the sum of squares to
 # ~1e-4 (n ln(rss ratio) to 0.1 for n ~ 1000); the default 1e-8 spends most iterations below
 COST_TOLERANCE = 1e-6
+# relative eigenvalue of J^T J below which a parameter direction counts as unmoved
+SIGMA_RCOND = 1e-12
 # evaluations per start: a start that has not converged by then is the worse of the two
 # (on the shipped specimens the better one converges in 4-25), and a two-process fit cut
 # short only understates the second process
@@ -262,6 +265,12 @@ def _jacobian_of_shifts(hypothesis, p) -> list[np.ndarray]:
     return out
 
 
+def parameter_scale(p) -> np.ndarray:
+    """Each parameter's typical step: a tenth of its size, at least 0.01 (the residual
+    shifts are decades near 0, the laws' parameters span 1e-6 to 1e5)."""
+    return np.abs(np.asarray(p, dtype=float)) * 0.1 + 1e-2
+
+
 class _Problem:
     """The variable-projection problem of one hypothesis: residual and Kaufman's Jacobian,
     J = P_perp (dA/dp) c, P_perp the projection off the active columns of the design A at
@@ -313,22 +322,54 @@ def _fit(hypothesis: _Hypothesis, log10_tau, starts) -> dict:
             problem.residual,
             start,
             jac=problem.jacobian,
-            x_scale=np.abs(start) * 0.1 + 1e-2,
+            x_scale=parameter_scale(start),
             ftol=COST_TOLERANCE,
             max_nfev=MAX_EVALUATIONS,
         )
         if best is None or solution.cost < best.cost:
             best = solution
-    residual_shift, laws = hypothesis.unpack(best.x)
-    moduli, r, _ = _moduli(hypothesis.points, log10_tau, hypothesis.shifts(best.x))
-    r = r[: hypothesis.points.E.size]
+    out = _model(problem, best.x)
+    r = np.asarray(problem.evaluate(best.x)["r"])[: hypothesis.points.E.size]
+    out.update(rss=float(r @ r), parameters=int(np.count_nonzero(out["moduli"]) + best.x.size))
+    return out, problem, best.x
+
+
+def _model(problem: _Problem, p) -> dict:
+    """The model at parameters ``p``: its laws, residual shifts and (re-solved) moduli."""
+    residual_shift, laws = problem.hypothesis.unpack(p)
     return {
         "laws": [law.to_dict() for law in laws],
         "residual_shift": residual_shift.tolist(),
-        "moduli": moduli.tolist(),
-        "rss": float(r @ r),
-        "parameters": int(np.count_nonzero(moduli) + best.x.size),
+        "moduli": problem.evaluate(p)["moduli"].tolist(),
     }
+
+
+def sigma_models(problem: _Problem, p, dof: int) -> list[dict]:
+    """The fitted model moved by one standard deviation along each principal axis of its
+    parameters' covariance, s^2 (J^T J)^-1 (J Kaufman's Jacobian at the minimum, s^2 the
+    residual variance rss / dof), the moduli re-solved at each: their predictions' spread
+    about the fit's is its linearised standard error on any grid (:func:`model_spread`).
+
+    The axes are those of the parameters in units of :func:`parameter_scale`, so that the
+    laws' large parameters and the residual shifts compare. Directions the data do not fix
+    have a large variance and move the model far: that is the point, a prediction that
+    rests on them is uncertain. Axes whose J^T J eigenvalue is below ``SIGMA_RCOND`` of the
+    largest are left out: numerically null, they would move the model without bound."""
+    scale = parameter_scale(p)  # the axes in units of each parameter's size, as iterated
+    jacobian = problem.jacobian(p) * scale
+    r = np.asarray(problem.evaluate(p)["r"])
+    s2 = float(r @ r) / max(dof, 1)
+    values, vectors = np.linalg.eigh(jacobian.T @ jacobian)
+    keep = values > SIGMA_RCOND * np.max(values)
+    models = []
+    for value, vector in zip(values[keep], vectors.T[keep], strict=True):
+        step = scale * np.sqrt(s2 / value) * vector
+        try:
+            models.append(_model(problem, p + step))
+        except ValueError:  # the step leaves the law's domain (a WLF pole): the opposite side
+            models.append(_model(problem, p - step))
+    problem.evaluate(p)
+    return models
 
 
 def aicc(rss: float, n: int, k: int) -> float:
@@ -346,7 +387,8 @@ def two_process_record(master_curve: pd.DataFrame, factors: pd.DataFrame, shift_
         ``family`` (the law family), ``log10_tau``, ``log10_t_reduced_range`` (of the
         points at T_ref), ``temperature_C`` (the isotherms'), ``single`` and ``two``
         (each ``laws``, ``residual_shift`` per isotherm, ``moduli``: E_eq then each law's
-        modes, ``rss``, ``parameters``, ``aicc``), ``n_points``, ``delta_aicc`` (two -
+        modes, ``rss``, ``parameters``, ``aicc``; ``two`` also ``sigma_models``,
+        :func:`sigma_models`), ``n_points``, ``delta_aicc`` (two -
         single) and ``weight_two`` (the two-process model's Akaike weight).
     """
     if master_curve["segment"].nunique() < 3:
@@ -359,11 +401,12 @@ def two_process_record(master_curve: pd.DataFrame, factors: pd.DataFrame, shift_
     first = family.law(p_law)
     free = np.arange(points.temperature_C.size) != points.reference
     eps0 = (points.log10_aT - np.asarray(first.log10a(points.temperature_C), dtype=float))[free]
-    single = _fit(_Hypothesis(points, family, first, False), log10_tau, [eps0])
+    single, _, _ = _fit(_Hypothesis(points, family, first, False), log10_tau, [eps0])
     eps1 = np.asarray(single["residual_shift"])[free]
     starts = [np.concatenate([eps1, p_law * factor]) for factor in SECOND_LAW_STARTS]
-    two = _fit(_Hypothesis(points, family, first, True), log10_tau, starts)
+    two, problem, p_two = _fit(_Hypothesis(points, family, first, True), log10_tau, starts)
     n = int(points.E.size)
+    two["sigma_models"] = sigma_models(problem, p_two, n - two["parameters"])
     for fit in (single, two):
         fit["aicc"] = float(aicc(fit["rss"], n, fit["parameters"]))
     delta = two["aicc"] - single["aicc"]
@@ -390,14 +433,14 @@ class _Modes:
     E_eq: float = 0.0
 
 
-def _modes(record: dict, model: str) -> tuple[float, list[_Modes]]:
+def _modes(record: dict, model) -> tuple[float, list[_Modes]]:
+    """E_eq and each law's modes of ``model``: ``single``, ``two`` or a model dict."""
+    model = record[model] if isinstance(model, str) else model
     tau = 10.0 ** np.asarray(record["log10_tau"], dtype=float)
-    moduli = np.asarray(record[model]["moduli"], dtype=float)
+    moduli = np.asarray(model["moduli"], dtype=float)
     T = np.asarray(record["temperature_C"], dtype=float)
-    residual = np.asarray(record[model]["residual_shift"], dtype=float)
-    laws = [
-        ResidualShiftLaw(ShiftFunction.from_dict(d), T, residual) for d in record[model]["laws"]
-    ]
+    residual = np.asarray(model["residual_shift"], dtype=float)
+    laws = [ResidualShiftLaw(ShiftFunction.from_dict(d), T, residual) for d in model["laws"]]
     blocks = [
         _Modes(tau, moduli[1 + k * tau.size : 1 + (k + 1) * tau.size], law)
         for k, law in enumerate(laws)
@@ -405,12 +448,10 @@ def _modes(record: dict, model: str) -> tuple[float, list[_Modes]]:
     return float(moduli[0]), blocks
 
 
-def model_predictions(record: dict, model: str, grid) -> dict:
+def model_predictions(record: dict, model, grid) -> dict:
     """E(t) at T_ref (log10, on ``grid.log10_t``) and the sweep's E' and tan d of one of the
-    record's models (``single`` or ``two``) on a
+    record's models (``single``, ``two`` or one of its ``sigma_models``) on a
     :class:`~smpvisco.analysis.uncertainty.replicate_predictions.PredictionGrid`."""
-    from smpvisco.identification import dma
-
     E_eq, blocks = _modes(record, model)
     t = 10.0 ** np.asarray(grid.log10_t, dtype=float)
     relaxation = E_eq + sum(np.exp(-t[:, None] / b.tau[None, :]) @ b.E for b in blocks)
@@ -446,3 +487,15 @@ def within_data(record: dict, grid) -> dict:
 def single_shift(record: dict) -> ResidualShiftLaw:
     """The single-process model's log10 a(T): its law plus the residual shifts."""
     return _modes(record, "single")[1][0].shift
+
+
+def model_spread(record: dict, grid) -> dict:
+    """The two-process model's linearised standard error of each prediction on ``grid``:
+    the root sum of squares of its ``sigma_models``' predictions about its own."""
+    two = model_predictions(record, "two", grid)
+    total = {key: np.zeros(np.shape(value)) for key, value in two.items()}
+    for model in record["two"].get("sigma_models", []):
+        moved = model_predictions(record, model, grid)
+        for key in total:
+            total[key] += (moved[key] - two[key]) ** 2
+    return {key: np.sqrt(value) for key, value in total.items()}
