@@ -297,3 +297,22 @@ def test_the_local_envelope_is_a_running_maximum():
     values = np.array([0.0, 3.0, 0.0, 0.0, 1.0])
     position = np.array([0.0, 1.0, 2.0, 3.0, 4.0])
     assert local_envelope(values, position, 1.0).tolist() == [3.0, 3.0, 3.0, 1.0, 1.0]
+
+
+def test_predictions_outside_what_the_models_see_are_not_judged(complex_run):
+    """The glassy end of the sweep (30 degC at 1 Hz: reduced times below every isotherm's
+    window) is an extrapolation of both models; the transition (100 degC) is seen."""
+    spec, shifted = complex_run
+    record = shifted.shift_fit["two_process"]
+    grid = _grid(record)
+    inside = two_process.within_data(record, grid)
+    T = grid.temperatures_C
+    assert not inside["storage_MPa"][T == 30.0][0] and inside["storage_MPa"][T == 100.0][0]
+    # where excluded, the single model is indeed far off (it is no card: measured 44-4000
+    # MPa at 30 degC over seeds), so a difference there would say nothing of the card
+    single = two_process.model_predictions(record, "single", grid)["storage_MPa"]
+    truth = _truth(spec, grid)["storage_MPa"]
+    assert abs(single[T == 30.0][0] - truth[T == 30.0][0]) > 10.0
+    for lo, hi in two_process.visible_ranges(record, "two"):
+        # each process is seen over most of the 11-decade master curve
+        assert hi - lo > 8.0

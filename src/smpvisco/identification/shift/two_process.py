@@ -64,6 +64,10 @@ ACTIVE_SET_STEPS = 3
 COST_TOLERANCE = 1e-6
 # relative eigenvalue of J^T J below which a parameter direction counts as unmoved
 SIGMA_RCOND = 1e-12
+# a linearised one-sigma step that raises the sum of squares by more than this many s^2 is
+# shortened to the one-sigma contour (sigma_models), by this many bisections
+CONTOUR_SLACK = 2.0
+CONTOUR_BISECTIONS = 8
 # evaluations per start: a start that has not converged by then is the worse of the two
 # (on the shipped specimens the better one converges in 4-25), and a two-process fit cut
 # short only understates the second process
@@ -144,6 +148,14 @@ class SegmentPoints:
             log10_aT,
             int(np.argmin(np.abs(log10_aT))),
         )
+
+    def windows(self) -> np.ndarray:
+        """Each isotherm's [first, last] log10 raw time."""
+        out = np.empty((self.temperature_C.size, 2))
+        for j in range(self.temperature_C.size):
+            times = self.log10_t[self.isotherm == j]
+            out[j] = (np.min(times), np.max(times))
+        return out
 
 
 @dataclass(frozen=True)
@@ -353,8 +365,11 @@ def sigma_models(problem: _Problem, p, dof: int) -> list[dict]:
     The axes are those of the parameters in units of :func:`parameter_scale`, so that the
     laws' large parameters and the residual shifts compare. Directions the data do not fix
     have a large variance and move the model far: that is the point, a prediction that
-    rests on them is uncertain. Axes whose J^T J eigenvalue is below ``SIGMA_RCOND`` of the
-    largest are left out: numerically null, they would move the model without bound."""
+    rests on them is uncertain. But where the linearisation fails the step overshoots into
+    models the data reject; it is then shortened to the one-sigma contour of the actual sum
+    of squares (:func:`_contour_step`). Axes whose J^T J eigenvalue is below
+    ``SIGMA_RCOND`` of the largest are left out: numerically null, they would move the model
+    without bound."""
     scale = parameter_scale(p)  # the axes in units of each parameter's size, as iterated
     jacobian = problem.jacobian(p) * scale
     r = np.asarray(problem.evaluate(p)["r"])
@@ -363,13 +378,38 @@ def sigma_models(problem: _Problem, p, dof: int) -> list[dict]:
     keep = values > SIGMA_RCOND * np.max(values)
     models = []
     for value, vector in zip(values[keep], vectors.T[keep], strict=True):
-        step = scale * np.sqrt(s2 / value) * vector
-        try:
-            models.append(_model(problem, p + step))
-        except ValueError:  # the step leaves the law's domain (a WLF pole): the opposite side
-            models.append(_model(problem, p - step))
+        step = _contour_step(problem, p, scale * np.sqrt(s2 / value) * vector, s2)
+        models.append(_model(problem, p + step))
     problem.evaluate(p)
     return models
+
+
+def _sum_of_squares(problem: _Problem, p) -> float:
+    r = np.asarray(problem.evaluate(p)["r"])[: problem.points.E.size]
+    return float(r @ r)
+
+
+def _contour_step(problem: _Problem, p, step, s2: float) -> np.ndarray:
+    """``step`` (the linearised one-sigma step along an axis) shortened to the actual
+    one-sigma contour, sum of squares = minimum + s^2, where it rises past twice that: along
+    a direction the data barely fix the linearisation steps far beyond the contour, into
+    models that the data reject (a step out of a law's domain counts as such). Bisection on
+    the fraction of the step, ``CONTOUR_BISECTIONS`` times."""
+    base = _sum_of_squares(problem, p)
+
+    def rise(fraction):
+        try:
+            return _sum_of_squares(problem, p + fraction * step) - base
+        except ValueError:  # a law undefined at a data temperature (WLF past its pole)
+            return np.inf
+
+    if rise(1.0) <= CONTOUR_SLACK * s2:
+        return step
+    lo, hi = 0.0, 1.0
+    for _ in range(CONTOUR_BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if rise(mid) <= s2 else (lo, mid)
+    return lo * step
 
 
 def aicc(rss: float, n: int, k: int) -> float:
@@ -385,7 +425,8 @@ def two_process_record(master_curve: pd.DataFrame, factors: pd.DataFrame, shift_
     -------
     dict or None
         ``family`` (the law family), ``log10_tau``, ``log10_t_reduced_range`` (of the
-        points at T_ref), ``temperature_C`` (the isotherms'), ``single`` and ``two``
+        points at T_ref), ``temperature_C`` and ``isotherm_log10_t`` (the isotherms' and
+        their raw time windows), ``single`` and ``two``
         (each ``laws``, ``residual_shift`` per isotherm, ``moduli``: E_eq then each law's
         modes, ``rss``, ``parameters``, ``aicc``; ``two`` also ``sigma_models``,
         :func:`sigma_models`), ``n_points``, ``delta_aicc`` (two -
@@ -415,6 +456,7 @@ def two_process_record(master_curve: pd.DataFrame, factors: pd.DataFrame, shift_
         "log10_tau": log10_tau.tolist(),
         "log10_t_reduced_range": [float(np.min(reduced)), float(np.max(reduced))],
         "temperature_C": points.temperature_C.tolist(),
+        "isotherm_log10_t": points.windows().tolist(),
         "single": single,
         "two": two,
         "n_points": n,
@@ -467,21 +509,38 @@ def model_predictions(record: dict, model, grid) -> dict:
     }
 
 
+def visible_ranges(record: dict, model: str = "two") -> list[tuple[float, float]]:
+    """Per process of ``model``, the reduced times at T_ref (log10) of its modes that some
+    isotherm's window sees: isotherm j's raw times [lo_j, hi_j] moved by the process's
+    shift there. A mode outside it changes no point, only the ridge keeps it small, and a
+    prediction that needs it is the model's extrapolation."""
+    windows = np.asarray(record["isotherm_log10_t"], dtype=float)
+    T = np.asarray(record["temperature_C"], dtype=float)
+    ranges = []
+    for block in _modes(record, model)[1]:
+        shift = np.asarray(block.shift.log10a(T), dtype=float)
+        ranges.append((float(np.min(windows[:, 0] - shift)), float(np.max(windows[:, 1] - shift))))
+    return ranges
+
+
 def within_data(record: dict, grid) -> dict:
-    """Per predicted quantity, the grid points whose reduced time lies inside the data's:
-    E(t) at T_ref at its times, the sweep at 1 / (omega a(T)) by the single-process law.
-    Outside it both models extrapolate, and their difference says nothing of the card."""
-    lo, hi = record["log10_t_reduced_range"]
-    law = single_shift(record)
+    """Per predicted quantity, the grid points whose reduced time lies inside what both
+    models see: E(t) at T_ref at its times, the sweep at 1 / (omega a_p(T)) by each
+    process's own law, inside each process's :func:`visible_ranges` (the single process's
+    and each of the two). Outside it a model extrapolates, and the difference says nothing
+    of the card."""
     omega = 2.0 * np.pi * grid.frequency_hz
-    sweep = -np.log10(omega) - np.asarray(law.log10a(grid.temperatures_C), dtype=float)
-    inside_sweep = (sweep >= lo) & (sweep <= hi)
     log10_t = np.asarray(grid.log10_t, dtype=float)
-    return {
-        "log10_E": (log10_t >= lo) & (log10_t <= hi),
-        "storage_MPa": inside_sweep,
-        "tan_delta": inside_sweep,
-    }
+    inside_t = np.ones(log10_t.size, dtype=bool)
+    inside_sweep = np.ones(np.size(grid.temperatures_C), dtype=bool)
+    for model in ("single", "two"):
+        blocks = _modes(record, model)[1]
+        for (lo, hi), block in zip(visible_ranges(record, model), blocks, strict=True):
+            shift = np.asarray(block.shift.log10a(grid.temperatures_C), dtype=float)
+            sweep = -np.log10(omega) - shift
+            inside_sweep &= (sweep >= lo) & (sweep <= hi)
+            inside_t &= (log10_t >= lo) & (log10_t <= hi)
+    return {"log10_E": inside_t, "storage_MPa": inside_sweep, "tan_delta": inside_sweep}
 
 
 def single_shift(record: dict) -> ResidualShiftLaw:
