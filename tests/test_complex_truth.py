@@ -273,3 +273,14 @@ def test_a_realisation_on_the_complex_truth_judges_no_shift_factor(spec):
         spec, 2.0 * math.pi * grid["frequency_hz"], np.asarray(grid["temperatures_C"])
     )
     assert np.array_equal(truth["storage_MPa"], storage)
+
+
+def test_the_truth_checks_refuse_a_complex_truth_by_name(spec):
+    """shift_vs_truth and spectrum_vs_truth compare against the one law a complex truth
+    does not have: a clear refusal, not an AttributeError deep inside."""
+    from smpvisco.analysis.checks import evaluation
+
+    with pytest.raises(ValueError, match="virtual_complex.*thermorheologically complex"):
+        evaluation.shift_vs_truth(spec, None, None, 85.0)
+    with pytest.raises(ValueError, match="no single log10 a"):
+        evaluation.spectrum_vs_truth(spec, None, 85.0)
