@@ -58,15 +58,17 @@ def test_a_small_complexity_is_named_and_the_simple_specimens_are_not():
     assert "Birge factor 1.14" in line
 
 
-def test_the_two_process_line_follows_the_akaike_weight():
-    """A weight above one half (the data prefer two processes) gives the line; the simple
-    specimens' weights (3e-8 to 0.3 measured, tests/test_two_process.py) do not."""
+def test_the_two_process_line_needs_strong_support():
+    """delta AICc below -10 gives the line (the complex specimen: -1400 to -1600); the
+    simple specimens' chance preferences (down to -2, weight 0.73, on the kinked one) and
+    weak support do not."""
 
-    def lines(weight):
+    def lines(delta):
+        weight = 1.0 / (1.0 + 2.718281828459045 ** (delta / 2.0))
         mc = {**SIMPLE["mastercurve"], "two_process_weight": weight}
-        mc["two_process_delta_aicc"] = -1500.0
+        mc["two_process_delta_aicc"] = delta
         return reliability_lines({**SIMPLE, "mastercurve": mc})
 
-    assert lines(0.3) == [] and lines(0.5) == []
-    (line,) = lines(1.0)
+    assert lines(+34.0) == [] and lines(-2.0) == [] and lines(-10.0) == []
+    (line,) = lines(-1500.0)
     assert "two relaxation processes" in line and "-1500" in line and "weight 1" in line

@@ -16,7 +16,7 @@ shift law follows the factors. Three measured signs that they do not, each one l
   loosely (``flat_overlap_pairs`` of the shift metrics,
   :mod:`smpvisco.identification.shift.pair_profile`);
 - the relaxation segments prefer two processes with shift laws of their own over one
-  master curve (``two_process_weight`` above ``TWO_PROCESS_NOTE``,
+  master curve (``two_process_delta_aicc`` below ``TWO_PROCESS_NOTE``,
   :mod:`smpvisco.identification.shift.two_process`).
 
 Each line says what the bands do about it: the bootstrap draws the misfit, the sweep's total
@@ -33,8 +33,11 @@ from smpvisco.reporting.report_inputs import fmt
 # specimen whose laws differ by 3 % gives 1.3-1.56 and already bands that cover 0.56 of the
 # truth (docs/uncertainty.md), which a threshold of 1.5 let pass without a line.
 BIRGE_NOTE = 1.1
-# The two-process model's Akaike weight above which its line is printed: the data prefer it
-TWO_PROCESS_NOTE = 0.5
+# The two-process model's AICc below the single master curve's by more than this prints its
+# line: strong support (Burnham and Anderson's "essentially none" for the worse model at
+# 10). Simple specimens reach -2 by chance (the kinked one: weights up to 0.73 in 12
+# realisations), the complex one -1400 to -1600.
+TWO_PROCESS_NOTE = -10.0
 
 
 def reliability_lines(metrics: dict) -> list[str]:
@@ -70,12 +73,12 @@ def reliability_lines(metrics: dict) -> list[str]:
             "factors' std carries the misfit, and the bootstrap offsets each isotherm along "
             "the axis by the part of that std the point noise does not give."
         )
-    weight = mc.get("two_process_weight")
-    if isinstance(weight, int | float) and weight > TWO_PROCESS_NOTE:
+    weight, delta = mc.get("two_process_weight"), mc.get("two_process_delta_aicc")
+    if isinstance(delta, int | float) and delta < TWO_PROCESS_NOTE:
         lines.append(
             "The relaxation segments prefer two relaxation processes, each with a shift law "
             "of its own, over one master curve: delta AICc "
-            f"{fmt(mc.get('two_process_delta_aicc'))}, Akaike weight {fmt(weight)}. The card "
+            f"{fmt(delta)}, Akaike weight {fmt(weight)}. The card "
             "is built on one master curve and is off where the two models differ; the total "
             "bands of E(t), E' and tan d are widened by that difference times the weight "
             "(docs/uncertainty.md, the two-process check)."
