@@ -68,8 +68,9 @@ def reliability_lines(metrics: dict) -> list[str]:
             f"{fmt(birge)}. Either the noise is larger than measured or the data are not "
             "thermorheologically simple (relaxation processes with shift laws of their own); "
             "then no single shift law superposes them, the card is biased where the master "
-            "curve joins isotherms that do not match, and the bands need not bound that "
-            "error (docs/uncertainty.md, the thermorheologically complex specimen). The "
+            "curve joins isotherms that do not match, and bands built on one master curve "
+            "need not bound that error; for relaxation segments the two-process check "
+            "measures it (docs/uncertainty.md, the thermorheologically complex specimen). The "
             "factors' std carries the misfit, and the bootstrap offsets each isotherm along "
             "the axis by the part of that std the point noise does not give."
         )
