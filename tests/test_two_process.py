@@ -26,7 +26,7 @@ from smpvisco.analysis.uncertainty.replicate_predictions import PredictionGrid
 from smpvisco.analysis.uncertainty.total_bands import local_envelope
 from smpvisco.identification.chain import shift_data
 from smpvisco.identification.dataset import load_dataset
-from smpvisco.identification.shift import two_process
+from smpvisco.identification.shift import two_process, two_process_predictions
 from smpvisco.synthetic import truth_file, truth_response, virtual
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -103,9 +103,9 @@ def test_the_two_process_model_is_closer_to_the_complex_truth_than_one_master_cu
     record = shifted.shift_fit["two_process"]
     grid = _grid(record)
     truth = _truth(spec, grid)
-    single = two_process.model_predictions(record, "single", grid)
-    two = two_process.model_predictions(record, "two", grid)
-    inside = two_process.within_data(record, grid)
+    single = two_process_predictions.model_predictions(record, "single", grid)
+    two = two_process_predictions.model_predictions(record, "two", grid)
+    inside = two_process_predictions.within_data(record, grid)
     # E(t) at T_ref in decades, E' relative: the single master curve is off by up to 0.066
     # decades and 14 % (the chain modes misplaced); the two-process model's own error is
     # its hard-to-pin second law outside the isotherms where both processes show (measured
@@ -202,7 +202,7 @@ def test_a_law_family_rebuilds_its_law_from_its_parameters(law):
     family = two_process.LawFamily(law["kind"], {**law, "T_ref": 85.0})
     rebuilt = family.law(family.start())
     T = np.linspace(40.0, 130.0, 20)
-    original = two_process.ShiftFunction.from_dict(law)
+    original = two_process_predictions.ShiftFunction.from_dict(law)
     expected = np.asarray(original.log10a(T)) - float(original.log10a(85.0))
     # the polynomial is rebuilt to be 0 at T_ref; the other laws are 0 there by construction
     assert np.allclose(rebuilt.log10a(T), expected, rtol=0, atol=1e-12)
@@ -218,11 +218,11 @@ def test_the_bands_widen_by_the_weighted_envelope_inside_the_data(complex_run):
     for key, size in n.items():
         result[key] = {"median": np.zeros(size), "lo_90": -np.ones(size), "hi_90": np.ones(size)}
     superposition_bands.with_superposition_bands(result, shifted.shift_fit, grid)
-    single = two_process.model_predictions(record, "single", grid)
-    two = two_process.model_predictions(record, "two", grid)
-    spread = two_process.model_spread(record, grid)
-    inside = two_process.within_data(record, grid)
-    law = two_process.single_shift(record)
+    single = two_process_predictions.model_predictions(record, "single", grid)
+    two = two_process_predictions.model_predictions(record, "two", grid)
+    spread = two_process_predictions.model_spread(record, grid)
+    inside = two_process_predictions.within_data(record, grid)
+    law = two_process_predictions.single_shift(record)
     z90 = 1.6448536269514722  # the normal 95th percentile: each side of a 90 % band
     for key in n:
         position = grid.log10_t if key == "log10_E" else law.log10a(grid.temperatures_C)
@@ -251,7 +251,7 @@ def test_the_sigma_models_give_the_linearised_standard_error(complex_run):
     _, shifted = complex_run
     record = shifted.shift_fit["two_process"]
     grid = _grid(record)
-    spread = two_process.model_spread(record, grid)["log10_E"]
+    spread = two_process_predictions.model_spread(record, grid)["log10_E"]
     problem, p = _exact_problem(record, shifted, True)
     points = two_process.SegmentPoints.from_master_curve(shifted.master_curve, shifted.factors)
     problem = two_process._Problem(replace(problem.hypothesis, points=points), problem.log10_tau)
@@ -261,7 +261,8 @@ def test_the_sigma_models_give_the_linearised_standard_error(complex_run):
     covariance *= np.linalg.inv(jacobian.T @ jacobian)
 
     def predict(q):
-        return two_process.model_predictions(record, two_process._model(problem, q), grid)
+        model = two_process._model(problem, q)
+        return two_process_predictions.model_predictions(record, model, grid)
 
     derivative = np.zeros((grid.log10_t.size, p.size))
     for k in range(p.size):
@@ -280,8 +281,8 @@ def test_the_sigma_models_give_the_linearised_standard_error(complex_run):
     assert np.all((ratio > 0.5) & (ratio < 2.0)), ratio
     # and it bounds the estimated difference loosely: far below it in the transition
     # (measured 0.0046 against 0.054 decades), not zero
-    two = two_process.model_predictions(record, "two", grid)["log10_E"]
-    single = two_process.model_predictions(record, "single", grid)["log10_E"]
+    two = two_process_predictions.model_predictions(record, "two", grid)["log10_E"]
+    single = two_process_predictions.model_predictions(record, "single", grid)["log10_E"]
     assert 0 < np.max(spread) < 0.5 * np.max(np.abs(two - single))
 
 
@@ -305,14 +306,14 @@ def test_predictions_outside_what_the_models_see_are_not_judged(complex_run):
     spec, shifted = complex_run
     record = shifted.shift_fit["two_process"]
     grid = _grid(record)
-    inside = two_process.within_data(record, grid)
+    inside = two_process_predictions.within_data(record, grid)
     T = grid.temperatures_C
     assert not inside["storage_MPa"][T == 30.0][0] and inside["storage_MPa"][T == 100.0][0]
     # where excluded, the single model is indeed far off (it is no card: measured 44-4000
     # MPa at 30 degC over seeds), so a difference there would say nothing of the card
-    single = two_process.model_predictions(record, "single", grid)["storage_MPa"]
+    single = two_process_predictions.model_predictions(record, "single", grid)["storage_MPa"]
     truth = _truth(spec, grid)["storage_MPa"]
     assert abs(single[T == 30.0][0] - truth[T == 30.0][0]) > 10.0
-    for lo, hi in two_process.visible_ranges(record, "two"):
+    for lo, hi in two_process_predictions.visible_ranges(record, "two"):
         # each process is seen over most of the 11-decade master curve
         assert hi - lo > 8.0

@@ -9,7 +9,7 @@ superposition's error of the card. Like the card's deterministic errors
 (:mod:`smpvisco.analysis.uncertainty.total_bands`) it is a bias, not a spread. The
 two-process model is itself estimated from noisy points, and where its second law rests on
 few isotherms its prediction is loose: its linearised standard error s_two
-(:func:`~smpvisco.identification.shift.two_process.model_spread`) bounds how far the
+(:func:`~smpvisco.identification.shift.two_process_predictions.model_spread`) bounds how far the
 estimated difference may be from the card's actual error. Each side of the total band at
 level p is widened by
 
@@ -19,7 +19,7 @@ level p is widened by
 (running maxima, since the difference crosses zero where the card's error need not; z_p
 the normal quantile of the level), for E(t) at T_ref, E' and tan d of the sweep, where the
 reduced time lies inside the data's
-(:func:`~smpvisco.identification.shift.two_process.within_data`): outside it both models
+(:func:`~smpvisco.identification.shift.two_process_predictions.within_data`): outside it both models
 extrapolate. The scalars read off the sweep are not widened.
 """
 
@@ -30,7 +30,7 @@ from scipy.stats import norm
 
 from smpvisco.analysis.uncertainty.replicate_predictions import PredictionGrid
 from smpvisco.analysis.uncertainty.total_bands import local_envelope
-from smpvisco.identification.shift.two_process import (
+from smpvisco.identification.shift.two_process_predictions import (
     model_predictions,
     model_spread,
     single_shift,
