@@ -33,7 +33,6 @@ class ResidualShiftLaw:
         return base + np.interp(T, self.temperature_C, self.residual)
 
 
-
 @dataclass(frozen=True)
 class _Modes:
     """One law's modes in the duck type of a Prony card that ``dma.dynamic_moduli`` reads."""
