@@ -32,8 +32,14 @@ from helpers.workflow import (
     copy_run,
     remove_jobs,
     shared_run,
+    skip_absent_slurm_controller,
     snakemake,
 )
+
+
+def pytest_configure(config):
+    # before pytest-xdist starts its workers, which inherit the environment
+    skip_absent_slurm_controller()
 
 
 def _shared_dir(tmp_path_factory) -> Path:

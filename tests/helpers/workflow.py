@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import fcntl
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -32,6 +33,33 @@ EXAMPLE_RUNS = {
     "wlf_master": ("tests/config.virtual_wlf_master.yaml", ("results/uncertainty/bands.json",)),
 }
 EXAMPLE_REPLICATES = {"uncertainty": {"replicates": 4, "replicates_per_job": 4}}
+NO_CONTROLLER_CONF = REPO / "tests/data/slurm/no-controller.conf"
+
+
+def skip_absent_slurm_controller() -> bool:
+    """Where a SLURM configuration names a controller that does not answer, point
+    ``SLURM_CONF`` (for this process and all it starts) at one that names none; returns
+    whether it did.
+
+    Every ``snakemake`` start imports the installed SLURM executor plugin, and that import
+    runs ``scontrol show config`` (for a help text) whenever ``sinfo`` is on the PATH; with a
+    configured controller that is down, scontrol retries it for seconds before giving up,
+    at each start. With a configuration that names no cluster scontrol fails at once, and
+    the plugin's probe answers as on a machine without SLURM: nothing else changes. A
+    controller that answers (CI's, for tests/test_slurm.py) is left alone, and so is a
+    ``SLURM_CONF`` set by anyone else."""
+    if os.environ.get("SLURM_CONF") == str(NO_CONTROLLER_CONF):
+        return True
+    if "SLURM_CONF" in os.environ or shutil.which("sinfo") is None:
+        return False
+    scontrol = shutil.which("scontrol")
+    if scontrol is None:
+        return False
+    ping = subprocess.run([scontrol, "ping"], capture_output=True, text=True, timeout=60)
+    if ping.returncode == 0 and "UP" in ping.stdout:
+        return False
+    os.environ["SLURM_CONF"] = str(NO_CONTROLLER_CONF)
+    return True
 
 
 def make_workdir(path: Path, profile: bool = True) -> Path:
