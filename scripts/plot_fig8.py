@@ -7,7 +7,7 @@ import matplotlib.pyplot as plt
 import pandas as pd
 
 from smpvisco.core.provenance import pipeline_step
-from smpvisco.fe.driver import aspect_heating_curve
+from smpvisco.fe.holes import aspect_heating_curve
 from smpvisco.fe.mesh import build_unit_cell, membrane_geometry
 from smpvisco.mechanics.protocols import build_protocol
 from smpvisco.reporting.membrane_plots import (

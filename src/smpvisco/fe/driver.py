@@ -16,13 +16,11 @@ import shutil
 from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
-
 from smpvisco.core.errors import InputError
 from smpvisco.core.io import atomic_write_json
 from smpvisco.fe.assembly import constitutive_from_material
 from smpvisco.fe.buckling import BucklingOptions
-from smpvisco.fe.holes import alternating_pattern, recovery_sequence
+from smpvisco.fe.holes import alternating_pattern, aspect_heating_curve, recovery_sequence
 from smpvisco.fe.mesh import build_unit_cell, membrane_geometry, write_mesh
 from smpvisco.fe.newton import SolverOptions
 from smpvisco.fe.output import holes_frame, steps_frame, write_run
@@ -68,24 +66,6 @@ def build_membrane(section: dict, card: dict, mesh_key: str = "mesh", *, threads
     protocol = build_protocol("membrane", section["protocol"], source=f"{SOURCE}.protocol")
     shift = ShiftFunction.from_dict(card["shift"])
     return problem, protocol, shift, options
-
-
-def aspect_heating_curve(holes, segment: str):
-    """(T, mean hole aspect ratio) on the recovery heating, starting from the state right
-    before it (the end of the release); None when the segment was not reached."""
-    part = holes[holes["segment"] == segment]
-    if part.empty:
-        return None
-    curve = part.groupby("step").agg(
-        temperature_C=("temperature_C", "first"), aspect_ratio=("aspect_ratio", "mean")
-    )
-    T, ar = curve["temperature_C"].to_numpy(), curve["aspect_ratio"].to_numpy()
-    before = holes[holes["step"] < curve.index.min()]
-    if not before.empty:
-        last = before[before["step"] == before["step"].max()]
-        T = np.concatenate([[float(last["temperature_C"].iloc[0])], T])
-        ar = np.concatenate([[float(last["aspect_ratio"].mean())], ar])
-    return T, ar
 
 
 def pattern_metrics(holes, segments) -> dict:

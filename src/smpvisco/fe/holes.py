@@ -22,6 +22,9 @@ full recovery at 170 degC"), from the mean aspect ratio AR(T) on the heating seg
 - complete: first T after the most-closed point where AR - AR_ref falls below
   ``complete_fraction`` x (AR_closed - AR_ref), AR_ref the undeformed mean aspect ratio.
 A feature that the curve does not show is reported as NaN (not invented).
+
+:func:`aspect_heating_curve` reads that curve from a run's holes table (pandas only: the
+figure and band jobs that read it need not load the FE solver and its numba kernels).
 """
 
 from __future__ import annotations
@@ -165,3 +168,21 @@ def recovery_sequence(
     level = complete_fraction * (ar[i_max] - aspect_reference)
     out["complete_C"] = _first_crossing(T[i_max:], -excess, -level)
     return out
+
+
+def aspect_heating_curve(holes, segment: str):
+    """(T, mean hole aspect ratio) on the recovery heating, starting from the state right
+    before it (the end of the release); None when the segment was not reached."""
+    part = holes[holes["segment"] == segment]
+    if part.empty:
+        return None
+    curve = part.groupby("step").agg(
+        temperature_C=("temperature_C", "first"), aspect_ratio=("aspect_ratio", "mean")
+    )
+    T, ar = curve["temperature_C"].to_numpy(), curve["aspect_ratio"].to_numpy()
+    before = holes[holes["step"] < curve.index.min()]
+    if not before.empty:
+        last = before[before["step"] == before["step"].max()]
+        T = np.concatenate([[float(last["temperature_C"].iloc[0])], T])
+        ar = np.concatenate([[float(last["aspect_ratio"].mean())], ar])
+    return T, ar

@@ -222,7 +222,7 @@ def fig8_pattern_transformation(
     snapshots : list of dict
         From :func:`select_fig8_snapshots`.
     recovery_curve : tuple of arrays, optional
-        (T, mean aspect ratio) on heating (``smpvisco.fe.driver.aspect_heating_curve``).
+        (T, mean aspect ratio) on heating (``smpvisco.fe.holes.aspect_heating_curve``).
     metrics : dict, optional
         The ``recovery`` block of the membrane metrics (``fe.holes.recovery_sequence``).
     paper_sequence : sequence of float, optional

@@ -25,8 +25,7 @@ import math
 
 import numpy as np
 
-from smpvisco.fe.driver import aspect_heating_curve
-from smpvisco.fe.holes import recovery_sequence
+from smpvisco.fe.holes import aspect_heating_curve, recovery_sequence
 
 TEMPERATURES = ("onset_C", "most_open_C", "most_closed_C", "complete_C")
 ONSET_FRACTIONS = (0.02, 0.05, 0.10, 0.20, 0.40)

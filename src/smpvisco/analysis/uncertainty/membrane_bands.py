@@ -35,7 +35,7 @@ from smpvisco.analysis.studies.mesh_convergence import (
     heating_increment,
 )
 from smpvisco.analysis.uncertainty.strip_bands import strip_bands, with_total_strip_bands
-from smpvisco.fe.driver import aspect_heating_curve
+from smpvisco.fe.holes import aspect_heating_curve
 
 ASPECTS = ("aspect_start", "aspect_open", "aspect_closed", "aspect_end")
 # the sub-increment estimate of each temperature read at an increment
