@@ -55,9 +55,12 @@ def skip_absent_slurm_controller() -> bool:
     scontrol = shutil.which("scontrol")
     if scontrol is None:
         return False
-    ping = subprocess.run([scontrol, "ping"], capture_output=True, text=True, timeout=60)
-    if ping.returncode == 0 and "UP" in ping.stdout:
-        return False
+    try:
+        ping = subprocess.run([scontrol, "ping"], capture_output=True, text=True, timeout=30)
+        if ping.returncode == 0 and "UP" in ping.stdout:
+            return False
+    except subprocess.TimeoutExpired:
+        pass  # no answer is no controller
     os.environ["SLURM_CONF"] = str(NO_CONTROLLER_CONF)
     return True
 
