@@ -10,15 +10,18 @@ overlaps' small misfit suggests. This module fits both hypotheses to the same po
 isotherm's log10 E at its own times) and says how far their predictions differ:
 
 - single process: E(t, T) = E_eq + sum_i g_i exp(-t / (tau_i a(T)));
-- two processes: E(t, T) = E_eq + sum_i g_i exp(-t / (tau_i a_1(T)))
+- two processes: E(t, T) = E_eq + sum_i g_i exp(-t / (tau_i a(T)))
   + sum_i h_i exp(-t / (tau_i a_2(T))),
 
-with a, a_1 and a_2 laws of the family the shift step selected (its parameters free, each
-law 0 at T_ref) and the moduli on one grid of ``TAU_PER_DECADE`` relaxation times per decade
+with log10 a(T_j) = f(T_j) + e_j at each isotherm j (f the law the shift step selected, e_j
+a residual shift per isotherm, the reference's fixed: so a is free at the isotherms, as the
+shift factors are) and log10 a_2(T_j) = f_2(T_j) + e_j, f_2 a second law of the same family
+with free parameters (0 at T_ref), so that the second set of modes moves against the first
+by f_2 - f. The moduli lie on one grid of ``TAU_PER_DECADE`` relaxation times per decade
 over the reduced times of the data. For given laws the moduli are a non-negative linear
-least-squares problem (variable projection: only the law parameters are iterated), in
+least-squares problem (variable projection: only the shifts and the law are iterated), in
 relative residuals (the points' noise is a fixed fraction of E). A small ridge on the moduli
-keeps the modes that no point sees at zero: they do not change the fit, but would change a
+keeps the modes that no point sees near zero: they do not change the fit, but would change a
 prediction outside the data (the glassy end of a sweep).
 
 The two hypotheses are compared by AICc on the same points; the two-process model's Akaike
@@ -68,9 +71,9 @@ SIGMA_RCOND = 1e-12
 # shortened to the one-sigma contour (sigma_models), by this many bisections
 CONTOUR_SLACK = 2.0
 CONTOUR_BISECTIONS = 8
-# evaluations per start: a start that has not converged by then is the worse of the two
-# (on the shipped specimens the better one converges in 4-25), and a two-process fit cut
-# short only understates the second process
+# evaluations per start: on the complex specimen the better start converges in 15-27, the
+# other stops here worse; on the kinked one both end within 0.3 % of each other's sum of
+# squares. A two-process fit cut short only understates the second process
 MAX_EVALUATIONS = 40
 # ridge on the moduli, relative to the largest measured modulus: a mode of that size costs
 # 1e-8 in the relative sum of squares (the noise's is ~n 1e-5), an unseen mode of 1e6 times
