@@ -164,7 +164,10 @@ def measure(spec: truth_file.VirtualSpecimen, config: dict) -> dict:
         ing["min_points"],
         ing["temperature_tolerance_C"],
     )
-    result = identify(frame, cfg, source=f"noise-free {spec.name}")
+    # the DMA numbers come from the card alone: no bands, so neither the shift law's
+    # model-form record nor the two-process fit (seconds per call, and the calibration's
+    # screen calls this once per draw)
+    result = identify(frame, cfg, source=f"noise-free {spec.name}", model_form=False)
     master = result.shift.master_curve
     card = card_metrics(
         result.series, (master["log10_t_reduced"].to_numpy(), master["log10_E"].to_numpy())
