@@ -119,6 +119,16 @@ class VirtualSpecimen:
         """One shift law for every process (the specimen's ``shift``)?"""
         return self.shift is not None
 
+    def single_shift(self, needed_by: str, consequence: str) -> ShiftFunction:
+        """The specimen's one shift law, for what needs it (``needed_by``); a ValueError
+        naming the specimen and ``consequence`` for a thermorheologically complex truth."""
+        if not self.thermorheologically_simple:
+            raise ValueError(
+                f"{needed_by}: {self.name} is thermorheologically complex (a shift law per "
+                f"process); {consequence}"
+            )
+        return self.shift
+
     def shift_groups(self) -> list[tuple[ShiftFunction, tuple[LogNormalProcess, ...]]]:
         """The processes grouped by the shift law that moves them, in file order: one
         group (the specimen's law, every process) for a thermorheologically simple truth."""

@@ -283,11 +283,7 @@ def dense_prony(spec: VirtualSpecimen, n_branches: int = 240, log10_tau_range=No
     A thermorheologically complex truth has no such card (a card carries one shift law):
     ``ValueError``.
     """
-    if not spec.thermorheologically_simple:
-        raise ValueError(
-            f"dense_prony: {spec.name} is thermorheologically complex (a shift law per "
-            "process); a Prony card with one shift law does not represent it"
-        )
+    spec.single_shift("dense_prony", "a Prony card with one shift law does not represent it")
     if n_branches < 2:
         raise ValueError("dense_prony needs at least 2 branches")
     lo, hi = spectrum_quantile_range(spec) if log10_tau_range is None else log10_tau_range

@@ -25,20 +25,15 @@ def _rms(x) -> float:
     return float(np.sqrt(np.mean(x**2)))
 
 
-def _single_shift(spec):
-    """The truth's one shift law; a thermorheologically complex truth (a law per process)
-    has none to recover, and the checks that compare against it say so."""
-    if spec.shift is None:
-        raise ValueError(
-            f"truth {spec.name!r} is thermorheologically complex (a shift law per process): "
-            "it has no single log10 a(T) or spectrum at T_ref to recover; judge its E(t), "
-            "E' and tan d instead (benchmarks/coverage_complex.py)"
-        )
-    return spec.shift
+# what a complex truth lacks for the checks that compare against its one law
+NO_SINGLE_LAW = (
+    "it has no single log10 a(T) or spectrum at T_ref to recover; judge its E(t), E' and "
+    "tan d instead (benchmarks/coverage_complex.py)"
+)
 
 
 def shift_vs_truth(spec, factors, shift_function, T_ref: float) -> dict:
-    law = _single_shift(spec)
+    law = spec.single_shift("shift_vs_truth", NO_SINGLE_LAW)
     T = factors["temperature_C"].to_numpy()
     recovered = factors["log10_aT"].to_numpy()
     truth = law.log10a(T)
@@ -89,7 +84,7 @@ def spectrum_vs_truth(spec, spectrum_frame, T_ref: float, interior_margin_decade
     At T_ref the truth relaxation times are tau * a_truth(T_ref), so H_truth is evaluated at
     tau / a_truth(T_ref).
     """
-    a_ref = float(_single_shift(spec).a(T_ref))
+    a_ref = float(spec.single_shift("spectrum_vs_truth", NO_SINGLE_LAW).a(T_ref))
     out = {}
     for route, part in spectrum_frame.groupby("route"):
         tau = part["tau_s"].to_numpy()

@@ -44,8 +44,12 @@ def superposition_errors(record: dict, grid: PredictionGrid, level: float = 0.9)
     """w x the local envelope of |two - single| + z_p s_two per quantity on ``grid``
     (module docstring), 0 outside the data's reduced times."""
     parts = superposition_parts(record, grid)
-    z = float(norm.ppf(0.5 + level / 2))
-    return {key: parts["difference"][key] + z * parts["spread"][key] for key in QUANTITIES}
+    return {key: _widening(parts, key, level) for key in QUANTITIES}
+
+
+def _widening(parts: dict, key: str, level: float) -> np.ndarray:
+    """Each side's widening of ``key`` at ``level``: difference + z_p spread."""
+    return parts["difference"][key] + float(norm.ppf(0.5 + level / 2)) * parts["spread"][key]
 
 
 def superposition_parts(record: dict, grid: PredictionGrid) -> dict:
@@ -53,7 +57,7 @@ def superposition_parts(record: dict, grid: PredictionGrid) -> dict:
     two-process model's standard error), per quantity, 0 outside the data's reduced times."""
     single = model_predictions(record, "single", grid)
     two = model_predictions(record, "two", grid)
-    spread = model_spread(record, grid)
+    spread = model_spread(record, grid, two)
     inside = within_data(record, grid)
     log10a = np.asarray(single_shift(record).log10a(grid.temperatures_C), dtype=float)
     position = {"log10_E": np.asarray(grid.log10_t, dtype=float)}
@@ -95,8 +99,7 @@ def with_superposition_bands(result: dict, shift_fit: dict, grid: PredictionGrid
         entry["superposition_spread"] = parts["spread"][key].tolist()
         for level in levels:
             pct = int(round(100 * level))
-            z = float(norm.ppf(0.5 + level / 2))
-            error = parts["difference"][key] + z * parts["spread"][key]
+            error = _widening(parts, key, level)
             if level == levels[0]:
                 entry["superposition_error"] = error.tolist()
                 widening[key] = float(np.max(error))

@@ -116,10 +116,12 @@ def single_shift(record: dict) -> ResidualShiftLaw:
     return _modes(record, "single")[1][0].shift
 
 
-def model_spread(record: dict, grid) -> dict:
+def model_spread(record: dict, grid, two: dict | None = None) -> dict:
     """The two-process model's linearised standard error of each prediction on ``grid``:
-    the root sum of squares of its ``sigma_models``' predictions about its own."""
-    two = model_predictions(record, "two", grid)
+    the root sum of squares of its ``sigma_models``' predictions about its own (``two``,
+    :func:`model_predictions` of ``"two"`` where the caller has it already)."""
+    if two is None:
+        two = model_predictions(record, "two", grid)
     total = {key: np.zeros(np.shape(value)) for key, value in two.items()}
     for model in record["two"].get("sigma_models", []):
         moved = model_predictions(record, model, grid)
